@@ -1,0 +1,1 @@
+//! Analysis of a [`crate::snapshot::ParticleSet`]: aggregates, structure and surface.

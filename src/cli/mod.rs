@@ -1,0 +1,1 @@
+//! The `flocdem` command line.

@@ -1,0 +1,1 @@
+//! The world: Rapier bodies, our force models and the step loop.

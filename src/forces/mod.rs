@@ -1,0 +1,1 @@
+//! Force models added to each step.

@@ -1,0 +1,1 @@
+//! Readers and writers: particle files, CSV time series, JSON summaries, VTK.

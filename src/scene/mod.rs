@@ -1,0 +1,1 @@
+//! Scene files: what the user asked for, parsed, validated and resolved.
