@@ -1,1 +1,3 @@
-//! The `flocdem` command line.
+//! The `flocdem` command line: one file per command, each a clap `Args` type and a `run` function.
+
+pub mod run;

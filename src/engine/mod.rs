@@ -1,1 +1,10 @@
 //! The world: Rapier bodies, our force models and the step loop.
+
+pub mod langevin;
+pub mod particle;
+pub mod periodic;
+pub mod placement;
+pub mod timestep;
+pub mod world;
+
+pub use world::{InitialParticles, World};

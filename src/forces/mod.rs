@@ -1,1 +1,41 @@
 //! Force models added to each step.
+//!
+//! Every model is one type implementing [`ForceModel`]; the world holds only the models a scene
+//! switches on, so a model that is off costs nothing. Models add forces and torques to the
+//! accumulators; drag and Brownian forces are not models but part of the exact integrator
+//! ([`crate::engine::langevin`]), contact forces come from Rapier's solver, and rolling
+//! resistance acts implicitly on the step's rotations ([`rolling`]).
+
+mod gravity;
+pub mod rolling;
+
+pub use gravity::BuoyantWeight;
+pub use rolling::RollingResistance;
+
+use crate::engine::particle::ParticleProps;
+use crate::snapshot::{Contact, SimBox, Vec3};
+
+/// What a force model may read: the state at the start of the step.
+pub struct ForceContext<'a> {
+    pub positions: &'a [Vec3],
+    pub velocities: &'a [Vec3],
+    pub angular_velocities: &'a [Vec3],
+    pub props: &'a [ParticleProps],
+    /// Touching pairs with their contact normal force from the previous step.
+    pub contacts: &'a [Contact],
+    pub sim_box: &'a SimBox,
+    pub planar: bool,
+    /// Length of the step being taken, s.
+    pub dt: f64,
+}
+
+/// One force model: adds its forces (N) and torques (N m) for the coming step.
+pub trait ForceModel: Send {
+    /// Short name used in blow-up messages and benchmarks.
+    fn name(&self) -> &'static str;
+    /// Whether the model reads the contact list (the world builds it only when some model does).
+    fn needs_contacts(&self) -> bool {
+        false
+    }
+    fn accumulate(&mut self, ctx: &ForceContext, forces: &mut [Vec3], torques: &mut [Vec3]);
+}

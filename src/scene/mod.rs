@@ -1,1 +1,179 @@
 //! Scene files: what the user asked for, parsed, validated and resolved.
+//!
+//! A scene is TOML in SI units. Every section is its own type in its own file, with
+//! `deny_unknown_fields`, `Option` fields for what has a default, and a `resolve` step that fills
+//! every default in, so that `scene.resolved.toml` repeats the run exactly. Later sections
+//! (chemistry, interactions, analysis, output) slot in as further fields of [`Scene`].
+
+mod contact;
+mod domain;
+mod fluid;
+mod run;
+mod species;
+
+pub use contact::ContactSection;
+pub use domain::{Boundary, DomainSection};
+pub use fluid::{BrownianSection, FluidSection, GravitySection};
+pub use run::{RunSection, TimeStep};
+pub use species::{RadiusDistribution, RadiusSpec, SpeciesSection};
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A whole scene, as written by the user or (after [`Scene::resolve`]) with every default filled in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Free text naming the scene; the default output folder is `out/<name>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// One `[[species]]` table per kind of particle.
+    pub species: Vec<SpeciesSection>,
+    #[serde(default)]
+    pub fluid: FluidSection,
+    #[serde(default)]
+    pub brownian: BrownianSection,
+    #[serde(default)]
+    pub gravity: GravitySection,
+    #[serde(default)]
+    pub domain: DomainSection,
+    #[serde(default)]
+    pub contact: ContactSection,
+    #[serde(default)]
+    pub run: RunSection,
+}
+
+/// A problem with one key, found after parsing: `key` is its dotted path, `message` what is allowed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeyError {
+    pub key: String,
+    pub message: String,
+}
+
+impl KeyError {
+    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        KeyError { key: key.into(), message: message.into() }
+    }
+}
+
+/// Checks that `value` is finite and inside `(lo, hi)` or `[lo, hi]`; the message states the range.
+pub(crate) fn check_range(
+    key: &str,
+    value: f64,
+    lo: f64,
+    lo_inclusive: bool,
+    hi: f64,
+    unit: &str,
+) -> std::result::Result<(), KeyError> {
+    let above_lo = if lo_inclusive { value >= lo } else { value > lo };
+    if value.is_finite() && above_lo && value <= hi {
+        return Ok(());
+    }
+    let lo_bracket = if lo_inclusive { "[" } else { "(" };
+    let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+    Err(KeyError::new(
+        key,
+        format!("is {value}, allowed {lo_bracket}{lo:e}, {hi:e}]{unit}"),
+    ))
+}
+
+impl Scene {
+    /// Parses scene text. `file` names the source in error messages.
+    pub fn parse(text: &str, file: &Path) -> Result<Scene> {
+        toml::from_str::<Scene>(text).map_err(|e| Error::input(file, describe_toml_error(&e, text)))
+    }
+
+    /// Reads and parses a scene file.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| Error::input(path, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
+        if text.trim().is_empty() {
+            return Err(Error::input(path, "empty scene: at least one [[species]] table is required"));
+        }
+        Scene::parse(&text, path)
+    }
+
+    /// Fills every default and derived value in (box size, dt, radii draws are not stored),
+    /// checking each key. The result serializes to `scene.resolved.toml`.
+    pub fn resolve(&self, file: &Path) -> Result<Scene> {
+        self.resolve_keys().map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))
+    }
+
+    fn resolve_keys(&self) -> std::result::Result<Scene, KeyError> {
+        if self.species.is_empty() {
+            return Err(KeyError::new("species", "at least one [[species]] table is required"));
+        }
+        let fluid = self.fluid.resolve()?;
+        let brownian = self.brownian.resolve()?;
+        let gravity = self.gravity.resolve()?;
+        let contact = self.contact.resolve()?;
+        let planar = self.domain.planar.unwrap_or(false);
+        let species = self
+            .species
+            .iter()
+            .enumerate()
+            .map(|(i, s)| s.resolve(i))
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        let domain = self.domain.resolve(&species)?;
+        let species = species
+            .iter()
+            .enumerate()
+            .map(|(i, s)| s.with_count(i, &domain))
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        let mut resolved = Scene {
+            name: Some(self.name.clone().unwrap_or_else(|| "scene".to_string())),
+            species,
+            fluid,
+            brownian,
+            gravity,
+            domain,
+            contact,
+            run: self.run.clone(),
+        };
+        resolved.run = self.run.resolve(&resolved)?;
+        debug_assert!(planar == resolved.domain.planar.unwrap());
+        Ok(resolved)
+    }
+
+    /// Whether the scene is planar (motion in the z = 0 plane). Resolved scenes only.
+    pub fn is_planar(&self) -> bool {
+        self.domain.planar.unwrap_or(false)
+    }
+
+    /// The scene as TOML text (after [`Scene::resolve`]: every default written out).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a scene always serializes")
+    }
+
+    /// The default output folder for this scene: `out/<name>`.
+    pub fn default_output_dir(&self, scene_file: &Path) -> PathBuf {
+        let stem = self
+            .name
+            .clone()
+            .or_else(|| scene_file.file_stem().map(|s| s.to_string_lossy().into_owned()))
+            .unwrap_or_else(|| "scene".to_string());
+        PathBuf::from("out").join(stem)
+    }
+}
+
+/// One line from a TOML error: `line L, column C: message`.
+fn describe_toml_error(e: &toml::de::Error, text: &str) -> String {
+    let message = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let (line, column) = line_column(text, span.start);
+            format!("line {line}, column {column}: {message}")
+        }
+        None => message,
+    }
+}
+
+/// 1-based line and column of a byte offset.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}

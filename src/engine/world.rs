@@ -1,0 +1,667 @@
+//! The world: one dynamic Rapier body with a ball collider per particle, our force models, and
+//! the step that joins them.
+//!
+//! Each step: the force models add their forces; the exact Langevin update ([`LangevinStep`])
+//! turns force, drag and Brownian noise into the step's displacement, handed to Rapier as the
+//! velocity it integrates (Rapier's own damping and gravity are off); Rapier moves the bodies and
+//! resolves contacts; the contact's velocity change is added to the physical velocity. Rapier's
+//! masses are the Langevin step's effective masses, so contact corrections are shared by mobility
+//! in the overdamped limit and by mass in the inertial one.
+
+use super::langevin::LangevinStep;
+use super::particle::ParticleProps;
+use super::periodic::{GHOST, GHOST_FLAG, PeriodicImages, REAL, WALL};
+use super::placement;
+use crate::constants::BOLTZMANN;
+use crate::error::{Error, Result};
+use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance};
+use crate::scene::{Boundary, Scene};
+use crate::snapshot::{Contact, Dim, ParticleSet, SimBox, Snapshot, Vec3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rapier3d_f64::prelude::*;
+use std::path::Path;
+
+/// Random streams drawn from the scene seed: one for placement, one for the Brownian forces.
+const PLACEMENT_STREAM: u64 = 1;
+const BROWNIAN_STREAM: u64 = 2;
+
+/// Largest rms Brownian step a scene may take, as a fraction of the smallest radius: beyond it a
+/// step can carry a particle through another before Rapier sees the contact.
+pub const MAX_RMS_STEP_FRACTION: f64 = 0.2;
+
+fn to_rapier(v: &Vec3) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+fn from_rapier(v: Vector) -> Vec3 {
+    Vec3::new(v.x, v.y, v.z)
+}
+
+/// Initial state of the particles, for worlds built from given positions (tests, resumed runs).
+#[derive(Debug, Clone, Default)]
+pub struct InitialParticles {
+    pub species: Vec<u32>,
+    pub radii: Vec<f64>,
+    pub positions: Vec<Vec3>,
+    /// Optional initial velocities (zero when empty).
+    pub velocities: Vec<Vec3>,
+}
+
+/// A running simulation.
+pub struct World {
+    scene: Scene,
+    physics: PhysicsWorld,
+    bodies: Vec<RigidBodyHandle>,
+    props: Vec<ParticleProps>,
+    radii: Vec<f64>,
+    translation_steps: Vec<LangevinStep>,
+    rotation_steps: Vec<LangevinStep>,
+    positions: Vec<Vec3>,
+    velocities: Vec<Vec3>,
+    angular_velocities: Vec<Vec3>,
+    /// Displacement since the start, not wrapped, m (for mean square displacements).
+    displacements: Vec<Vec3>,
+    handed_linvel: Vec<Vec3>,
+    handed_angvel: Vec<Vec3>,
+    /// The step's rotation per particle, rad (before it is handed to Rapier as a velocity).
+    rotations: Vec<Vec3>,
+    end_velocity: Vec<Vec3>,
+    end_angular_velocity: Vec<Vec3>,
+    forces: Vec<Vec3>,
+    torques: Vec<Vec3>,
+    models: Vec<Box<dyn ForceModel>>,
+    rolling: Option<RollingResistance>,
+    contacts: Vec<Contact>,
+    images: Option<PeriodicImages>,
+    sim_box: SimBox,
+    planar: bool,
+    brownian: bool,
+    rotational_brownian: bool,
+    kt: f64,
+    dt: f64,
+    step: u64,
+    max_overlap_fraction: f64,
+    rng: ChaCha8Rng,
+}
+
+impl World {
+    /// Builds the world of a resolved scene, placing particles at random without overlap.
+    pub fn new(scene: &Scene, file: &Path) -> Result<World> {
+        let sim_box = scene.domain.sim_box();
+        let seed = scene.run.seed.expect("resolved seed");
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(PLACEMENT_STREAM);
+        let p = placement::place(scene, &sim_box, &mut rng, file)?;
+        Self::with_particles(
+            scene,
+            InitialParticles { species: p.species, radii: p.radii, positions: p.positions, velocities: Vec::new() },
+            file,
+        )
+    }
+
+    /// Builds the world of a resolved scene with the particles given.
+    pub fn with_particles(scene: &Scene, init: InitialParticles, file: &Path) -> Result<World> {
+        let sim_box = scene.domain.sim_box();
+        let planar = scene.is_planar();
+        let dt = scene.run.dt();
+        let kt = BOLTZMANN * scene.fluid.temperature.expect("resolved");
+        let brownian = scene.brownian.enabled.unwrap_or(true);
+        let rotational_brownian = scene.brownian.rotational.unwrap_or(true);
+        let n = init.positions.len();
+        let props: Vec<ParticleProps> = (0..n)
+            .map(|i| {
+                let s = init.species[i];
+                ParticleProps::new(init.radii[i], scene.species[s as usize].density, scene, s)
+            })
+            .collect();
+        check_step_size(scene, &props, dt, brownian, file)?;
+        let translation_steps: Vec<LangevinStep> = props
+            .iter()
+            .map(|p| LangevinStep::new(p.mass, p.gamma, if brownian { kt } else { 0.0 }, dt))
+            .collect();
+        let rotation_steps: Vec<LangevinStep> = props
+            .iter()
+            .map(|p| LangevinStep::new(p.inertia, p.gamma_rot, if rotational_brownian { kt } else { 0.0 }, dt))
+            .collect();
+
+        let r_min = props.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
+        let r_max = props.iter().map(|p| p.radius).fold(0.0, f64::max);
+        let r_mean = props.iter().map(|p| p.radius).sum::<f64>() / n.max(1) as f64;
+        let contact = &scene.contact;
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::ZERO;
+        let ip = &mut physics.integration_parameters;
+        ip.dt = dt;
+        ip.length_unit = r_mean;
+        // Caps set from the physics, not Rapier's game defaults (engine.md): a step moves a body
+        // by at most a few rms steps (<= 0.2 r, refused above), so a cap of 2 r_min per step never
+        // clips physical motion; overlap is pushed out at up to 0.1 r_min per step.
+        ip.normalized_max_linear_velocity = 2.0 * r_min / dt / r_mean;
+        ip.normalized_max_corrective_velocity = 0.1 * r_min / dt / r_mean;
+        // Speculative contacts reach a few rms steps ahead.
+        let rms_step = rms_step(&props, dt, scene).max(1e-3 * r_min);
+        ip.normalized_prediction_distance = (5.0 * rms_step / r_mean).max(0.002);
+        ip.normalized_allowed_linear_error = 1e-3;
+        let period = contact.natural_period_steps.expect("resolved") * dt;
+        let softness = SpringCoefficients::new(1.0 / period, contact.damping_ratio.expect("resolved"));
+        ip.contact_softness = softness;
+        ip.static_contact_softness = softness;
+        ip.max_ccd_substeps = 0;
+
+        let mut bodies = Vec::with_capacity(n);
+        for i in 0..n {
+            let v0 = init.velocities.get(i).copied().unwrap_or_else(Vec3::zeros);
+            let (body, collider) = particle_body(
+                &props[i],
+                &translation_steps[i],
+                &rotation_steps[i],
+                init.positions[i],
+                planar,
+                scene,
+                i as u128,
+                InteractionGroups::new(REAL, REAL | GHOST | WALL, InteractionTestMode::And),
+            );
+            let (h, _) = physics.insert(body.linvel(to_rapier(&v0)), collider);
+            bodies.push(h);
+        }
+        if scene.domain.boundary == Some(Boundary::Walls) {
+            add_walls(&mut physics, &sim_box, planar, r_max, scene);
+        }
+
+        let mut models: Vec<Box<dyn ForceModel>> = Vec::new();
+        if props.iter().any(|p| p.body_force != Vec3::zeros()) {
+            models.push(Box::new(BuoyantWeight));
+        }
+        let mu_r = contact.rolling_friction.expect("resolved");
+        let rolling = (mu_r > 0.0).then_some(RollingResistance { mu_r });
+
+        let velocities: Vec<Vec3> = (0..n).map(|i| init.velocities.get(i).copied().unwrap_or_else(Vec3::zeros)).collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(scene.run.seed.expect("resolved"));
+        rng.set_stream(BROWNIAN_STREAM);
+        let images = if sim_box.periodic.iter().any(|&p| p) {
+            // An image can touch a real particle once within a diameter of the box, plus what both
+            // can move in a step and Rapier's prediction distance.
+            let margin = 2.0 * r_max + physics.integration_parameters.prediction_distance() + 20.0 * rms_step;
+            Some(PeriodicImages::new(&sim_box, margin))
+        } else {
+            None
+        };
+        let mut world = World {
+            scene: scene.clone(),
+            physics,
+            bodies,
+            radii: props.iter().map(|p| p.radius).collect(),
+            props,
+            translation_steps,
+            rotation_steps,
+            positions: init.positions.clone(),
+            velocities,
+            angular_velocities: vec![Vec3::zeros(); n],
+            displacements: vec![Vec3::zeros(); n],
+            handed_linvel: vec![Vec3::zeros(); n],
+            handed_angvel: vec![Vec3::zeros(); n],
+            rotations: vec![Vec3::zeros(); n],
+            end_velocity: vec![Vec3::zeros(); n],
+            end_angular_velocity: vec![Vec3::zeros(); n],
+            forces: vec![Vec3::zeros(); n],
+            torques: vec![Vec3::zeros(); n],
+            models,
+            rolling,
+            contacts: Vec::new(),
+            images,
+            sim_box,
+            planar,
+            brownian,
+            rotational_brownian,
+            kt,
+            dt,
+            step: 0,
+            max_overlap_fraction: contact.max_overlap.expect("resolved"),
+            rng,
+        };
+        world.update_images();
+        Ok(world)
+    }
+
+    /// Adds a force model to the step loop (scene-driven models are added by [`World::new`]).
+    pub fn add_model(&mut self, model: Box<dyn ForceModel>) {
+        self.models.push(model);
+    }
+
+    /// The names of the force models in the step loop.
+    pub fn model_names(&self) -> Vec<&'static str> {
+        self.models.iter().map(|m| m.name()).collect()
+    }
+
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    pub fn props(&self) -> &[ParticleProps] {
+        &self.props
+    }
+
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    pub fn velocities(&self) -> &[Vec3] {
+        &self.velocities
+    }
+
+    pub fn angular_velocities(&self) -> &[Vec3] {
+        &self.angular_velocities
+    }
+
+    /// Displacements since the start, unwrapped across periodic faces, m.
+    pub fn displacements(&self) -> &[Vec3] {
+        &self.displacements
+    }
+
+    /// Orientation of particle `i` as a unit quaternion `[w, x, y, z]`.
+    pub fn orientation(&self, i: usize) -> [f64; 4] {
+        let q = self.physics.bodies[self.bodies[i]].rotation();
+        [q.w, q.x, q.y, q.z]
+    }
+
+    /// Touching pairs at the end of the last step.
+    pub fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+
+    pub fn sim_box(&self) -> &SimBox {
+        &self.sim_box
+    }
+
+    /// Number of ghost bodies standing in for particles across periodic faces.
+    pub fn ghost_count(&self) -> usize {
+        self.images.as_ref().map_or(0, |g| g.len())
+    }
+
+    /// Rapier's integration parameters, as set from the physics.
+    pub fn integration_parameters(&self) -> &IntegrationParameters {
+        &self.physics.integration_parameters
+    }
+
+    /// Sets particle `i`'s velocity, m/s (tests and initial conditions).
+    pub fn set_velocity(&mut self, i: usize, v: Vec3) {
+        self.velocities[i] = v;
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) -> Result<()> {
+        self.accumulate_forces();
+        self.advance_langevin();
+        if let Some(images) = &mut self.images {
+            images.sync(&mut self.physics, &self.bodies);
+        }
+        self.physics.step();
+        self.read_back()?;
+        self.step += 1;
+        self.update_images();
+        self.collect_contacts();
+        self.check_overlaps()
+    }
+
+    fn accumulate_forces(&mut self) {
+        self.forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+        self.torques.iter_mut().for_each(|t| *t = Vec3::zeros());
+        let ctx = ForceContext {
+            positions: &self.positions,
+            velocities: &self.velocities,
+            angular_velocities: &self.angular_velocities,
+            props: &self.props,
+            contacts: &self.contacts,
+            sim_box: &self.sim_box,
+            planar: self.planar,
+            dt: self.dt,
+        };
+        for model in &mut self.models {
+            model.accumulate(&ctx, &mut self.forces, &mut self.torques);
+        }
+    }
+
+    /// The exact drag + Brownian update, then rolling resistance on the step's rotations; each
+    /// body gets the step's displacement and rotation as its velocities.
+    fn advance_langevin(&mut self) {
+        let (translation_axes, rotation_axes): (&[usize], &[usize]) =
+            if self.planar { (&[0, 1], &[2]) } else { (&[0, 1, 2], &[0, 1, 2]) };
+        for i in 0..self.bodies.len() {
+            let mut dx = Vec3::zeros();
+            let mut v = Vec3::zeros();
+            let ts = &self.translation_steps[i];
+            for &a in translation_axes {
+                let (z1, z2) = normals(&mut self.rng, self.brownian);
+                (dx[a], v[a]) = ts.advance(self.velocities[i][a], self.forces[i][a], z1, z2);
+            }
+            let mut dtheta = Vec3::zeros();
+            let mut w = Vec3::zeros();
+            let rs = &self.rotation_steps[i];
+            for &a in rotation_axes {
+                let (z1, z2) = normals(&mut self.rng, self.rotational_brownian);
+                (dtheta[a], w[a]) = rs.advance(self.angular_velocities[i][a], self.torques[i][a], z1, z2);
+            }
+            self.handed_linvel[i] = dx / self.dt;
+            self.rotations[i] = dtheta;
+            self.end_velocity[i] = v;
+            self.end_angular_velocity[i] = w;
+        }
+        if let Some(rolling) = &self.rolling {
+            rolling.apply(
+                &self.contacts,
+                &self.positions,
+                &self.radii,
+                &self.sim_box,
+                &self.rotation_steps,
+                &mut self.rotations,
+                &mut self.end_angular_velocity,
+            );
+        }
+        for i in 0..self.bodies.len() {
+            self.handed_angvel[i] = self.rotations[i] / self.dt;
+            let body = &mut self.physics.bodies[self.bodies[i]];
+            body.set_linvel(to_rapier(&self.handed_linvel[i]), true);
+            body.set_angvel(to_rapier(&self.handed_angvel[i]), true);
+        }
+    }
+
+    /// Reads Rapier's result: positions, and the contact solver's velocity change added to the
+    /// physical velocity; folds ghosts' corrections into their particles and wraps periodic positions.
+    fn read_back(&mut self) -> Result<()> {
+        let n = self.bodies.len();
+        let mut extra_dx = vec![Vec3::zeros(); 0];
+        if let Some(images) = &self.images {
+            extra_dx = vec![Vec3::zeros(); n];
+            for g in images.ghosts() {
+                let i = g.particle as usize;
+                let body = &self.physics.bodies[g.body];
+                let moved = from_rapier(body.translation()) - g.start;
+                extra_dx[i] += moved - self.handed_linvel[i] * self.dt;
+                self.end_velocity[i] += from_rapier(body.linvel()) - self.handed_linvel[i];
+                self.end_angular_velocity[i] += from_rapier(body.angvel()) - self.handed_angvel[i];
+            }
+        }
+        for i in 0..n {
+            let body = &mut self.physics.bodies[self.bodies[i]];
+            let mut p = from_rapier(body.translation());
+            if let Some(dx) = extra_dx.get(i) {
+                p += dx;
+            }
+            let v = self.end_velocity[i] + from_rapier(body.linvel()) - self.handed_linvel[i];
+            let w = self.end_angular_velocity[i] + from_rapier(body.angvel()) - self.handed_angvel[i];
+            if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite()) && w.iter().all(|x| x.is_finite())) {
+                return Err(self.blow_up(i, "its position or velocity became non-finite".to_string()));
+            }
+            self.displacements[i] += p - self.positions[i];
+            let wrapped = self.sim_box.wrap(&p);
+            if wrapped != from_rapier(body.translation()) {
+                body.set_translation(to_rapier(&wrapped), true);
+            }
+            self.positions[i] = wrapped;
+            self.velocities[i] = v;
+            self.angular_velocities[i] = w;
+        }
+        Ok(())
+    }
+
+    fn update_images(&mut self) {
+        let Some(images) = &mut self.images else { return };
+        let (props, rsteps, tsteps, planar, scene) =
+            (&self.props, &self.rotation_steps, &self.translation_steps, self.planar, &self.scene);
+        images.update(&self.sim_box, &self.positions, &mut self.physics, |i, at, physics| {
+            let (body, collider) = particle_body(
+                &props[i],
+                &tsteps[i],
+                &rsteps[i],
+                at,
+                planar,
+                scene,
+                GHOST_FLAG | i as u128,
+                InteractionGroups::new(GHOST, REAL, InteractionTestMode::And),
+            );
+            physics.insert(body, collider).0
+        });
+    }
+
+    /// Particle index of a collider: real particles and ghosts both map to the particle.
+    fn particle_of(&self, collider: ColliderHandle) -> Option<usize> {
+        let c = self.physics.colliders.get(collider)?;
+        let group = c.collision_groups().memberships;
+        if group == WALL {
+            return None;
+        }
+        Some((c.user_data & 0xffff_ffff) as usize)
+    }
+
+    fn collect_contacts(&mut self) {
+        self.contacts.clear();
+        for pair in self.physics.narrow_phase.contact_pairs() {
+            if !pair.has_any_active_contact() {
+                continue;
+            }
+            let (Some(i), Some(j)) = (self.particle_of(pair.collider1), self.particle_of(pair.collider2)) else {
+                continue;
+            };
+            if i == j {
+                continue;
+            }
+            let d = self.sim_box.minimum_image(&self.positions[i], &self.positions[j]).norm();
+            let gap = d - self.props[i].radius - self.props[j].radius;
+            let normal_force = pair.total_impulse_magnitude() / self.dt;
+            let (i, j) = (i.min(j) as u32, i.max(j) as u32);
+            self.contacts.push(Contact { i, j, gap, normal_force });
+        }
+        // Rapier's pair order depends on its internal storage: sort so outputs are reproducible.
+        self.contacts.sort_by(|a, b| (a.i, a.j).cmp(&(b.i, b.j)));
+    }
+
+    fn check_overlaps(&mut self) -> Result<()> {
+        for k in 0..self.contacts.len() {
+            let c = self.contacts[k];
+            let (ri, rj) = (self.props[c.i as usize].radius, self.props[c.j as usize].radius);
+            let r_star = ri * rj / (ri + rj);
+            if -c.gap > self.max_overlap_fraction * r_star {
+                return Err(self.blow_up(
+                    c.i as usize,
+                    format!(
+                        "it overlaps particle {} by {:.3e} m = {:.1} % of R* (contact.max_overlap allows {:.1} %)",
+                        c.j,
+                        -c.gap,
+                        -100.0 * c.gap / r_star,
+                        100.0 * self.max_overlap_fraction
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The run-stopping error for particle `i`, naming the step and the largest force term on it.
+    fn blow_up(&mut self, i: usize, what: String) -> Error {
+        let mut terms: Vec<(String, f64)> = Vec::new();
+        let ctx = ForceContext {
+            positions: &self.positions,
+            velocities: &self.velocities,
+            angular_velocities: &self.angular_velocities,
+            props: &self.props,
+            contacts: &self.contacts,
+            sim_box: &self.sim_box,
+            planar: self.planar,
+            dt: self.dt,
+        };
+        let n = self.bodies.len();
+        for model in self.models.iter_mut() {
+            // Each model alone, into scratch buffers: the failing state is left as it is.
+            let mut f = vec![Vec3::zeros(); n];
+            let mut t = vec![Vec3::zeros(); n];
+            model.accumulate(&ctx, &mut f, &mut t);
+            terms.push((model.name().to_string(), f[i].norm()));
+        }
+        let p = &self.props[i];
+        terms.push(("drag".to_string(), p.gamma * self.velocities[i].norm()));
+        if self.brownian {
+            terms.push(("brownian (rms)".to_string(), (2.0 * p.gamma * self.kt / self.dt).sqrt()));
+        }
+        let contact = self
+            .contacts
+            .iter()
+            .filter(|c| c.i as usize == i || c.j as usize == i)
+            .map(|c| c.normal_force)
+            .fold(0.0, f64::max);
+        terms.push(("contact".to_string(), contact));
+        let (name, value) = terms
+            .iter()
+            .filter(|t| t.1.is_finite())
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .cloned()
+            .unwrap_or_else(|| ("none".to_string(), 0.0));
+        Error::Runtime(format!(
+            "blow-up at step {} (t = {:.6e} s): particle {i}: {what}; largest force term on it: {name} {value:.3e} N",
+            self.step,
+            self.time()
+        ))
+    }
+
+    /// The plain-data state now.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            step: self.step,
+            time: self.time(),
+            particles: ParticleSet {
+                dim: if self.planar { Dim::Two } else { Dim::Three },
+                ids: (0..self.bodies.len() as u64).collect(),
+                positions: self.positions.clone(),
+                radii: self.radii.clone(),
+                species: self.props.iter().map(|p| p.species).collect(),
+                labels: None,
+                sim_box: Some(self.sim_box),
+            },
+            velocities: self.velocities.clone(),
+            angular_velocities: self.angular_velocities.clone(),
+            contacts: self.contacts.clone(),
+        }
+    }
+}
+
+fn normals(rng: &mut ChaCha8Rng, on: bool) -> (f64, f64) {
+    if on {
+        (StandardNormal.sample(rng), StandardNormal.sample(rng))
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// The rms displacement of the most mobile particle in one step, m.
+fn rms_step(props: &[ParticleProps], dt: f64, scene: &Scene) -> f64 {
+    let t = scene.fluid.temperature.expect("resolved");
+    let brownian = scene.brownian.enabled.unwrap_or(true);
+    props
+        .iter()
+        .map(|p| {
+            let diffusive = if brownian { (2.0 * p.diffusion_coefficient(t) * dt).sqrt() } else { 0.0 };
+            diffusive + p.body_force.norm() / p.gamma * dt
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Refuses steps whose rms displacement is a large fraction of a radius.
+fn check_step_size(scene: &Scene, props: &[ParticleProps], dt: f64, _brownian: bool, file: &Path) -> Result<()> {
+    for p in props {
+        let step = rms_step(std::slice::from_ref(p), dt, scene);
+        if step > MAX_RMS_STEP_FRACTION * p.radius {
+            let allowed = dt * (MAX_RMS_STEP_FRACTION * p.radius / step).powi(2);
+            return Err(Error::input(
+                file,
+                format!(
+                    "run.dt: {dt:e} s moves a particle of radius {:.3e} m by {:.3e} m per step ({:.0} % of its radius); allowed at most {:.0} %: use dt <= {allowed:.2e} s or \"auto\"",
+                    p.radius,
+                    step,
+                    100.0 * step / p.radius,
+                    100.0 * MAX_RMS_STEP_FRACTION
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A particle's body and ball collider. Rapier's mass and inertia are the Langevin step's effective
+/// ones; sleeping is off; fast rotation is allowed (rotational Brownian steps can exceed pi/4).
+#[allow(clippy::too_many_arguments)]
+fn particle_body(
+    props: &ParticleProps,
+    translation: &LangevinStep,
+    rotation: &LangevinStep,
+    at: Vec3,
+    planar: bool,
+    scene: &Scene,
+    user_data: u128,
+    groups: InteractionGroups,
+) -> (RigidBodyBuilder, ColliderBuilder) {
+    let inertia = rotation.effective_mass;
+    let mut body = RigidBodyBuilder::dynamic()
+        .translation(to_rapier(&at))
+        .can_sleep(false)
+        .allow_fast_rotation(true)
+        .linear_damping(0.0)
+        .angular_damping(0.0)
+        .additional_mass_properties(MassProperties::new(Vector::ZERO, translation.effective_mass, Vector::splat(inertia)))
+        .user_data(user_data);
+    if planar {
+        body = body.enabled_translations(true, true, false).enabled_rotations(false, false, true);
+    }
+    let contact = &scene.contact;
+    let collider = ColliderBuilder::ball(props.radius)
+        .density(0.0)
+        .friction(contact.friction.expect("resolved"))
+        .restitution(contact.restitution.expect("resolved"))
+        .collision_groups(groups)
+        .user_data(user_data);
+    (body, collider)
+}
+
+/// Static walls at the box faces (x and y in planar scenes), thick enough that no step crosses them.
+fn add_walls(physics: &mut PhysicsWorld, sim_box: &SimBox, planar: bool, r_max: f64, scene: &Scene) {
+    let l = sim_box.lengths();
+    let centre = (sim_box.lo + sim_box.hi) / 2.0;
+    let t = 2.0 * r_max;
+    let thick = Vec3::new(l.x / 2.0 + 2.0 * t, l.y / 2.0 + 2.0 * t, if planar { 2.0 * t } else { l.z / 2.0 + 2.0 * t });
+    let axes = if planar { 2 } else { 3 };
+    for a in 0..axes {
+        for side in [-1.0, 1.0] {
+            let mut half = thick;
+            half[a] = t / 2.0;
+            let mut c = centre;
+            c[a] += side * (l[a] / 2.0 + t / 2.0);
+            let collider = ColliderBuilder::cuboid(half.x, half.y, half.z)
+                .translation(to_rapier(&c))
+                .friction(scene.contact.friction.expect("resolved"))
+                .restitution(scene.contact.restitution.expect("resolved"))
+                .collision_groups(InteractionGroups::new(WALL, REAL, InteractionTestMode::And))
+                .user_data(u128::MAX);
+            physics.colliders.insert(collider);
+        }
+    }
+}

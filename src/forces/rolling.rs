@@ -1,0 +1,59 @@
+//! Rolling resistance: a torque |T_r| <= mu_r R* |F_n| opposing the relative rolling of two
+//! touching particles (Ai, Chen, Rotter and Ooi, Powder Technol. 206, 269, 2011, model A).
+//!
+//! The torque is applied implicitly, like the contact it sits on: from the relative rolling the
+//! step would produce without it, the torque that stops it, capped at mu_r R* F_n. So it can stop
+//! rolling within a step but never reverse it, and it stays stable at any step length. In the
+//! overdamped limit a static torque below the cap is held exactly; one above it rolls the pair at
+//! the rate set by the excess.
+
+use crate::engine::langevin::LangevinStep;
+use crate::snapshot::{Contact, SimBox, Vec3};
+
+/// Rolling resistance with coefficient `mu_r` (dimensionless: lever arm in units of R*).
+pub struct RollingResistance {
+    pub mu_r: f64,
+}
+
+impl RollingResistance {
+    /// Corrects the step's rotation `dtheta` (rad) and end angular velocity `omega` (rad/s) of each
+    /// particle for the rolling torques of `contacts`; `steps` are the particles' rotational
+    /// Langevin steps, `radii` their radii.
+    #[allow(clippy::too_many_arguments)]
+    pub fn apply(
+        &self,
+        contacts: &[Contact],
+        positions: &[Vec3],
+        radii: &[f64],
+        sim_box: &SimBox,
+        steps: &[LangevinStep],
+        dtheta: &mut [Vec3],
+        omega: &mut [Vec3],
+    ) {
+        for c in contacts {
+            let (i, j) = (c.i as usize, c.j as usize);
+            if c.normal_force <= 0.0 {
+                continue;
+            }
+            let Some(n) = sim_box.minimum_image(&positions[i], &positions[j]).try_normalize(0.0) else {
+                continue;
+            };
+            // Relative rotation over the step without its twisting part (along the normal).
+            let turn = dtheta[i] - dtheta[j];
+            let rolling = turn - n * n.dot(&turn);
+            let angle = rolling.norm();
+            if angle == 0.0 {
+                continue;
+            }
+            let r_star = radii[i] * radii[j] / (radii[i] + radii[j]);
+            let limit = self.mu_r * r_star * c.normal_force;
+            let (si, sj) = (&steps[i], &steps[j]);
+            let stop = angle / (si.displacement_per_force() + sj.displacement_per_force());
+            let torque = rolling * (-limit.min(stop) / angle);
+            dtheta[i] += torque * si.displacement_per_force();
+            dtheta[j] -= torque * sj.displacement_per_force();
+            omega[i] += torque * si.velocity_per_force();
+            omega[j] -= torque * sj.velocity_per_force();
+        }
+    }
+}

@@ -1,0 +1,43 @@
+//! `timeseries.csv`: one row per output time, streamed and flushed per record, so that after a
+//! crash every row already written is whole.
+
+use crate::error::{Error, Result};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// A CSV written row by row with a fixed header.
+pub struct StreamedCsv {
+    path: PathBuf,
+    columns: usize,
+    writer: BufWriter<File>,
+}
+
+impl StreamedCsv {
+    /// Creates (truncates) `path` and writes the header.
+    pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
+        let file = File::create(path).map_err(|e| Error::io(path, e))?;
+        let mut s = StreamedCsv { path: path.to_path_buf(), columns: header.len(), writer: BufWriter::new(file) };
+        s.write_line(&header.join(","))?;
+        Ok(s)
+    }
+
+    /// Appends one record; every value must be finite (a NaN never reaches an output).
+    pub fn append(&mut self, values: &[f64]) -> Result<()> {
+        assert_eq!(values.len(), self.columns, "record length matches the header");
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Runtime(format!("{}: column {} would be {}", self.path.display(), k, values[k])));
+        }
+        let line = values.iter().map(|&v| format_value(v)).collect::<Vec<_>>().join(",");
+        self.write_line(&line)
+    }
+
+    fn write_line(&mut self, line: &str) -> Result<()> {
+        writeln!(self.writer, "{line}").and_then(|_| self.writer.flush()).map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+/// Whole numbers (counts, steps) without a fraction; other values in shortest round-trip form.
+pub fn format_value(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 { format!("{}", v as i64) } else { format!("{v:?}") }
+}

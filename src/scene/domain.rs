@@ -1,0 +1,119 @@
+//! `[domain]`: the box, its boundaries, and whether motion is planar.
+
+use super::{KeyError, SpeciesSection, check_range};
+use crate::snapshot::{SimBox, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// What happens at the box faces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Boundary {
+    /// Fixed walls: static colliders at the faces.
+    Walls,
+    /// Periodic along every axis of motion (x, y; and z in 3D).
+    Periodic,
+}
+
+/// `[domain]`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSection {
+    /// Motion in the z = 0 plane only (default false). Particles stay spheres; fractions are area fractions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planar: Option<bool>,
+    /// `walls` or `periodic` (default `periodic`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boundary: Option<Boundary>,
+    /// Box edge lengths, m: `[x, y]` in planar scenes, `[x, y, z]` in 3D. Default: a square or cube
+    /// holding the species' counts at their volume fractions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<Vec<f64>>,
+}
+
+/// Relative disagreement allowed between the box volumes implied by several species' count and fraction.
+const FRACTION_CONSISTENCY: f64 = 0.01;
+
+impl DomainSection {
+    /// Box volume (3D, m^3) or area (planar, m^2). Resolved domains only.
+    pub fn measure(&self) -> f64 {
+        self.size.as_ref().expect("resolved").iter().product()
+    }
+
+    /// The box as `[0, L)` along each axis, with periodic flags; planar boxes have zero z extent.
+    pub fn sim_box(&self) -> SimBox {
+        let size = self.size.as_ref().expect("resolved");
+        let planar = self.planar.unwrap_or(false);
+        let periodic = self.boundary == Some(Boundary::Periodic);
+        let hi = Vec3::new(size[0], size[1], if planar { 0.0 } else { size[2] });
+        SimBox { lo: Vec3::zeros(), hi, periodic: [periodic, periodic, periodic && !planar] }
+    }
+
+    pub(super) fn resolve(&self, species: &[SpeciesSection]) -> Result<DomainSection, KeyError> {
+        let planar = self.planar.unwrap_or(false);
+        let dims = if planar { 2 } else { 3 };
+        let largest_diameter = species.iter().map(|s| 2.0 * s.radius.upper_bound()).fold(0.0, f64::max);
+        let size = match &self.size {
+            Some(size) => {
+                if size.len() != dims {
+                    return Err(KeyError::new(
+                        "domain.size",
+                        format!("has {} entries, allowed {dims} ([x, y{}] in m)", size.len(), if planar { "" } else { ", z" }),
+                    ));
+                }
+                for (k, &l) in size.iter().enumerate() {
+                    check_range(&format!("domain.size[{k}]"), l, 0.0, false, 1.0, "m")?;
+                }
+                for (i, s) in species.iter().enumerate() {
+                    if s.count.is_some() && s.volume_fraction.is_some() {
+                        return Err(KeyError::new(
+                            format!("species[{i}]"),
+                            "gives count and volume_fraction while domain.size is set: give one of them",
+                        ));
+                    }
+                }
+                size.clone()
+            }
+            None => {
+                let mut measure: Option<f64> = None;
+                for (i, s) in species.iter().enumerate() {
+                    let (Some(n), Some(f)) = (s.count, s.volume_fraction) else {
+                        return Err(KeyError::new(
+                            format!("species[{i}]"),
+                            "needs both count and volume_fraction when domain.size is not set",
+                        ));
+                    };
+                    let m = n as f64 * s.mean_solid_measure(planar) / f;
+                    if let Some(m0) = measure {
+                        if (m - m0).abs() > FRACTION_CONSISTENCY * m0 {
+                            return Err(KeyError::new(
+                                format!("species[{i}].volume_fraction"),
+                                "implies another box than species[0]: give domain.size, or fractions in proportion to the counts",
+                            ));
+                        }
+                    } else {
+                        measure = Some(m);
+                    }
+                }
+                let edge = measure.expect("at least one species").powf(1.0 / dims as f64);
+                vec![edge; dims]
+            }
+        };
+        // A box must hold a particle comfortably; a periodic box must also keep a particle from meeting
+        // its own image (minimum image needs L > 2 (2 r_max + interaction range)).
+        let boundary = self.boundary.unwrap_or(Boundary::Periodic);
+        let min_edge = if boundary == Boundary::Periodic { 4.0 * largest_diameter } else { 2.0 * largest_diameter };
+        for (k, &l) in size.iter().enumerate() {
+            if l < min_edge {
+                return Err(KeyError::new(
+                    format!("domain.size[{k}]"),
+                    format!(
+                        "is {l:e} m, allowed at least {min_edge:e} m ({} the largest particle diameter{})",
+                        if boundary == Boundary::Periodic { "4 x" } else { "2 x" },
+                        if boundary == Boundary::Periodic { " in a periodic box" } else { "" }
+                    ),
+                ));
+            }
+        }
+        Ok(DomainSection { planar: Some(planar), boundary: Some(boundary), size: Some(size) })
+    }
+}
