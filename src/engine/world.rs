@@ -67,6 +67,10 @@ pub struct World {
     handed_angvel: Vec<Vec3>,
     /// The step's rotation per particle, rad (before it is handed to Rapier as a velocity).
     rotations: Vec<Vec3>,
+    /// Orientations, integrated exactly here: Rapier's linearised quaternion update turns a body
+    /// by 2 atan(w dt/2) per substep, short of w dt at large angles (spheres' contacts do not
+    /// depend on orientation, so only outputs and rotational diffusion see it).
+    orientations: Vec<Rotation>,
     end_velocity: Vec<Vec3>,
     end_angular_velocity: Vec<Vec3>,
     forces: Vec<Vec3>,
@@ -203,6 +207,7 @@ impl World {
             handed_linvel: vec![Vec3::zeros(); n],
             handed_angvel: vec![Vec3::zeros(); n],
             rotations: vec![Vec3::zeros(); n],
+            orientations: vec![Rotation::IDENTITY; n],
             end_velocity: vec![Vec3::zeros(); n],
             end_angular_velocity: vec![Vec3::zeros(); n],
             forces: vec![Vec3::zeros(); n],
@@ -282,7 +287,7 @@ impl World {
 
     /// Orientation of particle `i` as a unit quaternion `[w, x, y, z]`.
     pub fn orientation(&self, i: usize) -> [f64; 4] {
-        let q = self.physics.bodies[self.bodies[i]].rotation();
+        let q = self.orientations[i];
         [q.w, q.x, q.y, q.z]
     }
 
@@ -400,7 +405,9 @@ impl World {
                 let moved = from_rapier(body.translation()) - g.start;
                 extra_dx[i] += moved - self.handed_linvel[i] * self.dt;
                 self.end_velocity[i] += from_rapier(body.linvel()) - self.handed_linvel[i];
-                self.end_angular_velocity[i] += from_rapier(body.angvel()) - self.handed_angvel[i];
+                let dw = from_rapier(body.angvel()) - self.handed_angvel[i];
+                self.end_angular_velocity[i] += dw;
+                self.rotations[i] += dw * self.dt;
             }
         }
         for i in 0..n {
@@ -410,7 +417,12 @@ impl World {
                 p += dx;
             }
             let v = self.end_velocity[i] + from_rapier(body.linvel()) - self.handed_linvel[i];
-            let w = self.end_angular_velocity[i] + from_rapier(body.angvel()) - self.handed_angvel[i];
+            let dw = from_rapier(body.angvel()) - self.handed_angvel[i];
+            let w = self.end_angular_velocity[i] + dw;
+            let turn = self.rotations[i] + dw * self.dt;
+            let q = (Rotation::from_scaled_axis(to_rapier(&turn)) * self.orientations[i]).normalize();
+            self.orientations[i] = q;
+            body.set_rotation(q, true);
             if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite()) && w.iter().all(|x| x.is_finite())) {
                 return Err(self.blow_up(i, "its position or velocity became non-finite".to_string()));
             }

@@ -16,7 +16,7 @@ pub struct ContactSection {
     /// Rolling resistance coefficient mu_r: |T_r| <= mu_r R* |F_n| (default 0.1; 0 switches it off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rolling_friction: Option<f64>,
-    /// Contact softness: the constraint's natural period in time steps (default 4). Larger is softer;
+    /// Contact softness: the constraint's natural period in time steps (default 1). Larger is softer;
     /// the steady overlap under a load F is about F (T dt)^2 / (4 pi^2 M), M Rapier's effective mass.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub natural_period_steps: Option<f64>,
@@ -34,7 +34,7 @@ impl ContactSection {
             restitution: Some(self.restitution.unwrap_or(0.0)),
             friction: Some(self.friction.unwrap_or(0.3)),
             rolling_friction: Some(self.rolling_friction.unwrap_or(0.1)),
-            natural_period_steps: Some(self.natural_period_steps.unwrap_or(4.0)),
+            natural_period_steps: Some(self.natural_period_steps.unwrap_or(1.0)),
             damping_ratio: Some(self.damping_ratio.unwrap_or(1.0)),
             max_overlap: Some(self.max_overlap.unwrap_or(0.2)),
         };
