@@ -46,8 +46,16 @@ fn x_minus_one_minus_exp(x: f64) -> f64 {
 /// 2x - 3 + 4 exp(-x) - exp(-2x) without cancellation at small x.
 fn position_variance_factor(x: f64) -> f64 {
     if x < 0.05 {
-        // Taylor series: (2/3) x^3 - (1/2) x^4 + (7/30) x^5 - (1/12) x^6 + (31/1260) x^7.
-        x.powi(3) * (2.0 / 3.0 - x * (0.5 - x * (7.0 / 30.0 - x * (1.0 / 12.0 - x * 31.0 / 1260.0))))
+        // Taylor series sum_{k>=3} (-1)^k (4 - 2^k) x^k / k!; at x < 0.05 the terms past k = 14
+        // are below 1e-20 of the sum.
+        let mut sum = 0.0;
+        let mut power_over_factorial = x * x / 2.0;
+        for k in 3..=14 {
+            power_over_factorial *= x / k as f64;
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            sum += sign * (4.0 - 2f64.powi(k)) * power_over_factorial;
+        }
+        sum
     } else {
         let e = (-x).exp();
         2.0 * x - 3.0 + 4.0 * e - e * e

@@ -1,12 +1,14 @@
 //! Periodic boundaries on top of Rapier, which has none.
 //!
-//! Pair forces use the minimum image ([`crate::snapshot::SimBox::minimum_image`]). Contacts
-//! across a face are solved by Rapier itself, between a particle and a *ghost*: a dynamic copy of
-//! another particle shifted by a lattice vector, with the same mass, radius and (handed) velocity.
-//! The ghost takes its share of the contact correction exactly as the particle would inside the
-//! box; after the step its velocity change and extra displacement are added to the particle it
-//! copies. Ghosts collide only with real particles, and only the shifts of one half-lattice
-//! (first non-zero component positive) get ghosts, so every pair across a face is solved once.
+//! Rapier's bodies live in unwrapped coordinates; outputs and pair forces use the wrapped
+//! positions and the minimum image. Two particles whose unwrapped offset is not their minimum
+//! image meet through a *ghost*: a dynamic copy of one of them shifted by a lattice vector, with
+//! the same mass, radius and handed velocity, whose contact correction is added to the particle
+//! it copies after the step. That first contact is solved like any other, but a ghost cannot
+//! share its particle's other contacts within Rapier's solver; so once the pair touches, the
+//! smaller of the two aggregates is moved by the lattice vector (a periodic identity) and the
+//! contact becomes direct, solved exactly as inside the box from the next step on. Only contacts
+//! of an aggregate with itself across the box (a percolating network) stay on ghosts.
 
 use crate::snapshot::{SimBox, Vec3};
 use rapier3d_f64::prelude::*;
@@ -22,11 +24,14 @@ pub const WALL: Group = Group::GROUP_3;
 /// Marks a collider's user data as a ghost's: the low 32 bits hold the particle index.
 pub const GHOST_FLAG: u128 = 1 << 64;
 
-/// The ghost of particle `particle` shifted by `shift`.
+/// Lattice shift in whole box lengths per axis.
+pub type Shift = [i32; 3];
+
+/// The ghost of particle `particle` shifted by `shift` box lengths.
 #[derive(Debug, Clone, Copy)]
 pub struct Ghost {
     pub particle: u32,
-    pub shift: Vec3,
+    pub shift: Shift,
     pub body: RigidBodyHandle,
     /// Translation at the start of the step, before Rapier moved it.
     pub start: Vec3,
@@ -34,35 +39,35 @@ pub struct Ghost {
 
 /// The ghosts of one periodic world.
 pub struct PeriodicImages {
-    /// Lattice shifts (in m) of the half-lattice that gets ghosts, with their sign pattern.
-    shifts: Vec<([i8; 3], Vec3)>,
-    /// A ghost exists while its image is within this distance of the box.
+    sim_box: SimBox,
+    /// Pairs closer than their radii plus this gap get a ghost when they need one.
     margin: f64,
-    ghosts: HashMap<(u32, u8), Ghost>,
+    ghosts: HashMap<(u32, Shift), Ghost>,
+}
+
+/// Lets a ghost of particle j touch real particle i only when i < j: a pair across the box is
+/// then solved once, whichever ghosts stand near it.
+pub struct GhostFilter;
+
+impl PhysicsHooks for GhostFilter {
+    fn filter_contact_pair(&self, context: &PairFilterContext) -> Option<SolverFlags> {
+        let a = context.colliders[context.collider1].user_data;
+        let b = context.colliders[context.collider2].user_data;
+        let (real, ghost) = match (a & GHOST_FLAG != 0, b & GHOST_FLAG != 0) {
+            (false, true) => (a, b),
+            (true, false) => (b, a),
+            _ => return Some(SolverFlags::COMPUTE_RIGID_IMPULSES),
+        };
+        let (i, j) = (real & 0xffff_ffff, ghost & 0xffff_ffff);
+        (i < j).then_some(SolverFlags::COMPUTE_RIGID_IMPULSES)
+    }
 }
 
 impl PeriodicImages {
-    /// `margin`: the largest distance from the box at which an image can touch a real particle,
-    /// i.e. the largest diameter plus the largest displacement in a step plus Rapier's prediction.
+    /// `margin`: the largest gap at which two particles may touch by the end of the next step
+    /// (what both can move in a step plus Rapier's prediction distance).
     pub fn new(sim_box: &SimBox, margin: f64) -> Self {
-        let l = sim_box.lengths();
-        let axes: Vec<usize> = (0..3).filter(|&a| sim_box.periodic[a]).collect();
-        let mut shifts = Vec::new();
-        let n = axes.len() as u32;
-        for code in 0..3i32.pow(n) {
-            let mut s = [0i8; 3];
-            let mut c = code;
-            for &a in &axes {
-                s[a] = (c % 3) as i8 - 1;
-                c /= 3;
-            }
-            // Half lattice: the first non-zero component is positive.
-            if s.iter().find(|&&v| v != 0).is_some_and(|&v| v > 0) {
-                let shift = Vec3::new(s[0] as f64 * l[0], s[1] as f64 * l[1], s[2] as f64 * l[2]);
-                shifts.push((s, shift));
-            }
-        }
-        PeriodicImages { shifts, margin, ghosts: HashMap::new() }
+        PeriodicImages { sim_box: *sim_box, margin, ghosts: HashMap::new() }
     }
 
     pub fn ghosts(&self) -> impl Iterator<Item = &Ghost> {
@@ -77,49 +82,65 @@ impl PeriodicImages {
         self.ghosts.is_empty()
     }
 
-    /// Whether the image of `p` by shift pattern `s` is within `margin` of the box.
-    fn image_near_box(sim_box: &SimBox, p: &Vec3, s: &[i8; 3], margin: f64) -> bool {
-        (0..3).all(|a| match s[a] {
-            1 => p[a] - sim_box.lo[a] < margin,
-            -1 => sim_box.hi[a] - p[a] < margin,
-            _ => true,
-        })
+    /// The lattice vector of a shift, m.
+    pub fn shift_vector(&self, s: &Shift) -> Vec3 {
+        let l = self.sim_box.lengths();
+        Vec3::new(s[0] as f64 * l.x, s[1] as f64 * l.y, s[2] as f64 * l.z)
     }
 
-    /// Creates the ghosts that particles now need and removes those no longer needed.
-    /// `make` builds a ghost body and collider for particle `i` at a translation.
+    /// The shift that brings `b` (unwrapped) next to `a` (unwrapped): the minimum image minus the
+    /// unwrapped offset, in box lengths.
+    pub fn shift_between(&self, a: &Vec3, b: &Vec3) -> Shift {
+        let d = b - a;
+        let image = self.sim_box.minimum_image(a, b);
+        let l = self.sim_box.lengths();
+        let mut s = [0; 3];
+        for k in 0..3 {
+            if self.sim_box.periodic[k] {
+                s[k] = ((image[k] - d[k]) / l[k]).round() as i32;
+            }
+        }
+        s
+    }
+
+    /// Creates the ghosts that pairs now need and removes those no longer needed. `unwrapped`
+    /// are Rapier's translations; `make` builds a ghost body for particle `j` at a translation.
     pub fn update(
         &mut self,
-        sim_box: &SimBox,
-        positions: &[Vec3],
+        unwrapped: &[Vec3],
+        radii: &[f64],
         world: &mut PhysicsWorld,
         mut make: impl FnMut(usize, Vec3, &mut PhysicsWorld) -> RigidBodyHandle,
     ) {
-        // Remove with 20 % hysteresis so particles hovering at the margin do not churn ghosts.
-        let keep = 1.2 * self.margin;
-        self.ghosts.retain(|&(i, k), g| {
-            let s = &self.shifts[k as usize].0;
-            let near = Self::image_near_box(sim_box, &positions[i as usize], s, keep);
-            if !near {
+        let mut needed: HashMap<(u32, Shift), ()> = HashMap::new();
+        let r_max = radii.iter().copied().fold(0.0, f64::max);
+        // Remove with 20 % hysteresis so pairs hovering at the margin do not churn ghosts.
+        let reach = 2.0 * r_max + 1.2 * self.margin;
+        let wrapped: Vec<Vec3> = unwrapped.iter().map(|p| self.sim_box.wrap(p)).collect();
+        for_each_close_pair(&self.sim_box, &wrapped, reach, |i, j| {
+            let s = self.shift_between(&unwrapped[i], &unwrapped[j]);
+            if s == [0; 3] {
+                return;
+            }
+            let gap = self.sim_box.minimum_image(&wrapped[i], &wrapped[j]).norm() - radii[i] - radii[j];
+            let key = (j as u32, s);
+            if gap < self.margin || (gap < 1.2 * self.margin && self.ghosts.contains_key(&key)) {
+                needed.insert(key, ());
+            }
+        });
+        self.ghosts.retain(|key, g| {
+            let keep = needed.contains_key(key);
+            if !keep {
                 world.remove_body(g.body);
             }
-            near
+            keep
         });
-        for (i, p) in positions.iter().enumerate() {
-            let near_face = (0..3).any(|a| {
-                sim_box.periodic[a] && (p[a] - sim_box.lo[a] < self.margin || sim_box.hi[a] - p[a] < self.margin)
-            });
-            if !near_face {
-                continue;
-            }
-            for (k, (s, shift)) in self.shifts.iter().enumerate() {
-                let key = (i as u32, k as u8);
-                if self.ghosts.contains_key(&key) || !Self::image_near_box(sim_box, p, s, self.margin) {
-                    continue;
-                }
-                let start = p + shift;
-                let body = make(i, start, world);
-                self.ghosts.insert(key, Ghost { particle: i as u32, shift: *shift, body, start });
+        for key in needed.into_keys() {
+            if !self.ghosts.contains_key(&key) {
+                let (j, s) = key;
+                let start = unwrapped[j as usize] + self.shift_vector(&s);
+                let body = make(j as usize, start, world);
+                self.ghosts.insert(key, Ghost { particle: j, shift: s, body, start });
             }
         }
     }
@@ -127,11 +148,13 @@ impl PeriodicImages {
     /// Puts every ghost at its particle's translation plus its shift, with the particle's handed
     /// velocities, ready for the step.
     pub fn sync(&mut self, world: &mut PhysicsWorld, particles: &[RigidBodyHandle]) {
+        let l = self.sim_box.lengths();
         for g in self.ghosts.values_mut() {
             let real = &world.bodies[particles[g.particle as usize]];
             let pose = *real.position();
             let (linvel, angvel) = (real.linvel(), real.angvel());
-            let start = Vec3::new(pose.translation.x, pose.translation.y, pose.translation.z) + g.shift;
+            let shift = Vec3::new(g.shift[0] as f64 * l.x, g.shift[1] as f64 * l.y, g.shift[2] as f64 * l.z);
+            let start = Vec3::new(pose.translation.x, pose.translation.y, pose.translation.z) + shift;
             g.start = start;
             let body = &mut world.bodies[g.body];
             body.set_position(Pose::from_parts(Vector::new(start.x, start.y, start.z), pose.rotation), true);
@@ -140,11 +163,91 @@ impl PeriodicImages {
         }
     }
 
-    /// Removes every ghost (before a rebuild).
-    pub fn clear(&mut self, world: &mut PhysicsWorld) {
-        for g in self.ghosts.values() {
-            world.remove_body(g.body);
+    /// Removes the ghosts of the particles in `moved` (their shifts change when they are moved).
+    pub fn forget(&mut self, moved: &[bool], world: &mut PhysicsWorld) {
+        self.ghosts.retain(|&(j, _), g| {
+            let keep = !moved[j as usize];
+            if !keep {
+                world.remove_body(g.body);
+            }
+            keep
+        });
+    }
+}
+
+/// Calls `f(i, j)`, i < j, for every pair closer than `reach` (centre to centre, minimum image),
+/// with a grid of cells at least `reach` wide, a whole number of them per periodic edge.
+pub fn for_each_close_pair(sim_box: &SimBox, wrapped: &[Vec3], reach: f64, mut f: impl FnMut(usize, usize)) {
+    let l = sim_box.lengths();
+    let mut counts = [1i64; 3];
+    let mut cell = [1.0f64; 3];
+    // Cells at least `reach` wide, and no more cells than about two per particle (a dilute box
+    // would otherwise sweep millions of empty cells every step).
+    let dims = (0..3).filter(|&k| l[k] > 0.0).count().max(1) as i32;
+    let measure: f64 = (0..3).filter(|&k| l[k] > 0.0).map(|k| l[k]).product();
+    let width = reach.max((measure / (2.0 * wrapped.len().max(1) as f64)).powf(1.0 / dims as f64));
+    for k in 0..3 {
+        if l[k] > 0.0 {
+            counts[k] = ((l[k] / width).floor() as i64).max(1);
+            cell[k] = l[k] / counts[k] as f64;
         }
-        self.ghosts.clear();
+    }
+    let key = |p: &Vec3| -> [i64; 3] {
+        let mut c = [0i64; 3];
+        for k in 0..3 {
+            c[k] = (((p[k] - sim_box.lo[k]) / cell[k]).floor() as i64).clamp(0, counts[k] - 1);
+        }
+        c
+    };
+    let index = |c: [i64; 3]| -> usize { ((c[2] * counts[1] + c[1]) * counts[0] + c[0]) as usize };
+    let total = (counts[0] * counts[1] * counts[2]) as usize;
+    // Counting sort of particles by cell.
+    let mut start = vec![0usize; total + 1];
+    let keys: Vec<[i64; 3]> = wrapped.iter().map(key).collect();
+    for c in &keys {
+        start[index(*c) + 1] += 1;
+    }
+    for k in 0..total {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut order = vec![0usize; wrapped.len()];
+    for (i, c) in keys.iter().enumerate() {
+        let slot = &mut fill[index(*c)];
+        order[*slot] = i;
+        *slot += 1;
+    }
+    let reach2 = reach * reach;
+    // Along a periodic axis of fewer than three cells every cell is a neighbour: visit each once.
+    let small = |k: usize| counts[k] < 3 && sim_box.periodic[k];
+    let offsets = |k: usize| -> Vec<i64> { if small(k) { (0..counts[k]).collect() } else { vec![-1, 0, 1] } };
+    let (rx, ry, rz) = (offsets(0), offsets(1), offsets(2));
+    for (i, ci) in keys.iter().enumerate() {
+        for &dz in &rz {
+            for &dy in &ry {
+                for &dx in &rx {
+                    let mut c = *ci;
+                    let o = [dx, dy, dz];
+                    let mut inside = true;
+                    for k in 0..3 {
+                        c[k] = if small(k) { o[k] } else { c[k] + o[k] };
+                        if sim_box.periodic[k] {
+                            c[k] = c[k].rem_euclid(counts[k]);
+                        } else if c[k] < 0 || c[k] >= counts[k] {
+                            inside = false;
+                        }
+                    }
+                    if !inside {
+                        continue;
+                    }
+                    let cell_index = index(c);
+                    for &j in &order[start[cell_index]..start[cell_index + 1]] {
+                        if j > i && sim_box.minimum_image(&wrapped[i], &wrapped[j]).norm_squared() < reach2 {
+                            f(i, j);
+                        }
+                    }
+                }
+            }
+        }
     }
 }

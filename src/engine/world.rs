@@ -10,7 +10,7 @@
 
 use super::langevin::LangevinStep;
 use super::particle::ParticleProps;
-use super::periodic::{GHOST, GHOST_FLAG, PeriodicImages, REAL, WALL};
+use super::periodic::{GHOST, GHOST_FLAG, GhostFilter, PeriodicImages, REAL, Shift, WALL};
 use super::placement;
 use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
@@ -58,7 +58,10 @@ pub struct World {
     radii: Vec<f64>,
     translation_steps: Vec<LangevinStep>,
     rotation_steps: Vec<LangevinStep>,
+    /// Wrapped positions (outputs, pair forces with the minimum image), m.
     positions: Vec<Vec3>,
+    /// Rapier's translations: unwrapped, so aggregates stay whole across periodic faces, m.
+    unwrapped: Vec<Vec3>,
     velocities: Vec<Vec3>,
     angular_velocities: Vec<Vec3>,
     /// Displacement since the start, not wrapped, m (for mean square displacements).
@@ -78,6 +81,8 @@ pub struct World {
     models: Vec<Box<dyn ForceModel>>,
     rolling: Option<RollingResistance>,
     contacts: Vec<Contact>,
+    /// Contacts through ghosts in the last step: (real particle, ghost's particle, ghost's shift).
+    ghost_contacts: Vec<(usize, usize, Shift)>,
     images: Option<PeriodicImages>,
     sim_box: SimBox,
     planar: bool,
@@ -185,9 +190,9 @@ impl World {
         let mut rng = ChaCha8Rng::seed_from_u64(scene.run.seed.expect("resolved"));
         rng.set_stream(BROWNIAN_STREAM);
         let images = if sim_box.periodic.iter().any(|&p| p) {
-            // An image can touch a real particle once within a diameter of the box, plus what both
-            // can move in a step and Rapier's prediction distance.
-            let margin = 2.0 * r_max + physics.integration_parameters.prediction_distance() + 20.0 * rms_step;
+            // A pair can touch by the end of the next step from a gap of what both can move in a
+            // step (20 rms steps each: never exceeded in practice) plus Rapier's prediction distance.
+            let margin = physics.integration_parameters.prediction_distance() + 40.0 * rms_step;
             Some(PeriodicImages::new(&sim_box, margin))
         } else {
             None
@@ -201,6 +206,7 @@ impl World {
             translation_steps,
             rotation_steps,
             positions: init.positions.clone(),
+            unwrapped: init.positions.clone(),
             velocities,
             angular_velocities: vec![Vec3::zeros(); n],
             displacements: vec![Vec3::zeros(); n],
@@ -215,6 +221,7 @@ impl World {
             models,
             rolling,
             contacts: Vec::new(),
+            ghost_contacts: Vec::new(),
             images,
             sim_box,
             planar,
@@ -322,11 +329,16 @@ impl World {
         if let Some(images) = &mut self.images {
             images.sync(&mut self.physics, &self.bodies);
         }
-        self.physics.step();
+        if self.images.is_some() {
+            self.physics.step_with_events(&GhostFilter, &());
+        } else {
+            self.physics.step();
+        }
         self.read_back()?;
         self.step += 1;
-        self.update_images();
         self.collect_contacts();
+        self.join_across_faces();
+        self.update_images();
         self.check_overlaps()
     }
 
@@ -426,12 +438,12 @@ impl World {
             if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite()) && w.iter().all(|x| x.is_finite())) {
                 return Err(self.blow_up(i, "its position or velocity became non-finite".to_string()));
             }
-            self.displacements[i] += p - self.positions[i];
-            let wrapped = self.sim_box.wrap(&p);
-            if wrapped != from_rapier(body.translation()) {
-                body.set_translation(to_rapier(&wrapped), true);
+            self.displacements[i] += p - self.unwrapped[i];
+            if extra_dx.get(i).is_some_and(|dx| *dx != Vec3::zeros()) {
+                body.set_translation(to_rapier(&p), true);
             }
-            self.positions[i] = wrapped;
+            self.unwrapped[i] = p;
+            self.positions[i] = self.sim_box.wrap(&p);
             self.velocities[i] = v;
             self.angular_velocities[i] = w;
         }
@@ -442,7 +454,7 @@ impl World {
         let Some(images) = &mut self.images else { return };
         let (props, rsteps, tsteps, planar, scene) =
             (&self.props, &self.rotation_steps, &self.translation_steps, self.planar, &self.scene);
-        images.update(&self.sim_box, &self.positions, &mut self.physics, |i, at, physics| {
+        images.update(&self.unwrapped, &self.radii, &mut self.physics, |i, at, physics| {
             let (body, collider) = particle_body(
                 &props[i],
                 &tsteps[i],
@@ -453,7 +465,7 @@ impl World {
                 GHOST_FLAG | i as u128,
                 InteractionGroups::new(GHOST, REAL, InteractionTestMode::And),
             );
-            physics.insert(body, collider).0
+            physics.insert(body, collider.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)).0
         });
     }
 
@@ -469,6 +481,7 @@ impl World {
 
     fn collect_contacts(&mut self) {
         self.contacts.clear();
+        self.ghost_contacts.clear();
         for pair in self.physics.narrow_phase.contact_pairs() {
             if !pair.has_any_active_contact() {
                 continue;
@@ -479,6 +492,15 @@ impl World {
             if i == j {
                 continue;
             }
+            if let Some(images) = &self.images {
+                for (real, ghost) in [(pair.collider1, pair.collider2), (pair.collider2, pair.collider1)] {
+                    if self.physics.colliders[ghost].user_data & GHOST_FLAG != 0 {
+                        let (r, g) = (self.particle_of(real).unwrap(), self.particle_of(ghost).unwrap());
+                        let shift = images.shift_between(&self.unwrapped[r], &self.unwrapped[g]);
+                        self.ghost_contacts.push((r, g, shift));
+                    }
+                }
+            }
             let d = self.sim_box.minimum_image(&self.positions[i], &self.positions[j]).norm();
             let gap = d - self.props[i].radius - self.props[j].radius;
             let normal_force = pair.total_impulse_magnitude() / self.dt;
@@ -487,6 +509,57 @@ impl World {
         }
         // Rapier's pair order depends on its internal storage: sort so outputs are reproducible.
         self.contacts.sort_by(|a, b| (a.i, a.j).cmp(&(b.i, b.j)));
+    }
+
+    /// Makes contacts through ghosts direct: the smaller of the two aggregates is moved by the
+    /// lattice vector next to the other (see [`super::periodic`]).
+    fn join_across_faces(&mut self) {
+        if self.ghost_contacts.is_empty() {
+            return;
+        }
+        let n = self.bodies.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn find(parent: &mut [usize], mut x: usize) -> usize {
+            while parent[x] != x {
+                parent[x] = parent[parent[x]];
+                x = parent[x];
+            }
+            x
+        }
+        let ghost_pairs: std::collections::HashSet<(u32, u32)> =
+            self.ghost_contacts.iter().map(|&(a, b, _)| (a.min(b) as u32, a.max(b) as u32)).collect();
+        for c in &self.contacts {
+            if !ghost_pairs.contains(&(c.i, c.j)) {
+                let (a, b) = (find(&mut parent, c.i as usize), find(&mut parent, c.j as usize));
+                parent[a] = b;
+            }
+        }
+        let mut moved = vec![false; n];
+        for &(real, ghost, shift) in &self.ghost_contacts.clone() {
+            let (a, b) = (find(&mut parent, real), find(&mut parent, ghost));
+            if a == b || moved[real] || moved[ghost] {
+                continue;
+            }
+            let size_a = (0..n).filter(|&k| find(&mut parent, k) == a).count();
+            let size_b = (0..n).filter(|&k| find(&mut parent, k) == b).count();
+            let images = self.images.as_ref().expect("ghost contacts need images");
+            let (root, vector) = if size_b <= size_a {
+                (b, images.shift_vector(&shift))
+            } else {
+                (a, -images.shift_vector(&shift))
+            };
+            for k in 0..n {
+                if find(&mut parent, k) == root {
+                    self.unwrapped[k] += vector;
+                    moved[k] = true;
+                    self.physics.bodies[self.bodies[k]].set_translation(to_rapier(&self.unwrapped[k]), true);
+                }
+            }
+            parent[a] = b;
+        }
+        if let Some(images) = &mut self.images {
+            images.forget(&moved, &mut self.physics);
+        }
     }
 
     fn check_overlaps(&mut self) -> Result<()> {

@@ -63,12 +63,17 @@ impl DomainSection {
                 for (k, &l) in size.iter().enumerate() {
                     check_range(&format!("domain.size[{k}]"), l, 0.0, false, 1.0, "m")?;
                 }
+                let measure: f64 = size.iter().product();
                 for (i, s) in species.iter().enumerate() {
-                    if s.count.is_some() && s.volume_fraction.is_some() {
-                        return Err(KeyError::new(
-                            format!("species[{i}]"),
-                            "gives count and volume_fraction while domain.size is set: give one of them",
-                        ));
+                    // Both may be given (a resolved scene holds both) only if they agree.
+                    if let (Some(n), Some(f)) = (s.count, s.volume_fraction) {
+                        let implied = n as f64 * s.mean_solid_measure(planar) / measure;
+                        if (implied - f).abs() > 1e-9 * f {
+                            return Err(KeyError::new(
+                                format!("species[{i}]"),
+                                format!("count gives volume_fraction {implied:.6e} in this box, not {f:e}: give one of them"),
+                            ));
+                        }
                     }
                 }
                 size.clone()

@@ -1,0 +1,182 @@
+//! The `flocdem run` command as a user meets it: outputs, determinism, the resolved scene, and
+//! one-line errors with exit code 2 for bad scenes.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn flocdem() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_flocdem"))
+}
+
+const SMALL: &str = r#"
+name = "small"
+[[species]]
+count = 60
+volume_fraction = 0.1
+radius = 0.5e-6
+density = 1080.0
+[domain]
+planar = true
+[run]
+steps = 300
+seed = 5
+output_interval = 1e-2
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(files(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn run_writes_the_documented_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write(tmp.path(), "small.toml", SMALL);
+    let out = tmp.path().join("out");
+    let status = flocdem().arg("run").arg(&scene).arg("--out").arg(&out).arg("--quiet").status().unwrap();
+    assert!(status.success());
+    for f in ["timeseries.csv", "scene.resolved.toml", "summary.json", "particles/000000.csv"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "finished");
+    assert_eq!(summary["steps"], 300);
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let header = ts.lines().next().unwrap();
+    assert!(header.starts_with("t_s,step,"), "{header}");
+    assert!(!ts.contains("NaN") && !ts.contains("inf"));
+    let snap = std::fs::read_to_string(out.join("particles/000001.csv")).unwrap();
+    assert!(snap.starts_with("id,species,x_m,y_m,z_m,r_m"));
+    assert_eq!(snap.lines().count(), 61);
+    // No temporary file is left behind.
+    assert!(files(&out).iter().all(|p| !p.file_name().unwrap().to_string_lossy().ends_with(".partial")));
+}
+
+#[test]
+fn the_same_seed_gives_identical_output_files_and_another_seed_does_not() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write(tmp.path(), "small.toml", SMALL);
+    let run = |out: &str, seed: &str| {
+        let o = tmp.path().join(out);
+        let s = flocdem().args(["run", "--quiet", "--seed", seed]).arg(&scene).arg("--out").arg(&o).status().unwrap();
+        assert!(s.success());
+        o
+    };
+    let (a, b, c) = (run("a", "5"), run("b", "5"), run("c", "6"));
+    let fa = files(&a);
+    assert!(fa.len() > 5);
+    for f in &fa {
+        let rel = f.strip_prefix(&a).unwrap();
+        if rel == Path::new("summary.json") {
+            continue; // holds the wall time
+        }
+        assert_eq!(std::fs::read(f).unwrap(), std::fs::read(b.join(rel)).unwrap(), "{} differs", rel.display());
+    }
+    let last = fa.iter().filter(|p| p.extension().is_some_and(|e| e == "csv")).last().unwrap().strip_prefix(&a).unwrap().to_path_buf();
+    assert_ne!(std::fs::read(a.join(&last)).unwrap(), std::fs::read(c.join(&last)).unwrap());
+}
+
+#[test]
+fn the_resolved_scene_reloads_to_itself() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write(tmp.path(), "small.toml", SMALL);
+    let out = tmp.path().join("out");
+    assert!(flocdem().arg("run").arg("-q").arg(&scene).arg("--out").arg(&out).status().unwrap().success());
+    let path = out.join("scene.resolved.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let resolved = flocdem::scene::Scene::parse(&text, &path).unwrap();
+    assert_eq!(resolved.resolve(&path).unwrap(), resolved, "resolving a resolved scene changes nothing");
+    // Rerunning the resolved scene reproduces the run.
+    let again = tmp.path().join("again");
+    assert!(flocdem().arg("run").arg("-q").arg(&path).arg("--out").arg(&again).status().unwrap().success());
+    assert_eq!(std::fs::read(out.join("timeseries.csv")).unwrap(), std::fs::read(again.join("timeseries.csv")).unwrap());
+}
+
+/// Runs a bad scene: exit 2, one line on stderr containing every `expected` part, no summary.
+fn refused(text: &[u8], expected: &[&str]) {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("bad.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = tmp.path().join("out");
+    let o = flocdem().arg("run").arg(&scene).arg("--out").arg(&out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+    assert!(stderr.contains("bad.toml"), "names the file: {stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "expected {e:?} in: {stderr}");
+    }
+    assert!(!stderr.contains("panicked"));
+    assert!(!out.join("summary.json").exists(), "a refused run leaves nothing looking complete");
+}
+
+fn with(key_line_old: &str, new: &str) -> Vec<u8> {
+    assert!(SMALL.contains(key_line_old));
+    SMALL.replacen(key_line_old, new, 1).into_bytes()
+}
+
+#[test]
+fn an_unknown_key_is_refused_with_its_line() {
+    refused(&with("density = 1080.0", "density = 1080.0\ncolour = \"red\""), &["line 8", "unknown field `colour`"]);
+    refused(&with("[run]", "[runn]"), &["line 10", "runn"]);
+}
+
+#[test]
+fn invalid_values_are_refused_naming_the_key_and_the_allowed_range() {
+    refused(&with("radius = 0.5e-6", "radius = -0.5e-6"), &["species[0].radius", "allowed"]);
+    refused(&with("radius = 0.5e-6", "radius = 0.0"), &["species[0].radius", "allowed"]);
+    refused(&with("radius = 0.5e-6", "radius = nan"), &["species[0].radius", "allowed"]);
+    refused(&with("density = 1080.0", "density = 1e30"), &["species[0].density", "allowed"]);
+    refused(&with("steps = 300", "steps = 300\ndt = 0.0"), &["run.dt", "allowed"]);
+    refused(&with("steps = 300", "steps = 300\ndt = -1e-5"), &["run.dt", "allowed"]);
+    refused(&with("steps = 300", "steps = 300\ndt = \"fast\""), &["run.dt", "\"auto\""]);
+    refused(&with("steps = 300", "steps = 300\nduration = 5.0"), &["run", "give one"]);
+    refused(&with("count = 60\n", ""), &["species[0]", "count and volume_fraction"]);
+    refused(&with("[domain]\nplanar = true", "[domain]\nplanar = true\nsize = [1e-4, 1e-4]"), &["species[0]", "give one"]);
+    let sized = |size: &str| {
+        SMALL.replacen("volume_fraction = 0.1\n", "", 1).replacen("planar = true", &format!("planar = true\nsize = {size}"), 1)
+    };
+    refused(sized("[1e-6, 1e-6]").as_bytes(), &["domain.size[0]", "at least"]);
+    refused(sized("[1e-5]").as_bytes(), &["domain.size", "allowed 2"]);
+    refused(&with("steps = 300", "steps = 300\ndt = 1e-1"), &["run.dt", "radius"]);
+    refused(&with("count = 60", "count = 100000000000"), &["species[0].count", "allowed"]);
+    refused(&with("steps = 300", "steps = 1000000000000000"), &["run", "steps"]);
+}
+
+#[test]
+fn a_fraction_that_cannot_be_placed_is_refused() {
+    refused(&with("volume_fraction = 0.1", "volume_fraction = 0.7"), &["could not place", "lower the fraction"]);
+}
+
+#[test]
+fn empty_and_binary_files_are_refused() {
+    refused(b"", &["empty scene"]);
+    refused(&[0xff, 0xfe, 0x00, 0x13, 0x37], &["not UTF-8"]);
+    refused(b"this is not toml", &["line 1"]);
+}
+
+#[test]
+fn every_command_explains_itself() {
+    for args in [vec!["--help"], vec!["run", "--help"]] {
+        let o = flocdem().args(&args).output().unwrap();
+        assert!(o.status.success());
+        assert!(String::from_utf8_lossy(&o.stdout).contains("Usage"));
+    }
+}
