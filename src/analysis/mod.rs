@@ -1,1 +1,3 @@
 //! Analysis of a [`crate::snapshot::ParticleSet`]: aggregates, structure and surface.
+
+pub mod cell_grid;

@@ -1,0 +1,190 @@
+//! A hashed cell grid for finding every pair of particle centres closer than a cutoff, with the
+//! minimum image along periodic box axes. Cost O(N) for bounded density instead of all pairs;
+//! hashed cells keep memory O(N) however sparse the particles are (an ensemble spread over a box).
+
+use std::collections::HashMap;
+
+use crate::snapshot::{SimBox, Vec3};
+
+/// Particle indices binned into cubic cells of edge >= the cutoff.
+#[derive(Debug, Clone)]
+pub struct CellGrid {
+    /// Cell edge per axis (>= cutoff; on periodic axes the period divided into whole cells).
+    edge: [f64; 3],
+    cutoff: f64,
+    origin: Vec3,
+    /// Number of cells along each periodic axis (cells wrap there); unused on open axes.
+    wrap_cells: [i64; 3],
+    sim_box: Option<SimBox>,
+    /// Particle indices sorted by cell; `cells[key] = (start, end)` into `order`.
+    order: Vec<u32>,
+    cells: HashMap<[i64; 3], (u32, u32)>,
+}
+
+impl CellGrid {
+    /// Bins `positions` into cells of edge at least `cutoff`. Along periodic axes of `sim_box` the
+    /// positions are wrapped into the box and the cells wrap around it. `cutoff` must be positive
+    /// and, on periodic axes, at most half the box length (so that the minimum image is the only
+    /// image within reach; callers check and report this).
+    pub fn new(positions: &[Vec3], cutoff: f64, sim_box: Option<&SimBox>) -> Self {
+        let sim_box = sim_box.copied().filter(|b| b.periodic.iter().any(|&p| p));
+        let mut edge = [cutoff; 3];
+        let mut wrap_cells = [0i64; 3];
+        let mut origin = Vec3::zeros();
+        if let Some(b) = &sim_box {
+            let l = b.lengths();
+            for k in 0..3 {
+                if b.periodic[k] {
+                    // A whole number of cells per period, each at least the cutoff long.
+                    let n = ((l[k] / cutoff).floor() as i64).max(1);
+                    wrap_cells[k] = n;
+                    edge[k] = l[k] / n as f64;
+                    origin[k] = b.lo[k];
+                }
+            }
+        }
+        let mut grid = CellGrid {
+            edge,
+            cutoff,
+            origin,
+            wrap_cells,
+            sim_box,
+            order: Vec::new(),
+            cells: HashMap::new(),
+        };
+        let keys: Vec<[i64; 3]> = positions.iter().map(|p| grid.key(p)).collect();
+        let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+        order.sort_unstable_by_key(|&i| keys[i as usize]);
+        let mut cells = HashMap::with_capacity(positions.len() / 2 + 1);
+        let mut start = 0usize;
+        while start < order.len() {
+            let key = keys[order[start] as usize];
+            let mut end = start + 1;
+            while end < order.len() && keys[order[end] as usize] == key {
+                end += 1;
+            }
+            cells.insert(key, (start as u32, end as u32));
+            start = end;
+        }
+        grid.order = order;
+        grid.cells = cells;
+        grid
+    }
+
+    fn key(&self, p: &Vec3) -> [i64; 3] {
+        let q = match &self.sim_box {
+            Some(b) => b.wrap(p),
+            None => *p,
+        };
+        std::array::from_fn(|k| {
+            let c = ((q[k] - self.origin[k]) / self.edge[k]).floor() as i64;
+            if self.wrap_cells[k] > 0 { c.rem_euclid(self.wrap_cells[k]) } else { c }
+        })
+    }
+
+    /// The separation `b - a`: minimum image along periodic axes.
+    pub fn separation(&self, a: &Vec3, b: &Vec3) -> Vec3 {
+        match &self.sim_box {
+            Some(bx) => bx.minimum_image(a, b),
+            None => b - a,
+        }
+    }
+
+    /// Calls `f(i, j, d)` once for every pair `i < j` whose centre separation `d = x_j - x_i`
+    /// (minimum image) is shorter than `cutoff` (at most the cutoff the grid was built with).
+    pub fn for_each_pair(&self, positions: &[Vec3], cutoff: f64, mut f: impl FnMut(usize, usize, Vec3)) {
+        debug_assert!(cutoff <= self.cutoff * (1.0 + 1e-12));
+        let cutoff2 = cutoff * cutoff;
+        let mut neighbour_keys: Vec<[i64; 3]> = Vec::with_capacity(27);
+        for (key, &(s, e)) in &self.cells {
+            neighbour_keys.clear();
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let off = [dx, dy, dz];
+                        let nk: [i64; 3] = std::array::from_fn(|k| {
+                            let c = key[k] + off[k];
+                            if self.wrap_cells[k] > 0 { c.rem_euclid(self.wrap_cells[k]) } else { c }
+                        });
+                        // Fewer than three cells per period: offsets -1 and +1 name one cell.
+                        if !neighbour_keys.contains(&nk) {
+                            neighbour_keys.push(nk);
+                        }
+                    }
+                }
+            }
+            let members = &self.order[s as usize..e as usize];
+            for nk in &neighbour_keys {
+                let Some(&(ns, ne)) = self.cells.get(nk) else { continue };
+                let others = &self.order[ns as usize..ne as usize];
+                for &i in members {
+                    for &j in others {
+                        if i >= j {
+                            continue;
+                        }
+                        let d = self.separation(&positions[i as usize], &positions[j as usize]);
+                        if d.norm_squared() < cutoff2 {
+                            f(i as usize, j as usize, d);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute_pairs(p: &[Vec3], cutoff: f64, b: Option<&SimBox>) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                let d = match b {
+                    Some(b) => b.minimum_image(&p[i], &p[j]),
+                    None => p[j] - p[i],
+                };
+                if d.norm() < cutoff {
+                    out.push((i, j));
+                }
+            }
+        }
+        out
+    }
+
+    fn lcg_points(n: usize, scale: f64) -> Vec<Vec3> {
+        let mut s: u64 = 12345;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n).map(|_| Vec3::new(next() * scale, next() * scale, next() * scale)).collect()
+    }
+
+    #[test]
+    fn grid_pairs_equal_all_pairs_in_open_space() {
+        let p = lcg_points(400, 10.0);
+        let g = CellGrid::new(&p, 1.3, None);
+        let mut got = Vec::new();
+        g.for_each_pair(&p, 1.3, |i, j, _| got.push((i, j)));
+        got.sort();
+        assert_eq!(got, brute_pairs(&p, 1.3, None));
+    }
+
+    #[test]
+    fn grid_pairs_equal_minimum_image_pairs_in_periodic_box() {
+        let p = lcg_points(400, 10.0);
+        for periodic in [[true, true, true], [true, false, true]] {
+            let b = SimBox { lo: Vec3::zeros(), hi: Vec3::new(10.0, 10.0, 10.0), periodic };
+            // 2.6 gives three cells per period, 4.9 only two (offsets -1 and +1 coincide).
+            for cutoff in [2.6, 4.9] {
+                let g = CellGrid::new(&p, cutoff, Some(&b));
+                let mut got = Vec::new();
+                g.for_each_pair(&p, cutoff, |i, j, _| got.push((i, j)));
+                got.sort();
+                assert_eq!(got, brute_pairs(&p, cutoff, Some(&b)));
+            }
+        }
+    }
+}
