@@ -1,1 +1,31 @@
-fn main() {}
+//! The `flocdem` binary: command-line parsing and exit codes (0 ok, 2 bad input, 1 failure).
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "flocdem",
+    version,
+    about = "Colloidal and microbial aggregation: DEM simulation and aggregate analysis"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Structure and surface of every aggregate in a particle file (CSV or LAMMPS dump).
+    Analyze(flocdem::cli::analyze::AnalyzeArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Analyze(args) => flocdem::cli::analyze::run(args),
+    };
+    if let Err(e) = result {
+        eprintln!("flocdem: {e}");
+        std::process::exit(e.exit_code());
+    }
+}

@@ -78,7 +78,11 @@ impl CellGrid {
         };
         std::array::from_fn(|k| {
             let c = ((q[k] - self.origin[k]) / self.edge[k]).floor() as i64;
-            if self.wrap_cells[k] > 0 { c.rem_euclid(self.wrap_cells[k]) } else { c }
+            if self.wrap_cells[k] > 0 {
+                c.rem_euclid(self.wrap_cells[k])
+            } else {
+                c
+            }
         })
     }
 
@@ -92,7 +96,12 @@ impl CellGrid {
 
     /// Calls `f(i, j, d)` once for every pair `i < j` whose centre separation `d = x_j - x_i`
     /// (minimum image) is shorter than `cutoff` (at most the cutoff the grid was built with).
-    pub fn for_each_pair(&self, positions: &[Vec3], cutoff: f64, mut f: impl FnMut(usize, usize, Vec3)) {
+    pub fn for_each_pair(
+        &self,
+        positions: &[Vec3],
+        cutoff: f64,
+        mut f: impl FnMut(usize, usize, Vec3),
+    ) {
         debug_assert!(cutoff <= self.cutoff * (1.0 + 1e-12));
         let cutoff2 = cutoff * cutoff;
         let mut neighbour_keys: Vec<[i64; 3]> = Vec::with_capacity(27);
@@ -104,7 +113,11 @@ impl CellGrid {
                         let off = [dx, dy, dz];
                         let nk: [i64; 3] = std::array::from_fn(|k| {
                             let c = key[k] + off[k];
-                            if self.wrap_cells[k] > 0 { c.rem_euclid(self.wrap_cells[k]) } else { c }
+                            if self.wrap_cells[k] > 0 {
+                                c.rem_euclid(self.wrap_cells[k])
+                            } else {
+                                c
+                            }
                         });
                         // Fewer than three cells per period: offsets -1 and +1 name one cell.
                         if !neighbour_keys.contains(&nk) {
@@ -115,7 +128,9 @@ impl CellGrid {
             }
             let members = &self.order[s as usize..e as usize];
             for nk in &neighbour_keys {
-                let Some(&(ns, ne)) = self.cells.get(nk) else { continue };
+                let Some(&(ns, ne)) = self.cells.get(nk) else {
+                    continue;
+                };
                 let others = &self.order[ns as usize..ne as usize];
                 for &i in members {
                     for &j in others {
@@ -156,10 +171,14 @@ mod tests {
     fn lcg_points(n: usize, scale: f64) -> Vec<Vec3> {
         let mut s: u64 = 12345;
         let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
-        (0..n).map(|_| Vec3::new(next() * scale, next() * scale, next() * scale)).collect()
+        (0..n)
+            .map(|_| Vec3::new(next() * scale, next() * scale, next() * scale))
+            .collect()
     }
 
     #[test]
@@ -176,7 +195,11 @@ mod tests {
     fn grid_pairs_equal_minimum_image_pairs_in_periodic_box() {
         let p = lcg_points(400, 10.0);
         for periodic in [[true, true, true], [true, false, true]] {
-            let b = SimBox { lo: Vec3::zeros(), hi: Vec3::new(10.0, 10.0, 10.0), periodic };
+            let b = SimBox {
+                lo: Vec3::zeros(),
+                hi: Vec3::new(10.0, 10.0, 10.0),
+                periodic,
+            };
             // 2.6 gives three cells per period, 4.9 only two (offsets -1 and +1 coincide).
             for cutoff in [2.6, 4.9] {
                 let g = CellGrid::new(&p, cutoff, Some(&b));

@@ -1,1 +1,3 @@
 //! The `flocdem` command line.
+
+pub mod analyze;

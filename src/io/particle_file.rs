@@ -52,9 +52,10 @@ pub fn read_particle_file(path: &Path, dim: Option<Dim>) -> Result<ParticleSet, 
 /// [`read_particle_file`] with all options.
 pub fn read_particle_file_with(path: &Path, options: &ReadOptions) -> Result<ParticleSet, Error> {
     let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::InvalidData => {
-            Error::input(path, "is not UTF-8 text; expected a CSV particle file or a LAMMPS text dump")
-        }
+        std::io::ErrorKind::InvalidData => Error::input(
+            path,
+            "is not UTF-8 text; expected a CSV particle file or a LAMMPS text dump",
+        ),
         _ => Error::io(path, e),
     })?;
     let first = text.lines().find(|l| !l.trim().is_empty());
@@ -92,8 +93,12 @@ struct RawSet {
 
 /// Finds exactly one of `names` in `header`; error when two synonyms are both present.
 fn find_column(path: &Path, header: &[String], names: &[&str]) -> Result<Option<usize>, Error> {
-    let hits: Vec<usize> =
-        header.iter().enumerate().filter(|(_, h)| names.contains(&h.as_str())).map(|(i, _)| i).collect();
+    let hits: Vec<usize> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| names.contains(&h.as_str()))
+        .map(|(i, _)| i)
+        .collect();
     match hits.len() {
         0 => Ok(None),
         1 => Ok(Some(hits[0])),
@@ -103,7 +108,11 @@ fn find_column(path: &Path, header: &[String], names: &[&str]) -> Result<Option<
                 "line 1: columns `{}` and `{}` both present; give only one of {}",
                 header[hits[0]],
                 header[hits[1]],
-                names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+                names
+                    .iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         )),
     }
@@ -111,18 +120,33 @@ fn find_column(path: &Path, header: &[String], names: &[&str]) -> Result<Option<
 
 fn parse_real(path: &Path, line: u64, col: usize, name: &str, cell: &str) -> Result<f64, Error> {
     let v: f64 = cell.trim().parse().map_err(|_| {
-        Error::input(path, format!("line {line}, column {} (`{name}`): `{cell}` is not a number", col + 1))
+        Error::input(
+            path,
+            format!(
+                "line {line}, column {} (`{name}`): `{cell}` is not a number",
+                col + 1
+            ),
+        )
     })?;
     if !v.is_finite() {
         return Err(Error::input(
             path,
-            format!("line {line}, column {} (`{name}`): `{cell}` is not finite; only finite numbers are allowed", col + 1),
+            format!(
+                "line {line}, column {} (`{name}`): `{cell}` is not finite; only finite numbers are allowed",
+                col + 1
+            ),
         ));
     }
     Ok(v)
 }
 
-fn parse_unsigned(path: &Path, line: u64, col: usize, name: &str, cell: &str) -> Result<u64, Error> {
+fn parse_unsigned(
+    path: &Path,
+    line: u64,
+    col: usize,
+    name: &str,
+    cell: &str,
+) -> Result<u64, Error> {
     let t = cell.trim();
     if let Ok(v) = t.parse::<u64>() {
         return Ok(v);
@@ -135,7 +159,10 @@ fn parse_unsigned(path: &Path, line: u64, col: usize, name: &str, cell: &str) ->
     }
     Err(Error::input(
         path,
-        format!("line {line}, column {} (`{name}`): `{cell}` is not an unsigned integer", col + 1),
+        format!(
+            "line {line}, column {} (`{name}`): `{cell}` is not an unsigned integer",
+            col + 1
+        ),
     ))
 }
 
@@ -148,15 +175,23 @@ fn parse_csv(path: &Path, text: &str) -> Result<RawSet, Error> {
     let csv_error = |e: csv::Error| {
         let line = e.position().map(|p| p.line()).unwrap_or(0);
         match e.kind() {
-            csv::ErrorKind::UnequalLengths { expected_len, len, .. } => Error::input(
+            csv::ErrorKind::UnequalLengths {
+                expected_len, len, ..
+            } => Error::input(
                 path,
-                format!("line {line}: {len} cells but the header has {expected_len}; every line needs one cell per column"),
+                format!(
+                    "line {line}: {len} cells but the header has {expected_len}; every line needs one cell per column"
+                ),
             ),
             _ => Error::input(path, format!("line {line}: not valid CSV ({e})")),
         }
     };
-    let header: Vec<String> =
-        reader.headers().map_err(csv_error)?.iter().map(|h| h.trim().to_ascii_lowercase()).collect();
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(csv_error)?
+        .iter()
+        .map(|h| h.trim().to_ascii_lowercase())
+        .collect();
     let x = find_column(path, &header, &["x", "x_m"])?;
     let y = find_column(path, &header, &["y", "y_m"])?;
     let z = find_column(path, &header, &["z", "z_m"])?;
@@ -186,13 +221,21 @@ fn parse_csv(path: &Path, text: &str) -> Result<RawSet, Error> {
         let line = record.position().map(|p| p.line()).unwrap_or(0);
         let cell = |c: usize| record.get(c).unwrap_or("");
         let real = |c: usize| parse_real(path, line, c, &header[c], cell(c));
-        let pos = [real(x)?, real(y)?, match z {
-            Some(c) => real(c)?,
-            None => 0.0,
-        }];
+        let pos = [
+            real(x)?,
+            real(y)?,
+            match z {
+                Some(c) => real(c)?,
+                None => 0.0,
+            },
+        ];
         let radius = real(r)?;
-        let id = id.map(|c| parse_unsigned(path, line, c, "id", cell(c))).transpose()?;
-        let label = label.map(|c| parse_unsigned(path, line, c, "aggregate", cell(c))).transpose()?;
+        let id = id
+            .map(|c| parse_unsigned(path, line, c, "id", cell(c)))
+            .transpose()?;
+        let label = label
+            .map(|c| parse_unsigned(path, line, c, "aggregate", cell(c)))
+            .transpose()?;
         let species = match species {
             None => 0,
             Some(c) => match cell(c).parse::<u32>() {
@@ -203,7 +246,14 @@ fn parse_csv(path: &Path, text: &str) -> Result<RawSet, Error> {
                 }
             },
         };
-        particles.push(RawParticle { line, id, pos, r: radius, species, label });
+        particles.push(RawParticle {
+            line,
+            id,
+            pos,
+            r: radius,
+            species,
+            label,
+        });
     }
     Ok(RawSet {
         particles,
@@ -216,10 +266,17 @@ fn parse_csv(path: &Path, text: &str) -> Result<RawSet, Error> {
 fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet, Error> {
     // Index the timestep blocks by the line of each `ITEM: TIMESTEP`.
     let lines: Vec<&str> = text.lines().collect();
-    let starts: Vec<usize> =
-        lines.iter().enumerate().filter(|(_, l)| l.trim().starts_with("ITEM: TIMESTEP")).map(|(i, _)| i).collect();
+    let starts: Vec<usize> = lines
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.trim().starts_with("ITEM: TIMESTEP"))
+        .map(|(i, _)| i)
+        .collect();
     if starts.is_empty() {
-        return Err(Error::input(path, "line 1: a LAMMPS dump must start with `ITEM: TIMESTEP`"));
+        return Err(Error::input(
+            path,
+            "line 1: a LAMMPS dump must start with `ITEM: TIMESTEP`",
+        ));
     }
     let chosen = match frame {
         None => starts.len() - 1,
@@ -227,7 +284,11 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
         Some(f) => {
             return Err(Error::input(
                 path,
-                format!("frame {f} asked for but the dump holds {} timesteps (frames 0..{})", starts.len(), starts.len() - 1),
+                format!(
+                    "frame {f} asked for but the dump holds {} timesteps (frames 0..{})",
+                    starts.len(),
+                    starts.len() - 1
+                ),
             ));
         }
     };
@@ -237,20 +298,42 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
     let lineno = |k: usize| (begin + k + 1) as u64;
     let find_item = |name: &str| block.iter().position(|l| l.trim().starts_with(name));
 
-    let n_item = find_item("ITEM: NUMBER OF ATOMS")
-        .ok_or_else(|| Error::input(path, format!("line {}: timestep without `ITEM: NUMBER OF ATOMS`", lineno(0))))?;
+    let n_item = find_item("ITEM: NUMBER OF ATOMS").ok_or_else(|| {
+        Error::input(
+            path,
+            format!(
+                "line {}: timestep without `ITEM: NUMBER OF ATOMS`",
+                lineno(0)
+            ),
+        )
+    })?;
     let n_line = block.get(n_item + 1).copied().unwrap_or("");
     let n: usize = n_line.trim().parse().map_err(|_| {
-        Error::input(path, format!("line {}: `{n_line}` is not a number of atoms", lineno(n_item + 1)))
+        Error::input(
+            path,
+            format!(
+                "line {}: `{n_line}` is not a number of atoms",
+                lineno(n_item + 1)
+            ),
+        )
     })?;
 
-    let box_item = find_item("ITEM: BOX BOUNDS")
-        .ok_or_else(|| Error::input(path, format!("line {}: timestep without `ITEM: BOX BOUNDS`", lineno(0))))?;
-    let flags: Vec<&str> = block[box_item].trim()["ITEM: BOX BOUNDS".len()..].split_whitespace().collect();
+    let box_item = find_item("ITEM: BOX BOUNDS").ok_or_else(|| {
+        Error::input(
+            path,
+            format!("line {}: timestep without `ITEM: BOX BOUNDS`", lineno(0)),
+        )
+    })?;
+    let flags: Vec<&str> = block[box_item].trim()["ITEM: BOX BOUNDS".len()..]
+        .split_whitespace()
+        .collect();
     if flags.iter().any(|f| ["xy", "xz", "yz"].contains(f)) {
         return Err(Error::input(
             path,
-            format!("line {}: triclinic boxes are not supported; only orthogonal `ITEM: BOX BOUNDS` (e.g. `pp pp pp`)", lineno(box_item)),
+            format!(
+                "line {}: triclinic boxes are not supported; only orthogonal `ITEM: BOX BOUNDS` (e.g. `pp pp pp`)",
+                lineno(box_item)
+            ),
         ));
     }
     let mut lo = Vec3::zeros();
@@ -263,7 +346,10 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
         if v.len() < 2 {
             return Err(Error::input(
                 path,
-                format!("line {}: expected `lo hi` box bounds, found `{l}`", lineno(box_item + 1 + k)),
+                format!(
+                    "line {}: expected `lo hi` box bounds, found `{l}`",
+                    lineno(box_item + 1 + k)
+                ),
             ));
         }
         lo[k] = parse(v[0])?;
@@ -272,16 +358,27 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
         if periodic[k] && hi[k] <= lo[k] {
             return Err(Error::input(
                 path,
-                format!("line {}: periodic box bound hi {} must exceed lo {}", lineno(box_item + 1 + k), hi[k], lo[k]),
+                format!(
+                    "line {}: periodic box bound hi {} must exceed lo {}",
+                    lineno(box_item + 1 + k),
+                    hi[k],
+                    lo[k]
+                ),
             ));
         }
     }
     let sim_box = SimBox { lo, hi, periodic };
 
-    let atoms_item = find_item("ITEM: ATOMS")
-        .ok_or_else(|| Error::input(path, format!("line {}: timestep without `ITEM: ATOMS`", lineno(0))))?;
-    let cols: Vec<String> =
-        block[atoms_item].trim()["ITEM: ATOMS".len()..].split_whitespace().map(|s| s.to_ascii_lowercase()).collect();
+    let atoms_item = find_item("ITEM: ATOMS").ok_or_else(|| {
+        Error::input(
+            path,
+            format!("line {}: timestep without `ITEM: ATOMS`", lineno(0)),
+        )
+    })?;
+    let cols: Vec<String> = block[atoms_item].trim()["ITEM: ATOMS".len()..]
+        .split_whitespace()
+        .map(|s| s.to_ascii_lowercase())
+        .collect();
     let col = |names: &[&str]| cols.iter().position(|c| names.contains(&c.as_str()));
     let mut axes = [None; 3];
     let mut scaled = [false; 3];
@@ -298,13 +395,21 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
     if axes[0].is_none() || axes[1].is_none() {
         return Err(Error::input(
             path,
-            format!("line {}: `ITEM: ATOMS` must list x y (z) columns (or xu/xs), found `{}`", lineno(atoms_item), cols.join(" ")),
+            format!(
+                "line {}: `ITEM: ATOMS` must list x y (z) columns (or xu/xs), found `{}`",
+                lineno(atoms_item),
+                cols.join(" ")
+            ),
         ));
     }
     if radius.is_none() && diameter.is_none() {
         return Err(Error::input(
             path,
-            format!("line {}: `ITEM: ATOMS` must list a `radius` (or `diameter`) column (atom_style sphere), found `{}`", lineno(atoms_item), cols.join(" ")),
+            format!(
+                "line {}: `ITEM: ATOMS` must list a `radius` (or `diameter`) column (atom_style sphere), found `{}`",
+                lineno(atoms_item),
+                cols.join(" ")
+            ),
         ));
     }
     let id_col = col(&["id"]);
@@ -317,20 +422,29 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
         let Some(l) = block.get(k) else {
             return Err(Error::input(
                 path,
-                format!("line {line}: the dump ends after {a} atoms but `ITEM: NUMBER OF ATOMS` says {n}"),
+                format!(
+                    "line {line}: the dump ends after {a} atoms but `ITEM: NUMBER OF ATOMS` says {n}"
+                ),
             ));
         };
         if l.trim_start().starts_with("ITEM:") {
             return Err(Error::input(
                 path,
-                format!("line {line}: found `{}` after {a} atoms but `ITEM: NUMBER OF ATOMS` says {n}", l.trim()),
+                format!(
+                    "line {line}: found `{}` after {a} atoms but `ITEM: NUMBER OF ATOMS` says {n}",
+                    l.trim()
+                ),
             ));
         }
         let cells: Vec<&str> = l.split_whitespace().collect();
         if cells.len() != cols.len() {
             return Err(Error::input(
                 path,
-                format!("line {line}: {} values but `ITEM: ATOMS` names {} columns", cells.len(), cols.len()),
+                format!(
+                    "line {line}: {} values but `ITEM: ATOMS` names {} columns",
+                    cells.len(),
+                    cols.len()
+                ),
             ));
         }
         let real = |c: usize| parse_real(path, line, c, &cols[c], cells[c]);
@@ -348,13 +462,24 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
             (None, Some(c)) => 0.5 * real(c)?,
             (None, None) => unreachable!("checked above"),
         };
-        let id = id_col.map(|c| parse_unsigned(path, line, c, "id", cells[c])).transpose()?;
+        let id = id_col
+            .map(|c| parse_unsigned(path, line, c, "id", cells[c]))
+            .transpose()?;
         let species = match type_col {
             Some(c) => parse_unsigned(path, line, c, "type", cells[c])? as u32,
             None => 0,
         };
-        let label = label_col.map(|c| parse_unsigned(path, line, c, &cols[c], cells[c])).transpose()?;
-        particles.push(RawParticle { line, id, pos: [pos[0], pos[1], pos[2]], r, species, label });
+        let label = label_col
+            .map(|c| parse_unsigned(path, line, c, &cols[c], cells[c]))
+            .transpose()?;
+        particles.push(RawParticle {
+            line,
+            id,
+            pos: [pos[0], pos[1], pos[2]],
+            r,
+            species,
+            label,
+        });
     }
     Ok(RawSet {
         particles,
@@ -366,13 +491,24 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
 
 /// Dimension, radius, id and overlap checks shared by both formats.
 fn finish(path: &Path, raw: RawSet, dim: Option<Dim>) -> Result<ParticleSet, Error> {
-    let RawSet { particles, has_z, z_name, mut sim_box } = raw;
+    let RawSet {
+        particles,
+        has_z,
+        z_name,
+        mut sim_box,
+    } = raw;
     if particles.is_empty() {
-        return Err(Error::input(path, "holds no particles; expected one line per particle after the header"));
+        return Err(Error::input(
+            path,
+            "holds no particles; expected one line per particle after the header",
+        ));
     }
     let dim = dim.unwrap_or(if has_z { Dim::Three } else { Dim::Two });
     if dim == Dim::Three && !has_z {
-        return Err(Error::input(path, "line 1: 3D asked for (--dim 3) but there is no z column; give x,y,z,r or use --dim 2"));
+        return Err(Error::input(
+            path,
+            "line 1: 3D asked for (--dim 3) but there is no z column; give x,y,z,r or use --dim 2",
+        ));
     }
     if dim == Dim::Two {
         if let Some(p) = particles.iter().find(|p| p.pos[2] != 0.0) {
@@ -390,7 +526,13 @@ fn finish(path: &Path, raw: RawSet, dim: Option<Dim>) -> Result<ParticleSet, Err
     }
     for p in &particles {
         if p.r <= 0.0 {
-            return Err(Error::input(path, format!("line {}: radius {} is not positive; radii must be > 0", p.line, p.r)));
+            return Err(Error::input(
+                path,
+                format!(
+                    "line {}: radius {} is not positive; radii must be > 0",
+                    p.line, p.r
+                ),
+            ));
         }
     }
     let mut seen: HashMap<u64, u64> = HashMap::with_capacity(particles.len());
@@ -399,12 +541,18 @@ fn finish(path: &Path, raw: RawSet, dim: Option<Dim>) -> Result<ParticleSet, Err
             if let Some(first) = seen.insert(id, p.line) {
                 return Err(Error::input(
                     path,
-                    format!("line {}: id {id} already used on line {first}; ids must be unique", p.line),
+                    format!(
+                        "line {}: id {id} already used on line {first}; ids must be unique",
+                        p.line
+                    ),
                 ));
             }
         }
     }
-    let positions: Vec<Vec3> = particles.iter().map(|p| Vec3::new(p.pos[0], p.pos[1], p.pos[2])).collect();
+    let positions: Vec<Vec3> = particles
+        .iter()
+        .map(|p| Vec3::new(p.pos[0], p.pos[1], p.pos[2]))
+        .collect();
     let radii: Vec<f64> = particles.iter().map(|p| p.r).collect();
     if let Some(b) = &sim_box {
         let l = b.lengths();
@@ -413,7 +561,11 @@ fn finish(path: &Path, raw: RawSet, dim: Option<Dim>) -> Result<ParticleSet, Err
             if b.periodic[k] && l[k] < 4.0 * r_max {
                 return Err(Error::input(
                     path,
-                    format!("periodic box length {} along axis {k} is shorter than two particle diameters ({}); not supported", l[k], 4.0 * r_max),
+                    format!(
+                        "periodic box length {} along axis {k} is shorter than two particle diameters ({}); not supported",
+                        l[k],
+                        4.0 * r_max
+                    ),
                 ));
             }
         }
@@ -423,7 +575,11 @@ fn finish(path: &Path, raw: RawSet, dim: Option<Dim>) -> Result<ParticleSet, Err
     let has_labels = particles.iter().all(|p| p.label.is_some());
     Ok(ParticleSet {
         dim,
-        ids: if has_ids { particles.iter().map(|p| p.id.unwrap_or(0)).collect() } else { (0..particles.len() as u64).collect() },
+        ids: if has_ids {
+            particles.iter().map(|p| p.id.unwrap_or(0)).collect()
+        } else {
+            (0..particles.len() as u64).collect()
+        },
         species: particles.iter().map(|p| p.species).collect(),
         labels: has_labels.then(|| particles.iter().map(|p| p.label.unwrap_or(0)).collect()),
         positions,
@@ -454,7 +610,11 @@ fn check_deep_overlaps(
         }
     });
     if let Some((i, j, dist)) = worst {
-        let (i, j) = if particles[i].line < particles[j].line { (i, j) } else { (j, i) };
+        let (i, j) = if particles[i].line < particles[j].line {
+            (i, j)
+        } else {
+            (j, i)
+        };
         return Err(Error::input(
             path,
             format!(

@@ -1,0 +1,144 @@
+//! The per-aggregate table (`flocdem analyze`, `DIR/aggregates.csv`): one row per aggregate with
+//! the interfaces.md columns, in the particle file's own length unit.
+//!
+//! Columns, in order: `aggregate, n_particles, radius_of_gyration, equivalent_diameter,
+//! longest_dimension, coordination_number, fractal_dimension, total_surface, external_surface,
+//! closed_pore_surface, inaccessible_surface, n_closed_pores, radius_of_gyration_with_primaries`.
+//! `radius_of_gyration` is that of the solid-weighted centres (weights r^3 in 3D, r^2 in 2D,
+//! without the particles' own gyration); `radius_of_gyration_with_primaries` adds it (3/5 r^2
+//! per sphere, 1/2 r^2 per disc). Undefined values (a fractal dimension of a small aggregate,
+//! surface columns not computed) are empty cells, never NaN. Surfaces are perimeters in 2D and
+//! areas in 3D.
+//!
+//! To add a column (e.g. `t_s` for time series): add a field, its name in [`COLUMNS`] and its
+//! cell in [`AggregateRow::cells`].
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::analysis::structure::AggregateStructure;
+use crate::error::Error;
+
+/// Column names, in file order.
+pub const COLUMNS: [&str; 13] = [
+    "aggregate",
+    "n_particles",
+    "radius_of_gyration",
+    "equivalent_diameter",
+    "longest_dimension",
+    "coordination_number",
+    "fractal_dimension",
+    "total_surface",
+    "external_surface",
+    "closed_pore_surface",
+    "inaccessible_surface",
+    "n_closed_pores",
+    "radius_of_gyration_with_primaries",
+];
+
+/// Go-chess surface of one aggregate (see gochess.md); `None` until computed.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SurfaceColumns {
+    pub total_surface: Option<f64>,
+    pub external_surface: Option<f64>,
+    pub closed_pore_surface: Option<f64>,
+    pub inaccessible_surface: Option<f64>,
+    pub n_closed_pores: Option<usize>,
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AggregateRow {
+    pub aggregate: u64,
+    pub structure: AggregateStructure,
+    pub surface: SurfaceColumns,
+}
+
+/// A number as a cell: shortest round-trip decimal; empty when absent or not finite.
+fn real(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x}"),
+        _ => String::new(),
+    }
+}
+
+impl AggregateRow {
+    /// A row with the structure filled and the surface empty.
+    pub fn from_structure(aggregate: u64, structure: AggregateStructure) -> Self {
+        AggregateRow {
+            aggregate,
+            structure,
+            surface: SurfaceColumns::default(),
+        }
+    }
+
+    /// The row's cells in [`COLUMNS`] order.
+    pub fn cells(&self) -> Vec<String> {
+        let s = &self.structure;
+        let f = &self.surface;
+        vec![
+            self.aggregate.to_string(),
+            s.n_particles.to_string(),
+            real(Some(s.radius_of_gyration)),
+            real(Some(s.equivalent_diameter)),
+            real(Some(s.longest_dimension)),
+            real(Some(s.coordination_number)),
+            real(s.fractal_dimension),
+            real(f.total_surface),
+            real(f.external_surface),
+            real(f.closed_pore_surface),
+            real(f.inaccessible_surface),
+            f.n_closed_pores.map(|n| n.to_string()).unwrap_or_default(),
+            real(Some(s.radius_of_gyration_with_primaries)),
+        ]
+    }
+}
+
+/// Writes the table (header and rows) to `out`.
+pub fn write_aggregate_rows(out: impl Write, rows: &[AggregateRow]) -> std::io::Result<()> {
+    let mut w = csv::Writer::from_writer(out);
+    w.write_record(COLUMNS)?;
+    for row in rows {
+        w.write_record(row.cells())?;
+    }
+    w.flush()
+}
+
+/// Writes the table to `path` whole or not at all: into a temporary file in the same folder,
+/// renamed over `path` once complete.
+pub fn write_aggregate_table(path: &Path, rows: &[AggregateRow]) -> Result<(), Error> {
+    write_atomically(path, |f| write_aggregate_rows(f, rows))
+}
+
+/// Runs `write` on a temporary file next to `path`, then renames it to `path`; on any error the
+/// temporary file is removed and `path` is left as it was.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), Error> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".flocdem-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(|e| Error::io(path, e))?;
+    {
+        let mut buf = std::io::BufWriter::new(tmp.as_file_mut());
+        write(&mut buf).map_err(|e| Error::io(path, e))?;
+        buf.flush().map_err(|e| Error::io(path, e))?;
+    }
+    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
+    // Temporary files are created private (0600); an output file should be readable like any other.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = tmp
+            .as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
