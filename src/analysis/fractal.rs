@@ -8,9 +8,11 @@ use crate::snapshot::{Dim, Vec3};
 pub const MIN_PARTICLES_FOR_DIMENSION: usize = 30;
 /// Inner end of the correlation fit, in mean primary radii a (contact distance).
 pub const FIT_INNER_RADII: f64 = 2.0;
-/// Outer end of the correlation fit, in radii of gyration.
-pub const FIT_OUTER_GYRATION: f64 = 1.2;
-/// The fit needs at least this ratio of outer to inner radius (so R_g >= 3.3 a).
+/// Outer end of the correlation fit in 3D, in radii of gyration.
+pub const FIT_OUTER_GYRATION_3D: f64 = 1.2;
+/// Outer end of the correlation fit in 2D, in radii of gyration.
+pub const FIT_OUTER_GYRATION_2D: f64 = 0.8;
+/// The fit needs at least this ratio of outer to inner radius (so R_g >= 3.3 a in 3D, 5 a in 2D).
 pub const MIN_FIT_SPAN: f64 = 2.0;
 /// Log-spaced radii at which the correlation integral is sampled.
 const FIT_SAMPLES: usize = 16;
@@ -21,18 +23,23 @@ const MAX_REFERENCES: usize = 256;
 /// Per-aggregate fractal dimension by the correlation integral (Grassberger and Procaccia,
 /// Phys. Rev. Lett. 50, 1983, 346) of the particle centres: C(r) = number of pairs closer than
 /// r, which grows as r^D_f inside a fractal; D_f is the least-squares slope of ln C against
-/// ln r at 16 log-spaced r between 2 a (contact, a the mean primary radius) and 1.2 R_g.
+/// ln r at 16 log-spaced r between 2 a (contact, a the mean primary radius) and 1.2 R_g (3D)
+/// or 0.8 R_g (2D).
 /// Aggregates above 256 particles use every k-th particle as one end of each pair (the slope is
 /// unchanged, the cost O(256 N)).
 ///
-/// Valid range: `None` below [`MIN_PARTICLES_FOR_DIMENSION`] particles or R_g < 3.3 a (the fit
-/// would span less than a factor 2 in r). Known bias, measured in the tests: for tunable
-/// aggregates of N = 200-600 with D_f 1.45 (2D) to 2.2 (3D) the estimate scatters by about
-/// +-0.05 around the prescribed D_f, bias below 0.05; the contact shell at r = 2a pulls it up
-/// and the aggregate's edge near R_g pulls it down. Compact aggregates approach the space
-/// dimension from below only slowly (a hexagonal patch of 1261 discs gives 1.84, an FCC ball of
-/// 3055 spheres 2.73): the edge dominates the range. Not the ensemble D_f, which comes from
-/// [`fit_mass_radius`].
+/// Valid range: `None` below [`MIN_PARTICLES_FOR_DIMENSION`] particles or when the fit would
+/// span less than a factor 2 in r (R_g < 3.3 a in 3D, 5 a in 2D).
+///
+/// Known bias. The local slope of ln C falls with r: the contact shell at r = 2a raises it, the
+/// aggregate's edge lowers it, so the result depends on the range. The outer ends were chosen
+/// on tunable aggregates at the literature DLCA values (3D D_f 1.8, k_f 1.3; 2D D_f 1.45, k_f
+/// 1.1), where the estimate is unbiased to about 0.01 for N = 200-400, with a scatter from one
+/// aggregate to the next of sd 0.043 (3D) and 0.016 (2D). Away from those values the estimate is
+/// pulled toward the middle: measured biases at N = 200-400 are -0.11 (3D, D_f 2.2), -0.23 (3D,
+/// 2.5), -0.07 (2D, 1.7) and -0.04 (2D, 1.3). Compact aggregates approach the space dimension
+/// from below only slowly (the edge dominates). Use the ensemble fit ([`fit_mass_radius`]) for
+/// D_f itself; this estimator ranks and compares single aggregates.
 pub fn correlation_dimension(dim: Dim, positions: &[Vec3], radii: &[f64]) -> Option<f64> {
     let n = positions.len();
     if n < MIN_PARTICLES_FOR_DIMENSION {
@@ -40,7 +47,11 @@ pub fn correlation_dimension(dim: Dim, positions: &[Vec3], radii: &[f64]) -> Opt
     }
     let a = radii.iter().sum::<f64>() / n as f64;
     let rg = radius_of_gyration(dim, positions, radii, Gyration::Centres);
-    let (inner, outer) = (FIT_INNER_RADII * a, FIT_OUTER_GYRATION * rg);
+    let outer_gyration = match dim {
+        Dim::Two => FIT_OUTER_GYRATION_2D,
+        Dim::Three => FIT_OUTER_GYRATION_3D,
+    };
+    let (inner, outer) = (FIT_INNER_RADII * a, outer_gyration * rg);
     if !(outer >= MIN_FIT_SPAN * inner) {
         return None;
     }
