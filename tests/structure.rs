@@ -588,3 +588,32 @@ fn analyze_writes_interface_columns_and_a_summary_with_the_fit() {
     );
     assert_eq!(summary["n_aggregates"], 12);
 }
+
+#[test]
+fn aggregate_table_leaves_undefined_cells_empty_and_fails_without_partial_file() {
+    use flocdem::io::aggregate_table::{AggregateRow, COLUMNS, write_aggregate_table};
+    let dir = tempfile::tempdir().unwrap();
+    let (_, s) = one_aggregate(Dim::Two, straight_chain(3, 1.0), 1.0);
+    let mut row = AggregateRow::from_structure(5, s);
+    row.structure.radius_of_gyration_with_primaries = f64::NAN; // must never reach the file
+    let path = dir.path().join("t.csv");
+    write_aggregate_table(&path, &[row]).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], COLUMNS.join(","));
+    let cells: Vec<&str> = lines[1].split(',').collect();
+    assert_eq!(cells.len(), COLUMNS.len());
+    assert_eq!(cells[0], "5");
+    assert_eq!(cells[1], "3");
+    assert_eq!(cells[6], "", "no D_f below 30 particles");
+    assert_eq!(
+        cells[12], "",
+        "a non-finite value is an empty cell, not NaN"
+    );
+    // Only the finished file appears in the folder: no temporary left behind.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    let missing = dir.path().join("no/such/dir/t.csv");
+    let err = write_aggregate_table(&missing, &[]).unwrap_err();
+    assert_eq!(err.exit_code(), 1);
+    assert!(!missing.exists());
+}
