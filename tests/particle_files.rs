@@ -302,3 +302,29 @@ fn negative_aggregate_label_exits_2() {
         &["line 2", "`aggregate`", "unsigned integer"],
     );
 }
+
+#[test]
+fn missing_input_file_exits_2_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("absent.csv");
+    let (code, err) = analyze(&p, &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("absent.csv") && err.contains("no such file"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_flags_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ok.csv", "x,y,r\n0,0,1\n2,0,1\n");
+    let (code, err) = analyze(&p, &["--probe-radius", "-1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--probe-radius"), "{err}");
+    let (code, err) = analyze(&p, &["--contact-tolerance", "nan"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--contact-tolerance"), "{err}");
+    let (code, _) = analyze(&p, &["--dim", "4"]);
+    assert_eq!(code, 2);
+}

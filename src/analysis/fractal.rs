@@ -52,7 +52,7 @@ pub fn correlation_dimension(dim: Dim, positions: &[Vec3], radii: &[f64]) -> Opt
         Dim::Three => FIT_OUTER_GYRATION_3D,
     };
     let (inner, outer) = (FIT_INNER_RADII * a, outer_gyration * rg);
-    if !(outer >= MIN_FIT_SPAN * inner) {
+    if outer.is_nan() || outer < MIN_FIT_SPAN * inner {
         return None;
     }
     // counts[s]: pairs whose distance falls in (r_{s-1}, r_s], r_s = inner (outer/inner)^(s/15).
@@ -120,7 +120,7 @@ pub fn least_squares(xs: &[f64], ys: &[f64]) -> Option<LineFit> {
     let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
     let sxy: f64 = xs.iter().zip(ys).map(|(x, y)| (x - mx) * (y - my)).sum();
     let syy: f64 = ys.iter().map(|y| (y - my).powi(2)).sum();
-    if !(sxx > 1e-300) {
+    if sxx.is_nan() || sxx <= 1e-300 {
         return None;
     }
     let slope = sxy / sxx;
@@ -181,7 +181,7 @@ pub fn fit_mass_radius(
         .filter(|(n, rg)| **n >= min_particles && **rg > 0.0 && rg.is_finite())
         .map(|(&n, &rg)| (n, rg / primary_radius))
         .collect();
-    if used.len() < 3 || !(primary_radius > 0.0) {
+    if used.len() < 3 || primary_radius.is_nan() || primary_radius <= 0.0 {
         return None;
     }
     let xs: Vec<f64> = used.iter().map(|u| u.1.ln()).collect();

@@ -49,10 +49,8 @@ pub fn tunable_aggregate(
     rng: &mut ChaCha8Rng,
 ) -> Result<Vec<Vec3>, Error> {
     let d = target.dim.count() as f64;
-    if !(target.fractal_dimension >= 1.0 && target.fractal_dimension < d)
-        || !(target.prefactor > 0.0)
-        || !(target.radius > 0.0)
-    {
+    let valid = (1.0..d).contains(&target.fractal_dimension) && target.prefactor > 0.0 && target.radius > 0.0;
+    if !valid {
         return Err(Error::Input(format!(
             "tunable aggregate: need 1 <= D_f < {d}, k_f > 0 and radius > 0, got D_f = {}, k_f = {}, radius = {}",
             target.fractal_dimension, target.prefactor, target.radius

@@ -31,10 +31,10 @@ pub struct AnalyzeArgs {
     #[arg(long, value_parser = clap::value_parser!(u8).range(2..=3))]
     pub dim: Option<u8>,
     /// Go-chess probe radius in the file's length unit [default: mean particle radius].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub probe_radius: Option<f64>,
     /// Contact when the surface gap <= this times the smaller radius.
-    #[arg(long, default_value_t = DEFAULT_CONTACT_TOLERANCE)]
+    #[arg(long, default_value_t = DEFAULT_CONTACT_TOLERANCE, allow_negative_numbers = true)]
     pub contact_tolerance: f64,
     /// LAMMPS dumps: timestep block to read, 0-based [default: the last].
     #[arg(long)]

@@ -56,6 +56,14 @@ pub fn read_particle_file_with(path: &Path, options: &ReadOptions) -> Result<Par
             path,
             "is not UTF-8 text; expected a CSV particle file or a LAMMPS text dump",
         ),
+        std::io::ErrorKind::NotFound => Error::input(
+            path,
+            "no such file; give a CSV particle file or a LAMMPS text dump",
+        ),
+        std::io::ErrorKind::IsADirectory => Error::input(
+            path,
+            "is a folder; give a CSV particle file or a LAMMPS text dump",
+        ),
         _ => Error::io(path, e),
     })?;
     let first = text.lines().find(|l| !l.trim().is_empty());
