@@ -328,3 +328,30 @@ fn bad_flags_exit_2() {
     let (code, _) = analyze(&p, &["--dim", "4"]);
     assert_eq!(code, 2);
 }
+
+#[test]
+fn lammps_chain_across_periodic_boundary_is_one_aggregate_of_full_length() {
+    // Five touching spheres of radius 0.5 at x = 8, 9, 0, 1, 2 in a periodic box of length 10:
+    // one chain through the boundary, longest dimension 5 diameters = 5.
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n5\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\nITEM: ATOMS id type x y z radius\n",
+    );
+    for (i, x) in [8.0, 9.0, 0.0, 1.0, 2.0].iter().enumerate() {
+        text.push_str(&format!("{} 1 {x} 5 5 0.5\n", i + 1));
+    }
+    let p = write(dir.path(), "chain.dump", &text);
+    let out = p.with_extension("out.csv");
+    let (code, err) = analyze(&p, &[]);
+    assert_eq!(code, 0, "{err}");
+    let table = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<&str> = table.lines().skip(1).collect();
+    assert_eq!(rows.len(), 1, "{table}");
+    let cells: Vec<&str> = rows[0].split(',').collect();
+    assert_eq!(cells[1], "5");
+    let longest: f64 = cells[4].parse().unwrap();
+    assert!((longest - 5.0).abs() < 1e-12, "{longest}");
+    // R_g of 5 centres 1 apart: sqrt((25 - 1)/12).
+    let rg: f64 = cells[2].parse().unwrap();
+    assert!((rg - 2f64.sqrt()).abs() < 1e-12, "{rg}");
+}

@@ -94,11 +94,13 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         Error::Input(m) => Error::input(&args.file, m),
         other => other,
     })?;
+    let mean_radius = set.radii.iter().sum::<f64>() / set.len() as f64;
+    // The Go-chess surface (gochess.md) fills `row.surface` with this probe once it lands.
+    let probe_radius = args.probe_radius.unwrap_or(mean_radius);
     let rows: Vec<AggregateRow> = aggregates
         .iter()
         .map(|a| AggregateRow::from_structure(a.label, measure_aggregate(set.dim, a)))
         .collect();
-    let mean_radius = set.radii.iter().sum::<f64>() / set.len() as f64;
     let sizes: Vec<usize> = rows.iter().map(|r| r.structure.n_particles).collect();
     let gyration: Vec<f64> = rows
         .iter()
@@ -111,7 +113,7 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         n_particles: set.len(),
         n_aggregates: rows.len(),
         contact_tolerance: args.contact_tolerance,
-        probe_radius: args.probe_radius.unwrap_or(mean_radius),
+        probe_radius,
         mean_primary_radius: mean_radius,
         radius_of_gyration: "radius_of_gyration: solid-weighted centres (r^3 in 3D, r^2 in 2D), without the particles' own gyration; radius_of_gyration_with_primaries adds 3/5 r^2 (sphere) or 1/2 r^2 (disc)",
         fractal_dimension_estimator: format!(
