@@ -24,7 +24,7 @@ use crate::snapshot::Dim;
 /// Structure (and, once available, Go-chess surface) of every aggregate in a particle file.
 #[derive(Debug, Clone, clap::Args)]
 pub struct AnalyzeArgs {
-    /// Particle file: CSV with header x,y[,z],r (or x_m,y_m,z_m,r_m) and optional id, aggregate,
+    /// Particle file: CSV with header `x,y[,z],r` (or `x_m,y_m,z_m,r_m`) and optional id, aggregate,
     /// species columns; or a LAMMPS text dump (atom_style sphere).
     pub file: PathBuf,
     /// Dimension: 2 or 3 [default: 3 when the file has a z column, else 2].
