@@ -355,3 +355,12 @@ fn lammps_chain_across_periodic_boundary_is_one_aggregate_of_full_length() {
     let rg: f64 = cells[2].parse().unwrap();
     assert!((rg - 2f64.sqrt()).abs() < 1e-12, "{rg}");
 }
+
+#[test]
+fn byte_order_mark_and_crlf_line_ends_are_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "excel.csv", "\u{feff}x,y,r\r\n0,0,1\r\n2,0,1\r\n");
+    let s = read_particle_file(&p, None).unwrap();
+    assert_eq!(s.len(), 2);
+    assert_eq!(s.radii, vec![1.0, 1.0]);
+}

@@ -66,6 +66,8 @@ pub fn read_particle_file_with(path: &Path, options: &ReadOptions) -> Result<Par
         ),
         _ => Error::io(path, e),
     })?;
+    // Spreadsheet programs often start CSV files with a byte-order mark.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let first = text.lines().find(|l| !l.trim().is_empty());
     let Some(first) = first else {
         return Err(Error::input(
@@ -74,9 +76,9 @@ pub fn read_particle_file_with(path: &Path, options: &ReadOptions) -> Result<Par
         ));
     };
     let raw = if first.trim_start().starts_with("ITEM:") {
-        parse_lammps(path, &text, options.frame)?
+        parse_lammps(path, text, options.frame)?
     } else {
-        parse_csv(path, &text)?
+        parse_csv(path, text)?
     };
     finish(path, raw, options.dim)
 }
