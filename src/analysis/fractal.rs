@@ -1,44 +1,43 @@
-//! Fractal dimension: per aggregate from its pair-distance correlation integral, and over an
+//! Fractal dimension: per aggregate from its core-referenced correlation integral, and over an
 //! ensemble from the mass-radius relation N = k_f (R_g/a)^D_f.
 
-use crate::analysis::structure::{Gyration, radius_of_gyration};
+use crate::analysis::structure::{Gyration, centre_of_mass, radius_of_gyration};
 use crate::snapshot::{Dim, Vec3};
 
 /// Smallest aggregate given a per-aggregate fractal dimension.
 pub const MIN_PARTICLES_FOR_DIMENSION: usize = 30;
 /// Inner end of the correlation fit, in mean primary radii a (contact distance).
 pub const FIT_INNER_RADII: f64 = 2.0;
-/// Outer end of the correlation fit in 3D, in radii of gyration.
-pub const FIT_OUTER_GYRATION_3D: f64 = 1.2;
-/// Outer end of the correlation fit in 2D, in radii of gyration.
-pub const FIT_OUTER_GYRATION_2D: f64 = 0.8;
-/// The fit needs at least this ratio of outer to inner radius (so R_g >= 3.3 a in 3D, 5 a in 2D).
+/// Outer end of the correlation fit, in radii of gyration.
+pub const FIT_OUTER_GYRATION: f64 = 1.2;
+/// Reference particles (one end of each counted pair) lie within this many radii of gyration
+/// of the centre of mass, so that balls around them reach the edge as little as possible.
+pub const CORE_GYRATION: f64 = 0.6;
+/// The fit needs at least this ratio of outer to inner radius (so R_g >= 3.3 a).
 pub const MIN_FIT_SPAN: f64 = 2.0;
 /// Log-spaced radii at which the correlation integral is sampled.
 const FIT_SAMPLES: usize = 16;
-/// Reference particles used for the correlation integral of a large aggregate (every k-th
-/// particle); below this count every pair is used.
+/// At most this many reference particles (every k-th core particle beyond it).
 const MAX_REFERENCES: usize = 256;
 
-/// Per-aggregate fractal dimension by the correlation integral (Grassberger and Procaccia,
-/// Phys. Rev. Lett. 50, 1983, 346) of the particle centres: C(r) = number of pairs closer than
-/// r, which grows as r^D_f inside a fractal; D_f is the least-squares slope of ln C against
-/// ln r at 16 log-spaced r between 2 a (contact, a the mean primary radius) and 1.2 R_g (3D)
-/// or 0.8 R_g (2D).
-/// Aggregates above 256 particles use every k-th particle as one end of each pair (the slope is
-/// unchanged, the cost O(256 N)).
+/// Per-aggregate fractal dimension by a core-referenced correlation integral (the mass-radius
+/// relation around particles, Grassberger and Procaccia, Phys. Rev. Lett. 50, 1983, 346):
+/// C(r) = mean number of particle centres within r of a reference particle, which grows as
+/// r^D_f inside a fractal. References are the particles within 0.6 R_g of the centre of mass
+/// (at most 256 of them, evenly strided), which keeps the balls around them away from the
+/// aggregate's edge that bends C(r) over. D_f is the least-squares slope of ln C against ln r at
+/// 16 log-spaced r from 2 a (contact, a the mean primary radius) to 1.2 R_g. Cost O(256 N).
 ///
 /// Valid range: `None` below [`MIN_PARTICLES_FOR_DIMENSION`] particles or when the fit would
-/// span less than a factor 2 in r (R_g < 3.3 a in 3D, 5 a in 2D).
+/// span less than a factor 2 in r (R_g < 3.3 a).
 ///
-/// Known bias. The local slope of ln C falls with r: the contact shell at r = 2a raises it, the
-/// aggregate's edge lowers it, so the result depends on the range. The outer ends were chosen
-/// on tunable aggregates at the literature DLCA values (3D D_f 1.8, k_f 1.3; 2D D_f 1.45, k_f
-/// 1.1), where the estimate is unbiased to about 0.01 for N = 200-400, with a scatter from one
-/// aggregate to the next of sd 0.043 (3D) and 0.016 (2D). Away from those values the estimate is
-/// pulled toward the middle: measured biases at N = 200-400 are -0.11 (3D, D_f 2.2), -0.23 (3D,
-/// 2.5), -0.07 (2D, 1.7) and -0.04 (2D, 1.3). Compact aggregates approach the space dimension
-/// from below only slowly (the edge dominates). Use the ensemble fit ([`fit_mass_radius`]) for
+/// Known bias, measured on tunable aggregates of N = 200-400 (30 per case): 3D D_f 1.8 /
+/// 2.2 / 2.5 give +0.044 / +0.031 / -0.046 (sd 0.032 / 0.028 / 0.035 between aggregates), 2D
+/// D_f 1.45 / 1.7 give -0.069 / -0.059 (sd 0.018 / 0.024). The contact shell at r = 2a raises
+/// the slope, the finite extent lowers it. Compact aggregates approach the space dimension from
+/// below (hexagonal patches of 331 / 1261 / 4921 discs: 1.90 / 1.93 / 1.99; FCC balls of 3e3 /
+/// 3e4 spheres: 2.73 / 2.84); Vicsek fractals from above, their dense central cross raising the
+/// slope (2D generation 6: +0.05; 3D generation 5: +0.14). Use the ensemble fit ([`fit_mass_radius`]) for
 /// D_f itself; this estimator ranks and compares single aggregates.
 pub fn correlation_dimension(dim: Dim, positions: &[Vec3], radii: &[f64]) -> Option<f64> {
     let n = positions.len();
@@ -47,39 +46,30 @@ pub fn correlation_dimension(dim: Dim, positions: &[Vec3], radii: &[f64]) -> Opt
     }
     let a = radii.iter().sum::<f64>() / n as f64;
     let rg = radius_of_gyration(dim, positions, radii, Gyration::Centres);
-    let outer_gyration = match dim {
-        Dim::Two => FIT_OUTER_GYRATION_2D,
-        Dim::Three => FIT_OUTER_GYRATION_3D,
-    };
-    let (inner, outer) = (FIT_INNER_RADII * a, outer_gyration * rg);
+    let (inner, outer) = (FIT_INNER_RADII * a, FIT_OUTER_GYRATION * rg);
     if outer.is_nan() || outer < MIN_FIT_SPAN * inner {
+        return None;
+    }
+    let cm = centre_of_mass(dim, positions, radii);
+    let core: Vec<usize> = (0..n)
+        .filter(|&i| (positions[i] - cm).norm() <= CORE_GYRATION * rg)
+        .collect();
+    if core.is_empty() {
         return None;
     }
     // counts[s]: pairs whose distance falls in (r_{s-1}, r_s], r_s = inner (outer/inner)^(s/15).
     let step = (outer / inner).ln() / (FIT_SAMPLES - 1) as f64;
     let ln_inner = inner.ln();
-    let mut counts = [0u64; FIT_SAMPLES];
-    let stride = n.div_ceil(MAX_REFERENCES);
     let outer2 = outer * outer;
-    let mut tally = |d2: f64| {
-        if d2 <= outer2 {
-            // The 1e-6 keeps pairs touching to round-off inside the first sample, r = 2a.
-            let s = ((0.5 * d2.ln() - ln_inner) / step - 1e-6).ceil().max(0.0) as usize;
-            counts[s.min(FIT_SAMPLES - 1)] += 1;
-        }
-    };
-    if stride == 1 {
-        for i in 0..n {
-            for j in i + 1..n {
-                tally((positions[i] - positions[j]).norm_squared());
-            }
-        }
-    } else {
-        for i in (0..n).step_by(stride) {
-            for (j, q) in positions.iter().enumerate() {
-                if j != i {
-                    tally((positions[i] - q).norm_squared());
-                }
+    let mut counts = [0u64; FIT_SAMPLES];
+    let stride = core.len().div_ceil(MAX_REFERENCES);
+    for &i in core.iter().step_by(stride) {
+        for (j, q) in positions.iter().enumerate() {
+            let d2 = (positions[i] - q).norm_squared();
+            if j != i && d2 <= outer2 {
+                // The 1e-6 keeps pairs touching to round-off inside the first sample, r = 2a.
+                let s = ((0.5 * d2.ln() - ln_inner) / step - 1e-6).ceil().max(0.0) as usize;
+                counts[s.min(FIT_SAMPLES - 1)] += 1;
             }
         }
     }

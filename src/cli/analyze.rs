@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use crate::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
 use crate::analysis::fractal::{
-    ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION_2D, FIT_OUTER_GYRATION_3D,
+    CORE_GYRATION, ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION,
     MIN_PARTICLES_FOR_DIMENSION, MassRadiusFit, fit_mass_radius,
 };
 use crate::analysis::structure::measure_aggregate;
@@ -117,12 +117,7 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         mean_primary_radius: mean_radius,
         radius_of_gyration: "radius_of_gyration: solid-weighted centres (r^3 in 3D, r^2 in 2D), without the particles' own gyration; radius_of_gyration_with_primaries adds 3/5 r^2 (sphere) or 1/2 r^2 (disc)",
         fractal_dimension_estimator: format!(
-            "correlation integral of centres, slope of ln C(r) on ln r for {FIT_INNER_RADII} a <= r <= {} R_g; empty below {MIN_PARTICLES_FOR_DIMENSION} particles",
-            if set.dim == Dim::Two {
-                FIT_OUTER_GYRATION_2D
-            } else {
-                FIT_OUTER_GYRATION_3D
-            }
+            "core-referenced correlation integral: slope of ln C(r) on ln r, C(r) = mean count of centres within r of particles within {CORE_GYRATION} R_g of the centre of mass, for {FIT_INNER_RADII} a <= r <= {FIT_OUTER_GYRATION} R_g; empty below {MIN_PARTICLES_FOR_DIMENSION} particles or R_g < 3.3 a"
         ),
         ensemble_fit_min_particles: args.fit_min_particles.max(ENSEMBLE_MIN_PARTICLES),
         ensemble_fit: fit,
