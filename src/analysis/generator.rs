@@ -241,10 +241,8 @@ pub fn tunable_ensemble(
     seed: u64,
 ) -> Result<Vec<Vec<Vec3>>, Error> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (lo, hi) = (
-        (n_min.max(1) as f64).ln(),
-        (n_max.max(n_min).max(1) as f64).ln(),
-    );
+    let n_max = n_max.max(n_min);
+    let (lo, hi) = ((n_min.max(1) as f64).ln(), (n_max.max(1) as f64).ln());
     (0..count)
         .map(|_| {
             let n = (lo + (hi - lo) * rng.random::<f64>()).exp().round() as usize;
