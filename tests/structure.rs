@@ -7,7 +7,7 @@ use std::process::Command;
 use flocdem::analysis::aggregates::{Aggregate, DEFAULT_CONTACT_TOLERANCE, find_aggregates};
 use flocdem::analysis::fractal::{correlation_dimension, fit_mass_radius};
 use flocdem::analysis::generator::{
-    TunableFractal, arrange_apart, fcc_ball, hexagonal_patch, simple_lattice, straight_chain,
+    TunableFractal, arrange_apart, fcc_ball, hexagonal_patch, ring, simple_lattice, straight_chain,
     tunable_aggregate, tunable_ensemble, vicsek,
 };
 use flocdem::analysis::structure::{AggregateStructure, longest_dimension, measure_aggregate};
@@ -649,4 +649,17 @@ fn aggregate_table_leaves_undefined_cells_empty_and_fails_without_partial_file()
     let err = write_aggregate_table(&missing, &[]).unwrap_err();
     assert_eq!(err.exit_code(), 1);
     assert!(!missing.exists());
+}
+
+#[test]
+fn ring_of_touching_particles_has_n_contacts_and_its_circle_as_gyration() {
+    for n in [3usize, 6, 40] {
+        let r = 0.5;
+        let (agg, s) = one_aggregate(Dim::Two, ring(n, r), r);
+        assert_eq!(agg.contacts.len(), n);
+        assert!(rel(s.coordination_number, 2.0) < 1e-14);
+        // Every centre on the circle of radius r / sin(pi/n) about the centre of mass.
+        let big = r / (std::f64::consts::PI / n as f64).sin();
+        assert!(rel(s.radius_of_gyration, big) < 1e-12);
+    }
 }

@@ -49,7 +49,9 @@ pub fn tunable_aggregate(
     rng: &mut ChaCha8Rng,
 ) -> Result<Vec<Vec3>, Error> {
     let d = target.dim.count() as f64;
-    let valid = (1.0..d).contains(&target.fractal_dimension) && target.prefactor > 0.0 && target.radius > 0.0;
+    let valid = (1.0..d).contains(&target.fractal_dimension)
+        && target.prefactor > 0.0
+        && target.radius > 0.0;
     if !valid {
         return Err(Error::Input(format!(
             "tunable aggregate: need 1 <= D_f < {d}, k_f > 0 and radius > 0, got D_f = {}, k_f = {}, radius = {}",
@@ -255,6 +257,19 @@ pub fn tunable_ensemble(
 pub fn straight_chain(n: usize, radius: f64) -> Vec<Vec3> {
     (0..n)
         .map(|i| Vec3::new(2.0 * radius * i as f64, 0.0, 0.0))
+        .collect()
+}
+
+/// A ring of `n >= 3` touching particles in the z = 0 plane around the origin, centres on a
+/// circle of radius r / sin(pi/n) (neighbours 2r apart); it encloses a hole of radius
+/// r (1/sin(pi/n) - 1). n contacts, coordination exactly 2.
+pub fn ring(n: usize, radius: f64) -> Vec<Vec3> {
+    let big = radius / (std::f64::consts::PI / n as f64).sin();
+    (0..n)
+        .map(|k| {
+            let phi = std::f64::consts::TAU * k as f64 / n as f64;
+            Vec3::new(big * phi.cos(), big * phi.sin(), 0.0)
+        })
         .collect()
 }
 
