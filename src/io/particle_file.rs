@@ -13,7 +13,9 @@
 //!   `ITEM: NUMBER OF ATOMS`, `ITEM: BOX BOUNDS xx yy zz` (`pp` marks a periodic axis and becomes
 //!   [`SimBox::periodic`]), `ITEM: ATOMS id type x y z radius ...`. Positions may be `x`, `xu`
 //!   (unwrapped) or `xs` (scaled by the box); `diameter` is accepted instead of `radius`; `type`
-//!   becomes the species. With several timesteps the last is read unless a frame is asked for.
+//!   becomes the species; an `aggregate`, `c_cluster` or `c_agg` column (e.g. from LAMMPS
+//!   `compute cluster/atom`) becomes the aggregate label. With several timesteps the last is
+//!   read unless a frame is asked for.
 //!
 //! The dimension defaults to 3 when there is a z column, else 2. Asking for 2D with a z column
 //! is allowed when every z is 0 (a planar run written as 3D).
