@@ -663,3 +663,29 @@ fn ring_of_touching_particles_has_n_contacts_and_its_circle_as_gyration() {
         assert!(rel(s.radius_of_gyration, big) < 1e-12);
     }
 }
+
+#[test]
+fn tunable_aggregates_obey_the_prescribed_mass_radius_relation_at_every_size_from_ten() {
+    // Each prefix of a grown aggregate is the aggregate at that stage of growth.
+    for (dim, df, kf) in [(Dim::Three, 1.8, 1.3), (Dim::Two, 1.45, 1.1)] {
+        let a = 0.5;
+        let t = TunableFractal {
+            dim,
+            fractal_dimension: df,
+            prefactor: kf,
+            radius: a,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let p = tunable_aggregate(120, &t, &mut rng).unwrap();
+        for n in 10..=120 {
+            let q = &p[..n];
+            let cm = q.iter().fold(Vec3::zeros(), |s, x| s + x) / n as f64;
+            let rg = (q.iter().map(|x| (x - cm).norm_squared()).sum::<f64>() / n as f64).sqrt();
+            let prescribed = a * (n as f64 / kf).powf(1.0 / df);
+            assert!(
+                rel(rg, prescribed) < 1e-9,
+                "{dim:?} N = {n}: R_g {rg} vs {prescribed}"
+            );
+        }
+    }
+}
