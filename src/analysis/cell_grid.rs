@@ -128,18 +128,25 @@ impl CellGrid {
             }
             let members = &self.order[s as usize..e as usize];
             for nk in &neighbour_keys {
+                // Each unordered pair of cells once, from the lower key (neighbourhood is
+                // symmetric, also through the periodic wrap).
+                if nk < key {
+                    continue;
+                }
                 let Some(&(ns, ne)) = self.cells.get(nk) else {
                     continue;
                 };
                 let others = &self.order[ns as usize..ne as usize];
+                let same_cell = nk == key;
                 for &i in members {
                     for &j in others {
-                        if i >= j {
+                        if same_cell && i >= j {
                             continue;
                         }
-                        let d = self.separation(&positions[i as usize], &positions[j as usize]);
+                        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+                        let d = self.separation(&positions[lo as usize], &positions[hi as usize]);
                         if d.norm_squared() < cutoff2 {
-                            f(i as usize, j as usize, d);
+                            f(lo as usize, hi as usize, d);
                         }
                     }
                 }
