@@ -105,6 +105,7 @@ impl CellGrid {
         debug_assert!(cutoff <= self.cutoff * (1.0 + 1e-12));
         let cutoff2 = cutoff * cutoff;
         let mut neighbour_keys: Vec<[i64; 3]> = Vec::with_capacity(27);
+        let short_period = self.wrap_cells.iter().any(|&n| n > 0 && n < 3);
         for (key, &(s, e)) in &self.cells {
             neighbour_keys.clear();
             for dx in -1..=1 {
@@ -120,7 +121,7 @@ impl CellGrid {
                             }
                         });
                         // Fewer than three cells per period: offsets -1 and +1 name one cell.
-                        if !neighbour_keys.contains(&nk) {
+                        if !short_period || !neighbour_keys.contains(&nk) {
                             neighbour_keys.push(nk);
                         }
                     }
