@@ -65,6 +65,9 @@ struct Summary<'a> {
     ensemble_fit_min_particles: usize,
     /// `null` when fewer than 3 aggregates of at least `ensemble_fit_min_particles` exist.
     ensemble_fit: Option<MassRadiusFit>,
+    /// Why `ensemble_fit` is `null`, when it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ensemble_fit_missing: Option<String>,
 }
 
 /// Runs `flocdem analyze`.
@@ -120,6 +123,12 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
             "core-referenced correlation integral: slope of ln C(r) on ln r, C(r) = mean count of centres within r of particles within {CORE_GYRATION} R_g of the centre of mass, for {FIT_INNER_RADII} a <= r <= {FIT_OUTER_GYRATION} R_g; empty below {MIN_PARTICLES_FOR_DIMENSION} particles or R_g < 3.3 a"
         ),
         ensemble_fit_min_particles: args.fit_min_particles.max(ENSEMBLE_MIN_PARTICLES),
+        ensemble_fit_missing: fit.is_none().then(|| {
+            format!(
+                "needs at least 3 aggregates of at least {} particles with different sizes",
+                args.fit_min_particles.max(ENSEMBLE_MIN_PARTICLES)
+            )
+        }),
         ensemble_fit: fit,
     };
     let summary_path = args.summary.clone().or_else(|| {
