@@ -689,3 +689,54 @@ fn tunable_aggregates_obey_the_prescribed_mass_radius_relation_at_every_size_fro
         }
     }
 }
+
+#[test]
+fn tunable_cluster_aggregates_touch_without_overlap_and_obey_the_relation() {
+    use flocdem::analysis::generator::tunable_cluster_aggregate;
+    for (dim, df, kf) in [(Dim::Three, 1.8, 1.3), (Dim::Two, 1.45, 1.1)] {
+        let a = 0.4;
+        let t = TunableFractal {
+            dim,
+            fractal_dimension: df,
+            prefactor: kf,
+            radius: a,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        for n in [13usize, 100, 250] {
+            let p = tunable_cluster_aggregate(n, &t, &mut rng).unwrap();
+            assert_eq!(p.len(), n);
+            assert_touching_without_overlap(&p, a);
+            let cm = p.iter().fold(Vec3::zeros(), |s, x| s + x) / n as f64;
+            let rg = (p.iter().map(|x| (x - cm).norm_squared()).sum::<f64>() / n as f64).sqrt();
+            let prescribed = a * (n as f64 / kf).powf(1.0 / df);
+            assert!(
+                rel(rg, prescribed) < 1e-9,
+                "{dim:?} N = {n}: R_g {rg} vs {prescribed}"
+            );
+        }
+    }
+}
+
+#[test]
+fn ensemble_of_cluster_cluster_aggregates_recovers_prescribed_dimension() {
+    use flocdem::analysis::generator::tunable_cluster_aggregate;
+    let t = TunableFractal {
+        dim: Dim::Three,
+        fractal_dimension: 1.8,
+        prefactor: 1.3,
+        radius: 1.0,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let aggs: Vec<Vec<Vec3>> = [20usize, 35, 60, 100, 150, 220, 300]
+        .iter()
+        .map(|&n| tunable_cluster_aggregate(n, &t, &mut rng).unwrap())
+        .collect();
+    let set = arrange_apart(Dim::Three, &aggs, 1.0, false);
+    let found = analyse(&set);
+    assert_eq!(found.len(), aggs.len());
+    let sizes: Vec<usize> = found.iter().map(|f| f.1.n_particles).collect();
+    let rg: Vec<f64> = found.iter().map(|f| f.1.radius_of_gyration).collect();
+    let fit = fit_mass_radius(&sizes, &rg, 1.0, 10).unwrap();
+    // Exact by construction at every size, so the analysis alone could move it: 0.05 required.
+    assert!((fit.fractal_dimension - 1.8).abs() < 0.05, "{fit:?}");
+}

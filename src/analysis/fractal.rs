@@ -33,7 +33,10 @@ const MAX_REFERENCES: usize = 256;
 ///
 /// Known bias, measured on tunable aggregates of N = 200-400 (30 per case): 3D D_f 1.8 /
 /// 2.2 / 2.5 give +0.044 / +0.031 / -0.046 (sd 0.032 / 0.028 / 0.035 between aggregates), 2D
-/// D_f 1.45 / 1.7 give -0.069 / -0.059 (sd 0.018 / 0.024). The contact shell at r = 2a raises
+/// D_f 1.45 / 1.7 give -0.069 / -0.059 (sd 0.018 / 0.024). On tunable cluster-cluster
+/// aggregates (N = 300, 20 per case) the same estimator gives +0.13 / +0.13 (3D 1.8 / 2.2, sd
+/// 0.03) and -0.02 / 0.00 (2D 1.45 / 1.7, sd 0.03): aggregates with one mass-radius exponent
+/// differ inside according to how they grew, and this estimator sees the inside. The contact shell at r = 2a raises
 /// the slope, the finite extent lowers it. Compact aggregates approach the space dimension from
 /// below (hexagonal patches of 331 / 1261 / 4921 discs: 1.90 / 1.93 / 1.99; FCC balls of 3e3 /
 /// 3e4 spheres: 2.73 / 2.84); Vicsek fractals from above, their dense central cross raising the

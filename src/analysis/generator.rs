@@ -7,7 +7,8 @@
 //! Rosner (J. Colloid Interface Sci. 229, 2000, 261) and FracVAL (Moran et al., Comput. Phys.
 //! Commun. 239, 2019, 225): particle N+1 is put at exactly the distance from the centre of mass
 //! that makes the new radius of gyration obey N+1 = k_f (R_g/a)^D_f, touching one particle and
-//! overlapping none. The radius of gyration here is that of the centres (point masses), the
+//! overlapping none. [`tunable_cluster_aggregate`] joins such seed clusters two at a time at the
+//! distance that keeps the relation (Filippov's cluster-cluster variant). The radius of gyration here is that of the centres (point masses), the
 //! convention of [`crate::analysis::structure`]'s `radius_of_gyration` column and of the
 //! ensemble fit.
 
@@ -236,6 +237,220 @@ fn try_grow(n: usize, t: &TunableFractal, rng: &mut ChaCha8Rng) -> Option<Vec<Ve
 fn snap_to_contact(p: Vec3, c: Vec3, contact: f64) -> Vec3 {
     let d = p - c;
     c + d * (contact / d.norm())
+}
+
+/// Particles per particle-cluster seed of [`tunable_cluster_aggregate`].
+const SEED_CLUSTER_SIZE: usize = 12;
+/// Tries to join two clusters before the whole aggregate is restarted.
+const JOIN_ATTEMPTS: usize = 400;
+
+/// Grows one aggregate of `n` particles obeying `target` by tunable cluster-cluster aggregation
+/// (Filippov, Zurita and Rosner 2000): seed clusters of about 12 particles grown by
+/// [`tunable_aggregate`], then joined two at a time, smallest first. Joining clusters of N1 and
+/// N2 particles puts their centres of mass at the distance Gamma given by
+/// Gamma^2 = N/(N1 N2) (N R_g^2 - N1 R_g1^2 - N2 R_g2^2), N = N1 + N2, R_g from the prescribed
+/// relation (parallel axis theorem), rotated at random, touching in one pair of particles and
+/// overlapping nowhere. Every join keeps the relation exactly, so the aggregate obeys it at its
+/// final size (and at every intermediate cluster size). Cost about O(N log N) joins of O(N)
+/// checks each.
+///
+/// Errors as [`tunable_aggregate`].
+pub fn tunable_cluster_aggregate(
+    n: usize,
+    target: &TunableFractal,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<Vec3>, Error> {
+    if n <= SEED_CLUSTER_SIZE {
+        return tunable_aggregate(n, target, rng);
+    }
+    'restart: for _ in 0..MAX_RESTARTS {
+        let seeds = n.div_ceil(SEED_CLUSTER_SIZE);
+        let mut clusters: Vec<Vec<Vec3>> = Vec::with_capacity(seeds);
+        for k in 0..seeds {
+            // Sizes as equal as possible, summing to n.
+            let size = n / seeds + usize::from(k < n % seeds);
+            clusters.push(tunable_aggregate(size, target, rng)?);
+        }
+        while clusters.len() > 1 {
+            clusters.sort_by_key(|c| std::cmp::Reverse(c.len()));
+            let second = clusters.pop().expect("two clusters");
+            let first = clusters.pop().expect("two clusters");
+            match join_clusters(&first, &second, target, rng) {
+                Some(joined) => clusters.push(joined),
+                None => continue 'restart,
+            }
+        }
+        return Ok(clusters.pop().unwrap_or_default());
+    }
+    Err(Error::Runtime(format!(
+        "tunable cluster aggregate: no join found for N = {n}, D_f = {}, k_f = {} after {MAX_RESTARTS} tries",
+        target.fractal_dimension, target.prefactor
+    )))
+}
+
+/// Centre of mass and squared radius of gyration of equal particles.
+fn centre_and_gyration2(p: &[Vec3]) -> (Vec3, f64) {
+    let m = p.len() as f64;
+    let cm = p.iter().fold(Vec3::zeros(), |s, q| s + q) / m;
+    let rg2 = p.iter().map(|q| (q - cm).norm_squared()).sum::<f64>() / m;
+    (cm, rg2)
+}
+
+/// A random point at distance `ra` from `a` and `rb` from `b` (a circle in 3D, two points in
+/// 2D), or `None` when the spheres do not meet.
+fn point_on_intersection(
+    dim: Dim,
+    a: Vec3,
+    ra: f64,
+    b: Vec3,
+    rb: f64,
+    rng: &mut ChaCha8Rng,
+) -> Option<Vec3> {
+    let ab = b - a;
+    let d = ab.norm();
+    if d < 1e-300 {
+        return None;
+    }
+    let e = ab / d;
+    let x = (ra * ra - rb * rb + d * d) / (2.0 * d);
+    let rho2 = ra * ra - x * x;
+    if rho2 < 0.0 {
+        return None;
+    }
+    let rho = rho2.sqrt();
+    let around = match dim {
+        Dim::Two => {
+            let perp = Vec3::new(-e.y, e.x, 0.0);
+            if rng.random::<bool>() { perp } else { -perp }
+        }
+        Dim::Three => {
+            let helper = if e.x.abs() < 0.9 {
+                Vec3::x()
+            } else {
+                Vec3::y()
+            };
+            let u = e.cross(&helper).normalize();
+            let v = e.cross(&u);
+            let phi = rng.random::<f64>() * std::f64::consts::TAU;
+            u * phi.cos() + v * phi.sin()
+        }
+    };
+    Some(a + e * x + around * rho)
+}
+
+/// Rotation taking unit direction `from` to `to`, then a random spin about `to` (3D), or the
+/// plane rotation taking `from` to `to` (2D).
+fn rotation_onto(
+    dim: Dim,
+    from: &Vec3,
+    to: &Vec3,
+    rng: &mut ChaCha8Rng,
+) -> nalgebra::Rotation3<f64> {
+    use nalgebra::{Rotation3, Unit};
+    match dim {
+        Dim::Two => {
+            Rotation3::from_axis_angle(&Vec3::z_axis(), to.y.atan2(to.x) - from.y.atan2(from.x))
+        }
+        Dim::Three => {
+            let align = Rotation3::rotation_between(from, to).unwrap_or_else(|| {
+                // Antiparallel: half a turn about any axis perpendicular to `from`.
+                let helper = if from.x.abs() < 0.9 {
+                    Vec3::x()
+                } else {
+                    Vec3::y()
+                };
+                Rotation3::from_axis_angle(
+                    &Unit::new_normalize(from.cross(&helper)),
+                    std::f64::consts::PI,
+                )
+            });
+            let spin = Rotation3::from_axis_angle(
+                &Unit::new_normalize(*to),
+                rng.random::<f64>() * std::f64::consts::TAU,
+            );
+            spin * align
+        }
+    }
+}
+
+/// Joins `b` to `a` at the prescribed centre-of-mass distance (see
+/// [`tunable_cluster_aggregate`]); `None` when no touching, non-overlapping placement was found.
+fn join_clusters(
+    a: &[Vec3],
+    b: &[Vec3],
+    t: &TunableFractal,
+    rng: &mut ChaCha8Rng,
+) -> Option<Vec<Vec3>> {
+    let contact = 2.0 * t.radius;
+    let min_dist = contact * (1.0 - 1e-9);
+    let (n1, n2) = (a.len() as f64, b.len() as f64);
+    let n = n1 + n2;
+    let (cm1, rg1) = centre_and_gyration2(a);
+    let (cm2, rg2) = centre_and_gyration2(b);
+    let rg = t.radius * (n / t.prefactor).powf(1.0 / t.fractal_dimension);
+    let d1: Vec<f64> = a.iter().map(|p| (p - cm1).norm()).collect();
+    let rel2: Vec<Vec3> = b.iter().map(|p| p - cm2).collect();
+    let d2: Vec<f64> = rel2.iter().map(|p| p.norm()).collect();
+    // Two clusters cannot sit farther apart than their reaches plus a contact.
+    let reach =
+        d1.iter().cloned().fold(0.0, f64::max) + d2.iter().cloned().fold(0.0, f64::max) + contact;
+    let gamma2 = n / (n1 * n2) * (n * rg * rg - n1 * rg1 - n2 * rg2);
+    let gamma = gamma2.max(0.0).sqrt().min(reach * (1.0 - 1e-9));
+    let mut grid = GrowthGrid {
+        edge: contact,
+        cells: HashMap::new(),
+    };
+    for (i, p) in a.iter().enumerate() {
+        grid.insert(p, i);
+    }
+    let mut feasible: Vec<usize> = Vec::new();
+    for _ in 0..JOIN_ATTEMPTS {
+        let j = rng.random_range(0..b.len());
+        // Particle i of `a` can touch particle j of `b` when some centre cm2' at gamma from cm1
+        // lies within d2_j +- 2a of c_i.
+        feasible.clear();
+        feasible.extend((0..a.len()).filter(|&i| {
+            (gamma - d1[i]).abs() <= d2[j] + contact && d2[j] - contact <= gamma + d1[i]
+        }));
+        let Some(&i) = feasible.get(rng.random_range(0..feasible.len().max(1))) else {
+            continue;
+        };
+        let lo = (d2[j] - contact).max((gamma - d1[i]).abs());
+        let hi = (d2[j] + contact).min(gamma + d1[i]);
+        if lo > hi {
+            continue;
+        }
+        let rho = lo + (hi - lo) * rng.random::<f64>();
+        let Some(centre) = point_on_intersection(t.dim, cm1, gamma, a[i], rho, rng) else {
+            continue;
+        };
+        let Some(target_j) = point_on_intersection(t.dim, a[i], contact, centre, d2[j], rng) else {
+            continue;
+        };
+        if d2[j] < 1e-12 * t.radius {
+            continue; // j at its cluster's centre: orientation undefined, try another pair
+        }
+        // Rigid motion of `b`: j lands on target_j (touching i), the rest follows.
+        let rot = rotation_onto(
+            t.dim,
+            &(rel2[j] / d2[j]),
+            &((target_j - centre) / d2[j]),
+            rng,
+        );
+        let placed: Vec<Vec3> = rel2.iter().map(|q| centre + rot * q).collect();
+        if placed.iter().any(|p| grid.overlaps(a, p, min_dist)) {
+            continue;
+        }
+        let mut out = a.to_vec();
+        out.extend(placed);
+        if t.dim == Dim::Two {
+            for p in &mut out {
+                p.z = 0.0;
+            }
+        }
+        return Some(out);
+    }
+    None
 }
 
 /// An ensemble of tunable aggregates with sizes drawn log-uniformly from `n_min..=n_max`, each
