@@ -111,7 +111,9 @@ pub fn write_aggregate_table(path: &Path, rows: &[AggregateRow]) -> Result<(), E
 }
 
 /// Runs `write` on a temporary file next to `path`, then renames it to `path`; on any error the
-/// temporary file is removed and `path` is left as it was.
+/// temporary file is removed and `path` is left as it was. Readers never see a partial file.
+/// Not fsynced: that guards only against power loss and stalled for tens of seconds on a busy
+/// shared disk.
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
@@ -130,7 +132,6 @@ pub fn write_atomically(
         write(&mut buf).map_err(|e| Error::io(path, e))?;
         buf.flush().map_err(|e| Error::io(path, e))?;
     }
-    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
     // Temporary files are created private (0600); an output file should be readable like any other.
     #[cfg(unix)]
     {
