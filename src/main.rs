@@ -5,7 +5,11 @@ use clap::{Parser, Subcommand};
 use flocdem::cli;
 
 #[derive(Parser)]
-#[command(name = "flocdem", version, about = "Colloidal aggregation by DEM on Rapier, with Go-chess surface analysis")]
+#[command(
+    name = "flocdem",
+    version,
+    about = "Colloidal and microbial aggregation: DEM simulation on Rapier and aggregate analysis (structure, Go-chess surface)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -15,6 +19,8 @@ struct Cli {
 enum Command {
     /// Simulate a scene: writes timeseries.csv, particles/NNNNNN.csv, scene.resolved.toml, summary.json.
     Run(cli::run::RunArgs),
+    /// Structure and surface of every aggregate in a particle file (CSV or LAMMPS dump).
+    Analyze(cli::analyze::AnalyzeArgs),
 }
 
 fn main() {
@@ -26,6 +32,7 @@ fn main() {
                 s.n_particles, s.steps, s.dt_s, s.t_end_s, s.wall_time_s, s.us_per_particle_step
             );
         }),
+        Command::Analyze(args) => cli::analyze::run(args),
     };
     if let Err(e) = result {
         eprintln!("flocdem: {e}");
