@@ -1,1 +1,3 @@
 //! Readers and writers: particle files, CSV time series, JSON summaries, VTK.
+pub mod atomic;
+pub mod vtk;

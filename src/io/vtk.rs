@@ -1,0 +1,204 @@
+//! VTK particle snapshots for ParaView and OVITO.
+//!
+//! Two encodings of the same point cloud (one vertex cell per particle):
+//! - legacy ASCII `.vtk`, `DATASET POLYDATA` with `VERTICES` (VTK file formats, "Simple Legacy
+//!   Formats"): ParaView's legacy reader opens it;
+//! - XML `.vtp` PolyData, ASCII data arrays, `LittleEndian`, no compressor: ParaView opens it, and
+//!   OVITO reads it as particles (its VTP particle importer needs NumberOfVerts == NumberOfPoints and
+//!   no lines, strips or polys; it maps `radius` to the display radius and `id` to the particle
+//!   identifier). OVITO reads legacy `.vtk` only as triangle meshes, hence the second file.
+//!
+//! Point data: `id`, `radius` (m), `species`, `aggregate` and `coordination_number` when given,
+//! `velocity` (m/s) when the snapshot carries velocities. Names have no spaces (OVITO turns each
+//! into a property name). Numbers are written with Rust's shortest round-trip `{:e}` form, so a
+//! reader gets back the exact f64.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::io::atomic::write_atomically_with;
+use crate::snapshot::{Snapshot, Vec3};
+
+/// Per-particle results of analysis to attach to a snapshot; each slice, when given, has one
+/// entry per particle in snapshot order.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ParticleAnalysis<'a> {
+    /// Aggregate label per particle (falls back to the snapshot's own labels when `None`).
+    pub aggregate: Option<&'a [u64]>,
+    /// Number of touching neighbours per particle.
+    pub coordination_number: Option<&'a [f64]>,
+}
+
+/// The columns to write, checked once for both encodings.
+struct PointFields<'a> {
+    positions: &'a [Vec3],
+    ids: &'a [u64],
+    radii: &'a [f64],
+    species: &'a [u32],
+    aggregate: Option<&'a [u64]>,
+    coordination_number: Option<&'a [f64]>,
+    velocity: Option<&'a [Vec3]>,
+}
+
+impl<'a> PointFields<'a> {
+    fn gather(path: &Path, snapshot: &'a Snapshot, analysis: ParticleAnalysis<'a>) -> Result<Self> {
+        let p = &snapshot.particles;
+        let n = p.len();
+        let aggregate = analysis.aggregate.or(p.labels.as_deref());
+        let velocity = (!snapshot.velocities.is_empty()).then_some(snapshot.velocities.as_slice());
+        let lengths = [
+            ("ids", Some(p.ids.len())),
+            ("radii", Some(p.radii.len())),
+            ("species", Some(p.species.len())),
+            ("aggregate", aggregate.map(<[u64]>::len)),
+            ("coordination_number", analysis.coordination_number.map(<[f64]>::len)),
+            ("velocity", velocity.map(<[Vec3]>::len)),
+        ];
+        for (name, len) in lengths {
+            if let Some(len) = len
+                && len != n
+            {
+                return Err(Error::Runtime(format!(
+                    "{}: {name} has {len} entries for {n} particles",
+                    path.display()
+                )));
+            }
+        }
+        let finite_vectors = |v: &[Vec3]| v.iter().all(|x| x.iter().all(|c| c.is_finite()));
+        let finite = finite_vectors(&p.positions)
+            && p.radii.iter().all(|r| r.is_finite())
+            && analysis.coordination_number.is_none_or(|c| c.iter().all(|x| x.is_finite()))
+            && velocity.is_none_or(finite_vectors);
+        if !finite {
+            return Err(Error::Runtime(format!(
+                "{}: non-finite particle state at step {}, not written",
+                path.display(),
+                snapshot.step
+            )));
+        }
+        Ok(Self {
+            positions: &p.positions,
+            ids: &p.ids,
+            radii: &p.radii,
+            species: &p.species,
+            aggregate,
+            coordination_number: analysis.coordination_number,
+            velocity,
+        })
+    }
+
+    fn len(&self) -> usize {
+        self.positions.len()
+    }
+}
+
+/// Legacy VTK's `int` is 32-bit signed; larger labels would be silently wrapped by readers.
+fn as_vtk_int(path: &Path, name: &str, value: u64) -> Result<i32> {
+    i32::try_from(value).map_err(|_| {
+        Error::Runtime(format!("{}: {name} {value} exceeds the 32-bit range of legacy VTK int", path.display()))
+    })
+}
+
+/// Writes `snapshot` as a legacy ASCII `.vtk` POLYDATA file at `path`, atomically.
+pub fn write_legacy_vtk(path: &Path, snapshot: &Snapshot, analysis: ParticleAnalysis<'_>) -> Result<()> {
+    let fields = PointFields::gather(path, snapshot, analysis)?;
+    let n = fields.len();
+    let mut text = String::with_capacity(64 * n + 256);
+    // Header line 2 is a free title (at most 256 characters).
+    let _ = write!(
+        text,
+        "# vtk DataFile Version 3.0\nflocdem snapshot step {} t_s {:e}\nASCII\nDATASET POLYDATA\nPOINTS {n} double\n",
+        snapshot.step, snapshot.time
+    );
+    for x in fields.positions {
+        let _ = writeln!(text, "{:e} {:e} {:e}", x[0], x[1], x[2]);
+    }
+    let _ = writeln!(text, "VERTICES {n} {}", 2 * n);
+    for i in 0..n {
+        let _ = writeln!(text, "1 {i}");
+    }
+    let _ = writeln!(text, "POINT_DATA {n}");
+    let int_scalars = |text: &mut String, name: &str, values: &mut dyn Iterator<Item = u64>| -> Result<()> {
+        let _ = writeln!(text, "SCALARS {name} int 1\nLOOKUP_TABLE default");
+        for v in values {
+            let _ = writeln!(text, "{}", as_vtk_int(path, name, v)?);
+        }
+        Ok(())
+    };
+    int_scalars(&mut text, "id", &mut fields.ids.iter().copied())?;
+    int_scalars(&mut text, "species", &mut fields.species.iter().map(|&s| u64::from(s)))?;
+    if let Some(aggregate) = fields.aggregate {
+        int_scalars(&mut text, "aggregate", &mut aggregate.iter().copied())?;
+    }
+    let float_scalars = |text: &mut String, name: &str, values: &[f64]| {
+        let _ = writeln!(text, "SCALARS {name} double 1\nLOOKUP_TABLE default");
+        for v in values {
+            let _ = writeln!(text, "{v:e}");
+        }
+    };
+    float_scalars(&mut text, "radius", fields.radii);
+    if let Some(c) = fields.coordination_number {
+        float_scalars(&mut text, "coordination_number", c);
+    }
+    if let Some(velocity) = fields.velocity {
+        let _ = writeln!(text, "VECTORS velocity double");
+        for v in velocity {
+            let _ = writeln!(text, "{:e} {:e} {:e}", v[0], v[1], v[2]);
+        }
+    }
+    write_atomically_with(path, |w| w.write_all(text.as_bytes()))
+}
+
+/// Appends one `<DataArray>` of ASCII values.
+fn data_array(text: &mut String, vtk_type: &str, name: &str, components: usize, values: impl Iterator<Item = String>) {
+    let _ = write!(
+        text,
+        "        <DataArray type=\"{vtk_type}\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"ascii\">\n          "
+    );
+    for (k, v) in values.enumerate() {
+        if k > 0 {
+            text.push(' ');
+        }
+        text.push_str(&v);
+    }
+    text.push_str("\n        </DataArray>\n");
+}
+
+/// Writes `snapshot` as an XML `.vtp` PolyData file (ASCII arrays) at `path`, atomically.
+pub fn write_vtp(path: &Path, snapshot: &Snapshot, analysis: ParticleAnalysis<'_>) -> Result<()> {
+    let fields = PointFields::gather(path, snapshot, analysis)?;
+    let n = fields.len();
+    let mut text = String::with_capacity(64 * n + 1024);
+    let _ = write!(
+        text,
+        "<?xml version=\"1.0\"?>\n\
+         <!-- flocdem snapshot step {} t_s {:e} -->\n\
+         <VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  \
+         <PolyData>\n    \
+         <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n      \
+         <PointData Scalars=\"radius\">\n",
+        snapshot.step, snapshot.time
+    );
+    data_array(&mut text, "Int64", "id", 1, fields.ids.iter().map(u64::to_string));
+    data_array(&mut text, "Float64", "radius", 1, fields.radii.iter().map(|r| format!("{r:e}")));
+    data_array(&mut text, "Int32", "species", 1, fields.species.iter().map(u32::to_string));
+    if let Some(aggregate) = fields.aggregate {
+        data_array(&mut text, "Int64", "aggregate", 1, aggregate.iter().map(u64::to_string));
+    }
+    if let Some(c) = fields.coordination_number {
+        data_array(&mut text, "Float64", "coordination_number", 1, c.iter().map(|x| format!("{x:e}")));
+    }
+    let vector = |v: &Vec3| format!("{:e} {:e} {:e}", v[0], v[1], v[2]);
+    if let Some(velocity) = fields.velocity {
+        data_array(&mut text, "Float64", "velocity", 3, velocity.iter().map(vector));
+    }
+    text.push_str("      </PointData>\n      <Points>\n");
+    data_array(&mut text, "Float64", "Points", 3, fields.positions.iter().map(vector));
+    text.push_str("      </Points>\n      <Verts>\n");
+    data_array(&mut text, "Int64", "connectivity", 1, (0..n).map(|i| i.to_string()));
+    data_array(&mut text, "Int64", "offsets", 1, (1..=n).map(|i| i.to_string()));
+    text.push_str("      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n");
+    write_atomically_with(path, |w| w.write_all(text.as_bytes()))
+}
