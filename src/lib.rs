@@ -12,6 +12,7 @@ pub mod engine;
 pub mod error;
 pub mod forces;
 pub mod io;
+pub mod plots;
 pub mod scene;
 pub mod snapshot;
 

@@ -1,0 +1,296 @@
+//! A plot described as plain data ([`Figure`] of [`Series`]) and rendered with plotters to PNG and
+//! SVG alike, so a new plot is a few lines of data, not a new drawing routine.
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::io::atomic::write_atomically;
+use crate::plots::font;
+
+/// How an axis maps values to length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    Linear,
+    /// Base 10; points with a value <= 0 on this axis are left out of the plot.
+    Log,
+}
+
+/// An axis: its label (with the unit) and scale.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    pub label: String,
+    pub scale: Scale,
+}
+
+impl Axis {
+    pub fn linear(label: impl Into<String>) -> Self {
+        Self { label: label.into(), scale: Scale::Linear }
+    }
+
+    pub fn log(label: impl Into<String>) -> Self {
+        Self { label: label.into(), scale: Scale::Log }
+    }
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    /// One filled circle per point (measured data). In SVG each is one `<circle>` element.
+    Points,
+    /// A polyline through the points in order (model curves, predictions).
+    Line,
+}
+
+/// One set of (x, y) values with its legend label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub mark: Mark,
+}
+
+impl Series {
+    /// A data series drawn as points, from paired slices (the shorter length wins).
+    pub fn points(label: impl Into<String>, x: &[f64], y: &[f64]) -> Self {
+        Self { label: label.into(), points: x.iter().copied().zip(y.iter().copied()).collect(), mark: Mark::Points }
+    }
+
+    /// A curve drawn as a line, from paired slices.
+    pub fn line(label: impl Into<String>, x: &[f64], y: &[f64]) -> Self {
+        Self { label: label.into(), points: x.iter().copied().zip(y.iter().copied()).collect(), mark: Mark::Line }
+    }
+}
+
+/// A complete 2D chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    pub title: String,
+    pub x: Axis,
+    pub y: Axis,
+    pub series: Vec<Series>,
+    /// Image size in pixels (PNG) or user units (SVG).
+    pub size: (u32, u32),
+}
+
+/// The two files a figure was written to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlotFiles {
+    pub png: PathBuf,
+    pub svg: PathBuf,
+}
+
+/// Colour-blind-safe palette (Wong, Nature Methods 8, 441 (2011)), black first for data.
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 0, 0),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 114, 178),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+];
+
+const MARKER_RADIUS: i32 = 3;
+
+impl Figure {
+    /// An empty figure of the default size, 800 x 600.
+    pub fn new(title: impl Into<String>, x: Axis, y: Axis) -> Self {
+        Self { title: title.into(), x, y, series: Vec::new(), size: (800, 600) }
+    }
+
+    /// The figure with `series` added on top of the earlier ones.
+    pub fn with(mut self, series: Series) -> Self {
+        self.series.push(series);
+        self
+    }
+
+    /// The points of `series` that can be drawn: finite, and positive on log axes.
+    fn drawable(&self, series: &Series) -> Vec<(f64, f64)> {
+        let fits = |v: f64, scale: Scale| v.is_finite() && (scale == Scale::Linear || v > 0.0);
+        series.points.iter().copied().filter(|&(x, y)| fits(x, self.x.scale) && fits(y, self.y.scale)).collect()
+    }
+
+    /// Number of point markers the figure draws (data points plus one legend marker per labelled
+    /// point series): what an SVG reader counts as `<circle>` elements.
+    pub fn marker_count(&self) -> usize {
+        self.series
+            .iter()
+            .filter(|s| s.mark == Mark::Points)
+            .map(|s| self.drawable(s).len() + usize::from(!s.label.is_empty()))
+            .sum()
+    }
+
+    /// The SVG document.
+    pub fn render_svg(&self) -> Result<String> {
+        font::ensure_registered();
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, self.size).into_drawing_area();
+            self.draw(&root)?;
+            root.present().map_err(|e| self.failure(e))?;
+        }
+        Ok(svg)
+    }
+
+    /// The PNG file's bytes (8-bit RGB).
+    pub fn render_png(&self) -> Result<Vec<u8>> {
+        font::ensure_registered();
+        let (w, h) = self.size;
+        let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, self.size).into_drawing_area();
+            self.draw(&root)?;
+            root.present().map_err(|e| self.failure(e))?;
+        }
+        let mut bytes = Vec::new();
+        let encoded = (|| {
+            let mut encoder = png::Encoder::new(&mut bytes, w, h);
+            encoder.set_color(png::ColorType::Rgb);
+            encoder.set_depth(png::BitDepth::Eight);
+            let mut writer = encoder.write_header()?;
+            writer.write_image_data(&rgb)?;
+            writer.finish()
+        })();
+        encoded.map_err(|e| Error::Runtime(format!("plot '{}': PNG encoding failed: {e}", self.title)))?;
+        Ok(bytes)
+    }
+
+    /// Writes `dir/name.png` and `dir/name.svg`, each atomically; creates `dir` if needed.
+    pub fn write(&self, dir: &Path, name: &str) -> Result<PlotFiles> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let files = PlotFiles { png: dir.join(format!("{name}.png")), svg: dir.join(format!("{name}.svg")) };
+        write_atomically(&files.png, &self.render_png()?)?;
+        write_atomically(&files.svg, self.render_svg()?.as_bytes())?;
+        Ok(files)
+    }
+
+    fn failure(&self, e: impl std::fmt::Display) -> Error {
+        Error::Runtime(format!("plot '{}': drawing failed: {e}", self.title))
+    }
+
+    /// The axis range covering every drawable value, padded so markers are not cut at the frame.
+    fn range(&self, scale: Scale, values: impl Iterator<Item = f64>) -> (f64, f64) {
+        let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        match scale {
+            Scale::Linear => {
+                if lo > hi {
+                    return (0.0, 1.0);
+                }
+                let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
+                (lo - pad, hi + pad)
+            }
+            Scale::Log => {
+                if lo > hi {
+                    return (1.0, 10.0);
+                }
+                // 5 % of the decades spanned, at least a tenth of a decade either side.
+                let decades = (hi / lo).log10();
+                let pad = 10f64.powf((0.05 * decades).max(0.1));
+                (lo / pad, hi * pad)
+            }
+        }
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()> {
+        root.fill(&WHITE).map_err(|e| self.failure(e))?;
+        let drawable: Vec<Vec<(f64, f64)>> = self.series.iter().map(|s| self.drawable(s)).collect();
+        let (x0, x1) = self.range(self.x.scale, drawable.iter().flatten().map(|p| p.0));
+        let (y0, y1) = self.range(self.y.scale, drawable.iter().flatten().map(|p| p.1));
+        match (self.x.scale, self.y.scale) {
+            (Scale::Linear, Scale::Linear) => self.draw_on(root, &drawable, x0..x1, y0..y1),
+            (Scale::Log, Scale::Linear) => self.draw_on(root, &drawable, (x0..x1).log_scale(), y0..y1),
+            (Scale::Linear, Scale::Log) => self.draw_on(root, &drawable, x0..x1, (y0..y1).log_scale()),
+            (Scale::Log, Scale::Log) => self.draw_on(root, &drawable, (x0..x1).log_scale(), (y0..y1).log_scale()),
+        }
+    }
+
+    fn draw_on<DB, X, Y>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+        drawable: &[Vec<(f64, f64)>],
+        x_range: X,
+        y_range: Y,
+    ) -> Result<()>
+    where
+        DB: DrawingBackend,
+        X: AsRangedCoord<Value = f64>,
+        Y: AsRangedCoord<Value = f64>,
+        X::CoordDescType: ValueFormatter<f64>,
+        Y::CoordDescType: ValueFormatter<f64>,
+    {
+        let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| self.failure(e);
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x_range, y_range)
+            .map_err(fail)?;
+        let tick = |v: &f64| format_tick(*v);
+        chart
+            .configure_mesh()
+            .x_desc(self.x.label.as_str())
+            .y_desc(self.y.label.as_str())
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .axis_desc_style(("sans-serif", 18))
+            .label_style(("sans-serif", 14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(fail)?;
+        let mut any_label = false;
+        // Lines first, so that curves never hide the data points drawn over them.
+        let mut order: Vec<usize> = (0..self.series.len()).collect();
+        order.sort_by_key(|&k| self.series[k].mark == Mark::Points);
+        for k in order {
+            let (series, points) = (&self.series[k], &drawable[k]);
+            let color = PALETTE[k % PALETTE.len()];
+            let annotation = match series.mark {
+                Mark::Points => chart
+                    .draw_series(points.iter().map(|&p| Circle::new(p, MARKER_RADIUS, color.filled())))
+                    .map_err(fail)?,
+                Mark::Line => chart
+                    .draw_series(std::iter::once(PathElement::new(points.clone(), color.stroke_width(2))))
+                    .map_err(fail)?,
+            };
+            if !series.label.is_empty() {
+                any_label = true;
+                annotation.label(series.label.as_str());
+                match series.mark {
+                    Mark::Points => {
+                        annotation.legend(move |(x, y)| Circle::new((x + 10, y), MARKER_RADIUS, color.filled()))
+                    }
+                    Mark::Line => annotation
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))),
+                };
+            }
+        }
+        if any_label {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font(("sans-serif", 14))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(fail)?;
+        }
+        Ok(())
+    }
+}
+
+/// Tick labels short enough for the label area: plain decimals for moderate magnitudes,
+/// scientific notation for very large or small ones.
+fn format_tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".to_string()
+    } else if (1e-2..1e4).contains(&a) {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.2e}")
+    }
+}

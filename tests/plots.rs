@@ -1,0 +1,126 @@
+//! Plots are written as valid PNG and SVG files with the expected content (not pixels).
+
+use std::path::Path;
+
+use flocdem::plots::study::{
+    FitCurve, ScatterLabels, aggregate_count_vs_time, external_fraction_vs_time, scatter_with_fit, smoluchowski_count,
+};
+use flocdem::plots::{Axis, Figure, PlotFiles, Scale, Series};
+
+/// Width and height from decoding the PNG (the whole image, not just the header).
+fn decoded_png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature of {}", path.display());
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size()];
+    let frame = reader.next_frame(&mut pixels).unwrap();
+    // A blank image would mean nothing was drawn; white background plus black axes and text.
+    let distinct: std::collections::HashSet<&[u8]> = pixels[..frame.buffer_size()].chunks(3).collect();
+    assert!(distinct.len() > 2, "{} has {} colours", path.display(), distinct.len());
+    (frame.width, frame.height)
+}
+
+/// The `<circle>` count and all text of an SVG file, parsed as XML.
+fn svg_circles_and_text(path: &Path) -> (usize, String) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    let circles = doc.descendants().filter(|n| n.has_tag_name("circle")).count();
+    let words: Vec<&str> = doc.descendants().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text()).collect();
+    (circles, words.join("\n"))
+}
+
+fn assert_written(files: &PlotFiles, dir: &Path, name: &str) {
+    assert_eq!(files.png, dir.join(format!("{name}.png")));
+    assert_eq!(files.svg, dir.join(format!("{name}.svg")));
+    assert_eq!(decoded_png_size(&files.png), (800, 600));
+}
+
+#[test]
+fn aggregate_count_plot_has_one_marker_per_time_and_the_prediction_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let t: Vec<f64> = (0..12).map(|k| 0.5 * k as f64).collect();
+    let n: Vec<usize> = t.iter().map(|t| (400.0 / (1.0 + t / 1.5)).round() as usize).collect();
+    let t_model: Vec<f64> = (0..100).map(|k| 0.06 * k as f64).collect();
+    let n_model = smoluchowski_count(400.0, 1.5, &t_model);
+    let files = aggregate_count_vs_time(dir.path(), &t, &n, Some((&t_model, &n_model)), Scale::Linear).unwrap();
+    assert_written(&files, dir.path(), "aggregate_count");
+    let (circles, text) = svg_circles_and_text(&files.svg);
+    // 12 data markers and the data series' legend marker; the prediction is a line, not markers.
+    assert_eq!(circles, 12 + 1);
+    for label in ["Aggregate count", "time t (s)", "number of aggregates N", "Smoluchowski/Fuchs"] {
+        assert!(text.contains(label), "missing {label:?} in SVG text");
+    }
+    let svg = std::fs::read_to_string(&files.svg).unwrap();
+    assert!(svg.contains("<polyline"), "prediction line");
+}
+
+#[test]
+fn log_log_count_plot_leaves_out_time_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = [0.0, 1.0, 2.0, 4.0, 8.0];
+    let n = [100, 50, 33, 20, 11];
+    let files = aggregate_count_vs_time(dir.path(), &t, &n, None, Scale::Log).unwrap();
+    let (circles, _) = svg_circles_and_text(&files.svg);
+    assert_eq!(circles, 4 + 1, "t = 0 has no place on a log axis");
+}
+
+#[test]
+fn external_fraction_plot_is_written_in_both_formats() {
+    let dir = tempfile::tempdir().unwrap();
+    let t: Vec<f64> = (0..30).map(|k| k as f64).collect();
+    let fraction: Vec<f64> = t.iter().map(|t| 1.0 - 0.4 * (1.0 - (-t / 10.0f64).exp())).collect();
+    let files = external_fraction_vs_time(dir.path(), &t, &fraction).unwrap();
+    assert_written(&files, dir.path(), "external_fraction");
+    let (circles, text) = svg_circles_and_text(&files.svg);
+    assert_eq!(circles, 30 + 1);
+    assert!(text.contains("external / primary surface"));
+}
+
+#[test]
+fn scatter_with_fit_skips_non_finite_points_and_draws_the_curve() {
+    let dir = tempfile::tempdir().unwrap();
+    let x = [1.0, 1.5, 2.0, f64::NAN, 3.0, 3.5];
+    let y = [2.0, 1.6, 1.3, 1.0, f64::INFINITY, 0.9];
+    let curve_x = [1.0, 2.0, 3.0, 4.0];
+    let curve_y = [2.0, 1.4, 1.0, 0.8];
+    let labels = ScatterLabels {
+        title: "External surface vs coordination number",
+        x: "coordination number C",
+        y: "external / primary surface",
+        data: "aggregates",
+    };
+    let curve = FitCurve { label: "power law fit", x: &curve_x, y: &curve_y };
+    let files = scatter_with_fit(dir.path(), "external_vs_coordination", labels, &x, &y, Some(curve)).unwrap();
+    assert_written(&files, dir.path(), "external_vs_coordination");
+    let (circles, text) = svg_circles_and_text(&files.svg);
+    assert_eq!(circles, 4 + 1, "the NaN and infinite points are not drawn");
+    assert!(text.contains("power law fit") && text.contains("coordination number C"));
+}
+
+#[test]
+fn a_generic_figure_renders_unlabelled_series_without_a_legend_and_a_custom_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut figure = Figure::new("custom", Axis::log("x"), Axis::linear("y"))
+        .with(Series::points("", &[1.0, 10.0, 100.0], &[1.0, 2.0, 3.0]));
+    figure.size = (640, 480);
+    let files = figure.write(&dir.path().join("nested"), "custom").unwrap();
+    let (circles, _) = svg_circles_and_text(&files.svg);
+    assert_eq!(circles, 3, "no legend marker for an unlabelled series");
+    assert_eq!(decoded_png_size(&files.png), (640, 480));
+}
+
+#[test]
+fn an_empty_figure_still_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = Figure::new("nothing yet", Axis::linear("x"), Axis::log("y")).write(dir.path(), "empty").unwrap();
+    assert_eq!(svg_circles_and_text(&files.svg).0, 0);
+    decoded_png_size(&files.png);
+}
+
+#[test]
+fn smoluchowski_count_halves_at_tau() {
+    let n = smoluchowski_count(1000.0, 2.0, &[0.0, 2.0, 6.0]);
+    assert_eq!(n, vec![1000.0, 500.0, 250.0]);
+}
