@@ -55,13 +55,8 @@ fn parse_legacy(path: &Path) -> LegacyVtk {
     let mut next = || t.next();
     assert_eq!(next(), Some("DATASET"));
     let dataset = next().unwrap().to_string();
-    let mut out = LegacyVtk {
-        dataset,
-        points: vec![],
-        vertices: vec![],
-        scalars: HashMap::new(),
-        vectors: HashMap::new(),
-    };
+    let mut out =
+        LegacyVtk { dataset, points: vec![], vertices: vec![], scalars: HashMap::new(), vectors: HashMap::new() };
     let mut n_point_data = None;
     while let Some(keyword) = next() {
         match keyword {

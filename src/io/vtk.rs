@@ -60,10 +60,7 @@ impl<'a> PointFields<'a> {
             if let Some(len) = len
                 && len != n
             {
-                return Err(Error::Runtime(format!(
-                    "{}: {name} has {len} entries for {n} particles",
-                    path.display()
-                )));
+                return Err(Error::Runtime(format!("{}: {name} has {len} entries for {n} particles", path.display())));
             }
         }
         let finite_vectors = |v: &[Vec3]| v.iter().all(|x| x.iter().all(|c| c.is_finite()));

@@ -18,12 +18,8 @@ pub fn aggregate_count_vs_time(
 ) -> Result<PlotFiles> {
     let counts: Vec<f64> = n_aggregates.iter().map(|&n| n as f64).collect();
     let axis = |label: &str| Axis { label: label.to_string(), scale };
-    let mut figure =
-        Figure::new("Aggregate count", axis("time t (s)"), axis("number of aggregates N")).with(Series::points(
-            "simulation",
-            t_s,
-            &counts,
-        ));
+    let mut figure = Figure::new("Aggregate count", axis("time t (s)"), axis("number of aggregates N"))
+        .with(Series::points("simulation", t_s, &counts));
     if let Some((t, n)) = prediction {
         figure = figure.with(Series::line("Smoluchowski/Fuchs N0/(1+t/tau)", t, n));
     }
@@ -40,13 +36,9 @@ pub fn smoluchowski_count(n0: f64, tau_s: f64, t_s: &[f64]) -> Vec<f64> {
 /// External surface as a fraction of the primary particles' surface, over time.
 /// Writes `dir/external_fraction.{png,svg}`.
 pub fn external_fraction_vs_time(dir: &Path, t_s: &[f64], fraction: &[f64]) -> Result<PlotFiles> {
-    Figure::new(
-        "External surface fraction",
-        Axis::linear("time t (s)"),
-        Axis::linear("external / primary surface"),
-    )
-    .with(Series::points("simulation", t_s, fraction))
-    .write(dir, "external_fraction")
+    Figure::new("External surface fraction", Axis::linear("time t (s)"), Axis::linear("external / primary surface"))
+        .with(Series::points("simulation", t_s, fraction))
+        .write(dir, "external_fraction")
 }
 
 /// Titles of a scatter plot and the name of its data series.
@@ -77,8 +69,11 @@ pub fn scatter_with_fit(
     y: &[f64],
     fit_curve: Option<FitCurve<'_>>,
 ) -> Result<PlotFiles> {
-    let mut figure =
-        Figure::new(labels.title, Axis::linear(labels.x), Axis::linear(labels.y)).with(Series::points(labels.data, x, y));
+    let mut figure = Figure::new(labels.title, Axis::linear(labels.x), Axis::linear(labels.y)).with(Series::points(
+        labels.data,
+        x,
+        y,
+    ));
     if let Some(curve) = fit_curve {
         figure = figure.with(Series::line(curve.label, curve.x, curve.y));
     }
