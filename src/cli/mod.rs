@@ -1,1 +1,2 @@
 //! The `flocdem` command line.
+pub mod progress;
