@@ -1,2 +1,3 @@
 //! The `flocdem` command line.
+pub mod fit;
 pub mod progress;
