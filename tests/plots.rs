@@ -100,17 +100,18 @@ fn scatter_with_fit_skips_non_finite_points_and_draws_the_curve() {
 }
 
 #[test]
-fn a_generic_figure_renders_unlabelled_series_without_a_legend_and_a_custom_size() {
+fn a_generic_figure_renders_unlabelled_series_without_a_legend_markup_in_titles_and_a_custom_size() {
     let dir = tempfile::tempdir().unwrap();
-    let mut figure = Figure::new("custom", Axis::log("x"), Axis::linear("y")).with(Series::points(
+    let mut figure = Figure::new("S < 1 & C > 3", Axis::log("x"), Axis::linear("y")).with(Series::points(
         "",
         &[1.0, 10.0, 100.0],
         &[1.0, 2.0, 3.0],
     ));
     figure.size = (640, 480);
     let files = figure.write(&dir.path().join("nested"), "custom").unwrap();
-    let (circles, _) = svg_circles_and_text(&files.svg);
+    let (circles, text) = svg_circles_and_text(&files.svg);
     assert_eq!(circles, 3, "no legend marker for an unlabelled series");
+    assert!(text.contains("S < 1 & C > 3"), "markup characters escaped and read back");
     assert_eq!(decoded_png_size(&files.png), (640, 480));
 }
 

@@ -161,8 +161,10 @@ impl Figure {
     pub fn write(&self, dir: &Path, name: &str) -> Result<PlotFiles> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let files = PlotFiles { png: dir.join(format!("{name}.png")), svg: dir.join(format!("{name}.svg")) };
-        write_atomically(&files.png, &self.render_png()?)?;
-        write_atomically(&files.svg, self.render_svg()?.as_bytes())?;
+        // Both rendered before either is written: a drawing failure leaves neither file.
+        let (png, svg) = (self.render_png()?, self.render_svg()?);
+        write_atomically(&files.png, &png)?;
+        write_atomically(&files.svg, svg.as_bytes())?;
         Ok(files)
     }
 
