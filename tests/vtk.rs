@@ -35,7 +35,8 @@ fn five_particle_snapshot() -> Snapshot {
 const AGGREGATES: [u64; 5] = [0, 0, 1, 1, 2];
 const COORDINATION: [f64; 5] = [1.0, 2.0, 1.0, 0.5, 0.0];
 
-/// A legacy VTK file as read by a minimal reader: points, vertex cells, point-data arrays.
+/// A legacy VTK file as read by a minimal reader: points, vertex cells, point-data arrays
+/// (SCALARS, VECTORS and the arrays of a FIELD block, all by name).
 struct LegacyVtk {
     dataset: String,
     points: Vec<[f64; 3]>,
@@ -95,6 +96,20 @@ fn parse_legacy(path: &Path) -> LegacyVtk {
                 let n = n_point_data.expect("VECTORS before POINT_DATA");
                 let values = (0..n).map(|_| [0, 1, 2].map(|_| next().unwrap().parse::<f64>().unwrap())).collect();
                 out.vectors.insert(name, values);
+            }
+            "FIELD" => {
+                let _field_name = next().unwrap();
+                let arrays: usize = next().unwrap().parse().unwrap();
+                for _ in 0..arrays {
+                    let name = next().unwrap().to_string();
+                    let components: usize = next().unwrap().parse().unwrap();
+                    let tuples: usize = next().unwrap().parse().unwrap();
+                    let kind = next().unwrap().to_string();
+                    assert_eq!(components, 1, "{name}");
+                    assert_eq!(Some(tuples), n_point_data, "{name}: one tuple per point");
+                    let values = (0..tuples).map(|_| next().unwrap().parse::<f64>().unwrap()).collect();
+                    out.scalars.insert(name, (kind, values));
+                }
             }
             other => panic!("unexpected legacy VTK keyword {other}"),
         }
@@ -177,7 +192,13 @@ fn vtp_is_polydata_of_vertices_only_with_every_field_round_tripped() {
     assert_eq!(root.attribute("type"), Some("PolyData"));
     assert_eq!(root.attribute("byte_order"), Some("LittleEndian"));
     assert_eq!(root.attribute("compressor"), None);
-    let piece = doc.descendants().find(|n| n.has_tag_name("Piece")).unwrap();
+    // OVITO's format check: <VTKFile> is the first thing after the declaration (no comment), and
+    // <Piece> the first element inside <PolyData>.
+    assert_eq!(doc.root().children().find(|n| !n.is_text()), Some(root), "nothing before <VTKFile>");
+    let poly_data = root.children().find(|n| n.is_element()).unwrap();
+    assert!(poly_data.has_tag_name("PolyData"));
+    let piece = poly_data.children().find(|n| n.is_element()).unwrap();
+    assert!(piece.has_tag_name("Piece"), "first element in PolyData: {:?}", piece.tag_name());
     // What OVITO's VTP particle reader requires (vertices only, one per point).
     assert_eq!(piece.attribute("NumberOfPoints"), Some("5"));
     assert_eq!(piece.attribute("NumberOfVerts"), Some("5"));
@@ -205,6 +226,13 @@ fn vtp_is_polydata_of_vertices_only_with_every_field_round_tripped() {
     assert_eq!(array("PointData", "velocity"), (3, flat(&snapshot.velocities)));
     assert_eq!(array("Verts", "connectivity").1, vec![0.0, 1.0, 2.0, 3.0, 4.0]);
     assert_eq!(array("Verts", "offsets").1, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+    let field = |name: &str| -> f64 {
+        let data = poly_data.children().find(|n| n.has_tag_name("FieldData")).expect("FieldData");
+        let node = data.children().find(|n| n.attribute("Name") == Some(name)).unwrap();
+        node.text().unwrap().trim().parse().unwrap()
+    };
+    assert_eq!(field("TimeValue"), snapshot.time);
+    assert_eq!(field("Step"), snapshot.step as f64);
 }
 
 #[test]

@@ -8,6 +8,10 @@
 //!   no lines, strips or polys; it maps `radius` to the display radius and `id` to the particle
 //!   identifier). OVITO reads legacy `.vtk` only as triangle meshes, hence the second file.
 //!
+//! Checked by hand against VTK 9.7.1's `vtkPolyDataReader` and `vtkXMLPolyDataReader` (every
+//! array read back) and OVITO 3.17.2's `import_file` (the `.vtp` loads as particles with Radius,
+//! Particle Identifier and the other arrays; the legacy file is refused, as expected).
+//!
 //! Point data: `id`, `radius` (m), `species`, `aggregate` and `coordination_number` when given,
 //! `velocity` (m/s) when the snapshot carries velocities. Names have no spaces (OVITO turns each
 //! into a property name). Numbers are written with Rust's shortest round-trip `{:e}` form, so a
@@ -117,32 +121,37 @@ pub fn write_legacy_vtk(path: &Path, snapshot: &Snapshot, analysis: ParticleAnal
         let _ = writeln!(text, "1 {i}");
     }
     let _ = writeln!(text, "POINT_DATA {n}");
-    let int_scalars = |text: &mut String, name: &str, values: &mut dyn Iterator<Item = u64>| -> Result<()> {
-        let _ = writeln!(text, "SCALARS {name} int 1\nLOOKUP_TABLE default");
-        for v in values {
-            let _ = writeln!(text, "{}", as_vtk_int(path, name, v)?);
-        }
-        Ok(())
-    };
-    int_scalars(&mut text, "id", &mut fields.ids.iter().copied())?;
-    int_scalars(&mut text, "species", &mut fields.species.iter().map(|&s| u64::from(s)))?;
-    if let Some(aggregate) = fields.aggregate {
-        int_scalars(&mut text, "aggregate", &mut aggregate.iter().copied())?;
-    }
-    let float_scalars = |text: &mut String, name: &str, values: &[f64]| {
-        let _ = writeln!(text, "SCALARS {name} double 1\nLOOKUP_TABLE default");
-        for v in values {
-            let _ = writeln!(text, "{v:e}");
-        }
-    };
-    float_scalars(&mut text, "radius", fields.radii);
-    if let Some(c) = fields.coordination_number {
-        float_scalars(&mut text, "coordination_number", c);
+    // radius is the active scalar (ParaView's default glyph scale), velocity the active vector;
+    // the other arrays go in a FIELD block, which every legacy reader loads (a second SCALARS
+    // block is dropped by VTK's reader unless ReadAllScalars is switched on).
+    let _ = writeln!(text, "SCALARS radius double 1\nLOOKUP_TABLE default");
+    for r in fields.radii {
+        let _ = writeln!(text, "{r:e}");
     }
     if let Some(velocity) = fields.velocity {
         let _ = writeln!(text, "VECTORS velocity double");
         for v in velocity {
             let _ = writeln!(text, "{:e} {:e} {:e}", v[0], v[1], v[2]);
+        }
+    }
+    let n_arrays = 2 + usize::from(fields.aggregate.is_some()) + usize::from(fields.coordination_number.is_some());
+    let _ = writeln!(text, "FIELD FieldData {n_arrays}");
+    let int_array = |text: &mut String, name: &str, values: &mut dyn Iterator<Item = u64>| -> Result<()> {
+        let _ = writeln!(text, "{name} 1 {n} int");
+        for v in values {
+            let _ = writeln!(text, "{}", as_vtk_int(path, name, v)?);
+        }
+        Ok(())
+    };
+    int_array(&mut text, "id", &mut fields.ids.iter().copied())?;
+    int_array(&mut text, "species", &mut fields.species.iter().map(|&s| u64::from(s)))?;
+    if let Some(aggregate) = fields.aggregate {
+        int_array(&mut text, "aggregate", &mut aggregate.iter().copied())?;
+    }
+    if let Some(c) = fields.coordination_number {
+        let _ = writeln!(text, "coordination_number 1 {n} double");
+        for v in c {
+            let _ = writeln!(text, "{v:e}");
         }
     }
     write_atomically_with(path, |w| w.write_all(text.as_bytes()))
@@ -171,12 +180,10 @@ pub fn write_vtp(path: &Path, snapshot: &Snapshot, analysis: ParticleAnalysis<'_
     let _ = write!(
         text,
         "<?xml version=\"1.0\"?>\n\
-         <!-- flocdem snapshot step {} t_s {:e} -->\n\
          <VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  \
          <PolyData>\n    \
          <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n      \
-         <PointData Scalars=\"radius\">\n",
-        snapshot.step, snapshot.time
+         <PointData Scalars=\"radius\">\n"
     );
     data_array(&mut text, "Int64", "id", 1, fields.ids.iter().map(u64::to_string));
     data_array(&mut text, "Float64", "radius", 1, fields.radii.iter().map(|r| format!("{r:e}")));
@@ -196,6 +203,18 @@ pub fn write_vtp(path: &Path, snapshot: &Snapshot, analysis: ParticleAnalysis<'_
     text.push_str("      </Points>\n      <Verts>\n");
     data_array(&mut text, "Int64", "connectivity", 1, (0..n).map(|i| i.to_string()));
     data_array(&mut text, "Int64", "offsets", 1, (1..=n).map(|i| i.to_string()));
-    text.push_str("      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n");
+    text.push_str("      </Verts>\n    </Piece>\n");
+    // Time and step as field data (ParaView reads TimeValue as the time of the file). After the
+    // Piece, and no XML comment before the root: OVITO's format check wants <VTKFile> right after
+    // the declaration and <Piece> as the first element it meets in <PolyData>.
+    let _ = write!(
+        text,
+        "    <FieldData>\n        \
+         <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{:e}</DataArray>\n        \
+         <DataArray type=\"Int64\" Name=\"Step\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray>\n    \
+         </FieldData>\n",
+        snapshot.time, snapshot.step
+    );
+    text.push_str("  </PolyData>\n</VTKFile>\n");
     write_atomically_with(path, |w| w.write_all(text.as_bytes()))
 }
