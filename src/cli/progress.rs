@@ -90,17 +90,20 @@ impl Progress {
         self.step = step.min(self.total_steps);
         self.sim_time_s = sim_time_s;
         let fraction = self.fraction();
-        let line = self.line();
+        let (started, step, total) = (self.started, self.step, self.total_steps);
         match &mut self.display {
             Display::Bar(bar) => {
-                bar.set_position(self.step);
-                bar.set_message(format!("t = {sim_time_s:.3e} s"));
+                // indicatif redraws at most ~20 times a second; the message needs no more either.
+                if bar.position() != step {
+                    bar.set_position(step);
+                    bar.set_message(format!("t = {sim_time_s:.3e} s"));
+                }
             }
             Display::Lines { sink, every_fraction, every, next_fraction, last_line, last_reported_step } => {
                 let now = Instant::now();
                 if fraction + 1e-12 >= *next_fraction || now.duration_since(*last_line) >= *every {
                     // Progress lines are best effort: a closed stderr must not stop the run.
-                    let _ = writeln!(sink, "{line}");
+                    let _ = writeln!(sink, "{}", progress_line(started, step, total, sim_time_s));
                     *last_line = now;
                     *last_reported_step = Some(self.step);
                     while *next_fraction <= fraction + 1e-12 {
@@ -143,23 +146,24 @@ impl Progress {
         if self.total_steps == 0 { 1.0 } else { self.step as f64 / self.total_steps as f64 }
     }
 
-    /// `step 500/10000 (5%), t = 1.000e-1 s, elapsed 2.0 s, ETA 38 s`
     fn line(&self) -> String {
-        let elapsed = self.started.elapsed().as_secs_f64();
-        let fraction = self.fraction();
-        let eta = if self.step == 0 {
-            "unknown".to_string()
-        } else {
-            format!("{:.0} s", elapsed * (self.total_steps - self.step) as f64 / self.step as f64)
-        };
-        format!(
-            "step {}/{} ({:.0}%), t = {:.3e} s, elapsed {elapsed:.1} s, ETA {eta}",
-            self.step,
-            self.total_steps,
-            100.0 * fraction,
-            self.sim_time_s
-        )
+        progress_line(self.started, self.step, self.total_steps, self.sim_time_s)
     }
+}
+
+/// `step 500/10000 (5%), t = 1.000e-1 s, elapsed 2.0 s, ETA 38 s`
+fn progress_line(started: Instant, step: u64, total_steps: u64, sim_time_s: f64) -> String {
+    let elapsed = started.elapsed().as_secs_f64();
+    let fraction = if total_steps == 0 { 1.0 } else { step as f64 / total_steps as f64 };
+    let eta = if step == 0 {
+        "unknown".to_string()
+    } else {
+        format!("{:.0} s", elapsed * (total_steps - step) as f64 / step as f64)
+    };
+    format!(
+        "step {step}/{total_steps} ({:.0}%), t = {sim_time_s:.3e} s, elapsed {elapsed:.1} s, ETA {eta}",
+        100.0 * fraction
+    )
 }
 
 impl Drop for Progress {
