@@ -128,3 +128,67 @@ fn smoluchowski_count_halves_at_tau() {
     let n = smoluchowski_count(1000.0, 2.0, &[0.0, 2.0, 6.0]);
     assert_eq!(n, vec![1000.0, 500.0, 250.0]);
 }
+
+/// (min, max) of x and of y over the points of an SVG `points="x,y x,y ..."` attribute.
+fn extent(points: &str) -> ((f64, f64), (f64, f64)) {
+    let xy: Vec<(f64, f64)> = points
+        .split_whitespace()
+        .map(|p| {
+            let (x, y) = p.split_once(',').unwrap();
+            (x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect();
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        xy.iter().map(f).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    };
+    (span(|p| p.0), span(|p| p.1))
+}
+
+#[test]
+fn an_aggregate_is_drawn_to_scale_with_its_boundaries() {
+    use flocdem::plots::aggregate_view::{AggregateView, draw_aggregate};
+    // A ring of 8 touching unit discs around a hole, wider along x (centres on an ellipse) so that
+    // a distorted aspect ratio would show: every disc must come out as round as it is.
+    let centres: Vec<(f64, f64)> = (0..8)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 8.0;
+            (3.0 * a.cos(), 2.0 * a.sin())
+        })
+        .collect();
+    let radii = vec![1.0; 8];
+    let outer: Vec<(f64, f64)> = (0..90)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 90.0;
+            (4.0 * a.cos(), 3.0 * a.sin())
+        })
+        .collect();
+    let pore: Vec<(f64, f64)> = outer.iter().map(|p| (p.0 * 0.4, p.1 * 0.3)).collect();
+    let view = AggregateView {
+        title: "largest aggregate",
+        length_unit: "um",
+        centres: &centres,
+        radii: &radii,
+        external_boundary: &[outer],
+        pore_boundaries: &[pore],
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let files = draw_aggregate(dir.path(), "aggregate_0", &view).unwrap();
+    let (w, h) = decoded_png_size(&files.png);
+    let text = std::fs::read_to_string(&files.svg).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let discs: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("polygon")).collect();
+    assert_eq!(discs.len(), 8, "one polygon per particle");
+    for disc in &discs {
+        let ((x0, x1), (y0, y1)) = extent(disc.attribute("points").unwrap());
+        // Pixel rounding of the vertices allows a pixel or two.
+        assert!(((x1 - x0) - (y1 - y0)).abs() <= 2.0, "disc {}x{} px: axes not equal", x1 - x0, y1 - y0);
+        assert!(x1 - x0 > 40.0, "a unit disc in a ~10-unit frame of 640 px spans ~60 px");
+    }
+    // Two boundary loops and their two legend lines, told apart from axes and particle outlines by colour.
+    let polylines_in = |color: &str| {
+        doc.descendants().filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(color)).count()
+    };
+    assert_eq!((polylines_in("#D55E00"), polylines_in("#0072B2")), (2, 2), "external and pore loops plus legend");
+    assert!(text.contains("external boundary") && text.contains("closed pores") && text.contains("x (um)"));
+    assert_eq!((w, h), (752, 762));
+}

@@ -1,14 +1,14 @@
 //! A plot described as plain data ([`Figure`] of [`Series`]) and rendered with plotters to PNG and
 //! SVG alike, so a new plot is a few lines of data, not a new drawing routine.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::io::atomic::write_atomically;
-use crate::plots::font;
+pub use crate::plots::render::PlotFiles;
+use crate::plots::render::{self, Drawing};
 
 /// How an axis maps values to length.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,13 +75,6 @@ pub struct Figure {
     pub size: (u32, u32),
 }
 
-/// The two files a figure was written to.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct PlotFiles {
-    pub png: PathBuf,
-    pub svg: PathBuf,
-}
-
 /// Colour-blind-safe palette (Wong, Nature Methods 8, 441 (2011)), black first for data.
 const PALETTE: [RGBColor; 6] = [
     RGBColor(0, 0, 0),
@@ -124,52 +117,21 @@ impl Figure {
 
     /// The SVG document.
     pub fn render_svg(&self) -> Result<String> {
-        font::ensure_registered();
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, self.size).into_drawing_area();
-            self.draw(&root)?;
-            root.present().map_err(|e| self.failure(e))?;
-        }
-        Ok(svg)
+        render::render_svg(self)
     }
 
     /// The PNG file's bytes (8-bit RGB).
     pub fn render_png(&self) -> Result<Vec<u8>> {
-        font::ensure_registered();
-        let (w, h) = self.size;
-        let mut rgb = vec![0u8; 3 * w as usize * h as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut rgb, self.size).into_drawing_area();
-            self.draw(&root)?;
-            root.present().map_err(|e| self.failure(e))?;
-        }
-        let mut bytes = Vec::new();
-        let encoded = (|| {
-            let mut encoder = png::Encoder::new(&mut bytes, w, h);
-            encoder.set_color(png::ColorType::Rgb);
-            encoder.set_depth(png::BitDepth::Eight);
-            let mut writer = encoder.write_header()?;
-            writer.write_image_data(&rgb)?;
-            writer.finish()
-        })();
-        encoded.map_err(|e| Error::Runtime(format!("plot '{}': PNG encoding failed: {e}", self.title)))?;
-        Ok(bytes)
+        render::render_png(self)
     }
 
     /// Writes `dir/name.png` and `dir/name.svg`, each atomically; creates `dir` if needed.
     pub fn write(&self, dir: &Path, name: &str) -> Result<PlotFiles> {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let files = PlotFiles { png: dir.join(format!("{name}.png")), svg: dir.join(format!("{name}.svg")) };
-        // Both rendered before either is written: a drawing failure leaves neither file.
-        let (png, svg) = (self.render_png()?, self.render_svg()?);
-        write_atomically(&files.png, &png)?;
-        write_atomically(&files.svg, svg.as_bytes())?;
-        Ok(files)
+        render::write_png_and_svg(self, dir, name)
     }
 
     fn failure(&self, e: impl std::fmt::Display) -> Error {
-        Error::Runtime(format!("plot '{}': drawing failed: {e}", self.title))
+        render::drawing_failure(&self.title, e)
     }
 
     /// The axis range covering every drawable value, padded so markers are not cut at the frame.
@@ -195,7 +157,7 @@ impl Figure {
         }
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()> {
+    fn draw_figure<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()> {
         root.fill(&WHITE).map_err(|e| self.failure(e))?;
         let drawable: Vec<Vec<(f64, f64)>> = self.series.iter().map(|s| self.drawable(s)).collect();
         let (x0, x1) = self.range(self.x.scale, drawable.iter().flatten().map(|p| p.0));
@@ -280,6 +242,20 @@ impl Figure {
                 .map_err(fail)?;
         }
         Ok(())
+    }
+}
+
+impl Drawing for Figure {
+    fn title(&self) -> &str {
+        &self.title
+    }
+
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()> {
+        self.draw_figure(root)
     }
 }
 

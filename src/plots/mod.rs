@@ -1,8 +1,12 @@
 //! Plots (plotters, PNG and SVG side by side) of runs and of the structure-surface correlation.
-//! [`figure`] holds the generic description and renderer, [`study`] the project's figures.
+//! [`figure`] holds the generic x-y description, [`aggregate_view`] draws an aggregate to scale,
+//! [`study`] the project's figures; [`render`] turns any of them into files.
 
+pub mod aggregate_view;
 pub mod figure;
 mod font;
+pub mod render;
 pub mod study;
 
-pub use figure::{Axis, Figure, Mark, PlotFiles, Scale, Series};
+pub use figure::{Axis, Figure, Mark, Scale, Series};
+pub use render::PlotFiles;
