@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use flocdem::analysis::fit::{ModelForm, Observation, best_fit, fit_all, fit_model};
+use flocdem::analysis::fit::{ModelForm, Observation, Predictor, best_fit, fit_all, fit_hinge, fit_model};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -144,6 +144,48 @@ fn too_few_rows_or_collinear_predictors_are_reported_not_solved() {
     assert!(fit_model(ModelForm::Linear, &collinear).is_err());
 }
 
+/// S = 1.2 - 0.2 D_f - 0.1 C + 0.35 max(0, 3.5 - C) + N(0, 0.02): a steeper rise below C = 3.5.
+fn hinge_sample(design: &[(f64, f64)], rng: &mut ChaCha8Rng) -> Vec<Observation> {
+    let noise = Normal::new(0.0, 0.02).unwrap();
+    design
+        .iter()
+        .map(|&(d, c)| Observation {
+            fractal_dimension: d,
+            coordination_number: c,
+            normalized_external_surface: 1.2 - 0.2 * d - 0.1 * c + 0.35 * (3.5 - c).max(0.0) + noise.sample(rng),
+        })
+        .collect()
+}
+
+#[test]
+fn a_threshold_in_coordination_number_is_located_and_preferred_by_aic() {
+    let mut rng = ChaCha8Rng::seed_from_u64(35);
+    let x = design(&mut rng);
+    let hinge = fit_hinge(Predictor::CoordinationNumber, &hinge_sample(&x, &mut rng)).unwrap();
+    let [lo, hi] = hinge.threshold_interval_95;
+    assert!(lo <= 3.5 && 3.5 <= hi, "95 % interval {lo}..{hi} misses the true 3.5");
+    // The slope change of 0.35 against noise 0.02 over 200 points pins the kink to a few hundredths.
+    assert!(hi - lo < 0.3 && (hinge.threshold - 3.5).abs() < 0.15, "{hinge:#?}");
+    let b3 = &hinge.coefficients[3];
+    assert!((b3.value - 0.35).abs() < 4.0 * b3.standard_error, "{b3:?}");
+    assert!(hinge.delta_aic_vs_linear < -10.0, "{}", hinge.delta_aic_vs_linear);
+    // A kink is not a smooth curve: the power law and exponential do not absorb it either.
+    assert!(hinge.delta_aic_vs_best_form.unwrap() < -10.0, "{:?}", hinge.delta_aic_vs_best_form);
+}
+
+#[test]
+fn no_threshold_is_claimed_in_data_without_one() {
+    let mut rng = ChaCha8Rng::seed_from_u64(36);
+    let x = design(&mut rng);
+    for predictor in [Predictor::CoordinationNumber, Predictor::FractalDimension] {
+        let hinge = fit_hinge(predictor, &sample(ModelForm::Linear, &x, &mut rng)).unwrap();
+        // AIC difference = 4 - LR, LR the likelihood ratio of the best of 200 thresholds; without a
+        // kink, LR above 14 (delta below -10) has a probability under 1 % (Davies' bound for the
+        // supremum of a chi-squared process).
+        assert!(hinge.delta_aic_vs_linear > -10.0, "{predictor:?}: {}", hinge.delta_aic_vs_linear);
+    }
+}
+
 // ---- the `flocdem fit` command ----
 
 const HEADER: &str = "t_s,aggregate,n_particles,radius_of_gyration,equivalent_diameter,longest_dimension,\
@@ -199,6 +241,10 @@ fn fit_command_writes_json_with_the_best_form_row_counts_and_plots() {
     assert_eq!(report["rows"]["used"], N_AGGREGATES);
     let models = report["models"].as_array().unwrap();
     assert_eq!(models.len(), 3);
+    // Power-law data: a threshold explains less than the smooth power law.
+    let scans = report["threshold_scans"].as_array().unwrap();
+    assert_eq!(scans.len(), 2);
+    assert!(scans.iter().all(|h| h["delta_aic_vs_best_form"].as_f64().unwrap() > 0.0), "{scans:?}");
     let power = models.iter().find(|m| m["form"] == "power_law").unwrap();
     let b1 = &power["coefficients"][1];
     let t = (b1["value"].as_f64().unwrap() + 0.9) / b1["standard_error"].as_f64().unwrap();

@@ -246,3 +246,135 @@ pub fn fit_all(observations: &[Observation]) -> Result<Vec<ModelFit>> {
 pub fn best_fit(fits: &[ModelFit]) -> Option<&ModelFit> {
     fits.iter().min_by(|a, b| a.aic.total_cmp(&b.aic))
 }
+
+/// The predictor a hinge acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Predictor {
+    FractalDimension,
+    CoordinationNumber,
+}
+
+impl Predictor {
+    pub fn of(self, o: &Observation) -> f64 {
+        match self {
+            Predictor::FractalDimension => o.fractal_dimension,
+            Predictor::CoordinationNumber => o.coordination_number,
+        }
+    }
+}
+
+/// The linear form plus a hinge: S = b0 + b1 D_f + b2 C + b3 max(0, x* - x), x = D_f or C, i.e. a
+/// slope that changes at a threshold x* (b3 > 0: S rises faster below it). This is the shape of the
+/// reference study's finding that in 2D S rises steeply once C falls below about 3.5 and D_f below
+/// about 1.5 (Peng et al., Powder Technology 2014).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HingeFit {
+    pub predictor: Predictor,
+    pub formula: &'static str,
+    /// x* minimizing the residual sum of squares (profile least squares over a grid).
+    pub threshold: f64,
+    /// Profile-likelihood 95 % interval of x*: the grid points with n ln(RSS(x*)/RSS_min) <= 3.84
+    /// (chi-squared, one degree of freedom), clipped to the scanned range.
+    pub threshold_interval_95: [f64; 2],
+    /// Scanned range: the 5th to 95th percentile of x, so that each side holds data.
+    pub scanned: [f64; 2],
+    /// b0..b3 with standard errors conditional on x*.
+    pub coefficients: Vec<Coefficient>,
+    pub n: usize,
+    pub residual_sum_of_squares: f64,
+    pub r_squared: Option<f64>,
+    /// k = 4 coefficients + x* + the noise variance.
+    pub aic: f64,
+    /// This AIC minus the linear form's on the same rows: below -10, strong support for a threshold.
+    pub delta_aic_vs_linear: f64,
+    /// This AIC minus the smallest of the smooth forms' ([`ModelForm::ALL`]): a curved smooth form
+    /// can explain what a hinge does; `None` when the log forms cannot be fitted to these rows.
+    pub delta_aic_vs_best_form: Option<f64>,
+}
+
+impl HingeFit {
+    /// S predicted at (D_f, C).
+    pub fn predict(&self, fractal_dimension: f64, coordination_number: f64) -> f64 {
+        let o = Observation { fractal_dimension, coordination_number, normalized_external_surface: 0.0 };
+        let b: Vec<f64> = self.coefficients.iter().map(|c| c.value).collect();
+        let x = self.predictor.of(&o);
+        b[0] + b[1] * fractal_dimension + b[2] * coordination_number + b[3] * (self.threshold - x).max(0.0)
+    }
+}
+
+/// Grid points of the threshold scan.
+const HINGE_GRID: usize = 200;
+
+/// Fits the hinge on `predictor` by profile least squares: OLS at each of [`HINGE_GRID`]
+/// thresholds between the 5th and 95th percentile of the predictor, keeping the best.
+pub fn fit_hinge(predictor: Predictor, observations: &[Observation]) -> Result<HingeFit> {
+    let n = observations.len();
+    let mut x: Vec<f64> = observations.iter().map(|o| predictor.of(o)).collect();
+    x.sort_by(f64::total_cmp);
+    if n < 10 {
+        return Err(Error::Input(format!("{n} usable rows: a threshold scan needs at least 10")));
+    }
+    let (lo, hi) = (x[n / 20], x[(19 * n) / 20]);
+    if hi <= lo {
+        return Err(Error::Input("the predictor hardly varies: no threshold to scan".to_string()));
+    }
+    let z = DVector::from_iterator(n, observations.iter().map(|o| o.normalized_external_surface));
+    let solve = |threshold: f64| {
+        let design = DMatrix::from_fn(n, 4, |i, j| {
+            let o = &observations[i];
+            match j {
+                0 => 1.0,
+                1 => o.fractal_dimension,
+                2 => o.coordination_number,
+                _ => (threshold - predictor.of(o)).max(0.0),
+            }
+        });
+        least_squares(&design, &z)
+    };
+    let grid: Vec<f64> = (0..HINGE_GRID).map(|k| lo + (hi - lo) * k as f64 / (HINGE_GRID - 1) as f64).collect();
+    // A threshold whose hinge column is collinear with the others (e.g. below every x) cannot be fitted.
+    let profile: Vec<(f64, f64)> =
+        grid.iter().filter_map(|&t| solve(t).ok().map(|s| (t, s.residual_sum_of_squares))).collect();
+    let &(threshold, rss_min) = profile
+        .iter()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or_else(|| Error::Input("no threshold could be fitted".to_string()))?;
+    let nf = n as f64;
+    let floor = |rss: f64| rss.max(f64::MIN_POSITIVE * nf);
+    let inside: Vec<f64> =
+        profile.iter().filter(|(_, rss)| nf * (floor(*rss) / floor(rss_min)).ln() <= 3.84).map(|p| p.0).collect();
+    let interval = [
+        inside.iter().copied().fold(f64::INFINITY, f64::min),
+        inside.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    let solution = solve(threshold)?;
+    let names = ["b0", "b1", "b2", "b3"];
+    let coefficients = (0..4)
+        .map(|j| Coefficient {
+            name: names[j],
+            value: solution.coefficients[j],
+            standard_error: solution.covariance[(j, j)].max(0.0).sqrt(),
+        })
+        .collect();
+    let aic = nf * (2.0 * std::f64::consts::PI * floor(rss_min) / nf).ln() + nf + 2.0 * 6.0;
+    let linear = fit_model(ModelForm::Linear, observations)?;
+    let best_smooth = fit_all(observations).ok().and_then(|fits| best_fit(&fits).map(|f| f.aic));
+    Ok(HingeFit {
+        predictor,
+        formula: match predictor {
+            Predictor::FractalDimension => "S = b0 + b1*D_f + b2*C + b3*max(0, D_f* - D_f)",
+            Predictor::CoordinationNumber => "S = b0 + b1*D_f + b2*C + b3*max(0, C* - C)",
+        },
+        threshold,
+        threshold_interval_95: interval,
+        scanned: [lo, hi],
+        coefficients,
+        n,
+        residual_sum_of_squares: rss_min,
+        r_squared: coefficient_of_determination(rss_min, z.iter().copied()),
+        aic,
+        delta_aic_vs_linear: aic - linear.aic,
+        delta_aic_vs_best_form: best_smooth.map(|best| aic - best),
+    })
+}

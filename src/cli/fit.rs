@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::analysis::fit::{ModelFit, Observation, best_fit, fit_all};
+use crate::analysis::fit::{HingeFit, ModelFit, Observation, Predictor, best_fit, fit_all, fit_hinge};
 use crate::error::{Error, Result};
 use crate::io::atomic::write_atomically;
 use crate::plots::study::{FitCurve, ScatterLabels, scatter_with_fit};
@@ -230,6 +230,8 @@ pub struct FitReport {
     /// Name of the form with the smallest AIC.
     pub best_model: &'static str,
     pub models: Vec<ModelFit>,
+    /// The linear form with a threshold in C and, separately, in D_f (absent with under 10 rows).
+    pub threshold_scans: Vec<HingeFit>,
 }
 
 /// Fits, writes FIT.json (or prints it) and the plots; prints a summary table when writing a file.
@@ -253,6 +255,10 @@ pub fn run(args: &FitArgs) -> Result<()> {
         final_only: args.final_only,
         best_model: best.form.name(),
         models: models.clone(),
+        threshold_scans: [Predictor::CoordinationNumber, Predictor::FractalDimension]
+            .iter()
+            .filter_map(|&p| fit_hinge(p, &input.observations).ok())
+            .collect(),
     };
     let json = serde_json::to_string_pretty(&report)
         .map_err(|e| Error::Runtime(format!("cannot encode the fit as JSON: {e}")))?;
@@ -303,6 +309,20 @@ fn print_model_table(report: &FitReport) {
         );
     }
     println!("best by AIC: {}", report.best_model);
+    for h in &report.threshold_scans {
+        println!(
+            "threshold in {:?}: x* = {:.3} (95 % {:.3}..{:.3}), slope change b3 = {:.4} +- {:.4}, \
+             AIC - linear = {:.2}, AIC - best smooth form = {}",
+            h.predictor,
+            h.threshold,
+            h.threshold_interval_95[0],
+            h.threshold_interval_95[1],
+            h.coefficients[3].value,
+            h.coefficients[3].standard_error,
+            h.delta_aic_vs_linear,
+            h.delta_aic_vs_best_form.map_or("-".to_string(), |d| format!("{d:.2}"))
+        );
+    }
 }
 
 /// `fit_vs_data`, `external_vs_coordination` and `external_vs_fractal_dimension` in `dir`.
