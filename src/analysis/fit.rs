@@ -10,6 +10,8 @@
 //! k = p + 1 (the noise variance counts). A form fitted to z = ln S is Gaussian in ln S, i.e.
 //! log-normal in S, whose density carries the Jacobian 1/S: its AIC on the S scale is its
 //! log-space AIC + 2 sum ln S_i (Burnham & Anderson, Model Selection, 2002, sec. 2.11.3).
+//!
+//! [`fit_hinge`] adds a threshold to the linear form, in C or in D_f, by profile least squares.
 
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -306,7 +308,7 @@ impl HingeFit {
 /// Grid points of the threshold scan.
 const HINGE_GRID: usize = 200;
 
-/// Fits the hinge on `predictor` by profile least squares: OLS at each of [`HINGE_GRID`]
+/// Fits the hinge on `predictor` by profile least squares: OLS at each of 200 evenly spaced
 /// thresholds between the 5th and 95th percentile of the predictor, keeping the best.
 pub fn fit_hinge(predictor: Predictor, observations: &[Observation]) -> Result<HingeFit> {
     let n = observations.len();

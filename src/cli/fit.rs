@@ -8,7 +8,8 @@
 //! 3. otherwise the `total_surface` column: the r_p = 0 surface, which equals the primary surface
 //!    for particles that touch without overlapping and is smaller by the overlap caps otherwise.
 //!
-//! FIT.json records which was used.
+//! FIT.json records which was used, the row counts, every form's coefficients with standard
+//! errors, R^2 and AIC, and the threshold scans in C and D_f.
 
 use std::path::{Path, PathBuf};
 
