@@ -21,6 +21,8 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Structure and surface of every aggregate in a particle file (CSV or LAMMPS dump).
     Analyze(cli::analyze::AnalyzeArgs),
+    /// Fit external surface against fractal dimension and coordination number (AIC-ranked model forms).
+    Fit(cli::fit::FitArgs),
 }
 
 fn main() {
@@ -33,6 +35,7 @@ fn main() {
             );
         }),
         Command::Analyze(args) => cli::analyze::run(args),
+        Command::Fit(args) => cli::fit::run(&args),
     };
     if let Err(e) = result {
         eprintln!("flocdem: {e}");

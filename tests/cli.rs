@@ -66,7 +66,7 @@ fn run_writes_the_documented_outputs() {
     assert!(snap.starts_with("id,species,x_m,y_m,z_m,r_m"));
     assert_eq!(snap.lines().count(), 61);
     // No temporary file is left behind.
-    assert!(files(&out).iter().all(|p| !p.file_name().unwrap().to_string_lossy().ends_with(".partial")));
+    assert!(files(&out).iter().all(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.')));
 }
 
 #[test]

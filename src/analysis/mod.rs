@@ -1,7 +1,9 @@
-//! Analysis of a [`crate::snapshot::ParticleSet`]: aggregates, structure and surface.
+//! Analysis of a [`crate::snapshot::ParticleSet`]: aggregates, structure, surface and the
+//! correlations between them.
 
-pub mod cell_grid;
 pub mod aggregates;
+pub mod cell_grid;
+pub mod fit;
 pub mod fractal;
 pub mod generator;
 pub mod structure;

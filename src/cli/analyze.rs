@@ -16,7 +16,7 @@ use crate::analysis::fractal::{
 use crate::analysis::structure::measure_aggregate;
 use crate::error::Error;
 use crate::io::aggregate_table::{
-    AggregateRow, write_aggregate_rows, write_aggregate_table, write_atomically,
+    AggregateRow, write_aggregate_rows, write_aggregate_table,
 };
 use crate::io::particle_file::{ReadOptions, read_particle_file_with};
 use crate::snapshot::Dim;
@@ -144,7 +144,7 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         }
     }
     if let Some(p) = summary_path {
-        write_atomically(&p, |w| {
+        crate::io::atomic::write_atomically_with(&p, |w| {
             serde_json::to_writer_pretty(&mut *w, &summary).map_err(std::io::Error::other)?;
             std::io::Write::write_all(w, b"\n")
         })?;

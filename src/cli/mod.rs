@@ -1,4 +1,6 @@
 //! The `flocdem` command line: one file per command, each a clap `Args` type and a `run` function.
 
 pub mod analyze;
+pub mod fit;
+pub mod progress;
 pub mod run;

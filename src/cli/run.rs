@@ -2,7 +2,7 @@
 
 use crate::engine::World;
 use crate::error::{Error, Result};
-use crate::io::atomic::write_string;
+use crate::io::atomic::write_atomically;
 use crate::io::snapshot_csv;
 use crate::io::timeseries::StreamedCsv;
 use crate::scene::Scene;
@@ -101,7 +101,7 @@ pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> R
     if summary_path.exists() {
         std::fs::remove_file(&summary_path).map_err(|e| Error::io(&summary_path, e))?;
     }
-    write_string(&out.join("scene.resolved.toml"), &scene.to_toml())?;
+    write_atomically(&out.join("scene.resolved.toml"), scene.to_toml().as_bytes())?;
 
     let start = Instant::now();
     let mut world = World::new(&scene, scene_file)?;
@@ -157,6 +157,6 @@ pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> R
     summary.status = if result.is_ok() { "finished".into() } else { "failed".into() };
     summary.error = result.as_ref().err().map(|e| e.to_string());
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
-    write_string(&summary_path, &json)?;
+    write_atomically(&summary_path, json.as_bytes())?;
     result.map(|_| summary)
 }

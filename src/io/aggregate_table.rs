@@ -107,39 +107,6 @@ pub fn write_aggregate_rows(out: impl Write, rows: &[AggregateRow]) -> std::io::
 /// Writes the table to `path` whole or not at all: into a temporary file in the same folder,
 /// renamed over `path` once complete.
 pub fn write_aggregate_table(path: &Path, rows: &[AggregateRow]) -> Result<(), Error> {
-    write_atomically(path, |f| write_aggregate_rows(f, rows))
+    crate::io::atomic::write_atomically_with(path, |f| write_aggregate_rows(f, rows))
 }
 
-/// Runs `write` on a temporary file next to `path`, then renames it to `path`; on any error the
-/// temporary file is removed and `path` is left as it was. Readers never see a partial file.
-/// Not fsynced: that guards only against power loss and stalled for tens of seconds on a busy
-/// shared disk.
-pub fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
-) -> Result<(), Error> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".flocdem-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(path, e))?;
-    {
-        let mut buf = std::io::BufWriter::new(tmp.as_file_mut());
-        write(&mut buf).map_err(|e| Error::io(path, e))?;
-        buf.flush().map_err(|e| Error::io(path, e))?;
-    }
-    // Temporary files are created private (0600); an output file should be readable like any other.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = tmp
-            .as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    Ok(())
-}

@@ -5,3 +5,4 @@ pub mod atomic;
 pub mod particle_file;
 pub mod snapshot_csv;
 pub mod timeseries;
+pub mod vtk;

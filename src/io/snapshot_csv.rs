@@ -1,6 +1,6 @@
 //! `particles/NNNNNN.csv`: one row per particle at one output time, SI columns with units.
 
-use super::atomic::write_atomically;
+use super::atomic::write_atomically_with;
 use crate::error::Result;
 use crate::snapshot::Snapshot;
 use std::io::Write;
@@ -18,7 +18,7 @@ pub fn write(path: &Path, snapshot: &Snapshot) -> Result<()> {
         coordination[c.i as usize] += 1;
         coordination[c.j as usize] += 1;
     }
-    write_atomically(path, |w| {
+    write_atomically_with(path, |w| {
         writeln!(w, "{HEADER}")?;
         for i in 0..p.len() {
             let (x, v, o) = (&p.positions[i], &snapshot.velocities[i], &snapshot.angular_velocities[i]);
