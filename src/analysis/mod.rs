@@ -1,1 +1,2 @@
 //! Analysis of a [`crate::snapshot::ParticleSet`]: aggregates, structure and surface.
+pub mod surface;

@@ -1,0 +1,108 @@
+//! The Go-chess surface of an aggregate (Peng et al., Powder Technology 2014; definitions in
+//! the design note gochess.md): which part of the particles' surface a probe of radius `r_p`
+//! coming from the bulk liquid can touch (external), which part faces closed pores, and which
+//! part lies in crevices no probe reaches (inaccessible).
+//!
+//! - [`trace2d`]: exact trace of the boundary of a union of circles (2D aggregates, slices).
+//! - [`sphere3d`]: exact (Gauss-Bonnet) areas of the exposed patches of a union of spheres,
+//!   with cavities found from the connectivity of the boundary, not from a grid.
+//! - [`section`]: slices and projections of 3D aggregates, traced in 2D.
+//! - [`picture`]: SVG and PNG drawings of a 2D trace.
+
+pub mod picture;
+pub mod section;
+pub mod sphere3d;
+pub mod trace2d;
+
+use crate::snapshot::{Dim, ParticleSet, Vec3};
+use rapier3d_f64::parry::bounding_volume::Aabb;
+use rapier3d_f64::parry::math::Vector;
+use rapier3d_f64::parry::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
+
+pub use sphere3d::Surface3d;
+pub use trace2d::Surface2d;
+
+/// Relative tolerance under which two circles (spheres) count as touching:
+/// `|d - (R_i + R_j)| <= TANGENCY_TOLERANCE (R_i + R_j)`. Touching pairs are joined at one
+/// point (the `r_p -> 0+` limit of gochess.md). The arc this can hide on an overlap of that
+/// size is at most `2 sqrt(2e-10) R ~ 3e-5 R`; genuine DEM overlaps are far larger and are
+/// computed exactly.
+pub const TANGENCY_TOLERANCE: f64 = 1e-10;
+
+/// The Go-chess surface of one aggregate, in 2D (perimeters) or 3D (areas), in the particle
+/// file's length unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceResult {
+    pub dim: Dim,
+    pub probe_radius: f64,
+    /// Particle surface not inside another particle (the `r_p = 0` boundary).
+    pub total_surface: f64,
+    /// Particle surface a probe from the bulk can touch.
+    pub external_surface: f64,
+    /// Particle surface facing closed pores (probe fits but cannot get there from outside).
+    pub closed_pore_surface: f64,
+    /// `total - external - closed_pore`: crevices narrower than the probe.
+    pub inaccessible_surface: f64,
+    pub n_closed_pores: usize,
+    /// Area (2D) or volume (3D) of each closed pore of the expanded union, largest first.
+    /// In 3D the volumes are not computed and this holds the pores' expanded-surface areas.
+    pub pore_sizes: Vec<f64>,
+    /// 2D: area enclosed by the external boundary moved back to the particles (see
+    /// [`trace2d::Surface2d::envelope_area`]); 3D: `None`.
+    pub envelope_area: Option<f64>,
+    /// Bound on the numerical error of each surface value (round-off for the exact methods).
+    pub error_estimate: f64,
+    /// External surface per member particle, in the order of `members`.
+    pub per_particle_external: Vec<f64>,
+}
+
+/// Go-chess surface of the aggregate made of `members` (indices into `particles`), using
+/// `positions` for their centres (already unwrapped across periodic boundaries, one per member).
+/// 2D files use x and y. `probe_radius >= 0`.
+pub fn aggregate_surface(
+    particles: &ParticleSet,
+    members: &[usize],
+    positions: &[Vec3],
+    probe_radius: f64,
+) -> SurfaceResult {
+    let radii: Vec<f64> = members.iter().map(|&i| particles.radii[i]).collect();
+    match particles.dim {
+        Dim::Two => {
+            let centres: Vec<[f64; 2]> = positions.iter().map(|p| [p.x, p.y]).collect();
+            trace2d::surface_2d(&centres, &radii, probe_radius).into_result(probe_radius)
+        }
+        Dim::Three => {
+            let centres: Vec<[f64; 3]> = positions.iter().map(|p| [p.x, p.y, p.z]).collect();
+            sphere3d::surface_3d(&centres, &radii, probe_radius).into_result(probe_radius)
+        }
+    }
+}
+
+/// Pairs `(i, j)`, `i < j`, whose balls `(centre, radius)` may overlap or touch, from a parry
+/// BVH self-traversal (boxes inflated by the tangency tolerance so touching pairs are kept).
+/// The caller tests the exact distance.
+pub(crate) fn candidate_pairs(centres: &[[f64; 3]], radii: &[f64]) -> Vec<(usize, usize)> {
+    if centres.len() < 2 {
+        return Vec::new();
+    }
+    let leaves: Vec<Aabb> = centres
+        .iter()
+        .zip(radii)
+        .map(|(c, &r)| {
+            let h = r * (1.0 + 4.0 * TANGENCY_TOLERANCE) + f64::MIN_POSITIVE;
+            Aabb::new(Vector::new(c[0] - h, c[1] - h, c[2] - h), Vector::new(c[0] + h, c[1] + h, c[2] + h))
+        })
+        .collect();
+    let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves);
+    let mut workspace = BvhWorkspace::default();
+    let mut pairs = Vec::new();
+    bvh.traverse_bvtt_single_tree::<false>(&mut workspace, &mut |a, b| {
+        let (a, b) = (a as usize, b as usize);
+        if a != b {
+            pairs.push((a.min(b), a.max(b)));
+        }
+    });
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
+}
