@@ -17,12 +17,15 @@ struct Cli {
 enum Command {
     /// Structure and surface of every aggregate in a particle file (CSV or LAMMPS dump).
     Analyze(flocdem::cli::analyze::AnalyzeArgs),
+    /// Go-chess surface (external, closed-pore, inaccessible, total) of every aggregate.
+    Surface(flocdem::cli::surface::SurfaceArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze(args) => flocdem::cli::analyze::run(args),
+        Command::Surface(args) => flocdem::cli::surface::run(args),
     };
     if let Err(e) = result {
         eprintln!("flocdem: {e}");

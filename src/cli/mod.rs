@@ -1,3 +1,4 @@
 //! The `flocdem` command line.
 
 pub mod analyze;
+pub mod surface;

@@ -44,8 +44,8 @@ pub struct SurfaceResult {
     /// `total - external - closed_pore`: crevices narrower than the probe.
     pub inaccessible_surface: f64,
     pub n_closed_pores: usize,
-    /// Area (2D) or volume (3D) of each closed pore of the expanded union, largest first.
-    /// In 3D the volumes are not computed and this holds the pores' expanded-surface areas.
+    /// 2D: area of each closed pore of the expanded union; 3D: particle area facing each
+    /// cavity (cavity volumes are not computed). Largest first.
     pub pore_sizes: Vec<f64>,
     /// 2D: area enclosed by the external boundary moved back to the particles (see
     /// [`trace2d::Surface2d::envelope_area`]); 3D: `None`.
@@ -74,6 +74,21 @@ pub fn aggregate_surface(
         Dim::Three => {
             let centres: Vec<[f64; 3]> = positions.iter().map(|p| [p.x, p.y, p.z]).collect();
             sphere3d::surface_3d(&centres, &radii, probe_radius).into_result(probe_radius)
+        }
+    }
+}
+
+/// Go-chess surface of an aggregate found by [`crate::analysis::aggregates::find_aggregates`]
+/// (its own unwrapped positions and radii), for `flocdem analyze`'s surface columns.
+pub fn surface_of_aggregate(dim: Dim, aggregate: &crate::analysis::aggregates::Aggregate, probe_radius: f64) -> SurfaceResult {
+    match dim {
+        Dim::Two => {
+            let centres: Vec<[f64; 2]> = aggregate.positions.iter().map(|p| [p.x, p.y]).collect();
+            trace2d::surface_2d(&centres, &aggregate.radii, probe_radius).into_result(probe_radius)
+        }
+        Dim::Three => {
+            let centres: Vec<[f64; 3]> = aggregate.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
+            sphere3d::surface_3d(&centres, &aggregate.radii, probe_radius).into_result(probe_radius)
         }
     }
 }
