@@ -268,3 +268,76 @@ fn disconnected_pieces_each_count_as_external() {
     assert!(s.closed_pore_perimeter > TAU, "the inner particle's perimeter is pore surface");
     assert!(close(s.per_particle_external[24], 0.0, 1e-14));
 }
+
+fn flocdem(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_flocdem")).args(args).output().unwrap()
+}
+
+#[test]
+fn surface_command_writes_one_row_per_aggregate_and_a_picture() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/surface2d/hand_ring_n024.csv");
+    let out = dir.path().join("s.csv");
+    let svg = dir.path().join("s.svg");
+    let png = dir.path().join("s.png");
+    let pp = dir.path().join("pp.csv");
+    let o = flocdem(&["surface", data.to_str().unwrap(), "--probe-radius", "0.5", "-o", out.to_str().unwrap(),
+        "--svg", svg.to_str().unwrap(), "--png", png.to_str().unwrap(), "--per-particle", pp.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut reader = csv::Reader::from_path(&out).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let expected = ["aggregate", "n_particles", "total_surface", "external_surface", "closed_pore_surface", "inaccessible_surface", "n_closed_pores"];
+    assert_eq!(headers.iter().take(7).collect::<Vec<_>>(), expected);
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 1);
+    let (centres, radii) = read_circles(&data);
+    let s = surface_2d(&centres, &radii, 0.5);
+    assert_eq!(rows[0][3].parse::<f64>().unwrap(), s.external_perimeter);
+    assert_eq!(rows[0][6].parse::<usize>().unwrap(), s.n_closed_pores());
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+    assert_eq!(csv::Reader::from_path(&pp).unwrap().records().count(), 24);
+}
+
+#[test]
+fn surface_command_rejects_bad_flags_with_exit_code_2() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/surface2d/hand_ring_n024.csv");
+    let file = data.to_str().unwrap();
+    for args in [
+        vec!["surface", file, "--probe-radius", "-1"],
+        vec!["surface", file, "--slice", "z=0"],
+        vec!["surface", file, "--dim", "4"],
+    ] {
+        let o = flocdem(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.trim().is_empty() && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn slices_and_projections_of_a_3d_chain_are_traced_in_2d() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("chain.csv");
+    let mut text = String::from("x,y,z,r\n");
+    for i in 0..5 {
+        text += &format!("{},0,0,1\n", 2.0 * i as f64);
+    }
+    std::fs::write(&file, text).unwrap();
+    let out = dir.path().join("slices.csv");
+    let o = flocdem(&["surface", file.to_str().unwrap(), "--probe-radius", "0.2", "--slice", "z=-0.5:0.5:3", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: Vec<csv::StringRecord> = csv::Reader::from_path(&out).unwrap().records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 3);
+    // The slice at z = 0.5 cuts each sphere in a circle of radius sqrt(1 - 0.25); the circles
+    // stay 2 apart, so they do not touch: total perimeter 5 x 2 pi sqrt(0.75).
+    assert_eq!(&rows[2][7], "slice z=0.5");
+    let total: f64 = rows[2][2].parse().unwrap();
+    assert!(close(total, 5.0 * TAU * 0.75f64.sqrt(), 1e-12));
+    let o = flocdem(&["surface", file.to_str().unwrap(), "--probe-radius", "0.2", "--project", "z", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success());
+    let rows: Vec<csv::StringRecord> = csv::Reader::from_path(&out).unwrap().records().map(|r| r.unwrap()).collect();
+    assert_eq!(&rows[0][7], "projection z");
+    let s = surface_2d(&(0..5).map(|i| [2.0 * i as f64, 0.0]).collect::<Vec<_>>(), &[1.0; 5], 0.2);
+    assert!(close(rows[0][3].parse().unwrap(), s.external_perimeter, 1e-14));
+}
