@@ -93,12 +93,29 @@ pub fn surface_of_aggregate(dim: Dim, aggregate: &crate::analysis::aggregates::A
     }
 }
 
+/// Sets up to this size skip the BVH in [`candidate_pairs`].
+const SMALL_SET: usize = 24;
+
 /// Pairs `(i, j)`, `i < j`, whose balls `(centre, radius)` may overlap or touch, from a parry
 /// BVH self-traversal (boxes inflated by the tangency tolerance so touching pairs are kept).
 /// The caller tests the exact distance.
 pub(crate) fn candidate_pairs(centres: &[[f64; 3]], radii: &[f64]) -> Vec<(usize, usize)> {
     if centres.len() < 2 {
         return Vec::new();
+    }
+    // A handful of circles (one sphere's caps, a tiny aggregate): a tree costs more than
+    // testing the few pairs directly.
+    if centres.len() <= SMALL_SET {
+        let mut pairs = Vec::new();
+        for i in 0..centres.len() {
+            for j in i + 1..centres.len() {
+                let reach = (radii[i] + radii[j]) * (1.0 + 4.0 * TANGENCY_TOLERANCE);
+                if (0..3).all(|k| (centres[i][k] - centres[j][k]).abs() <= reach) {
+                    pairs.push((i, j));
+                }
+            }
+        }
+        return pairs;
     }
     let leaves: Vec<Aabb> = centres
         .iter()

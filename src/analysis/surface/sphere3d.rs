@@ -281,26 +281,40 @@ fn frame(axis: &Vec3) -> (Vec3, Vec3) {
     (u1, axis.cross(&u1))
 }
 
-/// Angular distance from `p` to the nearest cap edge, negative inside a cap.
-fn margin(caps: &[Cap], p: &Vec3) -> f64 {
+/// Angular distance from `p` to the nearest cap edge, negative inside a cap (`thetas`: the
+/// caps' angular radii).
+fn margin(caps: &[Cap], thetas: &[f64], p: &Vec3) -> f64 {
     caps.iter()
-        .map(|cap| p.dot(&cap.axis).clamp(-1.0, 1.0).acos() - cap.cos_theta.acos())
+        .zip(thetas)
+        .map(|(cap, theta)| p.dot(&cap.axis).clamp(-1.0, 1.0).acos() - theta)
         .fold(PI, f64::min)
 }
+
+/// Margin (radians) from every cap edge that makes a pole good enough: the disks' images then
+/// stay within a few times the sphere's own scale.
+const GOOD_POLE_MARGIN: f64 = 0.15;
 
 /// An exposed point of the unit sphere far from every cap edge, for the projection pole. The
 /// top sphere of a piece uses +z (the bulk side) when it is exposed. `None`: no exposed point.
 fn choose_pole(caps: &[Cap], is_top: bool) -> Option<Vec3> {
     let up = Vec3::z();
-    if caps.is_empty() || (is_top && margin(caps, &up) > 1e-3) {
+    if caps.is_empty() {
         return Some(up);
+    }
+    let thetas: Vec<f64> = caps.iter().map(|c| c.cos_theta.acos()).collect();
+    if is_top {
+        let m = margin(caps, &thetas, &up);
+        if m > 0.0 {
+            return Some(up);
+        }
     }
     let mut best = (f64::NEG_INFINITY, up);
     let mut consider = |p: Vec3| {
-        let m = margin(caps, &p);
+        let m = margin(caps, &thetas, &p);
         if m > best.0 {
             best = (m, p);
         }
+        m > GOOD_POLE_MARGIN
     };
     // Fibonacci lattice of directions, then points just outside each cap edge: a patch too
     // small for the lattice still borders some cap.
@@ -310,21 +324,20 @@ fn choose_pole(caps: &[Cap], is_top: bool) -> Option<Vec3> {
         let z = 1.0 - (2 * k + 1) as f64 / count as f64;
         let rho = (1.0 - z * z).sqrt();
         let phi = golden * k as f64;
-        consider(Vec3::new(rho * phi.cos(), rho * phi.sin(), z));
+        if consider(Vec3::new(rho * phi.cos(), rho * phi.sin(), z)) {
+            return Some(best.1);
+        }
     }
-    for cap in caps {
+    for (cap, theta) in caps.iter().zip(&thetas) {
         let (u1, u2) = frame(&cap.axis);
         for eta in [1e-2, 1e-4] {
-            let theta = cap.cos_theta.acos() + eta;
+            let t = theta + eta;
             for s in 0..24 {
                 let psi = TAU * s as f64 / 24.0;
-                let p = theta.cos() * cap.axis + theta.sin() * (psi.cos() * u1 + psi.sin() * u2);
+                let p = t.cos() * cap.axis + t.sin() * (psi.cos() * u1 + psi.sin() * u2);
                 consider(p);
             }
         }
-    }
-    if is_top && margin(caps, &up) > 0.0 {
-        return Some(up);
     }
     (best.0 > 1e-9).then_some(best.1)
 }
