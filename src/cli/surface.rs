@@ -202,9 +202,16 @@ enum ViewKind {
     Projection(Axis),
 }
 
-/// Shortest round-trip decimal; non-finite values cannot occur (the traces clamp and check).
+/// Shortest round-trip decimal (exponent form for tiny or huge magnitudes); empty if not
+/// finite, which the traces do not produce.
 fn number(v: f64) -> String {
-    if v.is_finite() { format!("{v}") } else { String::new() }
+    if !v.is_finite() {
+        String::new()
+    } else if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// `dir/name.ext` -> `dir/name_k.ext`.

@@ -308,13 +308,22 @@ fn choose_pole(caps: &[Cap], is_top: bool) -> Option<Vec3> {
             return Some(up);
         }
     }
+    // Dot products decide "exposed" and "good" (p . a <= cos(theta + margin)); the angular
+    // margin itself is computed only for exposed candidates that are not good enough.
+    let good: Vec<f64> = thetas.iter().map(|t| if t + GOOD_POLE_MARGIN < PI { (t + GOOD_POLE_MARGIN).cos() } else { -2.0 }).collect();
     let mut best = (f64::NEG_INFINITY, up);
     let mut consider = |p: Vec3| {
-        let m = margin(caps, &thetas, &p);
-        if m > best.0 {
-            best = (m, p);
+        if caps.iter().zip(&good).all(|(c, g)| p.dot(&c.axis) <= *g) {
+            best = (GOOD_POLE_MARGIN, p);
+            return true;
         }
-        m > GOOD_POLE_MARGIN
+        if caps.iter().all(|c| p.dot(&c.axis) < c.cos_theta) {
+            let m = margin(caps, &thetas, &p);
+            if m > best.0 {
+                best = (m, p);
+            }
+        }
+        false
     };
     // Fibonacci lattice of directions, then points just outside each cap edge: a patch too
     // small for the lattice still borders some cap.
