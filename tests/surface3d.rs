@@ -219,3 +219,37 @@ fn degenerate_spheres_give_finite_results() {
     let s = surface_3d(&[], &[], 1.0);
     assert_eq!(s.total_area, 0.0);
 }
+
+#[test]
+fn fcc_ball_octahedral_holes_are_cavities_only_while_gates_are_shut_and_the_probe_fits() {
+    use flocdem::analysis::generator::fcc_ball;
+    let positions = fcc_ball(5.5, 1.0);
+    let centres: Vec<[f64; 3]> = positions.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let radii = vec![1.0; centres.len()];
+    // Octahedral holes sit at FCC sites shifted by half a cubic edge c/2 = sqrt 2 along x; a
+    // hole is enclosed when all six spheres at +-c/2 along the axes exist. Hole radius
+    // sqrt 2 - 1 = 0.414; the triangular gates to the neighbouring tetrahedral holes (radius
+    // 0.225) shut for probes above 2/sqrt 3 - 1 = 0.155.
+    let half = 2f64.sqrt();
+    let present = |p: [f64; 3]| centres.iter().any(|c| (0..3).all(|k| (c[k] - p[k]).abs() < 1e-9));
+    let enclosed = centres
+        .iter()
+        .map(|c| [c[0] + half, c[1], c[2]])
+        .filter(|h| {
+            (0..3).all(|k| [-half, half].iter().all(|&s| {
+                let mut n = *h;
+                n[k] += s;
+                present(n)
+            }))
+        })
+        .count();
+    assert!(enclosed > 5, "test ball too small: {enclosed}");
+    let s = surface_3d(&centres, &radii, 0.3);
+    assert_eq!(s.n_cavities(), enclosed);
+    // Every cavity has the same wall: six spherical patches.
+    let first = s.cavity_areas[0];
+    assert!(s.cavity_areas.iter().all(|a| close(*a, first, 1e-9)), "{:?}", s.cavity_areas);
+    for rp in [0.1, 0.45] {
+        assert_eq!(surface_3d(&centres, &radii, rp).n_cavities(), 0, "rp {rp}");
+    }
+}
