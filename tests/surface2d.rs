@@ -263,7 +263,7 @@ fn disconnected_pieces_each_count_as_external() {
     // A lone particle inside a ring's hole: its outer boundary faces the pore.
     let mut c = ring(24);
     c.push([0.0, 0.0]);
-    let s = surface_2d(&c, &vec![1.0; 25], 0.2);
+    let s = surface_2d(&c, &[1.0; 25], 0.2);
     assert_eq!(s.n_closed_pores(), 1);
     assert!(s.closed_pore_perimeter > TAU, "the inner particle's perimeter is pore surface");
     assert!(close(s.per_particle_external[24], 0.0, 1e-14));

@@ -138,7 +138,7 @@ pub fn run(args: SurfaceArgs) -> Result<(), Error> {
     let mut rows = Vec::new();
     let mut per_particle: Vec<(u64, u64, String, f64)> = Vec::new();
     for (v, view) in views.iter().enumerate() {
-        let mut traced: Vec<(Vec<[f64; 2]>, Vec<f64>, Surface2d)> = Vec::new();
+        let mut traced: Vec<TracedSection> = Vec::new();
         for aggregate in &aggregates {
             let (row, particle_values) = measure(&set, aggregate, *view, probe, &mut traced);
             for (member, value) in particle_values {
@@ -196,6 +196,9 @@ pub fn run(args: SurfaceArgs) -> Result<(), Error> {
     }
 }
 
+/// A traced 2D view kept for drawing: circle centres, radii, trace.
+type TracedSection = (Vec<[f64; 2]>, Vec<f64>, Surface2d);
+
 #[derive(Debug, Clone, Copy)]
 enum ViewKind {
     Slice(Axis, f64),
@@ -231,7 +234,7 @@ fn measure(
     aggregate: &Aggregate,
     view: Option<ViewKind>,
     probe: f64,
-    traced: &mut Vec<(Vec<[f64; 2]>, Vec<f64>, Surface2d)>,
+    traced: &mut Vec<TracedSection>,
 ) -> (Row, Vec<(usize, f64)>) {
     let members = &aggregate.members;
     let centres3: Vec<[f64; 3]> = aggregate.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
@@ -249,7 +252,7 @@ fn measure(
         pore_sizes,
         error,
     };
-    let trace_section = |s: Section, traced: &mut Vec<(Vec<[f64; 2]>, Vec<f64>, Surface2d)>| {
+    let trace_section = |s: Section, traced: &mut Vec<TracedSection>| {
         let surface = surface_2d(&s.centres, &s.radii, probe);
         let values: Vec<(usize, f64)> = s.sources.iter().zip(&surface.per_particle_external).map(|(&i, &v)| (members[i], v)).collect();
         let r = row(
