@@ -341,3 +341,19 @@ fn slices_and_projections_of_a_3d_chain_are_traced_in_2d() {
     let s = surface_2d(&(0..5).map(|i| [2.0 * i as f64, 0.0]).collect::<Vec<_>>(), &[1.0; 5], 0.2);
     assert!(close(rows[0][3].parse().unwrap(), s.external_perimeter, 1e-14));
 }
+
+#[test]
+fn envelope_of_two_touching_circles_adds_the_probe_fillets() {
+    let r = 1.0;
+    for rp in [0.2, 1.0, 3.0] {
+        let s = surface_2d(&[[-r, 0.0], [r, 0.0]], &[r, r], rp);
+        // Probe touching both at v = (0, h): triangle (c_i, v, c_j) minus the particles'
+        // sectors (half-angle a, cos a = r/R) and the probe's sector (pi - 2a).
+        let big = r + rp;
+        let a = (r / big).acos();
+        let h = (big * big - r * r).sqrt();
+        let fillet = r * h - r * r * a - 0.5 * rp * rp * (PI - 2.0 * a);
+        let expected = 2.0 * PI * r * r + 2.0 * fillet;
+        assert!(close(s.envelope_area, expected, 1e-12), "rp {rp}: {} vs {expected}", s.envelope_area);
+    }
+}
