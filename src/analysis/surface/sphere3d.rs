@@ -203,13 +203,14 @@ pub fn exposed_boundary(centres: &[[f64; 3]], radii: &[f64]) -> ExposedBoundary 
         }
     }
 
+    let directions = fibonacci_directions(200);
     let mut patches = Vec::new();
     let mut outer_patch_of_top = Vec::new();
     let mut arcs_by_sphere: Vec<Vec<BoundaryArc>> = (0..n).map(|_| Vec::new()).collect();
     let mut round_off = 0.0;
     for i in (0..n).filter(|&i| alive[i]) {
         let is_top = top_of_piece[piece.find(i)] == Some(i);
-        let Some(pole) = choose_pole(&caps[i], is_top) else {
+        let Some(pole) = choose_pole(&caps[i], is_top, &directions) else {
             continue; // buried: no exposed point
         };
         let first_patch = patches.len();
@@ -290,13 +291,26 @@ fn margin(caps: &[Cap], thetas: &[f64], p: &Vec3) -> f64 {
         .fold(PI, f64::min)
 }
 
+/// `count` nearly uniform unit vectors (Fibonacci lattice), candidate projection poles.
+fn fibonacci_directions(count: usize) -> Vec<Vec3> {
+    let golden = PI * (3.0 - 5f64.sqrt());
+    (0..count)
+        .map(|k| {
+            let z = 1.0 - (2 * k + 1) as f64 / count as f64;
+            let rho = (1.0 - z * z).sqrt();
+            let phi = golden * k as f64;
+            Vec3::new(rho * phi.cos(), rho * phi.sin(), z)
+        })
+        .collect()
+}
+
 /// Margin (radians) from every cap edge that makes a pole good enough: the disks' images then
 /// stay within a few times the sphere's own scale.
-const GOOD_POLE_MARGIN: f64 = 0.15;
+const GOOD_POLE_MARGIN: f64 = 0.05;
 
 /// An exposed point of the unit sphere far from every cap edge, for the projection pole. The
 /// top sphere of a piece uses +z (the bulk side) when it is exposed. `None`: no exposed point.
-fn choose_pole(caps: &[Cap], is_top: bool) -> Option<Vec3> {
+fn choose_pole(caps: &[Cap], is_top: bool, directions: &[Vec3]) -> Option<Vec3> {
     let up = Vec3::z();
     if caps.is_empty() {
         return Some(up);
@@ -313,6 +327,9 @@ fn choose_pole(caps: &[Cap], is_top: bool) -> Option<Vec3> {
     let good: Vec<f64> = thetas.iter().map(|t| if t + GOOD_POLE_MARGIN < PI { (t + GOOD_POLE_MARGIN).cos() } else { -2.0 }).collect();
     let mut best = (f64::NEG_INFINITY, up);
     let mut consider = |p: Vec3| {
+        if !p.iter().all(|v| v.is_finite()) {
+            return false;
+        }
         if caps.iter().zip(&good).all(|(c, g)| p.dot(&c.axis) <= *g) {
             best = (GOOD_POLE_MARGIN, p);
             return true;
@@ -325,15 +342,15 @@ fn choose_pole(caps: &[Cap], is_top: bool) -> Option<Vec3> {
         }
         false
     };
-    // Fibonacci lattice of directions, then points just outside each cap edge: a patch too
-    // small for the lattice still borders some cap.
-    let count = 200;
-    let golden = PI * (3.0 - 5f64.sqrt());
-    for k in 0..count {
-        let z = 1.0 - (2 * k + 1) as f64 / count as f64;
-        let rho = (1.0 - z * z).sqrt();
-        let phi = golden * k as f64;
-        if consider(Vec3::new(rho * phi.cos(), rho * phi.sin(), z)) {
+    // First away from the caps' mean axis (usually the most exposed side), then a Fibonacci
+    // lattice of directions, then points just outside each cap edge: a patch too small for the
+    // lattice still borders some cap.
+    let away = -caps.iter().fold(Vec3::zeros(), |s, c| s + c.axis);
+    if away.norm() > 1e-9 && consider(away.normalize()) {
+        return Some(best.1);
+    }
+    for p in directions {
+        if consider(*p) {
             return Some(best.1);
         }
     }
@@ -341,10 +358,12 @@ fn choose_pole(caps: &[Cap], is_top: bool) -> Option<Vec3> {
         let (u1, u2) = frame(&cap.axis);
         for eta in [1e-2, 1e-4] {
             let t = theta + eta;
-            for s in 0..24 {
-                let psi = TAU * s as f64 / 24.0;
+            for s in 0..16 {
+                let psi = TAU * s as f64 / 16.0;
                 let p = t.cos() * cap.axis + t.sin() * (psi.cos() * u1 + psi.sin() * u2);
-                consider(p);
+                if consider(p) {
+                    return Some(best.1);
+                }
             }
         }
     }

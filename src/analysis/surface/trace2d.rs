@@ -205,8 +205,9 @@ pub fn trace(circles: &[Circle]) -> Arrangement {
                 if b == k || arcs[b].full {
                     continue;
                 }
-                let dist = (arcs[b].from[0] - a.to[0]).hypot(arcs[b].from[1] - a.to[1]);
-                if dist <= match_tol {
+                let (dx, dy) = (arcs[b].from[0] - a.to[0], arcs[b].from[1] - a.to[1]);
+                let dist = dx * dx + dy * dy;
+                if dist <= match_tol * match_tol {
                     candidates.push(b);
                 }
                 if dist < nearest.0 {
