@@ -357,3 +357,29 @@ fn envelope_of_two_touching_circles_adds_the_probe_fillets() {
         assert!(close(s.envelope_area, expected, 1e-12), "rp {rp}: {} vs {expected}", s.envelope_area);
     }
 }
+
+#[test]
+fn lattice_holes_at_their_exact_closing_probe_give_consistent_results() {
+    // Hexagonal gaps close at rp = 2/sqrt 3 - 1 (three circles through each gap centre);
+    // square-lattice holes at rp = sqrt 2 - 1 (four circles through each hole centre). Pores
+    // 1e-6 (relative) from closing are resolved; far closer than that they are below the
+    // trace's arc-length floor (1e-10 R).
+    let hex = hex_patch(3);
+    let square: Vec<[f64; 2]> = (0..6).flat_map(|i| (0..6).map(move |j| [2.0 * i as f64, 2.0 * j as f64])).collect();
+    for (centres, closing, holes) in [(hex, 2.0 / 3f64.sqrt() - 1.0, 54usize), (square, 2f64.sqrt() - 1.0, 25)] {
+        let radii = vec![1.0; centres.len()];
+        let below = surface_2d(&centres, &radii, closing * (1.0 - 1e-6));
+        assert_eq!(below.n_closed_pores(), holes);
+        let above = surface_2d(&centres, &radii, closing * (1.0 + 1e-6));
+        assert_eq!(above.n_closed_pores(), 0);
+        let at = surface_2d(&centres, &radii, closing);
+        assert_balance(&at);
+        assert!(at.external_perimeter.is_finite() && at.envelope_area.is_finite());
+        // External perimeter does not grow with the probe (coverage only grows), and at the
+        // threshold the pores have (almost) no wall left.
+        let slack = 1e-12 * at.total_perimeter;
+        assert!(below.external_perimeter + slack >= at.external_perimeter);
+        assert!(at.external_perimeter + slack >= above.external_perimeter);
+        assert!(at.closed_pore_perimeter < 1e-6 && below.closed_pore_perimeter < 1e-2);
+    }
+}

@@ -93,6 +93,19 @@ pub fn surface_of_aggregate(dim: Dim, aggregate: &crate::analysis::aggregates::A
     }
 }
 
+/// The surface columns of `flocdem analyze`'s table for one aggregate
+/// (`row.surface = surface_columns(set.dim, aggregate, probe_radius)`).
+pub fn surface_columns(dim: Dim, aggregate: &crate::analysis::aggregates::Aggregate, probe_radius: f64) -> crate::io::aggregate_table::SurfaceColumns {
+    let s = surface_of_aggregate(dim, aggregate, probe_radius);
+    crate::io::aggregate_table::SurfaceColumns {
+        total_surface: Some(s.total_surface),
+        external_surface: Some(s.external_surface),
+        closed_pore_surface: Some(s.closed_pore_surface),
+        inaccessible_surface: Some(s.inaccessible_surface),
+        n_closed_pores: Some(s.n_closed_pores),
+    }
+}
+
 /// Sets up to this size skip the BVH in [`candidate_pairs`].
 const SMALL_SET: usize = 24;
 
