@@ -253,3 +253,44 @@ fn fcc_ball_octahedral_holes_are_cavities_only_while_gates_are_shut_and_the_prob
         assert_eq!(surface_3d(&centres, &radii, rp).n_cavities(), 0, "rp {rp}");
     }
 }
+
+#[test]
+fn overlapping_pair_loses_its_lens_caps_at_zero_probe() {
+    // DEM contacts overlap slightly: each sphere loses a cap of height r - d/2.
+    let (r, d) = (1.0, 1.97);
+    let s = surface_3d(&[[0.0; 3], [d, 0.0, 0.0]], &[r, r], 0.0);
+    let expected = 2.0 * 2.0 * PI * r * r * (1.0 + d / (2.0 * r));
+    assert!(close(s.total_area, expected, 1e-13));
+    assert!(close(s.external_area, expected, 1e-13));
+}
+
+#[test]
+fn analyze_columns_match_the_direct_computation() {
+    use flocdem::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
+    use flocdem::analysis::surface::{surface_columns, surface_of_aggregate};
+    use flocdem::snapshot::{Dim, ParticleSet, Vec3};
+    let centres = octahedron(3.0);
+    // Two aggregates: the octahedral shell (its spheres 3 sqrt 2 apart do not touch, so each
+    // is its own aggregate without a label) -- give labels instead.
+    let mut positions: Vec<Vec3> = centres.iter().map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+    positions.push(Vec3::new(50.0, 0.0, 0.0));
+    let n = positions.len();
+    let set = ParticleSet {
+        dim: Dim::Three,
+        ids: (0..n as u64).collect(),
+        positions,
+        radii: vec![1.0; n],
+        species: vec![0; n],
+        labels: Some(vec![0, 0, 0, 0, 0, 0, 1]),
+        sim_box: None,
+    };
+    let aggregates = find_aggregates(&set, DEFAULT_CONTACT_TOLERANCE).unwrap();
+    assert_eq!(aggregates.len(), 2);
+    let shell = aggregates.iter().find(|a| a.len() == 6).unwrap();
+    let direct = surface_3d(&centres, &[1.0; 6], 1.5);
+    let via = surface_of_aggregate(Dim::Three, shell, 1.5);
+    assert!(close(via.external_surface, direct.external_area, 1e-12));
+    let columns = surface_columns(Dim::Three, shell, 1.5);
+    assert_eq!(columns.n_closed_pores, Some(1));
+    assert!(close(columns.closed_pore_surface.unwrap(), direct.cavity_area, 1e-12));
+}
