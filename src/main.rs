@@ -23,6 +23,8 @@ enum Command {
     Analyze(cli::analyze::AnalyzeArgs),
     /// Fit external surface against fractal dimension and coordination number (AIC-ranked model forms).
     Fit(cli::fit::FitArgs),
+    /// Go-chess surface (external, closed-pore, inaccessible, total) of every aggregate in a particle file.
+    Surface(cli::surface::SurfaceArgs),
 }
 
 fn main() {
@@ -36,6 +38,7 @@ fn main() {
         }),
         Command::Analyze(args) => cli::analyze::run(args),
         Command::Fit(args) => cli::fit::run(&args),
+        Command::Surface(args) => cli::surface::run(args),
     };
     if let Err(e) = result {
         eprintln!("flocdem: {e}");

@@ -7,3 +7,4 @@ pub mod fit;
 pub mod fractal;
 pub mod generator;
 pub mod structure;
+pub mod surface;

@@ -4,3 +4,4 @@ pub mod analyze;
 pub mod fit;
 pub mod progress;
 pub mod run;
+pub mod surface;
