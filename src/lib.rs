@@ -6,6 +6,7 @@
 //! (aggregates, structure, surface) -> [`io`] (CSV, JSON, VTK, plots).
 
 pub mod analysis;
+pub mod chemistry;
 pub mod cli;
 pub mod constants;
 pub mod engine;
