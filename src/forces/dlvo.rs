@@ -162,7 +162,9 @@ pub fn stationary_points(pair: &DlvoPair, ri: f64, rj: f64, h_lo: f64, h_hi: f64
 }
 
 /// The energy barrier (highest local maximum of V) and the secondary minimum (deepest local
-/// minimum beyond the barrier) on [h_lo, h_hi].
+/// minimum beyond the barrier, or beyond h_lo if there is no barrier) on [h_lo, h_hi].
+/// A profile still repulsive at h_lo has no interior barrier: its maximum is at contact
+/// (see [`DlvoReport::contact`]).
 pub fn barrier_and_secondary_minimum(
     pair: &DlvoPair,
     ri: f64,
@@ -182,10 +184,11 @@ pub fn barrier_and_secondary_minimum(
         .filter(|p| p.1)
         .map(|p| at(p.0))
         .max_by(|a, b| a.energy_j.total_cmp(&b.energy_j));
+    // With no interior maximum, a profile repulsive down to h_lo still has its outer minimum.
     let beyond = barrier.map_or(h_lo, |b| b.gap_m);
     let secondary = points
         .iter()
-        .filter(|p| !p.1 && p.0 > beyond && barrier.is_some())
+        .filter(|p| !p.1 && p.0 > beyond)
         .map(|p| at(p.0))
         .min_by(|a, b| a.energy_j.total_cmp(&b.energy_j));
     (barrier, secondary)
@@ -293,6 +296,10 @@ pub struct DlvoReport {
     pub work_of_adhesion_j_per_m2: Option<f64>,
     pub barrier: Option<Extremum>,
     pub secondary_minimum: Option<Extremum>,
+    /// The profile at the contact separation (0.165 nm), and whether the force there is still
+    /// repulsive (then the energy rises all the way to contact: no primary minimum).
+    pub contact: Extremum,
+    pub repulsive_at_contact: bool,
     pub stability_ratio: StabilityRatio,
     /// Force tolerance (N) and the cutoff gap (m) it gives.
     pub force_tolerance_n: f64,
@@ -333,6 +340,9 @@ pub fn dlvo_report(
     if let Some(bad) = profile.iter().find(|p| !p.force_n.is_finite() || !p.energy_kt.is_finite()) {
         return Err(Error::Runtime(format!("the DLVO profile is not finite at gap {} m", bad.gap_m)));
     }
+    let contact_energy = pair.energy(h_lo, ri, rj);
+    let contact = Extremum { gap_m: h_lo, energy_j: contact_energy, energy_kt: contact_energy / kt };
+    let repulsive_at_contact = pair.force(h_lo, ri, rj) > 0.0;
     let work_of_adhesion_j_per_m2 = match pair.attraction {
         Some(Attraction::Adhesive(a)) => Some(a.work_of_adhesion(ri, rj)),
         _ => None,
@@ -345,6 +355,8 @@ pub fn dlvo_report(
         work_of_adhesion_j_per_m2,
         barrier,
         secondary_minimum,
+        contact,
+        repulsive_at_contact,
         stability_ratio,
         force_tolerance_n: force_tolerance,
         cutoff_gap_m: h_cut,
@@ -394,7 +406,13 @@ impl fmt::Display for DlvoReport {
         }
         match self.barrier {
             Some(b) => writeln!(f, "barrier: {:.4} kT at gap {:.4} nm", b.energy_kt, b.gap_m * 1e9)?,
-            None => writeln!(f, "barrier: none (no local maximum of the energy)")?,
+            None if self.repulsive_at_contact => writeln!(
+                f,
+                "barrier: none inside; repulsive down to contact, {:.4} kT at gap {:.4} nm (no primary minimum)",
+                self.contact.energy_kt,
+                self.contact.gap_m * 1e9
+            )?,
+            None => writeln!(f, "barrier: none (attractive down to contact)")?,
         }
         match self.secondary_minimum {
             Some(m) => writeln!(f, "secondary minimum: {:.4} kT at gap {:.4} nm", m.energy_kt, m.gap_m * 1e9)?,

@@ -54,6 +54,7 @@ pub fn largest_step(drift_speed: f64, diffusivity: f64, length: f64, fraction: f
 
 /// The step rule for one pair at gap `h`: friction coefficients `gamma_i`, `gamma_j` (kg/s),
 /// `temperature` (K), fraction `fraction`. `None` when no model is on.
+#[allow(clippy::too_many_arguments)]
 pub fn pair_time_step(
     pair: &DlvoPair,
     h: f64,
@@ -70,9 +71,15 @@ pub fn pair_time_step(
     Some(largest_step(drift, BOLTZMANN * temperature * mobility, length, fraction))
 }
 
+/// Energy (k_B T above free particles) beyond which a gap counts as thermally inaccessible for
+/// the `auto` step: the Boltzmann weight e^-30 = 1e-13 means no pair of a run gets there.
+pub const DEFAULT_ACCESSIBLE_ENERGY_KT: f64 = 30.0;
+
 /// The `auto` step of a species pair: the smallest [`pair_time_step`] over 400 log-spaced gaps
-/// from the contact separation (0.165 nm) to `cutoff_gap`, i.e. over every gap a pair inside the
-/// interaction range can have.
+/// from the contact separation (0.165 nm) to `cutoff_gap` at which V(h) <= `accessible_energy_kt`
+/// k_B T, i.e. over every gap a pair inside the interaction range can reach by Brownian motion
+/// (pass `f64::INFINITY` to include all; a run that pushes pairs over a barrier must).
+#[allow(clippy::too_many_arguments)]
 pub fn auto_time_step(
     pair: &DlvoPair,
     ri: f64,
@@ -82,7 +89,9 @@ pub fn auto_time_step(
     temperature: f64,
     fraction: f64,
     cutoff_gap: f64,
+    accessible_energy_kt: f64,
 ) -> Option<f64> {
+    let kt = BOLTZMANN * temperature;
     let h_lo = CONTACT_SEPARATION;
     let h_hi = cutoff_gap.max(2.0 * h_lo);
     let n = 400;
@@ -91,6 +100,7 @@ pub fn auto_time_step(
         gaps.push(hc); // where the vdW decay length is shortest above the JKR region
     }
     gaps.into_iter()
+        .filter(|&h| pair.energy(h, ri, rj) <= accessible_energy_kt * kt)
         .filter_map(|h| pair_time_step(pair, h, ri, rj, gamma_i, gamma_j, temperature, fraction))
         .min_by(f64::total_cmp)
 }

@@ -1,1 +1,4 @@
 //! Scene files: what the user asked for, parsed, validated and resolved.
+
+pub mod chemistry;
+pub mod interactions;

@@ -1,0 +1,264 @@
+//! The `[interactions]` scene section: which surface forces act and their parameters.
+//!
+//! ```toml
+//! [interactions]
+//! force_tolerance = 1.35e-15    # N; pairs whose |F| stays below it are not evaluated.
+//!                               # Default 1e-3 k_B T per Debye length.
+//! [interactions.vdw]
+//! enabled = true                # default true
+//! hamaker_constant = 1e-20      # J, in (0, 1e-18]; default 1e-20 (bacteria in water: 1e-21 to 1e-20)
+//! [interactions.edl]
+//! enabled = true                # default true; zetas and Debye length from [chemistry]
+//! [interactions.jkr]
+//! enabled = true                # default true
+//! cutoff_gap = 4e-9             # m, h_c below which JKR replaces vdW, in (0, 1e-7]; default 4e-9
+//! work_of_adhesion = 1e-3       # J/m^2, in (0, 1]; default: the W making the attraction
+//!                               # continuous at h_c for each pair (needs vdw on)
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use super::chemistry::ResolvedChemistry;
+use crate::forces::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
+use crate::forces::edl::DoubleLayer;
+use crate::forces::jkr::{AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
+use crate::forces::vdw::VanDerWaals;
+
+/// Default Hamaker constant (J): the upper end of the range for bacteria in water.
+pub const DEFAULT_HAMAKER_CONSTANT: f64 = 1e-20;
+
+/// `[interactions.vdw]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VdwSection {
+    /// Default true.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
+    /// Hamaker constant A (J), in (0, 1e-18]; default 1e-20.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hamaker_constant: Option<f64>,
+}
+
+/// `[interactions.edl]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EdlSection {
+    /// Default true.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
+}
+
+/// `[interactions.jkr]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JkrSection {
+    /// Default true.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
+    /// Gap h_c (m) below which JKR replaces van der Waals, in (0, 1e-7]; default 4e-9.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cutoff_gap: Option<f64>,
+    /// Work of adhesion W (J/m^2), in (0, 1]; default: continuous with vdW at h_c.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work_of_adhesion: Option<f64>,
+}
+
+/// `[interactions]` as written in the scene.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InteractionsSection {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vdw: Option<VdwSection>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub edl: Option<EdlSection>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jkr: Option<JkrSection>,
+    /// Force (N) below which a pair is beyond the cutoff, in (0, 1e-6]; default 1e-3 k_B T per
+    /// Debye length.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_tolerance: Option<f64>,
+}
+
+/// A species as the interaction resolve step needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeciesRadii {
+    pub name: String,
+    /// Nominal (mean) radius (m): the W and profile recorded use it.
+    pub radius_m: f64,
+    /// Largest radius (m) in the species: the cutoff uses it, since forces grow with radius.
+    pub max_radius_m: f64,
+}
+
+/// The interaction law of one species pair and its recorded values.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResolvedPair {
+    pub species_i: String,
+    pub species_j: String,
+    /// JKR work of adhesion in effect at the nominal radii (J/m^2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work_of_adhesion_j_per_m2: Option<f64>,
+    /// Gap (m) beyond which the pair is not evaluated (largest radii); absent if no model is on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cutoff_gap_m: Option<f64>,
+    /// The law the engine evaluates.
+    #[serde(skip)]
+    pub law: DlvoPair,
+}
+
+/// The interactions a run uses, for the engine and scene.resolved.toml.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResolvedInteractions {
+    pub vdw_enabled: bool,
+    pub hamaker_constant_j: f64,
+    pub edl_enabled: bool,
+    pub jkr_enabled: bool,
+    pub jkr_cutoff_gap_m: f64,
+    /// "given" or "continuous_with_vdw".
+    pub work_of_adhesion_source: String,
+    pub force_tolerance_n: f64,
+    /// One entry per unordered species pair (i <= j), in [`pair_index`] order.
+    pub pairs: Vec<ResolvedPair>,
+}
+
+/// Index into [`ResolvedInteractions::pairs`] of species `i` and `j` among `n` species.
+pub fn pair_index(i: usize, j: usize, n: usize) -> usize {
+    let (a, b) = if i <= j { (i, j) } else { (j, i) };
+    a * n - a * (a + 1) / 2 + b
+}
+
+fn check(key: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
+    if value.is_finite() && value > lo && value <= hi {
+        Ok(())
+    } else {
+        Err(format!("{key} = {value}: must be in ({lo}, {hi}]{unit}"))
+    }
+}
+
+impl InteractionsSection {
+    fn vdw_enabled(&self) -> bool {
+        self.vdw.as_ref().and_then(|v| v.enabled).unwrap_or(true)
+    }
+    fn edl_enabled(&self) -> bool {
+        self.edl.as_ref().and_then(|v| v.enabled).unwrap_or(true)
+    }
+    fn jkr_enabled(&self) -> bool {
+        self.jkr.as_ref().and_then(|v| v.enabled).unwrap_or(true)
+    }
+
+    /// Checks ranges and consistency; the message names the key and what is allowed.
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some(a) = self.vdw.as_ref().and_then(|v| v.hamaker_constant) {
+            check("interactions.vdw.hamaker_constant", a, 0.0, 1e-18, " J")?;
+        }
+        if let Some(j) = &self.jkr {
+            if let Some(h) = j.cutoff_gap {
+                check("interactions.jkr.cutoff_gap", h, 0.0, 1e-7, " m")?;
+            }
+            if let Some(w) = j.work_of_adhesion {
+                check("interactions.jkr.work_of_adhesion", w, 0.0, 1.0, " J/m2")?;
+            }
+        }
+        if self.jkr_enabled()
+            && !self.vdw_enabled()
+            && self.jkr.as_ref().and_then(|j| j.work_of_adhesion).is_none()
+        {
+            return Err("interactions.jkr.work_of_adhesion: required when interactions.vdw.enabled = false \
+                        (the default W is the one continuous with van der Waals)"
+                .to_string());
+        }
+        if let Some(f) = self.force_tolerance {
+            check("interactions.force_tolerance", f, 0.0, 1e-6, " N")?;
+        }
+        Ok(())
+    }
+
+    /// The section with every default filled in (for scene.resolved.toml). A work of adhesion
+    /// left to continuity stays absent (it is per pair; the resolved pairs record it).
+    pub fn with_defaults(&self, chemistry: &ResolvedChemistry) -> InteractionsSection {
+        let jkr = self.jkr.clone().unwrap_or_default();
+        InteractionsSection {
+            vdw: Some(VdwSection {
+                enabled: Some(self.vdw_enabled()),
+                hamaker_constant: Some(
+                    self.vdw.as_ref().and_then(|v| v.hamaker_constant).unwrap_or(DEFAULT_HAMAKER_CONSTANT),
+                ),
+            }),
+            edl: Some(EdlSection { enabled: Some(self.edl_enabled()) }),
+            jkr: Some(JkrSection {
+                enabled: Some(self.jkr_enabled()),
+                cutoff_gap: Some(jkr.cutoff_gap.unwrap_or(DEFAULT_CUTOFF_GAP)),
+                work_of_adhesion: jkr.work_of_adhesion,
+            }),
+            force_tolerance: Some(
+                self.force_tolerance
+                    .unwrap_or_else(|| default_force_tolerance(chemistry.temperature_k, chemistry.debye_length_m)),
+            ),
+        }
+    }
+
+    /// Validates, fills defaults and builds the law of every species pair, with its cutoff gap
+    /// and work of adhesion. `chemistry` must be resolved for the same `species`.
+    pub fn resolve(&self, chemistry: &ResolvedChemistry, species: &[SpeciesRadii]) -> Result<ResolvedInteractions, String> {
+        self.validate()?;
+        let full = self.with_defaults(chemistry);
+        let vdw_section = full.vdw.as_ref().expect("filled");
+        let jkr_section = full.jkr.as_ref().expect("filled");
+        let hamaker = vdw_section.hamaker_constant.expect("filled");
+        let (vdw_on, edl_on, jkr_on) = (self.vdw_enabled(), self.edl_enabled(), self.jkr_enabled());
+        let h_c = jkr_section.cutoff_gap.expect("filled");
+        let work = jkr_section.work_of_adhesion.map_or(WorkOfAdhesion::ContinuousWithVdw, WorkOfAdhesion::Given);
+        let tolerance = full.force_tolerance.expect("filled");
+        let kappa = 1.0 / chemistry.debye_length_m;
+        let vdw = vdw_on.then(|| VanDerWaals::new(hamaker));
+        let attraction = if jkr_on {
+            Some(Attraction::Adhesive(AdhesiveVdw { vdw, cutoff_gap: h_c, work_of_adhesion: work }))
+        } else {
+            vdw.map(Attraction::Vdw)
+        };
+        let mut pairs = Vec::new();
+        for (i, si) in species.iter().enumerate() {
+            for sj in &species[i..] {
+                let zeta = |s: &SpeciesRadii| {
+                    chemistry.zeta_v.get(&s.name).copied().ok_or_else(|| format!("species `{}` has no resolved zeta", s.name))
+                };
+                let double_layer = if edl_on {
+                    Some(DoubleLayer::new(
+                        zeta(si)?,
+                        zeta(sj)?,
+                        chemistry.valence,
+                        kappa,
+                        chemistry.relative_permittivity,
+                        chemistry.temperature_k,
+                    ))
+                } else {
+                    None
+                };
+                let law = DlvoPair { attraction, double_layer };
+                let work_of_adhesion_j_per_m2 = match attraction {
+                    Some(Attraction::Adhesive(a)) => Some(a.work_of_adhesion(si.radius_m, sj.radius_m)),
+                    _ => None,
+                };
+                pairs.push(ResolvedPair {
+                    species_i: si.name.clone(),
+                    species_j: sj.name.clone(),
+                    work_of_adhesion_j_per_m2,
+                    cutoff_gap_m: cutoff_gap(&law, si.max_radius_m, sj.max_radius_m, tolerance),
+                    law,
+                });
+            }
+        }
+        Ok(ResolvedInteractions {
+            vdw_enabled: vdw_on,
+            hamaker_constant_j: hamaker,
+            edl_enabled: edl_on,
+            jkr_enabled: jkr_on,
+            jkr_cutoff_gap_m: h_c,
+            work_of_adhesion_source: match work {
+                WorkOfAdhesion::Given(_) => "given".to_string(),
+                WorkOfAdhesion::ContinuousWithVdw => "continuous_with_vdw".to_string(),
+            },
+            force_tolerance_n: tolerance,
+            pairs,
+        })
+    }
+}
