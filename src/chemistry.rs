@@ -118,8 +118,11 @@ impl ZetaTable {
         if !(ph >= lo && ph <= hi) {
             return Err(format!("pH {ph} is outside the zeta table's range [{lo}, {hi}]; extend the table"));
         }
-        // First point with pH >= ph; ph == lo gives k = 0.
-        let k = self.ph.partition_point(|&p| p < ph).max(1);
+        // Table points are returned exactly, not through the interpolation's round-off.
+        let k = self.ph.partition_point(|&p| p < ph);
+        if self.ph[k] == ph {
+            return Ok(self.zeta[k]);
+        }
         let (p0, p1) = (self.ph[k - 1], self.ph[k]);
         let (z0, z1) = (self.zeta[k - 1], self.zeta[k]);
         Ok(z0 + (z1 - z0) * (ph - p0) / (p1 - p0))

@@ -18,7 +18,7 @@ pub fn overdamped_approach_time(
     breakpoints: &[f64],
     rel_tol: f64,
 ) -> Result<f64, String> {
-    if !(h1 < h0) {
+    if h1.is_nan() || h0.is_nan() || h1 >= h0 {
         return Err(format!("approach needs h1 < h0, got h1 = {h1}, h0 = {h0}"));
     }
     let mobility = 1.0 / gamma_i + 1.0 / gamma_j;
@@ -35,11 +35,12 @@ pub fn overdamped_approach_time(
             -1.0 / (f * mobility)
         }
     };
-    let r = quadrature::integrate(&mut integrand, &points, 0.0, rel_tol, 20_000)?;
+    let r = quadrature::integrate(&mut integrand, &points, 0.0, rel_tol, 20_000);
+    // Checked first: near a zero of F the integrand diverges and the quadrature fails too.
     if let Some(h) = repulsive_at {
         return Err(format!("the force is not attractive at gap {h} m: the pair does not reach h1 = {h1} m"));
     }
-    Ok(r.value)
+    Ok(r?.value)
 }
 
 /// Two spheres on the x axis (i left of j) under a central force, Stokes drag and constant
@@ -99,7 +100,7 @@ pub struct LineOutcome {
 }
 
 // Dormand and Prince (1980), J. Comput. Appl. Math. 6, 19: RK5(4)7M.
-const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+// Nodes c = (0, 1/5, 3/10, 4/5, 8/9, 1, 1) are not needed: the system is autonomous.
 const A: [[f64; 6]; 7] = [
     [0.0; 6],
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -144,7 +145,6 @@ fn dopri_step(pair: &LinePair, force: &dyn Fn(f64) -> f64, y: &[f64; 4], dt: f64
         }
         k[s] = rhs(pair, force, &ys);
     }
-    debug_assert!(C[6] == 1.0);
     let mut y5 = *y;
     let mut err = [0.0; 4];
     for c in 0..4 {

@@ -3,6 +3,7 @@
 //! the tolerance. Used for the Fuchs stability ratio and the overdamped approach time.
 
 /// Kronrod nodes on [-1, 1] (non-negative half; QUADPACK qk15), largest first.
+#[allow(clippy::excessive_precision)] // QUADPACK's digits, rounded by the compiler
 const XGK: [f64; 8] = [
     0.991455371120812639206854697526329,
     0.949107912342758524526189684047851,
@@ -14,6 +15,7 @@ const XGK: [f64; 8] = [
     0.0,
 ];
 /// Kronrod weights for [`XGK`].
+#[allow(clippy::excessive_precision)] // QUADPACK's digits, rounded by the compiler
 const WGK: [f64; 8] = [
     0.022935322010529224963732008058970,
     0.063092092629978553290700663189204,
@@ -25,6 +27,7 @@ const WGK: [f64; 8] = [
     0.209482141084727828012999174891714,
 ];
 /// 7-point Gauss weights for the nodes XGK[1], XGK[3], XGK[5], XGK[7].
+#[allow(clippy::excessive_precision)] // QUADPACK's digits, rounded by the compiler
 const WG: [f64; 4] = [
     0.129484966168869693270611432679082,
     0.279705391489276667901467771423780,
@@ -109,21 +112,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn kronrod_rule_is_exact_for_degree_29_and_gauss_for_degree_13() {
-        // Moments of x^n on [0, 1]: 1/(n+1). K15 is exact to degree 29, G7 to 13.
-        for n in 0..=29 {
+    fn kronrod_rule_is_exact_for_degree_23_and_gauss_for_degree_13() {
+        // Moments of x^n on [0, 1]: 1/(n+1). K15 is exact to degree 3*7+2 = 23, G7 to 2*7-1 = 13;
+        // degree 24 must not be exact, or the nodes are not those of K15.
+        for n in 0..=23 {
             let r = gauss_kronrod_15(&mut |x: f64| x.powi(n), 0.0, 1.0);
             assert!((r.value - 1.0 / (n as f64 + 1.0)).abs() < 1e-15, "degree {n}: {}", r.value);
             if n <= 13 {
                 assert!(r.error_estimate < 1e-15, "Gauss part inexact at degree {n}");
             }
         }
+        // On [-1, 1], where the degree-24 error is largest (5.7e-9).
+        let r24 = gauss_kronrod_15(&mut |x: f64| x.powi(24), -1.0, 1.0);
+        assert!((r24.value - 2.0 / 25.0).abs() > 1e-12);
     }
 
     #[test]
     fn adaptive_rule_integrates_a_narrow_peak_to_tolerance() {
         // Lorentzian of width 1e-4: integral over [-1, 1] is 2 atan(1/w).
-        let w = 1e-4;
+        let w: f64 = 1e-4;
         let exact = 2.0 * (1.0 / w).atan() * w;
         let r = integrate(&mut |x: f64| w * w / (x * x + w * w), &[-1.0, 0.3, 1.0], 0.0, 1e-12, 10_000).unwrap();
         assert!(((r.value - exact) / exact).abs() < 1e-11, "{} vs {exact}", r.value);

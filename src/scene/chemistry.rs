@@ -93,13 +93,19 @@ pub struct ResolvedChemistry {
     pub zeta_source: BTreeMap<String, String>,
 }
 
+/// A number for an error message: plain in [1e-3, 1e4), else in exponent form (1e-20, not
+/// 0.00000000000000000001).
+pub(crate) fn format_number(x: f64) -> String {
+    if x == 0.0 || (x.abs() >= 1e-3 && x.abs() < 1e4) || !x.is_finite() { format!("{x}") } else { format!("{x:e}") }
+}
+
 fn check_range(key: &str, value: f64, lo: f64, hi: f64, lo_open: bool, unit: &str) -> Result<(), String> {
     let above = if lo_open { value > lo } else { value >= lo };
     if value.is_finite() && above && value <= hi {
         Ok(())
     } else {
         let open = if lo_open { "(" } else { "[" };
-        Err(format!("{key} = {value}: must be in {open}{lo}, {hi}]{unit}"))
+        Err(format!("{key} = {}: must be in {open}{}, {}]{unit}", format_number(value), format_number(lo), format_number(hi)))
     }
 }
 

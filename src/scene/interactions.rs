@@ -18,7 +18,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::chemistry::ResolvedChemistry;
+use super::chemistry::{ResolvedChemistry, format_number};
 use crate::forces::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
 use crate::forces::edl::DoubleLayer;
 use crate::forces::jkr::{AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
@@ -130,7 +130,7 @@ fn check(key: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Stri
     if value.is_finite() && value > lo && value <= hi {
         Ok(())
     } else {
-        Err(format!("{key} = {value}: must be in ({lo}, {hi}]{unit}"))
+        Err(format!("{key} = {}: must be in ({}, {}]{unit}", format_number(value), format_number(lo), format_number(hi)))
     }
 }
 
