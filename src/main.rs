@@ -15,6 +15,8 @@ struct Cli {
 enum Command {
     /// Simulate a scene: writes timeseries.csv, particles/NNNNNN.csv, scene.resolved.toml, summary.json.
     Run(cli::run::RunArgs),
+    /// Interaction profile of a particle pair: Debye length, zetas, barrier, secondary minimum, W; -o writes gap_m,force_N,energy_kT.
+    Dlvo(cli::dlvo::DlvoArgs),
 }
 
 fn main() {
@@ -26,6 +28,7 @@ fn main() {
                 s.n_particles, s.steps, s.dt_s, s.t_end_s, s.wall_time_s, s.us_per_particle_step
             );
         }),
+        Command::Dlvo(args) => cli::dlvo::run(&args).map(|report| println!("{report}")),
     };
     if let Err(e) = result {
         eprintln!("flocdem: {e}");

@@ -13,6 +13,7 @@ use flocdem::forces::jkr::{AdhesiveVdw, WorkOfAdhesion};
 use flocdem::forces::pair::{PairLaw, effective_radius, force_on_j};
 use flocdem::forces::timestep::*;
 use flocdem::forces::vdw::VanDerWaals;
+use flocdem::scene::KeyError;
 use flocdem::scene::chemistry::*;
 use flocdem::scene::interactions::*;
 use flocdem::snapshot::Vec3;
@@ -584,6 +585,11 @@ fn a_bonded_pair_reference_holds_below_the_pull_off_force_and_separates_above() 
 
 // ---------------------------------------------------------------- scene sections
 
+/// The error as the scene loader prints it after the file name.
+fn line(e: KeyError) -> String {
+    format!("{}: {}", e.key, e.message)
+}
+
 fn cells() -> Vec<SpeciesRadii> {
     vec![
         SpeciesRadii { name: "cell".into(), radius_m: 0.5e-6, max_radius_m: 0.6e-6 },
@@ -632,9 +638,9 @@ fn chemistry_reads_a_zeta_table_file_relative_to_the_scene() {
 fn chemistry_errors_name_the_key_and_the_allowed_range() {
     let bad = |text: &str| {
         let chem: ChemistrySection = toml::from_str(text).unwrap();
-        chem.resolve(&["cell"], T, Path::new(".")).unwrap_err()
+        line(chem.resolve(&["cell"], T, Path::new(".")).unwrap_err())
     };
-    assert!(bad("ionic_strength_mol_per_l = -1").contains("chemistry.ionic_strength_mol_per_l = -1: must be in (0, 5]"));
+    assert_eq!(bad("ionic_strength_mol_per_l = -1"), "chemistry.ionic_strength_mol_per_l: is -1, allowed (0e0, 5e0] mol/L");
     assert!(bad("pH = 15").contains("chemistry.pH"));
     assert!(bad("valence = 0").contains("chemistry.valence"));
     assert!(bad("[species.cell]\nzeta = 0.5").contains("chemistry.species.cell.zeta"));
@@ -673,11 +679,91 @@ fn interactions_section_resolves_every_species_pair_with_its_cutoff_and_work_of_
 #[test]
 fn interactions_errors_name_the_key_and_the_allowed_range() {
     let chem = ChemistrySection::default().resolve(&["cell", "clay"], T, Path::new(".")).unwrap();
-    let bad = |text: &str| toml::from_str::<InteractionsSection>(text).unwrap().resolve(&chem, &cells()).unwrap_err();
-    assert_eq!(bad("[vdw]\nhamaker_constant = 1e-15"), "interactions.vdw.hamaker_constant = 1e-15: must be in (0, 1e-18] J");
+    let bad = |text: &str| line(toml::from_str::<InteractionsSection>(text).unwrap().resolve(&chem, &cells()).unwrap_err());
+    assert_eq!(bad("[vdw]\nhamaker_constant = 1e-15"), "interactions.vdw.hamaker_constant: is 0.000000000000001, allowed (0e0, 1e-18] J");
     assert!(bad("[jkr]\ncutoff_gap = -1e-9").contains("interactions.jkr.cutoff_gap"));
     assert!(bad("[jkr]\nwork_of_adhesion = 2.0").contains("interactions.jkr.work_of_adhesion"));
     assert!(bad("[vdw]\nenabled = false").contains("required when interactions.vdw.enabled = false"));
     assert!(bad("force_tolerance = 0").contains("interactions.force_tolerance"));
     assert!(toml::from_str::<InteractionsSection>("[jkr]\nh_c = 4e-9").unwrap_err().to_string().contains("unknown field"));
+}
+
+// ---------------------------------------------------------------- whole scenes and the command
+
+const SCENE: &str = r#"
+name = "cells"
+[[species]]
+name = "cell"
+radius = 0.5e-6
+density = 1050
+count = 100
+[[species]]
+name = "clay"
+radius = { distribution = "uniform", min = 0.1e-6, max = 0.3e-6 }
+density = 2600
+count = 100
+[domain]
+size = [2e-5, 2e-5, 2e-5]
+[run]
+steps = 10
+[chemistry]
+ionic_strength_mol_per_l = 0.1
+pH = 7
+[chemistry.species.cell]
+zeta = -0.04
+[interactions.jkr]
+enabled = false
+"#;
+
+#[test]
+fn a_scene_with_chemistry_and_interactions_resolves_and_repeats_from_its_resolved_file() {
+    let file = Path::new("scene.toml");
+    let scene = flocdem::scene::Scene::parse(SCENE, file).unwrap().resolve(file).unwrap();
+    let text = scene.to_toml();
+    // The resolved file carries both sections, filled in, and filling them again changes nothing.
+    // (Only these sections: the whole resolved scene's re-resolution is the loader's own test.)
+    let again = flocdem::scene::Scene::parse(&text, file).unwrap();
+    assert_eq!((&again.chemistry, &again.interactions), (&scene.chemistry, &scene.interactions));
+    let names = ["cell", "clay"];
+    assert_eq!(again.chemistry.as_ref().unwrap().with_defaults(&names), *scene.chemistry.as_ref().unwrap());
+    let inter_section = again.interactions.as_ref().unwrap();
+    assert_eq!(inter_section.with_defaults(T, 1.0), *inter_section, "force_tolerance is filled, so the Debye length no longer matters");
+    let (chem, inter) = scene.surface_interactions(Path::new(".")).unwrap();
+    let inter = inter.unwrap();
+    assert!(rel(chem.debye_length_m, debye_length(0.1, T, WATER_RELATIVE_PERMITTIVITY)) < 1e-15);
+    assert_eq!(chem.zeta_v["cell"], -0.04);
+    assert_eq!(chem.zeta_v["clay"], ZetaTable::microbial_cells().zeta_at(7.0).unwrap());
+    // clay-clay cutoff at the largest clay radius, 0.3 um.
+    let clay = &inter.pairs[pair_index(1, 1, 2)];
+    assert_eq!(clay.cutoff_gap_m, cutoff_gap(&clay.law, 0.3e-6, 0.3e-6, inter.force_tolerance_n));
+    // Without [interactions] no surface force is set up.
+    let bare = SCENE.split("[chemistry]").next().unwrap();
+    let bare = flocdem::scene::Scene::parse(bare, file).unwrap().resolve(file).unwrap();
+    assert!(bare.interactions.is_none() && bare.surface_interactions(Path::new(".")).unwrap().1.is_none());
+}
+
+#[test]
+fn dlvo_command_prints_the_report_and_writes_the_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let csv = dir.path().join("profile.csv");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
+        .args(["dlvo", scene.to_str().unwrap(), "-o", csv.to_str().unwrap(), "--pair", "cell,cell"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let printed = String::from_utf8(out.stdout).unwrap();
+    assert!(printed.contains("Debye length: 0.96") && printed.contains("barrier: ") && printed.contains("kT at gap"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().next().unwrap(), "gap_m,force_N,energy_kT");
+    let first_gap: f64 = text.lines().nth(1).unwrap().split(',').next().unwrap().parse().unwrap();
+    assert!(first_gap >= 0.165e-9 * (1.0 - 1e-12), "profile starts at the contact separation, not {first_gap}");
+    // Bad input: exit 2, one line naming the file and the key.
+    std::fs::write(&scene, SCENE.replace("pH = 7", "pH = 15")).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem")).args(["dlvo", scene.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1);
+    assert!(err.contains("scene.toml") && err.contains("chemistry.pH"), "{err}");
 }

@@ -264,9 +264,7 @@ pub fn profile_gaps(h_lo: f64, h_cut: f64, resolution: f64, extra: &[f64]) -> Ve
         gaps.push(h_lo * (h_cut / h_lo).powf(k as f64 / n_log as f64));
     }
     let n_lin = ((h_cut / resolution).ceil() as usize).clamp(1, 4000);
-    for k in 1..=n_lin {
-        gaps.push(h_cut * k as f64 / n_lin as f64);
-    }
+    gaps.extend((1..=n_lin).map(|k| h_cut * k as f64 / n_lin as f64).filter(|&h| h > h_lo));
     gaps.extend(extra.iter().copied().filter(|h| *h >= h_lo && *h <= h_cut));
     gaps.sort_by(f64::total_cmp);
     gaps.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());

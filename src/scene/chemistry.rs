@@ -19,6 +19,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::{KeyError, check_range};
 use crate::chemistry::{ZetaTable, debye_length};
 use crate::constants::WATER_RELATIVE_PERMITTIVITY;
 
@@ -93,56 +94,49 @@ pub struct ResolvedChemistry {
     pub zeta_source: BTreeMap<String, String>,
 }
 
-/// A number for an error message: plain in [1e-3, 1e4), else in exponent form (1e-20, not
-/// 0.00000000000000000001).
-pub(crate) fn format_number(x: f64) -> String {
-    if x == 0.0 || (x.abs() >= 1e-3 && x.abs() < 1e4) || !x.is_finite() { format!("{x}") } else { format!("{x:e}") }
-}
-
-fn check_range(key: &str, value: f64, lo: f64, hi: f64, lo_open: bool, unit: &str) -> Result<(), String> {
-    let above = if lo_open { value > lo } else { value >= lo };
-    if value.is_finite() && above && value <= hi {
-        Ok(())
-    } else {
-        let open = if lo_open { "(" } else { "[" };
-        Err(format!("{key} = {}: must be in {open}{}, {}]{unit}", format_number(value), format_number(lo), format_number(hi)))
-    }
-}
-
 impl ChemistrySection {
-    /// Checks every given key's range; the message names the key and the allowed range.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks every given key's range; the error names the key and the allowed range.
+    pub fn validate(&self) -> Result<(), KeyError> {
         if let Some(i) = self.ionic_strength_mol_per_l {
-            check_range("chemistry.ionic_strength_mol_per_l", i, 0.0, 5.0, true, " mol/L")?;
+            check_range("chemistry.ionic_strength_mol_per_l", i, 0.0, false, 5.0, "mol/L")?;
         }
         if let Some(ph) = self.ph {
-            check_range("chemistry.pH", ph, 0.0, 14.0, false, "")?;
+            check_range("chemistry.pH", ph, 0.0, true, 14.0, "")?;
         }
         if let Some(z) = self.valence {
             if !(1..=4).contains(&z) {
-                return Err(format!("chemistry.valence = {z}: must be an integer from 1 to 4"));
+                return Err(KeyError::new("chemistry.valence", format!("is {z}, allowed an integer from 1 to 4")));
             }
         }
         if let Some(e) = self.relative_permittivity {
-            check_range("chemistry.relative_permittivity", e, 1.0, 200.0, false, "")?;
+            check_range("chemistry.relative_permittivity", e, 1.0, true, 200.0, "")?;
         }
         for (name, s) in self.species.iter().flatten() {
             let key = format!("chemistry.species.{name}");
             if s.zeta.is_some() && s.zeta_table.is_some() {
-                return Err(format!("{key}: give zeta or zeta_table, not both"));
+                return Err(KeyError::new(key, "give zeta or zeta_table, not both"));
             }
             if let Some(z) = s.zeta {
-                check_range(&format!("{key}.zeta"), z, -0.3, 0.3, false, " V")?;
+                check_range(&format!("{key}.zeta"), z, -0.3, true, 0.3, "V")?;
             }
             if let Some(ZetaTableSource::Points(points)) = &s.zeta_table {
                 let pts: Vec<(f64, f64)> = points.iter().map(|p| (p[0], p[1])).collect();
-                ZetaTable::new(&pts).map_err(|e| format!("{key}.zeta_table: {e}"))?;
+                ZetaTable::new(&pts).map_err(|e| KeyError::new(format!("{key}.zeta_table"), e))?;
                 for (k, p) in pts.iter().enumerate() {
-                    check_range(&format!("{key}.zeta_table point {} zeta", k + 1), p.1, -0.3, 0.3, false, " V")?;
+                    check_range(&format!("{key}.zeta_table[{k}][1]"), p.1, -0.3, true, 0.3, "V")?;
                 }
             }
         }
         Ok(())
+    }
+
+    /// Debye length (m) at `temperature` (K) from this section's values or their defaults.
+    pub fn debye_length(&self, temperature: f64) -> f64 {
+        debye_length(
+            self.ionic_strength_mol_per_l.unwrap_or(DEFAULT_IONIC_STRENGTH_MOL_PER_L),
+            temperature,
+            self.relative_permittivity.unwrap_or(WATER_RELATIVE_PERMITTIVITY),
+        )
     }
 
     /// The section with every default filled in (for scene.resolved.toml): species without an
@@ -166,11 +160,14 @@ impl ChemistrySection {
 
     /// Validates, fills defaults and computes the Debye length at `temperature` (K) and each of
     /// `species`' zeta; table paths are relative to `scene_dir`. Errors name the key.
-    pub fn resolve(&self, species: &[&str], temperature: f64, scene_dir: &Path) -> Result<ResolvedChemistry, String> {
+    pub fn resolve(&self, species: &[&str], temperature: f64, scene_dir: &Path) -> Result<ResolvedChemistry, KeyError> {
         self.validate()?;
         for name in self.species.iter().flat_map(|m| m.keys()) {
             if !species.contains(&name.as_str()) {
-                return Err(format!("chemistry.species.{name}: no species of that name (species: {})", species.join(", ")));
+                return Err(KeyError::new(
+                    format!("chemistry.species.{name}"),
+                    format!("no species of that name (species: {})", species.join(", ")),
+                ));
             }
         }
         let full = self.with_defaults(species);
@@ -185,8 +182,11 @@ impl ChemistrySection {
             let (zeta, source) = match (&entry.zeta, &entry.zeta_table) {
                 (Some(z), _) => (*z, "given".to_string()),
                 (None, Some(src)) => {
-                    let (table, label) = load_table(src, scene_dir).map_err(|e| format!("{key}.zeta_table: {e}"))?;
-                    let z = table.zeta_at(ph).map_err(|e| format!("{key}.zeta_table ({label}) at chemistry.pH: {e}"))?;
+                    let table_key = format!("{key}.zeta_table");
+                    let (table, label) = load_table(src, scene_dir).map_err(|e| KeyError::new(&table_key, e))?;
+                    let z = table
+                        .zeta_at(ph)
+                        .map_err(|e| KeyError::new(&table_key, format!("({label}) at chemistry.pH: {e}")))?;
                     (z, format!("table {label} at pH {ph}"))
                 }
                 (None, None) => unreachable!("with_defaults gives every species a source"),

@@ -18,7 +18,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::chemistry::{ResolvedChemistry, format_number};
+use std::path::Path;
+
+use super::chemistry::ResolvedChemistry;
+use super::{KeyError, Scene, check_range};
 use crate::forces::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
 use crate::forces::edl::DoubleLayer;
 use crate::forces::jkr::{AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
@@ -126,14 +129,6 @@ pub fn pair_index(i: usize, j: usize, n: usize) -> usize {
     a * n - a * (a + 1) / 2 + b
 }
 
-fn check(key: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
-    if value.is_finite() && value > lo && value <= hi {
-        Ok(())
-    } else {
-        Err(format!("{key} = {}: must be in ({}, {}]{unit}", format_number(value), format_number(lo), format_number(hi)))
-    }
-}
-
 impl InteractionsSection {
     fn vdw_enabled(&self) -> bool {
         self.vdw.as_ref().and_then(|v| v.enabled).unwrap_or(true)
@@ -146,35 +141,37 @@ impl InteractionsSection {
     }
 
     /// Checks ranges and consistency; the message names the key and what is allowed.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), KeyError> {
         if let Some(a) = self.vdw.as_ref().and_then(|v| v.hamaker_constant) {
-            check("interactions.vdw.hamaker_constant", a, 0.0, 1e-18, " J")?;
+            check_range("interactions.vdw.hamaker_constant", a, 0.0, false, 1e-18, "J")?;
         }
         if let Some(j) = &self.jkr {
             if let Some(h) = j.cutoff_gap {
-                check("interactions.jkr.cutoff_gap", h, 0.0, 1e-7, " m")?;
+                check_range("interactions.jkr.cutoff_gap", h, 0.0, false, 1e-7, "m")?;
             }
             if let Some(w) = j.work_of_adhesion {
-                check("interactions.jkr.work_of_adhesion", w, 0.0, 1.0, " J/m2")?;
+                check_range("interactions.jkr.work_of_adhesion", w, 0.0, false, 1.0, "J/m^2")?;
             }
         }
         if self.jkr_enabled()
             && !self.vdw_enabled()
             && self.jkr.as_ref().and_then(|j| j.work_of_adhesion).is_none()
         {
-            return Err("interactions.jkr.work_of_adhesion: required when interactions.vdw.enabled = false \
-                        (the default W is the one continuous with van der Waals)"
-                .to_string());
+            return Err(KeyError::new(
+                "interactions.jkr.work_of_adhesion",
+                "required when interactions.vdw.enabled = false (the default W is the one continuous with van der Waals)",
+            ));
         }
         if let Some(f) = self.force_tolerance {
-            check("interactions.force_tolerance", f, 0.0, 1e-6, " N")?;
+            check_range("interactions.force_tolerance", f, 0.0, false, 1e-6, "N")?;
         }
         Ok(())
     }
 
     /// The section with every default filled in (for scene.resolved.toml). A work of adhesion
     /// left to continuity stays absent (it is per pair; the resolved pairs record it).
-    pub fn with_defaults(&self, chemistry: &ResolvedChemistry) -> InteractionsSection {
+    /// `temperature` (K) and `debye_length` (m) give the default force tolerance.
+    pub fn with_defaults(&self, temperature: f64, debye_length: f64) -> InteractionsSection {
         let jkr = self.jkr.clone().unwrap_or_default();
         InteractionsSection {
             vdw: Some(VdwSection {
@@ -191,16 +188,16 @@ impl InteractionsSection {
             }),
             force_tolerance: Some(
                 self.force_tolerance
-                    .unwrap_or_else(|| default_force_tolerance(chemistry.temperature_k, chemistry.debye_length_m)),
+                    .unwrap_or_else(|| default_force_tolerance(temperature, debye_length)),
             ),
         }
     }
 
     /// Validates, fills defaults and builds the law of every species pair, with its cutoff gap
     /// and work of adhesion. `chemistry` must be resolved for the same `species`.
-    pub fn resolve(&self, chemistry: &ResolvedChemistry, species: &[SpeciesRadii]) -> Result<ResolvedInteractions, String> {
+    pub fn resolve(&self, chemistry: &ResolvedChemistry, species: &[SpeciesRadii]) -> Result<ResolvedInteractions, KeyError> {
         self.validate()?;
-        let full = self.with_defaults(chemistry);
+        let full = self.with_defaults(chemistry.temperature_k, chemistry.debye_length_m);
         let vdw_section = full.vdw.as_ref().expect("filled");
         let jkr_section = full.jkr.as_ref().expect("filled");
         let hamaker = vdw_section.hamaker_constant.expect("filled");
@@ -219,7 +216,9 @@ impl InteractionsSection {
         for (i, si) in species.iter().enumerate() {
             for sj in &species[i..] {
                 let zeta = |s: &SpeciesRadii| {
-                    chemistry.zeta_v.get(&s.name).copied().ok_or_else(|| format!("species `{}` has no resolved zeta", s.name))
+                    chemistry.zeta_v.get(&s.name).copied().ok_or_else(|| {
+                        KeyError::new(format!("chemistry.species.{}", s.name), "no resolved zeta for this species")
+                    })
                 };
                 let double_layer = if edl_on {
                     Some(DoubleLayer::new(
@@ -260,5 +259,63 @@ impl InteractionsSection {
             force_tolerance_n: tolerance,
             pairs,
         })
+    }
+}
+
+/// Validates `[chemistry]` and `[interactions]` of `scene` and writes them, defaults filled in,
+/// into `resolved` (whose species and fluid are already resolved). Zeta table files are read
+/// later, by [`Scene::surface_interactions`].
+pub(super) fn fill_surface_sections(scene: &Scene, resolved: &mut Scene) -> Result<(), KeyError> {
+    let chemistry = scene.chemistry.clone().unwrap_or_default();
+    chemistry.validate()?;
+    let names: Vec<&str> = resolved.species.iter().filter_map(|s| s.name.as_deref()).collect();
+    for name in chemistry.species.iter().flat_map(|m| m.keys()) {
+        if !names.contains(&name.as_str()) {
+            return Err(KeyError::new(
+                format!("chemistry.species.{name}"),
+                format!("no species of that name (species: {})", names.join(", ")),
+            ));
+        }
+    }
+    let temperature = resolved.fluid.temperature.expect("fluid resolved first");
+    if let Some(section) = &scene.interactions {
+        section.validate()?;
+        resolved.interactions = Some(section.with_defaults(temperature, chemistry.debye_length(temperature)));
+    }
+    resolved.chemistry = Some(chemistry.with_defaults(&names));
+    Ok(())
+}
+
+impl Scene {
+    /// The species as the interactions need them: name, mean radius, largest radius. Resolved
+    /// scenes only.
+    pub fn species_radii(&self) -> Vec<SpeciesRadii> {
+        self.species
+            .iter()
+            .enumerate()
+            .map(|(i, s)| SpeciesRadii {
+                name: s.name.clone().unwrap_or_else(|| format!("species{i}")),
+                radius_m: s.radius.moment(1),
+                max_radius_m: s.radius.upper_bound(),
+            })
+            .collect()
+    }
+
+    /// Resolved chemistry (Debye length, each species' zeta; zeta table files read relative to
+    /// `scene_dir`) and, if the scene has `[interactions]`, every species pair's law and cutoff.
+    /// Resolved scenes only.
+    pub fn surface_interactions(
+        &self,
+        scene_dir: &Path,
+    ) -> Result<(ResolvedChemistry, Option<ResolvedInteractions>), KeyError> {
+        let species = self.species_radii();
+        let names: Vec<&str> = species.iter().map(|s| s.name.as_str()).collect();
+        let temperature = self.fluid.temperature.expect("resolved scene");
+        let chemistry = self.chemistry.clone().unwrap_or_default().resolve(&names, temperature, scene_dir)?;
+        let interactions = match &self.interactions {
+            Some(section) => Some(section.resolve(&chemistry, &species)?),
+            None => None,
+        };
+        Ok((chemistry, interactions))
     }
 }

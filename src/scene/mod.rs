@@ -44,6 +44,13 @@ pub struct Scene {
     pub contact: ContactSection,
     #[serde(default)]
     pub run: RunSection,
+    /// Solution chemistry (defaults: 10 mM, pH 7, water); used by `[interactions]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chemistry: Option<chemistry::ChemistrySection>,
+    /// Surface forces (vdW, double layer, JKR). Absent: none act. Present: each model is on
+    /// unless `enabled = false`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interactions: Option<interactions::InteractionsSection>,
 }
 
 /// A problem with one key, found after parsing: `key` is its dotted path, `message` what is allowed.
@@ -133,7 +140,10 @@ impl Scene {
             domain,
             contact,
             run: self.run.clone(),
+            chemistry: None,
+            interactions: None,
         };
+        interactions::fill_surface_sections(self, &mut resolved)?;
         resolved.run = self.run.resolve(&resolved)?;
         debug_assert!(planar == resolved.domain.planar.unwrap());
         Ok(resolved)

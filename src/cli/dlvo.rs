@@ -1,0 +1,75 @@
+//! `flocdem dlvo SCENE [-o PROFILE.csv] [--pair A,B]`: the interaction profile of a particle pair
+//! in a scene: Debye length, zetas, barrier, secondary minimum, Fuchs stability ratio, and
+//! optionally the profile as `gap_m,force_N,energy_kT`.
+
+use crate::error::{Error, Result};
+use crate::forces::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_csv};
+use crate::scene::Scene;
+use crate::scene::interactions::{InteractionsSection, pair_index};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `flocdem dlvo`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DlvoArgs {
+    /// Scene file (TOML, SI units). Without an [interactions] section every model takes its defaults.
+    pub scene: PathBuf,
+    /// Write the profile here as CSV (gap_m,force_N,energy_kT).
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+    /// The species pair, `NAME_I,NAME_J` (default: the first species with itself).
+    #[arg(long)]
+    pub pair: Option<String>,
+}
+
+/// Loads the scene, analyses the pair at the species' mean radii, writes the CSV if asked.
+pub fn run(args: &DlvoArgs) -> Result<DlvoReport> {
+    let mut scene = Scene::load(&args.scene)?;
+    // The profile is wanted even where the scene runs without surface forces.
+    if scene.interactions.is_none() {
+        scene.interactions = Some(InteractionsSection::default());
+    }
+    // How long a run would last does not change the profile; a scene need not say.
+    if scene.run.duration.is_none() && scene.run.steps.is_none() {
+        scene.run.steps = Some(1);
+    }
+    let scene = scene.resolve(&args.scene)?;
+    let dir = args.scene.parent().unwrap_or(Path::new("."));
+    let (chemistry, interactions) =
+        scene.surface_interactions(dir).map_err(|e| Error::input(&args.scene, format!("{}: {}", e.key, e.message)))?;
+    let interactions = interactions.expect("interactions set above");
+    let species = scene.species_radii();
+    let index_of = |name: &str| {
+        species.iter().position(|s| s.name == name).ok_or_else(|| {
+            let names: Vec<&str> = species.iter().map(|s| s.name.as_str()).collect();
+            Error::Input(format!("--pair: no species `{name}` in {} (species: {})", args.scene.display(), names.join(", ")))
+        })
+    };
+    let (i, j) = match &args.pair {
+        None => (0, 0),
+        Some(text) => match text.split_once(',') {
+            Some((a, b)) => (index_of(a.trim())?, index_of(b.trim())?),
+            None => return Err(Error::Input(format!("--pair `{text}`: expected two species names, `NAME_I,NAME_J`"))),
+        },
+    };
+    let pair = &interactions.pairs[pair_index(i, j, species.len())];
+    let (si, sj) = (&species[i], &species[j]);
+    let context = PairContext {
+        species_i: si.name.clone(),
+        species_j: sj.name.clone(),
+        zeta_i_v: chemistry.zeta_v[&si.name],
+        zeta_j_v: chemistry.zeta_v[&sj.name],
+        debye_length_m: chemistry.debye_length_m,
+    };
+    let report = dlvo_report(
+        &pair.law,
+        si.radius_m,
+        sj.radius_m,
+        chemistry.temperature_k,
+        interactions.force_tolerance_n,
+        context,
+    )?;
+    if let Some(path) = &args.output {
+        write_profile_csv(path, &report.profile)?;
+    }
+    Ok(report)
+}
