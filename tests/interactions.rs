@@ -283,8 +283,9 @@ fn golden_extremum(f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64, maximum: bool
 fn barrier_and_secondary_minimum_agree_with_an_independent_search_of_the_energy() {
     // vdW down to 0.165 nm (no JKR), 0.1 M, zeta -40 mV: a barrier and an outer minimum.
     let law = example_pair(0.1, -0.04, false);
-    let (barrier, minimum) = barrier_and_secondary_minimum(&law, RI, RI, T, 0.165e-9, 200e-9);
-    let (barrier, minimum) = (barrier.expect("a barrier"), minimum.expect("a secondary minimum"));
+    let features = profile_features(&law, RI, RI, T, 0.165e-9, 200e-9);
+    let (barrier, minimum) = (features.barrier.expect("a barrier"), features.secondary_minimum.expect("a secondary minimum"));
+    assert!(!features.barrier_at_contact && features.primary_minimum.unwrap().gap_m == 0.165e-9, "vdW wins at contact");
     let v = |h: f64| law.energy(h, RI, RI);
     // Bracket each on a dense sample of V, then refine by golden section.
     let grid: Vec<f64> = (0..20000).map(|k| 0.165e-9 * (200e-9 / 0.165e-9f64).powf(k as f64 / 19999.0)).collect();
@@ -347,7 +348,7 @@ fn fuchs_ratio_of_a_dlvo_profile_matches_simpson_quadrature() {
     for zeta in [-0.02, -0.03] {
         let law = example_pair(0.1, zeta, false);
         let v = |h: f64| law.energy(h, RI, RI);
-        let (barrier, _) = barrier_and_secondary_minimum(&law, RI, RI, T, 0.165e-9, 200e-9);
+        let barrier = profile_features(&law, RI, RI, T, 0.165e-9, 200e-9).barrier;
         let breaks: Vec<f64> = barrier.map(|b| b.gap_m).into_iter().collect();
         let w = fuchs_stability_ratio(&v, 2.0 * RI, T, &breaks, 1e-10).unwrap();
         // Beyond 20 um the tail S/(S+L) is exact to 1e-14 (V ~ s^-6); 2e6 panels of 10 pm
@@ -402,7 +403,7 @@ fn dlvo_profile_resolves_the_barrier_and_is_written_whole() {
     let law = example_pair(0.1, -0.04, false);
     let tol = default_force_tolerance(T, context().debye_length_m);
     let report = dlvo_report(&law, RI, RI, T, tol, context()).unwrap();
-    let barrier = report.barrier.expect("barrier");
+    let barrier = report.features.barrier.expect("barrier");
     // Neighbouring grid points sit within 0.5 % of the barrier's height: the grid resolves it.
     let k = report.profile.iter().position(|p| p.gap_m == barrier.gap_m).expect("barrier gap on the grid");
     for p in [&report.profile[k - 1], &report.profile[k + 1]] {
@@ -428,10 +429,25 @@ fn a_profile_repulsive_down_to_contact_is_reported_as_such() {
     // JKR with the continuous (weak) W cannot beat a -33 mV double layer at 10 mM near contact.
     let law = example_pair(0.01, -0.033, true);
     let report = dlvo_report(&law, RI, RI, T, 1e-15, PairContext { zeta_i_v: -0.033, zeta_j_v: -0.033, ..context() }).unwrap();
-    assert!(report.barrier.is_none() && report.repulsive_at_contact);
-    assert!(report.secondary_minimum.unwrap().energy_kt < 0.0);
+    let ft = report.features;
+    assert!(ft.barrier_at_contact && ft.primary_minimum.is_none());
+    assert!(ft.barrier.unwrap().energy_kt > 100.0 && ft.secondary_minimum.unwrap().energy_kt < 0.0);
     assert!(report.stability_ratio.ln_w.is_finite() && report.stability_ratio.ln_w > 100.0);
-    assert!(report.to_string().contains("repulsive down to contact"));
+    assert!(report.to_string().contains("at contact"));
+}
+
+#[test]
+fn a_deep_well_short_of_contact_is_the_primary_minimum_not_a_barrier() {
+    // Strong JKR adhesion (W = 1e-3 J/m2) against a double layer that still wins in the last few
+    // tenths of a nm: V has its deepest well just short of contact and rises (while staying far
+    // below zero) to contact; there is no barrier on the way in.
+    let a = AdhesiveVdw { vdw: Some(VanDerWaals::new(1e-20)), cutoff_gap: 4e-9, work_of_adhesion: WorkOfAdhesion::Given(1e-3) };
+    let law = DlvoPair { attraction: Some(Attraction::Adhesive(a)), double_layer: Some(water_edl(-0.025, -0.03, 0.1)) };
+    let ft = profile_features(&law, RI, 0.25e-6, T, 0.165e-9, 200e-9);
+    assert!(law.force(0.165e-9, RI, 0.25e-6) > 0.0, "the premise: repulsive at contact");
+    let well = ft.primary_minimum.expect("a primary well");
+    assert!(well.gap_m > 0.165e-9 && well.energy_kt < -100.0);
+    assert!(ft.barrier.is_none() && ft.secondary_minimum.is_none() && !ft.barrier_at_contact);
 }
 
 // ---------------------------------------------------------------- time step

@@ -161,37 +161,68 @@ pub fn stationary_points(pair: &DlvoPair, ri: f64, rj: f64, h_lo: f64, h_hi: f64
     found
 }
 
-/// The energy barrier (highest local maximum of V) and the secondary minimum (deepest local
-/// minimum beyond the barrier, or beyond h_lo if there is no barrier) on [h_lo, h_hi].
-/// A profile still repulsive at h_lo has no interior barrier: its maximum is at contact
-/// (see [`DlvoReport::contact`]).
-pub fn barrier_and_secondary_minimum(
-    pair: &DlvoPair,
-    ri: f64,
-    rj: f64,
-    temperature: f64,
-    h_lo: f64,
-    h_hi: f64,
-) -> (Option<Extremum>, Option<Extremum>) {
+/// The features of an energy profile, as a pair coming in from large gaps meets them.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ProfileFeatures {
+    /// The deepest well inside the barrier: an interior minimum, or the contact end h_lo if V
+    /// still falls there. `None` when the barrier is at contact.
+    pub primary_minimum: Option<Extremum>,
+    /// The highest maximum with a well inside it, or the contact end when V rises all the way to
+    /// contact and ends above zero (`barrier_at_contact`).
+    pub barrier: Option<Extremum>,
+    pub barrier_at_contact: bool,
+    /// The deepest minimum beyond the barrier.
+    pub secondary_minimum: Option<Extremum>,
+}
+
+/// Primary well, barrier and secondary minimum of V on [h_lo, h_hi]. The contact end h_lo counts
+/// as a minimum where F(h_lo) < 0 (V still falling) and as a maximum where F(h_lo) > 0: JKR
+/// replaces the diverging vdW near contact, so the double layer can win there.
+/// Rule: the barrier is the highest maximum that has a minimum inside it (at a smaller gap), or
+/// the contact end itself if V rises to it and ends above zero (touching then costs energy the
+/// pair does not have: the profile is repulsive all the way in); the primary minimum is the
+/// deepest minimum inside the barrier (the deepest overall if there is none); the secondary
+/// minimum the deepest beyond it.
+pub fn profile_features(pair: &DlvoPair, ri: f64, rj: f64, temperature: f64, h_lo: f64, h_hi: f64) -> ProfileFeatures {
     let kt = BOLTZMANN * temperature;
     let at = |h: f64| {
         let e = pair.energy(h, ri, rj);
         Extremum { gap_m: h, energy_j: e, energy_kt: e / kt }
     };
     let points = stationary_points(pair, ri, rj, h_lo, h_hi);
-    let barrier = points
-        .iter()
-        .filter(|p| p.1)
-        .map(|p| at(p.0))
-        .max_by(|a, b| a.energy_j.total_cmp(&b.energy_j));
-    // With no interior maximum, a profile repulsive down to h_lo still has its outer minimum.
-    let beyond = barrier.map_or(h_lo, |b| b.gap_m);
-    let secondary = points
-        .iter()
-        .filter(|p| !p.1 && p.0 > beyond)
-        .map(|p| at(p.0))
-        .min_by(|a, b| a.energy_j.total_cmp(&b.energy_j));
-    (barrier, secondary)
+    let mut minima: Vec<Extremum> = points.iter().filter(|p| !p.1).map(|p| at(p.0)).collect();
+    let maxima: Vec<Extremum> = points.iter().filter(|p| p.1).map(|p| at(p.0)).collect();
+    let contact = at(h_lo);
+    let rising_to_contact = pair.force(h_lo, ri, rj) > 0.0;
+    if !rising_to_contact {
+        minima.push(contact);
+    }
+    let deepest = |list: &[Extremum], lo: f64, hi: f64| {
+        list.iter()
+            .filter(|e| e.gap_m > lo && e.gap_m < hi)
+            .copied()
+            .min_by(|a, b| a.energy_j.total_cmp(&b.energy_j))
+    };
+    let mut candidates: Vec<Extremum> =
+        maxima.iter().filter(|m| minima.iter().any(|n| n.gap_m < m.gap_m)).copied().collect();
+    if rising_to_contact && contact.energy_j > 0.0 {
+        candidates.push(contact);
+    }
+    let barrier = candidates.into_iter().max_by(|a, b| a.energy_j.total_cmp(&b.energy_j));
+    match barrier {
+        Some(b) => ProfileFeatures {
+            primary_minimum: deepest(&minima, f64::NEG_INFINITY, b.gap_m),
+            barrier: Some(b),
+            barrier_at_contact: b.gap_m == h_lo,
+            secondary_minimum: deepest(&minima, b.gap_m, f64::INFINITY),
+        },
+        None => ProfileFeatures {
+            primary_minimum: deepest(&minima, f64::NEG_INFINITY, f64::INFINITY),
+            barrier: None,
+            barrier_at_contact: false,
+            secondary_minimum: None,
+        },
+    }
 }
 
 /// Fuchs stability ratio, natural log and value (W may exceed f64 for barriers above ~700 k_B T;
@@ -292,12 +323,8 @@ pub struct DlvoReport {
     pub temperature_k: f64,
     /// JKR work of adhesion in effect (J/m^2), if JKR is on.
     pub work_of_adhesion_j_per_m2: Option<f64>,
-    pub barrier: Option<Extremum>,
-    pub secondary_minimum: Option<Extremum>,
-    /// The profile at the contact separation (0.165 nm), and whether the force there is still
-    /// repulsive (then the energy rises all the way to contact: no primary minimum).
-    pub contact: Extremum,
-    pub repulsive_at_contact: bool,
+    /// Primary well, barrier, secondary minimum ([`profile_features`]).
+    pub features: ProfileFeatures,
     pub stability_ratio: StabilityRatio,
     /// Force tolerance (N) and the cutoff gap (m) it gives.
     pub force_tolerance_n: f64,
@@ -320,27 +347,30 @@ pub fn dlvo_report(
     let kt = BOLTZMANN * temperature;
     let h_lo = CONTACT_SEPARATION;
     let h_cut = cutoff_gap(pair, ri, rj, force_tolerance).unwrap_or(10.0 * context.debye_length_m).max(2.0 * h_lo);
-    let (barrier, secondary_minimum) = barrier_and_secondary_minimum(pair, ri, rj, temperature, h_lo, h_cut);
+    let features = profile_features(pair, ri, rj, temperature, h_lo, h_cut);
+    let (barrier, secondary_minimum) = (features.barrier, features.secondary_minimum);
     let jkr_gap = pair.attraction.and_then(|a| a.jkr_cutoff_gap());
-    let mut features: Vec<f64> = [barrier.map(|b| b.gap_m), secondary_minimum.map(|m| m.gap_m), jkr_gap]
+    let mut breakpoints: Vec<f64> = [
+        barrier.map(|b| b.gap_m),
+        secondary_minimum.map(|m| m.gap_m),
+        features.primary_minimum.map(|m| m.gap_m),
+        jkr_gap,
+    ]
         .into_iter()
         .flatten()
         .collect();
     let lambda = context.debye_length_m;
-    features.extend((1..=20).map(|k| k as f64 * lambda));
-    let stability_ratio = fuchs_stability_ratio(&|h| pair.energy(h, ri, rj), ri + rj, temperature, &features, 1e-10)
+    breakpoints.extend((1..=20).map(|k| k as f64 * lambda));
+    let stability_ratio = fuchs_stability_ratio(&|h| pair.energy(h, ri, rj), ri + rj, temperature, &breakpoints, 1e-10)
         .map_err(|e| Error::Runtime(format!("Fuchs stability ratio: {e}")))?;
     let resolution = jkr_gap.map_or(lambda, |g| g.min(lambda)) / 20.0;
-    let profile = profile_gaps(h_lo, h_cut, resolution, &features)
+    let profile = profile_gaps(h_lo, h_cut, resolution, &breakpoints)
         .into_iter()
         .map(|h| ProfilePoint { gap_m: h, force_n: pair.force(h, ri, rj), energy_kt: pair.energy(h, ri, rj) / kt })
         .collect::<Vec<_>>();
     if let Some(bad) = profile.iter().find(|p| !p.force_n.is_finite() || !p.energy_kt.is_finite()) {
         return Err(Error::Runtime(format!("the DLVO profile is not finite at gap {} m", bad.gap_m)));
     }
-    let contact_energy = pair.energy(h_lo, ri, rj);
-    let contact = Extremum { gap_m: h_lo, energy_j: contact_energy, energy_kt: contact_energy / kt };
-    let repulsive_at_contact = pair.force(h_lo, ri, rj) > 0.0;
     let work_of_adhesion_j_per_m2 = match pair.attraction {
         Some(Attraction::Adhesive(a)) => Some(a.work_of_adhesion(ri, rj)),
         _ => None,
@@ -351,10 +381,7 @@ pub fn dlvo_report(
         radius_j_m: rj,
         temperature_k: temperature,
         work_of_adhesion_j_per_m2,
-        barrier,
-        secondary_minimum,
-        contact,
-        repulsive_at_contact,
+        features,
         stability_ratio,
         force_tolerance_n: force_tolerance,
         cutoff_gap_m: h_cut,
@@ -402,17 +429,22 @@ impl fmt::Display for DlvoReport {
         if let Some(w) = self.work_of_adhesion_j_per_m2 {
             writeln!(f, "JKR work of adhesion: {w:.4e} J/m2")?;
         }
-        match self.barrier {
-            Some(b) => writeln!(f, "barrier: {:.4} kT at gap {:.4} nm", b.energy_kt, b.gap_m * 1e9)?,
-            None if self.repulsive_at_contact => writeln!(
-                f,
-                "barrier: none inside; repulsive down to contact, {:.4} kT at gap {:.4} nm (no primary minimum)",
-                self.contact.energy_kt,
-                self.contact.gap_m * 1e9
-            )?,
-            None => writeln!(f, "barrier: none (attractive down to contact)")?,
+        let ft = &self.features;
+        match ft.primary_minimum {
+            Some(m) => writeln!(f, "primary minimum: {:.4} kT at gap {:.4} nm", m.energy_kt, m.gap_m * 1e9)?,
+            None => writeln!(f, "primary minimum: none (the energy rises towards contact)")?,
         }
-        match self.secondary_minimum {
+        match ft.barrier {
+            Some(b) if ft.barrier_at_contact => writeln!(
+                f,
+                "barrier: {:.4} kT at contact (gap {:.4} nm): repulsive all the way in",
+                b.energy_kt,
+                b.gap_m * 1e9
+            )?,
+            Some(b) => writeln!(f, "barrier: {:.4} kT at gap {:.4} nm", b.energy_kt, b.gap_m * 1e9)?,
+            None => writeln!(f, "barrier: none")?,
+        }
+        match ft.secondary_minimum {
             Some(m) => writeln!(f, "secondary minimum: {:.4} kT at gap {:.4} nm", m.energy_kt, m.gap_m * 1e9)?,
             None => writeln!(f, "secondary minimum: none")?,
         }

@@ -12,9 +12,13 @@
 //! cancellation as x = 2 f L / (sqrt(2D) + sqrt(2D + 4 |F| mu f L)).
 //!
 //! Default f = 0.1: the force then changes by at most e^0.1 - 1 = 10.5 % over a step, and the
-//! first-order drift error of a step is about half that; since a pair spends most of an approach
-//! at gaps where the global step is far below its local limit, the overdamped approach time from a
-//! few Debye lengths to contact comes out within 1 % (tested in tests/interactions.rs).
+//! first-order drift error of a step is about half that. Measured (forward Euler drift, vdW + JKR,
+//! two 0.5 um spheres in water, 40 nm -> 1 nm, against quadrature): with the one global step of
+//! [`auto_time_step`] the approach time is off by 1e-4 (3e-4 without the Brownian term), because a
+//! pair spends most of the approach at gaps where that step is far below its local limit; with a
+//! step re-chosen at every gap by [`pair_time_step`] and no Brownian term, by 1.5 % at f = 0.1 and
+//! 0.8 % at f = 0.05 (error proportional to f: first order). An engine that adapts the step per
+//! pair should use f = 0.05 to stay within the 1 %.
 
 use super::dlvo::DlvoPair;
 use super::pair::PairLaw;
