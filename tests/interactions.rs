@@ -783,3 +783,16 @@ fn dlvo_command_prints_the_report_and_writes_the_profile() {
     assert_eq!(err.lines().count(), 1);
     assert!(err.contains("scene.toml") && err.contains("chemistry.pH"), "{err}");
 }
+
+#[test]
+fn the_shipped_example_scene_runs_through_dlvo_for_every_pair() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dlvo_cells.toml");
+    for pair in ["cell,cell", "cell,small_cell", "small_cell,small_cell"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
+            .args(["dlvo", scene.to_str().unwrap(), "--pair", pair])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{pair}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8(out.stdout).unwrap().contains("Fuchs stability ratio W"));
+    }
+}
