@@ -796,3 +796,43 @@ fn the_shipped_example_scene_runs_through_dlvo_for_every_pair() {
         assert!(String::from_utf8(out.stdout).unwrap().contains("Fuchs stability ratio W"));
     }
 }
+
+#[test]
+fn the_resolved_scene_records_derived_values_and_still_loads() {
+    let file = Path::new("scene.toml");
+    let scene = flocdem::scene::Scene::parse(SCENE, file).unwrap().resolve(file).unwrap();
+    let (chem, inter) = scene.surface_interactions(Path::new(".")).unwrap();
+    let text = scene.to_toml() + &derived_values_as_comments(&chem, inter.as_ref());
+    assert!(text.contains("# debye_length_m = ") && text.contains("cutoff_gap_m"), "{text}");
+    assert_eq!(flocdem::scene::Scene::parse(&text, file).unwrap().chemistry, scene.chemistry);
+}
+
+#[test]
+fn the_scene_interaction_step_is_the_smallest_over_pairs_and_radii() {
+    let file = Path::new("scene.toml");
+    let scene = flocdem::scene::Scene::parse(SCENE, file).unwrap().resolve(file).unwrap();
+    let inter = scene.surface_interactions(Path::new(".")).unwrap().1.unwrap();
+    let dt = interaction_time_step(&scene, &inter, DEFAULT_STEP_FRACTION).unwrap();
+    // Independently: the cell-cell pair alone at 0.5 um, and the clay pair at its extremes.
+    let g = |r: f64| stokes_gamma(r);
+    let one = |i: usize, j: usize, ri: f64, rj: f64| {
+        let p = &inter.pairs[pair_index(i, j, 2)];
+        auto_time_step(&p.law, ri, rj, g(ri), g(rj), T, DEFAULT_STEP_FRACTION, p.cutoff_gap_m.unwrap(), DEFAULT_ACCESSIBLE_ENERGY_KT).unwrap()
+    };
+    // The scene's radii: cell 0.5 um; clay uniform on [0.1, 0.3] um, mean 0.2 um.
+    let (cell, clay) = ([0.5e-6], [0.1e-6, 0.2e-6, 0.3e-6]);
+    let mut expected = f64::INFINITY;
+    for &a in &cell {
+        expected = expected.min(one(0, 0, a, a));
+        for &b in &clay {
+            expected = expected.min(one(0, 1, a, b));
+        }
+    }
+    for &a in &clay {
+        for &b in &clay {
+            expected = expected.min(one(1, 1, a, b));
+        }
+    }
+    assert!(rel(dt, expected) < 1e-15, "{dt:e} vs {expected:e}");
+    assert!(dt > 0.0 && dt < 1e-6);
+}

@@ -25,6 +25,7 @@ use super::{KeyError, Scene, check_range};
 use crate::forces::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
 use crate::forces::edl::DoubleLayer;
 use crate::forces::jkr::{AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
+use crate::forces::timestep::{DEFAULT_ACCESSIBLE_ENERGY_KT, auto_time_step};
 use crate::forces::vdw::VanDerWaals;
 
 /// Default Hamaker constant (J): the upper end of the range for bacteria in water.
@@ -318,4 +319,68 @@ impl Scene {
         };
         Ok((chemistry, interactions))
     }
+}
+
+/// The derived values (Debye length, zetas, W, cutoffs) as TOML comment lines, to append to
+/// scene.resolved.toml: recorded for the reader, while the file still loads as a scene (the
+/// values follow from its keys).
+pub fn derived_values_as_comments(chemistry: &ResolvedChemistry, interactions: Option<&ResolvedInteractions>) -> String {
+    #[derive(Serialize)]
+    struct Derived<'a> {
+        chemistry: &'a ResolvedChemistry,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        interactions: Option<&'a ResolvedInteractions>,
+    }
+    #[derive(Serialize)]
+    struct Root<'a> {
+        derived: Derived<'a>,
+    }
+    let text = toml::to_string(&Root { derived: Derived { chemistry, interactions } }).expect("plain data serializes");
+    let mut out = String::from("\n# Derived from the keys above (not read back):\n");
+    for line in text.lines() {
+        out.push_str("# ");
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+/// The `auto` time step the surface forces allow (s): the smallest
+/// [`crate::forces::timestep::auto_time_step`] over every species pair, each evaluated at the
+/// smallest, mean and largest radius of both species with Stokes friction 6 pi mu r, and
+/// `fraction` of the interaction length per step. `None` when no surface force acts.
+/// Resolved scenes only; the engine takes the minimum of this and its own rule.
+pub fn interaction_time_step(scene: &Scene, interactions: &ResolvedInteractions, fraction: f64) -> Option<f64> {
+    let viscosity = scene.fluid.viscosity.expect("resolved scene");
+    let temperature = scene.fluid.temperature.expect("resolved scene");
+    let n = scene.species.len();
+    let radii: Vec<[f64; 3]> =
+        scene.species.iter().map(|s| [s.radius.lower_bound(), s.radius.moment(1), s.radius.upper_bound()]).collect();
+    let gamma = |r: f64| 6.0 * std::f64::consts::PI * viscosity * r;
+    let mut best: Option<f64> = None;
+    for i in 0..n {
+        for j in i..n {
+            let pair = &interactions.pairs[pair_index(i, j, n)];
+            let Some(cut) = pair.cutoff_gap_m else { continue };
+            for &ri in &radii[i] {
+                for &rj in &radii[j] {
+                    let dt = auto_time_step(
+                        &pair.law,
+                        ri,
+                        rj,
+                        gamma(ri),
+                        gamma(rj),
+                        temperature,
+                        fraction,
+                        cut,
+                        DEFAULT_ACCESSIBLE_ENERGY_KT,
+                    );
+                    if let Some(dt) = dt {
+                        best = Some(best.map_or(dt, |b: f64| b.min(dt)));
+                    }
+                }
+            }
+        }
+    }
+    best
 }
