@@ -5,7 +5,8 @@
 use crate::error::{Error, Result};
 use crate::forces::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_csv};
 use crate::scene::Scene;
-use crate::scene::interactions::{InteractionsSection, pair_index};
+use crate::forces::timestep::DEFAULT_STEP_FRACTION;
+use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `flocdem dlvo`.
@@ -21,8 +22,26 @@ pub struct DlvoArgs {
     pub pair: Option<String>,
 }
 
+/// What `flocdem dlvo` prints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DlvoOutcome {
+    pub report: DlvoReport,
+    /// The `auto` step the scene's surface forces allow, over all species pairs (s).
+    pub interaction_time_step_s: Option<f64>,
+}
+
+impl std::fmt::Display for DlvoOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.report)?;
+        if let Some(dt) = self.interaction_time_step_s {
+            write!(f, "\ninteraction time step (all pairs, fraction {DEFAULT_STEP_FRACTION}): {dt:.4e} s")?;
+        }
+        Ok(())
+    }
+}
+
 /// Loads the scene, analyses the pair at the species' mean radii, writes the CSV if asked.
-pub fn run(args: &DlvoArgs) -> Result<DlvoReport> {
+pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
     let mut scene = Scene::load(&args.scene)?;
     // The profile is wanted even where the scene runs without surface forces.
     if scene.interactions.is_none() {
@@ -71,5 +90,6 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoReport> {
     if let Some(path) = &args.output {
         write_profile_csv(path, &report.profile)?;
     }
-    Ok(report)
+    let interaction_time_step_s = interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION);
+    Ok(DlvoOutcome { report, interaction_time_step_s })
 }
