@@ -19,6 +19,8 @@ struct Cli {
 enum Command {
     /// Simulate a scene: writes timeseries.csv, particles/NNNNNN.csv, scene.resolved.toml, summary.json.
     Run(cli::run::RunArgs),
+    /// Interaction profile of a particle pair in a scene: Debye length, zeta, barrier, secondary minimum, W.
+    Dlvo(cli::dlvo::DlvoArgs),
     /// Structure and surface of every aggregate in a particle file (CSV or LAMMPS dump).
     Analyze(cli::analyze::AnalyzeArgs),
     /// Fit external surface against fractal dimension and coordination number (AIC-ranked model forms).
@@ -36,6 +38,7 @@ fn main() {
                 s.n_particles, s.steps, s.dt_s, s.t_end_s, s.wall_time_s, s.us_per_particle_step
             );
         }),
+        Command::Dlvo(args) => cli::dlvo::run(&args).map(|report| println!("{report}")),
         Command::Analyze(args) => cli::analyze::run(args),
         Command::Fit(args) => cli::fit::run(&args),
         Command::Surface(args) => cli::surface::run(args),

@@ -1,6 +1,7 @@
 //! The `flocdem` command line: one file per command, each a clap `Args` type and a `run` function.
 
 pub mod analyze;
+pub mod dlvo;
 pub mod fit;
 pub mod progress;
 pub mod run;

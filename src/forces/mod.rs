@@ -6,8 +6,16 @@
 //! ([`crate::engine::langevin`]), contact forces come from Rapier's solver, and rolling
 //! resistance acts implicitly on the step's rotations ([`rolling`]).
 
+pub mod approach;
+pub mod dlvo;
+pub mod edl;
 mod gravity;
+pub mod jkr;
+pub mod pair;
+pub mod quadrature;
 pub mod rolling;
+pub mod timestep;
+pub mod vdw;
 
 pub use gravity::BuoyantWeight;
 pub use rolling::RollingResistance;

@@ -1,0 +1,386 @@
+//! The `[interactions]` scene section: which surface forces act and their parameters.
+//!
+//! ```toml
+//! [interactions]
+//! force_tolerance = 1.35e-15    # N; pairs whose |F| stays below it are not evaluated.
+//!                               # Default 1e-3 k_B T per Debye length.
+//! [interactions.vdw]
+//! enabled = true                # default true
+//! hamaker_constant = 1e-20      # J, in (0, 1e-18]; default 1e-20 (bacteria in water: 1e-21 to 1e-20)
+//! [interactions.edl]
+//! enabled = true                # default true; zetas and Debye length from [chemistry]
+//! [interactions.jkr]
+//! enabled = true                # default true
+//! cutoff_gap = 4e-9             # m, h_c below which JKR replaces vdW, in (0, 1e-7]; default 4e-9
+//! work_of_adhesion = 1e-3       # J/m^2, in (0, 1]; default: the W making the attraction
+//!                               # continuous at h_c for each pair (needs vdw on)
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use std::path::Path;
+
+use super::chemistry::ResolvedChemistry;
+use super::{KeyError, Scene, check_range};
+use crate::forces::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
+use crate::forces::edl::DoubleLayer;
+use crate::forces::jkr::{AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
+use crate::forces::timestep::{DEFAULT_ACCESSIBLE_ENERGY_KT, auto_time_step};
+use crate::forces::vdw::VanDerWaals;
+
+/// Default Hamaker constant (J): the upper end of the range for bacteria in water.
+pub const DEFAULT_HAMAKER_CONSTANT: f64 = 1e-20;
+
+/// `[interactions.vdw]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VdwSection {
+    /// Default true.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
+    /// Hamaker constant A (J), in (0, 1e-18]; default 1e-20.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hamaker_constant: Option<f64>,
+}
+
+/// `[interactions.edl]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EdlSection {
+    /// Default true.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
+}
+
+/// `[interactions.jkr]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JkrSection {
+    /// Default true.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub enabled: Option<bool>,
+    /// Gap h_c (m) below which JKR replaces van der Waals, in (0, 1e-7]; default 4e-9.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cutoff_gap: Option<f64>,
+    /// Work of adhesion W (J/m^2), in (0, 1]; default: continuous with vdW at h_c.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work_of_adhesion: Option<f64>,
+}
+
+/// `[interactions]` as written in the scene.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InteractionsSection {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vdw: Option<VdwSection>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub edl: Option<EdlSection>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jkr: Option<JkrSection>,
+    /// Force (N) below which a pair is beyond the cutoff, in (0, 1e-6]; default 1e-3 k_B T per
+    /// Debye length.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_tolerance: Option<f64>,
+}
+
+/// A species as the interaction resolve step needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeciesRadii {
+    pub name: String,
+    /// Nominal (mean) radius (m): the W and profile recorded use it.
+    pub radius_m: f64,
+    /// Largest radius (m) in the species: the cutoff uses it, since forces grow with radius.
+    pub max_radius_m: f64,
+}
+
+/// The interaction law of one species pair and its recorded values.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResolvedPair {
+    pub species_i: String,
+    pub species_j: String,
+    /// JKR work of adhesion in effect at the nominal radii (J/m^2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work_of_adhesion_j_per_m2: Option<f64>,
+    /// Gap (m) beyond which the pair is not evaluated (largest radii); absent if no model is on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cutoff_gap_m: Option<f64>,
+    /// The law the engine evaluates.
+    #[serde(skip)]
+    pub law: DlvoPair,
+}
+
+/// The interactions a run uses, for the engine and scene.resolved.toml.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResolvedInteractions {
+    pub vdw_enabled: bool,
+    pub hamaker_constant_j: f64,
+    pub edl_enabled: bool,
+    pub jkr_enabled: bool,
+    pub jkr_cutoff_gap_m: f64,
+    /// "given" or "continuous_with_vdw".
+    pub work_of_adhesion_source: String,
+    pub force_tolerance_n: f64,
+    /// One entry per unordered species pair (i <= j), in [`pair_index`] order.
+    pub pairs: Vec<ResolvedPair>,
+}
+
+/// Index into [`ResolvedInteractions::pairs`] of species `i` and `j` among `n` species.
+pub fn pair_index(i: usize, j: usize, n: usize) -> usize {
+    let (a, b) = if i <= j { (i, j) } else { (j, i) };
+    a * n - a * (a + 1) / 2 + b
+}
+
+impl InteractionsSection {
+    fn vdw_enabled(&self) -> bool {
+        self.vdw.as_ref().and_then(|v| v.enabled).unwrap_or(true)
+    }
+    fn edl_enabled(&self) -> bool {
+        self.edl.as_ref().and_then(|v| v.enabled).unwrap_or(true)
+    }
+    fn jkr_enabled(&self) -> bool {
+        self.jkr.as_ref().and_then(|v| v.enabled).unwrap_or(true)
+    }
+
+    /// Checks ranges and consistency; the message names the key and what is allowed.
+    pub fn validate(&self) -> Result<(), KeyError> {
+        if let Some(a) = self.vdw.as_ref().and_then(|v| v.hamaker_constant) {
+            check_range("interactions.vdw.hamaker_constant", a, 0.0, false, 1e-18, "J")?;
+        }
+        if let Some(j) = &self.jkr {
+            if let Some(h) = j.cutoff_gap {
+                check_range("interactions.jkr.cutoff_gap", h, 0.0, false, 1e-7, "m")?;
+            }
+            if let Some(w) = j.work_of_adhesion {
+                check_range("interactions.jkr.work_of_adhesion", w, 0.0, false, 1.0, "J/m^2")?;
+            }
+        }
+        if self.jkr_enabled()
+            && !self.vdw_enabled()
+            && self.jkr.as_ref().and_then(|j| j.work_of_adhesion).is_none()
+        {
+            return Err(KeyError::new(
+                "interactions.jkr.work_of_adhesion",
+                "required when interactions.vdw.enabled = false (the default W is the one continuous with van der Waals)",
+            ));
+        }
+        if let Some(f) = self.force_tolerance {
+            check_range("interactions.force_tolerance", f, 0.0, false, 1e-6, "N")?;
+        }
+        Ok(())
+    }
+
+    /// The section with every default filled in (for scene.resolved.toml). A work of adhesion
+    /// left to continuity stays absent (it is per pair; the resolved pairs record it).
+    /// `temperature` (K) and `debye_length` (m) give the default force tolerance.
+    pub fn with_defaults(&self, temperature: f64, debye_length: f64) -> InteractionsSection {
+        let jkr = self.jkr.clone().unwrap_or_default();
+        InteractionsSection {
+            vdw: Some(VdwSection {
+                enabled: Some(self.vdw_enabled()),
+                hamaker_constant: Some(
+                    self.vdw.as_ref().and_then(|v| v.hamaker_constant).unwrap_or(DEFAULT_HAMAKER_CONSTANT),
+                ),
+            }),
+            edl: Some(EdlSection { enabled: Some(self.edl_enabled()) }),
+            jkr: Some(JkrSection {
+                enabled: Some(self.jkr_enabled()),
+                cutoff_gap: Some(jkr.cutoff_gap.unwrap_or(DEFAULT_CUTOFF_GAP)),
+                work_of_adhesion: jkr.work_of_adhesion,
+            }),
+            force_tolerance: Some(
+                self.force_tolerance
+                    .unwrap_or_else(|| default_force_tolerance(temperature, debye_length)),
+            ),
+        }
+    }
+
+    /// Validates, fills defaults and builds the law of every species pair, with its cutoff gap
+    /// and work of adhesion. `chemistry` must be resolved for the same `species`.
+    pub fn resolve(&self, chemistry: &ResolvedChemistry, species: &[SpeciesRadii]) -> Result<ResolvedInteractions, KeyError> {
+        self.validate()?;
+        let full = self.with_defaults(chemistry.temperature_k, chemistry.debye_length_m);
+        let vdw_section = full.vdw.as_ref().expect("filled");
+        let jkr_section = full.jkr.as_ref().expect("filled");
+        let hamaker = vdw_section.hamaker_constant.expect("filled");
+        let (vdw_on, edl_on, jkr_on) = (self.vdw_enabled(), self.edl_enabled(), self.jkr_enabled());
+        let h_c = jkr_section.cutoff_gap.expect("filled");
+        let work = jkr_section.work_of_adhesion.map_or(WorkOfAdhesion::ContinuousWithVdw, WorkOfAdhesion::Given);
+        let tolerance = full.force_tolerance.expect("filled");
+        let kappa = 1.0 / chemistry.debye_length_m;
+        let vdw = vdw_on.then(|| VanDerWaals::new(hamaker));
+        let attraction = if jkr_on {
+            Some(Attraction::Adhesive(AdhesiveVdw { vdw, cutoff_gap: h_c, work_of_adhesion: work }))
+        } else {
+            vdw.map(Attraction::Vdw)
+        };
+        let mut pairs = Vec::new();
+        for (i, si) in species.iter().enumerate() {
+            for sj in &species[i..] {
+                let zeta = |s: &SpeciesRadii| {
+                    chemistry.zeta_v.get(&s.name).copied().ok_or_else(|| {
+                        KeyError::new(format!("chemistry.species.{}", s.name), "no resolved zeta for this species")
+                    })
+                };
+                let double_layer = if edl_on {
+                    Some(DoubleLayer::new(
+                        zeta(si)?,
+                        zeta(sj)?,
+                        chemistry.valence,
+                        kappa,
+                        chemistry.relative_permittivity,
+                        chemistry.temperature_k,
+                    ))
+                } else {
+                    None
+                };
+                let law = DlvoPair { attraction, double_layer };
+                let work_of_adhesion_j_per_m2 = match attraction {
+                    Some(Attraction::Adhesive(a)) => Some(a.work_of_adhesion(si.radius_m, sj.radius_m)),
+                    _ => None,
+                };
+                pairs.push(ResolvedPair {
+                    species_i: si.name.clone(),
+                    species_j: sj.name.clone(),
+                    work_of_adhesion_j_per_m2,
+                    cutoff_gap_m: cutoff_gap(&law, si.max_radius_m, sj.max_radius_m, tolerance),
+                    law,
+                });
+            }
+        }
+        Ok(ResolvedInteractions {
+            vdw_enabled: vdw_on,
+            hamaker_constant_j: hamaker,
+            edl_enabled: edl_on,
+            jkr_enabled: jkr_on,
+            jkr_cutoff_gap_m: h_c,
+            work_of_adhesion_source: match work {
+                WorkOfAdhesion::Given(_) => "given".to_string(),
+                WorkOfAdhesion::ContinuousWithVdw => "continuous_with_vdw".to_string(),
+            },
+            force_tolerance_n: tolerance,
+            pairs,
+        })
+    }
+}
+
+/// Validates `[chemistry]` and `[interactions]` of `scene` and writes them, defaults filled in,
+/// into `resolved` (whose species and fluid are already resolved). Zeta table files are read
+/// later, by [`Scene::surface_interactions`].
+pub(super) fn fill_surface_sections(scene: &Scene, resolved: &mut Scene) -> Result<(), KeyError> {
+    let chemistry = scene.chemistry.clone().unwrap_or_default();
+    chemistry.validate()?;
+    let names: Vec<&str> = resolved.species.iter().filter_map(|s| s.name.as_deref()).collect();
+    for name in chemistry.species.iter().flat_map(|m| m.keys()) {
+        if !names.contains(&name.as_str()) {
+            return Err(KeyError::new(
+                format!("chemistry.species.{name}"),
+                format!("no species of that name (species: {})", names.join(", ")),
+            ));
+        }
+    }
+    let temperature = resolved.fluid.temperature.expect("fluid resolved first");
+    if let Some(section) = &scene.interactions {
+        section.validate()?;
+        resolved.interactions = Some(section.with_defaults(temperature, chemistry.debye_length(temperature)));
+    }
+    resolved.chemistry = Some(chemistry.with_defaults(&names));
+    Ok(())
+}
+
+impl Scene {
+    /// The species as the interactions need them: name, mean radius, largest radius. Resolved
+    /// scenes only.
+    pub fn species_radii(&self) -> Vec<SpeciesRadii> {
+        self.species
+            .iter()
+            .enumerate()
+            .map(|(i, s)| SpeciesRadii {
+                name: s.name.clone().unwrap_or_else(|| format!("species{i}")),
+                radius_m: s.radius.moment(1),
+                max_radius_m: s.radius.upper_bound(),
+            })
+            .collect()
+    }
+
+    /// Resolved chemistry (Debye length, each species' zeta; zeta table files read relative to
+    /// `scene_dir`) and, if the scene has `[interactions]`, every species pair's law and cutoff.
+    /// Resolved scenes only.
+    pub fn surface_interactions(
+        &self,
+        scene_dir: &Path,
+    ) -> Result<(ResolvedChemistry, Option<ResolvedInteractions>), KeyError> {
+        let species = self.species_radii();
+        let names: Vec<&str> = species.iter().map(|s| s.name.as_str()).collect();
+        let temperature = self.fluid.temperature.expect("resolved scene");
+        let chemistry = self.chemistry.clone().unwrap_or_default().resolve(&names, temperature, scene_dir)?;
+        let interactions = match &self.interactions {
+            Some(section) => Some(section.resolve(&chemistry, &species)?),
+            None => None,
+        };
+        Ok((chemistry, interactions))
+    }
+}
+
+/// The derived values (Debye length, zetas, W, cutoffs) as TOML comment lines, to append to
+/// scene.resolved.toml: recorded for the reader, while the file still loads as a scene (the
+/// values follow from its keys).
+pub fn derived_values_as_comments(chemistry: &ResolvedChemistry, interactions: Option<&ResolvedInteractions>) -> String {
+    #[derive(Serialize)]
+    struct Derived<'a> {
+        chemistry: &'a ResolvedChemistry,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        interactions: Option<&'a ResolvedInteractions>,
+    }
+    #[derive(Serialize)]
+    struct Root<'a> {
+        derived: Derived<'a>,
+    }
+    let text = toml::to_string(&Root { derived: Derived { chemistry, interactions } }).expect("plain data serializes");
+    let mut out = String::from("\n# Derived from the keys above (not read back):\n");
+    for line in text.lines() {
+        out.push_str("# ");
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+/// The `auto` time step the surface forces allow (s): the smallest
+/// [`crate::forces::timestep::auto_time_step`] over every species pair, each evaluated at the
+/// smallest, mean and largest radius of both species with Stokes friction 6 pi mu r, and
+/// `fraction` of the interaction length per step. `None` when no surface force acts.
+/// Resolved scenes only; the engine takes the minimum of this and its own rule.
+pub fn interaction_time_step(scene: &Scene, interactions: &ResolvedInteractions, fraction: f64) -> Option<f64> {
+    let viscosity = scene.fluid.viscosity.expect("resolved scene");
+    let temperature = scene.fluid.temperature.expect("resolved scene");
+    let n = scene.species.len();
+    let radii: Vec<[f64; 3]> =
+        scene.species.iter().map(|s| [s.radius.lower_bound(), s.radius.moment(1), s.radius.upper_bound()]).collect();
+    let gamma = |r: f64| 6.0 * std::f64::consts::PI * viscosity * r;
+    let mut best: Option<f64> = None;
+    for i in 0..n {
+        for j in i..n {
+            let pair = &interactions.pairs[pair_index(i, j, n)];
+            let Some(cut) = pair.cutoff_gap_m else { continue };
+            for &ri in &radii[i] {
+                for &rj in &radii[j] {
+                    let dt = auto_time_step(
+                        &pair.law,
+                        ri,
+                        rj,
+                        gamma(ri),
+                        gamma(rj),
+                        temperature,
+                        fraction,
+                        cut,
+                        DEFAULT_ACCESSIBLE_ENERGY_KT,
+                    );
+                    if let Some(dt) = dt {
+                        best = Some(best.map_or(dt, |b: f64| b.min(dt)));
+                    }
+                }
+            }
+        }
+    }
+    best
+}
