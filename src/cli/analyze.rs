@@ -6,6 +6,7 @@
 //! `OUT.summary.json` (or `--summary PATH`); without `-o` the table goes to standard output and
 //! the summary only to `--summary PATH` when given. Files are written whole or not at all.
 
+use crate::analysis::surface::surface_columns;
 use std::path::{Path, PathBuf};
 
 use crate::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
@@ -21,7 +22,7 @@ use crate::io::aggregate_table::{
 use crate::io::particle_file::{ReadOptions, read_particle_file_with};
 use crate::snapshot::Dim;
 
-/// Structure (and, once available, Go-chess surface) of every aggregate in a particle file.
+/// Structure and Go-chess surface of every aggregate in a particle file.
 #[derive(Debug, Clone, clap::Args)]
 pub struct AnalyzeArgs {
     /// Particle file: CSV with header `x,y[,z],r` (or `x_m,y_m,z_m,r_m`) and optional id, aggregate,
@@ -98,11 +99,14 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         other => other,
     })?;
     let mean_radius = set.radii.iter().sum::<f64>() / set.len() as f64;
-    // The Go-chess surface (gochess.md) fills `row.surface` with this probe once it lands.
     let probe_radius = args.probe_radius.unwrap_or(mean_radius);
     let rows: Vec<AggregateRow> = aggregates
         .iter()
-        .map(|a| AggregateRow::from_structure(a.label, measure_aggregate(set.dim, a)))
+        .map(|a| {
+            let mut row = AggregateRow::from_structure(a.label, measure_aggregate(set.dim, a));
+            row.surface = surface_columns(set.dim, a, probe_radius);
+            row
+        })
         .collect();
     let sizes: Vec<usize> = rows.iter().map(|r| r.structure.n_particles).collect();
     let gyration: Vec<f64> = rows
