@@ -594,10 +594,11 @@ fn analyze_writes_interface_columns_and_a_summary_with_the_fit() {
     for row in &rows {
         let n: usize = row[1].parse().unwrap();
         assert!(sizes.contains(&n));
-        assert!(
-            row[7..12].iter().all(|c| c.is_empty()),
-            "surface columns empty until computed"
-        );
+        // Surface columns are filled: total = external + closed-pore + inaccessible.
+        let surface: Vec<f64> = row[7..11].iter().map(|c| c.parse().unwrap()).collect();
+        assert!(surface.iter().all(|v| v.is_finite() && *v >= -1e-9 * surface[0]));
+        assert!((surface[0] - surface[1] - surface[2] - surface[3]).abs() < 1e-9 * surface[0]);
+        let _pores: usize = row[11].parse().unwrap();
         assert_eq!(
             row[6].is_empty(),
             n < 30,
