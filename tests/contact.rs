@@ -209,3 +209,49 @@ fn a_particle_may_turn_more_than_a_quarter_turn_in_one_step() {
     let angle = 2.0 * q[3].atan2(q[0]);
     assert!((angle - turn).abs() < 1e-6, "turned {angle} rad, expected {turn}");
 }
+
+#[test]
+fn an_overlap_is_pushed_out_in_the_ratio_of_mobilities_in_the_overdamped_limit() {
+    // Radii 0.5 and 1 um: friction ratio 2, mass ratio 8. Overdamped, the small sphere must take
+    // two thirds of the correction (mobility 1/gamma), not eight ninths (inverse mass).
+    let s = scene(
+        r#"
+        [[species]]
+        radius = 0.5e-6
+        density = 1050.0
+        volume_fraction = 1e-3
+        [[species]]
+        radius = 1e-6
+        density = 1050.0
+        volume_fraction = 1e-3
+        [brownian]
+        enabled = false
+        rotational = false
+        [gravity]
+        enabled = false
+        [domain]
+        boundary = "walls"
+        size = [2e-5, 2e-5, 2e-5]
+        [run]
+        dt = 1e-4
+        steps = 10
+        "#,
+    );
+    let (r1, r2) = (0.5e-6, 1e-6);
+    let c = Vec3::new(1e-5, 1e-5, 1e-5);
+    let overlap = 0.01 * r1;
+    let start = [c - Vec3::new(r1 - overlap / 2.0, 0.0, 0.0), c + Vec3::new(r2 - overlap / 2.0, 0.0, 0.0)];
+    let mut world = flocdem::engine::World::with_particles(
+        &s,
+        flocdem::engine::InitialParticles { species: vec![0, 1], radii: vec![r1, r2], positions: start.to_vec(), velocities: vec![] },
+        std::path::Path::new("test.toml"),
+    )
+    .unwrap();
+    for _ in 0..10 {
+        world.step().unwrap();
+    }
+    let d1 = (world.positions()[0] - start[0]).norm();
+    let d2 = (world.positions()[1] - start[1]).norm();
+    assert!((d1 + d2 - overlap).abs() < 1e-3 * overlap, "overlap removed: moved {:e} of {overlap:e}", d1 + d2);
+    assert!((d1 / d2 - r2 / r1).abs() < 0.01 * r2 / r1, "shares {:.4} : 1, mobility ratio {} : 1", d1 / d2, r2 / r1);
+}
