@@ -44,15 +44,31 @@ fn a_non_finite_force_stops_the_run_naming_particle_step_and_force() {
     assert!(message.contains("step 1"), "{message}");
     assert!(message.contains("particle 1"), "{message}");
     assert!(message.contains("non-finite"), "{message}");
+    assert!(message.contains("constant_test_force"), "names the force: {message}");
     assert!(!message.contains('\n'));
 }
 
 #[test]
-fn an_overlap_beyond_the_bound_stops_the_run_naming_the_largest_force() {
-    // A squeeze that would move each particle by ten radii per step: the contact cannot hold it.
+fn a_force_the_step_cannot_resolve_stops_the_run_before_particles_pass_through() {
+    // A squeeze that would move each particle by ten radii in one step.
     let mut w = pair();
     let gamma = 6.0 * PI * 0.89e-3 * R;
     let f = 10.0 * R * gamma / w.dt();
+    w.add_model(Box::new(ConstantForce {
+        on: vec![(0, Vec3::new(f, 0.0, 0.0), Vec3::zeros()), (1, Vec3::new(-f, 0.0, 0.0), Vec3::zeros())],
+    }));
+    let Err(Error::Runtime(message)) = w.step() else { panic!("the squeeze must stop the run") };
+    assert!(message.contains("step 0") && message.contains("particle 0"), "{message}");
+    assert!(message.contains("lower dt") && message.contains("constant_test_force"), "{message}");
+}
+
+#[test]
+fn an_overlap_beyond_the_bound_stops_the_run_naming_the_largest_force() {
+    // A squeeze of 0.45 radii per step: just inside what a step may move a particle, far more
+    // than the contact can hold within the 20 % of R* overlap bound.
+    let mut w = pair();
+    let gamma = 6.0 * PI * 0.89e-3 * R;
+    let f = 0.45 * R * gamma / w.dt();
     w.add_model(Box::new(ConstantForce {
         on: vec![(0, Vec3::new(f, 0.0, 0.0), Vec3::zeros()), (1, Vec3::new(-f, 0.0, 0.0), Vec3::zeros())],
     }));
@@ -65,7 +81,11 @@ fn an_overlap_beyond_the_bound_stops_the_run_naming_the_largest_force() {
     }
     let Some(Error::Runtime(message)) = error else { panic!("the squeeze must blow up") };
     assert!(message.contains("overlaps particle"), "{message}");
-    assert!(message.contains("constant_test_force"), "the largest term is the squeeze: {message}");
+    // The squeeze and the contact resisting it are about equal: either is the largest term.
+    assert!(
+        message.contains("largest force term on it: constant_test_force") || message.contains("largest force term on it: contact"),
+        "{message}"
+    );
     // The state at the failure is still finite and can be written.
     let snapshot = w.snapshot();
     assert!(snapshot.particles.positions.iter().all(|p| p.iter().all(|x| x.is_finite())));

@@ -10,6 +10,7 @@
 //! contact becomes direct, solved exactly as inside the box from the next step on. Only contacts
 //! of an aggregate with itself across the box (a percolating network) stay on ghosts.
 
+use crate::analysis::cell_grid::CellGrid;
 use crate::snapshot::{SimBox, Vec3};
 use rapier3d_f64::prelude::*;
 use std::collections::HashMap;
@@ -70,6 +71,12 @@ impl PeriodicImages {
         PeriodicImages { sim_box: *sim_box, margin, ghosts: HashMap::new() }
     }
 
+    /// The centre distance within which pairs are searched for ghosts: two largest radii plus the
+    /// margin with its 20 % hysteresis. The box must be at least twice this along periodic axes.
+    pub fn search_reach(&self, r_max: f64) -> f64 {
+        2.0 * r_max + 1.2 * self.margin
+    }
+
     pub fn ghosts(&self) -> impl Iterator<Item = &Ghost> {
         self.ghosts.values()
     }
@@ -113,11 +120,11 @@ impl PeriodicImages {
         mut make: impl FnMut(usize, Vec3, &mut PhysicsWorld) -> RigidBodyHandle,
     ) {
         let mut needed: HashMap<(u32, Shift), ()> = HashMap::new();
-        let r_max = radii.iter().copied().fold(0.0, f64::max);
         // Remove with 20 % hysteresis so pairs hovering at the margin do not churn ghosts.
-        let reach = 2.0 * r_max + 1.2 * self.margin;
+        let reach = self.search_reach(radii.iter().copied().fold(0.0, f64::max));
         let wrapped: Vec<Vec3> = unwrapped.iter().map(|p| self.sim_box.wrap(p)).collect();
-        for_each_close_pair(&self.sim_box, &wrapped, reach, |i, j| {
+        let grid = CellGrid::new(&wrapped, reach, Some(&self.sim_box));
+        grid.for_each_pair(&wrapped, reach, |i, j, _| {
             let s = self.shift_between(&unwrapped[i], &unwrapped[j]);
             if s == [0; 3] {
                 return;
@@ -148,11 +155,11 @@ impl PeriodicImages {
     /// Puts every ghost at its particle's translation plus its shift, with the particle's handed
     /// velocities, ready for the step.
     pub fn sync(&mut self, world: &mut PhysicsWorld, particles: &[RigidBodyHandle]) {
-        let l = self.sim_box.lengths();
         for g in self.ghosts.values_mut() {
             let real = &world.bodies[particles[g.particle as usize]];
             let pose = *real.position();
             let (linvel, angvel) = (real.linvel(), real.angvel());
+            let l = self.sim_box.lengths();
             let shift = Vec3::new(g.shift[0] as f64 * l.x, g.shift[1] as f64 * l.y, g.shift[2] as f64 * l.z);
             let start = Vec3::new(pose.translation.x, pose.translation.y, pose.translation.z) + shift;
             g.start = start;
@@ -172,82 +179,5 @@ impl PeriodicImages {
             }
             keep
         });
-    }
-}
-
-/// Calls `f(i, j)`, i < j, for every pair closer than `reach` (centre to centre, minimum image),
-/// with a grid of cells at least `reach` wide, a whole number of them per periodic edge.
-pub fn for_each_close_pair(sim_box: &SimBox, wrapped: &[Vec3], reach: f64, mut f: impl FnMut(usize, usize)) {
-    let l = sim_box.lengths();
-    let mut counts = [1i64; 3];
-    let mut cell = [1.0f64; 3];
-    // Cells at least `reach` wide, and no more cells than about two per particle (a dilute box
-    // would otherwise sweep millions of empty cells every step).
-    let dims = (0..3).filter(|&k| l[k] > 0.0).count().max(1) as i32;
-    let measure: f64 = (0..3).filter(|&k| l[k] > 0.0).map(|k| l[k]).product();
-    let width = reach.max((measure / (2.0 * wrapped.len().max(1) as f64)).powf(1.0 / dims as f64));
-    for k in 0..3 {
-        if l[k] > 0.0 {
-            counts[k] = ((l[k] / width).floor() as i64).max(1);
-            cell[k] = l[k] / counts[k] as f64;
-        }
-    }
-    let key = |p: &Vec3| -> [i64; 3] {
-        let mut c = [0i64; 3];
-        for k in 0..3 {
-            c[k] = (((p[k] - sim_box.lo[k]) / cell[k]).floor() as i64).clamp(0, counts[k] - 1);
-        }
-        c
-    };
-    let index = |c: [i64; 3]| -> usize { ((c[2] * counts[1] + c[1]) * counts[0] + c[0]) as usize };
-    let total = (counts[0] * counts[1] * counts[2]) as usize;
-    // Counting sort of particles by cell.
-    let mut start = vec![0usize; total + 1];
-    let keys: Vec<[i64; 3]> = wrapped.iter().map(key).collect();
-    for c in &keys {
-        start[index(*c) + 1] += 1;
-    }
-    for k in 0..total {
-        start[k + 1] += start[k];
-    }
-    let mut fill = start.clone();
-    let mut order = vec![0usize; wrapped.len()];
-    for (i, c) in keys.iter().enumerate() {
-        let slot = &mut fill[index(*c)];
-        order[*slot] = i;
-        *slot += 1;
-    }
-    let reach2 = reach * reach;
-    // Along a periodic axis of fewer than three cells every cell is a neighbour: visit each once.
-    let small = |k: usize| counts[k] < 3 && sim_box.periodic[k];
-    let offsets = |k: usize| -> Vec<i64> { if small(k) { (0..counts[k]).collect() } else { vec![-1, 0, 1] } };
-    let (rx, ry, rz) = (offsets(0), offsets(1), offsets(2));
-    for (i, ci) in keys.iter().enumerate() {
-        for &dz in &rz {
-            for &dy in &ry {
-                for &dx in &rx {
-                    let mut c = *ci;
-                    let o = [dx, dy, dz];
-                    let mut inside = true;
-                    for k in 0..3 {
-                        c[k] = if small(k) { o[k] } else { c[k] + o[k] };
-                        if sim_box.periodic[k] {
-                            c[k] = c[k].rem_euclid(counts[k]);
-                        } else if c[k] < 0 || c[k] >= counts[k] {
-                            inside = false;
-                        }
-                    }
-                    if !inside {
-                        continue;
-                    }
-                    let cell_index = index(c);
-                    for &j in &order[start[cell_index]..start[cell_index + 1]] {
-                        if j > i && sim_box.minimum_image(&wrapped[i], &wrapped[j]).norm_squared() < reach2 {
-                            f(i, j);
-                        }
-                    }
-                }
-            }
-        }
     }
 }

@@ -31,6 +31,10 @@ const BROWNIAN_STREAM: u64 = 2;
 /// step can carry a particle through another before Rapier sees the contact.
 pub const MAX_RMS_STEP_FRACTION: f64 = 0.2;
 
+/// Largest displacement the deterministic forces may cause in one step, as a fraction of the
+/// particle's radius: beyond it the step does not resolve them and contacts can be passed through.
+pub const MAX_DRIFT_FRACTION: f64 = 0.5;
+
 fn to_rapier(v: &Vec3) -> Vector {
     Vector::new(v.x, v.y, v.z)
 }
@@ -191,9 +195,22 @@ impl World {
         rng.set_stream(BROWNIAN_STREAM);
         let images = if sim_box.periodic.iter().any(|&p| p) {
             // A pair can touch by the end of the next step from a gap of what both can move in a
-            // step (20 rms steps each: never exceeded in practice) plus Rapier's prediction distance.
-            let margin = physics.integration_parameters.prediction_distance() + 40.0 * rms_step;
-            Some(PeriodicImages::new(&sim_box, margin))
+            // step (6 rms steps each: a 6-sigma Gaussian step) plus Rapier's prediction distance.
+            let margin = physics.integration_parameters.prediction_distance() + 12.0 * rms_step;
+            let images = PeriodicImages::new(&sim_box, margin);
+            let reach = images.search_reach(r_max);
+            let l = sim_box.lengths();
+            if let Some(k) = (0..3).find(|&k| sim_box.periodic[k] && l[k] < 2.0 * reach) {
+                return Err(Error::input(
+                    file,
+                    format!(
+                        "domain.size[{k}]: {:.3e} m is too small for a periodic box at this step: allowed at least {:.3e} m (twice the largest diameter plus what a pair can move in a step)",
+                        l[k],
+                        2.0 * reach
+                    ),
+                ));
+            }
+            Some(images)
         } else {
             None
         };
@@ -325,6 +342,7 @@ impl World {
     /// Advances one step.
     pub fn step(&mut self) -> Result<()> {
         self.accumulate_forces();
+        self.check_drift()?;
         self.advance_langevin();
         if let Some(images) = &mut self.images {
             images.sync(&mut self.physics, &self.bodies);
@@ -342,10 +360,9 @@ impl World {
         self.check_overlaps()
     }
 
-    fn accumulate_forces(&mut self) {
-        self.forces.iter_mut().for_each(|f| *f = Vec3::zeros());
-        self.torques.iter_mut().for_each(|t| *t = Vec3::zeros());
-        let ctx = ForceContext {
+    /// What force models read: the state at the start of the step.
+    fn force_context(&self) -> ForceContext<'_> {
+        ForceContext {
             positions: &self.positions,
             velocities: &self.velocities,
             angular_velocities: &self.angular_velocities,
@@ -354,10 +371,41 @@ impl World {
             sim_box: &self.sim_box,
             planar: self.planar,
             dt: self.dt,
-        };
-        for model in &mut self.models {
-            model.accumulate(&ctx, &mut self.forces, &mut self.torques);
         }
+    }
+
+    fn accumulate_forces(&mut self) {
+        let mut forces = std::mem::take(&mut self.forces);
+        let mut torques = std::mem::take(&mut self.torques);
+        let mut models = std::mem::take(&mut self.models);
+        forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+        torques.iter_mut().for_each(|t| *t = Vec3::zeros());
+        let ctx = self.force_context();
+        for model in &mut models {
+            model.accumulate(&ctx, &mut forces, &mut torques);
+        }
+        (self.forces, self.torques, self.models) = (forces, torques, models);
+    }
+
+    /// Stops the run when the forces would move a particle by more than half its radius in one
+    /// step: the step cannot resolve them, and contacts would be passed through.
+    fn check_drift(&mut self) -> Result<()> {
+        for i in 0..self.bodies.len() {
+            let drift = self.translation_steps[i].displacement_per_force() * self.forces[i].norm();
+            if drift > MAX_DRIFT_FRACTION * self.radii[i] || !drift.is_finite() {
+                let what = if drift.is_finite() {
+                    format!(
+                        "its forces would move it by {drift:.3e} m in one step, {:.0} % of its radius (allowed {:.0} %): lower dt",
+                        100.0 * drift / self.radii[i],
+                        100.0 * MAX_DRIFT_FRACTION
+                    )
+                } else {
+                    "its force became non-finite".to_string()
+                };
+                return Err(self.blow_up(i, what));
+            }
+        }
+        Ok(())
     }
 
     /// The exact drag + Brownian update, then rolling resistance on the step's rotations; each
@@ -586,24 +634,17 @@ impl World {
     /// The run-stopping error for particle `i`, naming the step and the largest force term on it.
     fn blow_up(&mut self, i: usize, what: String) -> Error {
         let mut terms: Vec<(String, f64)> = Vec::new();
-        let ctx = ForceContext {
-            positions: &self.positions,
-            velocities: &self.velocities,
-            angular_velocities: &self.angular_velocities,
-            props: &self.props,
-            contacts: &self.contacts,
-            sim_box: &self.sim_box,
-            planar: self.planar,
-            dt: self.dt,
-        };
+        let mut models = std::mem::take(&mut self.models);
+        let ctx = self.force_context();
         let n = self.bodies.len();
-        for model in self.models.iter_mut() {
+        for model in models.iter_mut() {
             // Each model alone, into scratch buffers: the failing state is left as it is.
             let mut f = vec![Vec3::zeros(); n];
             let mut t = vec![Vec3::zeros(); n];
             model.accumulate(&ctx, &mut f, &mut t);
             terms.push((model.name().to_string(), f[i].norm()));
         }
+        self.models = models;
         let p = &self.props[i];
         terms.push(("drag".to_string(), p.gamma * self.velocities[i].norm()));
         if self.brownian {
@@ -616,10 +657,11 @@ impl World {
             .map(|c| c.normal_force)
             .fold(0.0, f64::max);
         terms.push(("contact".to_string(), contact));
+        // A non-finite term is the culprit; otherwise the largest.
         let (name, value) = terms
             .iter()
-            .filter(|t| t.1.is_finite())
-            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .find(|t| !t.1.is_finite())
+            .or_else(|| terms.iter().max_by(|a, b| a.1.total_cmp(&b.1)))
             .cloned()
             .unwrap_or_else(|| ("none".to_string(), 0.0));
         Error::Runtime(format!(
