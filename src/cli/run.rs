@@ -93,7 +93,8 @@ fn timeseries_record(snapshot: &Snapshot, world: &World) -> [f64; 6] {
 
 /// Runs a parsed (unresolved) scene into `out`. `scene_file` names the scene in messages.
 pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> Result<RunSummary> {
-    let scene = scene.resolve(scene_file)?;
+    let written = scene;
+    let scene = written.resolve(scene_file)?;
     let particles_dir = out.join("particles");
     std::fs::create_dir_all(&particles_dir).map_err(|e| Error::io(&particles_dir, e))?;
     // A summary from an earlier run in this folder would make a half-finished run look complete.
@@ -101,7 +102,7 @@ pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> R
     if summary_path.exists() {
         std::fs::remove_file(&summary_path).map_err(|e| Error::io(&summary_path, e))?;
     }
-    write_atomically(&out.join("scene.resolved.toml"), scene.to_toml().as_bytes())?;
+    write_atomically(&out.join("scene.resolved.toml"), written.resolved_text(&scene, scene_file)?.as_bytes())?;
 
     let start = Instant::now();
     let mut world = World::new(&scene, scene_file)?;

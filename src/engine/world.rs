@@ -14,7 +14,7 @@ use super::periodic::{GHOST, GHOST_FLAG, GhostFilter, PeriodicImages, REAL, Shif
 use super::placement;
 use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
-use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance};
+use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance, SurfaceForces};
 use crate::scene::{Boundary, Scene};
 use crate::snapshot::{Contact, Dim, ParticleSet, SimBox, Snapshot, Vec3};
 use rand::SeedableRng;
@@ -79,6 +79,8 @@ pub struct World {
     forces: Vec<Vec3>,
     torques: Vec<Vec3>,
     models: Vec<Box<dyn ForceModel>>,
+    /// The scene's surface forces, when any is on: explicit beyond contact, implicit bonds at it.
+    surface: Option<SurfaceForces>,
     rolling: Option<RollingResistance>,
     contacts: Vec<Contact>,
     /// Contacts through ghosts in the last step: (real particle, ghost's particle, ghost's shift).
@@ -183,6 +185,7 @@ impl World {
         if props.iter().any(|p| p.body_force != Vec3::zeros()) {
             models.push(Box::new(BuoyantWeight));
         }
+        let surface = surface_forces(scene, &props, &translation_steps, &sim_box, rms_step, file)?;
         let mu_r = contact.rolling_friction.expect("resolved");
         let rolling = (mu_r > 0.0).then_some(RollingResistance { mu_r });
 
@@ -219,6 +222,7 @@ impl World {
             forces: vec![Vec3::zeros(); n],
             torques: vec![Vec3::zeros(); n],
             models,
+            surface,
             rolling,
             contacts: Vec::new(),
             ghost_contacts: Vec::new(),
@@ -244,7 +248,19 @@ impl World {
 
     /// The names of the force models in the step loop.
     pub fn model_names(&self) -> Vec<&'static str> {
-        self.models.iter().map(|m| m.name()).collect()
+        let surface = self.surface.as_ref().map(|s| s.name());
+        self.models.iter().map(|m| m.name()).chain(surface).collect()
+    }
+
+    /// Pair-steps so far in which the surface forces' capture limiter acted: the step did not
+    /// resolve that pair's approach (see [`crate::forces::surface_forces`]). 0 without surface forces.
+    pub fn capture_limited_pairs(&self) -> u64 {
+        self.surface.as_ref().map_or(0, |s| s.capture_limited_pairs())
+    }
+
+    /// The surface-force engine, if the scene has surface forces on.
+    pub fn surface_forces(&self) -> Option<&SurfaceForces> {
+        self.surface.as_ref()
     }
 
     pub fn len(&self) -> usize {
@@ -355,13 +371,14 @@ impl World {
             planar: self.planar,
             dt: self.dt,
         };
-        for model in &mut self.models {
+        for model in self.models.iter_mut().map(|m| &mut **m).chain(self.surface.as_mut().map(|s| s as &mut dyn ForceModel)) {
             model.accumulate(&ctx, &mut self.forces, &mut self.torques);
         }
     }
 
-    /// The exact drag + Brownian update, then rolling resistance on the step's rotations; each
-    /// body gets the step's displacement and rotation as its velocities.
+    /// The exact drag + Brownian update, then the implicit stages on the free step: adhesive
+    /// bonds on the displacements, rolling resistance on the rotations; each body gets the step's
+    /// displacement and rotation as its velocities.
     fn advance_langevin(&mut self) {
         let (translation_axes, rotation_axes): (&[usize], &[usize]) =
             if self.planar { (&[0, 1], &[2]) } else { (&[0, 1, 2], &[0, 1, 2]) };
@@ -384,6 +401,9 @@ impl World {
             self.rotations[i] = dtheta;
             self.end_velocity[i] = v;
             self.end_angular_velocity[i] = w;
+        }
+        if let Some(surface) = &mut self.surface {
+            surface.hold_bonds(&self.translation_steps, self.dt, &mut self.handed_linvel, &mut self.end_velocity);
         }
         if let Some(rolling) = &self.rolling {
             rolling.apply(
@@ -597,7 +617,7 @@ impl World {
             dt: self.dt,
         };
         let n = self.bodies.len();
-        for model in self.models.iter_mut() {
+        for model in self.models.iter_mut().map(|m| &mut **m).chain(self.surface.as_mut().map(|s| s as &mut dyn ForceModel)) {
             // Each model alone, into scratch buffers: the failing state is left as it is.
             let mut f = vec![Vec3::zeros(); n];
             let mut t = vec![Vec3::zeros(); n];
@@ -656,6 +676,45 @@ fn normals(rng: &mut ChaCha8Rng, on: bool) -> (f64, f64) {
     } else {
         (0.0, 0.0)
     }
+}
+
+/// The scene's surface-force engine, or `None` when the scene has no surface force on (it is then
+/// not in the step loop at all). Verlet skin: 10 rms steps or a tenth of the smallest radius,
+/// whichever is larger, so the list is rebuilt every few tens of steps.
+fn surface_forces(
+    scene: &Scene,
+    props: &[ParticleProps],
+    steps: &[LangevinStep],
+    sim_box: &SimBox,
+    rms_step: f64,
+    file: &Path,
+) -> Result<Option<SurfaceForces>> {
+    if scene.interactions.is_none() {
+        return Ok(None);
+    }
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let (_, interactions) =
+        scene.surface_interactions(dir).map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))?;
+    let Some(interactions) = interactions else { return Ok(None) };
+    let r_min = props.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
+    let skin = (10.0 * rms_step).max(0.1 * r_min);
+    let Some(surface) = SurfaceForces::new(&interactions, scene.species.len(), props, steps, skin) else {
+        return Ok(None);
+    };
+    let l = sim_box.lengths();
+    for k in 0..3 {
+        if sim_box.periodic[k] && surface.list_reach() > 0.5 * l[k] {
+            return Err(Error::input(
+                file,
+                format!(
+                    "domain.size: the periodic box ({:.3e} m along axis {k}) must be at least twice the surface forces' reach ({:.3e} m: two radii plus the cutoff gap plus the neighbour skin)",
+                    l[k],
+                    surface.list_reach()
+                ),
+            ));
+        }
+    }
+    Ok(Some(surface))
 }
 
 /// The rms displacement of the most mobile particle in one step, m.

@@ -14,11 +14,13 @@ pub mod jkr;
 pub mod pair;
 pub mod quadrature;
 pub mod rolling;
+pub mod surface_forces;
 pub mod timestep;
 pub mod vdw;
 
 pub use gravity::BuoyantWeight;
 pub use rolling::RollingResistance;
+pub use surface_forces::SurfaceForces;
 
 use crate::engine::particle::ParticleProps;
 use crate::snapshot::{Contact, SimBox, Vec3};

@@ -16,7 +16,7 @@ mod species;
 pub use contact::ContactSection;
 pub use domain::{Boundary, DomainSection};
 pub use fluid::{BrownianSection, FluidSection, GravitySection};
-pub use run::{RunSection, TimeStep};
+pub use run::{RunSection, TimeStep, TimeStepChoice};
 pub use species::{RadiusDistribution, RadiusSpec, SpeciesSection};
 
 use crate::error::{Error, Result};
@@ -107,10 +107,11 @@ impl Scene {
     /// Fills every default and derived value in (box size, dt, radii draws are not stored),
     /// checking each key. The result serializes to `scene.resolved.toml`.
     pub fn resolve(&self, file: &Path) -> Result<Scene> {
-        self.resolve_keys().map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))
+        let dir = file.parent().unwrap_or(Path::new("."));
+        self.resolve_keys(dir).map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))
     }
 
-    fn resolve_keys(&self) -> std::result::Result<Scene, KeyError> {
+    fn resolve_keys(&self, scene_dir: &Path) -> std::result::Result<Scene, KeyError> {
         if self.species.is_empty() {
             return Err(KeyError::new("species", "at least one [[species]] table is required"));
         }
@@ -144,9 +145,22 @@ impl Scene {
             interactions: None,
         };
         interactions::fill_surface_sections(self, &mut resolved)?;
-        resolved.run = self.run.resolve(&resolved)?;
+        resolved.run = self.run.resolve(&resolved, scene_dir)?;
         debug_assert!(planar == resolved.domain.planar.unwrap());
         Ok(resolved)
+    }
+
+    /// The text of scene.resolved.toml: `resolved` (this scene as written, resolved) as TOML,
+    /// then as comments the derived chemistry and interaction values and the time step's rule
+    /// ([`TimeStepChoice::as_comment`]). `file` is the scene file (zeta tables are relative to it).
+    pub fn resolved_text(&self, resolved: &Scene, file: &Path) -> Result<String> {
+        let dir = file.parent().unwrap_or(Path::new("."));
+        let key_error = |e: KeyError| Error::input(file, format!("{}: {}", e.key, e.message));
+        let (chemistry, interactions) = resolved.surface_interactions(dir).map_err(key_error)?;
+        let choice = self.run.time_step_choice(resolved, dir).map_err(key_error)?;
+        Ok(resolved.to_toml()
+            + &interactions::derived_values_as_comments(&chemistry, interactions.as_ref())
+            + &choice.as_comment())
     }
 
     /// Whether the scene is planar (motion in the z = 0 plane). Resolved scenes only.

@@ -1,7 +1,21 @@
 //! `[run]`: time step, length of the run, seed and output interval.
+//!
+//! **Why `dt = "auto"` is the Brownian step by default.** The Brownian rule (rms step a
+//! fraction of the smallest radius, [`crate::engine::timestep`]) gives 1e-5..1e-4 s for 0.5 um
+//! cells; resolving the surface forces' range (a tenth of the Debye length, h_c or the vdW decay
+//! length per step, [`crate::forces::timestep`]) needs 1e-8..1e-7 s, a thousand times more steps
+//! for the whole run although only pairs inside the range need it. At the Brownian step the
+//! approach inside the range is not resolved, but what decides aggregation still holds: capture
+//! cannot tunnel through contact (the capture limiter lands the pair in contact) and a bond holds
+//! any load below JKR pull-off at any step (implicit bonds); see
+//! [`crate::forces::surface_forces`]. `resolve_interactions = true` takes the smaller of the two
+//! rules instead, for runs whose result depends on the approach itself (barrier crossing rates,
+//! approach times). Per-pair adaptive steps are issue 7.
 
 use super::{KeyError, Scene, check_range};
+use crate::forces::timestep::DEFAULT_STEP_FRACTION;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// The time step: `"auto"` or a value in s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -24,6 +38,11 @@ pub struct RunSection {
     /// Largest step displacement for `dt = "auto"`, as a fraction of the smallest radius (default 0.02).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub displacement_fraction: Option<f64>,
+    /// With `dt = "auto"`: also resolve the surface forces' interaction range (the smaller of
+    /// the Brownian step and [`crate::scene::interactions::interaction_time_step`]); default false
+    /// (see the module doc for why).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolve_interactions: Option<bool>,
     /// Physical time to simulate, s (give this or `steps`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
@@ -52,21 +71,39 @@ impl RunSection {
         ((self.output_interval.expect("resolved") / self.dt()).round() as u64).max(1)
     }
 
-    /// `scene` has every other section resolved.
-    pub(super) fn resolve(&self, scene: &Scene) -> Result<RunSection, KeyError> {
+    /// The time step this section asks for in `scene` (every other section resolved; zeta
+    /// tables read relative to `scene_dir`), with the rule that chose it.
+    pub fn time_step_choice(&self, scene: &Scene, scene_dir: &Path) -> Result<TimeStepChoice, KeyError> {
         let fraction = self.displacement_fraction.unwrap_or(0.02);
         check_range("run.displacement_fraction", fraction, 0.0, false, 0.5, "(of the smallest radius)")?;
-        let dt = match &self.dt {
-            None => crate::engine::timestep::auto_dt(scene, fraction),
-            Some(TimeStep::Rule(rule)) if rule == "auto" => crate::engine::timestep::auto_dt(scene, fraction),
+        let resolve_interactions = self.resolve_interactions.unwrap_or(false);
+        let brownian_dt = crate::engine::timestep::auto_dt(scene, fraction);
+        let interaction_dt = match &scene.interactions {
+            Some(_) => {
+                let (_, interactions) = scene.surface_interactions(scene_dir)?;
+                interactions.and_then(|i| crate::scene::interactions::interaction_time_step(scene, &i, DEFAULT_STEP_FRACTION))
+            }
+            None => None,
+        };
+        let (dt, rule) = match &self.dt {
+            None => auto_choice(brownian_dt, interaction_dt, resolve_interactions),
+            Some(TimeStep::Rule(rule)) if rule == "auto" => auto_choice(brownian_dt, interaction_dt, resolve_interactions),
             Some(TimeStep::Rule(rule)) => {
                 return Err(KeyError::new("run.dt", format!("is \"{rule}\", allowed \"auto\" or a time in s")));
             }
             Some(TimeStep::Value(dt)) => {
                 check_range("run.dt", *dt, 0.0, false, 1e3, "s")?;
-                *dt
+                (*dt, "given")
             }
         };
+        Ok(TimeStepChoice { dt, rule, brownian_dt, interaction_dt, resolve_interactions })
+    }
+
+    /// `scene` has every other section resolved; zeta tables are read relative to `scene_dir`.
+    pub(super) fn resolve(&self, scene: &Scene, scene_dir: &Path) -> Result<RunSection, KeyError> {
+        let fraction = self.displacement_fraction.unwrap_or(0.02);
+        let choice = self.time_step_choice(scene, scene_dir)?;
+        let dt = choice.dt;
         let steps = match (self.duration, self.steps) {
             // A resolved scene carries both; they must agree to the step.
             (Some(t), Some(n)) if ((n as f64) * dt - t).abs() <= 1e-9 * t => n as f64,
@@ -94,10 +131,52 @@ impl RunSection {
         Ok(RunSection {
             dt: Some(TimeStep::Value(dt)),
             displacement_fraction: Some(fraction),
+            resolve_interactions: Some(choice.resolve_interactions),
             duration: Some(duration),
             steps: Some(steps),
             seed: Some(self.seed.unwrap_or(1)),
             output_interval: Some(every as f64 * dt),
         })
+    }
+}
+
+/// The step a scene runs at and the rule that chose it (recorded in scene.resolved.toml).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeStepChoice {
+    /// The step (s).
+    pub dt: f64,
+    /// "given", "brownian" or "interaction_range".
+    pub rule: &'static str,
+    /// The Brownian rule's step (s), [`crate::engine::timestep::auto_dt`].
+    pub brownian_dt: f64,
+    /// The step resolving the surface forces' range (s), if any surface force is on.
+    pub interaction_dt: Option<f64>,
+    pub resolve_interactions: bool,
+}
+
+impl TimeStepChoice {
+    /// One TOML comment line stating the rule, for scene.resolved.toml.
+    pub fn as_comment(&self) -> String {
+        let range = match self.interaction_dt {
+            Some(t) => format!("{t:.4e} s"),
+            None => "none (no surface force)".to_string(),
+        };
+        let why = match self.rule {
+            "given" => "run.dt given".to_string(),
+            "interaction_range" => "auto with resolve_interactions = true: the interaction range's step is the smaller".to_string(),
+            _ if self.resolve_interactions => "auto with resolve_interactions = true: the Brownian step is the smaller".to_string(),
+            _ => "auto: the Brownian step (resolve_interactions = false; approaches inside the interaction range are not resolved, capture and bonds are handled by the limiter and implicit bonds)".to_string(),
+        };
+        format!(
+            "# run.dt = {:.6e} s, rule {}: {why}; Brownian rule {:.4e} s, interaction-range rule {range}\n",
+            self.dt, self.rule, self.brownian_dt
+        )
+    }
+}
+
+fn auto_choice(brownian_dt: f64, interaction_dt: Option<f64>, resolve_interactions: bool) -> (f64, &'static str) {
+    match interaction_dt {
+        Some(t) if resolve_interactions && t < brownian_dt => (t, "interaction_range"),
+        _ => (brownian_dt, "brownian"),
     }
 }
