@@ -62,12 +62,13 @@ pub struct SpeciesPairLaw {
     pub repulsion_range: f64,
 }
 
-/// A bond found at the start of the step: particles, unit normal from i to j, strength (N).
+/// A bond found at the start of the step: particles, centre offset from i to j (minimum image,
+/// m), strength (N).
 #[derive(Debug, Clone, Copy)]
 struct Bond {
     i: u32,
     j: u32,
-    normal: Vec3,
+    offset: Vec3,
     strength: f64,
     /// Cohesive force accumulated over the sweeps (N), in [0, strength].
     force: f64,
@@ -212,8 +213,8 @@ impl SurfaceForces {
     /// Implicit bond stage, after the free step is known: `steps` are the particles'
     /// translational Langevin steps, `handed` the step's displacements divided by `dt` (the
     /// velocities handed to Rapier), `end_velocity` the velocities at the end of the step. Each
-    /// bond gets the cohesive force that cancels its relative normal separation over the step,
-    /// capped at its strength (projected Gauss-Seidel over [`BOND_SWEEPS`] sweeps, each bond's
+    /// bond gets the cohesive force, along the line of centres, that cancels the growth of its
+    /// centre distance over the step (its relative normal separation), capped at its strength (projected Gauss-Seidel over [`BOND_SWEEPS`] sweeps, each bond's
     /// accumulated force kept in [0, strength]); that force moves the particles by their
     /// displacement per force, as [`super::RollingResistance::apply`] does for rotations.
     pub fn hold_bonds(&mut self, steps: &[LangevinStep], dt: f64, handed: &mut [Vec3], end_velocity: &mut [Vec3]) {
@@ -221,15 +222,22 @@ impl SurfaceForces {
             for b in &mut self.bonds {
                 let (i, j) = (b.i as usize, b.j as usize);
                 let (ai, aj) = (steps[i].displacement_per_force(), steps[j].displacement_per_force());
-                let separation = b.normal.dot(&(handed[j] - handed[i])) * dt;
+                // The end-of-step offset and the change of centre distance over the step: exact,
+                // so tangential motion (noise, sliding) cannot open a bond at second order.
+                let end = b.offset + (handed[j] - handed[i]) * dt;
+                let length = end.norm();
+                if length == 0.0 {
+                    continue;
+                }
+                let separation = length - b.offset.norm();
                 let total = (b.force + separation / (ai + aj)).clamp(0.0, b.strength);
                 let delta = total - b.force;
                 if delta == 0.0 {
                     continue;
                 }
                 b.force = total;
-                // Cohesion: pulls j towards i (-normal) and i towards j.
-                let f = b.normal * delta;
+                // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
+                let f = end * (delta / length);
                 handed[i] += f * (ai / dt);
                 handed[j] -= f * (aj / dt);
                 end_velocity[i] += f * steps[i].velocity_per_force();
@@ -265,7 +273,7 @@ impl ForceModel for SurfaceForces {
             let normal = d / s;
             let mut f = law.law.force(h, ri, rj);
             if h < law.bond_gap && f < 0.0 {
-                self.bonds.push(Bond { i, j, normal, strength: -f, force: 0.0 });
+                self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0 });
                 continue;
             }
             // Relative displacement per unit pair force over the step, m/N.
