@@ -679,8 +679,9 @@ fn normals(rng: &mut ChaCha8Rng, on: bool) -> (f64, f64) {
 }
 
 /// The scene's surface-force engine, or `None` when the scene has no surface force on (it is then
-/// not in the step loop at all). Verlet skin: 10 rms steps or a tenth of the smallest radius,
-/// whichever is larger, so the list is rebuilt every few tens of steps.
+/// not in the step loop at all). Verlet skin: 20 rms steps or a fifth of the smallest radius,
+/// whichever is larger: the fastest of a thousand particles moves about 4.5 rms steps per step
+/// (3D), so the list lasts about (10/4.5)^2 = 5 steps at least, longer at smaller steps.
 fn surface_forces(
     scene: &Scene,
     props: &[ParticleProps],
@@ -697,7 +698,7 @@ fn surface_forces(
         scene.surface_interactions(dir).map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))?;
     let Some(interactions) = interactions else { return Ok(None) };
     let r_min = props.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
-    let skin = (10.0 * rms_step).max(0.1 * r_min);
+    let skin = (20.0 * rms_step).max(0.2 * r_min);
     let Some(surface) = SurfaceForces::new(&interactions, scene.species.len(), props, steps, skin) else {
         return Ok(None);
     };
