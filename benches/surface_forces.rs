@@ -50,9 +50,9 @@ fn median(mut v: Vec<f64>) -> (f64, f64, f64) {
     (v[v.len() / 2], v[0], v[v.len() - 1])
 }
 
-/// The model alone: `steps` accumulations with Brownian-size moves (rms 10 nm) in between, so the
-/// list is rebuilt as in a run.
-fn model_alone(s: &Scene, world: &World, steps: usize) -> (f64, f64, f64) {
+/// The model alone, with the world's skin: `steps` accumulations with Brownian-size moves (rms
+/// 10 nm per axis, uniform) in between, so the list is rebuilt as in a run.
+fn model_alone(s: &Scene, world: &World, steps: usize) -> (f64, f64, f64, f64) {
     let n = world.len();
     let props: Vec<ParticleProps> = world.props().to_vec();
     let lsteps: Vec<LangevinStep> = props.iter().map(|p| LangevinStep::new(p.mass, p.gamma, 0.0, world.dt())).collect();
@@ -60,8 +60,10 @@ fn model_alone(s: &Scene, world: &World, steps: usize) -> (f64, f64, f64) {
     let b = *world.sim_box();
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut samples = Vec::new();
+    let skin = world.surface_forces().unwrap().skin();
+    let mut rebuilds_per_step = 0.0;
     for _ in 0..REPEATS {
-        let mut model = SurfaceForces::new(&interactions, 1, &props, &lsteps, 0.1 * R).unwrap();
+        let mut model = SurfaceForces::new(&interactions, 1, &props, &lsteps, skin).unwrap();
         let mut positions = world.positions().to_vec();
         let zeros = vec![Vec3::zeros(); n];
         let mut f = vec![Vec3::zeros(); n];
@@ -87,8 +89,10 @@ fn model_alone(s: &Scene, world: &World, steps: usize) -> (f64, f64, f64) {
             elapsed += start.elapsed().as_secs_f64();
         }
         samples.push(1e6 * elapsed / (steps * n) as f64);
+        rebuilds_per_step = model.rebuilds() as f64 / steps as f64;
     }
-    median(samples)
+    let (m, lo, hi) = median(samples);
+    (m, lo, hi, rebuilds_per_step)
 }
 
 /// Whole world steps (Rapier, Langevin, surface forces, bonds).
@@ -121,8 +125,8 @@ fn main() {
         let bonds = world.surface_forces().map_or(0, |f| f.bond_count());
         println!("{case:>26} n={n}: world step {m:7.3} us/particle-step (min {lo:.3}, max {hi:.3}), {bonds} bonds");
         rows.push(format!("{case},{n},world_step,{m},{lo},{hi}"));
-        let (m, lo, hi) = model_alone(&s, &world, 50);
-        println!("{case:>26} n={n}: surface forces {m:7.3} us/particle-step (min {lo:.3}, max {hi:.3})");
+        let (m, lo, hi, rebuilds) = model_alone(&s, &world, 50);
+        println!("{case:>26} n={n}: surface forces {m:7.3} us/particle-step (min {lo:.3}, max {hi:.3}), {rebuilds:.2} list builds per step");
         rows.push(format!("{case},{n},surface_forces_accumulate,{m},{lo},{hi}"));
     }
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");

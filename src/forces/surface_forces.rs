@@ -159,6 +159,11 @@ impl SurfaceForces {
         self.max_reach + self.skin
     }
 
+    /// Verlet skin (m).
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
     /// Neighbour-list builds so far.
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds
