@@ -126,7 +126,9 @@ fn main() {
         println!("{case:>26} n={n}: world step {m:7.3} us/particle-step (min {lo:.3}, max {hi:.3}), {bonds} bonds");
         rows.push(format!("{case},{n},world_step,{m},{lo},{hi}"));
         let (m, lo, hi, rebuilds) = model_alone(&s, &world, 50);
-        println!("{case:>26} n={n}: surface forces {m:7.3} us/particle-step (min {lo:.3}, max {hi:.3}), {rebuilds:.2} list builds per step");
+        println!(
+            "{case:>26} n={n}: surface forces {m:7.3} us/particle-step (min {lo:.3}, max {hi:.3}), {rebuilds:.2} list builds per step"
+        );
         rows.push(format!("{case},{n},surface_forces_accumulate,{m},{lo},{hi}"));
     }
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");

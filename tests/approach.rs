@@ -9,9 +9,9 @@ use common::{ConstantForce, scene, world_with};
 use flocdem::engine::World;
 use flocdem::forces::approach::{LinePair, LineState, integrate_line_pair, overdamped_approach_time};
 use flocdem::forces::dlvo::DlvoPair;
-use flocdem::forces::{ForceContext, ForceModel};
 use flocdem::forces::pair::PairLaw;
 use flocdem::forces::timestep::{DEFAULT_STEP_FRACTION, pair_time_step};
+use flocdem::forces::{ForceContext, ForceModel};
 use flocdem::scene::Scene;
 use flocdem::scene::interactions::interaction_time_step;
 use flocdem::snapshot::Vec3;
@@ -177,10 +177,15 @@ fn overdamped_approach_inside_a_double_layer_barrier_matches_quadrature() {
         (t - reference) / reference
     };
     let at_resolving = measure(resolving);
-    assert!(at_resolving.abs() < 0.01, "error at the resolving step {at_resolving:e} (dt {resolving:e}, T {reference:e})");
+    assert!(
+        at_resolving.abs() < 0.01,
+        "error at the resolving step {at_resolving:e} (dt {resolving:e}, T {reference:e})"
+    );
     let coarse: Vec<f64> = [25.0, 50.0, 100.0, 200.0].iter().map(|k| measure(reference / k).abs()).collect();
     let p = orders(&coarse);
-    eprintln!("DL approach: error at the resolving step {at_resolving:e} (dt {resolving:e} s); at T/25..T/200 {coarse:?}, orders {p:?}");
+    eprintln!(
+        "DL approach: error at the resolving step {at_resolving:e} (dt {resolving:e} s); at T/25..T/200 {coarse:?}, orders {p:?}"
+    );
     for order in &p {
         assert!((order - 1.0).abs() < 0.25, "orders {p:?} from errors {coarse:?}");
     }
@@ -197,7 +202,16 @@ fn approach_with_inertia_matches_a_dormand_prince_reference() {
     let gamma = 6.0 * PI * mu * R;
     let tau = p / gamma;
     let h0 = 40e-9;
-    let pair = LinePair { radius_i: R, radius_j: R, mass_i: p, mass_j: p, gamma_i: gamma, gamma_j: gamma, external_i: 0.0, external_j: 0.0 };
+    let pair = LinePair {
+        radius_i: R,
+        radius_j: R,
+        mass_i: p,
+        mass_j: p,
+        gamma_i: gamma,
+        gamma_j: gamma,
+        external_i: 0.0,
+        external_j: 0.0,
+    };
     let start = LineState { t: 0.0, x_i: 0.0, v_i: 0.0, x_j: 2.0 * R + h0, v_j: 0.0 };
     let out = integrate_line_pair(&pair, &|h| law.force(h, R, R), start, 1.0, Some(HC), 1e-10).unwrap();
     assert!(out.reached_stop_gap);
@@ -330,7 +344,9 @@ fn push_below_the_barriers_peak_force_stops_outside_it_and_above_crosses_to_cont
         let mid = 0.5 * (lo + hi);
         if law.force(mid, R, R) > f_below { lo = mid } else { hi = mid }
     }
-    eprintln!("push: peak {f_peak:e} N at {h_peak:e} m; 0.99 x peak stopped at {stopped:e} m (balance {lo:e} m); dt {dt:e} s");
+    eprintln!(
+        "push: peak {f_peak:e} N at {h_peak:e} m; 0.99 x peak stopped at {stopped:e} m (balance {lo:e} m); dt {dt:e} s"
+    );
     assert!(stopped > h_peak, "stopped at {stopped:e} m, inside the peak at {h_peak:e} m");
     assert!((stopped - lo).abs() < 1e-3 * lo, "stopped at {stopped:e} m, force balance at {lo:e} m");
     let (crossed, _) = run(1.01);
@@ -403,4 +419,3 @@ fn brownian_suspension_at_the_default_step_captures_without_overlap() {
         w.capture_limited_pairs()
     );
 }
-

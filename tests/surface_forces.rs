@@ -71,7 +71,8 @@ fn random_positions(s: &Scene, n: usize, rng: &mut ChaCha8Rng) -> Vec<Vec3> {
     while p.len() < n {
         let candidate = if p.len() % 3 == 1 {
             // Next to the previous one: gaps 0.5 .. 30 nm, inside every regime of the law.
-            let dir = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize();
+            let dir =
+                Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize();
             b.wrap(&(p[p.len() - 1] + dir * (2.0 * R + 0.5e-9 + 30e-9 * rng.random::<f64>())))
         } else {
             b.lo + Vec3::new(rng.random::<f64>() * l.x, rng.random::<f64>() * l.y, rng.random::<f64>() * l.z)
@@ -150,13 +151,19 @@ fn verlet_list_forces_equal_a_brute_force_sum_over_all_pairs_as_particles_move()
         }
         for i in 0..positions.len() {
             let scale = reference[i].norm().max(1e-25);
-            assert!((f[i] - reference[i]).norm() < 1e-9 * scale, "round {round}, particle {i}: {:?} vs {:?}", f[i], reference[i]);
+            assert!(
+                (f[i] - reference[i]).norm() < 1e-9 * scale,
+                "round {round}, particle {i}: {:?} vs {:?}",
+                f[i],
+                reference[i]
+            );
         }
         // Moves of up to 0.02 R per round: the list (skin 0.1 R) is rebuilt every few rounds.
         // A move that would overlap another particle is not made (the engine never has overlaps
         // beyond a fraction of a percent of R*).
         for i in 0..positions.len() {
-            let step = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * (0.04 * R);
+            let step =
+                Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * (0.04 * R);
             let moved = b.wrap(&(positions[i] + step));
             if (0..positions.len()).all(|j| j == i || b.minimum_image(&positions[j], &moved).norm() > 2.0 * R) {
                 positions[i] = moved;

@@ -180,6 +180,12 @@ impl SurfaceForces {
         self.repulsion_limited
     }
 
+    /// The bonded pairs (i < j) of the last step: gap below the bond gap and attractive. These are
+    /// the touching pairs of aggregates, whether or not Rapier reports a contact for them.
+    pub fn bonded_pairs(&self) -> Vec<(u32, u32)> {
+        self.bonds.iter().map(|b| (b.i, b.j)).collect()
+    }
+
     /// Number of bonds held in the last step.
     pub fn bond_count(&self) -> usize {
         self.bonds.len()
@@ -299,4 +305,3 @@ impl ForceModel for SurfaceForces {
         }
     }
 }
-
