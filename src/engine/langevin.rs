@@ -106,6 +106,11 @@ impl LangevinStep {
     pub fn velocity_per_force(&self) -> f64 {
         self.v_from_force
     }
+
+    /// Standard deviation of the step's thermal displacement per component, m (or rad).
+    pub fn displacement_noise(&self) -> f64 {
+        self.sx
+    }
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ use super::periodic::{GHOST, GHOST_FLAG, GhostFilter, PeriodicImages, REAL, Shif
 use super::placement;
 use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
-use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance};
+use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance, SurfaceForces};
 use crate::scene::{Boundary, Scene};
 use crate::snapshot::{Contact, Dim, ParticleSet, SimBox, Snapshot, Vec3};
 use rand::SeedableRng;
@@ -83,6 +83,8 @@ pub struct World {
     forces: Vec<Vec3>,
     torques: Vec<Vec3>,
     models: Vec<Box<dyn ForceModel>>,
+    /// The scene's surface forces, when any is on: explicit beyond contact, implicit bonds at it.
+    surface: Option<SurfaceForces>,
     rolling: Option<RollingResistance>,
     contacts: Vec<Contact>,
     /// Contacts through ghosts in the last step: (real particle, ghost's particle, ghost's shift).
@@ -187,6 +189,7 @@ impl World {
         if props.iter().any(|p| p.body_force != Vec3::zeros()) {
             models.push(Box::new(BuoyantWeight));
         }
+        let surface = surface_forces(scene, &props, &translation_steps, &sim_box, rms_step, file)?;
         let mu_r = contact.rolling_friction.expect("resolved");
         let rolling = (mu_r > 0.0).then_some(RollingResistance { mu_r });
 
@@ -236,6 +239,7 @@ impl World {
             forces: vec![Vec3::zeros(); n],
             torques: vec![Vec3::zeros(); n],
             models,
+            surface,
             rolling,
             contacts: Vec::new(),
             ghost_contacts: Vec::new(),
@@ -261,7 +265,19 @@ impl World {
 
     /// The names of the force models in the step loop.
     pub fn model_names(&self) -> Vec<&'static str> {
-        self.models.iter().map(|m| m.name()).collect()
+        let surface = self.surface.as_ref().map(|s| s.name());
+        self.models.iter().map(|m| m.name()).chain(surface).collect()
+    }
+
+    /// Pair-steps so far in which the surface forces' capture limiter acted: the step did not
+    /// resolve that pair's approach (see [`crate::forces::surface_forces`]). 0 without surface forces.
+    pub fn capture_limited_pairs(&self) -> u64 {
+        self.surface.as_ref().map_or(0, |s| s.capture_limited_pairs())
+    }
+
+    /// The surface-force engine, if the scene has surface forces on.
+    pub fn surface_forces(&self) -> Option<&SurfaceForces> {
+        self.surface.as_ref()
     }
 
     pub fn len(&self) -> usize {
@@ -342,8 +358,8 @@ impl World {
     /// Advances one step.
     pub fn step(&mut self) -> Result<()> {
         self.accumulate_forces();
-        self.check_drift()?;
         self.advance_langevin();
+        self.check_drift()?;
         if let Some(images) = &mut self.images {
             images.sync(&mut self.physics, &self.bodies);
         }
@@ -378,25 +394,28 @@ impl World {
         let mut forces = std::mem::take(&mut self.forces);
         let mut torques = std::mem::take(&mut self.torques);
         let mut models = std::mem::take(&mut self.models);
+        let mut surface = self.surface.take();
         forces.iter_mut().for_each(|f| *f = Vec3::zeros());
         torques.iter_mut().for_each(|t| *t = Vec3::zeros());
         let ctx = self.force_context();
-        for model in &mut models {
+        for model in all_models(&mut models, &mut surface) {
             model.accumulate(&ctx, &mut forces, &mut torques);
         }
-        (self.forces, self.torques, self.models) = (forces, torques, models);
+        (self.forces, self.torques, self.models, self.surface) = (forces, torques, models, surface);
     }
 
-    /// Stops the run when the forces would move a particle by more than half its radius in one
-    /// step: the step cannot resolve them, and contacts would be passed through.
+    /// Stops the run when a step would move a particle by more than half its radius beyond what
+    /// its thermal noise can (8 standard deviations): the step cannot resolve its forces, and
+    /// contacts would be passed through. Checked on the final step, after the implicit bonds.
     fn check_drift(&mut self) -> Result<()> {
         for i in 0..self.bodies.len() {
-            let drift = self.translation_steps[i].displacement_per_force() * self.forces[i].norm();
-            if drift > MAX_DRIFT_FRACTION * self.radii[i] || !drift.is_finite() {
-                let what = if drift.is_finite() {
+            let moved = self.handed_linvel[i].norm() * self.dt;
+            let allowed = MAX_DRIFT_FRACTION * self.radii[i] + 8.0 * self.translation_steps[i].displacement_noise();
+            if moved > allowed || !moved.is_finite() {
+                let what = if moved.is_finite() {
                     format!(
-                        "its forces would move it by {drift:.3e} m in one step, {:.0} % of its radius (allowed {:.0} %): lower dt",
-                        100.0 * drift / self.radii[i],
+                        "its forces would move it by {moved:.3e} m in one step, {:.0} % of its radius (allowed {:.0} % plus its thermal step): lower dt",
+                        100.0 * moved / self.radii[i],
                         100.0 * MAX_DRIFT_FRACTION
                     )
                 } else {
@@ -408,8 +427,9 @@ impl World {
         Ok(())
     }
 
-    /// The exact drag + Brownian update, then rolling resistance on the step's rotations; each
-    /// body gets the step's displacement and rotation as its velocities.
+    /// The exact drag + Brownian update, then the implicit stages on the free step: adhesive
+    /// bonds on the displacements, rolling resistance on the rotations; each body gets the step's
+    /// displacement and rotation as its velocities.
     fn advance_langevin(&mut self) {
         let (translation_axes, rotation_axes): (&[usize], &[usize]) =
             if self.planar { (&[0, 1], &[2]) } else { (&[0, 1, 2], &[0, 1, 2]) };
@@ -432,6 +452,9 @@ impl World {
             self.rotations[i] = dtheta;
             self.end_velocity[i] = v;
             self.end_angular_velocity[i] = w;
+        }
+        if let Some(surface) = &mut self.surface {
+            surface.hold_bonds(&self.translation_steps, self.dt, &mut self.handed_linvel, &mut self.end_velocity);
         }
         if let Some(rolling) = &self.rolling {
             rolling.apply(
@@ -635,16 +658,17 @@ impl World {
     fn blow_up(&mut self, i: usize, what: String) -> Error {
         let mut terms: Vec<(String, f64)> = Vec::new();
         let mut models = std::mem::take(&mut self.models);
+        let mut surface = self.surface.take();
         let ctx = self.force_context();
         let n = self.bodies.len();
-        for model in models.iter_mut() {
+        for model in all_models(&mut models, &mut surface) {
             // Each model alone, into scratch buffers: the failing state is left as it is.
             let mut f = vec![Vec3::zeros(); n];
             let mut t = vec![Vec3::zeros(); n];
             model.accumulate(&ctx, &mut f, &mut t);
             terms.push((model.name().to_string(), f[i].norm()));
         }
-        self.models = models;
+        (self.models, self.surface) = (models, surface);
         let p = &self.props[i];
         terms.push(("drag".to_string(), p.gamma * self.velocities[i].norm()));
         if self.brownian {
@@ -692,12 +716,60 @@ impl World {
     }
 }
 
+/// The scene's force models and the surface forces, as one sequence of models.
+fn all_models<'a>(
+    models: &'a mut [Box<dyn ForceModel>],
+    surface: &'a mut Option<SurfaceForces>,
+) -> impl Iterator<Item = &'a mut dyn ForceModel> {
+    models.iter_mut().map(|m| &mut **m as &mut dyn ForceModel).chain(surface.as_mut().map(|s| s as &mut dyn ForceModel))
+}
+
 fn normals(rng: &mut ChaCha8Rng, on: bool) -> (f64, f64) {
     if on {
         (StandardNormal.sample(rng), StandardNormal.sample(rng))
     } else {
         (0.0, 0.0)
     }
+}
+
+/// The scene's surface-force engine, or `None` when the scene has no surface force on (it is then
+/// not in the step loop at all). Verlet skin: 20 rms steps or a fifth of the smallest radius,
+/// whichever is larger: the fastest of a thousand particles moves about 4.5 rms steps per step
+/// (3D), so the list lasts about (10/4.5)^2 = 5 steps at least, longer at smaller steps.
+fn surface_forces(
+    scene: &Scene,
+    props: &[ParticleProps],
+    steps: &[LangevinStep],
+    sim_box: &SimBox,
+    rms_step: f64,
+    file: &Path,
+) -> Result<Option<SurfaceForces>> {
+    if scene.interactions.is_none() {
+        return Ok(None);
+    }
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let (_, interactions) =
+        scene.surface_interactions(dir).map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))?;
+    let Some(interactions) = interactions else { return Ok(None) };
+    let r_min = props.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
+    let skin = (20.0 * rms_step).max(0.2 * r_min);
+    let Some(surface) = SurfaceForces::new(&interactions, scene.species.len(), props, steps, skin) else {
+        return Ok(None);
+    };
+    let l = sim_box.lengths();
+    for k in 0..3 {
+        if sim_box.periodic[k] && surface.list_reach() > 0.5 * l[k] {
+            return Err(Error::input(
+                file,
+                format!(
+                    "domain.size: the periodic box ({:.3e} m along axis {k}) must be at least twice the surface forces' reach ({:.3e} m: two radii plus the cutoff gap plus the neighbour skin)",
+                    l[k],
+                    surface.list_reach()
+                ),
+            ));
+        }
+    }
+    Ok(Some(surface))
 }
 
 /// The rms displacement of the most mobile particle in one step, m.
