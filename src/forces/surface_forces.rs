@@ -16,8 +16,9 @@
 //!   applied explicitly: pushed into a contact it would make an overlap of about F dt/gamma per
 //!   step, and blow up at large dt. Instead [`SurfaceForces::hold_bonds`] acts implicitly on the
 //!   step, like rolling resistance ([`super::rolling`]): from the pair's relative normal
-//!   separation over the free step (all other forces and the noise), the cohesive force that
-//!   cancels it, capped at the bond strength |F(h)| (= the JKR pull-off force (3/2) pi R* W when
+//!   separation over the free step (all other forces and the noise; measured as the change of
+//!   the centre distance, so tangential noise cannot open a bond at second order), the cohesive
+//!   force along the line of centres that cancels it, capped at the bond strength |F(h)| (= the JKR pull-off force (3/2) pi R* W when
 //!   the double layer is off). A separating load below pull-off is then held with no drift at any
 //!   dt, and one above it breaks the bond, which then separates at the rate set by the excess.
 //!   Approach within the bond is left to the contact solver.
@@ -46,8 +47,10 @@ use crate::engine::periodic::for_each_close_pair;
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::{SimBox, Vec3};
 
-/// Gauss-Seidel sweeps over the bonds per step: a particle with several bonds needs its bonds
-/// solved together; four sweeps bring the residual separation of a chain below 1e-3 of a free one.
+/// Projected Gauss-Seidel sweeps over the bonds per step. One sweep is exact for an isolated
+/// pair; a particle with several bonds needs them solved together, and each further sweep
+/// shrinks what one bond's correction undoes at its neighbours (not measured to convergence:
+/// aggregates may keep a small residual opening per step under large separating loads).
 const BOND_SWEEPS: usize = 4;
 
 /// The law of one species pair as the engine uses it.
