@@ -419,3 +419,41 @@ fn brownian_suspension_at_the_default_step_captures_without_overlap() {
         w.capture_limited_pairs()
     );
 }
+
+/// Outward loads `force` (N) on particles 0 and 2 of a chain along x.
+struct EndPull {
+    force: f64,
+}
+
+impl ForceModel for EndPull {
+    fn name(&self) -> &'static str {
+        "end_pull"
+    }
+
+    fn accumulate(&mut self, _ctx: &ForceContext, forces: &mut [Vec3], _torques: &mut [Vec3]) {
+        forces[0].x -= self.force;
+        forces[2].x += self.force;
+    }
+}
+
+#[test]
+fn bonded_chain_of_three_holds_an_end_pull_below_pull_off_at_the_brownian_step() {
+    // Each bond of the chain carries the whole end load: the middle particle's two bonds must be
+    // solved together (the sweeps of hold_bonds), at dt = 1e-4 s where a free step opens 28 um.
+    let s = pair_scene(&with_dt(BONDED, 1e-4), MU);
+    let c = Vec3::new(1e-5, 1e-5, 1e-5);
+    let d = 2.0 * R + 1e-9;
+    let mut w = world_with(&s, vec![c - Vec3::new(d, 0.0, 0.0), c, c + Vec3::new(d, 0.0, 0.0)], R);
+    let pull_off = 1.5 * PI * (R / 2.0) * 1e-3;
+    w.add_model(Box::new(EndPull { force: 0.99 * pull_off }));
+    let gaps = |w: &World| {
+        let p = w.positions();
+        [(p[1] - p[0]).norm() - 2.0 * R, (p[2] - p[1]).norm() - 2.0 * R]
+    };
+    let mut largest: f64 = 0.0;
+    for _ in 0..1000 {
+        w.step().unwrap();
+        largest = largest.max(gaps(&w)[0]).max(gaps(&w)[1]);
+    }
+    assert!(largest < HC, "a chain bond opened to {largest:e} m");
+}

@@ -47,11 +47,15 @@ use crate::engine::periodic::for_each_close_pair;
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::{SimBox, Vec3};
 
-/// Projected Gauss-Seidel sweeps over the bonds per step. One sweep is exact for an isolated
-/// pair; a particle with several bonds needs them solved together, and each further sweep
-/// shrinks what one bond's correction undoes at its neighbours (not measured to convergence:
-/// aggregates may keep a small residual opening per step under large separating loads).
-const BOND_SWEEPS: usize = 4;
+/// Most projected Gauss-Seidel sweeps over the bonds per step. One sweep is exact for an isolated
+/// pair; a particle with several bonds needs them solved together. Sweeps stop when no bond's
+/// correction in a sweep moves its pair by more than [`BOND_TOLERANCE`] x its bond gap; bonds start
+/// from the previous step's forces (warm start), so a steady load converges in one or two sweeps.
+const MAX_BOND_SWEEPS: usize = 500;
+
+/// Largest opening per step a bond may keep, as a fraction of its bond gap (4 pm for h_c = 4 nm):
+/// a thousand steps under a constant load open it by at most a tenth of h_c.
+const BOND_TOLERANCE: f64 = 1e-4;
 
 /// The law of one species pair as the engine uses it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,6 +79,8 @@ struct Bond {
     strength: f64,
     /// Cohesive force accumulated over the sweeps (N), in [0, strength].
     force: f64,
+    /// Bond gap of the pair's law (m).
+    bond_gap: f64,
 }
 
 /// The surface-force pair engine (see the module doc).
@@ -92,6 +98,8 @@ pub struct SurfaceForces {
     /// Wrapped positions at the last build.
     built_at: Vec<Vec3>,
     bonds: Vec<Bond>,
+    /// Each bond's force at the end of the last step (N), for the warm start.
+    last_bond_forces: std::collections::HashMap<(u32, u32), f64>,
     rebuilds: u64,
     capture_limited: u64,
     repulsion_limited: u64,
@@ -145,6 +153,7 @@ impl SurfaceForces {
             displacement_per_force: steps.iter().map(LangevinStep::displacement_per_force).collect(),
             built_at: Vec::new(),
             bonds: Vec::new(),
+            last_bond_forces: std::collections::HashMap::new(),
             rebuilds: 0,
             capture_limited: 0,
             repulsion_limited: 0,
@@ -228,14 +237,35 @@ impl SurfaceForces {
     /// translational Langevin steps, `handed` the step's displacements divided by `dt` (the
     /// velocities handed to Rapier), `end_velocity` the velocities at the end of the step. Each
     /// bond gets the cohesive force, along the line of centres, that cancels the growth of its
-    /// centre distance over the step (its relative normal separation), capped at its strength (projected Gauss-Seidel over [`BOND_SWEEPS`] sweeps, each bond's
-    /// accumulated force kept in [0, strength]); that force moves the particles by their
+    /// centre distance over the step (its relative normal separation), capped at its strength
+    /// (projected Gauss-Seidel, each bond's accumulated force kept in [0, strength], warm-started from the last step, swept until
+    /// converged to [`BOND_TOLERANCE`]); that force moves the particles by their
     /// displacement per force, as [`super::RollingResistance::apply`] does for rotations.
     pub fn hold_bonds(&mut self, steps: &[LangevinStep], dt: f64, handed: &mut [Vec3], end_velocity: &mut [Vec3]) {
-        for _ in 0..BOND_SWEEPS {
+        let apply = |b: &Bond, delta: f64, end: &Vec3, handed: &mut [Vec3], end_velocity: &mut [Vec3]| {
+            let (i, j) = (b.i as usize, b.j as usize);
+            // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
+            let f = end * (delta / end.norm());
+            handed[i] += f * (steps[i].displacement_per_force() / dt);
+            handed[j] -= f * (steps[j].displacement_per_force() / dt);
+            end_velocity[i] += f * steps[i].velocity_per_force();
+            end_velocity[j] -= f * steps[j].velocity_per_force();
+        };
+        // Warm start: last step's force on each bond that persists.
+        for b in &mut self.bonds {
+            let Some(&last) = self.last_bond_forces.get(&(b.i, b.j)) else { continue };
+            let end = b.offset + (handed[b.j as usize] - handed[b.i as usize]) * dt;
+            if end.norm() == 0.0 {
+                continue;
+            }
+            b.force = last.min(b.strength);
+            apply(b, b.force, &end, handed, end_velocity);
+        }
+        for _ in 0..MAX_BOND_SWEEPS {
+            let mut largest = 0.0f64;
             for b in &mut self.bonds {
                 let (i, j) = (b.i as usize, b.j as usize);
-                let (ai, aj) = (steps[i].displacement_per_force(), steps[j].displacement_per_force());
+                let mobility = steps[i].displacement_per_force() + steps[j].displacement_per_force();
                 // The end-of-step offset and the change of centre distance over the step: exact,
                 // so tangential motion (noise, sliding) cannot open a bond at second order.
                 let end = b.offset + (handed[j] - handed[i]) * dt;
@@ -244,20 +274,21 @@ impl SurfaceForces {
                     continue;
                 }
                 let separation = length - b.offset.norm();
-                let total = (b.force + separation / (ai + aj)).clamp(0.0, b.strength);
+                let total = (b.force + separation / mobility).clamp(0.0, b.strength);
                 let delta = total - b.force;
                 if delta == 0.0 {
                     continue;
                 }
                 b.force = total;
-                // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
-                let f = end * (delta / length);
-                handed[i] += f * (ai / dt);
-                handed[j] -= f * (aj / dt);
-                end_velocity[i] += f * steps[i].velocity_per_force();
-                end_velocity[j] -= f * steps[j].velocity_per_force();
+                largest = largest.max(delta.abs() * mobility / b.bond_gap);
+                apply(b, delta, &end, handed, end_velocity);
+            }
+            if largest <= BOND_TOLERANCE {
+                break;
             }
         }
+        self.last_bond_forces.clear();
+        self.last_bond_forces.extend(self.bonds.iter().map(|b| ((b.i, b.j), b.force)));
     }
 }
 
@@ -287,7 +318,7 @@ impl ForceModel for SurfaceForces {
             let normal = d / s;
             let mut f = law.law.force(h, ri, rj);
             if h < law.bond_gap && f < 0.0 {
-                self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0 });
+                self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0, bond_gap: law.bond_gap });
                 continue;
             }
             // Relative displacement per unit pair force over the step, m/N.
