@@ -269,7 +269,14 @@ fn pulled_bond(fraction: f64, dt: f64, brownian: bool, steps: usize) -> (f64, f6
     w.add_model(Box::new(CentralPull { force: f }));
     let mut largest: f64 = 0.0;
     for _ in 0..steps {
-        w.step().unwrap();
+        if let Err(e) = w.step() {
+            // Once a bond has broken, the full pull moves the pair by far more than a radius per
+            // large step: the engine refuses such an unresolved step. It may only do so after the
+            // bond let go.
+            assert!(e.to_string().contains("lower dt"), "{e}");
+            assert!(gap(&w) > HC, "refused while still bonded (gap {:e} m): {e}", gap(&w));
+            return (f64::INFINITY, f64::INFINITY);
+        }
         largest = largest.max(gap(&w));
     }
     (gap(&w), largest)
