@@ -16,5 +16,6 @@ pub mod io;
 pub mod plots;
 pub mod scene;
 pub mod snapshot;
+pub mod validation;
 
 pub use error::Error;

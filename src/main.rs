@@ -27,6 +27,8 @@ enum Command {
     Fit(cli::fit::FitArgs),
     /// Go-chess surface (external, closed-pore, inaccessible, total) of every aggregate in a particle file.
     Surface(cli::surface::SurfaceArgs),
+    /// Closed-form validation cases: case, reference, measured, relative error, tolerance, pass (exit 1 if any fails).
+    Validate(cli::validate::ValidateArgs),
 }
 
 fn main() {
@@ -42,6 +44,7 @@ fn main() {
         Command::Analyze(args) => cli::analyze::run(args),
         Command::Fit(args) => cli::fit::run(&args),
         Command::Surface(args) => cli::surface::run(args),
+        Command::Validate(args) => cli::validate::run(&args),
     };
     if let Err(e) = result {
         eprintln!("flocdem: {e}");

@@ -6,3 +6,4 @@ pub mod fit;
 pub mod progress;
 pub mod run;
 pub mod surface;
+pub mod validate;

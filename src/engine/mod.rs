@@ -7,4 +7,4 @@ pub mod placement;
 pub mod timestep;
 pub mod world;
 
-pub use world::{InitialParticles, World};
+pub use world::{InitialParticles, StepProfile, World};

@@ -49,6 +49,20 @@ pub struct InitialParticles {
     pub velocities: Vec<Vec3>,
 }
 
+/// Wall time spent in each part of the step since the world was built, s (benchmarks read it to
+/// see what dominates; four clock reads per step, nothing per particle).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepProfile {
+    /// Force models.
+    pub forces_s: f64,
+    /// Exact Langevin update, rolling resistance, velocities handed to Rapier.
+    pub langevin_s: f64,
+    /// Rapier's step (broad and narrow phase, contact solver, integration), ghosts' sync included.
+    pub rapier_s: f64,
+    /// Reading back, contact list, periodic joins and images, overlap check.
+    pub after_s: f64,
+}
+
 /// A running simulation.
 pub struct World {
     scene: Scene,
@@ -93,6 +107,7 @@ pub struct World {
     step: u64,
     max_overlap_fraction: f64,
     rng: ChaCha8Rng,
+    profile: StepProfile,
 }
 
 impl World {
@@ -232,6 +247,7 @@ impl World {
             step: 0,
             max_overlap_fraction: contact.max_overlap.expect("resolved"),
             rng,
+            profile: StepProfile::default(),
         };
         world.update_images();
         Ok(world)
@@ -322,10 +338,23 @@ impl World {
         self.velocities[i] = v;
     }
 
+    /// Rapier's integration parameters, for benchmarks that measure what each setting costs.
+    pub fn integration_parameters_mut(&mut self) -> &mut IntegrationParameters {
+        &mut self.physics.integration_parameters
+    }
+
+    /// Wall time spent in each part of the step so far.
+    pub fn profile(&self) -> StepProfile {
+        self.profile
+    }
+
     /// Advances one step.
     pub fn step(&mut self) -> Result<()> {
+        let t0 = std::time::Instant::now();
         self.accumulate_forces();
+        let t1 = std::time::Instant::now();
         self.advance_langevin();
+        let t2 = std::time::Instant::now();
         if let Some(images) = &mut self.images {
             images.sync(&mut self.physics, &self.bodies);
         }
@@ -334,12 +363,20 @@ impl World {
         } else {
             self.physics.step();
         }
+        let t3 = std::time::Instant::now();
         self.read_back()?;
         self.step += 1;
         self.collect_contacts();
         self.join_across_faces();
         self.update_images();
-        self.check_overlaps()
+        let checked = self.check_overlaps();
+        let t4 = std::time::Instant::now();
+        let p = &mut self.profile;
+        p.forces_s += (t1 - t0).as_secs_f64();
+        p.langevin_s += (t2 - t1).as_secs_f64();
+        p.rapier_s += (t3 - t2).as_secs_f64();
+        p.after_s += (t4 - t3).as_secs_f64();
+        checked
     }
 
     fn accumulate_forces(&mut self) {

@@ -1,0 +1,295 @@
+//! Engine cost: microseconds per particle-step for N = 1e3, 1e4, 3e4 at 1 % and 10 % volume
+//! (planar: area) fraction, dilute (random placement) and aggregated (compact touching clusters:
+//! FCC balls of 43 spheres in 3D, hexagonal patches of 37 discs in planar scenes), periodic box,
+//! Brownian motion on, gravity off, `dt = "auto"`. Each case also reports the split of the step:
+//! force models, exact Langevin update, Rapier's step, read-back (contacts, periodic images).
+//!
+//! A second table measures Rapier's integration parameters one at a time (N = 1e4, 1 %, 3D and
+//! planar, dilute and aggregated): solver iterations, stabilization iterations, contact
+//! recycling, contact clustering, CCD, prediction distance; and the force models (gravity,
+//! rolling resistance) on and off.
+//!
+//! Run: `cargo bench --bench engine` (about 2 minutes). Prints medians; writes
+//! `target/bench/engine.csv` and `target/bench/engine_settings.csv`.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use flocdem::analysis::generator::{fcc_ball, hexagonal_patch};
+use flocdem::engine::{InitialParticles, StepProfile, World};
+use flocdem::scene::Scene;
+use flocdem::snapshot::Vec3;
+
+const RADIUS: f64 = 0.5e-6;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn scene(n: usize, fraction: f64, planar: bool, extra: &str) -> Scene {
+    let text = format!(
+        r#"
+        [[species]]
+        count = {n}
+        volume_fraction = {fraction}
+        radius = {RADIUS:e}
+        density = 1050.0
+        [gravity]
+        enabled = false
+        [domain]
+        planar = {planar}
+        boundary = "periodic"
+        [run]
+        steps = 1000
+        seed = 5
+        {extra}
+        "#
+    );
+    let file = Path::new("bench.toml");
+    Scene::parse(&text, file).unwrap().resolve(file).unwrap()
+}
+
+/// Compact touching clusters on a grid of cells filling the scene's box: about `n` particles.
+fn clustered(scene: &Scene, planar: bool) -> Vec<Vec3> {
+    let cluster: Vec<Vec3> = if planar { hexagonal_patch(3, RADIUS) } else { fcc_ball(3.2 * RADIUS, RADIUS) };
+    let n = scene.species[0].count.unwrap() as usize;
+    let reach = cluster.iter().map(|p| p.norm()).fold(0.0, f64::max) + RADIUS;
+    let sim_box = scene.domain.sim_box();
+    let l = sim_box.lengths();
+    let clusters = n.div_ceil(cluster.len());
+    let per_side = if planar { (clusters as f64).sqrt().ceil() } else { (clusters as f64).cbrt().ceil() } as usize;
+    let cell = l.x / per_side as f64;
+    assert!(cell > 2.0 * reach + 0.2 * RADIUS, "clusters do not fit their cells: {cell:e} vs {reach:e}");
+    let mut out = Vec::with_capacity(n);
+    'fill: for k in 0..if planar { 1 } else { per_side } {
+        for j in 0..per_side {
+            for i in 0..per_side {
+                let z = if planar { 0.0 } else { (k as f64 + 0.5) * cell };
+                let c = Vec3::new((i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell, z);
+                for p in &cluster {
+                    if out.len() == n {
+                        break 'fill;
+                    }
+                    out.push(c + p);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn build(scene: &Scene, planar: bool, aggregated: bool) -> World {
+    let file = Path::new("bench.toml");
+    if aggregated {
+        let positions = clustered(scene, planar);
+        let n = positions.len();
+        World::with_particles(
+            scene,
+            InitialParticles { species: vec![0; n], radii: vec![RADIUS; n], positions, velocities: Vec::new() },
+            file,
+        )
+        .unwrap()
+    } else {
+        World::new(scene, file).unwrap()
+    }
+}
+
+/// Steps so that a case takes about `budget_particle_steps` particle-steps (at least 5).
+fn steps_for(n: usize, budget_particle_steps: f64) -> usize {
+    ((budget_particle_steps / n as f64) as usize).max(5)
+}
+
+struct Measured {
+    us_per_particle_step: f64,
+    split: StepProfile,
+    contacts: usize,
+}
+
+/// Median cost of `steps` steps after 3 warm-up steps, with the split of the whole measured span.
+fn measure(world: &mut World, steps: usize) -> Measured {
+    for _ in 0..3 {
+        world.step().unwrap();
+    }
+    let before = world.profile();
+    let n = world.len() as f64;
+    let mut per_step = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        let t = Instant::now();
+        world.step().unwrap();
+        per_step.push(t.elapsed().as_secs_f64() / n * 1e6);
+    }
+    let after = world.profile();
+    let total_steps = steps as f64;
+    let per = |a: f64, b: f64| (a - b) / total_steps / n * 1e6;
+    Measured {
+        us_per_particle_step: median(per_step),
+        split: StepProfile {
+            forces_s: per(after.forces_s, before.forces_s),
+            langevin_s: per(after.langevin_s, before.langevin_s),
+            rapier_s: per(after.rapier_s, before.rapier_s),
+            after_s: per(after.after_s, before.after_s),
+        },
+        contacts: world.contacts().len(),
+    }
+}
+
+fn dim_name(planar: bool) -> &'static str {
+    if planar { "planar" } else { "3d" }
+}
+
+fn state_name(aggregated: bool) -> &'static str {
+    if aggregated { "aggregated" } else { "dilute" }
+}
+
+/// A Rapier setting (or a model switch) to measure against the engine's defaults.
+struct Variant {
+    name: &'static str,
+    scene_extra: &'static str,
+    apply: fn(&mut rapier3d_f64::prelude::IntegrationParameters),
+}
+
+fn main() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
+    std::fs::create_dir_all(&dir).unwrap();
+    let started = Instant::now();
+
+    let mut out = std::fs::File::create(dir.join("engine.csv")).unwrap();
+    writeln!(
+        out,
+        "dim,volume_fraction,state,n_particles,steps,dt_s,contacts,us_per_particle_step,forces_us,langevin_us,rapier_us,after_us"
+    )
+    .unwrap();
+    println!(
+        "{:>6} {:>5} {:>10} {:>6} {:>6} {:>7} {:>9} | split us: {:>6} {:>8} {:>7} {:>6}",
+        "dim", "phi", "state", "N", "steps", "contacts", "us/p-step", "forces", "langevin", "rapier", "after"
+    );
+    for planar in [false, true] {
+        for fraction in [0.01, 0.1] {
+            for aggregated in [false, true] {
+                for n in [1000usize, 10_000, 30_000] {
+                    let s = scene(n, fraction, planar, "");
+                    let mut world = build(&s, planar, aggregated);
+                    let budget = if aggregated { 1.0e5 } else { 2.0e5 };
+                    let steps = steps_for(n, budget);
+                    let m = measure(&mut world, steps);
+                    let p = m.split;
+                    println!(
+                        "{:>6} {:>5} {:>10} {:>6} {:>6} {:>7} {:>9.3} | {:>16.3} {:>8.3} {:>7.3} {:>6.3}",
+                        dim_name(planar),
+                        fraction,
+                        state_name(aggregated),
+                        world.len(),
+                        steps,
+                        m.contacts,
+                        m.us_per_particle_step,
+                        p.forces_s,
+                        p.langevin_s,
+                        p.rapier_s,
+                        p.after_s
+                    );
+                    writeln!(
+                        out,
+                        "{},{fraction},{},{},{steps},{:e},{},{},{},{},{},{}",
+                        dim_name(planar),
+                        state_name(aggregated),
+                        world.len(),
+                        world.dt(),
+                        m.contacts,
+                        m.us_per_particle_step,
+                        p.forces_s,
+                        p.langevin_s,
+                        p.rapier_s,
+                        p.after_s
+                    )
+                    .unwrap();
+                }
+            }
+        }
+    }
+
+    // Rapier settings and model switches, one at a time, against the engine's choice.
+    let variants = [
+        Variant { name: "engine_default", scene_extra: "", apply: |_| {} },
+        Variant { name: "solver_iterations_1", scene_extra: "", apply: |ip| ip.num_solver_iterations = 1 },
+        Variant { name: "solver_iterations_2", scene_extra: "", apply: |ip| ip.num_solver_iterations = 2 },
+        Variant { name: "stabilization_iterations_0", scene_extra: "", apply: |ip| ip.num_internal_stabilization_iterations = 0 },
+        Variant { name: "contact_recycling_off", scene_extra: "", apply: |ip| ip.contact_recycling = false },
+        Variant { name: "contact_clustering_off", scene_extra: "", apply: |ip| ip.contact_clustering = false },
+        Variant { name: "ccd_substeps_1", scene_extra: "", apply: |ip| ip.max_ccd_substeps = 1 },
+        Variant { name: "warmstart_0", scene_extra: "", apply: |ip| ip.warmstart_coefficient = 0.0 },
+        Variant {
+            name: "solver_1_stabilization_0",
+            scene_extra: "",
+            apply: |ip| {
+                ip.num_solver_iterations = 1;
+                ip.num_internal_stabilization_iterations = 0;
+            },
+        },
+        Variant { name: "rolling_resistance_off", scene_extra: "[contact]\nrolling_friction = 0.0", apply: |_| {} },
+        Variant { name: "gravity_on", scene_extra: "", apply: |_| {} },
+        Variant { name: "brownian_off", scene_extra: "[brownian]\nenabled = false\nrotational = false", apply: |_| {} },
+    ];
+    let mut settings = std::fs::File::create(dir.join("engine_settings.csv")).unwrap();
+    writeln!(settings, "variant,dim,state,n_particles,steps,us_per_particle_step,rapier_us,ratio_to_default").unwrap();
+    println!("\nRapier settings and model switches (N = 1e4, 1 %; ratio = cost / engine default):");
+    for planar in [false, true] {
+        for aggregated in [false, true] {
+            let n = 10_000;
+            let steps = steps_for(n, if aggregated { 1.0e5 } else { 2.0e5 });
+            let mut base = f64::NAN;
+            for v in &variants {
+                let mut s = if v.name == "gravity_on" {
+                    let mut s = scene(n, 0.01, planar, "");
+                    s.gravity.enabled = Some(true);
+                    s = s.resolve(Path::new("bench.toml")).unwrap();
+                    s
+                } else {
+                    scene(n, 0.01, planar, v.scene_extra)
+                };
+                if v.name == "brownian_off" {
+                    // Without noise nothing moves: a drift so that Rapier still has motion to resolve.
+                    s.gravity.enabled = Some(true);
+                    s.gravity.acceleration = Some([1e4, 3e3, if planar { 0.0 } else { 2e3 }]);
+                    s.run.dt = Some(flocdem::scene::TimeStep::Value(world_dt(n, planar)));
+                    s.run.duration = None;
+                    s.run.output_interval = None;
+                    s = s.resolve(Path::new("bench.toml")).unwrap();
+                }
+                let mut world = build(&s, planar, aggregated);
+                (v.apply)(world.integration_parameters_mut());
+                let m = measure(&mut world, steps);
+                if v.name == "engine_default" {
+                    base = m.us_per_particle_step;
+                }
+                let ratio = m.us_per_particle_step / base;
+                println!(
+                    "  {:>6} {:>10} {:<28} {:>7.3} us/p-step (rapier {:>6.3})  x{ratio:.2}",
+                    dim_name(planar),
+                    state_name(aggregated),
+                    v.name,
+                    m.us_per_particle_step,
+                    m.split.rapier_s
+                );
+                writeln!(
+                    settings,
+                    "{},{},{},{},{steps},{},{},{ratio}",
+                    v.name,
+                    dim_name(planar),
+                    state_name(aggregated),
+                    world.len(),
+                    m.us_per_particle_step,
+                    m.split.rapier_s
+                )
+                .unwrap();
+            }
+        }
+    }
+    println!("\ntotal bench time {:.0} s", started.elapsed().as_secs_f64());
+}
+
+/// The automatic time step of the default bench scene (Brownian on).
+fn world_dt(n: usize, planar: bool) -> f64 {
+    scene(n, 0.01, planar, "").run.dt()
+}
