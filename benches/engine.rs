@@ -103,6 +103,7 @@ fn steps_for(n: usize, budget_particle_steps: f64) -> usize {
 
 struct Measured {
     us_per_particle_step: f64,
+    mean_us_per_particle_step: f64,
     split: StepProfile,
     contacts: usize,
 }
@@ -124,12 +125,14 @@ fn measure(world: &mut World, steps: usize) -> Measured {
     let total_steps = steps as f64;
     let per = |a: f64, b: f64| (a - b) / total_steps / n * 1e6;
     Measured {
+        mean_us_per_particle_step: per_step.iter().sum::<f64>() / per_step.len() as f64,
         us_per_particle_step: median(per_step),
         split: StepProfile {
             forces_s: per(after.forces_s, before.forces_s),
             langevin_s: per(after.langevin_s, before.langevin_s),
             rapier_s: per(after.rapier_s, before.rapier_s),
             after_s: per(after.after_s, before.after_s),
+            images_s: per(after.images_s, before.images_s),
         },
         contacts: world.contacts().len(),
     }
@@ -158,12 +161,12 @@ fn main() {
     let mut out = std::fs::File::create(dir.join("engine.csv")).unwrap();
     writeln!(
         out,
-        "dim,volume_fraction,state,n_particles,steps,dt_s,contacts,us_per_particle_step,forces_us,langevin_us,rapier_us,after_us"
+        "dim,volume_fraction,state,n_particles,steps,dt_s,contacts,us_per_particle_step,mean_us_per_particle_step,forces_us,langevin_us,rapier_us,after_us,images_us"
     )
     .unwrap();
     println!(
-        "{:>6} {:>5} {:>10} {:>6} {:>6} {:>7} {:>9} | split us: {:>6} {:>8} {:>7} {:>6}",
-        "dim", "phi", "state", "N", "steps", "contacts", "us/p-step", "forces", "langevin", "rapier", "after"
+        "{:>6} {:>5} {:>10} {:>6} {:>5} {:>8} {:>9} {:>9} | mean split us: {:>6} {:>8} {:>6} {:>6} {:>6}",
+        "dim", "phi", "state", "N", "steps", "contacts", "median us", "mean us", "forces", "langevin", "rapier", "after", "images"
     );
     for planar in [false, true] {
         for fraction in [0.01, 0.1] {
@@ -171,12 +174,12 @@ fn main() {
                 for n in [1000usize, 10_000, 30_000] {
                     let s = scene(n, fraction, planar, "");
                     let mut world = build(&s, planar, aggregated);
-                    let budget = if aggregated { 1.0e5 } else { 2.0e5 };
+                    let budget = if aggregated { 5.0e4 } else { 1.0e5 };
                     let steps = steps_for(n, budget);
                     let m = measure(&mut world, steps);
                     let p = m.split;
                     println!(
-                        "{:>6} {:>5} {:>10} {:>6} {:>6} {:>7} {:>9.3} | {:>16.3} {:>8.3} {:>7.3} {:>6.3}",
+                        "{:>6} {:>5} {:>10} {:>6} {:>5} {:>8} {:>9.3} {:>9.3} | {:>20.3} {:>8.3} {:>6.3} {:>6.3} {:>6.3}",
                         dim_name(planar),
                         fraction,
                         state_name(aggregated),
@@ -184,24 +187,28 @@ fn main() {
                         steps,
                         m.contacts,
                         m.us_per_particle_step,
+                        m.mean_us_per_particle_step,
                         p.forces_s,
                         p.langevin_s,
                         p.rapier_s,
-                        p.after_s
+                        p.after_s,
+                        p.images_s
                     );
                     writeln!(
                         out,
-                        "{},{fraction},{},{},{steps},{:e},{},{},{},{},{},{}",
+                        "{},{fraction},{},{},{steps},{:e},{},{},{},{},{},{},{},{}",
                         dim_name(planar),
                         state_name(aggregated),
                         world.len(),
                         world.dt(),
                         m.contacts,
                         m.us_per_particle_step,
+                        m.mean_us_per_particle_step,
                         p.forces_s,
                         p.langevin_s,
                         p.rapier_s,
-                        p.after_s
+                        p.after_s,
+                        p.images_s
                     )
                     .unwrap();
                 }
@@ -233,54 +240,73 @@ fn main() {
     ];
     let mut settings = std::fs::File::create(dir.join("engine_settings.csv")).unwrap();
     writeln!(settings, "variant,dim,state,n_particles,steps,us_per_particle_step,rapier_us,ratio_to_default").unwrap();
-    println!("\nRapier settings and model switches (N = 1e4, 1 %; ratio = cost / engine default):");
+    // The machine is shared: variants run interleaved, a few steps each per round, so that a
+    // change in load hits them all alike; the median over rounds is compared.
+    let n = 3000;
+    println!("\nRapier settings and model switches (N = {n}, 1 %, interleaved; ratio = median cost / engine default):");
     for planar in [false, true] {
         for aggregated in [false, true] {
-            let n = 10_000;
-            let steps = steps_for(n, if aggregated { 1.0e5 } else { 2.0e5 });
-            let mut base = f64::NAN;
-            for v in &variants {
-                let mut s = if v.name == "gravity_on" {
-                    let mut s = scene(n, 0.01, planar, "");
-                    s.gravity.enabled = Some(true);
-                    s = s.resolve(Path::new("bench.toml")).unwrap();
-                    s
-                } else {
-                    scene(n, 0.01, planar, v.scene_extra)
-                };
-                if v.name == "brownian_off" {
-                    // Without noise nothing moves: a drift so that Rapier still has motion to resolve.
-                    s.gravity.enabled = Some(true);
-                    s.gravity.acceleration = Some([1e4, 3e3, if planar { 0.0 } else { 2e3 }]);
-                    s.run.dt = Some(flocdem::scene::TimeStep::Value(world_dt(n, planar)));
-                    s.run.duration = None;
-                    s.run.output_interval = None;
-                    s = s.resolve(Path::new("bench.toml")).unwrap();
+            let mut worlds: Vec<World> = variants
+                .iter()
+                .map(|v| {
+                    let mut s = scene(n, 0.01, planar, v.scene_extra);
+                    if v.name == "gravity_on" {
+                        s.gravity.enabled = Some(true);
+                        s = s.resolve(Path::new("bench.toml")).unwrap();
+                    }
+                    if v.name == "brownian_off" {
+                        // Without noise nothing moves: a drift so that Rapier still has motion to resolve.
+                        s.gravity.enabled = Some(true);
+                        s.gravity.acceleration = Some([1e4, 3e3, if planar { 0.0 } else { 2e3 }]);
+                        s.run.dt = Some(flocdem::scene::TimeStep::Value(world_dt(n, planar)));
+                        s.run.duration = None;
+                        s.run.output_interval = None;
+                        s = s.resolve(Path::new("bench.toml")).unwrap();
+                    }
+                    let mut w = build(&s, planar, aggregated);
+                    (v.apply)(w.integration_parameters_mut());
+                    for _ in 0..3 {
+                        w.step().unwrap();
+                    }
+                    w
+                })
+                .collect();
+            let rounds = 7;
+            let per_round = if aggregated { 2 } else { 8 };
+            let mut costs = vec![Vec::new(); variants.len()];
+            let mut rapier = vec![Vec::new(); variants.len()];
+            for _ in 0..rounds {
+                for (k, w) in worlds.iter_mut().enumerate() {
+                    let before = w.profile().rapier_s;
+                    let t = Instant::now();
+                    for _ in 0..per_round {
+                        w.step().unwrap();
+                    }
+                    let per = 1e6 / (per_round * w.len()) as f64;
+                    costs[k].push(t.elapsed().as_secs_f64() * per);
+                    rapier[k].push((w.profile().rapier_s - before) * per);
                 }
-                let mut world = build(&s, planar, aggregated);
-                (v.apply)(world.integration_parameters_mut());
-                let m = measure(&mut world, steps);
-                if v.name == "engine_default" {
-                    base = m.us_per_particle_step;
-                }
-                let ratio = m.us_per_particle_step / base;
+            }
+            let base = median(costs[0].clone());
+            for (k, v) in variants.iter().enumerate() {
+                let (c, r) = (median(costs[k].clone()), median(rapier[k].clone()));
+                let ratio = c / base;
                 println!(
                     "  {:>6} {:>10} {:<28} {:>7.3} us/p-step (rapier {:>6.3})  x{ratio:.2}",
                     dim_name(planar),
                     state_name(aggregated),
                     v.name,
-                    m.us_per_particle_step,
-                    m.split.rapier_s
+                    c,
+                    r
                 );
                 writeln!(
                     settings,
-                    "{},{},{},{},{steps},{},{},{ratio}",
+                    "{},{},{},{},{},{c},{r},{ratio}",
                     v.name,
                     dim_name(planar),
                     state_name(aggregated),
-                    world.len(),
-                    m.us_per_particle_step,
-                    m.split.rapier_s
+                    worlds[k].len(),
+                    rounds * per_round
                 )
                 .unwrap();
             }

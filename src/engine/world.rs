@@ -59,8 +59,10 @@ pub struct StepProfile {
     pub langevin_s: f64,
     /// Rapier's step (broad and narrow phase, contact solver, integration), ghosts' sync included.
     pub rapier_s: f64,
-    /// Reading back, contact list, periodic joins and images, overlap check.
+    /// Reading back positions and velocities, contact list, overlap check.
     pub after_s: f64,
+    /// Periodic ghosts: joins across faces and the search for pairs that need ghosts.
+    pub images_s: f64,
 }
 
 /// A running simulation.
@@ -141,6 +143,7 @@ impl World {
             })
             .collect();
         check_step_size(scene, &props, dt, brownian, file)?;
+        check_start_positions(&sim_box, &init, contact_max_overlap(scene), file)?;
         let translation_steps: Vec<LangevinStep> = props
             .iter()
             .map(|p| LangevinStep::new(p.mass, p.gamma, if brownian { kt } else { 0.0 }, dt))
@@ -367,15 +370,17 @@ impl World {
         self.read_back()?;
         self.step += 1;
         self.collect_contacts();
-        self.join_across_faces();
-        self.update_images();
         let checked = self.check_overlaps();
         let t4 = std::time::Instant::now();
+        self.join_across_faces();
+        self.update_images();
+        let t5 = std::time::Instant::now();
         let p = &mut self.profile;
         p.forces_s += (t1 - t0).as_secs_f64();
         p.langevin_s += (t2 - t1).as_secs_f64();
         p.rapier_s += (t3 - t2).as_secs_f64();
         p.after_s += (t4 - t3).as_secs_f64();
+        p.images_s += (t5 - t4).as_secs_f64();
         checked
     }
 
@@ -708,20 +713,85 @@ fn rms_step(props: &[ParticleProps], dt: f64, scene: &Scene) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Refuses steps whose rms displacement is a large fraction of a radius.
+fn contact_max_overlap(scene: &Scene) -> f64 {
+    scene.contact.max_overlap.expect("resolved")
+}
+
+/// Refuses start positions that are not finite or overlap beyond what a run would stop at, before
+/// the run starts (Rapier would otherwise push such pairs apart at the corrective-speed cap, or
+/// the first step would stop as a blow-up).
+fn check_start_positions(sim_box: &SimBox, init: &InitialParticles, max_overlap: f64, file: &Path) -> Result<()> {
+    if let Some(i) = init.positions.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+        return Err(Error::input(file, format!("initial positions: particle {i} has a non-finite coordinate")));
+    }
+    let r_max = init.radii.iter().copied().fold(0.0, f64::max);
+    let wrapped: Vec<Vec3> = init.positions.iter().map(|p| sim_box.wrap(p)).collect();
+    let mut worst: Option<(usize, usize, f64, f64)> = None;
+    super::periodic::for_each_close_pair(sim_box, &wrapped, 2.0 * r_max, |i, j| {
+        let (ri, rj) = (init.radii[i], init.radii[j]);
+        let overlap = ri + rj - sim_box.minimum_image(&wrapped[i], &wrapped[j]).norm();
+        let r_star = ri * rj / (ri + rj);
+        if overlap > max_overlap * r_star && worst.is_none_or(|w| overlap / r_star > w.3) {
+            worst = Some((i, j, overlap, overlap / r_star));
+        }
+    });
+    if let Some((i, j, overlap, fraction)) = worst {
+        return Err(Error::input(
+            file,
+            format!(
+                "initial positions: particles {i} and {j} overlap by {overlap:.3e} m = {:.1} % of R*; contact.max_overlap allows {:.1} %: move them apart",
+                100.0 * fraction,
+                100.0 * max_overlap
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Largest rms step a crowded scene may take, as a fraction of the mean surface gap between
+/// neighbours: measured (docs/stress.md) to blow up beyond about 0.2-0.25 of it at 10-30 %
+/// volume fraction (Rapier's solver no longer resolves the overlaps of many simultaneous contacts).
+pub const MAX_RMS_STEP_PER_GAP: f64 = 0.15;
+
+/// Random close packing, the fraction at which the mean gap vanishes: 0.64 (3D spheres), 0.82
+/// (planar discs).
+fn close_packing(planar: bool) -> f64 {
+    if planar { 0.82 } else { 0.64 }
+}
+
+/// Mean surface gap between neighbours in radii, (phi_rcp/phi)^(1/d) - 1 (lattice estimate).
+pub fn mean_gap_in_radii(volume_fraction: f64, planar: bool) -> f64 {
+    let d = if planar { 2.0 } else { 3.0 };
+    ((close_packing(planar) / volume_fraction.max(1e-12)).powf(1.0 / d) - 1.0).max(0.0)
+}
+
+/// Refuses steps whose rms displacement is a large fraction of a radius, or of the mean gap
+/// between neighbours in a crowded scene.
 fn check_step_size(scene: &Scene, props: &[ParticleProps], dt: f64, _brownian: bool, file: &Path) -> Result<()> {
+    let fraction: f64 = scene.species.iter().map(|s| s.volume_fraction.unwrap_or(0.0)).sum();
+    let gap = mean_gap_in_radii(fraction, scene.is_planar());
+    let limit = MAX_RMS_STEP_FRACTION.min(MAX_RMS_STEP_PER_GAP * gap);
     for p in props {
         let step = rms_step(std::slice::from_ref(p), dt, scene);
-        if step > MAX_RMS_STEP_FRACTION * p.radius {
-            let allowed = dt * (MAX_RMS_STEP_FRACTION * p.radius / step).powi(2);
+        if step > limit * p.radius {
+            let allowed = dt * (limit * p.radius / step).powi(2);
+            let why = if limit < MAX_RMS_STEP_FRACTION {
+                format!(
+                    " ({:.0} % of the mean gap {:.2} radii at total fraction {fraction:.3})",
+                    100.0 * MAX_RMS_STEP_PER_GAP,
+                    gap
+                )
+            } else {
+                String::new()
+            };
             return Err(Error::input(
                 file,
                 format!(
-                    "run.dt: {dt:e} s moves a particle of radius {:.3e} m by {:.3e} m per step ({:.0} % of its radius); allowed at most {:.0} %: use dt <= {allowed:.2e} s or \"auto\"",
+                    "run.dt: {dt:e} s moves a particle of radius {:.3e} m by {:.3e} m per step ({:.1} % of its radius); allowed at most {:.1} %{why}: use dt <= {allowed:.2e} s or \"auto\"",
                     p.radius,
                     step,
                     100.0 * step / p.radius,
-                    100.0 * MAX_RMS_STEP_FRACTION
+                    100.0 * limit
                 ),
             ));
         }
