@@ -43,10 +43,10 @@ fn scene(n: usize, fraction: f64, dt: Option<f64>, t_end: f64) -> Scene {
     s.resolve(file).unwrap()
 }
 
-/// MSD per axis at the scene's end, its standard error, and the wall time of the run.
+/// MSD per axis at the scene's end, its standard error, and the wall time of the steps (placement excluded).
 fn msd_run(s: &Scene) -> (f64, f64, f64) {
-    let t = Instant::now();
     let mut world = World::new(s, Path::new("accuracy.toml")).unwrap();
+    let t = Instant::now();
     for _ in 0..s.run.steps.unwrap() {
         world.step().unwrap();
     }
