@@ -217,3 +217,52 @@ fn no_output_file_of_a_crowded_large_step_run_contains_nan() {
     }
     assert!(checked >= 4, "outputs written: {checked}");
 }
+
+/// A 3D scene at 10 % with surface forces: 0.1 M salt at pH 3 (no barrier), Hamaker `a_h`, JKR on or off.
+fn adhesive(a_h: f64, jkr: bool) -> String {
+    format!(
+        r#"
+        [[species]]
+        count = 300
+        volume_fraction = 0.1
+        radius = {R:e}
+        density = {DENSITY}
+        [gravity]
+        enabled = false
+        [chemistry]
+        ionic_strength_mol_per_l = 0.1
+        pH = 3.0
+        [interactions.vdw]
+        enabled = true
+        hamaker_constant = {a_h:e}
+        [interactions.edl]
+        enabled = true
+        [interactions.jkr]
+        enabled = {jkr}
+        [run]
+        steps = 150
+        seed = 4
+        "#
+    )
+}
+
+#[test]
+fn hamaker_times_a_hundred_with_and_without_jkr_runs_stably_and_aggregates() {
+    for (a_h, jkr) in [(1e-20, true), (1e-18, true), (1e-20, false), (1e-18, false)] {
+        let s = scene(&adhesive(a_h, jkr));
+        let mut world = World::new(&s, Path::new("stress.toml")).unwrap();
+        let models = world.model_names().join(",");
+        assert!(models.contains("surface_forces"), "surface forces are in the loop: {models}");
+        let mut worst = 0.0f64;
+        for step in 0..150 {
+            world.step().unwrap_or_else(|e| panic!("A_H {a_h:e}, JKR {jkr}, step {step}: {e}"));
+            for c in world.contacts() {
+                worst = worst.max(-c.gap / (R / 2.0));
+            }
+            assert!(world.positions().iter().chain(world.velocities()).all(|p| p.iter().all(|x| x.is_finite())));
+        }
+        assert!(worst < 0.2, "A_H {a_h:e}, JKR {jkr}: overlap {worst} R*");
+        // Attraction without a barrier: pairs have met and held within 150 steps at 10 %.
+        assert!(!world.contacts().is_empty(), "A_H {a_h:e}, JKR {jkr} ({models}): no contact formed");
+    }
+}

@@ -7,6 +7,7 @@ pub mod contact;
 pub mod diffusion;
 pub mod scenes;
 pub mod sedimentation;
+pub mod surface;
 
 use crate::error::Result;
 
@@ -50,6 +51,7 @@ pub fn run_all(quick: bool) -> Result<Vec<CaseResult>> {
     out.extend(sedimentation::terminal_velocity(quick)?);
     out.extend(contact::head_on_restitution()?);
     out.extend(contact::steady_contact_under_load()?);
+    out.extend(surface::two_particle_cases(quick)?);
     Ok(out)
 }
 
