@@ -4,6 +4,7 @@
 //!   Langevin step makes the error purely statistical at every dt, and the cost falls as 1/dt;
 //! - crowded diffusion (3D, 30 % volume fraction, 2000 particles, MSD at t = 0.01 s), where
 //!   contacts every step make the answer depend on dt: error against the finest step (auto/4).
+//!
 //! Each point: wall time of the run, relative error, its standard error.
 //!
 //! Run: `cargo bench --bench accuracy` (about a minute). Writes `target/bench/accuracy.csv`
