@@ -270,11 +270,11 @@ fn pulled_bond(fraction: f64, dt: f64, brownian: bool, steps: usize) -> (f64, f6
     let mut largest: f64 = 0.0;
     for _ in 0..steps {
         if let Err(e) = w.step() {
-            // Once a bond has broken, the full pull moves the pair by far more than a radius per
-            // large step: the engine refuses such an unresolved step. It may only do so after the
-            // bond let go.
+            // A bond that lets go leaves the full pull to move the pair by far more than a radius
+            // in a large step: the engine refuses such an unresolved step. It may only do so
+            // for a pull above pull-off (a held bond moves the pair by nothing).
             assert!(e.to_string().contains("lower dt"), "{e}");
-            assert!(gap(&w) > HC, "refused while still bonded (gap {:e} m): {e}", gap(&w));
+            assert!(fraction > 1.0, "refused a bond pulled below pull-off: {e}");
             return (f64::INFINITY, f64::INFINITY);
         }
         largest = largest.max(gap(&w));

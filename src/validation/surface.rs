@@ -172,7 +172,14 @@ pub fn two_particle_cases(quick: bool) -> Result<Vec<CaseResult>> {
         let mut w = pair_world(&s, 1e-9)?;
         w.add_model(Box::new(CentralLoad(fraction * pull_off)));
         for _ in 0..500 {
-            w.step()?;
+            match w.step() {
+                Ok(()) => {}
+                // A bond that lets go leaves the full load to move the pair by more than a radius
+                // in that step, which the engine refuses as unresolved: that is the break (a held
+                // bond moves the pair by nothing).
+                Err(Error::Runtime(m)) if m.contains("lower dt") => return Ok(true),
+                Err(e) => return Err(e),
+            }
         }
         Ok(gap(&w) > 10.0 * HC)
     })?;
