@@ -17,7 +17,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Simulate a scene: writes timeseries.csv, particles/NNNNNN.csv, scene.resolved.toml, summary.json.
+    /// Simulate a scene: writes timeseries.csv, aggregates.csv, particles/NNNNNN.{csv,vtp,vtk}, scene.resolved.toml, summary.json, fit.json, plots/.
     Run(cli::run::RunArgs),
     /// Interaction profile of a particle pair in a scene: Debye length, zeta, barrier, secondary minimum, W.
     Dlvo(cli::dlvo::DlvoArgs),
@@ -32,12 +32,7 @@ enum Command {
 fn main() {
     let parsed = Cli::parse();
     let result = match parsed.command {
-        Command::Run(args) => cli::run::run(args).map(|s| {
-            println!(
-                "{} particles, {} steps of {:.3e} s to t = {:.4e} s in {:.1} s ({:.2} us per particle-step)",
-                s.n_particles, s.steps, s.dt_s, s.t_end_s, s.wall_time_s, s.us_per_particle_step
-            );
-        }),
+        Command::Run(args) => cli::run::run(args).map(|_| ()),
         Command::Dlvo(args) => cli::dlvo::run(&args).map(|report| println!("{report}")),
         Command::Analyze(args) => cli::analyze::run(args),
         Command::Fit(args) => cli::fit::run(&args),

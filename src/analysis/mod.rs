@@ -6,5 +6,7 @@ pub mod cell_grid;
 pub mod fit;
 pub mod fractal;
 pub mod generator;
+pub mod kinetics;
+pub mod population;
 pub mod structure;
 pub mod surface;

@@ -235,8 +235,9 @@ pub struct FitReport {
     pub threshold_scans: Vec<HingeFit>,
 }
 
-/// Fits, writes FIT.json (or prints it) and the plots; prints a summary table when writing a file.
-pub fn run(args: &FitArgs) -> Result<()> {
+/// The fit of `args.aggregates` as FIT.json holds it, with the observations used and the
+/// best form (for plots). Errors: bad input, or too few usable rows ([`Error::Input`]).
+pub fn fit_report(args: &FitArgs) -> Result<(FitReport, Vec<Observation>, ModelFit)> {
     let path = args.aggregates.as_path();
     let input = read_fit_input(path, args)?;
     // Rows that reach the solver are valid; a fit failure is still the input's (too few rows, collinear).
@@ -244,7 +245,7 @@ pub fn run(args: &FitArgs) -> Result<()> {
         Error::Input(m) => Error::input(path, format!("{m} (rows: {:?})", input.rows)),
         other => other,
     })?;
-    let best = best_fit(&models).ok_or_else(|| Error::Runtime("no model was fitted".to_string()))?;
+    let best = best_fit(&models).ok_or_else(|| Error::Runtime("no model was fitted".to_string()))?.clone();
     let report = FitReport {
         input: path.display().to_string(),
         response: "S = normalized external surface",
@@ -261,10 +262,18 @@ pub fn run(args: &FitArgs) -> Result<()> {
             .filter_map(|&p| fit_hinge(p, &input.observations).ok())
             .collect(),
     };
+    Ok((report, input.observations, best))
+}
+
+/// Fits, writes FIT.json (or prints it) and the plots; prints a summary table when writing a file.
+pub fn run(args: &FitArgs) -> Result<()> {
+    let (report, observations, best) = fit_report(args)?;
+    let best = &best;
+    let input_observations = observations;
     let json = serde_json::to_string_pretty(&report)
         .map_err(|e| Error::Runtime(format!("cannot encode the fit as JSON: {e}")))?;
     if let Some(dir) = &args.plot {
-        plot_fit(dir, &input.observations, best)?;
+        plot_fit(dir, &input_observations, best)?;
     }
     match &args.output {
         Some(out) => {
@@ -280,7 +289,7 @@ pub fn run(args: &FitArgs) -> Result<()> {
     Ok(())
 }
 
-fn print_model_table(report: &FitReport) {
+pub fn print_model_table(report: &FitReport) {
     println!(
         "{} rows read, {} used ({} with empty cells, {} small, {} earlier times, {} outside the log forms' domain)",
         report.rows.read,

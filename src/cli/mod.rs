@@ -5,4 +5,5 @@ pub mod dlvo;
 pub mod fit;
 pub mod progress;
 pub mod run;
+pub mod run_report;
 pub mod surface;

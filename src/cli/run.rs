@@ -1,12 +1,25 @@
 //! `flocdem run SCENE [--out DIR] [--seed N] [--steps N | --duration S]`: simulate a scene.
+//!
+//! Outputs in DIR (interfaces.md): `timeseries.csv` (one row per output or analysis time),
+//! `aggregates.csv` (one row per aggregate per analysis time), `particles/NNNNNN.{csv,vtp,vtk}`
+//! (per output time, with aggregate labels and coordination numbers), `sections.csv` (3D runs
+//! with `analysis.slice` or `analysis.projection`), `scene.resolved.toml`, `summary.json`,
+//! `fit.json` (when the aggregates allow a fit) and `plots/`. Analysis runs only at analysis
+//! times (`[analysis] interval`), never inside the step loop otherwise.
 
+use crate::analysis::population::{Population, PopulationSettings, PopulationTotals, SectionSpec, analyse, label_particles};
+use crate::analysis::surface::section::{Axis, parse_slices};
+use crate::cli::progress::Progress;
+use crate::cli::run_report::{self, CoagulationReference, FinalMetrics};
 use crate::engine::World;
 use crate::error::{Error, Result};
+use crate::io::aggregate_table::StreamedAggregateTable;
 use crate::io::atomic::write_atomically;
 use crate::io::snapshot_csv;
-use crate::io::timeseries::StreamedCsv;
+use crate::io::timeseries::{StreamedCsv, format_value};
+use crate::io::vtk::{ParticleAnalysis, write_legacy_vtk, write_vtp};
 use crate::scene::Scene;
-use crate::snapshot::Snapshot;
+use crate::snapshot::{Dim, Snapshot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -27,15 +40,60 @@ pub struct RunArgs {
     /// Physical time to simulate, s (overrides run.duration and run.steps).
     #[arg(long)]
     pub duration: Option<f64>,
-    /// No progress output.
+    /// No progress output and no summary table.
     #[arg(long, short)]
     pub quiet: bool,
 }
 
-/// Columns of `timeseries.csv`.
+/// Columns of `timeseries.csv` written at every output time.
 pub const TIMESERIES_HEADER: [&str; 6] = ["t_s", "step", "n_contacts", "mean_coordination", "msd_m2", "max_overlap_m"];
 
-/// What a finished run reports.
+/// Columns of `timeseries.csv` filled at analysis times (empty cells otherwise, and where a
+/// value is undefined, e.g. the fractal dimension with too few aggregates). Surfaces carry
+/// `_m` (perimeters, planar runs) or `_m2` (areas, 3D), see [`timeseries_header`].
+pub const ANALYSIS_COLUMNS: [&str; 13] = [
+    "n_aggregates",
+    "mean_aggregate_size",
+    "largest_aggregate_size",
+    "mean_coordination_number",
+    "fractal_dimension",
+    "total_surface",
+    "external_surface",
+    "closed_pore_surface",
+    "primary_surface",
+    "total_surface_fraction",
+    "external_surface_fraction",
+    "closed_pore_surface_fraction",
+    "n_closed_pores",
+];
+
+/// The full `timeseries.csv` header of a run in `dim`.
+pub fn timeseries_header(dim: Dim) -> Vec<String> {
+    let unit = match dim {
+        Dim::Two => "_m",
+        Dim::Three => "_m2",
+    };
+    let mut header: Vec<String> = TIMESERIES_HEADER.iter().map(|s| s.to_string()).collect();
+    header.extend(ANALYSIS_COLUMNS.iter().map(|c| {
+        if c.ends_with("_surface") { format!("{c}{unit}") } else { c.to_string() }
+    }));
+    header
+}
+
+/// Columns of `sections.csv` (3D runs with slices or projections).
+pub const SECTIONS_HEADER: [&str; 9] = [
+    "t_s",
+    "aggregate",
+    "section",
+    "n_circles",
+    "total_surface_m",
+    "external_surface_m",
+    "closed_pore_surface_m",
+    "inaccessible_surface_m",
+    "n_closed_pores",
+];
+
+/// What a finished run reports (`summary.json`).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct RunSummary {
     pub status: String,
@@ -46,10 +104,59 @@ pub struct RunSummary {
     pub steps: u64,
     pub t_end_s: f64,
     pub snapshots: usize,
+    pub analyses: usize,
     pub wall_time_s: f64,
     pub us_per_particle_step: f64,
     pub force_models: Vec<String>,
+    /// Aggregates at the first analysis (t = 0).
+    pub n_aggregates_initial: Option<usize>,
+    /// The last analysis.
+    pub final_metrics: Option<FinalMetrics>,
+    /// n_aggregates_initial / final n_aggregates.
+    pub aggregation_factor: Option<f64>,
+    /// Fuchs W and the Smoluchowski time of the scene (absent without surface forces).
+    pub coagulation: Option<CoagulationReference>,
+    /// "fit.json", or why no fit was written.
+    pub fit: String,
+    /// Files written into plots/.
+    pub plots: Vec<String>,
     pub error: Option<String>,
+}
+
+impl RunSummary {
+    /// The rows of the end-of-run summary table.
+    pub fn table_rows(&self, out: &Path) -> Vec<(&'static str, String)> {
+        let mut rows = vec![
+            ("scene", self.scene.clone()),
+            ("status", self.status.clone()),
+            ("particles", format!("{} ({})", self.n_particles, if self.planar { "planar" } else { "3D" })),
+            ("steps", format!("{} of {:.3e} s to t = {:.4} s", self.steps, self.dt_s, self.t_end_s)),
+            ("wall time", format!("{:.1} s ({:.2} us per particle-step)", self.wall_time_s, self.us_per_particle_step)),
+            ("force models", self.force_models.join(", ")),
+        ];
+        if let Some(c) = &self.coagulation {
+            rows.push(("Fuchs W", format!("{:.4e}", c.stability_ratio)));
+            rows.push(("Smoluchowski tau", format!("{:.4e} s ({})", c.coagulation_time_s, c.basis)));
+        }
+        if let (Some(n0), Some(m)) = (self.n_aggregates_initial, &self.final_metrics) {
+            rows.push(("aggregates", format!("{n0} -> {} ({:.1}x fewer)", m.n_aggregates, self.aggregation_factor.unwrap_or(1.0))));
+            rows.push(("mean / largest size", format!("{:.2} / {}", m.mean_aggregate_size, m.largest_aggregate_size)));
+            rows.push(("mean coordination", format!("{:.3}", m.mean_coordination_number)));
+            rows.push((
+                "fractal dimension",
+                m.fractal_dimension.map_or("undefined (too few aggregates)".to_string(), |d| format!("{d:.3}")),
+            ));
+            if let Some(f) = m.external_surface_fraction {
+                rows.push(("external surface", format!("{:.3} of the primary particles'", f)));
+            }
+            if let (Some(f), Some(p)) = (m.closed_pore_surface_fraction, m.n_closed_pores) {
+                rows.push(("closed pores", format!("{p} ({f:.3} of the primary surface)")));
+            }
+        }
+        rows.push(("fit", self.fit.clone()));
+        rows.push(("outputs", out.display().to_string()));
+        rows
+    }
 }
 
 /// Applies the command-line overrides to a parsed scene.
@@ -73,7 +180,11 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let mut scene = Scene::load(&args.scene)?;
     apply_overrides(&mut scene, &args);
     let out = args.out.clone().unwrap_or_else(|| scene.default_output_dir(&args.scene));
-    run_scene(&scene, &args.scene, &out, args.quiet)
+    let summary = run_scene(&scene, &args.scene, &out, args.quiet)?;
+    if !args.quiet {
+        crate::cli::progress::print_summary_table(&summary.table_rows(&out));
+    }
+    Ok(summary)
 }
 
 /// One mean-square-displacement and overlap record of a snapshot.
@@ -91,31 +202,160 @@ fn timeseries_record(snapshot: &Snapshot, world: &World) -> [f64; 6] {
     ]
 }
 
-/// Runs a parsed (unresolved) scene into `out`. `scene_file` names the scene in messages.
+/// The analysis cells of a timeseries row (all `None` away from analysis times).
+fn analysis_cells(totals: Option<&PopulationTotals>) -> Vec<Option<f64>> {
+    let Some(t) = totals else {
+        return vec![None; ANALYSIS_COLUMNS.len()];
+    };
+    vec![
+        Some(t.n_aggregates as f64),
+        Some(t.mean_size),
+        Some(t.largest_size as f64),
+        Some(t.mean_coordination_number),
+        t.mass_radius.map(|f| f.fractal_dimension),
+        t.total_surface,
+        t.external_surface,
+        t.closed_pore_surface,
+        Some(t.primary_surface),
+        t.fraction(t.total_surface),
+        t.fraction(t.external_surface),
+        t.fraction(t.closed_pore_surface),
+        t.n_closed_pores.map(|n| n as f64),
+    ]
+}
+
+/// The analysis settings of a resolved scene for particles of mean radius `mean_radius`.
+fn population_settings(scene: &Scene, mean_radius: f64) -> PopulationSettings {
+    let a = scene.analysis.clone().expect("resolved scenes carry [analysis]");
+    let mut sections = Vec::new();
+    if let Some(spec) = &a.slice {
+        // Checked when the scene was resolved.
+        if let Ok((axis, offsets)) = parse_slices(spec) {
+            sections.extend(offsets.into_iter().map(|offset| SectionSpec::Slice { axis, offset }));
+        }
+    }
+    if let Some(axis) = a.projection.as_deref().and_then(Axis::parse) {
+        sections.push(SectionSpec::Projection { axis });
+    }
+    PopulationSettings {
+        probe_radius: a.probe_radius_for(mean_radius),
+        contact_tolerance: a.contact_tolerance.expect("resolved"),
+        surface: a.surface.expect("resolved"),
+        fit_min_particles: a.fit_min_particles.expect("resolved"),
+        sections,
+    }
+}
+
+/// The streamed outputs of a run and what the end of the run needs from them.
+struct Recorder {
+    out: PathBuf,
+    particles_dir: PathBuf,
+    settings: PopulationSettings,
+    timeseries: StreamedCsv,
+    aggregates: StreamedAggregateTable,
+    sections: Option<StreamedCsv>,
+    snapshots: usize,
+    /// (t_s, totals) at each analysis time.
+    history: Vec<(f64, PopulationTotals)>,
+    last: Option<Population>,
+}
+
+impl Recorder {
+    fn create(out: &Path, scene: &Scene, settings: PopulationSettings) -> Result<Recorder> {
+        let particles_dir = out.join("particles");
+        std::fs::create_dir_all(&particles_dir).map_err(|e| Error::io(&particles_dir, e))?;
+        let dim = if scene.is_planar() { Dim::Two } else { Dim::Three };
+        let header = timeseries_header(dim);
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        let sections = if settings.sections.is_empty() {
+            None
+        } else {
+            Some(StreamedCsv::create(&out.join("sections.csv"), &SECTIONS_HEADER)?)
+        };
+        Ok(Recorder {
+            out: out.to_path_buf(),
+            timeseries: StreamedCsv::create(&out.join("timeseries.csv"), &header)?,
+            aggregates: StreamedAggregateTable::create(&out.join("aggregates.csv"))?,
+            particles_dir,
+            settings,
+            sections,
+            snapshots: 0,
+            history: Vec::new(),
+            last: None,
+        })
+    }
+
+    /// Records the world's state: a snapshot when `output`, an analysis when `analysis`.
+    fn record(&mut self, world: &World, output: bool, analysis: bool) -> Result<()> {
+        let snapshot = world.snapshot();
+        let set = &snapshot.particles;
+        let labelled = label_particles(set, self.settings.contact_tolerance)?;
+        if output {
+            let stem = self.particles_dir.join(format!("{:06}", self.snapshots));
+            snapshot_csv::write(&stem.with_extension("csv"), &snapshot)?;
+            let per_particle = ParticleAnalysis {
+                aggregate: Some(&labelled.labels),
+                coordination_number: Some(&labelled.coordination),
+            };
+            write_vtp(&stem.with_extension("vtp"), &snapshot, per_particle)?;
+            write_legacy_vtk(&stem.with_extension("vtk"), &snapshot, per_particle)?;
+            self.snapshots += 1;
+        }
+        let mut cells: Vec<Option<f64>> = timeseries_record(&snapshot, world).iter().map(|&v| Some(v)).collect();
+        if analysis {
+            let population = analyse(set, labelled, &self.settings);
+            for (row, &primary) in population.rows.iter().zip(&population.primary_surface) {
+                self.aggregates.append(snapshot.time, row, primary)?;
+            }
+            if let Some(csv) = &mut self.sections {
+                for s in &population.sections {
+                    csv.append_cells(&[
+                        format_value(snapshot.time),
+                        s.aggregate.to_string(),
+                        s.section.clone(),
+                        s.n_circles.to_string(),
+                        format!("{}", s.total_surface),
+                        format!("{}", s.external_surface),
+                        format!("{}", s.closed_pore_surface),
+                        format!("{}", s.inaccessible_surface),
+                        s.n_closed_pores.to_string(),
+                    ])?;
+                }
+            }
+            cells.extend(analysis_cells(Some(&population.totals)));
+            self.history.push((snapshot.time, population.totals.clone()));
+            self.last = Some(population);
+        } else {
+            cells.extend(analysis_cells(None));
+        }
+        self.timeseries.append_optional(&cells)
+    }
+}
+
+/// Runs a parsed (unresolved) scene into `out`. `scene_file` names the scene in messages; zeta
+/// tables are read relative to its folder. Writes every output listed in the module docs.
 pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> Result<RunSummary> {
     let scene = scene.resolve(scene_file)?;
-    let particles_dir = out.join("particles");
-    std::fs::create_dir_all(&particles_dir).map_err(|e| Error::io(&particles_dir, e))?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     // A summary from an earlier run in this folder would make a half-finished run look complete.
     let summary_path = out.join("summary.json");
     if summary_path.exists() {
         std::fs::remove_file(&summary_path).map_err(|e| Error::io(&summary_path, e))?;
     }
     write_atomically(&out.join("scene.resolved.toml"), scene.to_toml().as_bytes())?;
+    let scene_dir = scene_file.parent().unwrap_or(Path::new("."));
+    let coagulation = run_report::coagulation_reference(&scene, scene_dir);
 
     let start = Instant::now();
     let mut world = World::new(&scene, scene_file)?;
     let steps = scene.run.steps.expect("resolved");
-    let every = scene.run.output_every();
-    let mut timeseries = StreamedCsv::create(&out.join("timeseries.csv"), &TIMESERIES_HEADER)?;
-    let mut snapshots = 0usize;
-    let mut write_outputs = |world: &World| -> Result<()> {
-        let snapshot = world.snapshot();
-        snapshot_csv::write(&particles_dir.join(format!("{:06}.csv", snapshots)), &snapshot)?;
-        timeseries.append(&timeseries_record(&snapshot, world))?;
-        snapshots += 1;
-        Ok(())
+    let output_every = scene.run.output_every();
+    let analysis_every = scene.analysis.as_ref().expect("resolved").every(world.dt());
+    let mean_radius = {
+        let s = world.snapshot();
+        s.particles.radii.iter().sum::<f64>() / s.particles.len().max(1) as f64
     };
+    let mut recorder = Recorder::create(out, &scene, population_settings(&scene, mean_radius))?;
     let mut summary = RunSummary {
         status: "running".into(),
         scene: scene.name.clone().unwrap_or_default(),
@@ -125,35 +365,60 @@ pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> R
         steps,
         t_end_s: 0.0,
         snapshots: 0,
+        analyses: 0,
         wall_time_s: 0.0,
         us_per_particle_step: 0.0,
         force_models: world.model_names().iter().map(|s| s.to_string()).collect(),
+        n_aggregates_initial: None,
+        final_metrics: None,
+        aggregation_factor: None,
+        coagulation,
+        fit: "not attempted".into(),
+        plots: Vec::new(),
         error: None,
     };
-    let mut result = write_outputs(&world);
-    let mut last_report = Instant::now();
+    let mut progress = Progress::new(steps, quiet);
+    let mut result = recorder.record(&world, true, true);
     while result.is_ok() && world.step_count() < steps {
         result = world.step();
-        if result.is_ok() && (world.step_count() % every == 0 || world.step_count() == steps) {
-            result = write_outputs(&world);
-        }
-        if !quiet && last_report.elapsed().as_secs_f64() > 5.0 {
-            last_report = Instant::now();
-            eprintln!(
-                "step {}/{} t = {:.4e} s ({:.0} %)",
-                world.step_count(),
-                steps,
-                world.time(),
-                100.0 * world.step_count() as f64 / steps as f64
-            );
+        let k = world.step_count();
+        progress.set(k, world.time());
+        let (output, analysis) = (k % output_every == 0 || k == steps, k % analysis_every == 0 || k == steps);
+        if result.is_ok() && (output || analysis) {
+            result = recorder.record(&world, output, analysis);
         }
     }
-    drop(write_outputs);
+    progress.finish();
     let wall = start.elapsed().as_secs_f64();
     summary.t_end_s = world.time();
-    summary.snapshots = snapshots;
+    summary.snapshots = recorder.snapshots;
+    summary.analyses = recorder.history.len();
     summary.wall_time_s = wall;
     summary.us_per_particle_step = 1e6 * wall / (world.step_count().max(1) as f64 * world.len().max(1) as f64);
+    summary.n_aggregates_initial = recorder.history.first().map(|h| h.1.n_aggregates);
+    summary.final_metrics = recorder.history.last().map(|(t, totals)| FinalMetrics::new(*t, totals));
+    summary.aggregation_factor = match (summary.n_aggregates_initial, &summary.final_metrics) {
+        (Some(n0), Some(m)) if m.n_aggregates > 0 => Some(n0 as f64 / m.n_aggregates as f64),
+        _ => None,
+    };
+    if result.is_ok() {
+        let dim = if scene.is_planar() { Dim::Two } else { Dim::Three };
+        let ending = run_report::finish(
+            &recorder.out,
+            dim,
+            &recorder.history,
+            recorder.last.as_ref(),
+            recorder.settings.probe_radius,
+            summary.coagulation.as_ref(),
+        );
+        match ending {
+            Ok(e) => {
+                summary.fit = e.fit;
+                summary.plots = e.plots;
+            }
+            Err(e) => result = Err(e),
+        }
+    }
     summary.status = if result.is_ok() { "finished".into() } else { "failed".into() };
     summary.error = result.as_ref().err().map(|e| e.to_string());
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");

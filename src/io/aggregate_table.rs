@@ -110,3 +110,28 @@ pub fn write_aggregate_table(path: &Path, rows: &[AggregateRow]) -> Result<(), E
     crate::io::atomic::write_atomically_with(path, |f| write_aggregate_rows(f, rows))
 }
 
+
+/// `aggregates.csv` of a run: `t_s`, the [`COLUMNS`], then `primary_surface` (the aggregate's
+/// particles as isolated circles or spheres: sum of 2 pi r or 4 pi r^2), one row per aggregate
+/// per analysis time, each row flushed as it is written.
+pub struct StreamedAggregateTable {
+    csv: crate::io::timeseries::StreamedCsv,
+}
+
+impl StreamedAggregateTable {
+    /// Creates (truncates) `path` and writes the header.
+    pub fn create(path: &Path) -> Result<Self, Error> {
+        let mut header = vec!["t_s"];
+        header.extend(COLUMNS);
+        header.push("primary_surface");
+        Ok(Self { csv: crate::io::timeseries::StreamedCsv::create(path, &header)? })
+    }
+
+    /// Appends the row of one aggregate at time `t_s`.
+    pub fn append(&mut self, t_s: f64, row: &AggregateRow, primary_surface: f64) -> Result<(), Error> {
+        let mut cells = vec![crate::io::timeseries::format_value(t_s)];
+        cells.extend(row.cells());
+        cells.push(real(Some(primary_surface)));
+        self.csv.append_cells(&cells)
+    }
+}

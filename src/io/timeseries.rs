@@ -32,6 +32,23 @@ impl StreamedCsv {
         self.write_line(&line)
     }
 
+    /// Appends one record with optional cells: `None` is an empty cell (a value undefined at
+    /// this time, e.g. a fit with too few aggregates); a present value must be finite.
+    pub fn append_optional(&mut self, values: &[Option<f64>]) -> Result<()> {
+        assert_eq!(values.len(), self.columns, "record length matches the header");
+        if let Some(k) = values.iter().position(|v| v.is_some_and(|v| !v.is_finite())) {
+            return Err(Error::Runtime(format!("{}: column {} would be {:?}", self.path.display(), k, values[k])));
+        }
+        let line = values.iter().map(|v| v.map(format_value).unwrap_or_default()).collect::<Vec<_>>().join(",");
+        self.write_line(&line)
+    }
+
+    /// Appends one record of ready-made cells (quoted by the caller where needed).
+    pub fn append_cells(&mut self, cells: &[String]) -> Result<()> {
+        assert_eq!(cells.len(), self.columns, "record length matches the header");
+        self.write_line(&cells.join(","))
+    }
+
     fn write_line(&mut self, line: &str) -> Result<()> {
         writeln!(self.writer, "{line}").and_then(|_| self.writer.flush()).map_err(|e| Error::io(&self.path, e))
     }

@@ -6,6 +6,7 @@ pub mod aggregate_view;
 pub mod figure;
 mod font;
 pub mod render;
+pub mod run_figures;
 pub mod study;
 
 pub use figure::{Axis, Figure, Mark, Scale, Series};

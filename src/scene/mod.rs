@@ -5,6 +5,7 @@
 //! every default in, so that `scene.resolved.toml` repeats the run exactly. Later sections
 //! (chemistry, interactions, analysis, output) slot in as further fields of [`Scene`].
 
+pub mod analysis;
 pub mod chemistry;
 mod contact;
 mod domain;
@@ -51,6 +52,9 @@ pub struct Scene {
     /// unless `enabled = false`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interactions: Option<interactions::InteractionsSection>,
+    /// What a run measures at its analysis times (aggregates, structure, surface); defaults filled by resolve.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub analysis: Option<analysis::AnalysisSection>,
 }
 
 /// A problem with one key, found after parsing: `key` is its dotted path, `message` what is allowed.
@@ -142,9 +146,12 @@ impl Scene {
             run: self.run.clone(),
             chemistry: None,
             interactions: None,
+            analysis: None,
         };
         interactions::fill_surface_sections(self, &mut resolved)?;
         resolved.run = self.run.resolve(&resolved)?;
+        let (interval, dt) = (resolved.run.output_interval.expect("resolved"), resolved.run.dt());
+        resolved.analysis = Some(self.analysis.clone().unwrap_or_default().resolve(planar, interval, dt)?);
         debug_assert!(planar == resolved.domain.planar.unwrap());
         Ok(resolved)
     }

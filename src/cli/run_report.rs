@@ -1,0 +1,234 @@
+//! The end of a run: the Smoluchowski/Fuchs reference of its scene, the final metrics for
+//! `summary.json`, the plots in `DIR/plots/`, and `fit.json` from its own `aggregates.csv`.
+
+use std::path::Path;
+
+use crate::analysis::kinetics::{coagulation_time, constant_kernel_count, fast_coagulation_kernel, fit_constant_kernel_tau};
+use crate::analysis::population::{Population, PopulationTotals};
+use crate::cli::fit::{FitArgs, fit_report, plot_fit, read_fit_input};
+use crate::error::Result;
+use crate::forces::dlvo::{PairContext, dlvo_report};
+use crate::io::atomic::write_atomically;
+use crate::plots::render::PlotFiles;
+use crate::plots::run_figures::{self, CountCurve};
+use crate::plots::study::{ScatterLabels, scatter_with_fit};
+use crate::scene::Scene;
+use crate::snapshot::Dim;
+
+/// Fuchs W of the first species with itself and the Smoluchowski time it gives.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CoagulationReference {
+    pub stability_ratio: f64,
+    pub ln_stability_ratio: f64,
+    /// Fast kernel 8 k_B T / (3 mu), m^3/s.
+    pub fast_kernel_m3_per_s: f64,
+    /// Number density used, m^-3.
+    pub number_density_per_m3: f64,
+    /// tau = 2 W / (K n0), s.
+    pub coagulation_time_s: f64,
+    /// How n0 was taken, and whether the curve is a prediction or a guide.
+    pub basis: String,
+}
+
+/// Fuchs W and tau of a resolved scene; `None` without `[interactions]` (particles then never
+/// stick, so no coagulation law applies) or when the pair law cannot be resolved.
+pub fn coagulation_reference(scene: &Scene, scene_dir: &Path) -> Option<CoagulationReference> {
+    scene.interactions.as_ref()?;
+    let (chemistry, interactions) = scene.surface_interactions(scene_dir).ok()?;
+    let interactions = interactions?;
+    let species = scene.species_radii();
+    let s = species.first()?;
+    let context = PairContext {
+        species_i: s.name.clone(),
+        species_j: s.name.clone(),
+        zeta_i_v: chemistry.zeta_v[&s.name],
+        zeta_j_v: chemistry.zeta_v[&s.name],
+        debye_length_m: chemistry.debye_length_m,
+    };
+    let report = dlvo_report(
+        &interactions.pairs[0].law,
+        s.radius_m,
+        s.radius_m,
+        chemistry.temperature_k,
+        interactions.force_tolerance_n,
+        context,
+    )
+    .ok()?;
+    let w = report.stability_ratio.w;
+    let kernel = fast_coagulation_kernel(scene.fluid.temperature?, scene.fluid.viscosity?);
+    let n: u64 = scene.species.iter().filter_map(|s| s.count).sum();
+    let measure = scene.domain.measure();
+    let (density, basis) = if scene.is_planar() {
+        (
+            n as f64 / measure / (2.0 * s.radius_m),
+            "planar: the 3D formula at n0 = n_A/(2a) (area density over a slab one diameter thick), a rough guide: the 2D kernel is not constant".to_string(),
+        )
+    } else {
+        (n as f64 / measure, "3D: n0 = N/V, equal spheres, Brownian (perikinetic) coagulation".to_string())
+    };
+    Some(CoagulationReference {
+        stability_ratio: w,
+        ln_stability_ratio: report.stability_ratio.ln_w,
+        fast_kernel_m3_per_s: kernel,
+        number_density_per_m3: density,
+        coagulation_time_s: coagulation_time(kernel, w, density),
+        basis,
+    })
+}
+
+/// The last analysis, for `summary.json` and sweep tables.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FinalMetrics {
+    pub t_s: f64,
+    pub n_aggregates: usize,
+    pub mean_aggregate_size: f64,
+    pub largest_aggregate_size: usize,
+    pub mean_coordination_number: f64,
+    pub fractal_dimension: Option<f64>,
+    pub fractal_dimension_se: Option<f64>,
+    pub total_surface_fraction: Option<f64>,
+    pub external_surface_fraction: Option<f64>,
+    pub closed_pore_surface_fraction: Option<f64>,
+    pub n_closed_pores: Option<usize>,
+}
+
+impl FinalMetrics {
+    pub fn new(t_s: f64, t: &PopulationTotals) -> Self {
+        FinalMetrics {
+            t_s,
+            n_aggregates: t.n_aggregates,
+            mean_aggregate_size: t.mean_size,
+            largest_aggregate_size: t.largest_size,
+            mean_coordination_number: t.mean_coordination_number,
+            fractal_dimension: t.mass_radius.map(|f| f.fractal_dimension),
+            fractal_dimension_se: t.mass_radius.map(|f| f.fractal_dimension_se),
+            total_surface_fraction: t.fraction(t.total_surface),
+            external_surface_fraction: t.fraction(t.external_surface),
+            closed_pore_surface_fraction: t.fraction(t.closed_pore_surface),
+            n_closed_pores: t.n_closed_pores,
+        }
+    }
+}
+
+/// What the end of a run wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ending {
+    /// "fit.json (best form ...)", or why no fit was written.
+    pub fit: String,
+    /// Plot files, relative to the run folder.
+    pub plots: Vec<String>,
+}
+
+/// Largest final aggregates drawn.
+const DRAWN_AGGREGATES: usize = 3;
+
+/// Draws the plots and writes `fit.json` into `out`.
+pub fn finish(
+    out: &Path,
+    dim: Dim,
+    history: &[(f64, PopulationTotals)],
+    last: Option<&Population>,
+    probe_radius: f64,
+    coagulation: Option<&CoagulationReference>,
+) -> Result<Ending> {
+    let dir = out.join("plots");
+    let mut files: Vec<PlotFiles> = Vec::new();
+    let t: Vec<f64> = history.iter().map(|h| h.0).collect();
+    let counts: Vec<f64> = history.iter().map(|h| h.1.n_aggregates as f64).collect();
+    if let (Some(&n0), Some(&t_end)) = (counts.first(), t.last()) {
+        let grid: Vec<f64> = (0..=200).map(|k| t_end * k as f64 / 200.0).collect();
+        let mut curves = Vec::new();
+        if let Some(c) = coagulation {
+            let label = if dim == Dim::Two {
+                format!("3D Smoluchowski/Fuchs at n = n_A/2a (rough guide), W = {:.3}, tau = {:.3} s", c.stability_ratio, c.coagulation_time_s)
+            } else {
+                format!("Smoluchowski/Fuchs N0/(1+t/tau), W = {:.3}, tau = {:.3} s", c.stability_ratio, c.coagulation_time_s)
+            };
+            curves.push(CountCurve { label, count: constant_kernel_count(n0, c.coagulation_time_s, &grid), t_s: grid.clone() });
+        }
+        if let Some(tau) = fit_constant_kernel_tau(&t, &counts) {
+            curves.push(CountCurve {
+                label: format!("constant-kernel law fitted to this run, tau = {tau:.3} s"),
+                count: constant_kernel_count(n0, tau, &grid),
+                t_s: grid,
+            });
+        }
+        files.push(run_figures::aggregate_count(&dir, &t, &counts, &curves)?);
+    }
+    let fractions = |f: fn(&PopulationTotals) -> Option<f64>| -> Option<Vec<f64>> {
+        history.iter().map(|h| h.1.fraction(f(&h.1))).collect()
+    };
+    if let (Some(e), Some(c), Some(s)) =
+        (fractions(|t| t.external_surface), fractions(|t| t.closed_pore_surface), fractions(|t| t.total_surface))
+        && !history.is_empty()
+    {
+        let measure = if dim == Dim::Two { "perimeter" } else { "area" };
+        files.push(run_figures::surface_fractions(&dir, &t, &e, &c, &s, measure)?);
+    }
+    if let Some(p) = last {
+        let multi: Vec<_> = p.labelled.aggregates.iter().filter(|a| a.len() >= 2).cloned().collect();
+        files.extend(run_figures::largest_aggregates(&dir, dim, &multi, probe_radius, DRAWN_AGGREGATES)?);
+    }
+    let fit_args = FitArgs {
+        aggregates: out.join("aggregates.csv"),
+        output: None,
+        plot: None,
+        primary_radius: None,
+        dim: dim.count() as u8,
+        min_particles: 1,
+        final_only: false,
+    };
+    let fit = match fit_report(&fit_args) {
+        Ok((report, observations, best)) => {
+            let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
+            write_atomically(&out.join("fit.json"), format!("{json}\n").as_bytes())?;
+            plot_fit(&dir, &observations, &best)?;
+            for name in ["fit_vs_data", "external_vs_coordination", "external_vs_fractal_dimension"] {
+                files.push(PlotFiles { png: dir.join(format!("{name}.png")), svg: dir.join(format!("{name}.svg")) });
+            }
+            format!("fit.json (best form {}, {} rows)", report.best_model, report.rows.used)
+        }
+        Err(e) => {
+            let input = read_fit_input(&fit_args.aggregates, &fit_args).ok();
+            let reason = match &input {
+                Some(i) if i.rows.used < 4 => format!(
+                    "not written: {} of {} aggregate rows usable ({} without a fractal dimension: fewer than {} particles or too compact a span); the fit needs at least 4",
+                    i.rows.used,
+                    i.rows.read,
+                    i.rows.skipped_empty,
+                    crate::analysis::fractal::MIN_PARTICLES_FOR_DIMENSION
+                ),
+                _ => format!("not written: {e}"),
+            };
+            // Draw what there is, without a curve.
+            if let Some(input) = input
+                && !input.observations.is_empty()
+            {
+                let s: Vec<f64> = input.observations.iter().map(|o| o.normalized_external_surface).collect();
+                let c: Vec<f64> = input.observations.iter().map(|o| o.coordination_number).collect();
+                let d: Vec<f64> = input.observations.iter().map(|o| o.fractal_dimension).collect();
+                let labels = |title, x| ScatterLabels { title, x, y: "S = external / primary surface", data: "aggregates" };
+                files.push(scatter_with_fit(
+                    &dir,
+                    "external_vs_coordination",
+                    labels("External surface against coordination number", "coordination number C"),
+                    &c,
+                    &s,
+                    None,
+                )?);
+                files.push(scatter_with_fit(
+                    &dir,
+                    "external_vs_fractal_dimension",
+                    labels("External surface against fractal dimension", "fractal dimension D_f"),
+                    &d,
+                    &s,
+                    None,
+                )?);
+            }
+            reason
+        }
+    };
+    let relative = |p: &Path| p.strip_prefix(out).unwrap_or(p).display().to_string();
+    let plots = files.iter().flat_map(|f| [relative(&f.png), relative(&f.svg)]).collect();
+    Ok(Ending { fit, plots })
+}
