@@ -335,14 +335,15 @@ impl Recorder {
 /// Runs a parsed (unresolved) scene into `out`. `scene_file` names the scene in messages; zeta
 /// tables are read relative to its folder. Writes every output listed in the module docs.
 pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> Result<RunSummary> {
-    let scene = scene.resolve(scene_file)?;
+    let written = scene;
+    let scene = written.resolve(scene_file)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     // A summary from an earlier run in this folder would make a half-finished run look complete.
     let summary_path = out.join("summary.json");
     if summary_path.exists() {
         std::fs::remove_file(&summary_path).map_err(|e| Error::io(&summary_path, e))?;
     }
-    write_atomically(&out.join("scene.resolved.toml"), scene.to_toml().as_bytes())?;
+    write_atomically(&out.join("scene.resolved.toml"), written.resolved_text(&scene, scene_file)?.as_bytes())?;
     let scene_dir = scene_file.parent().unwrap_or(Path::new("."));
     let coagulation = run_report::coagulation_reference(&scene, scene_dir);
 
