@@ -27,18 +27,30 @@ fn main() {
     let result = Scene::parse(SCENE, file).and_then(|scene| run_scene(&scene, file, &out, quiet));
     match result {
         Ok(summary) => {
-            println!(
-                "flocculation: {} particles, {} steps of {:.3e} s to t = {:.3} s in {:.1} s ({:.2} us per particle-step)",
-                summary.n_particles, summary.steps, summary.dt_s, summary.t_end_s, summary.wall_time_s, summary.us_per_particle_step
-            );
+            if !quiet {
+                flocdem::cli::progress::print_summary_table(&summary.table_rows(&out));
+            }
             println!("outputs in {}:", out.display());
-            for (name, what) in [
-                ("timeseries.csv", "contacts, coordination, MSD and overlap against time"),
-                ("particles/", "one CSV per output time (positions, radii, velocities)"),
-                ("scene.resolved.toml", "the scene with every default filled in"),
-                ("summary.json", "run status, timing, force models"),
-            ] {
-                println!("  {:<22} {what}", out.join(name).display());
+            let mut listing: Vec<(String, &str)> = vec![
+                ("timeseries.csv".into(), "aggregate count, sizes, coordination, D_f, surfaces against time"),
+                ("aggregates.csv".into(), "one row per aggregate per analysis time (structure and Go-chess surface)"),
+                ("particles/".into(), "per output time: NNNNNN.csv, .vtp (ParaView, OVITO) and .vtk (ParaView)"),
+                ("scene.resolved.toml".into(), "the scene with every default filled in"),
+                ("summary.json".into(), "status, timing, final metrics, Fuchs W and Smoluchowski tau"),
+            ];
+            if summary.fit.starts_with("fit.json") {
+                listing.push(("fit.json".into(), "external surface against D_f and coordination number"));
+            }
+            for p in &summary.plots {
+                if p.ends_with(".png") {
+                    listing.push((p.clone(), "plot (and .svg beside it)"));
+                }
+            }
+            for (name, what) in &listing {
+                println!("  {:<48} {what}", out.join(name).display().to_string());
+            }
+            if !summary.fit.starts_with("fit.json") {
+                println!("fit: {}", summary.fit);
             }
         }
         Err(e) => {

@@ -27,6 +27,8 @@ enum Command {
     Fit(cli::fit::FitArgs),
     /// Go-chess surface (external, closed-pore, inaccessible, total) of every aggregate in a particle file.
     Surface(cli::surface::SurfaceArgs),
+    /// Run a grid of scenes (any scene keys as dotted paths) in parallel: one folder per point, a combined CSV, resumable.
+    Sweep(cli::sweep::SweepArgs),
 }
 
 fn main() {
@@ -37,6 +39,7 @@ fn main() {
         Command::Analyze(args) => cli::analyze::run(args),
         Command::Fit(args) => cli::fit::run(&args),
         Command::Surface(args) => cli::surface::run(args),
+        Command::Sweep(args) => cli::sweep::run(&args).map(|_| ()),
     };
     if let Err(e) = result {
         eprintln!("flocdem: {e}");

@@ -108,7 +108,8 @@ pub struct PopulationTotals {
 impl PopulationTotals {
     /// `value / primary_surface`.
     pub fn fraction(&self, value: Option<f64>) -> Option<f64> {
-        value.filter(|_| self.primary_surface > 0.0).map(|v| v / self.primary_surface)
+        // `+ 0.0` turns a sum of negative zeros into 0 (no "-0" in outputs).
+        value.filter(|_| self.primary_surface > 0.0).map(|v| v / self.primary_surface + 0.0)
     }
 }
 
@@ -163,7 +164,7 @@ pub fn analyse(set: &ParticleSet, labelled: Labelled, settings: &PopulationSetti
     let gyration: Vec<f64> = rows.iter().map(|r| r.structure.radius_of_gyration).collect();
     let mean_radius = set.radii.iter().sum::<f64>() / n.max(1) as f64;
     let sum = |f: fn(&SurfaceColumns) -> Option<f64>| -> Option<f64> {
-        settings.surface.then(|| rows.iter().filter_map(|r| f(&r.surface)).sum())
+        settings.surface.then(|| rows.iter().filter_map(|r| f(&r.surface)).sum::<f64>() + 0.0)
     };
     let totals = PopulationTotals {
         n_particles: n,

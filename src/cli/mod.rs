@@ -7,3 +7,4 @@ pub mod progress;
 pub mod run;
 pub mod run_report;
 pub mod surface;
+pub mod sweep;
