@@ -136,7 +136,8 @@ impl RunSummary {
         ];
         if let Some(c) = &self.coagulation {
             rows.push(("Fuchs W", format!("{:.4e}", c.stability_ratio)));
-            rows.push(("Smoluchowski tau", format!("{:.4e} s ({})", c.coagulation_time_s, c.basis)));
+            let basis = if self.planar { "3D formula at n = n_A/2a: a rough guide in 2D" } else { "3D, n0 = N/V" };
+            rows.push(("Smoluchowski tau", format!("{:.4e} s ({basis})", c.coagulation_time_s)));
         }
         if let (Some(n0), Some(m)) = (self.n_aggregates_initial, &self.final_metrics) {
             rows.push(("aggregates", format!("{n0} -> {} ({:.1}x fewer)", m.n_aggregates, self.aggregation_factor.unwrap_or(1.0))));

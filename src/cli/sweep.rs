@@ -458,6 +458,38 @@ fn write_combined(sweep: &Sweep) -> Result<String> {
     };
     let agg_path = sweep.out.join("final_aggregates.csv");
     write_csv(&agg_path, &agg_header, &agg_rows)?;
+    // Every final aggregate of at least MIN_DRAWN particles against its coordination number
+    // (the fit below needs D_f, defined only from 30 particles; C is defined for all).
+    const MIN_DRAWN: usize = 3;
+    let index = |name: &str| agg_header.iter().position(|h| h == name);
+    if let (Some(n), Some(c), Some(e), Some(p)) =
+        (index("n_particles"), index("coordination_number"), index("external_surface"), index("primary_surface"))
+    {
+        let number = |r: &Vec<String>, k: usize| r.get(k).and_then(|v| v.parse::<f64>().ok());
+        let points: Vec<(f64, f64)> = agg_rows
+            .iter()
+            .filter(|r| number(r, n).is_some_and(|n| n >= MIN_DRAWN as f64))
+            .filter_map(|r| Some((number(r, c)?, number(r, e)? / number(r, p)?)))
+            .filter(|(_, s)| s.is_finite())
+            .collect();
+        if !points.is_empty() {
+            let x: Vec<f64> = points.iter().map(|q| q.0).collect();
+            let y: Vec<f64> = points.iter().map(|q| q.1).collect();
+            scatter_with_fit(
+                &plots,
+                "aggregates_external_vs_coordination",
+                ScatterLabels {
+                    title: "Final aggregates (n >= 3): external surface against C",
+                    x: "coordination number C",
+                    y: "S = external / primary surface",
+                    data: "aggregates, all sweep points",
+                },
+                &x,
+                &y,
+                None,
+            )?;
+        }
+    }
     let args = FitArgs {
         aggregates: agg_path,
         output: None,
