@@ -206,6 +206,9 @@ fn no_output_file_of_a_crowded_large_step_run_contains_nan() {
                 stack.push(p);
                 continue;
             }
+            if p.extension().is_some_and(|e| e == "png") {
+                continue; // binary pictures; their SVG twins are checked
+            }
             let text = std::fs::read_to_string(&p).unwrap();
             let bad = text
                 .split(|c: char| c == ',' || c == '=' || c == '[' || c == ']' || c == '"' || c.is_whitespace())

@@ -5,5 +5,7 @@ pub mod dlvo;
 pub mod fit;
 pub mod progress;
 pub mod run;
+pub mod run_report;
 pub mod surface;
+pub mod sweep;
 pub mod validate;
