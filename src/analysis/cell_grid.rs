@@ -19,6 +19,9 @@ pub struct CellGrid {
     /// Particle indices sorted by cell; `cells[key] = (start, end)` into `order`.
     order: Vec<u32>,
     cells: HashMap<[i64; 3], (u32, u32)>,
+    /// The occupied cells in key order, `(key, start, end)`: pairs are visited in this order, the
+    /// same in every process (a HashMap's iteration order is not), so sums over pairs are too.
+    runs: Vec<([i64; 3], u32, u32)>,
 }
 
 impl CellGrid {
@@ -51,10 +54,11 @@ impl CellGrid {
             sim_box,
             order: Vec::new(),
             cells: HashMap::new(),
+            runs: Vec::new(),
         };
         let keys: Vec<[i64; 3]> = positions.iter().map(|p| grid.key(p)).collect();
         let mut order: Vec<u32> = (0..positions.len() as u32).collect();
-        order.sort_unstable_by_key(|&i| keys[i as usize]);
+        order.sort_unstable_by_key(|&i| (keys[i as usize], i));
         let mut cells = HashMap::with_capacity(positions.len() / 2 + 1);
         let mut start = 0usize;
         while start < order.len() {
@@ -64,6 +68,7 @@ impl CellGrid {
                 end += 1;
             }
             cells.insert(key, (start as u32, end as u32));
+            grid.runs.push((key, start as u32, end as u32));
             start = end;
         }
         grid.order = order;
@@ -106,7 +111,8 @@ impl CellGrid {
         let cutoff2 = cutoff * cutoff;
         let mut neighbour_keys: Vec<[i64; 3]> = Vec::with_capacity(27);
         let short_period = self.wrap_cells.iter().any(|&n| n > 0 && n < 3);
-        for (key, &(s, e)) in &self.cells {
+        for &(key, s, e) in &self.runs {
+            let key = &key;
             neighbour_keys.clear();
             for dx in -1..=1 {
                 for dy in -1..=1 {

@@ -155,9 +155,27 @@ pub fn place<R: Rng>(scene: &Scene, sim_box: &SimBox, rng: &mut R, file: &Path) 
         grid.cells.entry(grid.key(&p)).or_default().push(k);
         positions.push(p);
     }
+    // Number the particles along a Morton (Z-order) curve over the placement cells: neighbours in
+    // space become neighbours in memory, which keeps Rapier's and our per-particle loops in cache.
+    let mut order: Vec<usize> = (0..positions.len()).collect();
+    let keys: Vec<u64> = positions.iter().map(|p| morton_key(grid.key(p))).collect();
+    order.sort_by_key(|&k| (keys[k], k));
     Ok(Placement {
-        species: drawn.iter().map(|d| d.0).collect(),
-        radii: drawn.iter().map(|d| d.1).collect(),
-        positions,
+        species: order.iter().map(|&k| drawn[k].0).collect(),
+        radii: order.iter().map(|&k| drawn[k].1).collect(),
+        positions: order.iter().map(|&k| positions[k]).collect(),
     })
+}
+
+/// Interleaves the low 21 bits of three cell indices into a Morton code.
+fn morton_key(cell: [i64; 3]) -> u64 {
+    fn spread(v: i64) -> u64 {
+        let mut x = (v as u64) & 0x1f_ffff;
+        x = (x | (x << 32)) & 0x1f_0000_0000_ffff;
+        x = (x | (x << 16)) & 0x1f_0000_ff00_00ff;
+        x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+        x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+        (x | (x << 2)) & 0x1249_2492_4924_9249
+    }
+    spread(cell[0]) | (spread(cell[1]) << 1) | (spread(cell[2]) << 2)
 }
