@@ -8,3 +8,4 @@ pub mod timestep;
 pub mod world;
 
 pub use world::{InitialParticles, World};
+pub use world::checkpoint::{Checkpoint, WorldState};

@@ -12,7 +12,7 @@
 
 use crate::snapshot::{SimBox, Vec3};
 use rapier3d_f64::prelude::*;
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 /// Collision group of real particles.
 pub const REAL: Group = Group::GROUP_1;
@@ -42,7 +42,9 @@ pub struct PeriodicImages {
     sim_box: SimBox,
     /// Pairs closer than their radii plus this gap get a ghost when they need one.
     margin: f64,
-    ghosts: HashMap<(u32, Shift), Ghost>,
+    /// Sorted, so that ghosts enter Rapier (and their corrections are summed) in the same order in
+    /// every process: a HashMap's random order made runs differ from one process to the next.
+    ghosts: BTreeMap<(u32, Shift), Ghost>,
 }
 
 /// Lets a ghost of particle j touch real particle i only when i < j: a pair across the box is
@@ -67,7 +69,12 @@ impl PeriodicImages {
     /// `margin`: the largest gap at which two particles may touch by the end of the next step
     /// (what both can move in a step plus Rapier's prediction distance).
     pub fn new(sim_box: &SimBox, margin: f64) -> Self {
-        PeriodicImages { sim_box: *sim_box, margin, ghosts: HashMap::new() }
+        PeriodicImages { sim_box: *sim_box, margin, ghosts: BTreeMap::new() }
+    }
+
+    /// The gap within which pairs get a ghost, m.
+    pub fn margin(&self) -> f64 {
+        self.margin
     }
 
     pub fn ghosts(&self) -> impl Iterator<Item = &Ghost> {
@@ -112,7 +119,7 @@ impl PeriodicImages {
         world: &mut PhysicsWorld,
         mut make: impl FnMut(usize, Vec3, &mut PhysicsWorld) -> RigidBodyHandle,
     ) {
-        let mut needed: HashMap<(u32, Shift), ()> = HashMap::new();
+        let mut needed: BTreeMap<(u32, Shift), ()> = BTreeMap::new();
         let r_max = radii.iter().copied().fold(0.0, f64::max);
         // Remove with 20 % hysteresis so pairs hovering at the margin do not churn ghosts.
         let reach = 2.0 * r_max + 1.2 * self.margin;

@@ -23,6 +23,10 @@ use rand_distr::{Distribution, StandardNormal};
 use rapier3d_f64::prelude::*;
 use std::path::Path;
 
+/// State capture and restore (a child module, so that it sees the world's fields).
+#[path = "checkpoint.rs"]
+pub mod checkpoint;
+
 /// Random streams drawn from the scene seed: one for placement, one for the Brownian forces.
 const PLACEMENT_STREAM: u64 = 1;
 const BROWNIAN_STREAM: u64 = 2;

@@ -36,6 +36,9 @@ use crate::snapshot::{Dim, ParticleSet, SimBox, Vec3};
 /// Centre distance below `DEEP_OVERLAP_FRACTION * (r_i + r_j)` is rejected as unphysical.
 pub const DEEP_OVERLAP_FRACTION: f64 = 0.5;
 
+/// Largest coordinate or radius magnitude accepted: squares of differences stay finite.
+pub const MAX_MAGNITUDE: f64 = 1e100;
+
 /// What to read from a particle file.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ReadOptions {
@@ -145,6 +148,15 @@ fn parse_real(path: &Path, line: u64, col: usize, name: &str, cell: &str) -> Res
             path,
             format!(
                 "line {line}, column {} (`{name}`): `{cell}` is not finite; only finite numbers are allowed",
+                col + 1
+            ),
+        ));
+    }
+    if v.abs() > MAX_MAGNITUDE {
+        return Err(Error::input(
+            path,
+            format!(
+                "line {line}, column {} (`{name}`): `{cell}` is beyond +-{MAX_MAGNITUDE:e}; lengths must stay below it so that squared distances are finite",
                 col + 1
             ),
         ));

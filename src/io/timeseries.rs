@@ -22,6 +22,30 @@ impl StreamedCsv {
         Ok(s)
     }
 
+    /// Reopens `path` for a resumed run: keeps the header (which must be `header`) and the first
+    /// `rows` records, drops any later ones (written after the checkpoint, to be written again),
+    /// and appends from there.
+    pub fn resume(path: &Path, header: &[&str], rows: usize) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let mut lines = text.split_inclusive('\n');
+        let expected = header.join(",");
+        if lines.next().map(|l| l.trim_end()) != Some(expected.as_str()) {
+            return Err(Error::Runtime(format!("{}: header is not `{expected}`: not this run's file", path.display())));
+        }
+        let kept: Vec<&str> = lines.take(rows).collect();
+        if kept.len() < rows || kept.last().is_some_and(|l| !l.ends_with('\n')) {
+            return Err(Error::Runtime(format!(
+                "{}: holds {} whole records, the checkpoint counts {rows}",
+                path.display(),
+                kept.iter().filter(|l| l.ends_with('\n')).count()
+            )));
+        }
+        let keep = format!("{expected}\n{}", kept.concat());
+        crate::io::atomic::write_atomically(path, keep.as_bytes())?;
+        let file = std::fs::OpenOptions::new().append(true).open(path).map_err(|e| Error::io(path, e))?;
+        Ok(StreamedCsv { path: path.to_path_buf(), columns: header.len(), writer: BufWriter::new(file) })
+    }
+
     /// Appends one record; every value must be finite (a NaN never reaches an output).
     pub fn append(&mut self, values: &[f64]) -> Result<()> {
         assert_eq!(values.len(), self.columns, "record length matches the header");

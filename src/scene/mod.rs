@@ -10,12 +10,15 @@ mod contact;
 mod domain;
 mod fluid;
 pub mod interactions;
+pub mod limits;
+mod output;
 mod run;
 mod species;
 
 pub use contact::ContactSection;
 pub use domain::{Boundary, DomainSection};
 pub use fluid::{BrownianSection, FluidSection, GravitySection};
+pub use output::OutputSection;
 pub use run::{RunSection, TimeStep};
 pub use species::{RadiusDistribution, RadiusSpec, SpeciesSection};
 
@@ -44,6 +47,9 @@ pub struct Scene {
     pub contact: ContactSection,
     #[serde(default)]
     pub run: RunSection,
+    /// Checkpoint interval.
+    #[serde(default)]
+    pub output: OutputSection,
     /// Solution chemistry (defaults: 10 mM, pH 7, water); used by `[interactions]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chemistry: Option<chemistry::ChemistrySection>,
@@ -140,11 +146,14 @@ impl Scene {
             domain,
             contact,
             run: self.run.clone(),
+            output: OutputSection::default(),
             chemistry: None,
             interactions: None,
         };
         interactions::fill_surface_sections(self, &mut resolved)?;
         resolved.run = self.run.resolve(&resolved)?;
+        limits::check(&resolved)?;
+        resolved.output = self.output.resolve(&resolved.run)?;
         debug_assert!(planar == resolved.domain.planar.unwrap());
         Ok(resolved)
     }
@@ -176,7 +185,13 @@ fn describe_toml_error(e: &toml::de::Error, text: &str) -> String {
     match e.span() {
         Some(span) => {
             let (line, column) = line_column(text, span.start);
-            format!("line {line}, column {column}: {message}")
+            // The line itself names the key or table (TOML's messages often do not).
+            let source: String = text.lines().nth(line - 1).unwrap_or("").trim().chars().take(60).collect();
+            if source.is_empty() {
+                format!("line {line}, column {column}: {message}")
+            } else {
+                format!("line {line}, column {column} (`{source}`): {message}")
+            }
         }
         None => message,
     }

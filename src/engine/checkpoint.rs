@@ -1,0 +1,360 @@
+//! Checkpoints: the whole state of a [`World`], written whole, from which a run continues
+//! exactly.
+//!
+//! Rapier's own state (contact warm-start impulses, broad-phase and island bookkeeping, arena
+//! handles) is not captured. Instead the Rapier world is rebuilt from our state at every
+//! checkpoint ([`World::rebuild_physics`]): bodies inserted afresh in particle order, ghosts in
+//! their sorted order, warm-start caches empty. An uninterrupted run rebuilds at the same steps as
+//! a resumed one, so both continue bit for bit from the same state. Captured: the step, the
+//! Brownian stream (ChaCha8 seed, stream and word position), unwrapped and wrapped positions,
+//! velocities, angular velocities, orientations, displacements since the start and the last
+//! step's contacts (rolling resistance and the force models read them).
+//!
+//! The file is a little-endian binary: magic, version, then length-prefixed fields; every f64 is
+//! stored as its bits, so nothing is lost to decimal printing.
+
+use super::World;
+use crate::error::{Error, Result};
+use crate::scene::Scene;
+use crate::snapshot::{Contact, Vec3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rapier3d_f64::prelude::*;
+use std::path::Path;
+
+const MAGIC: &[u8; 12] = b"FLOCDEMCKPT\0";
+const VERSION: u32 = 1;
+
+/// The state of a world between steps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldState {
+    pub step: u64,
+    pub rng_seed: [u8; 32],
+    pub rng_stream: u64,
+    pub rng_word_pos: u128,
+    pub species: Vec<u32>,
+    pub radii: Vec<f64>,
+    pub positions: Vec<Vec3>,
+    pub unwrapped: Vec<Vec3>,
+    pub velocities: Vec<Vec3>,
+    pub angular_velocities: Vec<Vec3>,
+    pub displacements: Vec<Vec3>,
+    /// Unit quaternions `[w, x, y, z]`.
+    pub orientations: Vec<[f64; 4]>,
+    pub contacts: Vec<Contact>,
+}
+
+/// A checkpoint file: the resolved scene, how many snapshots (and timeseries rows) were written,
+/// and the world's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    pub scene_toml: String,
+    pub snapshots: u64,
+    pub world: WorldState,
+}
+
+impl World {
+    /// The state now (between steps).
+    pub fn capture(&self) -> WorldState {
+        WorldState {
+            step: self.step,
+            rng_seed: self.rng.get_seed(),
+            rng_stream: self.rng.get_stream(),
+            rng_word_pos: self.rng.get_word_pos(),
+            species: self.props.iter().map(|p| p.species).collect(),
+            radii: self.radii.clone(),
+            positions: self.positions.clone(),
+            unwrapped: self.unwrapped.clone(),
+            velocities: self.velocities.clone(),
+            angular_velocities: self.angular_velocities.clone(),
+            displacements: self.displacements.clone(),
+            orientations: self.orientations.iter().map(|q| [q.w, q.x, q.y, q.z]).collect(),
+            contacts: self.contacts.clone(),
+        }
+    }
+
+    /// The world of a resolved scene in the state captured, with its Rapier world rebuilt.
+    pub fn restore(scene: &Scene, state: &WorldState, file: &Path) -> Result<World> {
+        let n = state.positions.len();
+        let lengths = [
+            state.species.len(),
+            state.radii.len(),
+            state.unwrapped.len(),
+            state.velocities.len(),
+            state.angular_velocities.len(),
+            state.displacements.len(),
+            state.orientations.len(),
+        ];
+        if lengths.iter().any(|&l| l != n) || state.species.iter().any(|&s| s as usize >= scene.species.len()) {
+            return Err(Error::input(file, "checkpoint: per-particle records disagree in length or species"));
+        }
+        let init = super::InitialParticles {
+            species: state.species.clone(),
+            radii: state.radii.clone(),
+            positions: state.unwrapped.clone(),
+            velocities: state.velocities.clone(),
+        };
+        let mut world = World::with_particles(scene, init, file)?;
+        world.step = state.step;
+        let mut rng = ChaCha8Rng::from_seed(state.rng_seed);
+        rng.set_stream(state.rng_stream);
+        rng.set_word_pos(state.rng_word_pos);
+        world.rng = rng;
+        world.positions = state.positions.clone();
+        world.unwrapped = state.unwrapped.clone();
+        world.velocities = state.velocities.clone();
+        world.angular_velocities = state.angular_velocities.clone();
+        world.displacements = state.displacements.clone();
+        world.orientations = state.orientations.iter().map(|q| Rotation::from_xyzw(q[1], q[2], q[3], q[0])).collect();
+        world.contacts = state.contacts.clone();
+        world.rebuild_physics();
+        Ok(world)
+    }
+
+    /// Replaces the Rapier world by a fresh one built from our state alone: the same bodies,
+    /// walls and ghosts, with empty warm-start caches. Called at every checkpoint, by the run
+    /// that writes it and by the run that resumes from it.
+    pub fn rebuild_physics(&mut self) {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::ZERO;
+        physics.integration_parameters = self.physics.integration_parameters;
+        let n = self.bodies.len();
+        let mut bodies = Vec::with_capacity(n);
+        for i in 0..n {
+            let (body, collider) = super::particle_body(
+                &self.props[i],
+                &self.translation_steps[i],
+                &self.rotation_steps[i],
+                self.unwrapped[i],
+                self.planar,
+                &self.scene,
+                i as u128,
+                InteractionGroups::new(
+                    super::super::periodic::REAL,
+                    super::super::periodic::REAL | super::super::periodic::GHOST | super::super::periodic::WALL,
+                    InteractionTestMode::And,
+                ),
+            );
+            let (h, _) = physics.insert(body, collider);
+            physics.bodies[h].set_rotation(self.orientations[i], false);
+            bodies.push(h);
+        }
+        if self.scene.domain.boundary == Some(crate::scene::Boundary::Walls) {
+            let r_max = self.radii.iter().copied().fold(0.0, f64::max);
+            super::add_walls(&mut physics, &self.sim_box, self.planar, r_max, &self.scene);
+        }
+        self.physics = physics;
+        self.bodies = bodies;
+        if let Some(images) = &self.images {
+            self.images = Some(super::super::periodic::PeriodicImages::new(&self.sim_box, images.margin()));
+        }
+        self.update_images();
+    }
+}
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.u64(v.to_bits());
+    }
+    fn len(&mut self, n: usize) {
+        self.u64(n as u64);
+    }
+    fn vecs(&mut self, v: &[Vec3]) {
+        self.len(v.len());
+        for p in v {
+            (0..3).for_each(|k| self.f64(p[k]));
+        }
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+type Short = std::result::Result<(), ()>;
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> std::result::Result<&[u8], ()> {
+        let end = self.at.checked_add(n).ok_or(())?;
+        let s = self.bytes.get(self.at..end).ok_or(())?;
+        self.at = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> std::result::Result<u32, ()> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
+    }
+    fn u64(&mut self) -> std::result::Result<u64, ()> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn f64(&mut self) -> std::result::Result<f64, ()> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+    /// A count of records of `size` bytes each, checked against what is left.
+    fn len(&mut self, size: usize) -> std::result::Result<usize, ()> {
+        let n = self.u64()?;
+        if n.checked_mul(size as u64).is_none_or(|b| b > (self.bytes.len() - self.at) as u64) {
+            return Err(());
+        }
+        Ok(n as usize)
+    }
+    fn vecs(&mut self) -> std::result::Result<Vec<Vec3>, ()> {
+        let n = self.len(24)?;
+        (0..n).map(|_| Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))).collect()
+    }
+    fn done(&self) -> Short {
+        if self.at == self.bytes.len() { Ok(()) } else { Err(()) }
+    }
+}
+
+impl Checkpoint {
+    /// The file's bytes.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = Writer(Vec::new());
+        w.0.extend_from_slice(MAGIC);
+        w.u32(VERSION);
+        w.len(self.scene_toml.len());
+        w.0.extend_from_slice(self.scene_toml.as_bytes());
+        w.u64(self.snapshots);
+        let s = &self.world;
+        w.u64(s.step);
+        w.0.extend_from_slice(&s.rng_seed);
+        w.u64(s.rng_stream);
+        w.0.extend_from_slice(&s.rng_word_pos.to_le_bytes());
+        w.len(s.species.len());
+        s.species.iter().for_each(|&x| w.u32(x));
+        w.len(s.radii.len());
+        s.radii.iter().for_each(|&x| w.f64(x));
+        for v in [&s.positions, &s.unwrapped, &s.velocities, &s.angular_velocities, &s.displacements] {
+            w.vecs(v);
+        }
+        w.len(s.orientations.len());
+        s.orientations.iter().for_each(|q| q.iter().for_each(|&x| w.f64(x)));
+        w.len(s.contacts.len());
+        for c in &s.contacts {
+            w.u32(c.i);
+            w.u32(c.j);
+            w.f64(c.gap);
+            w.f64(c.normal_force);
+        }
+        w.0
+    }
+
+    /// Reads the bytes of [`Checkpoint::encode`]; `file` names them in the error.
+    pub fn decode(bytes: &[u8], file: &Path) -> Result<Checkpoint> {
+        let bad = || Error::input(file, "not a flocdem checkpoint of this version (truncated or foreign file)");
+        let mut r = Reader { bytes, at: 0 };
+        (|| -> std::result::Result<Checkpoint, ()> {
+            if r.take(MAGIC.len())? != MAGIC || r.u32()? != VERSION {
+                return Err(());
+            }
+            let n = r.len(1)?;
+            let scene_toml = String::from_utf8(r.take(n)?.to_vec()).map_err(|_| ())?;
+            let snapshots = r.u64()?;
+            let step = r.u64()?;
+            let rng_seed: [u8; 32] = r.take(32)?.try_into().unwrap();
+            let rng_stream = r.u64()?;
+            let rng_word_pos = u128::from_le_bytes(r.take(16)?.try_into().unwrap());
+            let n = r.len(4)?;
+            let species = (0..n).map(|_| r.u32()).collect::<std::result::Result<_, _>>()?;
+            let n = r.len(8)?;
+            let radii = (0..n).map(|_| r.f64()).collect::<std::result::Result<_, _>>()?;
+            let positions = r.vecs()?;
+            let unwrapped = r.vecs()?;
+            let velocities = r.vecs()?;
+            let angular_velocities = r.vecs()?;
+            let displacements = r.vecs()?;
+            let n = r.len(32)?;
+            let orientations = (0..n)
+                .map(|_| Ok([r.f64()?, r.f64()?, r.f64()?, r.f64()?]))
+                .collect::<std::result::Result<_, ()>>()?;
+            let n = r.len(24)?;
+            let contacts = (0..n)
+                .map(|_| Ok(Contact { i: r.u32()?, j: r.u32()?, gap: r.f64()?, normal_force: r.f64()? }))
+                .collect::<std::result::Result<_, ()>>()?;
+            r.done()?;
+            Ok(Checkpoint {
+                scene_toml,
+                snapshots,
+                world: WorldState {
+                    step,
+                    rng_seed,
+                    rng_stream,
+                    rng_word_pos,
+                    species,
+                    radii,
+                    positions,
+                    unwrapped,
+                    velocities,
+                    angular_velocities,
+                    displacements,
+                    orientations,
+                    contacts,
+                },
+            })
+        })()
+        .map_err(|_| bad())
+    }
+
+    /// Writes the checkpoint atomically.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        crate::io::atomic::write_atomically(path, &self.encode())
+    }
+
+    /// Reads a checkpoint file.
+    pub fn read(path: &Path) -> Result<Checkpoint> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Checkpoint::decode(&bytes, path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> Scene {
+        let text = "[[species]]\ncount = 30\nvolume_fraction = 0.2\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[run]\nsteps = 40\n";
+        Scene::parse(text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap()
+    }
+
+    #[test]
+    fn a_checkpoint_decodes_to_what_was_encoded_and_refuses_truncation() {
+        let scene = scene();
+        let mut world = World::new(&scene, Path::new("s.toml")).unwrap();
+        for _ in 0..7 {
+            world.step().unwrap();
+        }
+        let c = Checkpoint { scene_toml: scene.to_toml(), snapshots: 3, world: world.capture() };
+        let bytes = c.encode();
+        assert_eq!(Checkpoint::decode(&bytes, Path::new("c")).unwrap(), c);
+        for cut in [0, 11, bytes.len() / 2, bytes.len() - 1] {
+            assert!(Checkpoint::decode(&bytes[..cut], Path::new("c")).is_err(), "cut at {cut}");
+        }
+    }
+
+    #[test]
+    fn a_restored_world_steps_exactly_as_the_rebuilt_original() {
+        let scene = scene();
+        let file = Path::new("s.toml");
+        let mut original = World::new(&scene, file).unwrap();
+        for _ in 0..10 {
+            original.step().unwrap();
+        }
+        let state = original.capture();
+        original.rebuild_physics();
+        let mut restored = World::restore(&scene, &state, file).unwrap();
+        for _ in 0..20 {
+            original.step().unwrap();
+            restored.step().unwrap();
+        }
+        assert_eq!(original.capture(), restored.capture());
+    }
+}
