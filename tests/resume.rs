@@ -1,0 +1,221 @@
+//! Crashes, signals and resume: a run killed outright leaves only whole records and no folder
+//! that looks finished, and resumed from its last checkpoint writes the very bytes an
+//! uninterrupted run writes; a signal writes a checkpoint and marks the run interrupted; two
+//! processes with the same scene and seed write identical files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant, SystemTime};
+
+/// 150 discs at area fraction 0.3 in a periodic box (ghosts across faces), 3000 steps, a
+/// checkpoint every 250 steps: about a second of running, long enough to be killed mid-run.
+const SCENE: &str = r#"
+name = "resume"
+[[species]]
+count = 150
+volume_fraction = 0.3
+radius = 0.5e-6
+density = 1080.0
+[domain]
+planar = true
+[run]
+steps = 3000
+dt = 2e-5
+seed = 7
+output_interval = 2e-3
+[output]
+checkpoint_interval_steps = 250
+"#;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_flocdem"))
+}
+
+fn start(scene: &Path, out: &Path) -> Child {
+    bin().arg("run").arg(scene).arg("--out").arg(out).arg("--quiet").stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap()
+}
+
+fn finish(scene: &Path, out: &Path) {
+    let status = start(scene, out).wait().unwrap();
+    assert!(status.success());
+}
+
+fn resume(dir: &Path) -> std::process::Output {
+    bin().arg("run").arg("--resume").arg(dir).arg("--quiet").output().unwrap()
+}
+
+/// Every file below `dir`, relative path and bytes; summary.json without its wall-time fields.
+fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let mut bytes = std::fs::read(&p).unwrap();
+                if p.file_name().unwrap() == "summary.json" {
+                    let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                    v.as_object_mut().unwrap().remove("wall_time_s");
+                    v.as_object_mut().unwrap().remove("us_per_particle_step");
+                    bytes = v.to_string().into_bytes();
+                }
+                files.push((p.strip_prefix(dir).unwrap().to_path_buf(), bytes));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+fn status(dir: &Path) -> String {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    v["status"].as_str().unwrap().to_string()
+}
+
+/// Every row of every CSV under `dir` has the header's number of cells, each a finite number.
+fn assert_every_record_whole(dir: &Path) {
+    let mut csvs = vec![dir.join("timeseries.csv")];
+    csvs.extend(std::fs::read_dir(dir.join("particles")).unwrap().map(|e| e.unwrap().path()).filter(|p| {
+        p.extension().is_some_and(|x| x == "csv") && !p.file_name().unwrap().to_string_lossy().starts_with('.')
+    }));
+    for path in csvs {
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.is_empty() || text.ends_with('\n'), "{} ends mid-line", path.display());
+        let mut lines = text.lines();
+        let Some(header) = lines.next() else { continue };
+        let columns = header.split(',').count();
+        for (k, line) in lines.enumerate() {
+            let cells: Vec<&str> = line.split(',').collect();
+            assert_eq!(cells.len(), columns, "{} line {}: `{line}`", path.display(), k + 2);
+            for c in cells {
+                assert!(c.parse::<f64>().is_ok_and(f64::is_finite), "{} line {}: `{c}`", path.display(), k + 2);
+            }
+        }
+    }
+}
+
+fn random_millis(below: u64) -> u64 {
+    let nanos = SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).unwrap().subsec_nanos() as u64;
+    // A few rounds of splitmix64 so that nearby clock readings spread over the range.
+    let mut z = nanos.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    (z ^ (z >> 31)) % below
+}
+
+/// Waits until `path` exists or `child` has exited; true if it exists.
+fn wait_for(path: &Path, child: &mut Child) -> bool {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while Instant::now() < deadline {
+        if path.exists() {
+            return true;
+        }
+        if child.try_wait().unwrap().is_some() {
+            return path.exists();
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    false
+}
+
+#[test]
+fn a_run_killed_at_a_random_moment_and_resumed_writes_the_uninterrupted_bytes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("resume.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let whole = tmp.path().join("whole");
+    finish(&scene, &whole);
+    assert_eq!(status(&whole), "finished");
+    assert!(!whole.join("checkpoint.bin").exists(), "a finished run keeps no checkpoint");
+
+    // Killed after its first checkpoint, at a random moment up to ~0.6 s later (the run takes
+    // about a second); retried if the run finished before the kill.
+    let mut killed_mid_run = false;
+    for attempt in 0..4 {
+        let cut = tmp.path().join(format!("cut{attempt}"));
+        let mut child = start(&scene, &cut);
+        assert!(wait_for(&cut.join("checkpoint.bin"), &mut child), "no checkpoint written");
+        std::thread::sleep(Duration::from_millis(random_millis(600)));
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        if status(&cut) == "finished" {
+            continue;
+        }
+        killed_mid_run = true;
+        assert_eq!(status(&cut), "running", "a killed run must not look finished");
+        assert_every_record_whole(&cut);
+        let out = resume(&cut);
+        assert!(out.status.success(), "resume: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(status(&cut), "finished");
+        let (a, b) = (contents(&whole), contents(&cut));
+        assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>());
+        for ((name, x), (_, y)) in a.iter().zip(&b) {
+            assert!(x == y, "{} differs after kill and resume", name.display());
+        }
+        break;
+    }
+    assert!(killed_mid_run, "every attempt finished before it was killed");
+}
+
+#[test]
+fn sigint_writes_a_checkpoint_marks_the_run_interrupted_and_resume_finishes_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("resume.toml");
+    std::fs::write(&scene, SCENE.replace("checkpoint_interval_steps = 250", "checkpoint_interval_steps = 100000")).unwrap();
+    let out = tmp.path().join("run");
+    let mut child = bin()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The first snapshot is on disk once the loop runs.
+    assert!(wait_for(&out.join("particles/000001.csv"), &mut child));
+    let sent = Command::new("kill").arg("-INT").arg(child.id().to_string()).status().unwrap();
+    assert!(sent.success());
+    let result = child.wait_with_output().unwrap();
+    if status(&out) == "finished" {
+        return; // finished before the signal arrived: nothing to check on this machine
+    }
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("interrupted at step") && stderr.contains("--resume"), "{stderr}");
+    assert_eq!(status(&out), "interrupted");
+    assert!(out.join("checkpoint.bin").exists());
+    assert_every_record_whole(&out);
+    let resumed = resume(&out);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert_eq!(status(&out), "finished");
+    // 3000 steps, a snapshot every 100 steps and at step 0: 31 snapshots and timeseries rows.
+    assert_eq!(std::fs::read_dir(out.join("particles")).unwrap().count(), 31);
+    assert_eq!(std::fs::read_to_string(out.join("timeseries.csv")).unwrap().lines().count(), 32);
+    assert_every_record_whole(&out);
+}
+
+#[test]
+fn two_processes_with_the_same_scene_and_seed_write_identical_files() {
+    // Periodic ghosts used to sit in a HashMap, whose order differs between processes.
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("resume.toml");
+    std::fs::write(&scene, SCENE.replace("steps = 3000", "steps = 1000")).unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    finish(&scene, &a);
+    finish(&scene, &b);
+    assert_eq!(contents(&a), contents(&b));
+}
+
+#[test]
+fn resume_without_a_checkpoint_is_refused_with_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = resume(tmp.path());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(stderr.lines().count(), 1);
+    assert!(stderr.contains("no checkpoint.bin"), "{stderr}");
+}
