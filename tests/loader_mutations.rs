@@ -130,3 +130,14 @@ fn mutated_particle_files_never_panic_the_readers() {
     }
     assert!(read >= 20, "only {read} inputs were read");
 }
+
+#[test]
+fn a_scene_whose_auto_dt_exceeds_the_largest_dt_resolves_again_from_its_resolved_form() {
+    // Found by the scene fuzzer: 0.5 mm discs got an auto dt of 1.0e5 s, beyond the 1e3 s a
+    // scene may give, so scene.resolved.toml (and --resume) was refused.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz/auto_dt_capped_scene.toml");
+    let resolved = Scene::load(&file).unwrap().resolve(&file).unwrap();
+    assert_eq!(resolved.run.dt(), flocdem::scene::MAX_DT);
+    let again = Scene::parse(&resolved.to_toml(), &file).unwrap().resolve(&file).unwrap();
+    assert_eq!(again.to_toml(), resolved.to_toml());
+}

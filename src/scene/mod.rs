@@ -19,7 +19,7 @@ pub use contact::ContactSection;
 pub use domain::{Boundary, DomainSection};
 pub use fluid::{BrownianSection, FluidSection, GravitySection};
 pub use output::OutputSection;
-pub use run::{RunSection, TimeStep};
+pub use run::{MAX_DT, RunSection, TimeStep};
 pub use species::{RadiusDistribution, RadiusSpec, SpeciesSection};
 
 use crate::error::{Error, Result};

@@ -14,6 +14,9 @@ pub enum TimeStep {
 /// Most steps a run may take: beyond this a run is mis-specified (1e10 steps of 1000 bodies is a year).
 pub const MAX_STEPS: u64 = 10_000_000_000;
 
+/// Largest time step a scene may use, s.
+pub const MAX_DT: f64 = 1e3;
+
 /// `[run]`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -56,14 +59,24 @@ impl RunSection {
     pub(super) fn resolve(&self, scene: &Scene) -> Result<RunSection, KeyError> {
         let fraction = self.displacement_fraction.unwrap_or(0.02);
         check_range("run.displacement_fraction", fraction, 0.0, false, 0.5, "(of the smallest radius)")?;
+        // The auto rule is capped at the largest dt a scene may give, so that the resolved scene
+        // (which records the value) resolves again (found by fuzzing: a 0.5 mm particle got 1e5 s).
+        let auto = || {
+            let dt = crate::engine::timestep::auto_dt(scene, fraction);
+            if dt.is_finite() && dt > 0.0 {
+                Ok(dt.min(MAX_DT))
+            } else {
+                Err(KeyError::new("run.dt", format!("\"auto\" gives {dt:e} s for this scene: give dt in s")))
+            }
+        };
         let dt = match &self.dt {
-            None => crate::engine::timestep::auto_dt(scene, fraction),
-            Some(TimeStep::Rule(rule)) if rule == "auto" => crate::engine::timestep::auto_dt(scene, fraction),
+            None => auto()?,
+            Some(TimeStep::Rule(rule)) if rule == "auto" => auto()?,
             Some(TimeStep::Rule(rule)) => {
                 return Err(KeyError::new("run.dt", format!("is \"{rule}\", allowed \"auto\" or a time in s")));
             }
             Some(TimeStep::Value(dt)) => {
-                check_range("run.dt", *dt, 0.0, false, 1e3, "s")?;
+                check_range("run.dt", *dt, 0.0, false, MAX_DT, "s")?;
                 *dt
             }
         };
