@@ -141,3 +141,12 @@ fn a_scene_whose_auto_dt_exceeds_the_largest_dt_resolves_again_from_its_resolved
     let again = Scene::parse(&resolved.to_toml(), &file).unwrap().resolve(&file).unwrap();
     assert_eq!(again.to_toml(), resolved.to_toml());
 }
+
+#[test]
+fn a_box_from_counts_and_fractions_beyond_the_size_limit_is_refused_not_resolved() {
+    // Found by the scene fuzzer: a box of 1.74 m from count and volume_fraction resolved, but its
+    // recorded size is beyond the 1 m a scene may give, so the resolved scene was refused.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz/box_from_fractions_beyond_1m.toml");
+    let e = Scene::load(&file).unwrap().resolve(&file).unwrap_err().to_string();
+    assert!(e.contains("domain.size: from count and volume_fraction is") && e.contains("allowed (0, 1] m"), "{e}");
+}

@@ -100,6 +100,14 @@ impl DomainSection {
                     }
                 }
                 let edge = measure.expect("at least one species").powf(1.0 / dims as f64);
+                // The same bound as a given size, or scene.resolved.toml (which records the size)
+                // would not resolve again (found by fuzzing).
+                if !(edge.is_finite() && edge > 0.0 && edge <= 1.0) {
+                    return Err(KeyError::new(
+                        "domain.size",
+                        format!("from count and volume_fraction is {edge:e} m, allowed (0, 1] m: raise volume_fraction or lower count"),
+                    ));
+                }
                 vec![edge; dims]
             }
         };
