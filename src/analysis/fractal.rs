@@ -139,7 +139,7 @@ pub fn least_squares(xs: &[f64], ys: &[f64]) -> Option<LineFit> {
 pub const ENSEMBLE_MIN_PARTICLES: usize = 3;
 
 /// The ensemble mass-radius fit ln N = ln k_f + D_f ln(R_g/a).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MassRadiusFit {
     pub fractal_dimension: f64,
     pub fractal_dimension_se: f64,

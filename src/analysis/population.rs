@@ -84,7 +84,7 @@ pub struct SectionRow {
 }
 
 /// Sums over the population at one time.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PopulationTotals {
     pub n_particles: usize,
     pub n_aggregates: usize,

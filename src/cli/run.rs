@@ -1,4 +1,11 @@
-//! `flocdem run SCENE [--out DIR] [--seed N] [--steps N | --duration S]`: simulate a scene.
+//! `flocdem run SCENE [--out DIR] [--seed N] [--steps N | --duration S]`: simulate a scene;
+//! `flocdem run --resume DIR`: continue an interrupted run from DIR/checkpoint.bin.
+//!
+//! The run folder says how far it got: summary.json has `status` "running" from the start, and
+//! "finished", "failed" or "interrupted" at the end (a run killed outright stays "running").
+//! Every file is written whole (temporary name, then rename) except the streamed CSVs, which are
+//! flushed record by record. A checkpoint is written every `[output] checkpoint_interval` and on
+//! SIGINT/SIGTERM; after a finished run it is removed.
 //!
 //! Outputs in DIR (interfaces.md): `timeseries.csv` (one row per output or analysis time),
 //! `aggregates.csv` (one row per aggregate per analysis time), `particles/NNNNNN.{csv,vtp,vtk}`
@@ -11,7 +18,7 @@ use crate::analysis::population::{Population, PopulationSettings, PopulationTota
 use crate::analysis::surface::section::{Axis, parse_slices};
 use crate::cli::progress::Progress;
 use crate::cli::run_report::{self, CoagulationReference, FinalMetrics};
-use crate::engine::World;
+use crate::engine::{Checkpoint, World};
 use crate::error::{Error, Result};
 use crate::io::aggregate_table::StreamedAggregateTable;
 use crate::io::atomic::write_atomically;
@@ -21,13 +28,22 @@ use crate::io::vtk::{ParticleAnalysis, write_legacy_vtk, write_vtp};
 use crate::scene::Scene;
 use crate::snapshot::{Dim, Snapshot};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
+
+/// Name of the checkpoint file in a run folder.
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
 /// Arguments of `flocdem run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// Scene file (TOML, SI units).
+    /// Scene file (TOML, SI units); with --resume, the folder of the run to continue.
     pub scene: PathBuf,
+    /// Continue the interrupted run in the folder given as SCENE from its checkpoint (other
+    /// overrides are not allowed: the run goes on as it was resolved).
+    #[arg(long, conflicts_with_all = ["out", "seed", "steps", "duration"])]
+    pub resume: bool,
     /// Output folder (default: out/<scene name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -178,6 +194,9 @@ pub fn apply_overrides(scene: &mut Scene, args: &RunArgs) {
 }
 
 pub fn run(args: RunArgs) -> Result<RunSummary> {
+    if args.resume {
+        return resume(&args.scene, args.quiet);
+    }
     let mut scene = Scene::load(&args.scene)?;
     apply_overrides(&mut scene, &args);
     let out = args.out.clone().unwrap_or_else(|| scene.default_output_dir(&args.scene));
@@ -261,7 +280,59 @@ struct Recorder {
     last: Option<Population>,
 }
 
+/// What a checkpoint keeps of the recorder: how much of each file was written, and the analysis
+/// history the final plots and summary are drawn from.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RecorderState {
+    snapshots: usize,
+    timeseries_rows: usize,
+    aggregates_rows: usize,
+    sections_rows: Option<usize>,
+    history: Vec<(f64, PopulationTotals)>,
+}
+
 impl Recorder {
+    fn state(&self) -> RecorderState {
+        RecorderState {
+            snapshots: self.snapshots,
+            timeseries_rows: self.timeseries.rows(),
+            aggregates_rows: self.aggregates.rows(),
+            sections_rows: self.sections.as_ref().map(|s| s.rows()),
+            history: self.history.clone(),
+        }
+    }
+
+    /// Reopens the files of the run in `out` as they were at a checkpoint: later records and
+    /// snapshots (written after it) are dropped, to be written again.
+    fn resume(out: &Path, scene: &Scene, settings: PopulationSettings, state: RecorderState) -> Result<Recorder> {
+        let particles_dir = out.join("particles");
+        for entry in std::fs::read_dir(&particles_dir).map_err(|e| Error::io(&particles_dir, e))? {
+            let path = entry.map_err(|e| Error::io(&particles_dir, e))?.path();
+            let index = path.file_stem().and_then(|s| s.to_str()).and_then(|s| s.parse::<usize>().ok());
+            if index.is_some_and(|k| k >= state.snapshots) {
+                std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+            }
+        }
+        let dim = if scene.is_planar() { Dim::Two } else { Dim::Three };
+        let header = timeseries_header(dim);
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        let sections = match state.sections_rows {
+            Some(rows) => Some(StreamedCsv::resume(&out.join("sections.csv"), &SECTIONS_HEADER, rows)?),
+            None => None,
+        };
+        Ok(Recorder {
+            out: out.to_path_buf(),
+            timeseries: StreamedCsv::resume(&out.join("timeseries.csv"), &header, state.timeseries_rows)?,
+            aggregates: StreamedAggregateTable::resume(&out.join("aggregates.csv"), state.aggregates_rows)?,
+            particles_dir,
+            settings,
+            sections,
+            snapshots: state.snapshots,
+            history: state.history,
+            last: None,
+        })
+    }
+
     fn create(out: &Path, scene: &Scene, settings: PopulationSettings) -> Result<Recorder> {
         let particles_dir = out.join("particles");
         std::fs::create_dir_all(&particles_dir).map_err(|e| Error::io(&particles_dir, e))?;
@@ -333,31 +404,84 @@ impl Recorder {
     }
 }
 
+/// The flag SIGINT and SIGTERM set, registered once per process. A second signal while the
+/// flag is set ends the process at once (exit code 130 for SIGINT, 143 for SIGTERM).
+fn interrupt_flag() -> &'static Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        for (signal, code) in [(signal_hook::consts::SIGINT, 130), (signal_hook::consts::SIGTERM, 143)] {
+            // Registration fails only for forbidden signals; a run without handlers still runs.
+            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&flag));
+            let _ = signal_hook::flag::register(signal, Arc::clone(&flag));
+        }
+        flag
+    })
+}
+
+fn mean_radius(world: &World) -> f64 {
+    let s = world.snapshot();
+    s.particles.radii.iter().sum::<f64>() / s.particles.len().max(1) as f64
+}
+
 /// Runs a parsed (unresolved) scene into `out`. `scene_file` names the scene in messages; zeta
 /// tables are read relative to its folder. Writes every output listed in the module docs.
 pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> Result<RunSummary> {
     let written = scene;
     let scene = written.resolve(scene_file)?;
+    let resolved_text = written.resolved_text(&scene, scene_file)?;
+    let world = World::new(&scene, scene_file)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    // A summary from an earlier run in this folder would make a half-finished run look complete.
-    let summary_path = out.join("summary.json");
-    if summary_path.exists() {
-        std::fs::remove_file(&summary_path).map_err(|e| Error::io(&summary_path, e))?;
+    // A summary or checkpoint from an earlier run in this folder would make this run look
+    // complete or resumable.
+    for name in ["summary.json", CHECKPOINT_FILE] {
+        let path = out.join(name);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+        }
     }
-    write_atomically(&out.join("scene.resolved.toml"), written.resolved_text(&scene, scene_file)?.as_bytes())?;
+    write_atomically(&out.join("scene.resolved.toml"), resolved_text.as_bytes())?;
     let scene_dir = scene_file.parent().unwrap_or(Path::new("."));
-    let coagulation = run_report::coagulation_reference(&scene, scene_dir);
+    let recorder = Recorder::create(out, &scene, population_settings(&scene, mean_radius(&world)))?;
+    drive(&scene, scene_dir, world, recorder, quiet)
+}
 
+/// Continues the run in `dir` from its checkpoint.
+pub fn resume(dir: &Path, quiet: bool) -> Result<RunSummary> {
+    let checkpoint_path = dir.join(CHECKPOINT_FILE);
+    if !checkpoint_path.is_file() {
+        return Err(Error::input(dir, format!("--resume: no {CHECKPOINT_FILE} in this folder: nothing to resume")));
+    }
+    let checkpoint = Checkpoint::read(&checkpoint_path)?;
+    let scene = Scene::parse(&checkpoint.scene_toml, &checkpoint_path)?.resolve(&checkpoint_path)?;
+    if scene.to_toml() != checkpoint.scene_toml {
+        return Err(Error::Runtime(format!(
+            "{}: the resolved scene does not resolve to itself; cannot resume exactly",
+            checkpoint_path.display()
+        )));
+    }
+    let state: RecorderState = serde_json::from_str(&checkpoint.run_state)
+        .map_err(|e| Error::input(&checkpoint_path, format!("recorder state unreadable: {e}")))?;
+    let world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
+    let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;
+    drive(&scene, dir, world, recorder, quiet)
+}
+
+/// Steps `world` to the end of the resolved `scene`, recording outputs, checkpoints and the
+/// summary into the recorder's folder (a resumed run starts past step 0).
+fn drive(scene: &Scene, scene_dir: &Path, mut world: World, mut recorder: Recorder, quiet: bool) -> Result<RunSummary> {
+    let out = recorder.out.clone();
+    let summary_path = out.join("summary.json");
+    let checkpoint_path = out.join(CHECKPOINT_FILE);
+    let coagulation = run_report::coagulation_reference(scene, scene_dir);
     let start = Instant::now();
-    let mut world = World::new(&scene, scene_file)?;
+    let first_step = world.step_count();
     let steps = scene.run.steps.expect("resolved");
     let output_every = scene.run.output_every();
     let analysis_every = scene.analysis.as_ref().expect("resolved").every(world.dt());
-    let mean_radius = {
-        let s = world.snapshot();
-        s.particles.radii.iter().sum::<f64>() / s.particles.len().max(1) as f64
-    };
-    let mut recorder = Recorder::create(out, &scene, population_settings(&scene, mean_radius))?;
+    let checkpoint_every = scene.output.checkpoint_every();
+    let scene_toml = scene.to_toml();
+    let interrupted = interrupt_flag();
     let mut summary = RunSummary {
         status: "running".into(),
         scene: scene.name.clone().unwrap_or_default(),
@@ -379,15 +503,34 @@ pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> R
         plots: Vec::new(),
         error: None,
     };
+    let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
+    write_atomically(&summary_path, json.as_bytes())?;
+    let checkpoint = |world: &World, recorder: &Recorder| -> Result<()> {
+        let run_state = serde_json::to_string(&recorder.state()).expect("recorder state serializes");
+        Checkpoint { scene_toml: scene_toml.clone(), snapshots: recorder.snapshots as u64, run_state, world: world.capture() }
+            .write(&checkpoint_path)
+    };
     let mut progress = Progress::new(steps, quiet);
-    let mut result = recorder.record(&world, true, true);
+    let mut result = if first_step == 0 { recorder.record(&world, true, true) } else { Ok(()) };
+    let mut stopped_by_signal = false;
     while result.is_ok() && world.step_count() < steps {
+        if interrupted.load(Ordering::Relaxed) {
+            // Not on the rebuild schedule: the resumed run continues from this exact state but
+            // with Rapier's warm-start caches rebuilt (see engine::checkpoint).
+            result = checkpoint(&world, &recorder);
+            stopped_by_signal = true;
+            break;
+        }
         result = world.step();
         let k = world.step_count();
         progress.set(k, world.time());
         let (output, analysis) = (k % output_every == 0 || k == steps, k % analysis_every == 0 || k == steps);
         if result.is_ok() && (output || analysis) {
             result = recorder.record(&world, output, analysis);
+        }
+        if result.is_ok() && k % checkpoint_every == 0 && k < steps {
+            result = checkpoint(&world, &recorder);
+            world.rebuild_physics();
         }
     }
     progress.finish();
@@ -396,14 +539,15 @@ pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> R
     summary.snapshots = recorder.snapshots;
     summary.analyses = recorder.history.len();
     summary.wall_time_s = wall;
-    summary.us_per_particle_step = 1e6 * wall / (world.step_count().max(1) as f64 * world.len().max(1) as f64);
+    let stepped = world.step_count() - first_step;
+    summary.us_per_particle_step = 1e6 * wall / (stepped.max(1) as f64 * world.len().max(1) as f64);
     summary.n_aggregates_initial = recorder.history.first().map(|h| h.1.n_aggregates);
     summary.final_metrics = recorder.history.last().map(|(t, totals)| FinalMetrics::new(*t, totals));
     summary.aggregation_factor = match (summary.n_aggregates_initial, &summary.final_metrics) {
         (Some(n0), Some(m)) if m.n_aggregates > 0 => Some(n0 as f64 / m.n_aggregates as f64),
         _ => None,
     };
-    if result.is_ok() {
+    if result.is_ok() && !stopped_by_signal {
         let dim = if scene.is_planar() { Dim::Two } else { Dim::Three };
         let ending = run_report::finish(
             &recorder.out,
@@ -421,9 +565,21 @@ pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> R
             Err(e) => result = Err(e),
         }
     }
-    summary.status = if result.is_ok() { "finished".into() } else { "failed".into() };
+    if result.is_ok() && stopped_by_signal {
+        result = Err(Error::Runtime(format!(
+            "interrupted at step {} of {steps}; checkpoint written: continue with `flocdem run --resume {}`",
+            world.step_count(),
+            out.display()
+        )));
+        summary.status = "interrupted".into();
+    } else {
+        summary.status = if result.is_ok() { "finished".into() } else { "failed".into() };
+    }
     summary.error = result.as_ref().err().map(|e| e.to_string());
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     write_atomically(&summary_path, json.as_bytes())?;
+    if result.is_ok() && checkpoint_path.exists() {
+        std::fs::remove_file(&checkpoint_path).map_err(|e| Error::io(&checkpoint_path, e))?;
+    }
     result.map(|_| summary)
 }

@@ -7,4 +7,5 @@ pub mod placement;
 pub mod timestep;
 pub mod world;
 
+pub use world::checkpoint::{Checkpoint, WorldState};
 pub use world::{InitialParticles, StepProfile, World};

@@ -119,12 +119,26 @@ pub struct StreamedAggregateTable {
 }
 
 impl StreamedAggregateTable {
-    /// Creates (truncates) `path` and writes the header.
-    pub fn create(path: &Path) -> Result<Self, Error> {
+    fn header() -> Vec<&'static str> {
         let mut header = vec!["t_s"];
         header.extend(COLUMNS);
         header.push("primary_surface");
-        Ok(Self { csv: crate::io::timeseries::StreamedCsv::create(path, &header)? })
+        header
+    }
+
+    /// Creates (truncates) `path` and writes the header.
+    pub fn create(path: &Path) -> Result<Self, Error> {
+        Ok(Self { csv: crate::io::timeseries::StreamedCsv::create(path, &Self::header())? })
+    }
+
+    /// Reopens `path` for a resumed run, keeping its first `rows` records.
+    pub fn resume(path: &Path, rows: usize) -> Result<Self, Error> {
+        Ok(Self { csv: crate::io::timeseries::StreamedCsv::resume(path, &Self::header(), rows)? })
+    }
+
+    /// Records written after the header.
+    pub fn rows(&self) -> usize {
+        self.csv.rows()
     }
 
     /// Appends the row of one aggregate at time `t_s`.
