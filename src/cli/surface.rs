@@ -252,11 +252,10 @@ fn measure(
         pore_sizes,
         error,
     };
-    let trace_section = |s: Section, traced: &mut Vec<TracedSection>| {
-        let surface = surface_2d(&s.centres, &s.radii, probe);
-        let values: Vec<(usize, f64)> = s.sources.iter().zip(&surface.per_particle_external).map(|(&i, &v)| (members[i], v)).collect();
-        let r = row(
-            s.kind.to_string(),
+    // The row of a 2D trace (an aggregate, a slice or a projection), labelled `section`.
+    let perimeter_row = |section: String, surface: &Surface2d| {
+        row(
+            section,
             "perimeter",
             surface.total_perimeter,
             surface.external_perimeter,
@@ -266,7 +265,12 @@ fn measure(
             Some(surface.envelope_area),
             surface.pore_areas.clone(),
             surface.error_estimate(),
-        );
+        )
+    };
+    let trace_section = |s: Section, traced: &mut Vec<TracedSection>| {
+        let surface = surface_2d(&s.centres, &s.radii, probe);
+        let values: Vec<(usize, f64)> = s.sources.iter().zip(&surface.per_particle_external).map(|(&i, &v)| (members[i], v)).collect();
+        let r = perimeter_row(s.kind.to_string(), &surface);
         traced.push((s.centres, s.radii, surface));
         (r, values)
     };
@@ -275,18 +279,7 @@ fn measure(
             let centres: Vec<[f64; 2]> = centres3.iter().map(|p| [p[0], p[1]]).collect();
             let surface = surface_2d(&centres, &aggregate.radii, probe);
             let values = members.iter().copied().zip(surface.per_particle_external.iter().copied()).collect();
-            let r = row(
-                "2d".into(),
-                "perimeter",
-                surface.total_perimeter,
-                surface.external_perimeter,
-                surface.closed_pore_perimeter,
-                surface.inaccessible_perimeter,
-                surface.n_closed_pores(),
-                Some(surface.envelope_area),
-                surface.pore_areas.clone(),
-                surface.error_estimate(),
-            );
+            let r = perimeter_row("2d".into(), &surface);
             traced.push((centres, aggregate.radii.clone(), surface));
             (r, values)
         }
