@@ -303,25 +303,26 @@ pub fn run_sweep(sweep: &Sweep, jobs: usize, quiet: bool) -> Result<SweepOutcome
     Ok(SweepOutcome { out: sweep.out.clone(), points: sweep.points.len(), ran: todo.len(), resumed, failed, fit })
 }
 
-/// Columns of `sweep.csv` after `point`, `folder` and the swept keys.
-const METRICS: [&str; 17] = [
-    "status",
-    "n_particles",
-    "t_end_s",
-    "stability_ratio",
-    "n_aggregates_initial",
-    "n_aggregates",
-    "aggregation_factor",
-    "mean_aggregate_size",
-    "largest_aggregate_size",
-    "mean_coordination_number",
-    "fractal_dimension",
-    "fractal_dimension_se",
-    "total_surface_fraction",
-    "external_surface_fraction",
-    "closed_pore_surface_fraction",
-    "n_closed_pores",
-    "fit",
+/// Columns of `sweep.csv` after `point`, `folder` and the swept keys, each with the JSON pointer
+/// of its value in the point's summary.json.
+const METRICS: [(&str, &str); 17] = [
+    ("status", "/status"),
+    ("n_particles", "/n_particles"),
+    ("t_end_s", "/t_end_s"),
+    ("stability_ratio", "/coagulation/stability_ratio"),
+    ("n_aggregates_initial", "/n_aggregates_initial"),
+    ("n_aggregates", "/final_metrics/n_aggregates"),
+    ("aggregation_factor", "/aggregation_factor"),
+    ("mean_aggregate_size", "/final_metrics/mean_aggregate_size"),
+    ("largest_aggregate_size", "/final_metrics/largest_aggregate_size"),
+    ("mean_coordination_number", "/final_metrics/mean_coordination_number"),
+    ("fractal_dimension", "/final_metrics/fractal_dimension"),
+    ("fractal_dimension_se", "/final_metrics/fractal_dimension_se"),
+    ("total_surface_fraction", "/final_metrics/total_surface_fraction"),
+    ("external_surface_fraction", "/final_metrics/external_surface_fraction"),
+    ("closed_pore_surface_fraction", "/final_metrics/closed_pore_surface_fraction"),
+    ("n_closed_pores", "/final_metrics/n_closed_pores"),
+    ("fit", "/fit"),
 ];
 
 /// A JSON value as a CSV cell: numbers in shortest form, strings as they are, null empty.
@@ -345,7 +346,7 @@ fn value_cell(v: &toml::Value) -> String {
 fn write_combined(sweep: &Sweep) -> Result<String> {
     let mut header: Vec<String> = vec!["point".into(), "folder".into()];
     header.extend(sweep.keys.iter().map(|k| k.path.clone()));
-    header.extend(METRICS.iter().map(|s| s.to_string()));
+    header.extend(METRICS.iter().map(|(column, _)| column.to_string()));
     let mut rows: Vec<Vec<String>> = Vec::new();
     let mut agg_header: Option<Vec<String>> = None;
     let mut agg_rows: Vec<Vec<String>> = Vec::new();
@@ -360,30 +361,13 @@ fn write_combined(sweep: &Sweep) -> Result<String> {
         let m = &summary["final_metrics"];
         let mut row = vec![p.index.to_string(), format!("p{:03}", p.index)];
         row.extend(p.values.iter().map(value_cell));
-        let status = if summary.is_null() { "missing".to_string() } else { cell(&summary["status"]) };
-        row.push(status);
-        row.push(cell(&summary["n_particles"]));
-        row.push(cell(&summary["t_end_s"]));
-        row.push(cell(&summary["coagulation"]["stability_ratio"]));
-        row.push(cell(&summary["n_aggregates_initial"]));
-        for k in ["n_aggregates"] {
-            row.push(cell(&m[k]));
+        for (column, pointer) in METRICS {
+            row.push(if column == "status" && summary.is_null() {
+                "missing".to_string()
+            } else {
+                cell(summary.pointer(pointer).unwrap_or(&serde_json::Value::Null))
+            });
         }
-        row.push(cell(&summary["aggregation_factor"]));
-        for k in [
-            "mean_aggregate_size",
-            "largest_aggregate_size",
-            "mean_coordination_number",
-            "fractal_dimension",
-            "fractal_dimension_se",
-            "total_surface_fraction",
-            "external_surface_fraction",
-            "closed_pore_surface_fraction",
-            "n_closed_pores",
-        ] {
-            row.push(cell(&m[k]));
-        }
-        row.push(cell(&summary["fit"]));
         rows.push(row);
         if let (Some(c), Some(e)) = (m["mean_coordination_number"].as_f64(), m["external_surface_fraction"].as_f64()) {
             per_point.push((c, m["fractal_dimension"].as_f64(), e));
