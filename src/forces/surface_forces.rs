@@ -69,18 +69,42 @@ pub struct SpeciesPairLaw {
     pub repulsion_range: f64,
 }
 
-/// A bond found at the start of the step: particles, centre offset from i to j (minimum image,
-/// m), strength (N).
+/// A pair constraint found at the start of the step, solved on the free step: particles, centre
+/// offset from i to j (minimum image, m), and the range its end-of-step centre distance must
+/// stay in. A bond keeps the distance from growing (`max_length` = the start distance) with a
+/// cohesive force up to `strength`; every constraint keeps it from falling below `min_length`
+/// (contact) with whatever repulsion that takes.
 #[derive(Debug, Clone, Copy)]
 struct Bond {
     i: u32,
     j: u32,
     offset: Vec3,
+    /// Largest cohesive force (N): the bond strength, 0 for a non-penetration guard.
     strength: f64,
-    /// Cohesive force accumulated over the sweeps (N), in [0, strength].
+    /// Force accumulated over the sweeps (N): cohesive positive, repulsive negative, <= strength.
     force: f64,
-    /// Bond gap of the pair's law (m).
+    /// Bond gap of the pair's law (m): the scale of the convergence test.
     bond_gap: f64,
+    /// Shortest allowed end distance (m): r_i + r_j, or the start distance if already overlapping.
+    min_length: f64,
+    /// Longest allowed end distance (m): the start distance for a bond, infinite for a guard.
+    max_length: f64,
+}
+
+impl Bond {
+    /// The constraint's force for a free end distance `free` (its own force removed) and the
+    /// pair's relative displacement per force `mobility`: cohesion (capped at the strength)
+    /// when the pair would end beyond `max_length`, repulsion when it would end inside
+    /// `min_length`, none between. Exact for an isolated pair.
+    fn force_for(&self, free: f64, mobility: f64) -> f64 {
+        if free > self.max_length {
+            ((free - self.max_length) / mobility).min(self.strength)
+        } else if free < self.min_length {
+            (free - self.min_length) / mobility
+        } else {
+            0.0
+        }
+    }
 }
 
 /// The surface-force pair engine (see the module doc).
@@ -98,6 +122,10 @@ pub struct SurfaceForces {
     /// Wrapped positions at the last build.
     built_at: Vec<Vec3>,
     bonds: Vec<Bond>,
+    /// Non-penetration guards: attractive pairs near contact but not bonded (see [`Self::hold_bonds`]).
+    guards: Vec<Bond>,
+    /// Each particle's rms Brownian displacement per axis over a step (m): sets which pairs get a guard.
+    displacement_noise: Vec<f64>,
     /// Each bond's force at the end of the last step (N), for the warm start.
     last_bond_forces: std::collections::HashMap<(u32, u32), f64>,
     rebuilds: u64,
@@ -153,6 +181,8 @@ impl SurfaceForces {
             displacement_per_force: steps.iter().map(LangevinStep::displacement_per_force).collect(),
             built_at: Vec::new(),
             bonds: Vec::new(),
+            guards: Vec::new(),
+            displacement_noise: steps.iter().map(LangevinStep::displacement_noise).collect(),
             last_bond_forces: std::collections::HashMap::new(),
             rebuilds: 0,
             capture_limited: 0,
@@ -265,18 +295,17 @@ impl SurfaceForces {
         }
         for _ in 0..MAX_BOND_SWEEPS {
             let mut largest = 0.0f64;
-            for b in &mut self.bonds {
+            for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
                 let (i, j) = (b.i as usize, b.j as usize);
                 let mobility = steps[i].displacement_per_force() + steps[j].displacement_per_force();
-                // The end-of-step offset and the change of centre distance over the step: exact,
-                // so tangential motion (noise, sliding) cannot open a bond at second order.
+                // The end-of-step offset and centre distance: exact, so tangential motion
+                // (noise, sliding) cannot open a bond at second order.
                 let end = b.offset + (handed[j] - handed[i]) * dt;
                 let length = end.norm();
                 if length == 0.0 {
                     continue;
                 }
-                let separation = length - b.offset.norm();
-                let total = (b.force + separation / mobility).clamp(0.0, b.strength);
+                let total = b.force_for(length + b.force * mobility, mobility);
                 let delta = total - b.force;
                 if delta == 0.0 {
                     continue;
@@ -290,7 +319,7 @@ impl SurfaceForces {
             }
         }
         self.last_bond_forces.clear();
-        self.last_bond_forces.extend(self.bonds.iter().map(|b| ((b.i, b.j), b.force)));
+        self.last_bond_forces.extend(self.bonds.iter().map(|b| ((b.i, b.j), b.force.max(0.0))));
     }
 }
 
@@ -304,6 +333,7 @@ impl ForceModel for SurfaceForces {
             self.rebuild(ctx);
         }
         self.bonds.clear();
+        self.guards.clear();
         for &(i, j) in &self.neighbours {
             let (iu, ju) = (i as usize, j as usize);
             let (pi, pj) = (&ctx.props[iu], &ctx.props[ju]);
@@ -319,9 +349,22 @@ impl ForceModel for SurfaceForces {
             }
             let normal = d / s;
             let mut f = law.law.force(h, ri, rj);
+            let contact = ri + rj;
             if h < law.bond_gap && f < 0.0 {
-                self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0, bond_gap: law.bond_gap });
+                let min_length = contact.min(s);
+                self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0, bond_gap: law.bond_gap, min_length, max_length: s });
                 continue;
+            }
+            // A pair that may touch by the end of the step (8 rms steps each) is kept from
+            // overlapping here, with the bonds, rather than by Rapier's contact solver afterwards:
+            // Rapier knows no bonds, and its push-out would open them (a third particle pressing
+            // on a bonded pair pulled bonds apart by nanometres per step).
+            if law.law.attraction.is_some()
+                && h < law.bond_gap + 8.0 * (self.displacement_noise[iu] + self.displacement_noise[ju])
+            {
+                let min_length = contact.min(s);
+                let max_length = f64::INFINITY;
+                self.guards.push(Bond { i, j, offset: d, strength: 0.0, force: 0.0, bond_gap: law.bond_gap, min_length, max_length });
             }
             // Relative displacement per unit pair force over the step, m/N.
             let mobility = self.displacement_per_force[iu] + self.displacement_per_force[ju];
