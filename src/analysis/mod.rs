@@ -4,6 +4,7 @@
 pub mod aggregates;
 pub mod cell_grid;
 pub mod fit;
+pub mod encounter;
 pub mod fractal;
 pub mod generator;
 pub mod kinetics;
