@@ -116,6 +116,22 @@ pub fn find_contacts(set: &ParticleSet, tolerance: f64) -> Result<Vec<ParticleCo
     Ok(contacts)
 }
 
+/// The connected component of every particle of `set` under [`find_contacts`] at `tolerance`:
+/// `labels[i] == labels[j]` when i and j belong to one aggregate. A label is the lowest particle
+/// index of its component. Cheaper than [`find_aggregates`] when only membership is wanted.
+pub fn component_labels(set: &ParticleSet, tolerance: f64) -> Result<Vec<usize>, Error> {
+    let mut sets = UnionFind::new(set.len());
+    for c in find_contacts(set, tolerance)? {
+        sets.union(c.i, c.j);
+    }
+    let mut lowest = vec![usize::MAX; set.len()];
+    for i in 0..set.len() {
+        let root = sets.find(i);
+        lowest[root] = lowest[root].min(i);
+    }
+    Ok((0..set.len()).map(|i| lowest[sets.find(i)]).collect())
+}
+
 /// Disjoint sets with path halving and union by size.
 struct UnionFind {
     parent: Vec<usize>,
