@@ -111,6 +111,9 @@ pub struct World {
     /// Contacts through ghosts in the last step: (real particle, ghost's particle, ghost's shift).
     ghost_contacts: Vec<(usize, usize, Shift)>,
     images: Option<PeriodicImages>,
+    /// Particle pairs (i < j) whose normal contact this step's surface forces solved with the
+    /// bonds; Rapier's solver leaves them alone ([`PairFilter`]).
+    owned_pairs: Vec<(u32, u32)>,
     sim_box: SimBox,
     planar: bool,
     brownian: bool,
@@ -267,6 +270,7 @@ impl World {
             contacts: Vec::new(),
             ghost_contacts: Vec::new(),
             images,
+            owned_pairs: Vec::new(),
             sim_box,
             planar,
             brownian,
@@ -400,8 +404,14 @@ impl World {
         if let Some(images) = &mut self.images {
             images.sync(&mut self.physics, &self.bodies);
         }
-        if self.images.is_some() {
-            self.physics.step_with_events(&GhostFilter, &());
+        if self.images.is_some() || self.surface.is_some() {
+            self.owned_pairs.clear();
+            if let Some(surface) = &self.surface {
+                surface.constrained_pairs(&mut self.owned_pairs);
+            }
+            self.owned_pairs.sort_unstable();
+            let filter = PairFilter { owned: &self.owned_pairs };
+            self.physics.step_with_events(&filter, &());
         } else {
             self.physics.step();
         }
@@ -763,6 +773,30 @@ impl World {
     }
 }
 
+/// Rapier's contact filter: the periodic ghost rule ([`GhostFilter`]), and no impulses for pairs
+/// the surface forces constrained this step (bonds and non-penetration guards, solved on the
+/// free step with the exact centre distance). Rapier's solver linearises non-penetration along
+/// the start-of-step normal, so a pair the guards leave exactly touching after a tangential step
+/// t looks t^2/(2 R) deep to it, and its push-out opened bonds by nanometres per step at large
+/// dt. The contact manifold is kept (rolling resistance and outputs read it).
+struct PairFilter<'a> {
+    owned: &'a [(u32, u32)],
+}
+
+impl PhysicsHooks for PairFilter<'_> {
+    fn filter_contact_pair(&self, context: &PairFilterContext) -> Option<SolverFlags> {
+        let flags = GhostFilter.filter_contact_pair(context)?;
+        let a = context.colliders[context.collider1].user_data;
+        let b = context.colliders[context.collider2].user_data;
+        if a == u128::MAX || b == u128::MAX {
+            return Some(flags); // a wall
+        }
+        let (i, j) = ((a & 0xffff_ffff) as u32, (b & 0xffff_ffff) as u32);
+        let key = (i.min(j), i.max(j));
+        if self.owned.binary_search(&key).is_ok() { Some(SolverFlags::empty()) } else { Some(flags) }
+    }
+}
+
 /// The scene's force models and the surface forces, as one sequence of models.
 fn all_models<'a>(
     models: &'a mut [Box<dyn ForceModel>],
@@ -950,6 +984,9 @@ fn particle_body(
         .friction(contact.friction.expect("resolved"))
         .restitution(contact.restitution.expect("resolved"))
         .collision_groups(groups)
+        // Every particle pair passes the engine's filter: ghost rules, and pairs whose normal
+        // contact the surface forces solve themselves (see `PairFilter`).
+        .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
         .user_data(user_data);
     (body, collider)
 }

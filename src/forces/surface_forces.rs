@@ -228,6 +228,12 @@ impl SurfaceForces {
         self.bonds.iter().map(|b| (b.i, b.j)).collect()
     }
 
+    /// Appends the pairs (i < j) this step's bonds and non-penetration guards constrain: their
+    /// normal contact is solved here, not by Rapier.
+    pub fn constrained_pairs(&self, out: &mut Vec<(u32, u32)>) {
+        out.extend(self.bonds.iter().chain(&self.guards).map(|b| (b.i.min(b.j), b.i.max(b.j))));
+    }
+
     /// Number of bonds held in the last step.
     pub fn bond_count(&self) -> usize {
         self.bonds.len()
