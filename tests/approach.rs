@@ -97,7 +97,7 @@ const VDW_JKR: &str = r#"
 /// it is below the Brownian rule's (checked in tests/surface_forces.rs).
 fn resolving_step(s: &Scene) -> f64 {
     let interactions = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
-    interaction_time_step(s, &interactions, DEFAULT_STEP_FRACTION).unwrap()
+    interaction_time_step(s, &interactions, DEFAULT_STEP_FRACTION, None).unwrap()
 }
 
 /// Slope of log(error) against log(dt) over successive halvings.

@@ -488,7 +488,7 @@ fn the_auto_step_keeps_the_overdamped_euler_approach_time_within_one_percent() {
     let law = DlvoPair { double_layer: None, ..example_pair(0.01, -0.03, true) };
     let (gi, gj) = (stokes_gamma(RI), stokes_gamma(RJ));
     let cut = cutoff_gap(&law, RI, RJ, default_force_tolerance(T, 3e-9)).unwrap();
-    let dt = auto_time_step(&law, RI, RJ, gi, gj, T, DEFAULT_STEP_FRACTION, cut, DEFAULT_ACCESSIBLE_ENERGY_KT).unwrap();
+    let dt = auto_time_step(&law, RI, RJ, gi, gj, T, DEFAULT_STEP_FRACTION, cut, DEFAULT_ACCESSIBLE_ENERGY_KT, None).unwrap();
     let (h0, h1) = (40e-9, 1e-9);
     let reference = overdamped_approach_time(&|h| law.force(h, RI, RJ), h0, h1, gi, gj, &[4e-9], 1e-12).unwrap();
     let mobility = 1.0 / gi + 1.0 / gj;
@@ -812,12 +812,12 @@ fn the_scene_interaction_step_is_the_smallest_over_pairs_and_radii() {
     let file = Path::new("scene.toml");
     let scene = flocdem::scene::Scene::parse(SCENE, file).unwrap().resolve(file).unwrap();
     let inter = scene.surface_interactions(Path::new(".")).unwrap().1.unwrap();
-    let dt = interaction_time_step(&scene, &inter, DEFAULT_STEP_FRACTION).unwrap();
+    let dt = interaction_time_step(&scene, &inter, DEFAULT_STEP_FRACTION, None).unwrap();
     // Independently: the cell-cell pair alone at 0.5 um, and the clay pair at its extremes.
     let g = |r: f64| stokes_gamma(r);
     let one = |i: usize, j: usize, ri: f64, rj: f64| {
         let p = &inter.pairs[pair_index(i, j, 2)];
-        auto_time_step(&p.law, ri, rj, g(ri), g(rj), T, DEFAULT_STEP_FRACTION, p.cutoff_gap_m.unwrap(), DEFAULT_ACCESSIBLE_ENERGY_KT).unwrap()
+        auto_time_step(&p.law, ri, rj, g(ri), g(rj), T, DEFAULT_STEP_FRACTION, p.cutoff_gap_m.unwrap(), DEFAULT_ACCESSIBLE_ENERGY_KT, None).unwrap()
     };
     // The scene's radii: cell 0.5 um; clay uniform on [0.1, 0.3] um, mean 0.2 um.
     let (cell, clay) = ([0.5e-6], [0.1e-6, 0.2e-6, 0.3e-6]);

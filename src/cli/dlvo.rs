@@ -5,7 +5,7 @@
 use crate::error::{Error, Result};
 use crate::forces::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_csv};
 use crate::scene::Scene;
-use crate::forces::timestep::DEFAULT_STEP_FRACTION;
+use crate::forces::timestep::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
 use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index};
 use std::path::{Path, PathBuf};
 
@@ -28,6 +28,8 @@ pub struct DlvoOutcome {
     pub report: DlvoReport,
     /// The `auto` step the scene's surface forces allow, over all species pairs (s).
     pub interaction_time_step_s: Option<f64>,
+    /// The step resolving only open encounters (`resolve_encounters`), s.
+    pub encounter_time_step_s: Option<f64>,
 }
 
 impl std::fmt::Display for DlvoOutcome {
@@ -35,6 +37,9 @@ impl std::fmt::Display for DlvoOutcome {
         write!(f, "{}", self.report)?;
         if let Some(dt) = self.interaction_time_step_s {
             write!(f, "\ninteraction time step (all pairs, fraction {DEFAULT_STEP_FRACTION}): {dt:.4e} s")?;
+        }
+        if let Some(dt) = self.encounter_time_step_s {
+            write!(f, "\nencounter time step (gaps with capture probability below {DEFAULT_COMMITTED_CAPTURE}): {dt:.4e} s")?;
         }
         Ok(())
     }
@@ -90,6 +95,8 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
     if let Some(path) = &args.output {
         write_profile_csv(path, &report.profile)?;
     }
-    let interaction_time_step_s = interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION);
-    Ok(DlvoOutcome { report, interaction_time_step_s })
+    let interaction_time_step_s = interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION, None);
+    let encounter_time_step_s =
+        interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION, Some(DEFAULT_COMMITTED_CAPTURE));
+    Ok(DlvoOutcome { report, interaction_time_step_s, encounter_time_step_s })
 }

@@ -79,10 +79,38 @@ pub fn pair_time_step(
 /// the `auto` step: the Boltzmann weight e^-30 = 1e-13 means no pair of a run gets there.
 pub const DEFAULT_ACCESSIBLE_ENERGY_KT: f64 = 30.0;
 
+/// Capture probability above which a pair's fate counts as decided for the `auto` step: at gaps
+/// where a pair left alone would reach contact before escaping with probability >= 1 - 1e-3, the
+/// step need not resolve the approach (the capture limiter of
+/// [`super::surface_forces`] lands it in contact), and the encounter rate changes by at most
+/// that 1e-3.
+pub const DEFAULT_COMMITTED_CAPTURE: f64 = 1.0 - 1e-3;
+
+/// Probability that a pair released at each of the increasing `gaps` (m) reaches contact (gap
+/// `gaps[0]`) before escaping to infinity, for radial diffusion in V(h) (3D, no hydrodynamic
+/// interaction): P(h) = I(h) / I(h_0), I(h) = integral_h^inf exp(V/kT) / (R + h')^2 dh'
+/// (the splitting probability behind Fuchs's W). Trapezoid rule on the given gaps, the tail
+/// beyond the last gap taken as free (V = 0 there: the gaps end at the cutoff).
+pub fn capture_probabilities(energy_kt: &[f64], gaps: &[f64], sum_radii: f64) -> Vec<f64> {
+    let shift = energy_kt.iter().copied().fold(0.0_f64, f64::max);
+    let weight = |k: usize| (energy_kt[k] - shift).exp() / (sum_radii + gaps[k]).powi(2);
+    let n = gaps.len();
+    let mut tail = vec![0.0; n];
+    tail[n - 1] = (-shift).exp() / (sum_radii + gaps[n - 1]);
+    for k in (0..n - 1).rev() {
+        tail[k] = tail[k + 1] + 0.5 * (weight(k) + weight(k + 1)) * (gaps[k + 1] - gaps[k]);
+    }
+    tail.iter().map(|t| t / tail[0]).collect()
+}
+
 /// The `auto` step of a species pair: the smallest [`pair_time_step`] over 400 log-spaced gaps
 /// from the contact separation (0.165 nm) to `cutoff_gap` at which V(h) <= `accessible_energy_kt`
 /// k_B T, i.e. over every gap a pair inside the interaction range can reach by Brownian motion
-/// (pass `f64::INFINITY` to include all; a run that pushes pairs over a barrier must).
+/// (pass `f64::INFINITY` to include all; a run that pushes pairs over a barrier must), and
+/// with `committed_capture` = Some(p), only those whose outcome is still open: gaps from which
+/// capture is certain to p (inside a barrier, deep in an attraction; [`DEFAULT_COMMITTED_CAPTURE`])
+/// are left to the capture limiter, since resolving them resolves only the fall into the
+/// primary minimum, not whether it happens. `None` resolves every gap (approach times).
 #[allow(clippy::too_many_arguments)]
 pub fn auto_time_step(
     pair: &DlvoPair,
@@ -94,6 +122,7 @@ pub fn auto_time_step(
     fraction: f64,
     cutoff_gap: f64,
     accessible_energy_kt: f64,
+    committed_capture: Option<f64>,
 ) -> Option<f64> {
     let kt = BOLTZMANN * temperature;
     let h_lo = CONTACT_SEPARATION;
@@ -103,8 +132,13 @@ pub fn auto_time_step(
     if let Some(hc) = pair.attraction.and_then(|a| a.jkr_cutoff_gap()) {
         gaps.push(hc); // where the vdW decay length is shortest above the JKR region
     }
-    gaps.into_iter()
-        .filter(|&h| pair.energy(h, ri, rj) <= accessible_energy_kt * kt)
-        .filter_map(|h| pair_time_step(pair, h, ri, rj, gamma_i, gamma_j, temperature, fraction))
+    gaps.sort_by(f64::total_cmp);
+    let energy_kt: Vec<f64> = gaps.iter().map(|&h| pair.energy(h, ri, rj) / kt).collect();
+    let capture = capture_probabilities(&energy_kt, &gaps, ri + rj);
+    gaps.iter()
+        .zip(&energy_kt)
+        .zip(&capture)
+        .filter(|((_, v), p)| **v <= accessible_energy_kt && committed_capture.is_none_or(|c| **p < c))
+        .filter_map(|((&h, _), _)| pair_time_step(pair, h, ri, rj, gamma_i, gamma_j, temperature, fraction))
         .min_by(f64::total_cmp)
 }

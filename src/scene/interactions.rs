@@ -348,9 +348,15 @@ pub fn derived_values_as_comments(chemistry: &ResolvedChemistry, interactions: O
 /// The `auto` time step the surface forces allow (s): the smallest
 /// [`crate::forces::timestep::auto_time_step`] over every species pair, each evaluated at the
 /// smallest, mean and largest radius of both species with Stokes friction 6 pi mu r, and
-/// `fraction` of the interaction length per step. `None` when no surface force acts.
-/// Resolved scenes only; the engine takes the minimum of this and its own rule.
-pub fn interaction_time_step(scene: &Scene, interactions: &ResolvedInteractions, fraction: f64) -> Option<f64> {
+/// `fraction` of the interaction length per step, at every gap (`committed_capture` None) or at
+/// the gaps whose outcome is open (Some(p): see `auto_time_step`). `None` when no surface force
+/// acts. Resolved scenes only; the engine takes the minimum of this and its own rule.
+pub fn interaction_time_step(
+    scene: &Scene,
+    interactions: &ResolvedInteractions,
+    fraction: f64,
+    committed_capture: Option<f64>,
+) -> Option<f64> {
     let viscosity = scene.fluid.viscosity.expect("resolved scene");
     let temperature = scene.fluid.temperature.expect("resolved scene");
     let n = scene.species.len();
@@ -374,6 +380,7 @@ pub fn interaction_time_step(scene: &Scene, interactions: &ResolvedInteractions,
                         fraction,
                         cut,
                         DEFAULT_ACCESSIBLE_ENERGY_KT,
+                        committed_capture,
                     );
                     if let Some(dt) = dt {
                         best = Some(best.map_or(dt, |b: f64| b.min(dt)));

@@ -10,10 +10,13 @@
 //! any load below JKR pull-off at any step (implicit bonds); see
 //! [`crate::forces::surface_forces`]. `resolve_interactions = true` takes the smaller of the two
 //! rules instead, for runs whose result depends on the approach itself (barrier crossing rates,
-//! approach times). Per-pair adaptive steps are issue 7.
+//! approach times). `resolve_encounters = true` resolves the range only at the gaps whose outcome
+//! is still open (capture probability below 0.999, see [`crate::forces::timestep::auto_time_step`]):
+//! what encounter and barrier-crossing *rates* need, without resolving the fall into the primary
+//! minimum that decides nothing.
 
 use super::{KeyError, Scene, check_range};
-use crate::forces::timestep::DEFAULT_STEP_FRACTION;
+use crate::forces::timestep::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -46,6 +49,10 @@ pub struct RunSection {
     /// (see the module doc for why).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resolve_interactions: Option<bool>,
+    /// With `dt = "auto"`: resolve the interaction range where a pair's outcome (capture or
+    /// escape) is still open; default false. `resolve_interactions = true` takes precedence.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolve_encounters: Option<bool>,
     /// Physical time to simulate, s (give this or `steps`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
@@ -80,6 +87,7 @@ impl RunSection {
         let fraction = self.displacement_fraction.unwrap_or(0.02);
         check_range("run.displacement_fraction", fraction, 0.0, false, 0.5, "(of the smallest radius)")?;
         let resolve_interactions = self.resolve_interactions.unwrap_or(false);
+        let resolve_encounters = self.resolve_encounters.unwrap_or(false) && !resolve_interactions;
         // The auto rule is capped at the largest dt a scene may give, so that the resolved scene
         // (which records the value) resolves again (found by fuzzing: a 0.5 mm particle got 1e5 s).
         let brownian_dt = crate::engine::timestep::auto_dt(scene, fraction);
@@ -90,13 +98,18 @@ impl RunSection {
         let interaction_dt = match &scene.interactions {
             Some(_) => {
                 let (_, interactions) = scene.surface_interactions(scene_dir)?;
-                interactions.and_then(|i| crate::scene::interactions::interaction_time_step(scene, &i, DEFAULT_STEP_FRACTION))
+                let committed = resolve_encounters.then_some(DEFAULT_COMMITTED_CAPTURE);
+                interactions.and_then(|i| {
+                    crate::scene::interactions::interaction_time_step(scene, &i, DEFAULT_STEP_FRACTION, committed)
+                })
             }
             None => None,
         };
         let (dt, rule) = match &self.dt {
-            None => auto_choice(brownian_dt, interaction_dt, resolve_interactions),
-            Some(TimeStep::Rule(rule)) if rule == "auto" => auto_choice(brownian_dt, interaction_dt, resolve_interactions),
+            None => auto_choice(brownian_dt, interaction_dt, resolve_interactions || resolve_encounters),
+            Some(TimeStep::Rule(rule)) if rule == "auto" => {
+                auto_choice(brownian_dt, interaction_dt, resolve_interactions || resolve_encounters)
+            }
             Some(TimeStep::Rule(rule)) => {
                 return Err(KeyError::new("run.dt", format!("is \"{rule}\", allowed \"auto\" or a time in s")));
             }
@@ -105,7 +118,7 @@ impl RunSection {
                 (*dt, "given")
             }
         };
-        Ok(TimeStepChoice { dt, rule, brownian_dt, interaction_dt, resolve_interactions })
+        Ok(TimeStepChoice { dt, rule, brownian_dt, interaction_dt, resolve_interactions, resolve_encounters })
     }
 
     /// `scene` has every other section resolved; zeta tables are read relative to `scene_dir`.
@@ -141,6 +154,7 @@ impl RunSection {
             dt: Some(TimeStep::Value(dt)),
             displacement_fraction: Some(fraction),
             resolve_interactions: Some(choice.resolve_interactions),
+            resolve_encounters: Some(choice.resolve_encounters),
             duration: Some(duration),
             steps: Some(steps),
             seed: Some(self.seed.unwrap_or(1)),
@@ -161,6 +175,7 @@ pub struct TimeStepChoice {
     /// The step resolving the surface forces' range (s), if any surface force is on.
     pub interaction_dt: Option<f64>,
     pub resolve_interactions: bool,
+    pub resolve_encounters: bool,
 }
 
 impl TimeStepChoice {
@@ -172,7 +187,11 @@ impl TimeStepChoice {
         };
         let why = match self.rule {
             "given" => "run.dt given".to_string(),
+            "interaction_range" if self.resolve_encounters => {
+                "auto with resolve_encounters = true: the step resolving open encounters is the smaller".to_string()
+            }
             "interaction_range" => "auto with resolve_interactions = true: the interaction range's step is the smaller".to_string(),
+            _ if self.resolve_encounters => "auto with resolve_encounters = true: the Brownian step is the smaller".to_string(),
             _ if self.resolve_interactions => "auto with resolve_interactions = true: the Brownian step is the smaller".to_string(),
             _ => "auto: the Brownian step (resolve_interactions = false; approaches inside the interaction range are not resolved, capture and bonds are handled by the limiter and implicit bonds)".to_string(),
         };

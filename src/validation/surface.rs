@@ -112,7 +112,7 @@ fn approach_case(case: &str, text: &str, viscosity: f64, h0_of: impl Fn(&DlvoPai
     let reference = overdamped_approach_time(&|h| law.force(h, RADIUS, RADIUS), h0, HC, gamma, gamma, &[HC], 1e-12)
         .map_err(|e| Error::Runtime(format!("{case}: reference: {e}")))?;
     let interactions = probe.surface_interactions(Path::new(".")).ok().and_then(|x| x.1).expect("interactions");
-    let dt = interaction_time_step(&probe, &interactions, DEFAULT_STEP_FRACTION).expect("a resolving step");
+    let dt = interaction_time_step(&probe, &interactions, DEFAULT_STEP_FRACTION, None).expect("a resolving step");
     let s = pair_scene(text, viscosity, dt)?;
     let mut w = pair_world(&s, h0)?;
     let measured = arrival_time(&mut w, HC, 20_000_000)?;
