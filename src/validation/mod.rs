@@ -3,6 +3,7 @@
 //! tolerance with its reason. `flocdem validate` prints the table; `--quick` runs each case
 //! with fewer samples (wider, still statistically safe, tolerances) to stay under a minute.
 
+pub mod coagulation;
 pub mod contact;
 pub mod diffusion;
 pub mod scenes;
@@ -52,6 +53,7 @@ pub fn run_all(quick: bool) -> Result<Vec<CaseResult>> {
     out.extend(contact::head_on_restitution()?);
     out.extend(contact::steady_contact_under_load()?);
     out.extend(surface::two_particle_cases(quick)?);
+    out.extend(coagulation::coagulation_rates(quick)?);
     Ok(out)
 }
 
