@@ -23,7 +23,9 @@ use rapier3d_f64::prelude::*;
 use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"FLOCDEMCKPT\0";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
+/// Version 2 files (no tangential springs) are still read: their runs had no spring-dashpot contact.
+const OLDEST_VERSION: u32 = 2;
 
 /// The state of a world between steps.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,6 +44,9 @@ pub struct WorldState {
     /// Unit quaternions `[w, x, y, z]`.
     pub orientations: Vec<[f64; 4]>,
     pub contacts: Vec<Contact>,
+    /// Tangential springs of the spring-dashpot contact, (i, j, xi in m), sorted; empty under
+    /// the constraint contact.
+    pub tangential_springs: Vec<(u32, u32, Vec3)>,
 }
 
 /// A checkpoint file: the resolved scene, how many snapshots (and timeseries rows) were written,
@@ -73,6 +78,7 @@ impl World {
             displacements: self.displacements.clone(),
             orientations: self.orientations.iter().map(|q| [q.w, q.x, q.y, q.z]).collect(),
             contacts: self.contacts.clone(),
+            tangential_springs: self.spring.as_ref().map_or_else(Vec::new, |s| s.tangential_history()),
         }
     }
 
@@ -110,6 +116,9 @@ impl World {
         world.displacements = state.displacements.clone();
         world.orientations = state.orientations.iter().map(|q| Rotation::from_xyzw(q[1], q[2], q[3], q[0])).collect();
         world.contacts = state.contacts.clone();
+        if let Some(spring) = &mut world.spring {
+            spring.set_tangential_history(&state.tangential_springs);
+        }
         world.rebuild_physics();
         Ok(world)
     }
@@ -132,11 +141,7 @@ impl World {
                 self.planar,
                 &self.scene,
                 i as u128,
-                InteractionGroups::new(
-                    super::super::periodic::REAL,
-                    super::super::periodic::REAL | super::super::periodic::GHOST | super::super::periodic::WALL,
-                    InteractionTestMode::And,
-                ),
+                super::particle_groups(self.spring.is_some()),
             );
             let (h, _) = physics.insert(body, collider);
             physics.bodies[h].set_rotation(self.orientations[i], false);
@@ -250,6 +255,12 @@ impl Checkpoint {
             w.f64(c.gap);
             w.f64(c.normal_force);
         }
+        w.len(s.tangential_springs.len());
+        for &(i, j, xi) in &s.tangential_springs {
+            w.u32(i);
+            w.u32(j);
+            (0..3).for_each(|k| w.f64(xi[k]));
+        }
         w.0
     }
 
@@ -258,7 +269,11 @@ impl Checkpoint {
         let bad = || Error::input(file, "not a flocdem checkpoint of this version (truncated or foreign file)");
         let mut r = Reader { bytes, at: 0 };
         (|| -> std::result::Result<Checkpoint, ()> {
-            if r.take(MAGIC.len())? != MAGIC || r.u32()? != VERSION {
+            if r.take(MAGIC.len())? != MAGIC {
+                return Err(());
+            }
+            let version = r.u32()?;
+            if !(OLDEST_VERSION..=VERSION).contains(&version) {
                 return Err(());
             }
             let n = r.len(1)?;
@@ -287,6 +302,14 @@ impl Checkpoint {
             let contacts = (0..n)
                 .map(|_| Ok(Contact { i: r.u32()?, j: r.u32()?, gap: r.f64()?, normal_force: r.f64()? }))
                 .collect::<std::result::Result<_, ()>>()?;
+            let tangential_springs = if version >= 3 {
+                let n = r.len(32)?;
+                (0..n)
+                    .map(|_| Ok((r.u32()?, r.u32()?, Vec3::new(r.f64()?, r.f64()?, r.f64()?))))
+                    .collect::<std::result::Result<_, ()>>()?
+            } else {
+                Vec::new()
+            };
             r.done()?;
             Ok(Checkpoint {
                 scene_toml,
@@ -306,6 +329,7 @@ impl Checkpoint {
                     displacements,
                     orientations,
                     contacts,
+                    tangential_springs,
                 },
             })
         })()

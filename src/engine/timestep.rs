@@ -5,13 +5,41 @@
 //! before particles pass through each other and an encounter spans many steps. Drag and Brownian
 //! motion are integrated exactly for any dt ([`super::langevin`]), so the momentum relaxation
 //! time m/gamma does not bound the step. Interaction ranges (Debye length, JKR gap) add their own
-//! bounds where those forces are on.
+//! bounds where those forces are on. The spring-dashpot contact, when on, adds its own: a fiftieth
+//! of the shortest contact time (an explicit spring must resolve the impact).
 
 use super::particle::ParticleProps;
+use crate::forces::spring_dashpot;
 use crate::scene::Scene;
 
-/// The largest step meeting the rule for every species of a (partly) resolved scene.
+/// The automatic step of a (partly) resolved scene: the Brownian rule ([`brownian_dt`]), and under
+/// the spring-dashpot contact at most [`spring_dashpot::AUTO_DT_FRACTION`] of the shortest undamped
+/// contact time ([`shortest_contact_time`]).
 pub fn auto_dt(scene: &Scene, fraction: f64) -> f64 {
+    let dt = brownian_dt(scene, fraction);
+    match shortest_contact_time(scene) {
+        Some(t_c0) => dt.min(spring_dashpot::AUTO_DT_FRACTION * t_c0),
+        None => dt,
+    }
+}
+
+/// The shortest undamped contact time pi sqrt(m*/k_n) over the species pairs at their smallest
+/// radii (s), under the spring-dashpot contact; `None` under Rapier's constraint contact.
+pub fn shortest_contact_time(scene: &Scene) -> Option<f64> {
+    let stiffness = scene.contact.normal_stiffness()?;
+    let smallest: Vec<(f64, f64)> = scene
+        .species
+        .iter()
+        .map(|s| {
+            let r = s.radius.lower_bound();
+            (ParticleProps::new(r, s.density, scene, 0).mass, r)
+        })
+        .collect();
+    Some(spring_dashpot::shortest_contact_time(&stiffness, &smallest))
+}
+
+/// The largest step meeting the Brownian rule for every species of a (partly) resolved scene.
+pub fn brownian_dt(scene: &Scene, fraction: f64) -> f64 {
     let mut dt = f64::INFINITY;
     let mut tau_m = f64::INFINITY;
     for species in &scene.species {

@@ -15,7 +15,9 @@ use super::placement;
 use crate::analysis::cell_grid::CellGrid;
 use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
+use crate::forces::spring_dashpot::{self, SpringDashpot};
 use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance, SurfaceForces};
+use crate::scene::contact::{WALL_DAMPING_RATIO, WALL_NATURAL_PERIOD_STEPS};
 use crate::scene::{Boundary, Scene};
 use crate::snapshot::{Contact, Dim, ParticleSet, SimBox, Snapshot, Vec3};
 use rand::SeedableRng;
@@ -107,6 +109,9 @@ pub struct World {
     /// The scene's surface forces, when any is on: explicit beyond contact, implicit bonds at it.
     surface: Option<SurfaceForces>,
     rolling: Option<RollingResistance>,
+    /// The explicit spring-dashpot contact between particles (`[contact] model = "spring_dashpot"`):
+    /// Rapier then never sees particle pairs (collision groups) and solves walls only.
+    spring: Option<SpringDashpot>,
     contacts: Vec<Contact>,
     /// Contacts through ghosts in the last step: (real particle, ghost's particle, ghost's shift).
     ghost_contacts: Vec<(usize, usize, Shift)>,
@@ -154,6 +159,7 @@ impl World {
             })
             .collect();
         check_step_size(scene, &props, dt, brownian, file)?;
+        check_contact_step(scene, &props, dt, file)?;
         check_start_positions(&sim_box, &init, contact_max_overlap(scene), file)?;
         let translation_steps: Vec<LangevinStep> = props
             .iter()
@@ -182,8 +188,9 @@ impl World {
         let rms_step = rms_step(&props, dt, scene).max(1e-3 * r_min);
         ip.normalized_prediction_distance = (5.0 * rms_step / r_mean).max(0.002);
         ip.normalized_allowed_linear_error = 1e-3;
-        let period = contact.natural_period_steps.expect("resolved") * dt;
-        let softness = SpringCoefficients::new(1.0 / period, contact.damping_ratio.expect("resolved"));
+        // Under the spring-dashpot model only walls are Rapier contacts: they keep the defaults.
+        let period = contact.natural_period_steps.unwrap_or(WALL_NATURAL_PERIOD_STEPS) * dt;
+        let softness = SpringCoefficients::new(1.0 / period, contact.damping_ratio.unwrap_or(WALL_DAMPING_RATIO));
         ip.contact_softness = softness;
         ip.static_contact_softness = softness;
         ip.max_ccd_substeps = 0;
@@ -199,7 +206,7 @@ impl World {
                 planar,
                 scene,
                 i as u128,
-                InteractionGroups::new(REAL, REAL | GHOST | WALL, InteractionTestMode::And),
+                particle_groups(contact.normal_stiffness().is_some()),
             );
             let (h, _) = physics.insert(body.linvel(to_rapier(&v0)), collider);
             bodies.push(h);
@@ -215,11 +222,30 @@ impl World {
         let surface = surface_forces(scene, &props, &translation_steps, &sim_box, rms_step, file)?;
         let mu_r = contact.rolling_friction.expect("resolved");
         let rolling = (mu_r > 0.0).then_some(RollingResistance { mu_r });
+        let spring = contact.normal_stiffness().map(|k| {
+            // Skin as for the surface forces; at the spring's small steps the fifth of a radius rules.
+            let skin = (20.0 * rms_step).max(0.2 * r_min);
+            SpringDashpot::new(k, contact.restitution.expect("resolved"), contact.friction.expect("resolved"), &props, dt, skin)
+        });
 
         let velocities: Vec<Vec3> = (0..n).map(|i| init.velocities.get(i).copied().unwrap_or_else(Vec3::zeros)).collect();
         let mut rng = ChaCha8Rng::seed_from_u64(scene.run.seed.expect("resolved"));
         rng.set_stream(BROWNIAN_STREAM);
-        let images = if sim_box.periodic.iter().any(|&p| p) {
+        if let Some(spring) = &spring {
+            let l = sim_box.lengths();
+            if let Some(k) = (0..3).find(|&k| sim_box.periodic[k] && l[k] < 2.0 * spring.list_reach()) {
+                return Err(Error::input(
+                    file,
+                    format!(
+                        "domain.size[{k}]: {:.3e} m is too small for a periodic box with the spring-dashpot contact: allowed at least {:.3e} m (twice the largest diameter plus the neighbour skin)",
+                        l[k],
+                        2.0 * spring.list_reach()
+                    ),
+                ));
+            }
+        }
+        // The spring-dashpot contact takes pairs across faces by the minimum image: no ghosts.
+        let images = if spring.is_none() && sim_box.periodic.iter().any(|&p| p) {
             // A pair can touch by the end of the next step from a gap of what both can move in a
             // step (6 rms steps each: a 6-sigma Gaussian step) plus Rapier's prediction distance.
             let margin = physics.integration_parameters.prediction_distance() + 12.0 * rms_step;
@@ -264,6 +290,7 @@ impl World {
             models,
             surface,
             rolling,
+            spring,
             contacts: Vec::new(),
             ghost_contacts: Vec::new(),
             images,
@@ -290,7 +317,8 @@ impl World {
     /// The names of the force models in the step loop.
     pub fn model_names(&self) -> Vec<&'static str> {
         let surface = self.surface.as_ref().map(|s| s.name());
-        self.models.iter().map(|m| m.name()).chain(surface).collect()
+        let spring = self.spring.as_ref().map(|s| s.name());
+        self.models.iter().map(|m| m.name()).chain(surface).chain(spring).collect()
     }
 
     /// Pair-steps so far in which the surface forces' capture limiter acted: the step did not
@@ -442,13 +470,18 @@ impl World {
         let mut torques = std::mem::take(&mut self.torques);
         let mut models = std::mem::take(&mut self.models);
         let mut surface = self.surface.take();
+        let mut spring = self.spring.take();
         forces.iter_mut().for_each(|f| *f = Vec3::zeros());
         torques.iter_mut().for_each(|t| *t = Vec3::zeros());
         let ctx = self.force_context();
         for model in all_models(&mut models, &mut surface) {
             model.accumulate(&ctx, &mut forces, &mut torques);
         }
-        (self.forces, self.torques, self.models, self.surface) = (forces, torques, models, surface);
+        // Last: its predictor reads the forces of the others.
+        if let Some(spring) = &mut spring {
+            spring.accumulate(&ctx, &mut forces, &mut torques);
+        }
+        (self.forces, self.torques, self.models, self.surface, self.spring) = (forces, torques, models, surface, spring);
     }
 
     /// Stops the run when a step would move a particle by more than half its radius beyond what
@@ -598,6 +631,12 @@ impl World {
     }
 
     fn collect_contacts(&mut self) {
+        if let Some(spring) = &mut self.spring {
+            // Sorted by (i, j) already: the list is.
+            self.contacts =
+                spring.contacts(&self.positions, &self.velocities, &self.angular_velocities, &self.props, &self.sim_box);
+            return;
+        }
         self.contacts.clear();
         self.ghost_contacts.clear();
         for pair in self.physics.narrow_phase.contact_pairs() {
@@ -716,6 +755,15 @@ impl World {
             terms.push((model.name().to_string(), f[i].norm()));
         }
         (self.models, self.surface) = (models, surface);
+        let mut spring = self.spring.take();
+        if let Some(model) = &mut spring {
+            let mut f = self.forces.clone();
+            f.iter_mut().for_each(|x| *x = Vec3::zeros());
+            let mut t = f.clone();
+            model.accumulate(&self.force_context(), &mut f, &mut t);
+            terms.push((model.name().to_string(), f[i].norm()));
+        }
+        self.spring = spring;
         let p = &self.props[i];
         terms.push(("drag".to_string(), p.gamma * self.velocities[i].norm()));
         if self.brownian {
@@ -915,6 +963,33 @@ fn check_step_size(scene: &Scene, props: &[ParticleProps], dt: f64, _brownian: b
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// Collision groups of a real particle: with walls, ghosts and each other, or (spring-dashpot
+/// contact, which takes particle pairs out of Rapier's solver) with walls only. Groups rather
+/// than a contact hook returning `SolverFlags::empty()`: that keeps the pair in Rapier's narrow
+/// phase (manifolds computed, impulses dropped), work the spring's own neighbour list makes useless.
+pub(super) fn particle_groups(spring_dashpot: bool) -> InteractionGroups {
+    let with = if spring_dashpot { WALL } else { REAL | GHOST | WALL };
+    InteractionGroups::new(REAL, with, InteractionTestMode::And)
+}
+
+/// Refuses a step above the spring-dashpot contact's limit
+/// ([`spring_dashpot::MAX_DT_FRACTION`] of the shortest undamped contact time of these particles).
+fn check_contact_step(scene: &Scene, props: &[ParticleProps], dt: f64, file: &Path) -> Result<()> {
+    let Some(stiffness) = scene.contact.normal_stiffness() else { return Ok(()) };
+    // The smallest particle of each species decides (see shortest_contact_time).
+    let smallest: Vec<(f64, f64)> = (0..scene.species.len() as u32)
+        .filter_map(|s| {
+            props.iter().filter(|p| p.species == s).min_by(|a, b| a.radius.total_cmp(&b.radius)).map(|p| (p.mass, p.radius))
+        })
+        .collect();
+    let t_c0 = spring_dashpot::shortest_contact_time(&stiffness, &smallest);
+    let allowed = spring_dashpot::MAX_DT_FRACTION * t_c0;
+    if dt > allowed {
+        return Err(Error::input(file, spring_dashpot::step_refusal(dt, t_c0)));
     }
     Ok(())
 }

@@ -14,6 +14,7 @@ pub mod jkr;
 pub mod pair;
 pub mod quadrature;
 pub mod rolling;
+pub mod spring_dashpot;
 pub mod surface_forces;
 pub mod timestep;
 pub mod vdw;

@@ -1,13 +1,81 @@
-//! `[contact]`: the contact model solved by Rapier, plus rolling resistance.
+//! `[contact]`: which contact model acts between particles, its parameters, and rolling resistance.
+//!
+//! Two models (`model`):
+//! * `"constraint"` (default): Rapier's impulse-based contact constraint. Restitution is met to
+//!   4 digits, the impact lasts one step, and it stays stable at the Brownian time steps that reach
+//!   aggregation times. Its softness keys (`natural_period_steps`, `damping_ratio`) belong to it alone.
+//! * `"spring_dashpot"`: an explicit linear spring-dashpot normal force with a Cundall-Strack
+//!   tangential spring capped by Coulomb friction ([`crate::forces::spring_dashpot`]), Rapier's
+//!   solver off for particle pairs. Finite contact time and the analytic restitution, at the price
+//!   of a step of a fraction of the contact time. The normal stiffness k_n is given either directly
+//!   (`stiffness`, N/m, the same for every pair) or from `youngs_modulus` and `poisson_ratio`, as the
+//!   secant stiffness of a Hertz contact at an overlap of 1 % of R* (see [`hertz_secant_stiffness`]):
+//!   the contact stays linear, so the closed forms of physics.md hold for each pair.
+//!
+//! Keys of one model are refused under the other (a scene that sets a key that does nothing is
+//! mis-specified); walls stay Rapier constraints under both models, with the constraint's default
+//! softness (period one step, critically damped) under `spring_dashpot`.
 
 use super::{KeyError, check_range};
 use serde::{Deserialize, Serialize};
+
+/// The contact model between particles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactModel {
+    /// Rapier's contact constraint.
+    #[default]
+    Constraint,
+    /// Explicit linear spring-dashpot with a tangential Cundall-Strack spring.
+    SpringDashpot,
+}
+
+/// Overlap, as a fraction of R*, at which the Hertz force sets the linear stiffness from Young's
+/// modulus: small strain (Hertz holds), an order below the default `max_overlap` of 0.2.
+pub const HERTZ_REFERENCE_OVERLAP: f64 = 0.01;
+
+/// Constraint softness that walls keep under `spring_dashpot` (the constraint model's defaults).
+pub const WALL_NATURAL_PERIOD_STEPS: f64 = 1.0;
+pub const WALL_DAMPING_RATIO: f64 = 1.0;
+
+/// Linear stiffness (N/m) of a Hertz contact of effective radius `r_star` (m) between two spheres of
+/// one material: the secant F_H(d)/d at d = 0.01 R*, F_H = (4/3) E* sqrt(R*) d^(3/2), with
+/// E* = E / (2 (1 - nu^2)) (Johnson, Contact Mechanics, 1985, ch. 4).
+pub fn hertz_secant_stiffness(youngs_modulus: f64, poisson_ratio: f64, r_star: f64) -> f64 {
+    let e_star = youngs_modulus / (2.0 * (1.0 - poisson_ratio * poisson_ratio));
+    4.0 / 3.0 * e_star * (r_star * HERTZ_REFERENCE_OVERLAP * r_star).sqrt()
+}
+
+/// Where a pair's normal stiffness comes from (resolved `spring_dashpot` scenes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NormalStiffness {
+    /// The same k_n (N/m) for every pair.
+    Given(f64),
+    /// Hertz secant stiffness from E (Pa) and nu, per pair.
+    Hertz { youngs_modulus: f64, poisson_ratio: f64 },
+}
+
+impl NormalStiffness {
+    /// k_n (N/m) of a pair of effective radius `r_star` (m).
+    pub fn of_pair(&self, r_star: f64) -> f64 {
+        match *self {
+            NormalStiffness::Given(k) => k,
+            NormalStiffness::Hertz { youngs_modulus, poisson_ratio } => {
+                hertz_secant_stiffness(youngs_modulus, poisson_ratio, r_star)
+            }
+        }
+    }
+}
 
 /// `[contact]`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactSection {
+    /// `"constraint"` (default) or `"spring_dashpot"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ContactModel>,
     /// Normal restitution coefficient e_n in [0, 1] (default 0: colloidal impacts are overdamped).
+    /// Under `spring_dashpot` it sets the normal damping ratio zeta = -ln e / sqrt(pi^2 + ln^2 e).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub restitution: Option<f64>,
     /// Coulomb friction coefficient (default 0.3).
@@ -16,13 +84,25 @@ pub struct ContactSection {
     /// Rolling resistance coefficient mu_r: |T_r| <= mu_r R* |F_n| (default 0.1; 0 switches it off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rolling_friction: Option<f64>,
-    /// Contact softness: the constraint's natural period in time steps (default 1). Larger is softer;
-    /// the steady overlap under a load F is about F (T dt)^2 / (4 pi^2 M), M Rapier's effective mass.
+    /// Constraint only. Contact softness: the constraint's natural period in time steps (default 1).
+    /// Larger is softer; the steady overlap under a load F is about F (T dt)^2 / (4 pi^2 M), M
+    /// Rapier's effective mass.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub natural_period_steps: Option<f64>,
-    /// Contact damping ratio (default 1, critically damped).
+    /// Constraint only. Contact damping ratio (default 1, critically damped).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_ratio: Option<f64>,
+    /// Spring-dashpot only: linear normal stiffness k_n, N/m (give this or `youngs_modulus`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    /// Spring-dashpot only: Young's modulus of the particles, Pa; k_n is then the Hertz secant
+    /// stiffness at 1 % of R* ([`hertz_secant_stiffness`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub youngs_modulus: Option<f64>,
+    /// Spring-dashpot with `youngs_modulus` only: Poisson ratio in [0, 0.5] (default 0.5, cells
+    /// are nearly incompressible).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poisson_ratio: Option<f64>,
     /// Overlap, as a fraction of R* = r_i r_j/(r_i + r_j), beyond which the run stops as blown up (default 0.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_overlap: Option<f64>,
@@ -30,20 +110,101 @@ pub struct ContactSection {
 
 impl ContactSection {
     pub(super) fn resolve(&self) -> Result<ContactSection, KeyError> {
-        let r = ContactSection {
+        let model = self.model.unwrap_or_default();
+        let common = ContactSection {
+            model: Some(model),
             restitution: Some(self.restitution.unwrap_or(0.0)),
             friction: Some(self.friction.unwrap_or(0.3)),
             rolling_friction: Some(self.rolling_friction.unwrap_or(0.1)),
-            natural_period_steps: Some(self.natural_period_steps.unwrap_or(1.0)),
-            damping_ratio: Some(self.damping_ratio.unwrap_or(1.0)),
             max_overlap: Some(self.max_overlap.unwrap_or(0.2)),
+            ..ContactSection::default()
         };
-        check_range("contact.restitution", r.restitution.unwrap(), 0.0, true, 1.0, "")?;
-        check_range("contact.friction", r.friction.unwrap(), 0.0, true, 10.0, "")?;
-        check_range("contact.rolling_friction", r.rolling_friction.unwrap(), 0.0, true, 10.0, "")?;
-        check_range("contact.natural_period_steps", r.natural_period_steps.unwrap(), 1.0, true, 1e6, "steps")?;
-        check_range("contact.damping_ratio", r.damping_ratio.unwrap(), 0.0, true, 100.0, "")?;
-        check_range("contact.max_overlap", r.max_overlap.unwrap(), 0.0, false, 1.0, "(fraction of R*)")?;
-        Ok(r)
+        check_range("contact.restitution", common.restitution.unwrap(), 0.0, true, 1.0, "")?;
+        check_range("contact.friction", common.friction.unwrap(), 0.0, true, 10.0, "")?;
+        check_range("contact.rolling_friction", common.rolling_friction.unwrap(), 0.0, true, 10.0, "")?;
+        check_range("contact.max_overlap", common.max_overlap.unwrap(), 0.0, false, 1.0, "(fraction of R*)")?;
+        let only = |key: &str, given: bool, other: &str| -> Result<(), KeyError> {
+            if given {
+                return Err(KeyError::new(
+                    format!("contact.{key}"),
+                    format!("is only allowed with model = \"{other}\" (this scene's model is \"{}\")", model.name()),
+                ));
+            }
+            Ok(())
+        };
+        match model {
+            ContactModel::Constraint => {
+                only("stiffness", self.stiffness.is_some(), "spring_dashpot")?;
+                only("youngs_modulus", self.youngs_modulus.is_some(), "spring_dashpot")?;
+                only("poisson_ratio", self.poisson_ratio.is_some(), "spring_dashpot")?;
+                let r = ContactSection {
+                    natural_period_steps: Some(self.natural_period_steps.unwrap_or(1.0)),
+                    damping_ratio: Some(self.damping_ratio.unwrap_or(1.0)),
+                    ..common
+                };
+                check_range("contact.natural_period_steps", r.natural_period_steps.unwrap(), 1.0, true, 1e6, "steps")?;
+                check_range("contact.damping_ratio", r.damping_ratio.unwrap(), 0.0, true, 100.0, "")?;
+                Ok(r)
+            }
+            ContactModel::SpringDashpot => {
+                only("natural_period_steps", self.natural_period_steps.is_some(), "constraint")?;
+                only("damping_ratio", self.damping_ratio.is_some(), "constraint")?;
+                match (self.stiffness, self.youngs_modulus) {
+                    (Some(_), Some(_)) => Err(KeyError::new(
+                        "contact.youngs_modulus",
+                        "is given with contact.stiffness: give one of them (stiffness in N/m, or youngs_modulus in Pa with poisson_ratio)",
+                    )),
+                    (None, None) => Err(KeyError::new(
+                        "contact.stiffness",
+                        "is missing: model = \"spring_dashpot\" needs stiffness (N/m) or youngs_modulus (Pa, with poisson_ratio)",
+                    )),
+                    (Some(k), None) => {
+                        if self.poisson_ratio.is_some() {
+                            return Err(KeyError::new(
+                                "contact.poisson_ratio",
+                                "is only allowed with contact.youngs_modulus (the given stiffness does not use it)",
+                            ));
+                        }
+                        check_range("contact.stiffness", k, 0.0, false, 1e12, "N/m")?;
+                        Ok(ContactSection { stiffness: Some(k), ..common })
+                    }
+                    (None, Some(e)) => {
+                        let nu = self.poisson_ratio.unwrap_or(0.5);
+                        check_range("contact.youngs_modulus", e, 0.0, false, 1e13, "Pa")?;
+                        check_range("contact.poisson_ratio", nu, 0.0, true, 0.5, "")?;
+                        Ok(ContactSection { youngs_modulus: Some(e), poisson_ratio: Some(nu), ..common })
+                    }
+                }
+            }
+        }
+    }
+
+    /// The resolved model.
+    pub fn contact_model(&self) -> ContactModel {
+        self.model.unwrap_or_default()
+    }
+
+    /// The normal stiffness of a resolved `spring_dashpot` section (`None` under `constraint`).
+    pub fn normal_stiffness(&self) -> Option<NormalStiffness> {
+        if self.contact_model() != ContactModel::SpringDashpot {
+            return None;
+        }
+        match (self.stiffness, self.youngs_modulus) {
+            (Some(k), _) => Some(NormalStiffness::Given(k)),
+            (None, Some(e)) => {
+                Some(NormalStiffness::Hertz { youngs_modulus: e, poisson_ratio: self.poisson_ratio.unwrap_or(0.5) })
+            }
+            (None, None) => None,
+        }
+    }
+}
+
+impl ContactModel {
+    /// The name as written in scene files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ContactModel::Constraint => "constraint",
+            ContactModel::SpringDashpot => "spring_dashpot",
+        }
     }
 }

@@ -7,7 +7,7 @@
 
 pub mod analysis;
 pub mod chemistry;
-mod contact;
+pub mod contact;
 mod domain;
 mod fluid;
 pub mod interactions;
@@ -16,7 +16,7 @@ mod output;
 mod run;
 mod species;
 
-pub use contact::ContactSection;
+pub use contact::{ContactModel, ContactSection, NormalStiffness};
 pub use domain::{Boundary, DomainSection};
 pub use fluid::{BrownianSection, FluidSection, GravitySection};
 pub use output::OutputSection;

@@ -82,11 +82,18 @@ impl RunSection {
         let resolve_interactions = self.resolve_interactions.unwrap_or(false);
         // The auto rule is capped at the largest dt a scene may give, so that the resolved scene
         // (which records the value) resolves again (found by fuzzing: a 0.5 mm particle got 1e5 s).
-        let brownian_dt = crate::engine::timestep::auto_dt(scene, fraction);
+        let brownian_dt = crate::engine::timestep::brownian_dt(scene, fraction);
         if !(brownian_dt.is_finite() && brownian_dt > 0.0) {
             return Err(KeyError::new("run.dt", format!("\"auto\" gives {brownian_dt:e} s for this scene: give dt in s")));
         }
         let brownian_dt = brownian_dt.min(MAX_DT);
+        let contact_time = crate::engine::timestep::shortest_contact_time(scene);
+        if let Some(t) = contact_time {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(KeyError::new("contact.stiffness", format!("gives a contact time of {t:e} s: allowed a positive finite time")));
+            }
+        }
+        let contact_dt = contact_time.map(|t| crate::forces::spring_dashpot::AUTO_DT_FRACTION * t);
         let interaction_dt = match &scene.interactions {
             Some(_) => {
                 let (_, interactions) = scene.surface_interactions(scene_dir)?;
@@ -94,18 +101,32 @@ impl RunSection {
             }
             None => None,
         };
+        let auto = || {
+            let (dt, rule) = auto_choice(brownian_dt, interaction_dt, resolve_interactions);
+            match contact_dt {
+                Some(c) if c < dt => (c, "contact"),
+                _ => (dt, rule),
+            }
+        };
         let (dt, rule) = match &self.dt {
-            None => auto_choice(brownian_dt, interaction_dt, resolve_interactions),
-            Some(TimeStep::Rule(rule)) if rule == "auto" => auto_choice(brownian_dt, interaction_dt, resolve_interactions),
+            None => auto(),
+            Some(TimeStep::Rule(rule)) if rule == "auto" => auto(),
             Some(TimeStep::Rule(rule)) => {
                 return Err(KeyError::new("run.dt", format!("is \"{rule}\", allowed \"auto\" or a time in s")));
             }
             Some(TimeStep::Value(dt)) => {
                 check_range("run.dt", *dt, 0.0, false, MAX_DT, "s")?;
+                if let Some(t_c0) = contact_time {
+                    if *dt > crate::forces::spring_dashpot::MAX_DT_FRACTION * t_c0 {
+                        let message = crate::forces::spring_dashpot::step_refusal(*dt, t_c0);
+                        let message = message.strip_prefix("run.dt: ").unwrap_or(&message).to_string();
+                        return Err(KeyError::new("run.dt", message));
+                    }
+                }
                 (*dt, "given")
             }
         };
-        Ok(TimeStepChoice { dt, rule, brownian_dt, interaction_dt, resolve_interactions })
+        Ok(TimeStepChoice { dt, rule, brownian_dt, interaction_dt, contact_dt, resolve_interactions })
     }
 
     /// `scene` has every other section resolved; zeta tables are read relative to `scene_dir`.
@@ -154,12 +175,14 @@ impl RunSection {
 pub struct TimeStepChoice {
     /// The step (s).
     pub dt: f64,
-    /// "given", "brownian" or "interaction_range".
+    /// "given", "brownian", "interaction_range" or "contact".
     pub rule: &'static str,
     /// The Brownian rule's step (s), [`crate::engine::timestep::auto_dt`].
     pub brownian_dt: f64,
     /// The step resolving the surface forces' range (s), if any surface force is on.
     pub interaction_dt: Option<f64>,
+    /// The spring-dashpot contact's step (s): 1/50 of the shortest undamped contact time, if that model is on.
+    pub contact_dt: Option<f64>,
     pub resolve_interactions: bool,
 }
 
@@ -173,11 +196,16 @@ impl TimeStepChoice {
         let why = match self.rule {
             "given" => "run.dt given".to_string(),
             "interaction_range" => "auto with resolve_interactions = true: the interaction range's step is the smaller".to_string(),
+            "contact" => "auto: the spring-dashpot contact's step (1/50 of the shortest contact time) is the smaller".to_string(),
             _ if self.resolve_interactions => "auto with resolve_interactions = true: the Brownian step is the smaller".to_string(),
             _ => "auto: the Brownian step (resolve_interactions = false; approaches inside the interaction range are not resolved, capture and bonds are handled by the limiter and implicit bonds)".to_string(),
         };
+        let contact = match self.contact_dt {
+            Some(t) => format!(", spring-dashpot contact rule {t:.4e} s"),
+            None => String::new(),
+        };
         format!(
-            "# run.dt = {:.6e} s, rule {}: {why}; Brownian rule {:.4e} s, interaction-range rule {range}\n",
+            "# run.dt = {:.6e} s, rule {}: {why}; Brownian rule {:.4e} s, interaction-range rule {range}{contact}\n",
             self.dt, self.rule, self.brownian_dt
         )
     }
