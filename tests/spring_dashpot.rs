@@ -301,3 +301,33 @@ fn a_resolved_spring_dashpot_scene_resolves_to_itself() {
         assert!(once.contact.natural_period_steps.is_none() && once.contact.damping_ratio.is_none());
     }
 }
+
+#[test]
+fn a_restored_spring_dashpot_world_steps_exactly_as_the_original() {
+    // A touching row of 6 discs, Brownian on: the springs and their tangential history act. A
+    // checkpoint carries the history; the neighbour list is sorted, so a rebuild does not reorder sums.
+    let s = parse(&format!(
+        "[[species]]\nradius = {R:e}\ndensity = {DENSITY}\nvolume_fraction = 1e-3\n[domain]\nplanar = true\nsize = [2e-5, 2e-5]\n[contact]\nmodel = \"spring_dashpot\"\nstiffness = {K:e}\nrestitution = 0.5\n[run]\nsteps = 100\nseed = 3\n"
+    ))
+    .unwrap();
+    let positions: Vec<Vec3> = (0..6).map(|k| Vec3::new(5e-6 + k as f64 * (2.0 * R - 2e-9), 1e-5, 0.0)).collect();
+    let file = Path::new("test.toml");
+    let mut original = world_with(&s, positions, R);
+    for _ in 0..10 {
+        original.step().unwrap();
+    }
+    let state = original.capture();
+    assert!(
+        !state.tangential_springs.is_empty() && state.tangential_springs.iter().all(|&(_, _, xi)| xi.norm() > 0.0),
+        "no stretched tangential spring in the touching row"
+    );
+    original.rebuild_physics();
+    let mut restored = flocdem::engine::World::restore(&s, &state, file).unwrap();
+    for _ in 0..20 {
+        original.step().unwrap();
+        restored.step().unwrap();
+    }
+    assert_eq!(original.capture(), restored.capture());
+    let c = flocdem::engine::Checkpoint { scene_toml: s.to_toml(), snapshots: 0, run_state: "{}".into(), world: original.capture() };
+    assert_eq!(flocdem::engine::Checkpoint::decode(&c.encode(), file).unwrap(), c);
+}

@@ -27,9 +27,13 @@
 //! force over t; F0 the force at the start, this model's included), and weighted by the fraction
 //! of the step in contact (entering and leaving steps). Second order; measured on the isolated
 //! impact over 41 entry phases and e in 0.05..1 (a script mirroring this update): restitution
-//! within 3 % at 20 steps per undamped contact time pi/omega_0, 1.4 % at 30, 0.4 % at 50; contact
-//! time within 0.5 % at 20, 0.07 % at 50. Hence the step rule ([`MAX_DT_FRACTION`],
-//! [`AUTO_DT_FRACTION`]).
+//! within 3.2 % at 20 steps per undamped contact time pi/omega_0, 1.4 % at 30, 0.4 % at 50; contact
+//! time within 0.5 % at 20, 0.07 % at 50. The engine gives the same (planar pair in vacuum-like
+//! fluid, 8 entry phases): worst restitution error at e = 0.1 / 0.3 / 0.6 / 0.9 is
+//! 2.5 / 1.3 / 0.4 / 0.09 % at N = 20, 1.1 / 0.5 / 0.16 / 0.03 % at N = 30, 0.35 / 0.19 / 0.06 /
+//! 0.01 % at N = 50; contact time within 0.45 % at N = 20. So 2 % needs N >= 20 for e >= 0.3 and
+//! N >= 25 down to e = 0.1. Hence the step rule ([`MAX_DT_FRACTION`], [`AUTO_DT_FRACTION`]).
+//! Stability is not the bound: undamped, the update conserves the oscillator's phase-space area.
 //!
 //! **Neighbours.** A Verlet list of pairs closer than r_i + r_j + skin on the wrapped positions
 //! (minimum image, so a pair across a periodic face gets its spring with no ghost), rebuilt when
@@ -46,7 +50,8 @@ use std::collections::HashMap;
 use std::f64::consts::PI;
 
 /// Largest step a scene may take, as a fraction of the shortest undamped contact time
-/// pi sqrt(m*/k_n): restitution within 3 % and contact time within 0.5 % for e >= 0.05.
+/// pi sqrt(m*/k_n): restitution within 1.3 % for e >= 0.3 (3.2 % at e = 0.05), contact time
+/// within 0.5 %.
 pub const MAX_DT_FRACTION: f64 = 1.0 / 20.0;
 
 /// The automatic step, as a fraction of the shortest undamped contact time: restitution within
@@ -96,7 +101,7 @@ pub fn shortest_contact_time(stiffness: &NormalStiffness, particles: &[(f64, f64
 /// contact time `t_c0` (s).
 pub fn step_refusal(dt: f64, t_c0: f64) -> String {
     format!(
-        "run.dt: {dt:e} s is too long for the spring-dashpot contact: allowed at most {:.3e} s (1/{:.0} of the shortest undamped contact time pi sqrt(m*/k_n) = {t_c0:.3e} s; beyond it restitution is off by more than 3 %): use a smaller dt or \"auto\" (1/{:.0} of it)",
+        "run.dt: {dt:e} s is too long for the spring-dashpot contact: allowed at most {:.3e} s (1/{:.0} of the shortest undamped contact time pi sqrt(m*/k_n) = {t_c0:.3e} s; beyond it restitution errs by more than 1 % at e = 0.3): use a smaller dt or \"auto\" (1/{:.0} of it)",
         MAX_DT_FRACTION * t_c0,
         1.0 / MAX_DT_FRACTION,
         1.0 / AUTO_DT_FRACTION
