@@ -7,8 +7,9 @@
 //! their sorted order, warm-start caches empty. An uninterrupted run rebuilds at the same steps as
 //! a resumed one, so both continue bit for bit from the same state. Captured: the step, the
 //! Brownian stream (ChaCha8 seed, stream and word position), unwrapped and wrapped positions,
-//! velocities, angular velocities, orientations, displacements since the start and the last
-//! step's contacts (rolling resistance and the force models read them).
+//! velocities, angular velocities, orientations, displacements since the start, the last
+//! step's contacts (rolling resistance and the force models read them) and, under the
+//! spring-dashpot contact, its tangential springs (version 3; version 2 files still read).
 //!
 //! The file is a little-endian binary: magic, version, then length-prefixed fields; every f64 is
 //! stored as its bits, so nothing is lost to decimal printing.

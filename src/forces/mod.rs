@@ -3,8 +3,9 @@
 //! Every model is one type implementing [`ForceModel`]; the world holds only the models a scene
 //! switches on, so a model that is off costs nothing. Models add forces and torques to the
 //! accumulators; drag and Brownian forces are not models but part of the exact integrator
-//! ([`crate::engine::langevin`]), contact forces come from Rapier's solver, and rolling
-//! resistance acts implicitly on the step's rotations ([`rolling`]).
+//! ([`crate::engine::langevin`]), contact forces come from Rapier's solver (or, under
+//! `[contact] model = "spring_dashpot"`, from [`spring_dashpot`], which the world runs after every
+//! other model), and rolling resistance acts implicitly on the step's rotations ([`rolling`]).
 
 pub mod approach;
 pub mod dlvo;

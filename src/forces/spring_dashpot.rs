@@ -35,6 +35,15 @@
 //! N >= 25 down to e = 0.1. Hence the step rule ([`MAX_DT_FRACTION`], [`AUTO_DT_FRACTION`]).
 //! Stability is not the bound: undamped, the update conserves the oscillator's phase-space area.
 //!
+//! **With the rest of the engine.** Rapier never sees particle pairs (collision groups,
+//! [`crate::engine::World`]); walls stay Rapier constraints. Rolling resistance reads this model's
+//! contact list ([`SpringDashpot::contacts`]: overlap > 0, F_n at the end of the step) as it reads
+//! Rapier's. The surface forces' implicit bonds hold pairs against separation and leave approach
+//! to the contact, i.e. to this spring; the Coulomb cap uses the spring's F_n only, not the
+//! adhesive load. With Brownian motion on and dt above m/gamma (soft contacts only: the step rule
+//! keeps dt below m/gamma whenever omega_0 m/gamma > pi/50), the start-of-step velocity the dashpot
+//! reads is thermal noise; its force is then below (pi/50) zeta of the Brownian force's rms.
+//!
 //! **Neighbours.** A Verlet list of pairs closer than r_i + r_j + skin on the wrapped positions
 //! (minimum image, so a pair across a periodic face gets its spring with no ghost), rebuilt when
 //! a particle has moved more than skin/2, sorted by (i, j): forces are summed in the same order
