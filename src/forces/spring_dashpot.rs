@@ -154,6 +154,18 @@ struct PairForce {
     history: Vec3,
 }
 
+impl PairForce {
+    /// Adds `weight` times this force to particles `i` (radius `ri`) and `j` (radius `rj`).
+    fn add_to(&self, (i, ri): (usize, f64), (j, rj): (usize, f64), weight: f64, forces: &mut [Vec3], torques: &mut [Vec3]) {
+        forces[j] += self.on_j * weight;
+        forces[i] -= self.on_j * weight;
+        // Torque of the tangential force at the contact point, lever arms r_i n and -r_j n.
+        let arm = self.normal.cross(&self.tangential);
+        torques[i] -= arm * (ri * weight);
+        torques[j] -= arm * (rj * weight);
+    }
+}
+
 /// The spring-dashpot pair engine (see the module doc).
 pub struct SpringDashpot {
     stiffness: NormalStiffness,
@@ -282,13 +294,6 @@ impl SpringDashpot {
         Some(PairForce { on_j: n * normal_force + tangential, tangential, normal: n, normal_force, history: xi_t })
     }
 
-    fn add(f: &PairForce, pi: &ParticleProps, pj: &ParticleProps, weight: f64, i: usize, j: usize, forces: &mut [Vec3], torques: &mut [Vec3]) {
-        forces[j] += f.on_j * weight;
-        forces[i] -= f.on_j * weight;
-        // Torque of the tangential force at the contact point, lever arms r_i n and -r_j n.
-        torques[i] -= f.normal.cross(&f.tangential) * (pi.radius * weight);
-        torques[j] -= f.normal.cross(&f.tangential) * (pj.radius * weight);
-    }
 
     /// The touching pairs now (after a step): overlap > 0, normal force k_n d + eta_n dd/dt.
     pub fn contacts(
@@ -346,7 +351,7 @@ impl ForceModel for SpringDashpot {
             let s = PairState { offset, vi: v[iu], vj: v[ju], wi: w[iu], wj: w[ju] };
             let xi = self.history.get(&(i, j)).copied().unwrap_or_else(Vec3::zeros);
             if let Some(f) = self.pair_force(&props[iu], &props[ju], &s, xi, 0.0) {
-                Self::add(&f, &props[iu], &props[ju], 1.0, iu, ju, &mut f0, &mut t0);
+                f.add_to((iu, props[iu].radius), (ju, props[ju].radius), 1.0, &mut f0, &mut t0);
             }
         }
         // Second pass: each pair at the middle of its time in contact on the predicted motion.
@@ -388,7 +393,7 @@ impl ForceModel for SpringDashpot {
             };
             let xi = if da > 0.0 { self.history.get(&(i, j)).copied().unwrap_or_else(Vec3::zeros) } else { Vec3::zeros() };
             let Some(f) = self.pair_force(pi, pj, &s, xi, tm - ta) else { continue };
-            Self::add(&f, pi, pj, (tb - ta) / h, iu, ju, forces, torques);
+            f.add_to((iu, pi.radius), (ju, pj.radius), (tb - ta) / h, forces, torques);
             if db > 0.0 {
                 // Midpoint rule: the history grows by v_t(tm) over the whole contact part.
                 let v_rel = (s.vj + s.wj.cross(&(f.normal * -pj.radius))) - (s.vi + s.wi.cross(&(f.normal * pi.radius)));
