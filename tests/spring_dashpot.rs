@@ -134,6 +134,8 @@ fn an_impact_across_a_periodic_face_matches_the_one_inside_the_box() {
     let a = Vec3::new(l - R - gap / 4.0, y, z);
     let b = Vec3::new(R + gap / 4.0, y, z);
     // Particle 0 moves along +x towards the face at L, particle 1 along -x towards the face at 0.
+    // The spring takes the pair by the minimum image: no ghost body stands in for either.
+    assert_eq!(world_with(&s, vec![a, b], R).ghost_count(), 0);
     let (measured_e, t_c) = impact(&s, a, b);
     assert!((measured_e / e - 1.0).abs() < 0.02, "measured {measured_e}");
     assert!((t_c / closed_form(e) - 1.0).abs() < 0.02, "t_c {t_c:e} s vs {:e} s", closed_form(e));
@@ -332,4 +334,34 @@ fn a_restored_spring_dashpot_world_steps_exactly_as_the_original() {
     assert_eq!(original.capture(), restored.capture());
     let c = flocdem::engine::Checkpoint { scene_toml: s.to_toml(), snapshots: 0, run_state: "{}".into(), world: original.capture() };
     assert_eq!(flocdem::engine::Checkpoint::decode(&c.encode(), file).unwrap(), c);
+}
+
+#[test]
+fn rolling_resistance_holds_a_rolling_torque_below_its_limit_on_spring_contacts() {
+    // Opposite torques on a pressed pair roll the spheres over each other (their contact points
+    // move alike, so the tangential spring does not resist): only rolling resistance can, up to
+    // mu_r R* F_n. At half that limit the relative spin stops; without it, it runs at 2 T/gamma_rot.
+    let spin = |mu_r: f64| {
+        let s = pair_scene(
+            true,
+            "walls",
+            &format!("[contact]\nmodel = \"spring_dashpot\"\nstiffness = {K:e}\nrolling_friction = {mu_r}\n[run]\nsteps = 3000"),
+        );
+        let c = Vec3::new(1e-5, 1e-5, 0.0);
+        let mut world = world_with(&s, vec![c - Vec3::new(R, 0.0, 0.0), c + Vec3::new(R, 0.0, 0.0)], R);
+        let f_n = 0.01 * R / 2.0 * K;
+        let torque = 0.5 * 0.1 * (R / 2.0) * f_n;
+        world.add_model(Box::new(ConstantForce {
+            on: vec![(0, Vec3::new(f_n, 0.0, 0.0), Vec3::new(0.0, 0.0, torque)), (1, Vec3::new(-f_n, 0.0, 0.0), Vec3::new(0.0, 0.0, -torque))],
+        }));
+        for _ in 0..1000 {
+            world.step().unwrap();
+        }
+        let w = world.angular_velocities();
+        (w[0].z - w[1].z, 2.0 * torque / (8.0 * PI * 0.89e-3 * R.powi(3)))
+    };
+    let (free, expected) = spin(0.0);
+    assert!((free / expected - 1.0).abs() < 0.02, "free relative spin {free:e} vs 2 T/gamma_rot {expected:e}");
+    let (held, _) = spin(0.1);
+    assert!(held.abs() < 1e-3 * expected, "held relative spin {held:e} vs free {expected:e}");
 }
