@@ -755,15 +755,14 @@ impl World {
             terms.push((model.name().to_string(), f[i].norm()));
         }
         (self.models, self.surface) = (models, surface);
-        let mut spring = self.spring.take();
-        if let Some(model) = &mut spring {
-            let mut f = self.forces.clone();
-            f.iter_mut().for_each(|x| *x = Vec3::zeros());
-            let mut t = f.clone();
+        if let Some(spring) = &self.spring {
+            // A copy: its pass updates the tangential history, which stays as it failed.
+            let mut model = spring.clone();
+            let mut f = vec![Vec3::zeros(); n];
+            let mut t = vec![Vec3::zeros(); n];
             model.accumulate(&self.force_context(), &mut f, &mut t);
             terms.push((model.name().to_string(), f[i].norm()));
         }
-        self.spring = spring;
         let p = &self.props[i];
         terms.push(("drag".to_string(), p.gamma * self.velocities[i].norm()));
         if self.brownian {

@@ -167,6 +167,7 @@ impl PairForce {
 }
 
 /// The spring-dashpot pair engine (see the module doc).
+#[derive(Debug, Clone)]
 pub struct SpringDashpot {
     stiffness: NormalStiffness,
     zeta: f64,
