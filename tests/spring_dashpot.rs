@@ -365,3 +365,53 @@ fn rolling_resistance_holds_a_rolling_torque_below_its_limit_on_spring_contacts(
     let (held, _) = spin(0.1);
     assert!(held.abs() < 1e-3 * expected, "held relative spin {held:e} vs free {expected:e}");
 }
+
+#[test]
+fn in_water_an_impact_follows_the_closed_forms_with_the_fluid_drag_added_to_the_dashpot() {
+    // Water drags each sphere by gamma v, so the overlap obeys m* d'' = -k d - (eta + gamma/2) d'
+    // (m* = m/2): the same linear oscillator with zeta' = (eta + gamma/2)/(2 sqrt(m* k)). With k = 1
+    // N/m and e = 0.9, zeta' = 0.16 (the fluid's share 0.13): the exact Langevin step carries the
+    // drag and the spring's predictor must use it. Velocities are read at the crossings
+    // (interpolated within the step), since drag keeps acting outside the contact.
+    let (k, e) = (1.0, 0.9);
+    let s = pair_scene(
+        true,
+        "walls",
+        &format!("[contact]\nmodel = \"spring_dashpot\"\nstiffness = {k:e}\nrestitution = {e}\nrolling_friction = 0.0\n[run]\nsteps = 1000"),
+    );
+    let c = Vec3::new(1e-5, 1e-5, 0.0);
+    let v0 = 1e-3;
+    let dt = s.run.dt();
+    let gap = 2.0 * v0 * dt * 1.3;
+    let mut world = world_with(&s, vec![c - Vec3::new(R + gap / 2.0, 0.0, 0.0), c + Vec3::new(R + gap / 2.0, 0.0, 0.0)], R);
+    world.set_velocity(0, Vec3::new(v0, 0.0, 0.0));
+    world.set_velocity(1, Vec3::new(-v0, 0.0, 0.0));
+    let overlap = |p: &[Vec3]| 2.0 * R - (p[1] - p[0]).norm();
+    let relative = |w: &flocdem::engine::World| w.velocities()[1].x - w.velocities()[0].x;
+    let (mut entry, mut exit) = (None, None);
+    let mut last = (overlap(world.positions()), relative(&world));
+    for step in 0..2000 {
+        world.step().unwrap();
+        let now = (overlap(world.positions()), relative(&world));
+        let at = |fraction: f64| (dt * (step as f64 + fraction), last.1 + fraction * (now.1 - last.1));
+        if last.0 <= 0.0 && now.0 > 0.0 && entry.is_none() {
+            entry = Some(at(-last.0 / (now.0 - last.0)));
+        }
+        if last.0 > 0.0 && now.0 <= 0.0 && entry.is_some() {
+            exit = Some(at(last.0 / (last.0 - now.0)));
+            break;
+        }
+        last = now;
+    }
+    let ((t_in, v_in), (t_out, v_out)) = (entry.unwrap(), exit.expect("the pair bounces off"));
+    let m_star = mass() / 2.0;
+    let gamma = 6.0 * PI * 0.89e-3 * R;
+    let l = f64::ln(e);
+    let zeta = -l / (PI * PI + l * l).sqrt();
+    let eta = 2.0 * zeta * (m_star * k).sqrt();
+    let zeta_total = (eta + gamma / 2.0) / (2.0 * (m_star * k).sqrt());
+    let root = (1.0 - zeta_total * zeta_total).sqrt();
+    let (e_ref, t_ref) = ((-PI * zeta_total / root).exp(), PI / ((k / m_star).sqrt() * root));
+    assert!((-v_out / v_in / e_ref - 1.0).abs() < 0.02, "velocity ratio {} vs {e_ref}", -v_out / v_in);
+    assert!(((t_out - t_in) / t_ref - 1.0).abs() < 0.02, "contact time {:e} s vs {t_ref:e} s", t_out - t_in);
+}

@@ -34,6 +34,9 @@
 //! 0.01 % at N = 50; contact time within 0.45 % at N = 20. So 2 % needs N >= 20 for e >= 0.3 and
 //! N >= 25 down to e = 0.1. Hence the step rule ([`MAX_DT_FRACTION`], [`AUTO_DT_FRACTION`]).
 //! Stability is not the bound: undamped, the update conserves the oscillator's phase-space area.
+//! In water the drag joins the dashpot (m* d'' = -k d - (eta + gamma/2) d' for equal spheres):
+//! at k = 1 N/m, e = 0.9 (zeta' = 0.16) the engine meets that oscillator's velocity ratio to
+//! 0.12 % and its contact time to 5e-5 (tests/spring_dashpot.rs).
 //!
 //! **With the rest of the engine.** Rapier never sees particle pairs (collision groups,
 //! [`crate::engine::World`]); walls stay Rapier constraints. Rolling resistance reads this model's
