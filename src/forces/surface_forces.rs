@@ -126,6 +126,9 @@ pub struct SurfaceForces {
     guards: Vec<Bond>,
     /// Each particle's rms Brownian displacement per axis over a step (m): sets which pairs get a guard.
     displacement_noise: Vec<f64>,
+    /// Whether non-penetration is solved here with the bonds (Rapier's constraint contact), or
+    /// left to an explicit contact force (the spring-dashpot model), which must be free to overlap.
+    solve_contact: bool,
     /// Each bond's force at the end of the last step (N), for the warm start.
     last_bond_forces: std::collections::HashMap<(u32, u32), f64>,
     rebuilds: u64,
@@ -183,11 +186,18 @@ impl SurfaceForces {
             bonds: Vec::new(),
             guards: Vec::new(),
             displacement_noise: steps.iter().map(LangevinStep::displacement_noise).collect(),
+            solve_contact: true,
             last_bond_forces: std::collections::HashMap::new(),
             rebuilds: 0,
             capture_limited: 0,
             repulsion_limited: 0,
         })
+    }
+
+    /// Leaves contact to an explicit contact force: bonds then only hold against separation, and
+    /// no non-penetration guard is set (the spring-dashpot model needs its overlap).
+    pub fn leave_contact_to_forces(&mut self) {
+        self.solve_contact = false;
     }
 
     /// The law of species `a` and `b`, if any model acts between them.
@@ -357,7 +367,7 @@ impl ForceModel for SurfaceForces {
             let mut f = law.law.force(h, ri, rj);
             let contact = ri + rj;
             if h < law.bond_gap && f < 0.0 {
-                let min_length = contact.min(s);
+                let min_length = if self.solve_contact { contact.min(s) } else { 0.0 };
                 self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0, bond_gap: law.bond_gap, min_length, max_length: s });
                 continue;
             }
@@ -365,7 +375,8 @@ impl ForceModel for SurfaceForces {
             // overlapping here, with the bonds, rather than by Rapier's contact solver afterwards:
             // Rapier knows no bonds, and its push-out would open them (a third particle pressing
             // on a bonded pair pulled bonds apart by nanometres per step).
-            if law.law.attraction.is_some()
+            if self.solve_contact
+                && law.law.attraction.is_some()
                 && h < law.bond_gap + 8.0 * (self.displacement_noise[iu] + self.displacement_noise[ju])
             {
                 let min_length = contact.min(s);
