@@ -85,7 +85,8 @@ struct Bond {
     force: f64,
     /// Bond gap of the pair's law (m): the scale of the convergence test.
     bond_gap: f64,
-    /// Shortest allowed end distance (m): r_i + r_j, or the start distance if already overlapping.
+    /// Shortest allowed end distance (m): r_i + r_j, so an overlap left by an unconverged solve
+    /// is pushed out by the next step (the pair is out of Rapier's solver, which would do it).
     min_length: f64,
     /// Longest allowed end distance (m): the start distance for a bond, infinite for a guard.
     max_length: f64,
@@ -367,7 +368,7 @@ impl ForceModel for SurfaceForces {
             let mut f = law.law.force(h, ri, rj);
             let contact = ri + rj;
             if h < law.bond_gap && f < 0.0 {
-                let min_length = if self.solve_contact { contact.min(s) } else { 0.0 };
+                let min_length = if self.solve_contact { contact } else { 0.0 };
                 self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0, bond_gap: law.bond_gap, min_length, max_length: s });
                 continue;
             }
@@ -379,8 +380,7 @@ impl ForceModel for SurfaceForces {
                 && law.law.attraction.is_some()
                 && h < law.bond_gap + 8.0 * (self.displacement_noise[iu] + self.displacement_noise[ju])
             {
-                let min_length = contact.min(s);
-                let max_length = f64::INFINITY;
+                let (min_length, max_length) = (contact, f64::INFINITY);
                 self.guards.push(Bond { i, j, offset: d, strength: 0.0, force: 0.0, bond_gap: law.bond_gap, min_length, max_length });
             }
             // Relative displacement per unit pair force over the step, m/N.
