@@ -149,7 +149,7 @@ impl World {
         self.physics = physics;
         self.bodies = bodies;
         if let Some(images) = &self.images {
-            self.images = Some(super::super::periodic::PeriodicImages::new(&self.sim_box, images.margin()));
+            self.images = Some(super::super::periodic::PeriodicImages::new(&self.sim_box, images.margin(), images.skin()));
         }
         self.update_images();
     }

@@ -9,6 +9,19 @@
 //! smaller of the two aggregates is moved by the lattice vector (a periodic identity) and the
 //! contact becomes direct, solved exactly as inside the box from the next step on. Only contacts
 //! of an aggregate with itself across the box (a percolating network) stay on ghosts.
+//!
+//! **Candidate list.** Which pairs need a ghost is decided each step from the pairs closer than
+//! the search reach; finding those by a cell-list search over all particles every step cost more
+//! than the rest of our step. Instead a Verlet-style list of candidate pairs is built with the
+//! reach plus a skin and rebuilt only when some particle has moved by more than half the skin
+//! since the last build (so no pair can have come from beyond the listed distance to within the
+//! reach: each of the two moved less than skin/2). The list only filters: every step the same
+//! per-pair test as the full search decides, on the same numbers, so the ghosts are exactly
+//! those the full search would give, whatever the list's history (a resumed run rebuilds it).
+//! A build keeps only pairs whose unwrapped offset is not their minimum image (a non-zero
+//! shift): a pair's shift can only change while its minimum-image distance is at least half a
+//! box length (far beyond the reach) or when a particle is moved by a lattice vector, and the
+//! list is dropped at every such move ([`PeriodicImages::forget`]).
 
 use crate::analysis::cell_grid::CellGrid;
 use crate::snapshot::{SimBox, Vec3};
@@ -46,7 +59,26 @@ pub struct PeriodicImages {
     /// Sorted, so that ghosts enter Rapier (and their corrections are summed) in the same order in
     /// every process: a HashMap's random order made runs differ from one process to the next.
     ghosts: BTreeMap<(u32, Shift), Ghost>,
+    /// Verlet skin of the candidate list, m.
+    skin: f64,
+    /// Candidate pairs `(i, j)`, `i < j`, in the order the build found them: within the reach
+    /// plus the skin, with a non-zero shift, at the last build. Empty and stale when `built` is
+    /// false.
+    candidates: Vec<(u32, u32)>,
+    built: bool,
+    /// Each particle's displacement since the start (the world's) at the last build, m.
+    built_at: Vec<Vec3>,
+    /// Search reach at the last build, m.
+    reach: f64,
+    rebuilds: u64,
+    /// Scratch: the keys needed this step, and wrapped positions for a build.
+    needed: Vec<(u32, Shift)>,
+    wrapped: Vec<Vec3>,
 }
+
+/// Relative rounding allowance of the skin test, in box lengths: wrapping and minimum images
+/// round at about 1e-16 of the box; a thousand times that is still far below any skin.
+const ROUNDING: f64 = 1e-13;
 
 /// Lets a ghost of particle j touch real particle i only when i < j: a pair across the box is
 /// then solved once, whichever ghosts stand near it.
@@ -68,14 +100,43 @@ impl PhysicsHooks for GhostFilter {
 
 impl PeriodicImages {
     /// `margin`: the largest gap at which two particles may touch by the end of the next step
-    /// (what both can move in a step plus Rapier's prediction distance).
-    pub fn new(sim_box: &SimBox, margin: f64) -> Self {
-        PeriodicImages { sim_box: *sim_box, margin, ghosts: BTreeMap::new() }
+    /// (what both can move in a step plus Rapier's prediction distance). `skin`: the candidate
+    /// list's Verlet skin (0 searches every step); [`PeriodicImages::update`] clips it so that
+    /// the reach plus the skin stays within half of every periodic box length.
+    pub fn new(sim_box: &SimBox, margin: f64, skin: f64) -> Self {
+        PeriodicImages {
+            sim_box: *sim_box,
+            margin,
+            ghosts: BTreeMap::new(),
+            skin: skin.max(0.0),
+            candidates: Vec::new(),
+            built: false,
+            built_at: Vec::new(),
+            reach: 0.0,
+            rebuilds: 0,
+            needed: Vec::new(),
+            wrapped: Vec::new(),
+        }
     }
 
     /// The gap within which pairs get a ghost, m.
     pub fn margin(&self) -> f64 {
         self.margin
+    }
+
+    /// The candidate list's Verlet skin as given, m.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// Candidate-list builds so far.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// Candidate pairs in the current list.
+    pub fn candidate_count(&self) -> usize {
+        self.candidates.len()
     }
 
     /// The centre distance within which pairs are searched for ghosts: two largest radii plus the
@@ -118,38 +179,54 @@ impl PeriodicImages {
     }
 
     /// Creates the ghosts that pairs now need and removes those no longer needed. `unwrapped`
-    /// are Rapier's translations; `make` builds a ghost body for particle `j` at a translation.
+    /// are Rapier's translations; `displacements` each particle's displacement since the start
+    /// without lattice moves (what the skin test measures); `make` builds a ghost body for
+    /// particle `j` at a translation.
     pub fn update(
         &mut self,
         unwrapped: &[Vec3],
+        displacements: &[Vec3],
         radii: &[f64],
         world: &mut PhysicsWorld,
         mut make: impl FnMut(usize, Vec3, &mut PhysicsWorld) -> RigidBodyHandle,
     ) {
-        let mut needed: BTreeMap<(u32, Shift), ()> = BTreeMap::new();
-        // Remove with 20 % hysteresis so pairs hovering at the margin do not churn ghosts.
-        let reach = self.search_reach(radii.iter().copied().fold(0.0, f64::max));
-        let wrapped: Vec<Vec3> = unwrapped.iter().map(|p| self.sim_box.wrap(p)).collect();
-        let grid = CellGrid::new(&wrapped, reach, Some(&self.sim_box));
-        grid.for_each_pair(&wrapped, reach, |i, j, _| {
+        if !self.built || self.moved_beyond_half_skin(displacements) {
+            self.build(unwrapped, displacements, radii);
+        }
+        // The full search's test on each candidate: centre distance (wrapped, minimum image)
+        // within the reach, a non-zero shift, and the gap within the margin, or within it plus
+        // 20 % hysteresis for a ghost that exists (so pairs hovering at the margin do not churn).
+        let reach2 = self.reach * self.reach;
+        self.needed.clear();
+        for &(i, j) in &self.candidates {
+            let (i, j) = (i as usize, j as usize);
+            let (wi, wj) = (self.sim_box.wrap(&unwrapped[i]), self.sim_box.wrap(&unwrapped[j]));
+            let d = self.sim_box.minimum_image(&wi, &wj);
+            if d.norm_squared() >= reach2 {
+                continue;
+            }
             let s = self.shift_between(&unwrapped[i], &unwrapped[j]);
             if s == [0; 3] {
-                return;
+                continue;
             }
-            let gap = self.sim_box.minimum_image(&wrapped[i], &wrapped[j]).norm() - radii[i] - radii[j];
+            let gap = d.norm() - radii[i] - radii[j];
             let key = (j as u32, s);
             if gap < self.margin || (gap < 1.2 * self.margin && self.ghosts.contains_key(&key)) {
-                needed.insert(key, ());
+                self.needed.push(key);
             }
-        });
+        }
+        // Sorted and unique, like the keys of a BTreeMap: ghosts are made in key order.
+        self.needed.sort_unstable();
+        self.needed.dedup();
+        let needed = &self.needed;
         self.ghosts.retain(|key, g| {
-            let keep = needed.contains_key(key);
+            let keep = needed.binary_search(key).is_ok();
             if !keep {
                 world.remove_body(g.body);
             }
             keep
         });
-        for key in needed.into_keys() {
+        for &key in needed {
             if !self.ghosts.contains_key(&key) {
                 let (j, s) = key;
                 let start = unwrapped[j as usize] + self.shift_vector(&s);
@@ -157,6 +234,44 @@ impl PeriodicImages {
                 self.ghosts.insert(key, Ghost { particle: j, shift: s, body, start });
             }
         }
+    }
+
+    /// Whether some particle has moved by half the skin (less a rounding allowance) since the
+    /// last build: then a pair outside the list may have come within the reach.
+    fn moved_beyond_half_skin(&self, displacements: &[Vec3]) -> bool {
+        let l = self.sim_box.lengths();
+        let limit = 0.5 * self.skin_used() - ROUNDING * l.max();
+        let limit2 = if limit > 0.0 { limit * limit } else { return true };
+        displacements.iter().zip(&self.built_at).any(|(d, b)| (d - b).norm_squared() > limit2)
+    }
+
+    /// The skin clipped so that the list's reach stays within half of every periodic length
+    /// (the cell grid's minimum image must be the only image within it).
+    fn skin_used(&self) -> f64 {
+        let l = self.sim_box.lengths();
+        let half = (0..3).filter(|&k| self.sim_box.periodic[k]).map(|k| 0.5 * l[k]).fold(f64::INFINITY, f64::min);
+        self.skin.min(half - self.reach).max(0.0)
+    }
+
+    /// Lists the pairs within the reach plus the skin whose shift is not zero.
+    fn build(&mut self, unwrapped: &[Vec3], displacements: &[Vec3], radii: &[f64]) {
+        self.reach = self.search_reach(radii.iter().copied().fold(0.0, f64::max));
+        let cutoff = self.reach + self.skin_used();
+        self.wrapped.clear();
+        self.wrapped.extend(unwrapped.iter().map(|p| self.sim_box.wrap(p)));
+        let grid = CellGrid::new(&self.wrapped, cutoff, Some(&self.sim_box));
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.clear();
+        grid.for_each_pair(&self.wrapped, cutoff, |i, j, _| {
+            if self.shift_between(&unwrapped[i], &unwrapped[j]) != [0; 3] {
+                candidates.push((i as u32, j as u32));
+            }
+        });
+        self.candidates = candidates;
+        self.built_at.clear();
+        self.built_at.extend_from_slice(displacements);
+        self.built = true;
+        self.rebuilds += 1;
     }
 
     /// Puts every ghost at its particle's translation plus its shift, with the particle's handed
@@ -177,8 +292,12 @@ impl PeriodicImages {
         }
     }
 
-    /// Removes the ghosts of the particles in `moved` (their shifts change when they are moved).
+    /// Removes the ghosts of the particles in `moved` (their shifts change when they are moved)
+    /// and, when any moved, the candidate list (its pairs were chosen by their shifts).
     pub fn forget(&mut self, moved: &[bool], world: &mut PhysicsWorld) {
+        if moved.iter().any(|&m| m) {
+            self.built = false;
+        }
         self.ghosts.retain(|&(j, _), g| {
             let keep = !moved[j as usize];
             if !keep {
@@ -186,5 +305,167 @@ impl PeriodicImages {
             }
             keep
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, StandardNormal};
+    use std::collections::BTreeSet;
+
+    /// The rule of the full search, by brute force over all pairs: the keys `(j, shift)` of the
+    /// pairs `i < j` within the reach with a non-zero shift and a gap below the margin, or below
+    /// 1.2 margins for a key in `existing`.
+    fn brute_force_keys(
+        b: &SimBox,
+        margin: f64,
+        unwrapped: &[Vec3],
+        radii: &[f64],
+        existing: &BTreeSet<(u32, Shift)>,
+    ) -> BTreeSet<(u32, Shift)> {
+        let reach = 2.0 * radii.iter().copied().fold(0.0, f64::max) + 1.2 * margin;
+        let l = b.lengths();
+        let mut out = BTreeSet::new();
+        for i in 0..unwrapped.len() {
+            for j in i + 1..unwrapped.len() {
+                let (wi, wj) = (b.wrap(&unwrapped[i]), b.wrap(&unwrapped[j]));
+                let image = b.minimum_image(&wi, &wj);
+                if image.norm() >= reach {
+                    continue;
+                }
+                // Shift: the lattice vector from the unwrapped offset to the minimum image.
+                let d = unwrapped[j] - unwrapped[i];
+                let s: Shift = std::array::from_fn(|k| ((image[k] - d[k]) / l[k]).round() as i32);
+                if s == [0; 3] {
+                    continue;
+                }
+                let gap = image.norm() - radii[i] - radii[j];
+                let key = (j as u32, s);
+                if gap < margin || (gap < 1.2 * margin && existing.contains(&key)) {
+                    out.insert(key);
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn candidate_list_gives_the_ghosts_of_a_full_search_every_step() {
+        // 400 spheres of radius 1 at 6 % in a periodic cube, Gaussian steps of 0.02 per axis:
+        // many pairs cross faces (unwrapped offsets drift from minimum images) within 600 steps.
+        let (n, r, sigma) = (400, 1.0, 0.02);
+        let l = 30.0;
+        let b = SimBox { lo: Vec3::zeros(), hi: Vec3::new(l, l, l), periodic: [true; 3] };
+        let margin = 17.0 * sigma;
+        let mut images = PeriodicImages::new(&b, margin, 40.0 * sigma);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let radii: Vec<f64> = (0..n).map(|k| r * (0.8 + 0.4 * (k % 5) as f64 / 4.0)).collect();
+        // Start near a corner-heavy spread so ghosts are needed from the first steps.
+        let mut unwrapped: Vec<Vec3> = (0..n)
+            .map(|k| Vec3::new((k % 20) as f64 * 1.5 - 1.0, ((k / 20) % 20) as f64 * 1.5 - 1.0, (k % 7) as f64 * 4.3))
+            .collect();
+        let mut displacements = vec![Vec3::zeros(); n];
+        let mut world = PhysicsWorld::new();
+        let make = |_: usize, at: Vec3, w: &mut PhysicsWorld| {
+            w.insert(RigidBodyBuilder::dynamic().translation(Vector::new(at.x, at.y, at.z)), ColliderBuilder::ball(1.0)).0
+        };
+        let mut reference = BTreeSet::new();
+        let (mut steps_with_ghosts, steps) = (0, 600);
+        for step in 0..steps {
+            images.update(&unwrapped, &displacements, &radii, &mut world, make);
+            reference = brute_force_keys(&b, margin, &unwrapped, &radii, &reference);
+            let got: BTreeSet<(u32, Shift)> = images.ghosts.keys().copied().collect();
+            assert_eq!(got, reference, "step {step}");
+            assert_eq!(world.bodies.len(), images.len(), "bodies of removed ghosts are removed");
+            steps_with_ghosts += usize::from(!got.is_empty());
+            for k in 0..n {
+                let dx = Vec3::from_fn(|_, _| {
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    sigma * z
+                });
+                unwrapped[k] += dx;
+                displacements[k] += dx;
+            }
+            // Now and then a particle is moved by a lattice vector, as a join across faces does.
+            if step % 97 == 50 {
+                let mut moved = vec![false; n];
+                let k = step % n;
+                unwrapped[k].x += l;
+                moved[k] = true;
+                images.forget(&moved, &mut world);
+                reference.retain(|&(j, _)| j as usize != k);
+            }
+        }
+        assert!(steps_with_ghosts > steps / 2, "the test exercised ghosts in {steps_with_ghosts} steps");
+        // The list must actually be reused: 40 sigma of skin lasts about (40/(2*4.3))^2 = 20 steps
+        // for the farthest of 400 particles; joins force 6 more builds.
+        let builds = images.rebuilds();
+        assert!((10..=steps as u64 / 5).contains(&builds), "{builds} builds in {steps} steps");
+    }
+
+    #[test]
+    fn a_pair_approaching_from_beyond_the_list_gets_its_ghost_when_it_needs_it() {
+        // Reach 2.6 (2 radii + 1.2 margins), skin 4: the list holds pairs within 6.6. Particle 1
+        // starts 7 away across the x face (not listed) and closes by 1.2 per step: it has moved
+        // past half the skin after two steps (4.6 away, listed at that rebuild) and needs its
+        // ghost from gap < 0.5 (distance 2.2, step 4). A list rebuilt later would miss it.
+        let l = 40.0;
+        let b = SimBox { lo: Vec3::zeros(), hi: Vec3::new(l, l, l), periodic: [true; 3] };
+        let margin = 0.5;
+        let mut images = PeriodicImages::new(&b, margin, 4.0);
+        let radii = vec![1.0; 2];
+        let mut unwrapped = vec![Vec3::new(1.0, 20.0, 20.0), Vec3::new(1.0 - 7.0 + l, 20.0, 20.0)];
+        let mut displacements = vec![Vec3::zeros(); 2];
+        let mut world = PhysicsWorld::new();
+        let make = |_: usize, at: Vec3, w: &mut PhysicsWorld| {
+            w.insert(RigidBodyBuilder::dynamic().translation(Vector::new(at.x, at.y, at.z)), ColliderBuilder::ball(1.0)).0
+        };
+        let mut reference = BTreeSet::new();
+        let mut ghost_steps = Vec::new();
+        for step in 0..6 {
+            images.update(&unwrapped, &displacements, &radii, &mut world, make);
+            reference = brute_force_keys(&b, margin, &unwrapped, &radii, &reference);
+            let got: BTreeSet<(u32, Shift)> = images.ghosts.keys().copied().collect();
+            assert_eq!(got, reference, "step {step}");
+            if !got.is_empty() {
+                ghost_steps.push(step);
+            }
+            unwrapped[1].x += 1.2;
+            displacements[1].x += 1.2;
+        }
+        // Distances 7, 5.8, 4.6, 3.4, 2.2, 1.0: ghost at gap -0.2 and below 0.5.
+        assert_eq!(ghost_steps, vec![4, 5]);
+        assert_eq!(images.rebuilds(), 3, "builds at steps 0, 2 and 4");
+    }
+
+    #[test]
+    fn a_skin_the_box_cannot_hold_is_clipped_and_the_list_rebuilt_every_step() {
+        // Half the box (2.6) is the reach (2 radii + 1.2 margins): no skin fits, so the list is
+        // rebuilt every step. Particle 1 walks away along x until the pair meets the other way
+        // round, through the face: a ghost appears at offset 2.7 (gap 0.5 across the face).
+        let b = SimBox { lo: Vec3::zeros(), hi: Vec3::new(5.2, 5.2, 5.2), periodic: [true; 3] };
+        let margin = 0.5;
+        let mut images = PeriodicImages::new(&b, margin, 10.0);
+        let radii = vec![1.0; 2];
+        let mut unwrapped = vec![Vec3::new(0.1, 2.0, 2.0), Vec3::new(2.5, 2.0, 2.0)];
+        let mut displacements = vec![Vec3::zeros(); 2];
+        let mut world = PhysicsWorld::new();
+        let make = |_: usize, at: Vec3, w: &mut PhysicsWorld| {
+            w.insert(RigidBodyBuilder::dynamic().translation(Vector::new(at.x, at.y, at.z)), ColliderBuilder::ball(1.0)).0
+        };
+        let mut reference = BTreeSet::new();
+        for step in 0..20 {
+            images.update(&unwrapped, &displacements, &radii, &mut world, make);
+            reference = brute_force_keys(&b, margin, &unwrapped, &radii, &reference);
+            let got: BTreeSet<(u32, Shift)> = images.ghosts.keys().copied().collect();
+            assert_eq!(got, reference, "step {step}");
+            unwrapped[1].x += 0.02;
+            displacements[1].x += 0.02;
+        }
+        assert_eq!(images.rebuilds(), 20, "no skin fits: a build every step");
+        assert!(!reference.is_empty());
     }
 }

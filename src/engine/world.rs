@@ -36,6 +36,13 @@ const BROWNIAN_STREAM: u64 = 2;
 /// step can carry a particle through another before Rapier sees the contact.
 pub const MAX_RMS_STEP_FRACTION: f64 = 0.2;
 
+/// Verlet skin of the periodic images' candidate list, in rms steps (of the most mobile
+/// particle, per axis). The list is rebuilt when a particle has moved half the skin; over K steps
+/// the farthest of N particles moves about x_N sqrt(K) rms steps, with x_N = 4.0 / 4.6 / 5.1 at
+/// N = 1e3 / 1e4 / 1e5 (the 1 - 1/N quantile of a chi distribution with 3 degrees of freedom),
+/// so 40 rms steps rebuild every (40 / (2 x_N))^2 = 25 / 19 / 15 steps in free diffusion.
+const IMAGE_SKIN_RMS_STEPS: f64 = 40.0;
+
 /// Largest displacement the deterministic forces may cause in one step, as a fraction of the
 /// particle's radius: beyond it the step does not resolve them and contacts can be passed through.
 pub const MAX_DRIFT_FRACTION: f64 = 0.5;
@@ -223,7 +230,7 @@ impl World {
             // A pair can touch by the end of the next step from a gap of what both can move in a
             // step (6 rms steps each: a 6-sigma Gaussian step) plus Rapier's prediction distance.
             let margin = physics.integration_parameters.prediction_distance() + 12.0 * rms_step;
-            let images = PeriodicImages::new(&sim_box, margin);
+            let images = PeriodicImages::new(&sim_box, margin, IMAGE_SKIN_RMS_STEPS * rms_step);
             let reach = images.search_reach(r_max);
             let l = sim_box.lengths();
             if let Some(k) = (0..3).find(|&k| sim_box.periodic[k] && l[k] < 2.0 * reach) {
@@ -367,6 +374,16 @@ impl World {
     /// Number of ghost bodies standing in for particles across periodic faces.
     pub fn ghost_count(&self) -> usize {
         self.images.as_ref().map_or(0, |g| g.len())
+    }
+
+    /// Builds of the periodic images' candidate list so far (0 without periodic axes).
+    pub fn image_list_rebuilds(&self) -> u64 {
+        self.images.as_ref().map_or(0, |g| g.rebuilds())
+    }
+
+    /// Pairs in the periodic images' current candidate list.
+    pub fn image_candidates(&self) -> usize {
+        self.images.as_ref().map_or(0, |g| g.candidate_count())
     }
 
     /// Rapier's integration parameters, as set from the physics.
@@ -572,7 +589,7 @@ impl World {
         let Some(images) = &mut self.images else { return };
         let (props, rsteps, tsteps, planar, scene) =
             (&self.props, &self.rotation_steps, &self.translation_steps, self.planar, &self.scene);
-        images.update(&self.unwrapped, &self.radii, &mut self.physics, |i, at, physics| {
+        images.update(&self.unwrapped, &self.displacements, &self.radii, &mut self.physics, |i, at, physics| {
             let (body, collider) = particle_body(
                 &props[i],
                 &tsteps[i],
