@@ -106,6 +106,8 @@ struct Measured {
     mean_us_per_particle_step: f64,
     split: StepProfile,
     contacts: usize,
+    /// Steps per build of the periodic images' candidate list.
+    steps_per_image_build: f64,
 }
 
 /// Median cost of `steps` steps after 3 warm-up steps, with the split of the whole measured span.
@@ -114,6 +116,7 @@ fn measure(world: &mut World, steps: usize) -> Measured {
         world.step().unwrap();
     }
     let before = world.profile();
+    let builds_before = world.image_list_rebuilds();
     let n = world.len() as f64;
     let mut per_step = Vec::with_capacity(steps);
     for _ in 0..steps {
@@ -135,6 +138,7 @@ fn measure(world: &mut World, steps: usize) -> Measured {
             images_s: per(after.images_s, before.images_s),
         },
         contacts: world.contacts().len(),
+        steps_per_image_build: steps as f64 / (world.image_list_rebuilds() - builds_before).max(1) as f64,
     }
 }
 
@@ -161,11 +165,11 @@ fn main() {
     let mut out = std::fs::File::create(dir.join("engine.csv")).unwrap();
     writeln!(
         out,
-        "dim,volume_fraction,state,n_particles,steps,dt_s,contacts,us_per_particle_step,mean_us_per_particle_step,forces_us,langevin_us,rapier_us,after_us,images_us"
+        "dim,volume_fraction,state,n_particles,steps,dt_s,contacts,us_per_particle_step,mean_us_per_particle_step,forces_us,langevin_us,rapier_us,after_us,images_us,steps_per_image_build"
     )
     .unwrap();
     println!(
-        "{:>6} {:>5} {:>10} {:>6} {:>5} {:>8} {:>9} {:>9} | mean split us: {:>6} {:>8} {:>6} {:>6} {:>6}",
+        "{:>6} {:>5} {:>10} {:>6} {:>5} {:>8} {:>9} {:>9} | mean split us: {:>6} {:>8} {:>6} {:>6} {:>6} | steps/build",
         "dim", "phi", "state", "N", "steps", "contacts", "median us", "mean us", "forces", "langevin", "rapier", "after", "images"
     );
     for planar in [false, true] {
@@ -179,7 +183,7 @@ fn main() {
                     let m = measure(&mut world, steps);
                     let p = m.split;
                     println!(
-                        "{:>6} {:>5} {:>10} {:>6} {:>5} {:>8} {:>9.3} {:>9.3} | {:>20.3} {:>8.3} {:>6.3} {:>6.3} {:>6.3}",
+                        "{:>6} {:>5} {:>10} {:>6} {:>5} {:>8} {:>9.3} {:>9.3} | {:>20.3} {:>8.3} {:>6.3} {:>6.3} {:>6.3} | {:>5.1}",
                         dim_name(planar),
                         fraction,
                         state_name(aggregated),
@@ -192,11 +196,12 @@ fn main() {
                         p.langevin_s,
                         p.rapier_s,
                         p.after_s,
-                        p.images_s
+                        p.images_s,
+                        m.steps_per_image_build
                     );
                     writeln!(
                         out,
-                        "{},{fraction},{},{},{steps},{:e},{},{},{},{},{},{},{},{}",
+                        "{},{fraction},{},{},{steps},{:e},{},{},{},{},{},{},{},{},{}",
                         dim_name(planar),
                         state_name(aggregated),
                         world.len(),
@@ -208,7 +213,8 @@ fn main() {
                         p.langevin_s,
                         p.rapier_s,
                         p.after_s,
-                        p.images_s
+                        p.images_s,
+                        m.steps_per_image_build
                     )
                     .unwrap();
                 }

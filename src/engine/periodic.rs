@@ -12,16 +12,18 @@
 //!
 //! **Candidate list.** Which pairs need a ghost is decided each step from the pairs closer than
 //! the search reach; finding those by a cell-list search over all particles every step cost more
-//! than the rest of our step. Instead a Verlet-style list of candidate pairs is built with the
+//! than the rest of our step. Instead a Verlet-style list of neighbour pairs is built with the
 //! reach plus a skin and rebuilt only when some particle has moved by more than half the skin
 //! since the last build (so no pair can have come from beyond the listed distance to within the
 //! reach: each of the two moved less than skin/2). The list only filters: every step the same
 //! per-pair test as the full search decides, on the same numbers, so the ghosts are exactly
 //! those the full search would give, whatever the list's history (a resumed run rebuilds it).
-//! A build keeps only pairs whose unwrapped offset is not their minimum image (a non-zero
-//! shift): a pair's shift can only change while its minimum-image distance is at least half a
-//! box length (far beyond the reach) or when a particle is moved by a lattice vector, and the
-//! list is dropped at every such move ([`PeriodicImages::forget`]).
+//! Only the listed pairs with a non-zero shift (unwrapped offset not the minimum image) are
+//! tested each step. A listed pair's shift changes only when one of the two is moved by a lattice
+//! vector (a join across faces): the skin is clipped so that reach + 2 skin <= half of every
+//! periodic length, so a listed pair stays closer than half a box length along every axis until
+//! the next build, and its minimum image moves with its offset. After a lattice move the shifted
+//! pairs are picked from the neighbour list again ([`PeriodicImages::forget`]).
 
 use crate::analysis::cell_grid::CellGrid;
 use crate::snapshot::{SimBox, Vec3};
@@ -61,11 +63,14 @@ pub struct PeriodicImages {
     ghosts: BTreeMap<(u32, Shift), Ghost>,
     /// Verlet skin of the candidate list, m.
     skin: f64,
-    /// Candidate pairs `(i, j)`, `i < j`, in the order the build found them: within the reach
-    /// plus the skin, with a non-zero shift, at the last build. Empty and stale when `built` is
-    /// false.
+    /// Neighbour pairs `(i, j)`, `i < j`, in the order the build found them: within the reach
+    /// plus the skin at the last build. Stale when `built` is false.
+    neighbours: Vec<(u32, u32)>,
+    /// The neighbour pairs with a non-zero shift: the ones tested each step. Stale when
+    /// `shifts_stale` (a particle was moved by a lattice vector since they were picked).
     candidates: Vec<(u32, u32)>,
     built: bool,
+    shifts_stale: bool,
     /// Each particle's displacement since the start (the world's) at the last build, m.
     built_at: Vec<Vec3>,
     /// Search reach at the last build, m.
@@ -109,8 +114,10 @@ impl PeriodicImages {
             margin,
             ghosts: BTreeMap::new(),
             skin: skin.max(0.0),
+            neighbours: Vec::new(),
             candidates: Vec::new(),
             built: false,
+            shifts_stale: false,
             built_at: Vec::new(),
             reach: 0.0,
             rebuilds: 0,
@@ -134,9 +141,9 @@ impl PeriodicImages {
         self.rebuilds
     }
 
-    /// Candidate pairs in the current list.
-    pub fn candidate_count(&self) -> usize {
-        self.candidates.len()
+    /// Pairs in the current neighbour list, and those of them tested each step (non-zero shift).
+    pub fn list_sizes(&self) -> (usize, usize) {
+        (self.neighbours.len(), self.candidates.len())
     }
 
     /// The centre distance within which pairs are searched for ghosts: two largest radii plus the
@@ -192,6 +199,8 @@ impl PeriodicImages {
     ) {
         if !self.built || self.moved_beyond_half_skin(displacements) {
             self.build(unwrapped, displacements, radii);
+        } else if self.shifts_stale {
+            self.pick_shifted(unwrapped);
         }
         // The full search's test on each candidate: centre distance (wrapped, minimum image)
         // within the reach, a non-zero shift, and the gap within the margin, or within it plus
@@ -245,33 +254,44 @@ impl PeriodicImages {
         displacements.iter().zip(&self.built_at).any(|(d, b)| (d - b).norm_squared() > limit2)
     }
 
-    /// The skin clipped so that the list's reach stays within half of every periodic length
-    /// (the cell grid's minimum image must be the only image within it).
+    /// The skin clipped so that the list's reach plus one more skin stays within half of every
+    /// periodic length: listed pairs then keep their minimum image until the next build (see the
+    /// module doc), and the cell grid's minimum image is the only image within its cutoff.
     fn skin_used(&self) -> f64 {
         let l = self.sim_box.lengths();
         let half = (0..3).filter(|&k| self.sim_box.periodic[k]).map(|k| 0.5 * l[k]).fold(f64::INFINITY, f64::min);
-        self.skin.min(half - self.reach).max(0.0)
+        self.skin.min(0.5 * (half - self.reach)).max(0.0)
     }
 
-    /// Lists the pairs within the reach plus the skin whose shift is not zero.
+    /// Lists the pairs within the reach plus the skin, and picks those with a non-zero shift.
     fn build(&mut self, unwrapped: &[Vec3], displacements: &[Vec3], radii: &[f64]) {
         self.reach = self.search_reach(radii.iter().copied().fold(0.0, f64::max));
         let cutoff = self.reach + self.skin_used();
         self.wrapped.clear();
         self.wrapped.extend(unwrapped.iter().map(|p| self.sim_box.wrap(p)));
         let grid = CellGrid::new(&self.wrapped, cutoff, Some(&self.sim_box));
-        let mut candidates = std::mem::take(&mut self.candidates);
-        candidates.clear();
-        grid.for_each_pair(&self.wrapped, cutoff, |i, j, _| {
-            if self.shift_between(&unwrapped[i], &unwrapped[j]) != [0; 3] {
-                candidates.push((i as u32, j as u32));
-            }
-        });
-        self.candidates = candidates;
+        let mut neighbours = std::mem::take(&mut self.neighbours);
+        neighbours.clear();
+        grid.for_each_pair(&self.wrapped, cutoff, |i, j, _| neighbours.push((i as u32, j as u32)));
+        self.neighbours = neighbours;
         self.built_at.clear();
         self.built_at.extend_from_slice(displacements);
         self.built = true;
         self.rebuilds += 1;
+        self.pick_shifted(unwrapped);
+    }
+
+    /// The neighbour pairs whose unwrapped offset is not their minimum image.
+    fn pick_shifted(&mut self, unwrapped: &[Vec3]) {
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.clear();
+        candidates.extend(
+            self.neighbours
+                .iter()
+                .filter(|&&(i, j)| self.shift_between(&unwrapped[i as usize], &unwrapped[j as usize]) != [0; 3]),
+        );
+        self.candidates = candidates;
+        self.shifts_stale = false;
     }
 
     /// Puts every ghost at its particle's translation plus its shift, with the particle's handed
@@ -293,10 +313,10 @@ impl PeriodicImages {
     }
 
     /// Removes the ghosts of the particles in `moved` (their shifts change when they are moved)
-    /// and, when any moved, the candidate list (its pairs were chosen by their shifts).
+    /// and, when any moved, has the next update pick the shifted pairs afresh.
     pub fn forget(&mut self, moved: &[bool], world: &mut PhysicsWorld) {
         if moved.iter().any(|&m| m) {
-            self.built = false;
+            self.shifts_stale = true;
         }
         self.ghosts.retain(|&(j, _), g| {
             let keep = !moved[j as usize];
@@ -401,7 +421,7 @@ mod tests {
         }
         assert!(steps_with_ghosts > steps / 2, "the test exercised ghosts in {steps_with_ghosts} steps");
         // The list must actually be reused: 40 sigma of skin lasts about (40/(2*4.3))^2 = 20 steps
-        // for the farthest of 400 particles; joins force 6 more builds.
+        // for the farthest of 400 particles (joins only re-pick the shifted pairs).
         let builds = images.rebuilds();
         assert!((10..=steps as u64 / 5).contains(&builds), "{builds} builds in {steps} steps");
     }

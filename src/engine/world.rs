@@ -381,9 +381,9 @@ impl World {
         self.images.as_ref().map_or(0, |g| g.rebuilds())
     }
 
-    /// Pairs in the periodic images' current candidate list.
-    pub fn image_candidates(&self) -> usize {
-        self.images.as_ref().map_or(0, |g| g.candidate_count())
+    /// Pairs in the periodic images' neighbour list, and those of them tested each step.
+    pub fn image_list_sizes(&self) -> (usize, usize) {
+        self.images.as_ref().map_or((0, 0), |g| g.list_sizes())
     }
 
     /// Rapier's integration parameters, as set from the physics.
