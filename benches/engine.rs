@@ -179,7 +179,9 @@ fn main() {
                     let s = scene(n, fraction, planar, "");
                     let mut world = build(&s, planar, aggregated);
                     let budget = if aggregated { 5.0e4 } else { 1.0e5 };
-                    let steps = steps_for(n, budget);
+                    // Dilute: at least 20 steps, so that the periodic images' cost averages over
+                    // list builds (one every 15-25 steps) instead of catching one or none.
+                    let steps = steps_for(n, budget).max(if aggregated { 5 } else { 20 });
                     let m = measure(&mut world, steps);
                     let p = m.split;
                     println!(

@@ -3,7 +3,7 @@
 //! aggregates: 3D D_f 1.8, k_f 1.3, N = 100 to 2000; 2D D_f 1.45, k_f 1.1, N = 100 to 10 000,
 //! probe radius = particle radius). Linear scaling shows as a flat cost per particle.
 //!
-//! Run: `cargo bench --bench scaling` (about a minute). Writes `target/bench/scaling.csv` and
+//! Run: `cargo bench --bench scaling` (about two minutes). Writes `target/bench/scaling.csv` and
 //! the plots `target/bench/scaling.{png,svg}` (copied by hand into docs/).
 
 use std::io::Write;
@@ -50,17 +50,21 @@ fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
     std::fs::create_dir_all(&dir).unwrap();
     let mut csv = std::fs::File::create(dir.join("scaling.csv")).unwrap();
-    writeln!(csv, "what,dim,n_particles,runs,us_per_particle,rapier_us,images_us").unwrap();
+    writeln!(csv, "what,dim,n_particles,runs,us_per_particle,rapier_us,images_us,langevin_us,after_us,steps_per_image_build")
+        .unwrap();
     let mut engine_series = Vec::new();
     for (planar, fraction) in [(false, 0.01), (true, 0.1)] {
-        let (mut xs, mut ys) = (Vec::new(), Vec::new());
+        let (mut xs, mut ys, mut rapier_ys) = (Vec::new(), Vec::new(), Vec::new());
         for n in [1000usize, 3000, 10_000, 30_000, 100_000] {
             let mut world = World::new(&scene(n, fraction, planar), Path::new("scaling.toml")).unwrap();
             for _ in 0..3 {
                 world.step().unwrap();
             }
-            let steps = (60_000 / n).max(3);
+            // At least 20 steps: the periodic images' list is rebuilt every 15-25 steps, and its
+            // cost per step is an average over builds.
+            let steps = (300_000 / n).max(20);
             let before = world.profile();
+            let builds_before = world.image_list_rebuilds();
             let mut per = Vec::new();
             for _ in 0..steps {
                 let t = Instant::now();
@@ -69,27 +73,37 @@ fn main() {
             }
             let after = world.profile();
             let split = |a: f64, b: f64| (a - b) * 1e6 / (steps * n) as f64;
+            let steps_per_build = steps as f64 / (world.image_list_rebuilds() - builds_before).max(1) as f64;
             let cost = median(per);
             let dim = if planar { "planar" } else { "3d" };
+            let rapier = split(after.rapier_s, before.rapier_s);
             println!(
-                "engine {dim:>6} N = {n:>6}: {cost:.3} us per particle-step (rapier {:.3}, periodic images {:.3})",
-                split(after.rapier_s, before.rapier_s),
-                split(after.images_s, before.images_s)
+                "engine {dim:>6} N = {n:>6}: {cost:.3} us per particle-step (rapier {rapier:.3}, periodic images {:.3}, langevin {:.3}, read-back {:.3}; {steps_per_build:.1} steps per list build)",
+                split(after.images_s, before.images_s),
+                split(after.langevin_s, before.langevin_s),
+                split(after.after_s, before.after_s),
             );
             writeln!(
                 csv,
-                "engine_step,{dim},{n},{steps},{cost},{},{}",
-                split(after.rapier_s, before.rapier_s),
-                split(after.images_s, before.images_s)
+                "engine_step,{dim},{n},{steps},{cost},{rapier},{},{},{},{steps_per_build}",
+                split(after.images_s, before.images_s),
+                split(after.langevin_s, before.langevin_s),
+                split(after.after_s, before.after_s),
             )
             .unwrap();
             xs.push(n as f64);
             ys.push(cost);
+            rapier_ys.push(rapier);
         }
         engine_series.push(Series::points(
             if planar { "engine step, planar 10 %" } else { "engine step, 3D 1 %" },
             &xs,
             &ys,
+        ));
+        engine_series.push(Series::points(
+            if planar { "of which Rapier (mean), planar 10 %" } else { "of which Rapier (mean), 3D 1 %" },
+            &xs,
+            &rapier_ys,
         ));
     }
 
@@ -123,7 +137,7 @@ fn main() {
             let cost = median(times);
             let name = if dim == Dim::Three { "3d" } else { "2d" };
             println!("surface {name} N = {n:>6}: {cost:.2} us per particle");
-            writeln!(csv, "surface,{name},{n},{runs},{cost},,").unwrap();
+            writeln!(csv, "surface,{name},{n},{runs},{cost},,,,,").unwrap();
             xs.push(n as f64);
             ys.push(cost);
         }

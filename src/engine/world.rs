@@ -117,6 +117,10 @@ pub struct World {
     contacts: Vec<Contact>,
     /// Contacts through ghosts in the last step: (real particle, ghost's particle, ghost's shift).
     ghost_contacts: Vec<(usize, usize, Shift)>,
+    /// Scratch for the read-back: each particle's displacement through its ghosts' contacts, m.
+    /// All zero between steps (only ghosts' particles are touched, and reset), so a periodic step
+    /// neither allocates nor clears it whole.
+    ghost_dx: Vec<Vec3>,
     images: Option<PeriodicImages>,
     sim_box: SimBox,
     planar: bool,
@@ -273,6 +277,7 @@ impl World {
             rolling,
             contacts: Vec::new(),
             ghost_contacts: Vec::new(),
+            ghost_dx: if images.is_some() { vec![Vec3::zeros(); n] } else { Vec::new() },
             images,
             sim_box,
             planar,
@@ -542,10 +547,8 @@ impl World {
     /// Reads Rapier's result: positions, and the contact solver's velocity change added to the
     /// physical velocity; folds ghosts' corrections into their particles and wraps periodic positions.
     fn read_back(&mut self) -> Result<()> {
-        let n = self.bodies.len();
-        let mut extra_dx = vec![Vec3::zeros(); 0];
+        let mut extra_dx = std::mem::take(&mut self.ghost_dx);
         if let Some(images) = &self.images {
-            extra_dx = vec![Vec3::zeros(); n];
             for g in images.ghosts() {
                 let i = g.particle as usize;
                 let body = &self.physics.bodies[g.body];
@@ -557,7 +560,19 @@ impl World {
                 self.rotations[i] += dw * self.dt;
             }
         }
-        for i in 0..n {
+        let result = self.read_back_particles(&extra_dx);
+        if let Some(images) = &self.images {
+            for g in images.ghosts() {
+                extra_dx[g.particle as usize] = Vec3::zeros();
+            }
+        }
+        self.ghost_dx = extra_dx;
+        result
+    }
+
+    /// The per-particle part of [`World::read_back`]; `extra_dx` is empty without periodic axes.
+    fn read_back_particles(&mut self, extra_dx: &[Vec3]) -> Result<()> {
+        for i in 0..self.bodies.len() {
             let body = &mut self.physics.bodies[self.bodies[i]];
             let mut p = from_rapier(body.translation());
             if let Some(dx) = extra_dx.get(i) {
