@@ -74,6 +74,7 @@ fn main() {
             let after = world.profile();
             let split = |a: f64, b: f64| (a - b) * 1e6 / (steps * n) as f64;
             let steps_per_build = steps as f64 / (world.image_list_rebuilds() - builds_before).max(1) as f64;
+            let mean = per.iter().sum::<f64>() / per.len() as f64;
             let cost = median(per);
             let dim = if planar { "planar" } else { "3d" };
             let rapier = split(after.rapier_s, before.rapier_s);
@@ -93,7 +94,9 @@ fn main() {
             .unwrap();
             xs.push(n as f64);
             ys.push(cost);
-            rapier_ys.push(rapier);
+            // Rapier's share of the mean step applied to the median (the split is a mean: load
+            // spikes on the shared machine would otherwise put it above the median step).
+            rapier_ys.push(cost * rapier / mean);
         }
         engine_series.push(Series::points(
             if planar { "engine step, planar 10 %" } else { "engine step, 3D 1 %" },
@@ -101,7 +104,7 @@ fn main() {
             &ys,
         ));
         engine_series.push(Series::points(
-            if planar { "of which Rapier (mean), planar 10 %" } else { "of which Rapier (mean), 3D 1 %" },
+            if planar { "of which Rapier's step, planar 10 %" } else { "of which Rapier's step, 3D 1 %" },
             &xs,
             &rapier_ys,
         ));
