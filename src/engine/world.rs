@@ -38,6 +38,13 @@ const BROWNIAN_STREAM: u64 = 2;
 /// step can carry a particle through another before Rapier sees the contact.
 pub const MAX_RMS_STEP_FRACTION: f64 = 0.2;
 
+/// Verlet skin of the periodic images' candidate list, in rms steps (of the most mobile
+/// particle, per axis). The list is rebuilt when a particle has moved half the skin; over K steps
+/// the farthest of N particles moves about x_N sqrt(K) rms steps, with x_N = 4.0 / 4.6 / 5.1 at
+/// N = 1e3 / 1e4 / 1e5 (the 1 - 1/N quantile of a chi distribution with 3 degrees of freedom),
+/// so 40 rms steps rebuild every (40 / (2 x_N))^2 = 25 / 19 / 15 steps in free diffusion.
+const IMAGE_SKIN_RMS_STEPS: f64 = 40.0;
+
 /// Largest displacement the deterministic forces may cause in one step, as a fraction of the
 /// particle's radius: beyond it the step does not resolve them and contacts can be passed through.
 pub const MAX_DRIFT_FRACTION: f64 = 0.5;
@@ -115,6 +122,10 @@ pub struct World {
     contacts: Vec<Contact>,
     /// Contacts through ghosts in the last step: (real particle, ghost's particle, ghost's shift).
     ghost_contacts: Vec<(usize, usize, Shift)>,
+    /// Scratch for the read-back: each particle's displacement through its ghosts' contacts, m.
+    /// All zero between steps (only ghosts' particles are touched, and reset), so a periodic step
+    /// neither allocates nor clears it whole.
+    ghost_dx: Vec<Vec3>,
     images: Option<PeriodicImages>,
     /// Particle pairs (i < j) whose normal contact this step's surface forces solved with the
     /// bonds; Rapier's solver leaves them alone ([`PairFilter`]).
@@ -256,7 +267,7 @@ impl World {
             // A pair can touch by the end of the next step from a gap of what both can move in a
             // step (6 rms steps each: a 6-sigma Gaussian step) plus Rapier's prediction distance.
             let margin = physics.integration_parameters.prediction_distance() + 12.0 * rms_step;
-            let images = PeriodicImages::new(&sim_box, margin);
+            let images = PeriodicImages::new(&sim_box, margin, IMAGE_SKIN_RMS_STEPS * rms_step);
             let reach = images.search_reach(r_max);
             let l = sim_box.lengths();
             if let Some(k) = (0..3).find(|&k| sim_box.periodic[k] && l[k] < 2.0 * reach) {
@@ -300,6 +311,7 @@ impl World {
             spring,
             contacts: Vec::new(),
             ghost_contacts: Vec::new(),
+            ghost_dx: if images.is_some() { vec![Vec3::zeros(); n] } else { Vec::new() },
             images,
             owned_pairs: Vec::new(),
             sim_box,
@@ -403,6 +415,16 @@ impl World {
     /// Number of ghost bodies standing in for particles across periodic faces.
     pub fn ghost_count(&self) -> usize {
         self.images.as_ref().map_or(0, |g| g.len())
+    }
+
+    /// Builds of the periodic images' candidate list so far (0 without periodic axes).
+    pub fn image_list_rebuilds(&self) -> u64 {
+        self.images.as_ref().map_or(0, |g| g.rebuilds())
+    }
+
+    /// Pairs in the periodic images' neighbour list, and those of them tested each step.
+    pub fn image_list_sizes(&self) -> (usize, usize) {
+        self.images.as_ref().map_or((0, 0), |g| g.list_sizes())
     }
 
     /// Rapier's integration parameters, as set from the physics.
@@ -572,10 +594,8 @@ impl World {
     /// Reads Rapier's result: positions, and the contact solver's velocity change added to the
     /// physical velocity; folds ghosts' corrections into their particles and wraps periodic positions.
     fn read_back(&mut self) -> Result<()> {
-        let n = self.bodies.len();
-        let mut extra_dx = vec![Vec3::zeros(); 0];
+        let mut extra_dx = std::mem::take(&mut self.ghost_dx);
         if let Some(images) = &self.images {
-            extra_dx = vec![Vec3::zeros(); n];
             for g in images.ghosts() {
                 let i = g.particle as usize;
                 let body = &self.physics.bodies[g.body];
@@ -587,7 +607,19 @@ impl World {
                 self.rotations[i] += dw * self.dt;
             }
         }
-        for i in 0..n {
+        let result = self.read_back_particles(&extra_dx);
+        if let Some(images) = &self.images {
+            for g in images.ghosts() {
+                extra_dx[g.particle as usize] = Vec3::zeros();
+            }
+        }
+        self.ghost_dx = extra_dx;
+        result
+    }
+
+    /// The per-particle part of [`World::read_back`]; `extra_dx` is empty without periodic axes.
+    fn read_back_particles(&mut self, extra_dx: &[Vec3]) -> Result<()> {
+        for i in 0..self.bodies.len() {
             let body = &mut self.physics.bodies[self.bodies[i]];
             let mut p = from_rapier(body.translation());
             if let Some(dx) = extra_dx.get(i) {
@@ -619,7 +651,7 @@ impl World {
         let Some(images) = &mut self.images else { return };
         let (props, rsteps, tsteps, planar, scene) =
             (&self.props, &self.rotation_steps, &self.translation_steps, self.planar, &self.scene);
-        images.update(&self.unwrapped, &self.radii, &mut self.physics, |i, at, physics| {
+        images.update(&self.unwrapped, &self.displacements, &self.radii, &mut self.physics, |i, at, physics| {
             let (body, collider) = particle_body(
                 &props[i],
                 &tsteps[i],
