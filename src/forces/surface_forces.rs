@@ -47,11 +47,15 @@ use crate::analysis::cell_grid::CellGrid;
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::{SimBox, Vec3};
 
-/// Most projected Gauss-Seidel sweeps over the bonds per step. One sweep is exact for an isolated
-/// pair; a particle with several bonds needs them solved together. Sweeps stop when no bond's
-/// correction in a sweep moves its pair by more than [`BOND_TOLERANCE`] x its bond gap; bonds start
-/// from the previous step's forces (warm start), so a steady load converges in one or two sweeps.
-const MAX_BOND_SWEEPS: usize = 500;
+/// Most projected Gauss-Seidel sweeps over the bonds and guards per step. One sweep is exact for
+/// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
+/// when no correction in a sweep moves its pair by more than [`BOND_TOLERANCE`] x its bond gap;
+/// constraints start from the previous step's forces (warm start), so a steady load converges in
+/// one or two sweeps. Compact planar clusters (closed loops of two-sided constraints) converge
+/// slowly; what a capped solve leaves is taken back next step (overlap pushed out, opening pulled
+/// in). Measured on the flocculation example: 500 sweeps, largest overlap 0.4 nm and 160 s of
+/// run; 60 sweeps (here), see docs/benchmarks.md.
+const MAX_BOND_SWEEPS: usize = 60;
 
 /// Largest opening per step a bond may keep, as a fraction of its bond gap (4 pm for h_c = 4 nm):
 /// a thousand steps under a constant load open it by at most a tenth of h_c.
@@ -88,7 +92,8 @@ struct Bond {
     /// Shortest allowed end distance (m): r_i + r_j, so an overlap left by an unconverged solve
     /// is pushed out by the next step (the pair is out of Rapier's solver, which would do it).
     min_length: f64,
-    /// Longest allowed end distance (m): the start distance for a bond, infinite for a guard.
+    /// Longest allowed end distance (m): for a bond contact plus half the start gap (or, with an
+    /// explicit contact force, the start distance); infinite for a guard.
     max_length: f64,
 }
 
@@ -368,8 +373,12 @@ impl ForceModel for SurfaceForces {
             let mut f = law.law.force(h, ri, rj);
             let contact = ri + rj;
             if h < law.bond_gap && f < 0.0 {
-                let min_length = if self.solve_contact { contact } else { 0.0 };
-                self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0, bond_gap: law.bond_gap, min_length, max_length: s });
+                // The bond keeps its pair from overlapping and lets it open by at most half its
+                // gap: the adhesion closes a gap of h_c in ~1e-8 s, far below a step, and an
+                // opening a capped solve leaves is taken back over the next steps, not added up.
+                let (min_length, max_length) =
+                    if self.solve_contact { (contact, contact.max(contact + 0.5 * h)) } else { (0.0, s) };
+                self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0, bond_gap: law.bond_gap, min_length, max_length });
                 continue;
             }
             // A pair that may touch by the end of the step (8 rms steps each) is kept from
