@@ -463,6 +463,8 @@ pub fn resume(dir: &Path, quiet: bool) -> Result<RunSummary> {
     let state: RecorderState = serde_json::from_str(&checkpoint.run_state)
         .map_err(|e| Error::input(&checkpoint_path, format!("recorder state unreadable: {e}")))?;
     let world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
+    // A kill during a write leaves its temporary file; the resumed run writes that file again.
+    crate::io::atomic::remove_leftover_temporaries(dir)?;
     let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;
     drive(&scene, dir, world, recorder, quiet)
 }

@@ -22,6 +22,25 @@ fn temporary_path(path: &Path) -> PathBuf {
     }
 }
 
+/// Removes the temporary files a killed writer left in `dir` and its subfolders (names as
+/// [`temporary_path`] makes them: `.NAME.tmp.PID.SERIAL`), so that a resumed run's folder holds
+/// only complete files. Returns how many it removed.
+pub fn remove_leftover_temporaries(dir: &Path) -> Result<usize> {
+    let mut removed = 0;
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if path.is_dir() {
+            removed += remove_leftover_temporaries(&path)?;
+        } else if name.starts_with('.') && name.contains(".tmp.") {
+            std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 /// Writes `path` through `fill`, atomically: on any error the target is left as it was and the
 /// temporary file is removed.
 pub fn write_atomically_with(
@@ -66,5 +85,17 @@ mod tests {
         assert_eq!(std::fs::read(&target).unwrap(), b"old");
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(names.len(), 1, "left behind: {names:?}");
+    }
+
+    #[test]
+    fn leftover_temporaries_are_removed_and_complete_files_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("particles")).unwrap();
+        std::fs::write(dir.path().join("particles/000001.csv"), "x\n").unwrap();
+        std::fs::write(dir.path().join("particles/.000002.csv.tmp.123.4"), "half").unwrap();
+        std::fs::write(dir.path().join(".summary.json.tmp.9.0"), "{").unwrap();
+        assert_eq!(remove_leftover_temporaries(dir.path()).unwrap(), 2);
+        assert!(dir.path().join("particles/000001.csv").is_file());
+        assert_eq!(std::fs::read_dir(dir.path().join("particles")).unwrap().count(), 1);
     }
 }
