@@ -142,3 +142,35 @@ pub fn auto_time_step(
         .filter_map(|((&h, _), _)| pair_time_step(pair, h, ri, rj, gamma_i, gamma_j, temperature, fraction))
         .min_by(f64::total_cmp)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn capture_probability_without_interactions_is_r_over_r_plus_h() {
+        // Free diffusion: P(h) = integral_{R+h}^inf ds/s^2 / integral_R^inf ds/s^2 = R / (R + h).
+        let r = 1e-6;
+        let gaps: Vec<f64> = (0..=2000).map(|k| 1e-9 * (300.0f64).powf(k as f64 / 2000.0) - 1e-9).collect();
+        let zero = vec![0.0; gaps.len()];
+        let p = capture_probabilities(&zero, &gaps, r);
+        for (h, p) in gaps.iter().zip(&p) {
+            let exact = r / (r + h);
+            assert!((p - exact).abs() < 1e-6, "h = {h:e}: {p} against {exact}");
+        }
+    }
+
+    #[test]
+    fn a_barrier_makes_capture_from_outside_unlikely_and_from_inside_certain() {
+        // 10 kT over 20 nm centred at 30 nm, on R = 1 um: outside the barrier a pair mostly
+        // escapes, well inside it is captured.
+        let r = 1e-6;
+        let gaps: Vec<f64> = (0..=4000).map(|k| 300e-9 * k as f64 / 4000.0).collect();
+        let v: Vec<f64> = gaps.iter().map(|h| 10.0 * (-((h - 30e-9) / 10e-9).powi(2)).exp()).collect();
+        let p = capture_probabilities(&v, &gaps, r);
+        let at = |h: f64| p[(h / 300e-9 * 4000.0).round() as usize];
+        assert!(at(80e-9) < 0.01, "outside: {}", at(80e-9));
+        assert!(at(2e-9) > 0.999, "inside: {}", at(2e-9));
+        assert!(p.windows(2).all(|w| w[1] <= w[0] + 1e-15), "P falls with the gap");
+    }
+}
