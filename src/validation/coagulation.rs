@@ -208,11 +208,17 @@ fn rate_case(name: &str, chemistry: &str, phi: f64, (n, duration): (usize, f64),
 
 /// Fast coagulation (no barrier, W = 0.91) within 5 %; slow coagulation behind a 5.5 kT barrier
 /// (W = 11.9) within 15 % (issue 7).
+///
+/// The full fast case runs at 0.25 %: the two-body rate is the dilute limit, and at 1 % the
+/// many-body excess is measured at 7 % (16 000 spheres to 1 s: 1.071 +- 0.018): excluded volume
+/// raises the contact density of a random placement by about 2.5 phi, and the reacting monomers
+/// screen each other beyond xi = (4 pi R n)^-1/2 = 2 um (Felderhof and Deutch's sqrt(3 phi_c),
+/// phi_c the volume fraction of capture spheres, 0.08 at 1 %). Both fall with phi.
 pub fn coagulation_rates(quick: bool) -> Result<Vec<CaseResult>> {
-    let fast = if quick { (1000, 0.5) } else { (8000, 3.0) };
+    let (fast_phi, fast) = if quick { (0.01, (1000, 0.5)) } else { (0.0025, (16000, 2.0)) };
     let slow = if quick { (1000, 1.0) } else { (4000, 6.0) };
     Ok(vec![
-        rate_case("fast_coagulation_rate", FAST_CHEMISTRY, 0.01, fast, 0.05, quick)?,
+        rate_case("fast_coagulation_rate", FAST_CHEMISTRY, fast_phi, fast, 0.05, quick)?,
         rate_case("slow_coagulation_rate", SLOW_CHEMISTRY, 0.02, slow, 0.15, quick)?,
     ])
 }
