@@ -256,3 +256,33 @@ fn auto_step_resolves_the_interaction_range_only_when_asked_and_says_so() {
     let again = Scene::parse(&text, file).unwrap().resolve(file).unwrap();
     assert_eq!(again.run.dt(), a.run.dt());
 }
+
+#[test]
+fn bonded_chains_and_triangles_stay_at_contact_at_large_brownian_steps() {
+    // Rapier's contact solver knows no bonds: left to it, its push-out opened a bonded 3-chain to
+    // 100 nm within 5000 steps at dt = auto and broke a dimer at 4e-4 s. Bonds and contact of
+    // bonded pairs are now solved together, so the gaps stay at contact at 8x the auto step.
+    use flocdem::validation::coagulation::{FAST_CHEMISTRY, suspension_text};
+    use flocdem::validation::scenes as validation;
+    let c = Vec3::new(5e-6, 5e-6, 5e-6);
+    let chain = vec![c, c + Vec3::new(1e-6 + 1e-9, 0.0, 0.0), c + Vec3::new(2e-6 + 2e-9, 0.0, 0.0)];
+    let triangle = vec![c, c + Vec3::new(1e-6 + 1e-9, 0.0, 0.0), c + Vec3::new(0.5e-6, 0.866e-6 + 1e-9, 0.0)];
+    for (name, positions) in [("chain", chain), ("triangle", triangle)] {
+        for dt in ["\"auto\"", "8e-4"] {
+            let s = validation::scene(&suspension_text(3, 1e-4, FAST_CHEMISTRY, 0.5, dt, 1)).unwrap();
+            let mut w = validation::world_with(&s, positions.clone(), 0.5e-6).unwrap();
+            let bonded: Vec<(usize, usize)> = if name == "chain" { vec![(0, 1), (1, 2)] } else { vec![(0, 1), (1, 2), (0, 2)] };
+            let mut widest: f64 = 0.0;
+            for _ in 0..2000 {
+                w.step().unwrap();
+                for &(i, j) in &bonded {
+                    let d = w.sim_box().minimum_image(&w.positions()[i], &w.positions()[j]).norm();
+                    widest = widest.max(d - 1e-6);
+                }
+            }
+            // Start gaps are 0.8-1.3 nm; from the first step on a bond holds its pair within half
+            // its gap of contact, and Brownian motion alone would open it by 14-40 nm a step.
+            assert!(widest <= 1.0e-9 + 1e-12, "{name} at dt {dt}: a bond opened to {widest:e} m");
+        }
+    }
+}
