@@ -13,14 +13,15 @@
 //! Run: `cargo bench --bench contact_models` (about 20 s). Prints medians; writes
 //! `target/bench/contact_models.csv`.
 
+mod common;
+
+use common::build;
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use flocdem::analysis::generator::{fcc_ball, hexagonal_patch};
-use flocdem::engine::{InitialParticles, World};
+use flocdem::engine::World;
 use flocdem::scene::Scene;
-use flocdem::snapshot::Vec3;
 
 const RADIUS: f64 = 0.5e-6;
 const N: usize = 2000;
@@ -57,46 +58,6 @@ fn scene(planar: bool, contact: &str, dt: &str) -> Scene {
     Scene::parse(&text, file).unwrap().resolve(file).unwrap()
 }
 
-/// Compact touching clusters on a grid of cells filling the box: N particles.
-fn clustered(scene: &Scene, planar: bool) -> Vec<Vec3> {
-    let cluster: Vec<Vec3> = if planar { hexagonal_patch(3, RADIUS) } else { fcc_ball(3.2 * RADIUS, RADIUS) };
-    let l = scene.domain.sim_box().lengths();
-    let clusters = N.div_ceil(cluster.len());
-    let per_side = if planar { (clusters as f64).sqrt().ceil() } else { (clusters as f64).cbrt().ceil() } as usize;
-    let cell = l.x / per_side as f64;
-    let mut out = Vec::with_capacity(N);
-    'fill: for k in 0..if planar { 1 } else { per_side } {
-        for j in 0..per_side {
-            for i in 0..per_side {
-                let z = if planar { 0.0 } else { (k as f64 + 0.5) * cell };
-                let c = Vec3::new((i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell, z);
-                for p in &cluster {
-                    if out.len() == N {
-                        break 'fill;
-                    }
-                    out.push(c + p);
-                }
-            }
-        }
-    }
-    out
-}
-
-fn build(scene: &Scene, planar: bool, aggregated: bool) -> World {
-    let file = Path::new("bench.toml");
-    if aggregated {
-        let positions = clustered(scene, planar);
-        let n = positions.len();
-        World::with_particles(
-            scene,
-            InitialParticles { species: vec![0; n], radii: vec![RADIUS; n], positions, velocities: Vec::new() },
-            file,
-        )
-        .unwrap()
-    } else {
-        World::new(scene, file).unwrap()
-    }
-}
 
 /// Median us per particle-step over STEPS steps after 3 warm-up steps, and the contacts at the end.
 fn measure(world: &mut World) -> (f64, usize) {
@@ -135,7 +96,7 @@ fn main() {
                         continue; // its own auto step is the "same" one
                     }
                     let s = scene(planar, contact, &dt);
-                    let mut world = build(&s, planar, aggregated);
+                    let mut world = build(&s, planar, aggregated, RADIUS);
                     let (us, contacts) = measure(&mut world);
                     let dt = world.dt();
                     let per_ms = us * 1e-3 / dt;

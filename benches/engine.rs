@@ -12,14 +12,15 @@
 //! Run: `cargo bench --bench engine` (about 2 minutes). Prints medians; writes
 //! `target/bench/engine.csv` and `target/bench/engine_settings.csv`.
 
+mod common;
+
+use common::build;
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use flocdem::analysis::generator::{fcc_ball, hexagonal_patch};
-use flocdem::engine::{InitialParticles, StepProfile, World};
+use flocdem::engine::{StepProfile, World};
 use flocdem::scene::Scene;
-use flocdem::snapshot::Vec3;
 
 const RADIUS: f64 = 0.5e-6;
 
@@ -49,51 +50,6 @@ fn scene(n: usize, fraction: f64, planar: bool, extra: &str) -> Scene {
     );
     let file = Path::new("bench.toml");
     Scene::parse(&text, file).unwrap().resolve(file).unwrap()
-}
-
-/// Compact touching clusters on a grid of cells filling the scene's box: about `n` particles.
-fn clustered(scene: &Scene, planar: bool) -> Vec<Vec3> {
-    let cluster: Vec<Vec3> = if planar { hexagonal_patch(3, RADIUS) } else { fcc_ball(3.2 * RADIUS, RADIUS) };
-    let n = scene.species[0].count.unwrap() as usize;
-    let reach = cluster.iter().map(|p| p.norm()).fold(0.0, f64::max) + RADIUS;
-    let sim_box = scene.domain.sim_box();
-    let l = sim_box.lengths();
-    let clusters = n.div_ceil(cluster.len());
-    let per_side = if planar { (clusters as f64).sqrt().ceil() } else { (clusters as f64).cbrt().ceil() } as usize;
-    let cell = l.x / per_side as f64;
-    assert!(cell > 2.0 * reach + 0.2 * RADIUS, "clusters do not fit their cells: {cell:e} vs {reach:e}");
-    let mut out = Vec::with_capacity(n);
-    'fill: for k in 0..if planar { 1 } else { per_side } {
-        for j in 0..per_side {
-            for i in 0..per_side {
-                let z = if planar { 0.0 } else { (k as f64 + 0.5) * cell };
-                let c = Vec3::new((i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell, z);
-                for p in &cluster {
-                    if out.len() == n {
-                        break 'fill;
-                    }
-                    out.push(c + p);
-                }
-            }
-        }
-    }
-    out
-}
-
-fn build(scene: &Scene, planar: bool, aggregated: bool) -> World {
-    let file = Path::new("bench.toml");
-    if aggregated {
-        let positions = clustered(scene, planar);
-        let n = positions.len();
-        World::with_particles(
-            scene,
-            InitialParticles { species: vec![0; n], radii: vec![RADIUS; n], positions, velocities: Vec::new() },
-            file,
-        )
-        .unwrap()
-    } else {
-        World::new(scene, file).unwrap()
-    }
 }
 
 /// Steps so that a case takes about `budget_particle_steps` particle-steps (at least 5).
@@ -177,7 +133,7 @@ fn main() {
             for aggregated in [false, true] {
                 for n in [1000usize, 10_000, 30_000] {
                     let s = scene(n, fraction, planar, "");
-                    let mut world = build(&s, planar, aggregated);
+                    let mut world = build(&s, planar, aggregated, RADIUS);
                     let budget = if aggregated { 5.0e4 } else { 1.0e5 };
                     // Dilute: at least 20 steps, so that the periodic images' cost averages over
                     // list builds (one every 15-25 steps) instead of catching one or none.
@@ -271,7 +227,7 @@ fn main() {
                         s.run.output_interval = None;
                         s = s.resolve(Path::new("bench.toml")).unwrap();
                     }
-                    let mut w = build(&s, planar, aggregated);
+                    let mut w = build(&s, planar, aggregated, RADIUS);
                     (v.apply)(w.integration_parameters_mut());
                     for _ in 0..3 {
                         w.step().unwrap();
