@@ -15,17 +15,16 @@
 //! deep there. The solved problem absorbs at the same gap.
 
 use super::CaseResult;
-use super::scenes::{file, scene};
+use super::scenes::{file, first_pair_law, scene};
 use crate::analysis::aggregates::component_labels;
 use crate::analysis::encounter::{EncounterProblem, encounter_history};
 use crate::analysis::kinetics::MonomerCaptures;
 use crate::constants::BOLTZMANN;
 use crate::engine::World;
 use crate::error::{Error, Result};
-use crate::forces::dlvo::{DlvoPair, fuchs_stability_ratio};
+use crate::forces::dlvo::fuchs_stability_ratio;
 use crate::forces::pair::PairLaw;
 use crate::scene::Scene;
-use std::path::Path;
 use std::time::Instant;
 
 /// What one coagulation run measured.
@@ -63,15 +62,6 @@ impl CoagulationMeasurement {
     pub fn relative_std_error(&self) -> f64 {
         1.0 / (self.captures.max(1) as f64).sqrt()
     }
-}
-
-fn first_pair_law(s: &Scene) -> Result<DlvoPair> {
-    let (_, interactions) = s
-        .surface_interactions(Path::new("."))
-        .map_err(|e| Error::Runtime(format!("coagulation scene: {}: {}", e.key, e.message)))?;
-    interactions
-        .map(|i| i.pairs[0].law)
-        .ok_or_else(|| Error::Input("coagulation scene: surface interactions must be on".into()))
 }
 
 /// Runs `scene` (one species, 3D, periodic, JKR on) to its duration, sampling membership every

@@ -1,7 +1,8 @@
 //! Scenes and worlds for the validation cases: built in code, so validation needs no files.
 
 use crate::engine::{InitialParticles, World};
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::forces::dlvo::DlvoPair;
 use crate::scene::Scene;
 use crate::snapshot::Vec3;
 use std::path::Path;
@@ -20,6 +21,17 @@ pub fn file() -> &'static Path {
 /// Parses and resolves scene text.
 pub fn scene(text: &str) -> Result<Scene> {
     Scene::parse(text, file())?.resolve(file())
+}
+
+/// The pair law of the scene's first species pair (its surface interactions resolved as a
+/// run would resolve them); an input error when the scene has none on.
+pub fn first_pair_law(s: &Scene) -> Result<DlvoPair> {
+    let (_, interactions) = s
+        .surface_interactions(Path::new("."))
+        .map_err(|e| Error::Runtime(format!("validation scene: {}: {}", e.key, e.message)))?;
+    interactions
+        .map(|i| i.pairs[0].law)
+        .ok_or_else(|| Error::Input("validation scene: surface interactions must be on".into()))
 }
 
 /// A world of one species of radius `radius` at the given positions.

@@ -4,7 +4,7 @@
 //! cross a double-layer barrier (its peak repulsive force).
 
 use super::CaseResult;
-use super::scenes::{RADIUS, world_with};
+use super::scenes::{RADIUS, first_pair_law, world_with};
 use crate::engine::World;
 use crate::error::{Error, Result};
 use crate::forces::approach::overdamped_approach_time;
@@ -73,13 +73,6 @@ fn pair_scene(extra: &str, viscosity: f64, dt: f64) -> Result<Scene> {
     ))
 }
 
-fn law_of(s: &Scene) -> Result<DlvoPair> {
-    let (_, interactions) = s
-        .surface_interactions(Path::new("."))
-        .map_err(|e| Error::Runtime(format!("validation scene: {}: {}", e.key, e.message)))?;
-    Ok(interactions.expect("the case has interactions").pairs[0].law)
-}
-
 fn pair_world(s: &Scene, h0: f64) -> Result<World> {
     let c = Vec3::new(1e-5, 1e-5, 1e-5);
     let half = RADIUS + h0 / 2.0;
@@ -106,7 +99,7 @@ fn arrival_time(w: &mut World, h1: f64, max_steps: usize) -> Result<f64> {
 
 fn approach_case(case: &str, text: &str, viscosity: f64, h0_of: impl Fn(&DlvoPair) -> f64) -> Result<CaseResult> {
     let probe = pair_scene(text, viscosity, 1e-6)?;
-    let law = law_of(&probe)?;
+    let law = first_pair_law(&probe)?;
     let h0 = h0_of(&law);
     let gamma = 6.0 * PI * viscosity * RADIUS;
     let reference = overdamped_approach_time(&|h| law.force(h, RADIUS, RADIUS), h0, HC, gamma, gamma, &[HC], 1e-12)
@@ -193,7 +186,7 @@ pub fn two_particle_cases(quick: bool) -> Result<Vec<CaseResult>> {
 
     // Barrier: a push crosses it to contact only above the peak repulsive force.
     let probe = pair_scene(BARRIER, MU, 1e-6)?;
-    let law = law_of(&probe)?;
+    let law = first_pair_law(&probe)?;
     let (mut f_peak, mut h_peak) = (f64::NEG_INFINITY, HC);
     for k in 0..=20_000 {
         let h = HC * (100e-9 / HC).powf(k as f64 / 20_000.0);
