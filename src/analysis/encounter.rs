@@ -86,7 +86,7 @@ fn march(problem: &EncounterProblem, r: &[f64], times: &[f64], split: u32) -> Re
         a_plus[j] = c * bernoulli(-du); // multiplies g_{j+1}
         a_minus[j] = c * bernoulli(du); // multiplies g_j
     }
-    // Control volumes of interior nodes (4 pi / 3 dropped... kept as r^3/3 differences).
+    // Control volume of each node (4 pi dropped, as in the face coefficients): (r_hi^3 - r_lo^3)/3.
     let vol: Vec<f64> = (0..m)
         .map(|i| {
             let lo = if i == 0 { r[0] } else { faces[i - 1] };
@@ -120,7 +120,7 @@ fn march(problem: &EncounterProblem, r: &[f64], times: &[f64], split: u32) -> Re
                 rhs[k] = vol[i] / h * g[i];
             }
             rhs[n - 1] += a_plus[m - 2] * g[m - 1]; // g = 1 at the outer node
-            solve_tridiagonal(&mut lower, &mut diag, &mut upper, &mut rhs);
+            solve_tridiagonal(&lower, &mut diag, &upper, &mut rhs);
             g[1..m - 1].copy_from_slice(&rhs);
             // Flux into the capture node: -r^2 J_0 = a+_0 g_1 - a-_0 g_0 (g_0 = 0).
             rate = 4.0 * PI * (a_plus[0] * g[1] - a_minus[0] * g[0]);
@@ -137,7 +137,7 @@ fn march(problem: &EncounterProblem, r: &[f64], times: &[f64], split: u32) -> Re
 }
 
 /// Thomas algorithm in place; the solution is left in `rhs`. The matrix is diagonally dominant.
-fn solve_tridiagonal(lower: &mut [f64], diag: &mut [f64], upper: &mut [f64], rhs: &mut [f64]) {
+fn solve_tridiagonal(lower: &[f64], diag: &mut [f64], upper: &[f64], rhs: &mut [f64]) {
     let n = diag.len();
     for i in 1..n {
         let w = lower[i] / diag[i - 1];
@@ -148,7 +148,6 @@ fn solve_tridiagonal(lower: &mut [f64], diag: &mut [f64], upper: &mut [f64], rhs
     for i in (0..n - 1).rev() {
         rhs[i] = (rhs[i] - upper[i] * rhs[i + 1]) / diag[i];
     }
-    let _ = lower;
 }
 
 /// Solves the encounter problem up to the last of `times` (s, increasing, positive) and returns
