@@ -99,7 +99,9 @@ pub struct Contact {
     pub j: u32,
     /// Surface gap at the snapshot, m (negative: overlap).
     pub gap: f64,
-    /// Normal force magnitude from the last step's contact impulse, N.
+    /// Normal load the contact carried in the last step, N: its contact impulse over the step; for
+    /// an adhesive bond, the compression plus the bond's pull-off force (the load its friction and
+    /// rolling resistance act on; see `forces::surface_forces`).
     pub normal_force: f64,
 }
 

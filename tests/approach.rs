@@ -287,9 +287,10 @@ fn bond_holds_a_pull_just_below_jkr_pull_off_and_breaks_just_above() {
     // At the resolving step and at a Brownian-size step (1e-4 s: the free pull would open the
     // gap by 28 um per step).
     for dt in [1e-8, 1e-4] {
-        // Held: the gap never opens beyond its start (1 nm); the adhesion closes it to contact.
+        // Held: the gap never opens beyond its start (1 nm); the adhesion closes it to contact,
+        // within the 1 % of h_c at which a bond starts to stick (its friction then holds it).
         let (end, largest) = pulled_bond(0.99, dt, false, 2000);
-        assert!(largest <= 1e-9 + 1e-12 && end.abs() < 1e-12, "dt {dt:e}: held at {end:e} m, largest {largest:e} m");
+        assert!(largest <= 1e-9 + 1e-12 && end.abs() <= 0.01 * HC, "dt {dt:e}: held at {end:e} m, largest {largest:e} m");
         let (end, _) = pulled_bond(1.01, dt, false, 2000);
         assert!(end > 10.0 * HC, "dt {dt:e}: above pull-off the gap is only {end:e} m");
     }

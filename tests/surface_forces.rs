@@ -286,3 +286,36 @@ fn bonded_chains_and_triangles_stay_at_contact_at_large_brownian_steps() {
         }
     }
 }
+
+#[test]
+fn bonded_chain_keeps_its_shape_under_friction_and_rolling_resistance_and_bends_without() {
+    // A bond's friction and rolling resistance act on its load, the pull-off force (1.2 nN here),
+    // some 1e5 times the Brownian force kT/a: a bonded chain must not bend. Without them, the end
+    // particle slides and rolls round its neighbour: over 2000 steps of rms 14 nm relative
+    // (dt = auto) the bond angle wanders by about sqrt(2000) x 14 nm / 1 um = 0.6 rad.
+    use flocdem::validation::coagulation::{FAST_CHEMISTRY, suspension_text};
+    use flocdem::validation::scenes as validation;
+    let c = Vec3::new(5e-6, 5e-6, 5e-6);
+    let chain = vec![c, c + Vec3::new(1e-6 + 1e-9, 0.0, 0.0), c + Vec3::new(2e-6 + 2e-9, 0.0, 0.0)];
+    let bend = |w: &flocdem::engine::world::World| {
+        let p = w.positions();
+        let a = w.sim_box().minimum_image(&p[1], &p[0]);
+        let b = w.sim_box().minimum_image(&p[1], &p[2]);
+        std::f64::consts::PI - (a.dot(&b) / (a.norm() * b.norm())).clamp(-1.0, 1.0).acos()
+    };
+    for (friction, largest_allowed, smallest_expected) in [("", 1e-3, 0.0), ("[contact]\nfriction = 0.0\nrolling_friction = 0.0\n", f64::INFINITY, 0.1)] {
+        let text = format!("{}\n{friction}", suspension_text(3, 1e-4, FAST_CHEMISTRY, 0.5, "\"auto\"", 1));
+        let s = validation::scene(&text).unwrap();
+        let mut w = validation::world_with(&s, chain.clone(), 0.5e-6).unwrap();
+        // A bond sticks from the step after it forms (in that step it closes to contact).
+        w.step().unwrap();
+        let formed = bend(&w);
+        let mut widest: f64 = 0.0;
+        for _ in 0..2000 {
+            w.step().unwrap();
+            widest = widest.max((bend(&w) - formed).abs());
+        }
+        assert!(widest <= largest_allowed, "friction {friction:?}: the chain bent by {widest} rad");
+        assert!(widest >= smallest_expected, "friction {friction:?}: the chain bent by only {widest} rad");
+    }
+}

@@ -16,7 +16,7 @@ use crate::analysis::cell_grid::CellGrid;
 use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
 use crate::forces::spring_dashpot::{self, SpringDashpot};
-use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance, SurfaceForces};
+use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance, StepMotion, SurfaceForces};
 use crate::scene::contact::{WALL_DAMPING_RATIO, WALL_NATURAL_PERIOD_STEPS};
 use crate::scene::{Boundary, Scene};
 use crate::snapshot::{Contact, Dim, ParticleSet, SimBox, Snapshot, Vec3};
@@ -209,6 +209,22 @@ impl World {
         ip.static_contact_softness = softness;
         ip.max_ccd_substeps = 0;
 
+        let spring_dashpot = contact.normal_stiffness().is_some();
+        let mut surface = surface_forces(scene, &props, &translation_steps, &sim_box, rms_step, file)?;
+        if let Some(surface) = surface.as_mut() {
+            if spring_dashpot {
+                // The spring-dashpot contact needs its overlap: bonds only hold against separation.
+                surface.leave_contact_to_forces();
+            } else {
+                surface.set_contact_friction(contact.friction.expect("resolved"), contact.rolling_friction.expect("resolved"));
+                if surface.can_take_all_contacts(&props) {
+                    surface.take_all_contacts();
+                }
+            }
+        }
+        // Particle pairs are Rapier contacts only when no engine of ours solves them.
+        let rapier_pairs = !spring_dashpot && !surface.as_ref().is_some_and(SurfaceForces::owns_contacts);
+
         let mut bodies = Vec::with_capacity(n);
         for i in 0..n {
             let v0 = init.velocities.get(i).copied().unwrap_or_else(Vec3::zeros);
@@ -220,7 +236,7 @@ impl World {
                 planar,
                 scene,
                 i as u128,
-                particle_groups(contact.normal_stiffness().is_some()),
+                particle_groups(!rapier_pairs),
             );
             let (h, _) = physics.insert(body.linvel(to_rapier(&v0)), collider);
             bodies.push(h);
@@ -232,11 +248,6 @@ impl World {
         let mut models: Vec<Box<dyn ForceModel>> = Vec::new();
         if props.iter().any(|p| p.body_force != Vec3::zeros()) {
             models.push(Box::new(BuoyantWeight));
-        }
-        let mut surface = surface_forces(scene, &props, &translation_steps, &sim_box, rms_step, file)?;
-        if let Some(surface) = surface.as_mut().filter(|_| contact.normal_stiffness().is_some()) {
-            // The spring-dashpot contact needs its overlap: bonds only hold against separation.
-            surface.leave_contact_to_forces();
         }
         let mu_r = contact.rolling_friction.expect("resolved");
         let rolling = (mu_r > 0.0).then_some(RollingResistance { mu_r });
@@ -262,8 +273,8 @@ impl World {
                 ));
             }
         }
-        // The spring-dashpot contact takes pairs across faces by the minimum image: no ghosts.
-        let images = if spring.is_none() && sim_box.periodic.iter().any(|&p| p) {
+        // Our own contact engines take pairs across faces by the minimum image: no ghosts.
+        let images = if rapier_pairs && sim_box.periodic.iter().any(|&p| p) {
             // A pair can touch by the end of the next step from a gap of what both can move in a
             // step (6 rms steps each: a 6-sigma Gaussian step) plus Rapier's prediction distance.
             let margin = physics.integration_parameters.prediction_distance() + 12.0 * rms_step;
@@ -452,6 +463,11 @@ impl World {
         let t0 = std::time::Instant::now();
         self.accumulate_forces();
         let t1 = std::time::Instant::now();
+        self.owned_pairs.clear();
+        if let Some(surface) = &self.surface {
+            surface.constrained_pairs(&mut self.owned_pairs);
+            self.owned_pairs.sort_unstable();
+        }
         self.advance_langevin();
         self.check_drift()?;
         let t2 = std::time::Instant::now();
@@ -459,11 +475,6 @@ impl World {
             images.sync(&mut self.physics, &self.bodies);
         }
         if self.images.is_some() || self.surface.is_some() {
-            self.owned_pairs.clear();
-            if let Some(surface) = &self.surface {
-                surface.constrained_pairs(&mut self.owned_pairs);
-            }
-            self.owned_pairs.sort_unstable();
             let filter = PairFilter { owned: &self.owned_pairs };
             self.physics.step_with_events(&filter, &());
         } else {
@@ -570,11 +581,20 @@ impl World {
             self.end_angular_velocity[i] = w;
         }
         if let Some(surface) = &mut self.surface {
-            surface.hold_bonds(&self.translation_steps, self.dt, &mut self.handed_linvel, &mut self.end_velocity);
+            let mut motion = StepMotion {
+                handed: &mut self.handed_linvel,
+                end_velocity: &mut self.end_velocity,
+                rotations: &mut self.rotations,
+                end_angular_velocity: &mut self.end_angular_velocity,
+            };
+            surface.hold_bonds(&self.translation_steps, &self.rotation_steps, self.dt, &mut motion);
         }
+        // Pairs the surface forces constrained this step had their rolling resistance there.
+        let skip: &[(u32, u32)] = if self.spring.is_some() { &[] } else { &self.owned_pairs };
         if let Some(rolling) = &self.rolling {
             rolling.apply(
                 &self.contacts,
+                skip,
                 &self.positions,
                 &self.radii,
                 &self.sim_box,
@@ -685,6 +705,15 @@ impl World {
         }
         self.contacts.clear();
         self.ghost_contacts.clear();
+        // Pairs the surface forces constrain: their contact as solved there, first, so that the
+        // deduplication below keeps it over Rapier's (which saw no impulse for them).
+        if let Some(surface) = &self.surface {
+            surface.contacts(&self.positions, &self.sim_box, &mut self.contacts);
+            if surface.owns_contacts() {
+                self.contacts.sort_by_key(|c| (c.i, c.j));
+                return;
+            }
+        }
         for pair in self.physics.narrow_phase.contact_pairs() {
             if !pair.has_any_active_contact() {
                 continue;
@@ -711,7 +740,9 @@ impl World {
             self.contacts.push(Contact { i, j, gap, normal_force });
         }
         // Rapier's pair order depends on its internal storage: sort so outputs are reproducible.
-        self.contacts.sort_by(|a, b| (a.i, a.j).cmp(&(b.i, b.j)));
+        // Stable: of a pair listed twice, the surface forces' entry comes first and is kept.
+        self.contacts.sort_by_key(|c| (c.i, c.j));
+        self.contacts.dedup_by(|later, first| (later.i, later.j) == (first.i, first.j));
     }
 
     /// Makes contacts through ghosts direct: the smaller of the two aggregates is moved by the

@@ -22,7 +22,7 @@ pub mod vdw;
 
 pub use gravity::BuoyantWeight;
 pub use rolling::RollingResistance;
-pub use surface_forces::SurfaceForces;
+pub use surface_forces::{StepMotion, SurfaceForces};
 
 use crate::engine::particle::ParticleProps;
 use crate::snapshot::{Contact, SimBox, Vec3};

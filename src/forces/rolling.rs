@@ -17,12 +17,14 @@ pub struct RollingResistance {
 
 impl RollingResistance {
     /// Corrects the step's rotation `dtheta` (rad) and end angular velocity `omega` (rad/s) of each
-    /// particle for the rolling torques of `contacts`; `steps` are the particles' rotational
+    /// particle for the rolling torques of `contacts` but those in `skip` (sorted pairs, i < j,
+    /// whose rolling is solved elsewhere); `steps` are the particles' rotational
     /// Langevin steps, `radii` their radii.
     #[allow(clippy::too_many_arguments)]
     pub fn apply(
         &self,
         contacts: &[Contact],
+        skip: &[(u32, u32)],
         positions: &[Vec3],
         radii: &[f64],
         sim_box: &SimBox,
@@ -32,7 +34,7 @@ impl RollingResistance {
     ) {
         for c in contacts {
             let (i, j) = (c.i as usize, c.j as usize);
-            if c.normal_force <= 0.0 {
+            if c.normal_force <= 0.0 || skip.binary_search(&(c.i, c.j)).is_ok() {
                 continue;
             }
             let Some(n) = sim_box.minimum_image(&positions[i], &positions[j]).try_normalize(0.0) else {

@@ -45,7 +45,7 @@ use crate::engine::langevin::LangevinStep;
 use crate::engine::particle::ParticleProps;
 use crate::analysis::cell_grid::CellGrid;
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
-use crate::snapshot::{SimBox, Vec3};
+use crate::snapshot::{Contact, SimBox, Vec3};
 
 /// Most projected Gauss-Seidel sweeps over the bonds and guards per step. One sweep is exact for
 /// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
@@ -57,9 +57,27 @@ use crate::snapshot::{SimBox, Vec3};
 /// run; 60 sweeps (here), see docs/benchmarks.md.
 const MAX_BOND_SWEEPS: usize = 60;
 
+/// A bond sticks (friction and rolling resistance act on it) once its gap is below this
+/// fraction of its bond gap: 40 pm for h_c = 4 nm, a hundred times what a converged solve leaves.
+const STICKING_GAP: f64 = 1e-2;
+
+/// A solve whose largest correction has not fallen below STALL_RATIO x its best for
+/// STALLED_SWEEPS sweeps is stopped: closed loops of bonds with friction and rolling resistance
+/// (a triangle of sticking particles) settle on a correction of a few hundredths of the bond
+/// gap that further sweeps only pass round the loop (measured: constant to nine digits over
+/// 2000 sweeps). What such a solve leaves is bounded by that and taken back next step.
+const STALL_RATIO: f64 = 0.999;
+const STALLED_SWEEPS: usize = 10;
+
 /// Largest opening per step a bond may keep, as a fraction of its bond gap (4 pm for h_c = 4 nm):
 /// a thousand steps under a constant load open it by at most a tenth of h_c.
 const BOND_TOLERANCE: f64 = 1e-4;
+
+/// Listed pairs within this fraction of their contact distance (plus 8 rms steps each) are
+/// checked for overlap on the free step when this engine takes all contacts: the most a step's
+/// drift can close, since the world refuses a step moving a particle by more than half its
+/// radius beyond its noise ([`crate::engine::world::MAX_DRIFT_FRACTION`]).
+const WATCH_DRIFT_FRACTION: f64 = 0.5;
 
 /// The law of one species pair as the engine uses it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,6 +100,9 @@ pub struct SpeciesPairLaw {
 struct Bond {
     i: u32,
     j: u32,
+    /// Radii of i and j (m): lever arms of the friction force and the rolling torque.
+    ri: f64,
+    rj: f64,
     offset: Vec3,
     /// Largest cohesive force (N): the bond strength, 0 for a non-penetration guard.
     strength: f64,
@@ -95,6 +116,12 @@ struct Bond {
     /// Longest allowed end distance (m): for a bond contact plus half the start gap (or, with an
     /// explicit contact force, the start distance); infinite for a guard.
     max_length: f64,
+    /// Friction force on j at the contact point, accumulated over the sweeps (N; -it on i).
+    friction: Vec3,
+    /// Rolling-resistance torque on i, accumulated over the sweeps (N m; -it on j).
+    rolling: Vec3,
+    /// Whether friction and rolling resistance act on it (all but a bond still closing to contact).
+    sticks: bool,
 }
 
 impl Bond {
@@ -102,6 +129,21 @@ impl Bond {
     /// pair's relative displacement per force `mobility`: cohesion (capped at the strength)
     /// when the pair would end beyond `max_length`, repulsion when it would end inside
     /// `min_length`, none between. Exact for an isolated pair.
+    fn new(pair: (u32, u32), radii: (f64, f64), offset: Vec3, strength: f64, bond_gap: f64, lengths: (f64, f64)) -> Bond {
+        let ((i, j), (ri, rj), (min_length, max_length)) = (pair, radii, lengths);
+        let (friction, rolling, force) = (Vec3::zeros(), Vec3::zeros(), 0.0);
+        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, sticks: true }
+    }
+
+    /// The normal load the contact carries (N), which caps its friction and rolling torque: the
+    /// compression, plus for a bond its strength (the pull-off force). An adhesive contact at
+    /// zero external load is pressed together by its own adhesion: JKR's zero-load contact
+    /// carries a Hertz force of 4 F_c against an adhesive 4 F_c; the load counted here, F_c plus
+    /// the compression, falls to zero as a tensile load reaches pull-off.
+    fn load(&self) -> f64 {
+        (self.strength - self.force).max(0.0)
+    }
+
     fn force_for(&self, free: f64, mobility: f64) -> f64 {
         if free > self.max_length {
             ((free - self.max_length) / mobility).min(self.strength)
@@ -135,8 +177,25 @@ pub struct SurfaceForces {
     /// Whether non-penetration is solved here with the bonds (Rapier's constraint contact), or
     /// left to an explicit contact force (the spring-dashpot model), which must be free to overlap.
     solve_contact: bool,
+    /// Whether every particle pair's contact is solved here ([`Self::take_all_contacts`]):
+    /// Rapier then never sees particle pairs.
+    owns_contacts: bool,
+    /// Coulomb friction coefficient and rolling-resistance coefficient of the constraints.
+    friction: f64,
+    rolling: f64,
+    radii: Vec<f64>,
+    /// Each neighbour's constraint this step (index into bonds, then guards), or `u32::MAX`.
+    slot: Vec<u32>,
+    /// Listed pairs without a constraint that could still overlap by the end of the step
+    /// (own contacts only): neighbour index and start offset.
+    watch: Vec<(u32, Vec3)>,
     /// Each bond's force at the end of the last step (N), for the warm start.
     last_bond_forces: std::collections::HashMap<(u32, u32), f64>,
+    species: Vec<u32>,
+    /// Steps whose bond solve stopped at [`MAX_BOND_SWEEPS`] before converging.
+    capped_solves: u64,
+    /// Sweeps of the bond solve so far.
+    sweeps: u64,
     rebuilds: u64,
     capture_limited: u64,
     repulsion_limited: u64,
@@ -193,6 +252,15 @@ impl SurfaceForces {
             guards: Vec::new(),
             displacement_noise: steps.iter().map(LangevinStep::displacement_noise).collect(),
             solve_contact: true,
+            owns_contacts: false,
+            friction: 0.0,
+            rolling: 0.0,
+            radii: props.iter().map(|p| p.radius).collect(),
+            species: props.iter().map(|p| p.species).collect(),
+            capped_solves: 0,
+            sweeps: 0,
+            slot: Vec::new(),
+            watch: Vec::new(),
             last_bond_forces: std::collections::HashMap::new(),
             rebuilds: 0,
             capture_limited: 0,
@@ -204,6 +272,62 @@ impl SurfaceForces {
     /// no non-penetration guard is set (the spring-dashpot model needs its overlap).
     pub fn leave_contact_to_forces(&mut self) {
         self.solve_contact = false;
+    }
+
+    /// Coulomb friction `mu` and rolling resistance `mu_r` ([`super::RollingResistance`]) on the
+    /// bonds and guards: solved in the same sweeps as their normal constraint, on the load each
+    /// carries ([`Bond::load`]). Off (0, 0) until set; not used when contact is left to forces.
+    pub fn set_contact_friction(&mut self, mu: f64, mu_r: f64) {
+        (self.friction, self.rolling) = (mu, mu_r);
+    }
+
+    /// Whether every pair of particles present has a law with van der Waals attraction, so that
+    /// every pair near contact gets a bond or a guard here: then this engine can take all
+    /// particle contacts ([`Self::take_all_contacts`]).
+    pub fn can_take_all_contacts(&self, props: &[ParticleProps]) -> bool {
+        let mut present = vec![false; self.n_species];
+        props.iter().for_each(|p| present[p.species as usize] = true);
+        self.solve_contact
+            && (0..self.n_species).all(|a| {
+                (a..self.n_species).all(|b| {
+                    !(present[a] && present[b])
+                        || self.laws[pair_index(a, b, self.n_species)].is_some_and(|l| l.law.attraction.is_some())
+                })
+            })
+    }
+
+    /// Takes every particle contact: listed pairs that would overlap by the end of a step get a
+    /// guard too, whatever their law, and [`Self::contacts`] is the whole contact list. The
+    /// world then leaves particle pairs out of Rapier (no narrow phase, no periodic ghosts).
+    pub fn take_all_contacts(&mut self) {
+        self.owns_contacts = true;
+    }
+
+    /// Whether this engine takes every particle contact.
+    pub fn owns_contacts(&self) -> bool {
+        self.owns_contacts
+    }
+
+    /// Appends the listed pairs touching at `positions` (gap at most the pair's bond gap), each
+    /// with the load its constraint carried in the last step (0 for a pair without one).
+    pub fn contacts(&self, positions: &[Vec3], sim_box: &SimBox, out: &mut Vec<Contact>) {
+        for (k, &(i, j)) in self.neighbours.iter().enumerate() {
+            let (iu, ju) = (i as usize, j as usize);
+            let gap = sim_box.minimum_image(&positions[iu], &positions[ju]).norm() - self.radii[iu] - self.radii[ju];
+            let bond_gap = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)]
+                .map_or(0.0, |l| l.bond_gap);
+            if gap > bond_gap {
+                continue;
+            }
+            let normal_force = self.constraint(k).map_or(0.0, Bond::load);
+            out.push(Contact { i: i.min(j), j: i.max(j), gap, normal_force });
+        }
+    }
+
+    /// The constraint of neighbour `k` this step, if it has one.
+    fn constraint(&self, k: usize) -> Option<&Bond> {
+        let s = *self.slot.get(k)? as usize;
+        self.bonds.get(s).or_else(|| self.guards.get(s.checked_sub(self.bonds.len())?))
     }
 
     /// The law of species `a` and `b`, if any model acts between them.
@@ -231,6 +355,17 @@ impl SurfaceForces {
     /// that pair's approach; it landed in the bond zone instead).
     pub fn capture_limited_pairs(&self) -> u64 {
         self.capture_limited
+    }
+
+    /// Steps whose bond solve stopped at its sweep cap before converging (what it left is taken
+    /// back over the next steps; see [`MAX_BOND_SWEEPS`]).
+    pub fn capped_solves(&self) -> u64 {
+        self.capped_solves
+    }
+
+    /// Sweeps of the bond solve so far (over all steps).
+    pub fn sweeps(&self) -> u64 {
+        self.sweeps
     }
 
     /// Pair-steps in which a repulsion was reduced to one Debye length of drift.
@@ -287,62 +422,188 @@ impl SurfaceForces {
         self.rebuilds += 1;
     }
 
-    /// Implicit bond stage, after the free step is known: `steps` are the particles'
-    /// translational Langevin steps, `handed` the step's displacements divided by `dt` (the
-    /// velocities handed to Rapier), `end_velocity` the velocities at the end of the step. Each
-    /// bond gets the cohesive force, along the line of centres, that cancels the growth of its
-    /// centre distance over the step (its relative normal separation), capped at its strength
-    /// (projected Gauss-Seidel, each bond's accumulated force kept in [0, strength], warm-started from the last step, swept until
-    /// converged to [`BOND_TOLERANCE`]); that force moves the particles by their
-    /// displacement per force, as [`super::RollingResistance::apply`] does for rotations.
-    pub fn hold_bonds(&mut self, steps: &[LangevinStep], dt: f64, handed: &mut [Vec3], end_velocity: &mut [Vec3]) {
-        let apply = |b: &Bond, delta: f64, end: &Vec3, handed: &mut [Vec3], end_velocity: &mut [Vec3]| {
+    /// Implicit bond stage, after the free step is known: `steps` and `rotation_steps` are the
+    /// particles' translational and rotational Langevin steps, `motion` the step's displacements
+    /// and rotations and the end-of-step velocities, corrected here. Each bond gets the cohesive
+    /// force, along the line of centres, that cancels the growth of its centre distance over the
+    /// step (its relative normal separation), capped at its strength; every constraint the
+    /// repulsion that keeps its pair from overlapping; and, with friction on, the tangential force
+    /// at the contact point that stops its slip, capped at mu x load, and the rolling torque that
+    /// stops its relative rolling, capped at mu_r R* x load (projected Gauss-Seidel: each
+    /// constraint's accumulated forces kept in their bounds, the normal force warm-started from
+    /// the last step, swept until converged to [`BOND_TOLERANCE`]). The forces move the particles
+    /// by their displacement per force, as [`super::RollingResistance::apply`] does for rotations.
+    pub fn hold_bonds(&mut self, steps: &[LangevinStep], rotation_steps: &[LangevinStep], dt: f64, motion: &mut StepMotion) {
+        let apply = |b: &Bond, delta: f64, end: &Vec3, motion: &mut StepMotion| {
             let (i, j) = (b.i as usize, b.j as usize);
             // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
             let f = end * (delta / end.norm());
-            handed[i] += f * (steps[i].displacement_per_force() / dt);
-            handed[j] -= f * (steps[j].displacement_per_force() / dt);
-            end_velocity[i] += f * steps[i].velocity_per_force();
-            end_velocity[j] -= f * steps[j].velocity_per_force();
+            motion.handed[i] += f * (steps[i].displacement_per_force() / dt);
+            motion.handed[j] -= f * (steps[j].displacement_per_force() / dt);
+            motion.end_velocity[i] += f * steps[i].velocity_per_force();
+            motion.end_velocity[j] -= f * steps[j].velocity_per_force();
         };
+        // Watched pairs (all contacts taken here) that the free step would overlap get a guard.
+        for &(k, d) in &self.watch {
+            let (i, j) = self.neighbours[k as usize];
+            let (iu, ju) = (i as usize, j as usize);
+            let contact = self.radii[iu] + self.radii[ju];
+            if (d + (motion.handed[ju] - motion.handed[iu]) * dt).norm() >= contact {
+                continue;
+            }
+            let bond_gap = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)]
+                .map_or(CONTACT_SEPARATION, |l| l.bond_gap);
+            self.slot[k as usize] = (self.bonds.len() + self.guards.len()) as u32;
+            self.guards.push(Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, 0.0, bond_gap, (contact, f64::INFINITY)));
+        }
         // Warm start: last step's force on each bond that persists.
         for b in &mut self.bonds {
             let Some(&last) = self.last_bond_forces.get(&(b.i, b.j)) else { continue };
-            let end = b.offset + (handed[b.j as usize] - handed[b.i as usize]) * dt;
+            let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
             if end.norm() == 0.0 {
                 continue;
             }
             b.force = last.min(b.strength);
-            apply(b, b.force, &end, handed, end_velocity);
+            apply(b, b.force, &end, motion);
         }
+        let (mu, mu_r) = if self.solve_contact { (self.friction, self.rolling) } else { (0.0, 0.0) };
+        let mut converged = self.bonds.is_empty() && self.guards.is_empty();
+        let (mut best, mut stalled) = (f64::INFINITY, 0);
         for _ in 0..MAX_BOND_SWEEPS {
+            self.sweeps += 1;
             let mut largest = 0.0f64;
             for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
                 let (i, j) = (b.i as usize, b.j as usize);
                 let mobility = steps[i].displacement_per_force() + steps[j].displacement_per_force();
                 // The end-of-step offset and centre distance: exact, so tangential motion
                 // (noise, sliding) cannot open a bond at second order.
-                let end = b.offset + (handed[j] - handed[i]) * dt;
+                let end = b.offset + (motion.handed[j] - motion.handed[i]) * dt;
                 let length = end.norm();
                 if length == 0.0 {
                     continue;
                 }
                 let total = b.force_for(length + b.force * mobility, mobility);
                 let delta = total - b.force;
-                if delta == 0.0 {
-                    continue;
+                if delta != 0.0 {
+                    b.force = total;
+                    largest = largest.max(delta.abs() * mobility / b.bond_gap);
+                    apply(b, delta, &end, motion);
                 }
-                b.force = total;
-                largest = largest.max(delta.abs() * mobility / b.bond_gap);
-                apply(b, delta, &end, handed, end_velocity);
+                if b.sticks && (mu > 0.0 || mu_r > 0.0) {
+                    largest = largest.max(hold_tangential(b, mu, mu_r, steps, rotation_steps, dt, motion));
+                }
             }
             if largest <= BOND_TOLERANCE {
+                converged = true;
                 break;
             }
+            // A solve that stopped improving will not converge: stop it (see STALLED_SWEEPS).
+            if largest < STALL_RATIO * best {
+                (best, stalled) = (largest, 0);
+            } else {
+                stalled += 1;
+                if stalled == STALLED_SWEEPS {
+                    break;
+                }
+            }
         }
+        self.capped_solves += u64::from(!converged);
         self.last_bond_forces.clear();
         self.last_bond_forces.extend(self.bonds.iter().map(|b| ((b.i, b.j), b.force.max(0.0))));
     }
+}
+
+/// The step's motion the implicit stages correct, per particle.
+pub struct StepMotion<'a> {
+    /// Displacement over the step divided by dt (the velocity handed to Rapier), m/s.
+    pub handed: &'a mut [Vec3],
+    /// Velocity at the end of the step, m/s.
+    pub end_velocity: &'a mut [Vec3],
+    /// Rotation over the step, rad.
+    pub rotations: &'a mut [Vec3],
+    /// Angular velocity at the end of the step, rad/s.
+    pub end_angular_velocity: &'a mut [Vec3],
+}
+
+/// One Gauss-Seidel update of a constraint's friction and rolling resistance: the tangential
+/// force at the contact point that stops the pair's slip over the step (relative displacement of
+/// the two surface points, rotations included), and the torque that stops its relative rolling
+/// (relative rotation without its twist, as [`super::RollingResistance`]), each accumulated and
+/// kept within mu x load and mu_r R* x load. Returns the largest correction, in units of the
+/// pair's bond gap, for the convergence test.
+///
+/// The slip is measured so that a rigid motion of the pair by a finite rotation has none: the
+/// centre offset of a pair turned by R about rotation vector theta (angle phi) changes by
+/// (R - I) d = (2 tan(phi/2)/phi) theta x (d + R d)/2, so the rotations enter with the
+/// step's mid offset and that factor. Measured on the start normal instead, a rigid turn of
+/// 0.02 rad (a Brownian step of a cell) would look like a slip of 1e-10 m against a bond that
+/// keeps the exact centre distance, and the sweeps would chase the two for ever.
+fn hold_tangential(
+    b: &mut Bond,
+    mu: f64,
+    mu_r: f64,
+    steps: &[LangevinStep],
+    rotation_steps: &[LangevinStep],
+    dt: f64,
+    motion: &mut StepMotion,
+) -> f64 {
+    let load = b.load();
+    let (i, j) = (b.i as usize, b.j as usize);
+    let moved = (motion.handed[j] - motion.handed[i]) * dt;
+    let mid = b.offset + moved * 0.5;
+    // Tangential: across the step's mid line of centres, about which a twist then leaves no slip.
+    let Some(m) = mid.try_normalize(0.0) else { return 0.0 };
+    let tangential = |v: Vec3| v - m * m.dot(&v);
+    let capped = |v: Vec3, cap: f64| {
+        let size = v.norm();
+        if size > cap { v * (cap / size) } else { v }
+    };
+    let (ti, tj, qi, qj) = (&steps[i], &steps[j], &rotation_steps[i], &rotation_steps[j]);
+    let mut largest = 0.0f64;
+    if mu > 0.0 {
+        // Lever arms: each radius, scaled so a rigid finite turn has no slip (see above).
+        let scale = mid.norm() / (b.ri + b.rj);
+        let (ei, ej) = (b.ri * scale * turn_factor(&motion.rotations[i]), b.rj * scale * turn_factor(&motion.rotations[j]));
+        let slip = tangential(moved - (motion.rotations[i] * ei + motion.rotations[j] * ej).cross(&m));
+        let mobility = ti.displacement_per_force()
+            + tj.displacement_per_force()
+            + ei * ei * qi.displacement_per_force()
+            + ej * ej * qj.displacement_per_force();
+        let total = capped(tangential(b.friction) - slip / mobility, mu * load);
+        let delta = total - b.friction;
+        b.friction = total;
+        // delta on j and -delta on i at the contact point: torques -e_j m x delta and -e_i m x delta.
+        motion.handed[j] += delta * (tj.displacement_per_force() / dt);
+        motion.handed[i] -= delta * (ti.displacement_per_force() / dt);
+        motion.end_velocity[j] += delta * tj.velocity_per_force();
+        motion.end_velocity[i] -= delta * ti.velocity_per_force();
+        let arm = m.cross(&delta);
+        motion.rotations[j] -= arm * (ej * qj.displacement_per_force());
+        motion.rotations[i] -= arm * (ei * qi.displacement_per_force());
+        motion.end_angular_velocity[j] -= arm * (ej * qj.velocity_per_force());
+        motion.end_angular_velocity[i] -= arm * (ei * qi.velocity_per_force());
+        largest = delta.norm() * mobility;
+    }
+    if mu_r > 0.0 {
+        let rolling = tangential(motion.rotations[i] - motion.rotations[j]);
+        let mobility = qi.displacement_per_force() + qj.displacement_per_force();
+        let r_star = b.ri * b.rj / (b.ri + b.rj);
+        let total = capped(tangential(b.rolling) - rolling / mobility, mu_r * r_star * load);
+        let delta = total - b.rolling;
+        b.rolling = total;
+        motion.rotations[i] += delta * qi.displacement_per_force();
+        motion.rotations[j] -= delta * qj.displacement_per_force();
+        motion.end_angular_velocity[i] += delta * qi.velocity_per_force();
+        motion.end_angular_velocity[j] -= delta * qj.velocity_per_force();
+        largest = largest.max(delta.norm() * mobility * r_star);
+    }
+    largest / b.bond_gap
+}
+
+/// 2 tan(phi/2)/phi for the rotation vector `theta` of angle phi (1 + phi^2/12 + ... near 0).
+fn turn_factor(theta: &Vec3) -> f64 {
+    let phi = theta.norm();
+    if phi < 1e-4 { 1.0 + phi * phi / 12.0 } else { 2.0 * (0.5 * phi).tan() / phi }
 }
 
 impl ForceModel for SurfaceForces {
@@ -356,7 +617,11 @@ impl ForceModel for SurfaceForces {
         }
         self.bonds.clear();
         self.guards.clear();
-        for &(i, j) in &self.neighbours {
+        self.watch.clear();
+        self.slot.clear();
+        self.slot.resize(self.neighbours.len(), u32::MAX);
+        let mut guard_slots: Vec<usize> = Vec::new();
+        for (k, &(i, j)) in self.neighbours.iter().enumerate() {
             let (iu, ju) = (i as usize, j as usize);
             let (pi, pj) = (&ctx.props[iu], &ctx.props[ju]);
             let Some(law) = self.laws[pair_index(pi.species as usize, pj.species as usize, self.n_species)] else {
@@ -366,6 +631,11 @@ impl ForceModel for SurfaceForces {
             let d = ctx.sim_box.minimum_image(&ctx.positions[iu], &ctx.positions[ju]);
             let s = d.norm();
             let h = s - ri - rj;
+            let noise = 8.0 * (self.displacement_noise[iu] + self.displacement_noise[ju]);
+            if self.owns_contacts && h >= law.bond_gap + noise && h < WATCH_DRIFT_FRACTION * (ri + rj) + noise {
+                // No guard from the rule below, but a step's drift could still close it.
+                self.watch.push((k as u32, d));
+            }
             if h > law.cutoff_gap || s == 0.0 {
                 continue;
             }
@@ -376,21 +646,38 @@ impl ForceModel for SurfaceForces {
                 // The bond keeps its pair from overlapping and lets it open by at most half its
                 // gap: the adhesion closes a gap of h_c in ~1e-8 s, far below a step, and an
                 // opening a capped solve leaves is taken back over the next steps, not added up.
-                let (min_length, max_length) =
-                    if self.solve_contact { (contact, contact.max(contact + 0.5 * h)) } else { (0.0, s) };
-                self.bonds.push(Bond { i, j, offset: d, strength: -f, force: 0.0, bond_gap: law.bond_gap, min_length, max_length });
+                // With friction or rolling resistance a bond of the last step holds its length
+                // instead (it may not open, nor be pulled in): pulling in the bonds of a closed
+                // loop would need them to slip or roll, which their friction forbids, and the
+                // sweeps would chase the two. So a bond closes to contact in the step it forms
+                // (free of friction until it touches: a pull near pull-off, or inertia, can take
+                // several steps), then sticks.
+                let sticks = self.solve_contact
+                    && (self.friction > 0.0 || self.rolling > 0.0)
+                    && h <= STICKING_GAP * law.bond_gap
+                    && self.last_bond_forces.contains_key(&(i, j));
+                let lengths = if !self.solve_contact {
+                    (0.0, s)
+                } else if sticks {
+                    (contact, s.max(contact))
+                } else if self.friction > 0.0 || self.rolling > 0.0 {
+                    (contact, contact)
+                } else {
+                    (contact, contact.max(contact + 0.5 * h))
+                };
+                self.slot[k] = self.bonds.len() as u32;
+                let mut bond = Bond::new((i, j), (ri, rj), d, -f, law.bond_gap, lengths);
+                bond.sticks = sticks;
+                self.bonds.push(bond);
                 continue;
             }
             // A pair that may touch by the end of the step (8 rms steps each) is kept from
             // overlapping here, with the bonds, rather than by Rapier's contact solver afterwards:
             // Rapier knows no bonds, and its push-out would open them (a third particle pressing
             // on a bonded pair pulled bonds apart by nanometres per step).
-            if self.solve_contact
-                && law.law.attraction.is_some()
-                && h < law.bond_gap + 8.0 * (self.displacement_noise[iu] + self.displacement_noise[ju])
-            {
-                let (min_length, max_length) = (contact, f64::INFINITY);
-                self.guards.push(Bond { i, j, offset: d, strength: 0.0, force: 0.0, bond_gap: law.bond_gap, min_length, max_length });
+            if self.solve_contact && (law.law.attraction.is_some() || self.owns_contacts) && h < law.bond_gap + noise {
+                guard_slots.push(k);
+                self.guards.push(Bond::new((i, j), (ri, rj), d, 0.0, law.bond_gap, (contact, f64::INFINITY)));
             }
             // Relative displacement per unit pair force over the step, m/N.
             let mobility = self.displacement_per_force[iu] + self.displacement_per_force[ju];
@@ -407,6 +694,10 @@ impl ForceModel for SurfaceForces {
             let on_j = normal * f;
             forces[ju] += on_j;
             forces[iu] -= on_j;
+        }
+        let first_guard = self.bonds.len();
+        for (g, k) in guard_slots.into_iter().enumerate() {
+            self.slot[k] = (first_guard + g) as u32;
         }
     }
 }
