@@ -120,8 +120,13 @@ struct Bond {
     friction: Vec3,
     /// Rolling-resistance torque on i, accumulated over the sweeps (N m; -it on j).
     rolling: Vec3,
+    /// Twisting-resistance torque on i about the line of centres (N m; -it on j).
+    twist: f64,
     /// Whether friction and rolling resistance act on it (all but a bond still closing to contact).
     sticks: bool,
+    /// Whether it holds at any load this step: its deterministic load is within its caps
+    /// (see [`SurfaceForces::weld_sticking_clusters`]).
+    held: bool,
 }
 
 impl Bond {
@@ -132,7 +137,7 @@ impl Bond {
     fn new(pair: (u32, u32), radii: (f64, f64), offset: Vec3, strength: f64, bond_gap: f64, lengths: (f64, f64)) -> Bond {
         let ((i, j), (ri, rj), (min_length, max_length)) = (pair, radii, lengths);
         let (friction, rolling, force) = (Vec3::zeros(), Vec3::zeros(), 0.0);
-        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, sticks: true }
+        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false }
     }
 
     /// The normal load the contact carries (N), which caps its friction and rolling torque: the
@@ -146,7 +151,7 @@ impl Bond {
 
     fn force_for(&self, free: f64, mobility: f64) -> f64 {
         if free > self.max_length {
-            ((free - self.max_length) / mobility).min(self.strength)
+            ((free - self.max_length) / mobility).min(if self.held { f64::INFINITY } else { self.strength })
         } else if free < self.min_length {
             (free - self.min_length) / mobility
         } else {
@@ -433,7 +438,17 @@ impl SurfaceForces {
     /// constraint's accumulated forces kept in their bounds, the normal force warm-started from
     /// the last step, swept until converged to [`BOND_TOLERANCE`]). The forces move the particles
     /// by their displacement per force, as [`super::RollingResistance::apply`] does for rotations.
-    pub fn hold_bonds(&mut self, steps: &[LangevinStep], rotation_steps: &[LangevinStep], dt: f64, motion: &mut StepMotion) {
+    /// With both friction and rolling resistance on, clusters of sticking bonds start the sweeps
+    /// moved rigidly, and `loads` (the force models' forces and torques) decide which bonds may
+    /// yield ([`Self::weld_sticking_clusters`]).
+    pub fn hold_bonds(
+        &mut self,
+        steps: &[LangevinStep],
+        rotation_steps: &[LangevinStep],
+        dt: f64,
+        loads: (&[Vec3], &[Vec3]),
+        motion: &mut StepMotion,
+    ) {
         let apply = |b: &Bond, delta: f64, end: &Vec3, motion: &mut StepMotion| {
             let (i, j) = (b.i as usize, b.j as usize);
             // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
@@ -456,8 +471,16 @@ impl SurfaceForces {
             self.slot[k as usize] = (self.bonds.len() + self.guards.len()) as u32;
             self.guards.push(Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, 0.0, bond_gap, (contact, f64::INFINITY)));
         }
-        // Warm start: last step's force on each bond that persists.
+        let (mu, mu_r) = if self.solve_contact { (self.friction, self.rolling) } else { (0.0, 0.0) };
+        let weld = mu > 0.0 && mu_r > 0.0;
+        if weld {
+            self.weld_sticking_clusters(steps, rotation_steps, dt, loads.0, loads.1, motion);
+        }
+        // Warm start: last step's force on each bond that persists (a welded bond has its own).
         for b in &mut self.bonds {
+            if weld && b.sticks {
+                continue;
+            }
             let Some(&last) = self.last_bond_forces.get(&(b.i, b.j)) else { continue };
             let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
             if end.norm() == 0.0 {
@@ -466,7 +489,6 @@ impl SurfaceForces {
             b.force = last.min(b.strength);
             apply(b, b.force, &end, motion);
         }
-        let (mu, mu_r) = if self.solve_contact { (self.friction, self.rolling) } else { (0.0, 0.0) };
         let mut converged = self.bonds.is_empty() && self.guards.is_empty();
         let (mut best, mut stalled) = (f64::INFINITY, 0);
         for _ in 0..MAX_BOND_SWEEPS {
@@ -513,6 +535,212 @@ impl SurfaceForces {
     }
 }
 
+/// A rigid step of a cluster: translation (m) and rotation vector (rad) over the step.
+struct RigidStep {
+    shift: Vec3,
+    turn: Vec3,
+    rotation: nalgebra::Rotation3<f64>,
+}
+
+/// The rigid step of the cluster `members` (positions `relative`, m, any origin) that particles'
+/// free displacements `u` and rotations `theta` imply: their displacement-equivalent forces
+/// u / (displacement per force) and torques summed over the cluster, on its friction and
+/// rotational friction tensor about its centre of friction (free-draining). `None` if the
+/// tensor cannot be inverted. Also returns the centre.
+fn rigid_step(
+    members: &[u32],
+    relative: &[Vec3],
+    steps: &[LangevinStep],
+    rotation_steps: &[LangevinStep],
+    u: impl Fn(usize) -> Vec3,
+    theta: impl Fn(usize) -> Vec3,
+) -> Option<(RigidStep, Vec3)> {
+    let (mut zeta, mut centre) = (0.0, Vec3::zeros());
+    for &k in members {
+        let z = 1.0 / steps[k as usize].displacement_per_force();
+        zeta += z;
+        centre += relative[k as usize] * z;
+    }
+    centre /= zeta;
+    let (mut force, mut torque, mut resistance) = (Vec3::zeros(), Vec3::zeros(), nalgebra::Matrix3::<f64>::zeros());
+    for &k in members {
+        let k = k as usize;
+        let (z, zr) = (1.0 / steps[k].displacement_per_force(), 1.0 / rotation_steps[k].displacement_per_force());
+        let r = relative[k] - centre;
+        let f = u(k) * z;
+        force += f;
+        torque += theta(k) * zr + r.cross(&f);
+        resistance += nalgebra::Matrix3::identity() * (zr + z * r.norm_squared()) - r * r.transpose() * z;
+    }
+    let turn = resistance.try_inverse()? * torque;
+    Some((RigidStep { shift: force / zeta, turn, rotation: nalgebra::Rotation3::new(turn) }, centre))
+}
+
+/// What a bond of a spanning tree carries when its child's subtree needs the constraint force
+/// `fs` and torque `ts` (about the child's centre): (normal force, cohesive positive; friction
+/// on j; rolling torque on i; twisting torque on i), in the conventions of [`Bond`], with `m` the
+/// mid line of centres, `nhat` the end one and `arm` the child's lever arm.
+fn tree_bond_loads(fs: Vec3, ts: Vec3, child_is_j: bool, m: Vec3, nhat: Vec3, arm: f64) -> (f64, Vec3, Vec3, f64) {
+    // Force on j = -force nhat + friction; on i the opposite.
+    let on_j = if child_is_j { fs } else { -fs };
+    let force = -on_j.dot(&nhat);
+    let friction = on_j - m * m.dot(&on_j);
+    // The friction's torque on either end is -arm m x friction; the rest of ts is the pure
+    // torque: -(rolling + twist m) on j, +(rolling + twist m) on i.
+    let pure = (ts + m.cross(&friction) * arm) * if child_is_j { -1.0 } else { 1.0 };
+    let twist = m.dot(&pure);
+    (force, friction, pure - m * twist, twist)
+}
+
+impl SurfaceForces {
+    /// Rigid start of the bond solve. Each cluster joined by sticking bonds is moved as one rigid
+    /// body: the translation and finite rotation its particles' free steps imply
+    /// ([`rigid_step`]). The constraint forces that hold it rigid are put on the bonds of a
+    /// spanning tree (each edge carries what its subtree needs: force, rolling and twisting
+    /// torque), the other bonds none: the sweeps' fixed point, which they then check. Without it
+    /// the sweeps pass corrections along a cluster one bond per sweep and do not converge in a
+    /// compact cluster of a few hundred particles.
+    ///
+    /// A bond yields (breaks, slides, rolls, twists) only to the deterministic part of its load:
+    /// the tree loads of the rigid step of the force models' forces `forces` and `torques` alone.
+    /// A bond whose deterministic load is within its caps is held at any load this step
+    /// ([`Bond::held`]). The Brownian part of the constraint force per step grows as
+    /// 1/sqrt(dt): checked against the caps, it would make rigid-plastic bonds slide and roll at
+    /// a rate set by the step (any cap is exceeded at small enough dt), while a real contact's
+    /// thermal fluctuations are elastic and would have to climb M_c^2/(2 k_r), many kT for any
+    /// bond that holds at all, to yield.
+    #[allow(clippy::too_many_arguments)]
+    fn weld_sticking_clusters(
+        &mut self,
+        steps: &[LangevinStep],
+        rotation_steps: &[LangevinStep],
+        dt: f64,
+        forces: &[Vec3],
+        torques: &[Vec3],
+        motion: &mut StepMotion,
+    ) {
+        let n = self.radii.len();
+        // Adjacency of the sticking bonds (compressed rows).
+        let mut start = vec![0u32; n + 1];
+        for b in self.bonds.iter().filter(|b| b.sticks) {
+            start[b.i as usize + 1] += 1;
+            start[b.j as usize + 1] += 1;
+        }
+        if start.iter().all(|&c| c == 0) {
+            return;
+        }
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut edges = vec![0u32; start[n] as usize];
+        for (index, b) in self.bonds.iter().enumerate().filter(|(_, b)| b.sticks) {
+            for end in [b.i, b.j] {
+                edges[fill[end as usize] as usize] = index as u32;
+                fill[end as usize] += 1;
+            }
+        }
+        // Bonds in a loop carry nothing of the rigid step: held.
+        for b in self.bonds.iter_mut().filter(|b| b.sticks) {
+            b.held = true;
+        }
+        const NONE: u32 = u32::MAX;
+        let mut parent_bond = vec![NONE; n];
+        let mut seen = vec![false; n];
+        let mut relative = vec![Vec3::zeros(); n];
+        let mut order: Vec<u32> = Vec::new();
+        let zero = || vec![Vec3::zeros(); n];
+        let (mut sub_force, mut sub_torque, mut det_force, mut det_torque) = (zero(), zero(), zero(), zero());
+        for root in 0..n {
+            if seen[root] || start[root] == start[root + 1] {
+                continue;
+            }
+            // Breadth-first tree: order, each particle's bond to its parent, positions relative
+            // to the root through the bonds' minimum-image offsets (so unwrapped).
+            let first = order.len();
+            seen[root] = true;
+            order.push(root as u32);
+            let mut head = first;
+            while head < order.len() {
+                let k = order[head] as usize;
+                head += 1;
+                for &e in &edges[start[k] as usize..start[k + 1] as usize] {
+                    let b = &self.bonds[e as usize];
+                    let (other, offset) = if b.i as usize == k { (b.j as usize, b.offset) } else { (b.i as usize, -b.offset) };
+                    if !seen[other] {
+                        seen[other] = true;
+                        parent_bond[other] = e;
+                        relative[other] = relative[k] + offset;
+                        order.push(other as u32);
+                    }
+                }
+            }
+            let members = &order[first..];
+            let full = rigid_step(members, &relative, steps, rotation_steps, |k| motion.handed[k] * dt, |k| motion.rotations[k]);
+            let det = rigid_step(
+                members,
+                &relative,
+                steps,
+                rotation_steps,
+                |k| forces[k] * steps[k].displacement_per_force(),
+                |k| torques[k] * rotation_steps[k].displacement_per_force(),
+            );
+            let (Some((full, centre)), Some((det, _))) = (full, det) else { continue };
+            for &k in members {
+                let k = k as usize;
+                let r = relative[k] - centre;
+                let moved = full.shift + full.rotation * r - r;
+                let f = (moved - motion.handed[k] * dt) / steps[k].displacement_per_force();
+                let t = (full.turn - motion.rotations[k]) / rotation_steps[k].displacement_per_force();
+                motion.handed[k] = moved / dt;
+                motion.rotations[k] = full.turn;
+                motion.end_velocity[k] += f * steps[k].velocity_per_force();
+                motion.end_angular_velocity[k] += t * rotation_steps[k].velocity_per_force();
+                (sub_force[k], sub_torque[k]) = (f, t);
+                // The deterministic constraint force: to first order in the rigid step.
+                let det_moved = det.shift + det.turn.cross(&r);
+                det_force[k] = (det_moved - forces[k] * steps[k].displacement_per_force()) / steps[k].displacement_per_force();
+                det_torque[k] = (det.turn - torques[k] * rotation_steps[k].displacement_per_force()) / rotation_steps[k].displacement_per_force();
+            }
+            // What each tree bond carries: its subtree's constraint force, and torque about the
+            // child's centre (children before parents).
+            for &k in members.iter().rev() {
+                let k = k as usize;
+                let e = parent_bond[k];
+                if e == NONE {
+                    continue;
+                }
+                let b = &mut self.bonds[e as usize];
+                let child_is_j = b.j as usize == k;
+                let p = if child_is_j { b.i as usize } else { b.j as usize };
+                let (fs, ts, dfs, dts) = (sub_force[k], sub_torque[k], det_force[k], det_torque[k]);
+                let shift = relative[k] - relative[p];
+                sub_force[p] += fs;
+                sub_torque[p] += ts + shift.cross(&fs);
+                det_force[p] += dfs;
+                det_torque[p] += dts + shift.cross(&dfs);
+                let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
+                let mid = (b.offset + end) * 0.5;
+                let (Some(nhat), Some(m)) = (end.try_normalize(0.0), mid.try_normalize(0.0)) else { continue };
+                let scale = mid.norm() / (b.ri + b.rj);
+                let arm = if child_is_j {
+                    b.rj * scale * turn_factor(&motion.rotations[b.j as usize])
+                } else {
+                    b.ri * scale * turn_factor(&motion.rotations[b.i as usize])
+                };
+                (b.force, b.friction, b.rolling, b.twist) = tree_bond_loads(fs, ts, child_is_j, m, nhat, arm);
+                let (force, friction, rolling, twist) = tree_bond_loads(dfs, dts, child_is_j, m, nhat, arm);
+                let load = (b.strength - force).max(0.0);
+                let torque_cap = self.rolling * b.ri * b.rj / (b.ri + b.rj) * load;
+                b.held = force <= b.strength
+                    && friction.norm() <= self.friction * load
+                    && rolling.norm() <= torque_cap
+                    && twist.abs() <= torque_cap;
+            }
+        }
+    }
+}
+
 /// The step's motion the implicit stages correct, per particle.
 pub struct StepMotion<'a> {
     /// Displacement over the step divided by dt (the velocity handed to Rapier), m/s.
@@ -547,7 +775,7 @@ fn hold_tangential(
     dt: f64,
     motion: &mut StepMotion,
 ) -> f64 {
-    let load = b.load();
+    let load = if b.held { f64::INFINITY } else { b.load() };
     let (i, j) = (b.i as usize, b.j as usize);
     let moved = (motion.handed[j] - motion.handed[i]) * dt;
     let mid = b.offset + moved * 0.5;
@@ -591,6 +819,17 @@ fn hold_tangential(
         let total = capped(tangential(b.rolling) - rolling / mobility, mu_r * r_star * load);
         let delta = total - b.rolling;
         b.rolling = total;
+        motion.rotations[i] += delta * qi.displacement_per_force();
+        motion.rotations[j] -= delta * qj.displacement_per_force();
+        motion.end_angular_velocity[i] += delta * qi.velocity_per_force();
+        motion.end_angular_velocity[j] -= delta * qj.velocity_per_force();
+        largest = largest.max(delta.norm() * mobility * r_star);
+        // Twisting about the line of centres, with the same coefficient.
+        let twist = m.dot(&(motion.rotations[i] - motion.rotations[j]));
+        let cap = mu_r * r_star * load;
+        let total = (b.twist - twist / mobility).clamp(-cap, cap);
+        let delta = m * (total - b.twist);
+        b.twist = total;
         motion.rotations[i] += delta * qi.displacement_per_force();
         motion.rotations[j] -= delta * qj.displacement_per_force();
         motion.end_angular_velocity[i] += delta * qi.velocity_per_force();
