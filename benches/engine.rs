@@ -29,6 +29,9 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// Surface forces of an aggregating suspension: 0.1 M salt, zeta -5 mV, vdW and JKR bonds.
+const ADHESIVE: &str = "[chemistry]\nionic_strength_mol_per_l = 0.1\n[chemistry.species.species0]\nzeta = -0.005\n[interactions.vdw]\nenabled = true\n[interactions.edl]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3";
+
 fn scene(n: usize, fraction: f64, planar: bool, extra: &str) -> Scene {
     let text = format!(
         r#"
@@ -201,6 +204,10 @@ fn main() {
         Variant { name: "rolling_resistance_off", scene_extra: "[contact]\nrolling_friction = 0.0", apply: |_| {} },
         Variant { name: "gravity_on", scene_extra: "", apply: |_| {} },
         Variant { name: "brownian_off", scene_extra: "[brownian]\nenabled = false\nrotational = false", apply: |_| {} },
+        // Van der Waals, double layer and JKR bonds on (no barrier): every pair attracts, so the
+        // surface forces take all particle contacts (bonds, friction, rolling; rigid clusters)
+        // and Rapier sees no particle pair.
+        Variant { name: "adhesive_bonds_own_contacts", scene_extra: ADHESIVE, apply: |_| {} },
     ];
     let mut settings = std::fs::File::create(dir.join("engine_settings.csv")).unwrap();
     writeln!(settings, "variant,dim,state,n_particles,steps,us_per_particle_step,rapier_us,ratio_to_default").unwrap();

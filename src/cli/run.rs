@@ -245,7 +245,7 @@ fn analysis_cells(totals: Option<&PopulationTotals>) -> Vec<Option<f64>> {
 }
 
 /// The analysis settings of a resolved scene for particles of mean radius `mean_radius`.
-fn population_settings(scene: &Scene, mean_radius: f64) -> PopulationSettings {
+pub fn population_settings(scene: &Scene, mean_radius: f64) -> PopulationSettings {
     let a = scene.analysis.clone().expect("resolved scenes carry [analysis]");
     let mut sections = Vec::new();
     if let Some(spec) = &a.slice {

@@ -142,9 +142,9 @@ impl World {
                 self.planar,
                 &self.scene,
                 i as u128,
-                super::particle_groups(self.spring.is_some()),
+                super::particle_groups(!self.rapier_pairs),
             );
-            let (h, _) = physics.insert(body, collider);
+            let h = super::insert_particle(&mut physics, body, collider, self.colliders);
             physics.bodies[h].set_rotation(self.orientations[i], false);
             bodies.push(h);
         }

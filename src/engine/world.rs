@@ -130,6 +130,10 @@ pub struct World {
     /// Particle pairs (i < j) whose normal contact this step's surface forces solved with the
     /// bonds; Rapier's solver leaves them alone ([`PairFilter`]).
     owned_pairs: Vec<(u32, u32)>,
+    /// Whether Rapier sees particle pairs (no engine of ours solves their contact).
+    rapier_pairs: bool,
+    /// Whether particles have Rapier colliders (particle pairs or walls need them).
+    colliders: bool,
     sim_box: SimBox,
     planar: bool,
     brownian: bool,
@@ -222,8 +226,10 @@ impl World {
                 }
             }
         }
-        // Particle pairs are Rapier contacts only when no engine of ours solves them.
+        // Particle pairs are Rapier contacts only when no engine of ours solves them; without
+        // them and without walls a particle needs no collider (Rapier then only integrates).
         let rapier_pairs = !spring_dashpot && !surface.as_ref().is_some_and(SurfaceForces::owns_contacts);
+        let colliders = rapier_pairs || scene.domain.boundary == Some(Boundary::Walls);
 
         let mut bodies = Vec::with_capacity(n);
         for i in 0..n {
@@ -238,8 +244,7 @@ impl World {
                 i as u128,
                 particle_groups(!rapier_pairs),
             );
-            let (h, _) = physics.insert(body.linvel(to_rapier(&v0)), collider);
-            bodies.push(h);
+            bodies.push(insert_particle(&mut physics, body.linvel(to_rapier(&v0)), collider, colliders));
         }
         if scene.domain.boundary == Some(Boundary::Walls) {
             add_walls(&mut physics, &sim_box, planar, r_max, scene);
@@ -325,6 +330,8 @@ impl World {
             ghost_dx: if images.is_some() { vec![Vec3::zeros(); n] } else { Vec::new() },
             images,
             owned_pairs: Vec::new(),
+            rapier_pairs,
+            colliders,
             sim_box,
             planar,
             brownian,
@@ -474,7 +481,16 @@ impl World {
         if let Some(images) = &mut self.images {
             images.sync(&mut self.physics, &self.bodies);
         }
-        if self.images.is_some() || self.surface.is_some() {
+        if !self.colliders {
+            // No particle has a collider (our engines solve every contact, and there are no
+            // walls): a Rapier step would only move each body by its velocity. Done here, at a
+            // tenth of the cost of Rapier's pipeline for bodies that cannot touch anything.
+            for (i, &h) in self.bodies.iter().enumerate() {
+                let body = &mut self.physics.bodies[h];
+                let p = from_rapier(body.translation()) + self.handed_linvel[i] * self.dt;
+                body.set_translation(to_rapier(&p), false);
+            }
+        } else if self.images.is_some() || self.surface.is_some() {
             let filter = PairFilter { owned: &self.owned_pairs };
             self.physics.step_with_events(&filter, &());
         } else {
@@ -892,7 +908,8 @@ impl World {
 /// free step with the exact centre distance). Rapier's solver linearises non-penetration along
 /// the start-of-step normal, so a pair the guards leave exactly touching after a tangential step
 /// t looks t^2/(2 R) deep to it, and its push-out opened bonds by nanometres per step at large
-/// dt. The contact manifold is kept (rolling resistance and outputs read it).
+/// dt. The contact manifold is kept (rolling resistance of the pairs Rapier solves reads it);
+/// outputs take constrained pairs from the surface forces, with the load solved there.
 struct PairFilter<'a> {
     owned: &'a [(u32, u32)],
 }
@@ -1130,6 +1147,16 @@ fn particle_body(
         .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
         .user_data(user_data);
     (body, collider)
+}
+
+/// Inserts a particle's body, with its collider when `with_collider`.
+pub(super) fn insert_particle(
+    physics: &mut PhysicsWorld,
+    body: RigidBodyBuilder,
+    collider: ColliderBuilder,
+    with_collider: bool,
+) -> RigidBodyHandle {
+    if with_collider { physics.insert(body, collider).0 } else { physics.insert_body(body) }
 }
 
 /// Static walls at the box faces (x and y in planar scenes), thick enough that no step crosses them.

@@ -36,6 +36,14 @@
 //!   `[run] resolve_interactions = true` picks a step that does).
 //!
 //! Both regimes apply forces as equal and opposite pairs: total momentum is conserved to round-off.
+//!
+//! **Contact mechanics of bonds.** With the constraint contact, the bond solve also gives each
+//! bond and guard Coulomb friction and rolling and twisting resistance on its load (compression
+//! plus, for a bond, its strength). A bond closes to contact in the steps it forms and then
+//! sticks: it holds its length, and clusters of sticking bonds start the solve moved rigidly
+//! ([`SurfaceForces::weld_sticking_clusters`]); a bond yields (breaks, slides, rolls) only to the
+//! deterministic part of its load. When every pair of the scene attracts, this engine takes all
+//! particle contacts ([`SurfaceForces::take_all_contacts`]) and Rapier sees no particle pair.
 
 use super::dlvo::DlvoPair;
 use super::pair::PairLaw;
@@ -49,12 +57,11 @@ use crate::snapshot::{Contact, SimBox, Vec3};
 
 /// Most projected Gauss-Seidel sweeps over the bonds and guards per step. One sweep is exact for
 /// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
-/// when no correction in a sweep moves its pair by more than [`BOND_TOLERANCE`] x its bond gap;
-/// constraints start from the previous step's forces (warm start), so a steady load converges in
-/// one or two sweeps. Compact planar clusters (closed loops of two-sided constraints) converge
-/// slowly; what a capped solve leaves is taken back next step (overlap pushed out, opening pulled
-/// in). Measured on the flocculation example: 500 sweeps, largest overlap 0.4 nm and 160 s of
-/// run; 60 sweeps (here), see docs/benchmarks.md.
+/// when no correction in a sweep moves its pair by more than [`BOND_TOLERANCE`] x its bond gap,
+/// or when they stall ([`STALLED_SWEEPS`]). Sticking clusters start at their rigid step, so a
+/// sweep or two usually does (the flocculation example: 6.6 sweeps a step on average, 7 % of
+/// steps stopped here); without that start compact planar clusters took the full 60 every step.
+/// What a capped solve leaves is taken back next step (overlap pushed out).
 const MAX_BOND_SWEEPS: usize = 60;
 
 /// A bond sticks (friction and rolling resistance act on it) once its gap is below this

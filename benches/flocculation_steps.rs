@@ -1,0 +1,114 @@
+//! Run time against error for a whole flocculation run: the default example scene
+//! (data/scenes/flocculation.toml: 500 cells, planar, 25 %, 12 s) at dt = auto/2, auto, 2x and
+//! 4x auto, several seeds each. Per run: final aggregate count, mean coordination number,
+//! ensemble fractal dimension, external surface fraction, wall time of the steps. The fine step
+//! (auto/2) is the reference; the spread over seeds is the statistical error of each mean.
+//!
+//! `cargo bench --bench flocculation_steps` (about 4 minutes); writes
+//! target/bench/flocculation_steps.csv. `FLOCDEM_FLOC_SEEDS=n` sets the number of seeds (4).
+
+use flocdem::analysis::population::{analyse, label_particles};
+use flocdem::cli::run::population_settings;
+use flocdem::engine::world::World;
+use flocdem::scene::{Scene, TimeStep};
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+struct Outcome {
+    factor: f64,
+    seed: u64,
+    dt: f64,
+    steps: u64,
+    wall_s: f64,
+    aggregates: usize,
+    coordination: f64,
+    fractal_dimension: f64,
+    external_fraction: f64,
+}
+
+fn run(file: &Path, factor: f64, seed: u64) -> Outcome {
+    let mut s = Scene::load(file).unwrap();
+    s.run.seed = Some(seed);
+    let auto = s.clone().resolve(file).unwrap().run.dt();
+    s.run.dt = Some(TimeStep::Value(factor * auto));
+    s.run.output_interval = None;
+    let s = s.resolve(file).unwrap();
+    let mut w = World::new(&s, file).unwrap();
+    let steps = s.run.steps.unwrap();
+    let t = Instant::now();
+    for _ in 0..steps {
+        w.step().unwrap();
+    }
+    let wall_s = t.elapsed().as_secs_f64();
+    let snap = w.snapshot();
+    let mean_radius = w.props().iter().map(|p| p.radius).sum::<f64>() / w.len() as f64;
+    let settings = population_settings(&s, mean_radius);
+    let labelled = label_particles(&snap.particles, settings.contact_tolerance).unwrap();
+    let p = analyse(&snap.particles, labelled, &settings);
+    let totals = &p.totals;
+    Outcome {
+        factor,
+        seed,
+        dt: s.run.dt(),
+        steps,
+        wall_s,
+        aggregates: p.rows.len(),
+        coordination: totals.mean_coordination_number,
+        fractal_dimension: totals.mass_radius.as_ref().map_or(f64::NAN, |f| f.fractal_dimension),
+        external_fraction: totals.fraction(totals.external_surface).unwrap_or(f64::NAN),
+    }
+}
+
+fn mean_and_error(x: &[f64]) -> (f64, f64) {
+    let x: Vec<f64> = x.iter().copied().filter(|v| v.is_finite()).collect();
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, (var / n).sqrt())
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = root.join("data/scenes/flocculation.toml");
+    let dir = root.join("target/bench");
+    std::fs::create_dir_all(&dir).unwrap();
+    let seeds: u64 = std::env::var("FLOCDEM_FLOC_SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(4);
+    let mut out = std::fs::File::create(dir.join("flocculation_steps.csv")).unwrap();
+    writeln!(out, "dt_over_auto,seed,dt_s,steps,wall_s,n_aggregates,mean_coordination_number,fractal_dimension,external_surface_fraction").unwrap();
+    let mut all = Vec::new();
+    for factor in [0.5, 1.0, 2.0, 4.0] {
+        for seed in 1..=seeds {
+            let o = run(&file, factor, seed);
+            println!(
+                "dt/auto {:>4} seed {} : {:>6} steps {:>7.1} s  aggregates {:>3}  C {:.3}  D_f {:.3}  external {:.3}",
+                o.factor, o.seed, o.steps, o.wall_s, o.aggregates, o.coordination, o.fractal_dimension, o.external_fraction
+            );
+            writeln!(
+                out,
+                "{},{},{:e},{},{:.3},{},{},{},{}",
+                o.factor, o.seed, o.dt, o.steps, o.wall_s, o.aggregates, o.coordination, o.fractal_dimension, o.external_fraction
+            )
+            .unwrap();
+            all.push(o);
+        }
+    }
+    println!("\nmeans over seeds (+- standard error), and each against auto/2:");
+    let of = |f: f64, q: &dyn Fn(&Outcome) -> f64| -> Vec<f64> { all.iter().filter(|o| o.factor == f).map(q).collect() };
+    let quantities: [(&str, &dyn Fn(&Outcome) -> f64); 5] = [
+        ("wall_s", &|o| o.wall_s),
+        ("n_aggregates", &|o| o.aggregates as f64),
+        ("coordination", &|o| o.coordination),
+        ("fractal_dimension", &|o| o.fractal_dimension),
+        ("external_fraction", &|o| o.external_fraction),
+    ];
+    for factor in [0.5, 1.0, 2.0, 4.0] {
+        let mut line = format!("dt/auto {factor:>4}:");
+        for (name, q) in &quantities {
+            let (m, e) = mean_and_error(&of(factor, q));
+            let (r, re) = mean_and_error(&of(0.5, q));
+            line += &format!("  {name} {m:.3} +- {e:.3} (diff {:+.3} +- {:.3})", m - r, (e * e + re * re).sqrt());
+        }
+        println!("{line}");
+    }
+}
