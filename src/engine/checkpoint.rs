@@ -390,4 +390,30 @@ mod tests {
         }
         assert_eq!(original.capture(), restored.capture());
     }
+
+    #[test]
+    fn a_rebuild_keeps_who_solves_the_contacts() {
+        // Every pair attracts: the surface forces take all contacts, and in a periodic box the
+        // particles have no Rapier collider, before and after a rebuild. With walls they have
+        // one (for the walls), and still no particle pair reaches Rapier's solver.
+        let attracting = "[interactions.vdw]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3\n";
+        for (boundary, colliders) in [("periodic", 0), ("walls", 30)] {
+            let text = format!(
+                "[[species]]\ncount = 30\nvolume_fraction = 0.2\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\nboundary = \"{boundary}\"\n[chemistry]\npH = 2.5\nionic_strength_mol_per_l = 0.1\n{attracting}[run]\nsteps = 40\n"
+            );
+            let scene = Scene::parse(&text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap();
+            let mut world = World::new(&scene, Path::new("s.toml")).unwrap();
+            assert!(world.surface.as_ref().unwrap().owns_contacts());
+            let particle_colliders = |w: &World| w.physics.colliders.iter().filter(|(_, c)| c.user_data != u128::MAX).count();
+            let groups = |w: &World| {
+                w.physics.colliders.iter().filter(|(_, c)| c.user_data != u128::MAX).map(|(_, c)| c.collision_groups()).collect::<Vec<_>>()
+            };
+            assert_eq!(particle_colliders(&world), colliders, "{boundary}");
+            let before = groups(&world);
+            world.rebuild_physics();
+            assert_eq!(particle_colliders(&world), colliders, "{boundary} after the rebuild");
+            assert_eq!(groups(&world), before, "{boundary}: collision groups changed by the rebuild");
+            assert!(before.iter().all(|g| *g == super::super::particle_groups(true)), "{boundary}: particles pair in Rapier");
+        }
+    }
 }
