@@ -107,21 +107,39 @@ fn main() {
         points.push(Point { case: "msd_crowded_30pc_3d", factor, dt, steps, wall, measured: msd, reference, std_error: err });
     }
 
+    // The approach time, where the step matters: dt against the interaction rule's step, up to
+    // the Brownian step's size (about 5e4 x here), against the quadrature.
+    let factors = [0.25, 1.0, 4.0, 16.0, 64.0, 1024.0, 16384.0];
+    for (&factor, p) in factors.iter().zip(flocdem::validation::surface::vdw_approach_against_step(&factors).unwrap()) {
+        points.push(Point {
+            case: "approach_vdw_40nm",
+            factor,
+            dt: p.dt,
+            steps: p.steps,
+            wall: p.wall_s,
+            measured: p.measured,
+            reference: p.reference,
+            std_error: 0.0,
+        });
+    }
+
     let mut csv = std::fs::File::create(dir.join("accuracy.csv")).unwrap();
-    writeln!(csv, "case,dt_over_auto,dt_s,steps,wall_s,measured_m2,reference_m2,rel_error,rel_std_error").unwrap();
+    // MSD cases in m^2; the approach in s, its dt_over_auto against the interaction rule's step.
+    writeln!(csv, "case,dt_over_auto,dt_s,steps,wall_s,measured_si,reference_si,unit,rel_error,rel_std_error").unwrap();
     println!("{:<20} {:>7} {:>10} {:>6} {:>8} {:>10} {:>10}", "case", "dt/auto", "dt_s", "steps", "wall_s", "rel_error", "std_error");
     for p in &points {
         let e = p.measured / p.reference - 1.0;
         let se = p.std_error / p.reference;
         println!("{:<20} {:>7} {:>10.3e} {:>6} {:>8.2} {:>+10.4} {:>10.4}", p.case, p.factor, p.dt, p.steps, p.wall, e, se);
-        writeln!(csv, "{},{},{:e},{},{},{:e},{:e},{e},{se}", p.case, p.factor, p.dt, p.steps, p.wall, p.measured, p.reference).unwrap();
+        let unit = if p.case.starts_with("approach") { "s" } else { "m2" };
+        writeln!(csv, "{},{},{:e},{},{},{:e},{:e},{unit},{e},{se}", p.case, p.factor, p.dt, p.steps, p.wall, p.measured, p.reference).unwrap();
     }
     let mut fig = Figure::new(
         "Run time against error across time steps (default dt = auto: factor 1)",
         Axis::log("wall time of the run, s"),
-        Axis::log("|relative error| of the MSD (crowded: against dt = auto/4)"),
+        Axis::log("|relative error| (MSD; crowded: against dt = auto/4; approach: quadrature)"),
     );
-    for case in ["msd_free_3d", "msd_crowded_30pc_3d"] {
+    for case in ["msd_free_3d", "msd_crowded_30pc_3d", "approach_vdw_40nm"] {
         let sel: Vec<&Point> = points.iter().filter(|p| p.case == case && (p.measured != p.reference)).collect();
         let x: Vec<f64> = sel.iter().map(|p| p.wall).collect();
         let y: Vec<f64> = sel.iter().map(|p| (p.measured / p.reference - 1.0).abs().max(1e-5)).collect();

@@ -109,3 +109,28 @@ fn without_friction_and_rolling_resistance_a_dimer_turns_faster_than_a_rigid_one
     assert!((c - expected_c).abs() < 4.0 * c_error, "axis correlation {c} at {lag} s, hinged dimer {expected_c} (error {c_error})");
     assert!((c - rigid_c).abs() > 8.0 * c_error, "axis correlation {c} not told from a rigid dimer's {rigid_c}");
 }
+
+#[test]
+fn weak_bonds_that_yield_next_to_held_ones_do_not_throw_particles_at_twice_the_auto_step() {
+    // The example scene (JKR from continuity: 26 pN bonds, rolling caps 6e-19 N m, which the
+    // van der Waals pull of a neighbour exceeds) at seed 2 and 2x auto: when clusters were
+    // welded whatever their bonds' loads, a yielding bond beside held (unbounded) ones left a
+    // stalled solve with 0.3 um corrections, and at step 9364 two particles overlapped by 74 %
+    // of R*. Now such a cluster is left to the capped sweeps.
+    use flocdem::scene::{Scene, TimeStep};
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/flocculation.toml");
+    let mut s = Scene::load(&file).unwrap();
+    s.run.seed = Some(2);
+    let auto = s.clone().resolve(&file).unwrap().run.dt();
+    s.run.dt = Some(TimeStep::Value(2.0 * auto));
+    s.run.output_interval = None;
+    let s = s.resolve(&file).unwrap();
+    let mut w = World::new(&s, &file).unwrap();
+    let mut deepest: f64 = 0.0;
+    for _ in 0..9400 {
+        w.step().unwrap();
+        deepest = deepest.max(w.contacts().iter().map(|c| -c.gap).fold(0.0, f64::max));
+    }
+    // R* = 0.25 um: 1 % of it.
+    assert!(deepest < 2.5e-9, "deepest overlap {deepest:e} m");
+}

@@ -1,5 +1,11 @@
-//! The world: one dynamic Rapier body with a ball collider per particle, our force models, and
-//! the step that joins them.
+//! The world: one dynamic Rapier body per particle (with a ball collider when Rapier has
+//! contacts to solve for it), our force models, and the step that joins them.
+//!
+//! Who solves particle contacts: Rapier's constraint (default), unless an engine of ours does.
+//! The spring-dashpot model takes them all. So do the surface forces when every pair of the scene
+//! attracts (bonds and guards with friction and rolling resistance, [`SurfaceForces`]). Then
+//! particle pairs never enter Rapier; with no walls either, particles have no collider and the
+//! bodies are moved by their velocity without Rapier's pipeline.
 //!
 //! Each step: the force models add their forces; the exact Langevin update ([`LangevinStep`])
 //! turns force, drag and Brownian noise into the step's displacement, handed to Rapier as the

@@ -553,12 +553,13 @@ struct RigidStep {
 /// free displacements `u` and rotations `theta` imply: their displacement-equivalent forces
 /// u / (displacement per force) and torques summed over the cluster, on its friction and
 /// rotational friction tensor about its centre of friction (free-draining). `None` if the
-/// tensor cannot be inverted. Also returns the centre.
+/// tensor cannot be inverted. Also returns the centre. Without `rotates` (a cluster joined to its
+/// own periodic image) the step is a translation.
 fn rigid_step(
     members: &[u32],
     relative: &[Vec3],
-    steps: &[LangevinStep],
-    rotation_steps: &[LangevinStep],
+    (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
+    rotates: bool,
     u: impl Fn(usize) -> Vec3,
     theta: impl Fn(usize) -> Vec3,
 ) -> Option<(RigidStep, Vec3)> {
@@ -579,7 +580,7 @@ fn rigid_step(
         torque += theta(k) * zr + r.cross(&f);
         resistance += nalgebra::Matrix3::identity() * (zr + z * r.norm_squared()) - r * r.transpose() * z;
     }
-    let turn = resistance.try_inverse()? * torque;
+    let turn = if rotates { resistance.try_inverse()? * torque } else { Vec3::zeros() };
     Some((RigidStep { shift: force / zeta, turn, rotation: nalgebra::Rotation3::new(turn) }, centre))
 }
 
@@ -683,16 +684,66 @@ impl SurfaceForces {
                 }
             }
             let members = &order[first..];
-            let full = rigid_step(members, &relative, steps, rotation_steps, |k| motion.handed[k] * dt, |k| motion.rotations[k]);
+            // A bond whose offset is not the tree's path between its ends closes a loop round the
+            // periodic box: the cluster is joined to its own image and cannot turn.
+            let rotates = members.iter().all(|&k| {
+                edges[start[k as usize] as usize..start[k as usize + 1] as usize].iter().all(|&e| {
+                    let b = &self.bonds[e as usize];
+                    (relative[b.j as usize] - relative[b.i as usize] - b.offset).norm() < 0.5 * (b.ri + b.rj)
+                })
+            });
+            let mobilities = (steps, rotation_steps);
+            let full = rigid_step(members, &relative, mobilities, rotates, |k| motion.handed[k] * dt, |k| motion.rotations[k]);
             let det = rigid_step(
                 members,
                 &relative,
-                steps,
-                rotation_steps,
+                mobilities,
+                rotates,
                 |k| forces[k] * steps[k].displacement_per_force(),
                 |k| torques[k] * rotation_steps[k].displacement_per_force(),
             );
             let (Some((full, centre)), Some((det, _))) = (full, det) else { continue };
+            // First the deterministic loads: a cluster is welded only if every tree bond holds
+            // them (loop bonds carry none). One that does not is left to the sweeps, bond by
+            // bond with their caps: held bonds next to yielding ones (unbounded against bounded
+            // forces) made a stalled solve leave corrections of the order of a radius.
+            for &k in members {
+                let k = k as usize;
+                let r = relative[k] - centre;
+                let det_moved = det.shift + det.turn.cross(&r);
+                det_force[k] = (det_moved - forces[k] * steps[k].displacement_per_force()) / steps[k].displacement_per_force();
+                det_torque[k] = (det.turn - torques[k] * rotation_steps[k].displacement_per_force()) / rotation_steps[k].displacement_per_force();
+            }
+            let mut holds = true;
+            for &k in members.iter().rev() {
+                let k = k as usize;
+                let e = parent_bond[k];
+                if e == NONE {
+                    continue;
+                }
+                let b = &self.bonds[e as usize];
+                let child_is_j = b.j as usize == k;
+                let p = if child_is_j { b.i as usize } else { b.j as usize };
+                let (dfs, dts) = (det_force[k], det_torque[k]);
+                det_force[p] += dfs;
+                det_torque[p] += dts + (relative[k] - relative[p]).cross(&dfs);
+                let Some(n) = b.offset.try_normalize(0.0) else { continue };
+                let (force, friction, rolling, twist) = tree_bond_loads(dfs, dts, child_is_j, n, n, if child_is_j { b.rj } else { b.ri });
+                let load = (b.strength - force).max(0.0);
+                let torque_cap = self.rolling * b.ri * b.rj / (b.ri + b.rj) * load;
+                holds &= force <= b.strength
+                    && friction.norm() <= self.friction * load
+                    && rolling.norm() <= torque_cap
+                    && twist.abs() <= torque_cap;
+            }
+            if !holds {
+                for &k in members {
+                    for &e in &edges[start[k as usize] as usize..start[k as usize + 1] as usize] {
+                        self.bonds[e as usize].held = false;
+                    }
+                }
+                continue;
+            }
             for &k in members {
                 let k = k as usize;
                 let r = relative[k] - centre;
@@ -704,10 +755,6 @@ impl SurfaceForces {
                 motion.end_velocity[k] += f * steps[k].velocity_per_force();
                 motion.end_angular_velocity[k] += t * rotation_steps[k].velocity_per_force();
                 (sub_force[k], sub_torque[k]) = (f, t);
-                // The deterministic constraint force: to first order in the rigid step.
-                let det_moved = det.shift + det.turn.cross(&r);
-                det_force[k] = (det_moved - forces[k] * steps[k].displacement_per_force()) / steps[k].displacement_per_force();
-                det_torque[k] = (det.turn - torques[k] * rotation_steps[k].displacement_per_force()) / rotation_steps[k].displacement_per_force();
             }
             // What each tree bond carries: its subtree's constraint force, and torque about the
             // child's centre (children before parents).
@@ -720,12 +767,9 @@ impl SurfaceForces {
                 let b = &mut self.bonds[e as usize];
                 let child_is_j = b.j as usize == k;
                 let p = if child_is_j { b.i as usize } else { b.j as usize };
-                let (fs, ts, dfs, dts) = (sub_force[k], sub_torque[k], det_force[k], det_torque[k]);
-                let shift = relative[k] - relative[p];
+                let (fs, ts) = (sub_force[k], sub_torque[k]);
                 sub_force[p] += fs;
-                sub_torque[p] += ts + shift.cross(&fs);
-                det_force[p] += dfs;
-                det_torque[p] += dts + shift.cross(&dfs);
+                sub_torque[p] += ts + (relative[k] - relative[p]).cross(&fs);
                 let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
                 let mid = (b.offset + end) * 0.5;
                 let (Some(nhat), Some(m)) = (end.try_normalize(0.0), mid.try_normalize(0.0)) else { continue };
@@ -736,13 +780,6 @@ impl SurfaceForces {
                     b.ri * scale * turn_factor(&motion.rotations[b.i as usize])
                 };
                 (b.force, b.friction, b.rolling, b.twist) = tree_bond_loads(fs, ts, child_is_j, m, nhat, arm);
-                let (force, friction, rolling, twist) = tree_bond_loads(dfs, dts, child_is_j, m, nhat, arm);
-                let load = (b.strength - force).max(0.0);
-                let torque_cap = self.rolling * b.ri * b.rj / (b.ri + b.rj) * load;
-                b.held = force <= b.strength
-                    && friction.norm() <= self.friction * load
-                    && rolling.norm() <= torque_cap
-                    && twist.abs() <= torque_cap;
             }
         }
     }

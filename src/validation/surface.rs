@@ -121,6 +121,38 @@ fn approach_case(case: &str, text: &str, viscosity: f64, h0_of: impl Fn(&DlvoPai
     })
 }
 
+/// One approach of the run-time-against-error table: dt (s), steps, wall time of the steps (s),
+/// measured and reference approach time (s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApproachPoint {
+    pub dt: f64,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub measured: f64,
+    pub reference: f64,
+}
+
+/// The van der Waals approach from 40 nm to the JKR gap (the `approach_time_vdw_40nm_to_contact`
+/// case) at dt = each of `factors` x the interaction rule's step, against its quadrature.
+pub fn vdw_approach_against_step(factors: &[f64]) -> Result<Vec<ApproachPoint>> {
+    let probe = pair_scene(VDW_JKR, MU, 1e-6)?;
+    let law = first_pair_law(&probe)?;
+    let (h0, gamma) = (40e-9, 6.0 * PI * MU * RADIUS);
+    let reference = overdamped_approach_time(&|h| law.force(h, RADIUS, RADIUS), h0, HC, gamma, gamma, &[HC], 1e-12)
+        .map_err(|e| Error::Runtime(format!("approach reference: {e}")))?;
+    let interactions = probe.surface_interactions(Path::new(".")).ok().and_then(|x| x.1).expect("interactions");
+    let rule = interaction_time_step(&probe, &interactions, DEFAULT_STEP_FRACTION, None).expect("a resolving step");
+    let mut points = Vec::new();
+    for &factor in factors {
+        let dt = factor * rule;
+        let mut w = pair_world(&pair_scene(VDW_JKR, MU, dt)?, h0)?;
+        let t = std::time::Instant::now();
+        let measured = arrival_time(&mut w, HC, 20_000_000)?;
+        points.push(ApproachPoint { dt, steps: w.step_count(), wall_s: t.elapsed().as_secs_f64(), measured, reference });
+    }
+    Ok(points)
+}
+
 /// A separating load on particles 0 and 1 along their line of centres (N, > 0 pulls apart).
 struct CentralLoad(f64);
 
