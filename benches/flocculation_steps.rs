@@ -60,6 +60,9 @@ fn run(file: &Path, factor: f64, seed: u64) -> Outcome {
     }
 }
 
+/// One measured quantity of a run.
+type Quantity<'a> = &'a dyn Fn(&Outcome) -> f64;
+
 fn mean_and_error(x: &[f64]) -> (f64, f64) {
     let x: Vec<f64> = x.iter().copied().filter(|v| v.is_finite()).collect();
     let n = x.len() as f64;
@@ -95,7 +98,7 @@ fn main() {
     }
     println!("\nmeans over seeds (+- standard error), and each against auto/2:");
     let of = |f: f64, q: &dyn Fn(&Outcome) -> f64| -> Vec<f64> { all.iter().filter(|o| o.factor == f).map(q).collect() };
-    let quantities: [(&str, &dyn Fn(&Outcome) -> f64); 5] = [
+    let quantities: [(&str, Quantity); 5] = [
         ("wall_s", &|o| o.wall_s),
         ("n_aggregates", &|o| o.aggregates as f64),
         ("coordination", &|o| o.coordination),
