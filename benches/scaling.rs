@@ -25,7 +25,12 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn scene(n: usize, fraction: f64, planar: bool) -> Scene {
+/// Van der Waals, double layer and JKR bonds without a barrier: every pair attracts, so the
+/// surface forces take all contacts and Rapier only holds the bodies.
+const ADHESIVE: &str = "[chemistry]\nionic_strength_mol_per_l = 0.1\n[chemistry.species.species0]\nzeta = -0.005\n[interactions.vdw]\nenabled = true\n[interactions.edl]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3";
+
+fn scene(n: usize, fraction: f64, planar: bool, adhesive: bool) -> Scene {
+    let extra = if adhesive { ADHESIVE } else { "" };
     let text = format!(
         r#"
         [[species]]
@@ -40,6 +45,7 @@ fn scene(n: usize, fraction: f64, planar: bool) -> Scene {
         [run]
         steps = 100
         seed = 4
+        {extra}
         "#
     );
     let file = Path::new("scaling.toml");
@@ -53,10 +59,10 @@ fn main() {
     writeln!(csv, "what,dim,n_particles,runs,us_per_particle,rapier_us,images_us,langevin_us,after_us,steps_per_image_build")
         .unwrap();
     let mut engine_series = Vec::new();
-    for (planar, fraction) in [(false, 0.01), (true, 0.1)] {
+    for (planar, fraction, adhesive) in [(false, 0.01, false), (true, 0.1, false), (false, 0.01, true)] {
         let (mut xs, mut ys, mut rapier_ys) = (Vec::new(), Vec::new(), Vec::new());
         for n in [1000usize, 3000, 10_000, 30_000, 100_000] {
-            let mut world = World::new(&scene(n, fraction, planar), Path::new("scaling.toml")).unwrap();
+            let mut world = World::new(&scene(n, fraction, planar, adhesive), Path::new("scaling.toml")).unwrap();
             for _ in 0..3 {
                 world.step().unwrap();
             }
@@ -76,7 +82,11 @@ fn main() {
             let steps_per_build = steps as f64 / (world.image_list_rebuilds() - builds_before).max(1) as f64;
             let mean = per.iter().sum::<f64>() / per.len() as f64;
             let cost = median(per);
-            let dim = if planar { "planar" } else { "3d" };
+            let dim = match (planar, adhesive) {
+                (true, _) => "planar",
+                (false, false) => "3d",
+                (false, true) => "3d_adhesive",
+            };
             let rapier = split(after.rapier_s, before.rapier_s);
             println!(
                 "engine {dim:>6} N = {n:>6}: {cost:.3} us per particle-step (rapier {rapier:.3}, periodic images {:.3}, langevin {:.3}, read-back {:.3}; {steps_per_build:.1} steps per list build)",
@@ -98,16 +108,13 @@ fn main() {
             // spikes on the shared machine would otherwise put it above the median step).
             rapier_ys.push(cost * rapier / mean);
         }
-        engine_series.push(Series::points(
-            if planar { "engine step, planar 10 %" } else { "engine step, 3D 1 %" },
-            &xs,
-            &ys,
-        ));
-        engine_series.push(Series::points(
-            if planar { "of which Rapier's step, planar 10 %" } else { "of which Rapier's step, 3D 1 %" },
-            &xs,
-            &rapier_ys,
-        ));
+        let label = match (planar, adhesive) {
+            (true, _) => "planar 10 %",
+            (false, false) => "3D 1 %",
+            (false, true) => "3D 1 %, adhesive bonds (own contacts)",
+        };
+        engine_series.push(Series::points(format!("engine step, {label}"), &xs, &ys));
+        engine_series.push(Series::points(format!("of which Rapier's step, {label}"), &xs, &rapier_ys));
     }
 
     let mut surface_series = Vec::new();
