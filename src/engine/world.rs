@@ -489,13 +489,9 @@ impl World {
         }
         if !self.colliders {
             // No particle has a collider (our engines solve every contact, and there are no
-            // walls): a Rapier step would only move each body by its velocity. Done here, at a
-            // tenth of the cost of Rapier's pipeline for bodies that cannot touch anything.
-            for (i, &h) in self.bodies.iter().enumerate() {
-                let body = &mut self.physics.bodies[h];
-                let p = from_rapier(body.translation()) + self.handed_linvel[i] * self.dt;
-                body.set_translation(to_rapier(&p), false);
-            }
+            // walls): a Rapier step would only move each body by its velocity, which the
+            // read-back does from our own arrays ([`World::read_back_particles`]). The bodies
+            // are left where they were; a checkpoint's rebuild places them afresh.
         } else if self.images.is_some() || self.surface.is_some() {
             let filter = PairFilter { owned: &self.owned_pairs };
             self.physics.step_with_events(&filter, &());
@@ -627,9 +623,11 @@ impl World {
         }
         for i in 0..self.bodies.len() {
             self.handed_angvel[i] = self.rotations[i] / self.dt;
-            let body = &mut self.physics.bodies[self.bodies[i]];
-            body.set_linvel(to_rapier(&self.handed_linvel[i]), true);
-            body.set_angvel(to_rapier(&self.handed_angvel[i]), true);
+            if self.colliders {
+                let body = &mut self.physics.bodies[self.bodies[i]];
+                body.set_linvel(to_rapier(&self.handed_linvel[i]), true);
+                body.set_angvel(to_rapier(&self.handed_angvel[i]), true);
+            }
         }
     }
 
@@ -661,6 +659,9 @@ impl World {
 
     /// The per-particle part of [`World::read_back`]; `extra_dx` is empty without periodic axes.
     fn read_back_particles(&mut self, extra_dx: &[Vec3]) -> Result<()> {
+        if !self.colliders {
+            return self.advance_without_rapier();
+        }
         for i in 0..self.bodies.len() {
             let body = &mut self.physics.bodies[self.bodies[i]];
             let mut p = from_rapier(body.translation());
@@ -681,6 +682,25 @@ impl World {
             if extra_dx.get(i).is_some_and(|dx| *dx != Vec3::zeros()) {
                 body.set_translation(to_rapier(&p), true);
             }
+            self.unwrapped[i] = p;
+            self.positions[i] = self.sim_box.wrap(&p);
+            self.velocities[i] = v;
+            self.angular_velocities[i] = w;
+        }
+        Ok(())
+    }
+
+    /// The read-back when Rapier holds the bodies only: each particle moves by its step's
+    /// displacement and turns by its rotation, as a Rapier step without contacts would move it.
+    fn advance_without_rapier(&mut self) -> Result<()> {
+        for i in 0..self.bodies.len() {
+            let p = self.unwrapped[i] + self.handed_linvel[i] * self.dt;
+            let (v, w) = (self.end_velocity[i], self.end_angular_velocity[i]);
+            if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite()) && w.iter().all(|x| x.is_finite())) {
+                return Err(self.blow_up(i, "its position or velocity became non-finite".to_string()));
+            }
+            self.orientations[i] = (Rotation::from_scaled_axis(to_rapier(&self.rotations[i])) * self.orientations[i]).normalize();
+            self.displacements[i] += p - self.unwrapped[i];
             self.unwrapped[i] = p;
             self.positions[i] = self.sim_box.wrap(&p);
             self.velocities[i] = v;
