@@ -59,7 +59,7 @@ use crate::snapshot::{Contact, SimBox, Vec3};
 /// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
 /// when no correction in a sweep moves its pair by more than [`BOND_TOLERANCE`] x its bond gap,
 /// or when they stall ([`STALLED_SWEEPS`]). Sticking clusters start at their rigid step, so a
-/// sweep or two usually does (the flocculation example: 6.6 sweeps a step on average, 7 % of
+/// sweep or two usually does (the flocculation example: 2.9 sweeps a step on average, 2.8 % of
 /// steps stopped here); without that start compact planar clusters took the full 60 every step.
 /// What a capped solve leaves is taken back next step (overlap pushed out).
 const MAX_BOND_SWEEPS: usize = 60;
