@@ -144,7 +144,11 @@ fn main() {
         let x: Vec<f64> = sel.iter().map(|p| p.wall).collect();
         let y: Vec<f64> = sel.iter().map(|p| (p.measured / p.reference - 1.0).abs().max(1e-5)).collect();
         let se: Vec<f64> = sel.iter().map(|p| p.std_error / p.reference).collect();
-        fig = fig.with(Series::points(case, &x, &y)).with(Series::line(format!("{case}: standard error"), &x, &se));
+        fig = fig.with(Series::points(case, &x, &y));
+        if se.iter().any(|&e| e > 0.0) {
+            // Deterministic cases (the approach) have none.
+            fig = fig.with(Series::line(format!("{case}: standard error"), &x, &se));
+        }
     }
     let files = fig.write(&dir, "accuracy").unwrap();
     println!("wrote {}", files.png.display());

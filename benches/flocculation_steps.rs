@@ -5,7 +5,9 @@
 //! (auto/2) is the reference; the spread over seeds is the statistical error of each mean.
 //!
 //! `cargo bench --bench flocculation_steps` (about 4 minutes); writes
-//! target/bench/flocculation_steps.csv. `FLOCDEM_FLOC_SEEDS=n` sets the number of seeds (4).
+//! target/bench/flocculation_steps.csv. `FLOCDEM_FLOC_SEEDS=n` sets the number of seeds (4),
+//! `FLOCDEM_FLOC_FACTORS=0.25,0.5` the steps (in units of auto; the first is the reference),
+//! `FLOCDEM_FLOC_FIRST_SEED=k` the first seed (1).
 
 use flocdem::analysis::population::{analyse, label_particles};
 use flocdem::cli::run::population_settings;
@@ -77,11 +79,16 @@ fn main() {
     let dir = root.join("target/bench");
     std::fs::create_dir_all(&dir).unwrap();
     let seeds: u64 = std::env::var("FLOCDEM_FLOC_SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(4);
+    let first: u64 = std::env::var("FLOCDEM_FLOC_FIRST_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
     let mut out = std::fs::File::create(dir.join("flocculation_steps.csv")).unwrap();
     writeln!(out, "dt_over_auto,seed,dt_s,steps,wall_s,n_aggregates,mean_coordination_number,fractal_dimension,external_surface_fraction").unwrap();
+    let factors: Vec<f64> = std::env::var("FLOCDEM_FLOC_FACTORS")
+        .ok()
+        .map(|s| s.split(',').map(|f| f.trim().parse().expect("FLOCDEM_FLOC_FACTORS: numbers")).collect())
+        .unwrap_or_else(|| vec![0.5, 1.0, 2.0, 4.0]);
     let mut all = Vec::new();
-    for factor in [0.5, 1.0, 2.0, 4.0] {
-        for seed in 1..=seeds {
+    for &factor in &factors {
+        for seed in first..first + seeds {
             let o = run(&file, factor, seed);
             println!(
                 "dt/auto {:>4} seed {} : {:>6} steps {:>7.1} s  aggregates {:>3}  C {:.3}  D_f {:.3}  external {:.3}",
@@ -96,7 +103,7 @@ fn main() {
             all.push(o);
         }
     }
-    println!("\nmeans over seeds (+- standard error), and each against auto/2:");
+    println!("\nmeans over seeds (+- standard error), and each against dt/auto = {}:", factors[0]);
     let of = |f: f64, q: &dyn Fn(&Outcome) -> f64| -> Vec<f64> { all.iter().filter(|o| o.factor == f).map(q).collect() };
     let quantities: [(&str, Quantity); 5] = [
         ("wall_s", &|o| o.wall_s),
@@ -105,11 +112,11 @@ fn main() {
         ("fractal_dimension", &|o| o.fractal_dimension),
         ("external_fraction", &|o| o.external_fraction),
     ];
-    for factor in [0.5, 1.0, 2.0, 4.0] {
+    for &factor in &factors {
         let mut line = format!("dt/auto {factor:>4}:");
         for (name, q) in &quantities {
             let (m, e) = mean_and_error(&of(factor, q));
-            let (r, re) = mean_and_error(&of(0.5, q));
+            let (r, re) = mean_and_error(&of(factors[0], q));
             line += &format!("  {name} {m:.3} +- {e:.3} (diff {:+.3} +- {:.3})", m - r, (e * e + re * re).sqrt());
         }
         println!("{line}");

@@ -8,6 +8,7 @@
 //! other model), and rolling resistance acts implicitly on the step's rotations ([`rolling`]).
 
 pub mod approach;
+mod bond_solve;
 pub mod dlvo;
 pub mod edl;
 mod gravity;
@@ -22,7 +23,8 @@ pub mod vdw;
 
 pub use gravity::BuoyantWeight;
 pub use rolling::RollingResistance;
-pub use surface_forces::{StepMotion, SurfaceForces};
+pub use bond_solve::StepMotion;
+pub use surface_forces::SurfaceForces;
 
 use crate::engine::particle::ParticleProps;
 use crate::snapshot::{Contact, SimBox, Vec3};

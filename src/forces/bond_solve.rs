@@ -1,0 +1,421 @@
+//! The bond solve's parts, used by [`super::SurfaceForces::hold_bonds`]: the pair constraint
+//! ([`Bond`]), one Gauss-Seidel update of its friction, rolling and twisting resistance
+//! ([`hold_tangential`]), and the rigid start of clusters of sticking bonds
+//! ([`weld_sticking_clusters`]).
+
+use crate::engine::langevin::LangevinStep;
+use crate::snapshot::Vec3;
+
+/// A pair constraint found at the start of the step, solved on the free step: particles, centre
+/// offset from i to j (minimum image, m), and the range its end-of-step centre distance must
+/// stay in. A bond keeps the distance from growing (`max_length` = the start distance) with a
+/// cohesive force up to `strength`; every constraint keeps it from falling below `min_length`
+/// (contact) with whatever repulsion that takes.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Bond {
+    pub(super) i: u32,
+    pub(super) j: u32,
+    /// Radii of i and j (m): lever arms of the friction force and the rolling torque.
+    pub(super) ri: f64,
+    pub(super) rj: f64,
+    pub(super) offset: Vec3,
+    /// Largest cohesive force (N): the bond strength, 0 for a non-penetration guard.
+    pub(super) strength: f64,
+    /// Force accumulated over the sweeps (N): cohesive positive, repulsive negative, <= strength.
+    pub(super) force: f64,
+    /// Bond gap of the pair's law (m): the scale of the convergence test.
+    pub(super) bond_gap: f64,
+    /// Shortest allowed end distance (m): r_i + r_j, so an overlap left by an unconverged solve
+    /// is pushed out by the next step (the pair is out of Rapier's solver, which would do it).
+    pub(super) min_length: f64,
+    /// Longest allowed end distance (m): for a bond contact plus half the start gap (or, with an
+    /// explicit contact force, the start distance); infinite for a guard.
+    pub(super) max_length: f64,
+    /// Friction force on j at the contact point, accumulated over the sweeps (N; -it on i).
+    pub(super) friction: Vec3,
+    /// Rolling-resistance torque on i, accumulated over the sweeps (N m; -it on j).
+    pub(super) rolling: Vec3,
+    /// Twisting-resistance torque on i about the line of centres (N m; -it on j).
+    pub(super) twist: f64,
+    /// Whether friction and rolling resistance act on it (all but a bond still closing to contact).
+    pub(super) sticks: bool,
+    /// Whether it holds at any load this step: its deterministic load is within its caps
+    /// (see [`weld_sticking_clusters`]).
+    pub(super) held: bool,
+}
+
+impl Bond {
+    /// A constraint between `pair` of radii `radii` at centre offset `offset` (i to j), of
+    /// strength `strength` (0 for a guard), with `lengths` = (min_length, max_length).
+    pub(super) fn new(pair: (u32, u32), radii: (f64, f64), offset: Vec3, strength: f64, bond_gap: f64, lengths: (f64, f64)) -> Bond {
+        let ((i, j), (ri, rj), (min_length, max_length)) = (pair, radii, lengths);
+        let (friction, rolling, force) = (Vec3::zeros(), Vec3::zeros(), 0.0);
+        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false }
+    }
+
+    /// The normal load the contact carries (N), which caps its friction and rolling torque: the
+    /// compression, plus for a bond its strength (the pull-off force). An adhesive contact at
+    /// zero external load is pressed together by its own adhesion: JKR's zero-load contact
+    /// carries a Hertz force of 4 F_c against an adhesive 4 F_c; the load counted here, F_c plus
+    /// the compression, falls to zero as a tensile load reaches pull-off.
+    pub(super) fn load(&self) -> f64 {
+        (self.strength - self.force).max(0.0)
+    }
+
+    /// The constraint's force for a free end distance `free` (its own force removed) and the
+    /// pair's relative displacement per force `mobility`: cohesion (capped at the strength,
+    /// uncapped while held) when the pair would end beyond `max_length`, repulsion when it would
+    /// end inside `min_length`, none between. Exact for an isolated pair.
+    pub(super) fn force_for(&self, free: f64, mobility: f64) -> f64 {
+        if free > self.max_length {
+            ((free - self.max_length) / mobility).min(if self.held { f64::INFINITY } else { self.strength })
+        } else if free < self.min_length {
+            (free - self.min_length) / mobility
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The step's motion the implicit stages correct, per particle.
+pub struct StepMotion<'a> {
+    /// Displacement over the step divided by dt (the velocity handed to Rapier), m/s.
+    pub handed: &'a mut [Vec3],
+    /// Velocity at the end of the step, m/s.
+    pub end_velocity: &'a mut [Vec3],
+    /// Rotation over the step, rad.
+    pub rotations: &'a mut [Vec3],
+    /// Angular velocity at the end of the step, rad/s.
+    pub end_angular_velocity: &'a mut [Vec3],
+}
+
+/// One Gauss-Seidel update of a constraint's friction and rolling resistance: the tangential
+/// force at the contact point that stops the pair's slip over the step (relative displacement of
+/// the two surface points, rotations included), and the torque that stops its relative rolling
+/// (relative rotation without its twist, as [`super::RollingResistance`]), each accumulated and
+/// kept within mu x load and mu_r R* x load. Returns the largest correction, in units of the
+/// pair's bond gap, for the convergence test.
+///
+/// The slip is measured so that a rigid motion of the pair by a finite rotation has none: the
+/// centre offset of a pair turned by R about rotation vector theta (angle phi) changes by
+/// (R - I) d = (2 tan(phi/2)/phi) theta x (d + R d)/2, so the rotations enter with the
+/// step's mid offset and that factor. Measured on the start normal instead, a rigid turn of
+/// 0.02 rad (a Brownian step of a cell) would look like a slip of 1e-10 m against a bond that
+/// keeps the exact centre distance, and the sweeps would chase the two for ever.
+pub(super) fn hold_tangential(
+    b: &mut Bond,
+    mu: f64,
+    mu_r: f64,
+    steps: &[LangevinStep],
+    rotation_steps: &[LangevinStep],
+    dt: f64,
+    motion: &mut StepMotion,
+) -> f64 {
+    let load = if b.held { f64::INFINITY } else { b.load() };
+    let (i, j) = (b.i as usize, b.j as usize);
+    let moved = (motion.handed[j] - motion.handed[i]) * dt;
+    let mid = b.offset + moved * 0.5;
+    // Tangential: across the step's mid line of centres, about which a twist then leaves no slip.
+    let Some(m) = mid.try_normalize(0.0) else { return 0.0 };
+    let tangential = |v: Vec3| v - m * m.dot(&v);
+    let capped = |v: Vec3, cap: f64| {
+        let size = v.norm();
+        if size > cap { v * (cap / size) } else { v }
+    };
+    let (ti, tj, qi, qj) = (&steps[i], &steps[j], &rotation_steps[i], &rotation_steps[j]);
+    let mut largest = 0.0f64;
+    if mu > 0.0 {
+        // Lever arms: each radius, scaled so a rigid finite turn has no slip (see above).
+        let scale = mid.norm() / (b.ri + b.rj);
+        let (ei, ej) = (b.ri * scale * turn_factor(&motion.rotations[i]), b.rj * scale * turn_factor(&motion.rotations[j]));
+        let slip = tangential(moved - (motion.rotations[i] * ei + motion.rotations[j] * ej).cross(&m));
+        let mobility = ti.displacement_per_force()
+            + tj.displacement_per_force()
+            + ei * ei * qi.displacement_per_force()
+            + ej * ej * qj.displacement_per_force();
+        let total = capped(tangential(b.friction) - slip / mobility, mu * load);
+        let delta = total - b.friction;
+        b.friction = total;
+        // delta on j and -delta on i at the contact point: torques -e_j m x delta and -e_i m x delta.
+        motion.handed[j] += delta * (tj.displacement_per_force() / dt);
+        motion.handed[i] -= delta * (ti.displacement_per_force() / dt);
+        motion.end_velocity[j] += delta * tj.velocity_per_force();
+        motion.end_velocity[i] -= delta * ti.velocity_per_force();
+        let arm = m.cross(&delta);
+        motion.rotations[j] -= arm * (ej * qj.displacement_per_force());
+        motion.rotations[i] -= arm * (ei * qi.displacement_per_force());
+        motion.end_angular_velocity[j] -= arm * (ej * qj.velocity_per_force());
+        motion.end_angular_velocity[i] -= arm * (ei * qi.velocity_per_force());
+        largest = delta.norm() * mobility;
+    }
+    if mu_r > 0.0 {
+        let rolling = tangential(motion.rotations[i] - motion.rotations[j]);
+        let mobility = qi.displacement_per_force() + qj.displacement_per_force();
+        let r_star = b.ri * b.rj / (b.ri + b.rj);
+        let total = capped(tangential(b.rolling) - rolling / mobility, mu_r * r_star * load);
+        let delta = total - b.rolling;
+        b.rolling = total;
+        motion.rotations[i] += delta * qi.displacement_per_force();
+        motion.rotations[j] -= delta * qj.displacement_per_force();
+        motion.end_angular_velocity[i] += delta * qi.velocity_per_force();
+        motion.end_angular_velocity[j] -= delta * qj.velocity_per_force();
+        largest = largest.max(delta.norm() * mobility * r_star);
+        // Twisting about the line of centres, with the same coefficient.
+        let twist = m.dot(&(motion.rotations[i] - motion.rotations[j]));
+        let cap = mu_r * r_star * load;
+        let total = (b.twist - twist / mobility).clamp(-cap, cap);
+        let delta = m * (total - b.twist);
+        b.twist = total;
+        motion.rotations[i] += delta * qi.displacement_per_force();
+        motion.rotations[j] -= delta * qj.displacement_per_force();
+        motion.end_angular_velocity[i] += delta * qi.velocity_per_force();
+        motion.end_angular_velocity[j] -= delta * qj.velocity_per_force();
+        largest = largest.max(delta.norm() * mobility * r_star);
+    }
+    largest / b.bond_gap
+}
+
+/// 2 tan(phi/2)/phi for the rotation vector `theta` of angle phi (1 + phi^2/12 + ... near 0).
+fn turn_factor(theta: &Vec3) -> f64 {
+    let phi = theta.norm();
+    if phi < 1e-4 { 1.0 + phi * phi / 12.0 } else { 2.0 * (0.5 * phi).tan() / phi }
+}
+
+/// A rigid step of a cluster: translation (m) and rotation vector (rad) over the step.
+struct RigidStep {
+    shift: Vec3,
+    turn: Vec3,
+    rotation: nalgebra::Rotation3<f64>,
+}
+
+/// The rigid step of the cluster `members` (positions `relative`, m, any origin) that particles'
+/// free displacements `u` and rotations `theta` imply: their displacement-equivalent forces
+/// u / (displacement per force) and torques summed over the cluster, on its friction and
+/// rotational friction tensor about its centre of friction (free-draining). `None` if the
+/// tensor cannot be inverted. Also returns the centre. Without `rotates` (a cluster joined to its
+/// own periodic image) the step is a translation.
+fn rigid_step(
+    members: &[u32],
+    relative: &[Vec3],
+    (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
+    rotates: bool,
+    u: impl Fn(usize) -> Vec3,
+    theta: impl Fn(usize) -> Vec3,
+) -> Option<(RigidStep, Vec3)> {
+    let (mut zeta, mut centre) = (0.0, Vec3::zeros());
+    for &k in members {
+        let z = 1.0 / steps[k as usize].displacement_per_force();
+        zeta += z;
+        centre += relative[k as usize] * z;
+    }
+    centre /= zeta;
+    let (mut force, mut torque, mut resistance) = (Vec3::zeros(), Vec3::zeros(), nalgebra::Matrix3::<f64>::zeros());
+    for &k in members {
+        let k = k as usize;
+        let (z, zr) = (1.0 / steps[k].displacement_per_force(), 1.0 / rotation_steps[k].displacement_per_force());
+        let r = relative[k] - centre;
+        let f = u(k) * z;
+        force += f;
+        torque += theta(k) * zr + r.cross(&f);
+        resistance += nalgebra::Matrix3::identity() * (zr + z * r.norm_squared()) - r * r.transpose() * z;
+    }
+    let turn = if rotates { resistance.try_inverse()? * torque } else { Vec3::zeros() };
+    Some((RigidStep { shift: force / zeta, turn, rotation: nalgebra::Rotation3::new(turn) }, centre))
+}
+
+/// What a bond of a spanning tree carries when its child's subtree needs the constraint force
+/// `fs` and torque `ts` (about the child's centre): (normal force, cohesive positive; friction
+/// on j; rolling torque on i; twisting torque on i), in the conventions of [`Bond`], with `m` the
+/// mid line of centres, `nhat` the end one and `arm` the child's lever arm.
+fn tree_bond_loads(fs: Vec3, ts: Vec3, child_is_j: bool, m: Vec3, nhat: Vec3, arm: f64) -> (f64, Vec3, Vec3, f64) {
+    // Force on j = -force nhat + friction; on i the opposite.
+    let on_j = if child_is_j { fs } else { -fs };
+    let force = -on_j.dot(&nhat);
+    let friction = on_j - m * m.dot(&on_j);
+    // The friction's torque on either end is -arm m x friction; the rest of ts is the pure
+    // torque: -(rolling + twist m) on j, +(rolling + twist m) on i.
+    let pure = (ts + m.cross(&friction) * arm) * if child_is_j { -1.0 } else { 1.0 };
+    let twist = m.dot(&pure);
+    (force, friction, pure - m * twist, twist)
+}
+
+/// Rigid start of the bond solve. Each cluster joined by sticking bonds is moved as one rigid
+/// body: the translation and finite rotation its particles' free steps imply
+/// ([`rigid_step`]). The constraint forces that hold it rigid are put on the bonds of a
+/// spanning tree (each edge carries what its subtree needs: force, rolling and twisting
+/// torque), the other bonds none: the sweeps' fixed point, which they then check. Without it
+/// the sweeps pass corrections along a cluster one bond per sweep and do not converge in a
+/// compact cluster of a few hundred particles.
+///
+/// A bond yields (breaks, slides, rolls, twists) only to the deterministic part of its load:
+/// the tree loads of the rigid step of the force models' forces `forces` and `torques` alone.
+/// A bond whose deterministic load is within its caps is held at any load this step
+/// ([`Bond::held`]) for `n` particles, with friction and rolling-resistance coefficients `mu` and `mu_r`. The Brownian part of the constraint force per step grows as
+/// 1/sqrt(dt): checked against the caps, it would make rigid-plastic bonds slide and roll at
+/// a rate set by the step (any cap is exceeded at small enough dt), while a real contact's
+/// thermal fluctuations are elastic and would have to climb M_c^2/(2 k_r), many kT for any
+/// bond that holds at all, to yield.
+pub(super) fn weld_sticking_clusters(
+    bonds: &mut [Bond],
+    n: usize,
+    (mu, mu_r): (f64, f64),
+    (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
+    dt: f64,
+    (forces, torques): (&[Vec3], &[Vec3]),
+    motion: &mut StepMotion,
+) {
+    // Adjacency of the sticking bonds (compressed rows).
+    let mut start = vec![0u32; n + 1];
+    for b in bonds.iter().filter(|b| b.sticks) {
+        start[b.i as usize + 1] += 1;
+        start[b.j as usize + 1] += 1;
+    }
+    if start.iter().all(|&c| c == 0) {
+        return;
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut edges = vec![0u32; start[n] as usize];
+    for (index, b) in bonds.iter().enumerate().filter(|(_, b)| b.sticks) {
+        for end in [b.i, b.j] {
+            edges[fill[end as usize] as usize] = index as u32;
+            fill[end as usize] += 1;
+        }
+    }
+    // Bonds in a loop carry nothing of the rigid step: held.
+    for b in bonds.iter_mut().filter(|b| b.sticks) {
+        b.held = true;
+    }
+    const NONE: u32 = u32::MAX;
+    let mut parent_bond = vec![NONE; n];
+    let mut seen = vec![false; n];
+    let mut relative = vec![Vec3::zeros(); n];
+    let mut order: Vec<u32> = Vec::new();
+    let zero = || vec![Vec3::zeros(); n];
+    let (mut sub_force, mut sub_torque, mut det_force, mut det_torque) = (zero(), zero(), zero(), zero());
+    for root in 0..n {
+        if seen[root] || start[root] == start[root + 1] {
+            continue;
+        }
+        // Breadth-first tree: order, each particle's bond to its parent, positions relative
+        // to the root through the bonds' minimum-image offsets (so unwrapped).
+        let first = order.len();
+        seen[root] = true;
+        order.push(root as u32);
+        let mut head = first;
+        while head < order.len() {
+            let k = order[head] as usize;
+            head += 1;
+            for &e in &edges[start[k] as usize..start[k + 1] as usize] {
+                let b = &bonds[e as usize];
+                let (other, offset) = if b.i as usize == k { (b.j as usize, b.offset) } else { (b.i as usize, -b.offset) };
+                if !seen[other] {
+                    seen[other] = true;
+                    parent_bond[other] = e;
+                    relative[other] = relative[k] + offset;
+                    order.push(other as u32);
+                }
+            }
+        }
+        let members = &order[first..];
+        // A bond whose offset is not the tree's path between its ends closes a loop round the
+        // periodic box: the cluster is joined to its own image and cannot turn.
+        let rotates = members.iter().all(|&k| {
+            edges[start[k as usize] as usize..start[k as usize + 1] as usize].iter().all(|&e| {
+                let b = &bonds[e as usize];
+                (relative[b.j as usize] - relative[b.i as usize] - b.offset).norm() < 0.5 * (b.ri + b.rj)
+            })
+        });
+        let mobilities = (steps, rotation_steps);
+        let full = rigid_step(members, &relative, mobilities, rotates, |k| motion.handed[k] * dt, |k| motion.rotations[k]);
+        let det = rigid_step(
+            members,
+            &relative,
+            mobilities,
+            rotates,
+            |k| forces[k] * steps[k].displacement_per_force(),
+            |k| torques[k] * rotation_steps[k].displacement_per_force(),
+        );
+        let (Some((full, centre)), Some((det, _))) = (full, det) else { continue };
+        // First the deterministic loads: a cluster is welded only if every tree bond holds
+        // them (loop bonds carry none). One that does not is left to the sweeps, bond by
+        // bond with their caps: held bonds next to yielding ones (unbounded against bounded
+        // forces) made a stalled solve leave corrections of the order of a radius.
+        for &k in members {
+            let k = k as usize;
+            let r = relative[k] - centre;
+            let det_moved = det.shift + det.turn.cross(&r);
+            det_force[k] = (det_moved - forces[k] * steps[k].displacement_per_force()) / steps[k].displacement_per_force();
+            det_torque[k] = (det.turn - torques[k] * rotation_steps[k].displacement_per_force()) / rotation_steps[k].displacement_per_force();
+        }
+        let mut holds = true;
+        for &k in members.iter().rev() {
+            let k = k as usize;
+            let e = parent_bond[k];
+            if e == NONE {
+                continue;
+            }
+            let b = &bonds[e as usize];
+            let child_is_j = b.j as usize == k;
+            let p = if child_is_j { b.i as usize } else { b.j as usize };
+            let (dfs, dts) = (det_force[k], det_torque[k]);
+            det_force[p] += dfs;
+            det_torque[p] += dts + (relative[k] - relative[p]).cross(&dfs);
+            let Some(n) = b.offset.try_normalize(0.0) else { continue };
+            let (force, friction, rolling, twist) = tree_bond_loads(dfs, dts, child_is_j, n, n, if child_is_j { b.rj } else { b.ri });
+            let load = (b.strength - force).max(0.0);
+            let torque_cap = mu_r * b.ri * b.rj / (b.ri + b.rj) * load;
+            holds &= force <= b.strength
+                && friction.norm() <= mu * load
+                && rolling.norm() <= torque_cap
+                && twist.abs() <= torque_cap;
+        }
+        if !holds {
+            for &k in members {
+                for &e in &edges[start[k as usize] as usize..start[k as usize + 1] as usize] {
+                    bonds[e as usize].held = false;
+                }
+            }
+            continue;
+        }
+        for &k in members {
+            let k = k as usize;
+            let r = relative[k] - centre;
+            let moved = full.shift + full.rotation * r - r;
+            let f = (moved - motion.handed[k] * dt) / steps[k].displacement_per_force();
+            let t = (full.turn - motion.rotations[k]) / rotation_steps[k].displacement_per_force();
+            motion.handed[k] = moved / dt;
+            motion.rotations[k] = full.turn;
+            motion.end_velocity[k] += f * steps[k].velocity_per_force();
+            motion.end_angular_velocity[k] += t * rotation_steps[k].velocity_per_force();
+            (sub_force[k], sub_torque[k]) = (f, t);
+        }
+        // What each tree bond carries: its subtree's constraint force, and torque about the
+        // child's centre (children before parents).
+        for &k in members.iter().rev() {
+            let k = k as usize;
+            let e = parent_bond[k];
+            if e == NONE {
+                continue;
+            }
+            let b = &mut bonds[e as usize];
+            let child_is_j = b.j as usize == k;
+            let p = if child_is_j { b.i as usize } else { b.j as usize };
+            let (fs, ts) = (sub_force[k], sub_torque[k]);
+            sub_force[p] += fs;
+            sub_torque[p] += ts + (relative[k] - relative[p]).cross(&fs);
+            let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
+            let mid = (b.offset + end) * 0.5;
+            let (Some(nhat), Some(m)) = (end.try_normalize(0.0), mid.try_normalize(0.0)) else { continue };
+            let scale = mid.norm() / (b.ri + b.rj);
+            let arm = if child_is_j {
+                b.rj * scale * turn_factor(&motion.rotations[b.j as usize])
+            } else {
+                b.ri * scale * turn_factor(&motion.rotations[b.i as usize])
+            };
+            (b.force, b.friction, b.rolling, b.twist) = tree_bond_loads(fs, ts, child_is_j, m, nhat, arm);
+        }
+    }
+}
