@@ -9,7 +9,8 @@
 //! Brownian stream (ChaCha8 seed, stream and word position), unwrapped and wrapped positions,
 //! velocities, angular velocities, orientations, displacements since the start, the last
 //! step's contacts (rolling resistance and the force models read them) and, under the
-//! spring-dashpot contact, its tangential springs (version 3; version 2 files still read).
+//! spring-dashpot contact, its tangential springs (version 3), and the surface forces' bonds of
+//! the last step (version 4; versions 2 and 3 still read).
 //!
 //! The file is a little-endian binary: magic, version, then length-prefixed fields; every f64 is
 //! stored as its bits, so nothing is lost to decimal printing.
@@ -24,7 +25,7 @@ use rapier3d_f64::prelude::*;
 use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"FLOCDEMCKPT\0";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
 /// Version 2 files (no tangential springs) are still read: their runs had no spring-dashpot contact.
 const OLDEST_VERSION: u32 = 2;
 
@@ -48,6 +49,9 @@ pub struct WorldState {
     /// Tangential springs of the spring-dashpot contact, (i, j, xi in m), sorted; empty under
     /// the constraint contact.
     pub tangential_springs: Vec<(u32, u32, Vec3)>,
+    /// The surface forces' bonds of the last step with their normal force, (i, j, N), sorted:
+    /// which bonds stick and their warm start (version 4; empty from older files).
+    pub bond_forces: Vec<(u32, u32, f64)>,
 }
 
 /// A checkpoint file: the resolved scene, how many snapshots (and timeseries rows) were written,
@@ -80,6 +84,7 @@ impl World {
             orientations: self.orientations.iter().map(|q| [q.w, q.x, q.y, q.z]).collect(),
             contacts: self.contacts.clone(),
             tangential_springs: self.spring.as_ref().map_or_else(Vec::new, |s| s.tangential_history()),
+            bond_forces: self.surface.as_ref().map_or_else(Vec::new, |s| s.bond_history()),
         }
     }
 
@@ -119,6 +124,9 @@ impl World {
         world.contacts = state.contacts.clone();
         if let Some(spring) = &mut world.spring {
             spring.set_tangential_history(&state.tangential_springs);
+        }
+        if let Some(surface) = &mut world.surface {
+            surface.set_bond_history(&state.bond_forces);
         }
         world.rebuild_physics();
         Ok(world)
@@ -262,6 +270,12 @@ impl Checkpoint {
             w.u32(j);
             (0..3).for_each(|k| w.f64(xi[k]));
         }
+        w.len(s.bond_forces.len());
+        for &(i, j, f) in &s.bond_forces {
+            w.u32(i);
+            w.u32(j);
+            w.f64(f);
+        }
         w.0
     }
 
@@ -311,6 +325,12 @@ impl Checkpoint {
             } else {
                 Vec::new()
             };
+            let bond_forces = if version >= 4 {
+                let n = r.len(16)?;
+                (0..n).map(|_| Ok((r.u32()?, r.u32()?, r.f64()?))).collect::<std::result::Result<_, ()>>()?
+            } else {
+                Vec::new()
+            };
             r.done()?;
             Ok(Checkpoint {
                 scene_toml,
@@ -331,6 +351,7 @@ impl Checkpoint {
                     orientations,
                     contacts,
                     tangential_springs,
+                    bond_forces,
                 },
             })
         })()
@@ -385,6 +406,31 @@ mod tests {
         original.rebuild_physics();
         let mut restored = World::restore(&scene, &state, file).unwrap();
         for _ in 0..20 {
+            original.step().unwrap();
+            restored.step().unwrap();
+        }
+        assert_eq!(original.capture(), restored.capture());
+    }
+
+    #[test]
+    fn a_restored_world_with_bonds_steps_exactly_as_the_rebuilt_original() {
+        // Bonds stick from the step after they form: a restored world must know which bonds the
+        // last step had (and their forces, the warm start), or its next step differs.
+        let text = "[[species]]\ncount = 60\nvolume_fraction = 0.3\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[chemistry]\npH = 2.5\nionic_strength_mol_per_l = 0.1\n[interactions.vdw]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3\n[run]\nsteps = 400\n";
+        let file = Path::new("s.toml");
+        let scene = Scene::parse(text, file).unwrap().resolve(file).unwrap();
+        let mut original = World::new(&scene, file).unwrap();
+        for _ in 0..300 {
+            original.step().unwrap();
+        }
+        assert!(original.surface.as_ref().unwrap().bond_count() > 5, "too few bonds to test");
+        let state = original.capture();
+        let bytes = Checkpoint { scene_toml: scene.to_toml(), snapshots: 0, run_state: "{}".into(), world: state.clone() }.encode();
+        let decoded = Checkpoint::decode(&bytes, file).unwrap().world;
+        assert_eq!(decoded, state);
+        original.rebuild_physics();
+        let mut restored = World::restore(&scene, &decoded, file).unwrap();
+        for _ in 0..50 {
             original.step().unwrap();
             restored.step().unwrap();
         }

@@ -329,6 +329,19 @@ impl SurfaceForces {
         out.extend(self.bonds.iter().chain(&self.guards).map(|b| (b.i.min(b.j), b.i.max(b.j))));
     }
 
+    /// The bonds of the last step with their normal force, (i, j, N), sorted: what the next
+    /// step reads (which bonds stick, the warm start), for checkpoints.
+    pub fn bond_history(&self) -> Vec<(u32, u32, f64)> {
+        let mut h: Vec<(u32, u32, f64)> = self.last_bond_forces.iter().map(|(&(i, j), &f)| (i, j, f)).collect();
+        h.sort_by_key(|&(i, j, _)| (i, j));
+        h
+    }
+
+    /// Restores [`Self::bond_history`].
+    pub fn set_bond_history(&mut self, history: &[(u32, u32, f64)]) {
+        self.last_bond_forces = history.iter().map(|&(i, j, f)| ((i, j), f)).collect();
+    }
+
     /// Number of bonds held in the last step.
     pub fn bond_count(&self) -> usize {
         self.bonds.len()
