@@ -114,7 +114,10 @@ fn main() {
             (false, true) => "3D 1 %, adhesive bonds (own contacts)",
         };
         engine_series.push(Series::points(format!("engine step, {label}"), &xs, &ys));
-        engine_series.push(Series::points(format!("of which Rapier's step, {label}"), &xs, &rapier_ys));
+        if !adhesive {
+            // With own contacts Rapier is not stepped: its share is the clock's resolution.
+            engine_series.push(Series::points(format!("of which Rapier's step, {label}"), &xs, &rapier_ys));
+        }
     }
 
     let mut surface_series = Vec::new();
@@ -162,7 +165,8 @@ fn main() {
         "Cost per particle against N (flat = linear scaling)",
         Axis::log("N (particles in the world / in the aggregate)"),
         Axis::log("cost per particle, us (engine: per step)"),
-    );
+    )
+    .with_legend_room(0.4);
     for s in engine_series.into_iter().chain(surface_series) {
         fig = fig.with(s);
     }

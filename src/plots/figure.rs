@@ -73,16 +73,20 @@ pub struct Figure {
     pub series: Vec<Series>,
     /// Image size in pixels (PNG) or user units (SVG).
     pub size: (u32, u32),
+    /// Fraction of the plot's height kept free of data at the top, for the legend (0: none).
+    pub legend_room: f64,
 }
 
 /// Colour-blind-safe palette (Wong, Nature Methods 8, 441 (2011)), black first for data.
-const PALETTE: [RGBColor; 6] = [
+const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 0, 0),
     RGBColor(213, 94, 0),
     RGBColor(0, 114, 178),
     RGBColor(0, 158, 115),
     RGBColor(204, 121, 167),
     RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(240, 228, 66),
 ];
 
 const MARKER_RADIUS: i32 = 3;
@@ -90,7 +94,13 @@ const MARKER_RADIUS: i32 = 3;
 impl Figure {
     /// An empty figure of the default size, 800 x 600.
     pub fn new(title: impl Into<String>, x: Axis, y: Axis) -> Self {
-        Self { title: title.into(), x, y, series: Vec::new(), size: (800, 600) }
+        Self { title: title.into(), x, y, series: Vec::new(), size: (800, 600), legend_room: 0.0 }
+    }
+
+    /// The figure with the top `fraction` (below 1) of its plot height kept free for the legend.
+    pub fn with_legend_room(mut self, fraction: f64) -> Self {
+        self.legend_room = fraction.clamp(0.0, 0.9);
+        self
     }
 
     /// The figure with `series` added on top of the earlier ones.
@@ -161,7 +171,14 @@ impl Figure {
         root.fill(&WHITE).map_err(|e| self.failure(e))?;
         let drawable: Vec<Vec<(f64, f64)>> = self.series.iter().map(|s| self.drawable(s)).collect();
         let (x0, x1) = self.range(self.x.scale, drawable.iter().flatten().map(|p| p.0));
-        let (y0, y1) = self.range(self.y.scale, drawable.iter().flatten().map(|p| p.1));
+        let (y0, mut y1) = self.range(self.y.scale, drawable.iter().flatten().map(|p| p.1));
+        if self.legend_room > 0.0 {
+            let keep = 1.0 - self.legend_room;
+            y1 = match self.y.scale {
+                Scale::Linear => y0 + (y1 - y0) / keep,
+                Scale::Log => y0 * (y1 / y0).powf(1.0 / keep),
+            };
+        }
         match (self.x.scale, self.y.scale) {
             (Scale::Linear, Scale::Linear) => self.draw_on(root, &drawable, x0..x1, y0..y1),
             (Scale::Log, Scale::Linear) => self.draw_on(root, &drawable, (x0..x1).log_scale(), y0..y1),
