@@ -461,5 +461,13 @@ mod tests {
             assert_eq!(groups(&world), before, "{boundary}: collision groups changed by the rebuild");
             assert!(before.iter().all(|g| *g == super::super::particle_groups(true)), "{boundary}: particles pair in Rapier");
         }
+        // The guards are inelastic: with a restitution, Rapier keeps the particle pairs.
+        let text = format!(
+            "[[species]]\ncount = 30\nvolume_fraction = 0.2\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[contact]\nrestitution = 0.5\n[chemistry]\npH = 2.5\nionic_strength_mol_per_l = 0.1\n{attracting}[run]\nsteps = 40\n"
+        );
+        let scene = Scene::parse(&text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap();
+        let world = World::new(&scene, Path::new("s.toml")).unwrap();
+        assert!(!world.surface.as_ref().unwrap().owns_contacts());
+        assert!(world.rapier_pairs);
     }
 }

@@ -227,7 +227,8 @@ impl World {
                 surface.leave_contact_to_forces();
             } else {
                 surface.set_contact_friction(contact.friction.expect("resolved"), contact.rolling_friction.expect("resolved"));
-                if surface.can_take_all_contacts(&props) {
+                // Our guards are inelastic: a restitution above 0 keeps particle pairs in Rapier.
+                if surface.can_take_all_contacts(&props) && contact.restitution == Some(0.0) {
                     surface.take_all_contacts();
                 }
             }
