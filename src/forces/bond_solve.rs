@@ -28,8 +28,9 @@ pub(super) struct Bond {
     /// Shortest allowed end distance (m): r_i + r_j, so an overlap left by an unconverged solve
     /// is pushed out by the next step (the pair is out of Rapier's solver, which would do it).
     pub(super) min_length: f64,
-    /// Longest allowed end distance (m): for a bond contact plus half the start gap (or, with an
-    /// explicit contact force, the start distance); infinite for a guard.
+    /// Longest allowed end distance (m), for a bond: the start distance once it sticks (or with an
+    /// explicit contact force); contact while it closes under friction; contact plus half the
+    /// start gap without friction. Infinite for a guard.
     pub(super) max_length: f64,
     /// Friction force on j at the contact point, accumulated over the sweeps (N; -it on i).
     pub(super) friction: Vec3,
@@ -89,11 +90,27 @@ pub struct StepMotion<'a> {
     pub end_angular_velocity: &'a mut [Vec3],
 }
 
-/// One Gauss-Seidel update of a constraint's friction and rolling resistance: the tangential
-/// force at the contact point that stops the pair's slip over the step (relative displacement of
-/// the two surface points, rotations included), and the torque that stops its relative rolling
-/// (relative rotation without its twist, as [`super::RollingResistance`]), each accumulated and
-/// kept within mu x load and mu_r R* x load. Returns the largest correction, in units of the
+impl StepMotion<'_> {
+    /// Adds the force `f` (N) on particle `k` over the step of `step`: its displacement and end
+    /// velocity.
+    pub(super) fn push(&mut self, k: usize, f: Vec3, step: &LangevinStep, dt: f64) {
+        self.handed[k] += f * (step.displacement_per_force() / dt);
+        self.end_velocity[k] += f * step.velocity_per_force();
+    }
+
+    /// Adds the torque `t` x `lever` (N m) on particle `k` over the step of its rotational
+    /// `step`: its rotation and end angular velocity.
+    pub(super) fn turn(&mut self, k: usize, t: Vec3, lever: f64, step: &LangevinStep) {
+        self.rotations[k] += t * (lever * step.displacement_per_force());
+        self.end_angular_velocity[k] += t * (lever * step.velocity_per_force());
+    }
+}
+
+/// One Gauss-Seidel update of a constraint's friction, rolling and twisting resistance: the
+/// tangential force at the contact point that stops the pair's slip over the step (relative
+/// displacement of the two surface points, rotations included), the torque that stops its
+/// relative rolling (relative rotation without its twist, as [`super::RollingResistance`]) and
+/// the one that stops its twist, each accumulated and kept within mu x load and mu_r R* x load. Returns the largest correction, in units of the
 /// pair's bond gap, for the convergence test.
 ///
 /// The slip is measured so that a rigid motion of the pair by a finite rotation has none: the
@@ -137,15 +154,11 @@ pub(super) fn hold_tangential(
         let delta = total - b.friction;
         b.friction = total;
         // delta on j and -delta on i at the contact point: torques -e_j m x delta and -e_i m x delta.
-        motion.handed[j] += delta * (tj.displacement_per_force() / dt);
-        motion.handed[i] -= delta * (ti.displacement_per_force() / dt);
-        motion.end_velocity[j] += delta * tj.velocity_per_force();
-        motion.end_velocity[i] -= delta * ti.velocity_per_force();
+        motion.push(j, delta, tj, dt);
+        motion.push(i, -delta, ti, dt);
         let arm = m.cross(&delta);
-        motion.rotations[j] -= arm * (ej * qj.displacement_per_force());
-        motion.rotations[i] -= arm * (ei * qi.displacement_per_force());
-        motion.end_angular_velocity[j] -= arm * (ej * qj.velocity_per_force());
-        motion.end_angular_velocity[i] -= arm * (ei * qi.velocity_per_force());
+        motion.turn(j, -arm, ej, qj);
+        motion.turn(i, -arm, ei, qi);
         largest = delta.norm() * mobility;
     }
     if mu_r > 0.0 {
@@ -155,10 +168,8 @@ pub(super) fn hold_tangential(
         let total = capped(tangential(b.rolling) - rolling / mobility, mu_r * r_star * load);
         let delta = total - b.rolling;
         b.rolling = total;
-        motion.rotations[i] += delta * qi.displacement_per_force();
-        motion.rotations[j] -= delta * qj.displacement_per_force();
-        motion.end_angular_velocity[i] += delta * qi.velocity_per_force();
-        motion.end_angular_velocity[j] -= delta * qj.velocity_per_force();
+        motion.turn(i, delta, 1.0, qi);
+        motion.turn(j, -delta, 1.0, qj);
         largest = largest.max(delta.norm() * mobility * r_star);
         // Twisting about the line of centres, with the same coefficient.
         let twist = m.dot(&(motion.rotations[i] - motion.rotations[j]));
@@ -166,10 +177,8 @@ pub(super) fn hold_tangential(
         let total = (b.twist - twist / mobility).clamp(-cap, cap);
         let delta = m * (total - b.twist);
         b.twist = total;
-        motion.rotations[i] += delta * qi.displacement_per_force();
-        motion.rotations[j] -= delta * qj.displacement_per_force();
-        motion.end_angular_velocity[i] += delta * qi.velocity_per_force();
-        motion.end_angular_velocity[j] -= delta * qj.velocity_per_force();
+        motion.turn(i, delta, 1.0, qi);
+        motion.turn(j, -delta, 1.0, qj);
         largest = largest.max(delta.norm() * mobility * r_star);
     }
     largest / b.bond_gap

@@ -405,10 +405,8 @@ impl SurfaceForces {
             let (i, j) = (b.i as usize, b.j as usize);
             // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
             let f = end * (delta / end.norm());
-            motion.handed[i] += f * (steps[i].displacement_per_force() / dt);
-            motion.handed[j] -= f * (steps[j].displacement_per_force() / dt);
-            motion.end_velocity[i] += f * steps[i].velocity_per_force();
-            motion.end_velocity[j] -= f * steps[j].velocity_per_force();
+            motion.push(i, f, &steps[i], dt);
+            motion.push(j, -f, &steps[j], dt);
         };
         // Watched pairs (all contacts taken here) that the free step would overlap get a guard.
         for &(k, d) in &self.watch {
