@@ -197,39 +197,111 @@ struct RigidStep {
     rotation: nalgebra::Rotation3<f64>,
 }
 
-/// The rigid step of the cluster `members` (positions `relative`, m, any origin) that particles'
-/// free displacements `u` and rotations `theta` imply: their displacement-equivalent forces
-/// u / (displacement per force) and torques summed over the cluster, on its friction and
-/// rotational friction tensor about its centre of friction (free-draining). `None` if the
-/// tensor cannot be inverted. Also returns the centre. Without `rotates` (a cluster joined to its
-/// own periodic image) the step is a translation.
-fn rigid_step(
+/// How a cluster moves as one rigid body: its centre of friction (m, in the frame of the
+/// members' `relative` positions), total friction (N s/m) and inverse rotational friction tensor
+/// about the centre; no inverse for a cluster that cannot turn (joined to its own periodic image).
+struct ClusterMobility {
+    centre: Vec3,
+    zeta: f64,
+    inverse: Option<nalgebra::Matrix3<f64>>,
+}
+
+impl ClusterMobility {
+    /// The mobility of the cluster `members` (free-draining); `None` if it should turn and its
+    /// rotational friction tensor cannot be inverted.
+    fn of(members: &[u32], relative: &[Vec3], (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]), rotates: bool) -> Option<Self> {
+        let (mut zeta, mut centre) = (0.0, Vec3::zeros());
+        for &k in members {
+            let z = 1.0 / steps[k as usize].displacement_per_force();
+            zeta += z;
+            centre += relative[k as usize] * z;
+        }
+        centre /= zeta;
+        let inverse = if rotates {
+            let mut resistance = nalgebra::Matrix3::<f64>::zeros();
+            for &k in members {
+                let k = k as usize;
+                let (z, zr) = (1.0 / steps[k].displacement_per_force(), 1.0 / rotation_steps[k].displacement_per_force());
+                let r = relative[k] - centre;
+                resistance += nalgebra::Matrix3::identity() * (zr + z * r.norm_squared()) - r * r.transpose() * z;
+            }
+            Some(resistance.try_inverse()?)
+        } else {
+            None
+        };
+        Some(ClusterMobility { centre, zeta, inverse })
+    }
+
+    /// The rigid step that particles' free displacements `u` and rotations `theta` imply: their
+    /// displacement-equivalent forces u / (displacement per force) and torques, summed.
+    fn step(
+        &self,
+        members: &[u32],
+        relative: &[Vec3],
+        (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
+        u: impl Fn(usize) -> Vec3,
+        theta: impl Fn(usize) -> Vec3,
+    ) -> RigidStep {
+        let (mut force, mut torque) = (Vec3::zeros(), Vec3::zeros());
+        for &k in members {
+            let k = k as usize;
+            let (z, zr) = (1.0 / steps[k].displacement_per_force(), 1.0 / rotation_steps[k].displacement_per_force());
+            let f = u(k) * z;
+            force += f;
+            torque += theta(k) * zr + (relative[k] - self.centre).cross(&f);
+        }
+        let turn = self.inverse.map_or_else(Vec3::zeros, |inverse| inverse * torque);
+        RigidStep { shift: force / self.zeta, turn, rotation: nalgebra::Rotation3::new(turn) }
+    }
+}
+
+/// Walks the spanning tree of `members` (breadth-first order, each particle's bond to its parent
+/// in `parent_bond`) from the leaves up: `force` and `torque` hold each member's constraint force
+/// and torque (about its centre) on entry and are summed into the parents' in place; `visit`
+/// gets each tree bond with whether its child is its `j`, and the child subtree's force and
+/// torque about the child's centre.
+fn for_tree_bonds(
     members: &[u32],
+    parent_bond: &[u32],
+    bonds: &mut [Bond],
     relative: &[Vec3],
-    (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
-    rotates: bool,
-    u: impl Fn(usize) -> Vec3,
-    theta: impl Fn(usize) -> Vec3,
-) -> Option<(RigidStep, Vec3)> {
-    let (mut zeta, mut centre) = (0.0, Vec3::zeros());
-    for &k in members {
-        let z = 1.0 / steps[k as usize].displacement_per_force();
-        zeta += z;
-        centre += relative[k as usize] * z;
-    }
-    centre /= zeta;
-    let (mut force, mut torque, mut resistance) = (Vec3::zeros(), Vec3::zeros(), nalgebra::Matrix3::<f64>::zeros());
-    for &k in members {
+    (force, torque): (&mut [Vec3], &mut [Vec3]),
+    mut visit: impl FnMut(&mut Bond, bool, Vec3, Vec3),
+) {
+    for &k in members.iter().rev() {
         let k = k as usize;
-        let (z, zr) = (1.0 / steps[k].displacement_per_force(), 1.0 / rotation_steps[k].displacement_per_force());
-        let r = relative[k] - centre;
-        let f = u(k) * z;
-        force += f;
-        torque += theta(k) * zr + r.cross(&f);
-        resistance += nalgebra::Matrix3::identity() * (zr + z * r.norm_squared()) - r * r.transpose() * z;
+        let e = parent_bond[k];
+        if e == NONE {
+            continue;
+        }
+        let b = &mut bonds[e as usize];
+        let child_is_j = b.j as usize == k;
+        let p = if child_is_j { b.i as usize } else { b.j as usize };
+        let (fs, ts) = (force[k], torque[k]);
+        force[p] += fs;
+        torque[p] += ts + (relative[k] - relative[p]).cross(&fs);
+        visit(b, child_is_j, fs, ts);
     }
-    let turn = if rotates { resistance.try_inverse()? * torque } else { Vec3::zeros() };
-    Some((RigidStep { shift: force / zeta, turn, rotation: nalgebra::Rotation3::new(turn) }, centre))
+}
+
+/// No parent: a tree's root.
+const NONE: u32 = u32::MAX;
+
+/// Per-particle buffers of [`weld_sticking_clusters`], kept between steps so that a step does
+/// not allocate them: each entry is written for a cluster's members before it is read.
+#[derive(Debug, Default)]
+pub(super) struct WeldScratch {
+    /// Compressed rows of the sticking bonds: particle k's bonds are edges[start[k]..start[k + 1]].
+    start: Vec<u32>,
+    /// Each row's next free slot while the rows are filled.
+    fill: Vec<u32>,
+    edges: Vec<u32>,
+    parent_bond: Vec<u32>,
+    seen: Vec<bool>,
+    relative: Vec<Vec3>,
+    order: Vec<u32>,
+    force: Vec<Vec3>,
+    torque: Vec<Vec3>,
 }
 
 /// What a bond of a spanning tree carries when its child's subtree needs the constraint force
@@ -250,7 +322,7 @@ fn tree_bond_loads(fs: Vec3, ts: Vec3, child_is_j: bool, m: Vec3, nhat: Vec3, ar
 
 /// Rigid start of the bond solve. Each cluster joined by sticking bonds is moved as one rigid
 /// body: the translation and finite rotation its particles' free steps imply
-/// ([`rigid_step`]). The constraint forces that hold it rigid are put on the bonds of a
+/// ([`ClusterMobility`]). The constraint forces that hold it rigid are put on the bonds of a
 /// spanning tree (each edge carries what its subtree needs: force, rolling and twisting
 /// torque), the other bonds none: the sweeps' fixed point, which they then check. Without it
 /// the sweeps pass corrections along a cluster one bond per sweep and do not converge in a
@@ -264,17 +336,22 @@ fn tree_bond_loads(fs: Vec3, ts: Vec3, child_is_j: bool, m: Vec3, nhat: Vec3, ar
 /// a rate set by the step (any cap is exceeded at small enough dt), while a real contact's
 /// thermal fluctuations are elastic and would have to climb M_c^2/(2 k_r), many kT for any
 /// bond that holds at all, to yield.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn weld_sticking_clusters(
     bonds: &mut [Bond],
     n: usize,
     (mu, mu_r): (f64, f64),
-    (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
+    mobilities: (&[LangevinStep], &[LangevinStep]),
     dt: f64,
     (forces, torques): (&[Vec3], &[Vec3]),
     motion: &mut StepMotion,
+    scratch: &mut WeldScratch,
 ) {
+    let (steps, rotation_steps) = mobilities;
+    let WeldScratch { start, fill, edges, parent_bond, seen, relative, order, force, torque } = scratch;
     // Adjacency of the sticking bonds (compressed rows).
-    let mut start = vec![0u32; n + 1];
+    start.clear();
+    start.resize(n + 1, 0);
     for b in bonds.iter().filter(|b| b.sticks) {
         start[b.i as usize + 1] += 1;
         start[b.j as usize + 1] += 1;
@@ -285,8 +362,9 @@ pub(super) fn weld_sticking_clusters(
     for k in 0..n {
         start[k + 1] += start[k];
     }
-    let mut fill = start.clone();
-    let mut edges = vec![0u32; start[n] as usize];
+    fill.clone_from(start);
+    edges.clear();
+    edges.resize(start[n] as usize, 0);
     for (index, b) in bonds.iter().enumerate().filter(|(_, b)| b.sticks) {
         for end in [b.i, b.j] {
             edges[fill[end as usize] as usize] = index as u32;
@@ -297,13 +375,13 @@ pub(super) fn weld_sticking_clusters(
     for b in bonds.iter_mut().filter(|b| b.sticks) {
         b.held = true;
     }
-    const NONE: u32 = u32::MAX;
-    let mut parent_bond = vec![NONE; n];
-    let mut seen = vec![false; n];
-    let mut relative = vec![Vec3::zeros(); n];
-    let mut order: Vec<u32> = Vec::new();
-    let zero = || vec![Vec3::zeros(); n];
-    let (mut sub_force, mut sub_torque, mut det_force, mut det_torque) = (zero(), zero(), zero(), zero());
+    for buffer in [&mut *relative, &mut *force, &mut *torque] {
+        buffer.resize(n, Vec3::zeros());
+    }
+    parent_bond.resize(n, NONE);
+    seen.clear();
+    seen.resize(n, false);
+    order.clear();
     for root in 0..n {
         if seen[root] || start[root] == start[root + 1] {
             continue;
@@ -312,6 +390,8 @@ pub(super) fn weld_sticking_clusters(
         // to the root through the bonds' minimum-image offsets (so unwrapped).
         let first = order.len();
         seen[root] = true;
+        parent_bond[root] = NONE;
+        relative[root] = Vec3::zeros();
         order.push(root as u32);
         let mut head = first;
         while head < order.len() {
@@ -329,69 +409,56 @@ pub(super) fn weld_sticking_clusters(
             }
         }
         let members = &order[first..];
+        let rows = |k: u32| &edges[start[k as usize] as usize..start[k as usize + 1] as usize];
         // A bond whose offset is not the tree's path between its ends closes a loop round the
         // periodic box: the cluster is joined to its own image and cannot turn.
         let rotates = members.iter().all(|&k| {
-            edges[start[k as usize] as usize..start[k as usize + 1] as usize].iter().all(|&e| {
+            rows(k).iter().all(|&e| {
                 let b = &bonds[e as usize];
                 (relative[b.j as usize] - relative[b.i as usize] - b.offset).norm() < 0.5 * (b.ri + b.rj)
             })
         });
-        let mobilities = (steps, rotation_steps);
-        let full = rigid_step(members, &relative, mobilities, rotates, |k| motion.handed[k] * dt, |k| motion.rotations[k]);
-        let det = rigid_step(
-            members,
-            &relative,
-            mobilities,
-            rotates,
-            |k| forces[k] * steps[k].displacement_per_force(),
-            |k| torques[k] * rotation_steps[k].displacement_per_force(),
-        );
-        let (Some((full, centre)), Some((det, _))) = (full, det) else { continue };
+        let Some(mobility) = ClusterMobility::of(members, relative, mobilities, rotates) else { continue };
         // First the deterministic loads: a cluster is welded only if every tree bond holds
         // them (loop bonds carry none). One that does not is left to the sweeps, bond by
         // bond with their caps: held bonds next to yielding ones (unbounded against bounded
         // forces) made a stalled solve leave corrections of the order of a radius.
+        let det = mobility.step(
+            members,
+            relative,
+            mobilities,
+            |k| forces[k] * steps[k].displacement_per_force(),
+            |k| torques[k] * rotation_steps[k].displacement_per_force(),
+        );
         for &k in members {
             let k = k as usize;
-            let r = relative[k] - centre;
-            let det_moved = det.shift + det.turn.cross(&r);
-            det_force[k] = (det_moved - forces[k] * steps[k].displacement_per_force()) / steps[k].displacement_per_force();
-            det_torque[k] = (det.turn - torques[k] * rotation_steps[k].displacement_per_force()) / rotation_steps[k].displacement_per_force();
+            let det_moved = det.shift + det.turn.cross(&(relative[k] - mobility.centre));
+            force[k] = (det_moved - forces[k] * steps[k].displacement_per_force()) / steps[k].displacement_per_force();
+            torque[k] = (det.turn - torques[k] * rotation_steps[k].displacement_per_force()) / rotation_steps[k].displacement_per_force();
         }
         let mut holds = true;
-        for &k in members.iter().rev() {
-            let k = k as usize;
-            let e = parent_bond[k];
-            if e == NONE {
-                continue;
-            }
-            let b = &bonds[e as usize];
-            let child_is_j = b.j as usize == k;
-            let p = if child_is_j { b.i as usize } else { b.j as usize };
-            let (dfs, dts) = (det_force[k], det_torque[k]);
-            det_force[p] += dfs;
-            det_torque[p] += dts + (relative[k] - relative[p]).cross(&dfs);
-            let Some(n) = b.offset.try_normalize(0.0) else { continue };
-            let (force, friction, rolling, twist) = tree_bond_loads(dfs, dts, child_is_j, n, n, if child_is_j { b.rj } else { b.ri });
-            let load = (b.strength - force).max(0.0);
+        for_tree_bonds(members, parent_bond, bonds, relative, (force, torque), |b, child_is_j, fs, ts| {
+            let Some(n) = b.offset.try_normalize(0.0) else { return };
+            let (normal, friction, rolling, twist) = tree_bond_loads(fs, ts, child_is_j, n, n, if child_is_j { b.rj } else { b.ri });
+            let load = (b.strength - normal).max(0.0);
             let torque_cap = mu_r * b.ri * b.rj / (b.ri + b.rj) * load;
-            holds &= force <= b.strength
+            holds &= normal <= b.strength
                 && friction.norm() <= mu * load
                 && rolling.norm() <= torque_cap
                 && twist.abs() <= torque_cap;
-        }
+        });
         if !holds {
             for &k in members {
-                for &e in &edges[start[k as usize] as usize..start[k as usize + 1] as usize] {
+                for &e in rows(k) {
                     bonds[e as usize].held = false;
                 }
             }
             continue;
         }
+        let full = mobility.step(members, relative, mobilities, |k| motion.handed[k] * dt, |k| motion.rotations[k]);
         for &k in members {
             let k = k as usize;
-            let r = relative[k] - centre;
+            let r = relative[k] - mobility.centre;
             let moved = full.shift + full.rotation * r - r;
             let f = (moved - motion.handed[k] * dt) / steps[k].displacement_per_force();
             let t = (full.turn - motion.rotations[k]) / rotation_steps[k].displacement_per_force();
@@ -399,25 +466,14 @@ pub(super) fn weld_sticking_clusters(
             motion.rotations[k] = full.turn;
             motion.end_velocity[k] += f * steps[k].velocity_per_force();
             motion.end_angular_velocity[k] += t * rotation_steps[k].velocity_per_force();
-            (sub_force[k], sub_torque[k]) = (f, t);
+            (force[k], torque[k]) = (f, t);
         }
         // What each tree bond carries: its subtree's constraint force, and torque about the
-        // child's centre (children before parents).
-        for &k in members.iter().rev() {
-            let k = k as usize;
-            let e = parent_bond[k];
-            if e == NONE {
-                continue;
-            }
-            let b = &mut bonds[e as usize];
-            let child_is_j = b.j as usize == k;
-            let p = if child_is_j { b.i as usize } else { b.j as usize };
-            let (fs, ts) = (sub_force[k], sub_torque[k]);
-            sub_force[p] += fs;
-            sub_torque[p] += ts + (relative[k] - relative[p]).cross(&fs);
+        // child's centre.
+        for_tree_bonds(members, parent_bond, bonds, relative, (force, torque), |b, child_is_j, fs, ts| {
             let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
             let mid = (b.offset + end) * 0.5;
-            let (Some(nhat), Some(m)) = (end.try_normalize(0.0), mid.try_normalize(0.0)) else { continue };
+            let (Some(nhat), Some(m)) = (end.try_normalize(0.0), mid.try_normalize(0.0)) else { return };
             let scale = mid.norm() / (b.ri + b.rj);
             let arm = if child_is_j {
                 b.rj * scale * turn_factor(&motion.rotations[b.j as usize])
@@ -425,6 +481,6 @@ pub(super) fn weld_sticking_clusters(
                 b.ri * scale * turn_factor(&motion.rotations[b.i as usize])
             };
             (b.force, b.friction, b.rolling, b.twist) = tree_bond_loads(fs, ts, child_is_j, m, nhat, arm);
-        }
+        });
     }
 }

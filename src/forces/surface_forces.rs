@@ -45,7 +45,7 @@
 //! deterministic part of its load. When every pair of the scene attracts, this engine takes all
 //! particle contacts ([`SurfaceForces::take_all_contacts`]) and Rapier sees no particle pair.
 
-use super::bond_solve::{Bond, StepMotion, hold_tangential, weld_sticking_clusters};
+use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
 use super::dlvo::DlvoPair;
 use super::pair::PairLaw;
 use super::vdw::CONTACT_SEPARATION;
@@ -136,6 +136,8 @@ pub struct SurfaceForces {
     /// Each bond's force at the end of the last step (N), for the warm start.
     last_bond_forces: std::collections::HashMap<(u32, u32), f64>,
     species: Vec<u32>,
+    /// Buffers of the rigid start, kept between steps.
+    weld: WeldScratch,
     /// Steps whose bond solve stopped at [`MAX_BOND_SWEEPS`] before converging.
     capped_solves: u64,
     /// Sweeps of the bond solve so far.
@@ -201,6 +203,7 @@ impl SurfaceForces {
             rolling: 0.0,
             radii: props.iter().map(|p| p.radius).collect(),
             species: props.iter().map(|p| p.species).collect(),
+            weld: WeldScratch::default(),
             capped_solves: 0,
             sweeps: 0,
             slot: Vec::new(),
@@ -425,7 +428,8 @@ impl SurfaceForces {
         let weld = mu > 0.0 && mu_r > 0.0;
         if weld {
             let n = self.radii.len();
-            weld_sticking_clusters(&mut self.bonds, n, (self.friction, self.rolling), (steps, rotation_steps), dt, loads, motion);
+            let coefficients = (self.friction, self.rolling);
+            weld_sticking_clusters(&mut self.bonds, n, coefficients, (steps, rotation_steps), dt, loads, motion, &mut self.weld);
         }
         // Warm start: last step's force on each bond that persists (a welded bond has its own).
         for b in &mut self.bonds {
