@@ -150,9 +150,9 @@ impl World {
                 self.planar,
                 &self.scene,
                 i as u128,
-                super::particle_groups(!self.rapier_pairs),
+                super::particle_groups(!self.rapier_pairs()),
             );
-            let h = super::insert_particle(&mut physics, body, collider, self.colliders);
+            let h = super::insert_particle(&mut physics, body, collider, self.colliders());
             physics.bodies[h].set_rotation(self.orientations[i], false);
             bodies.push(h);
         }
@@ -468,6 +468,6 @@ mod tests {
         let scene = Scene::parse(&text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap();
         let world = World::new(&scene, Path::new("s.toml")).unwrap();
         assert!(!world.surface.as_ref().unwrap().owns_contacts());
-        assert!(world.rapier_pairs);
+        assert!(world.rapier_pairs());
     }
 }

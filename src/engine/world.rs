@@ -136,10 +136,6 @@ pub struct World {
     /// Particle pairs (i < j) whose normal contact this step's surface forces solved with the
     /// bonds; Rapier's solver leaves them alone ([`PairFilter`]).
     owned_pairs: Vec<(u32, u32)>,
-    /// Whether Rapier sees particle pairs (no engine of ours solves their contact).
-    rapier_pairs: bool,
-    /// Whether particles have Rapier colliders (particle pairs or walls need them).
-    colliders: bool,
     sim_box: SimBox,
     planar: bool,
     brownian: bool,
@@ -235,8 +231,8 @@ impl World {
         }
         // Particle pairs are Rapier contacts only when no engine of ours solves them; without
         // them and without walls a particle needs no collider (Rapier then only integrates).
-        let rapier_pairs = !spring_dashpot && !surface.as_ref().is_some_and(SurfaceForces::owns_contacts);
-        let colliders = rapier_pairs || scene.domain.boundary == Some(Boundary::Walls);
+        let rapier_pairs = rapier_solves_pairs(spring_dashpot, surface.as_ref());
+        let colliders = needs_colliders(rapier_pairs, scene);
 
         let mut bodies = Vec::with_capacity(n);
         for i in 0..n {
@@ -337,8 +333,6 @@ impl World {
             ghost_dx: if images.is_some() { vec![Vec3::zeros(); n] } else { Vec::new() },
             images,
             owned_pairs: Vec::new(),
-            rapier_pairs,
-            colliders,
             sim_box,
             planar,
             brownian,
@@ -472,6 +466,16 @@ impl World {
         self.profile
     }
 
+    /// Whether Rapier sees particle pairs (no engine of ours solves their contact).
+    pub(super) fn rapier_pairs(&self) -> bool {
+        rapier_solves_pairs(self.spring.is_some(), self.surface.as_ref())
+    }
+
+    /// Whether particles have Rapier colliders (particle pairs or walls need them).
+    pub(super) fn colliders(&self) -> bool {
+        needs_colliders(self.rapier_pairs(), &self.scene)
+    }
+
     /// Advances one step.
     pub fn step(&mut self) -> Result<()> {
         let t0 = std::time::Instant::now();
@@ -488,16 +492,17 @@ impl World {
         if let Some(images) = &mut self.images {
             images.sync(&mut self.physics, &self.bodies);
         }
-        if !self.colliders {
-            // No particle has a collider (our engines solve every contact, and there are no
-            // walls): a Rapier step would only move each body by its velocity, which the
-            // read-back does from our own arrays ([`World::read_back_particles`]). The bodies
-            // are left where they were; a checkpoint's rebuild places them afresh.
-        } else if self.images.is_some() || self.surface.is_some() {
-            let filter = PairFilter { owned: &self.owned_pairs };
-            self.physics.step_with_events(&filter, &());
-        } else {
-            self.physics.step();
+        // Without colliders (our engines solve every contact, and there are no walls) a Rapier
+        // step would only move each body by its velocity: the read-back does that from our own
+        // arrays ([`World::read_back_particles`]). The bodies are left where they were; a
+        // checkpoint's rebuild places them afresh.
+        if self.colliders() {
+            if self.images.is_some() || self.surface.is_some() {
+                let filter = PairFilter { owned: &self.owned_pairs };
+                self.physics.step_with_events(&filter, &());
+            } else {
+                self.physics.step();
+            }
         }
         let t3 = std::time::Instant::now();
         self.read_back()?;
@@ -624,7 +629,7 @@ impl World {
         }
         for i in 0..self.bodies.len() {
             self.handed_angvel[i] = self.rotations[i] / self.dt;
-            if self.colliders {
+            if self.colliders() {
                 let body = &mut self.physics.bodies[self.bodies[i]];
                 body.set_linvel(to_rapier(&self.handed_linvel[i]), true);
                 body.set_angvel(to_rapier(&self.handed_angvel[i]), true);
@@ -660,7 +665,7 @@ impl World {
 
     /// The per-particle part of [`World::read_back`]; `extra_dx` is empty without periodic axes.
     fn read_back_particles(&mut self, extra_dx: &[Vec3]) -> Result<()> {
-        if !self.colliders {
+        if !self.colliders() {
             return self.advance_without_rapier();
         }
         for i in 0..self.bodies.len() {
@@ -1174,6 +1179,17 @@ fn particle_body(
         .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
         .user_data(user_data);
     (body, collider)
+}
+
+/// Whether Rapier solves particle pairs: not under the spring-dashpot contact, nor when the
+/// surface forces take every contact.
+fn rapier_solves_pairs(spring_dashpot: bool, surface: Option<&SurfaceForces>) -> bool {
+    !spring_dashpot && !surface.is_some_and(SurfaceForces::owns_contacts)
+}
+
+/// Whether particles need Rapier colliders: for Rapier's particle pairs, or for walls.
+fn needs_colliders(rapier_pairs: bool, scene: &Scene) -> bool {
+    rapier_pairs || scene.domain.boundary == Some(Boundary::Walls)
 }
 
 /// Inserts a particle's body, with its collider when `with_collider`.
