@@ -14,7 +14,7 @@
 
 mod common;
 
-use common::build;
+use common::{ADHESIVE, build};
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
@@ -29,8 +29,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Surface forces of an aggregating suspension: 0.1 M salt, zeta -5 mV, vdW and JKR bonds.
-const ADHESIVE: &str = "[chemistry]\nionic_strength_mol_per_l = 0.1\n[chemistry.species.species0]\nzeta = -0.005\n[interactions.vdw]\nenabled = true\n[interactions.edl]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3";
 
 fn scene(n: usize, fraction: f64, planar: bool, extra: &str) -> Scene {
     let text = format!(

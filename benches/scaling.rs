@@ -15,6 +15,10 @@ use flocdem::analysis::surface::sphere3d::surface_3d;
 use flocdem::analysis::surface::trace2d::surface_2d;
 use flocdem::engine::World;
 use flocdem::plots::figure::{Axis, Figure, Series};
+
+#[allow(dead_code)] // the shared aggregated start is not used here
+mod common;
+use common::ADHESIVE;
 use flocdem::scene::Scene;
 use flocdem::snapshot::Dim;
 use rand::SeedableRng;
@@ -24,10 +28,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
 }
-
-/// Van der Waals, double layer and JKR bonds without a barrier: every pair attracts, so the
-/// surface forces take all contacts and Rapier only holds the bodies.
-const ADHESIVE: &str = "[chemistry]\nionic_strength_mol_per_l = 0.1\n[chemistry.species.species0]\nzeta = -0.005\n[interactions.vdw]\nenabled = true\n[interactions.edl]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3";
 
 fn scene(n: usize, fraction: f64, planar: bool, adhesive: bool) -> Scene {
     let extra = if adhesive { ADHESIVE } else { "" };

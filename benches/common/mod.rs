@@ -1,5 +1,5 @@
 //! Helpers shared by the engine benchmarks: the aggregated start both `engine` and
-//! `contact_models` time.
+//! `contact_models` time, and the adhesive surface forces `engine` and `scaling` switch on.
 
 use std::path::Path;
 
@@ -7,6 +7,12 @@ use flocdem::analysis::generator::{fcc_ball, hexagonal_patch};
 use flocdem::engine::{InitialParticles, World};
 use flocdem::scene::Scene;
 use flocdem::snapshot::Vec3;
+
+/// Surface forces of an aggregating suspension, as scene text for the default species: 0.1 M
+/// salt, zeta -5 mV (no barrier), van der Waals, double layer and JKR bonds. Every pair attracts,
+/// so the surface forces take all contacts and Rapier sees no particle pair.
+#[allow(dead_code)] // contact_models shares this module without it
+pub const ADHESIVE: &str = "[chemistry]\nionic_strength_mol_per_l = 0.1\n[chemistry.species.species0]\nzeta = -0.005\n[interactions.vdw]\nenabled = true\n[interactions.edl]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3";
 
 /// Compact touching clusters on a grid of cells filling the scene's box: as many particles as the scene counts.
 fn clustered(scene: &Scene, planar: bool, radius: f64) -> Vec<Vec3> {
