@@ -394,18 +394,26 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_restored_world_steps_exactly_as_the_rebuilt_original() {
-        let scene = scene();
+    /// A planar scene in which every pair attracts (van der Waals and JKR bonds, pH 2.5, 0.1 M):
+    /// `count` cells at area fraction `fraction`, with `extra` sections.
+    fn attracting_scene(count: usize, fraction: f64, extra: &str) -> Scene {
+        let text = format!(
+            "[[species]]\ncount = {count}\nvolume_fraction = {fraction}\nradius = 0.5e-6\ndensity = 1080.0\n{extra}\n[chemistry]\npH = 2.5\nionic_strength_mol_per_l = 0.1\n[interactions.vdw]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3\n[run]\nsteps = 400\n"
+        );
+        Scene::parse(&text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap()
+    }
+
+    /// Checkpoints `original` (through the file's bytes), rebuilds it as a checkpointing run does,
+    /// restores a second world from the bytes, and checks that both step alike for `steps` steps.
+    fn assert_restored_steps_exactly(scene: &Scene, mut original: World, steps: usize) {
         let file = Path::new("s.toml");
-        let mut original = World::new(&scene, file).unwrap();
-        for _ in 0..10 {
-            original.step().unwrap();
-        }
         let state = original.capture();
+        let bytes = Checkpoint { scene_toml: scene.to_toml(), snapshots: 0, run_state: "{}".into(), world: state.clone() }.encode();
+        let decoded = Checkpoint::decode(&bytes, file).unwrap().world;
+        assert_eq!(decoded, state);
         original.rebuild_physics();
-        let mut restored = World::restore(&scene, &state, file).unwrap();
-        for _ in 0..20 {
+        let mut restored = World::restore(scene, &decoded, file).unwrap();
+        for _ in 0..steps {
             original.step().unwrap();
             restored.step().unwrap();
         }
@@ -413,28 +421,26 @@ mod tests {
     }
 
     #[test]
+    fn a_restored_world_steps_exactly_as_the_rebuilt_original() {
+        let scene = scene();
+        let mut original = World::new(&scene, Path::new("s.toml")).unwrap();
+        for _ in 0..10 {
+            original.step().unwrap();
+        }
+        assert_restored_steps_exactly(&scene, original, 20);
+    }
+
+    #[test]
     fn a_restored_world_with_bonds_steps_exactly_as_the_rebuilt_original() {
         // Bonds stick from the step after they form: a restored world must know which bonds the
         // last step had (and their forces, the warm start), or its next step differs.
-        let text = "[[species]]\ncount = 60\nvolume_fraction = 0.3\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[chemistry]\npH = 2.5\nionic_strength_mol_per_l = 0.1\n[interactions.vdw]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3\n[run]\nsteps = 400\n";
-        let file = Path::new("s.toml");
-        let scene = Scene::parse(text, file).unwrap().resolve(file).unwrap();
-        let mut original = World::new(&scene, file).unwrap();
+        let scene = attracting_scene(60, 0.3, "[domain]\nplanar = true");
+        let mut original = World::new(&scene, Path::new("s.toml")).unwrap();
         for _ in 0..300 {
             original.step().unwrap();
         }
         assert!(original.surface.as_ref().unwrap().bond_count() > 5, "too few bonds to test");
-        let state = original.capture();
-        let bytes = Checkpoint { scene_toml: scene.to_toml(), snapshots: 0, run_state: "{}".into(), world: state.clone() }.encode();
-        let decoded = Checkpoint::decode(&bytes, file).unwrap().world;
-        assert_eq!(decoded, state);
-        original.rebuild_physics();
-        let mut restored = World::restore(&scene, &decoded, file).unwrap();
-        for _ in 0..50 {
-            original.step().unwrap();
-            restored.step().unwrap();
-        }
-        assert_eq!(original.capture(), restored.capture());
+        assert_restored_steps_exactly(&scene, original, 50);
     }
 
     #[test]
@@ -442,12 +448,8 @@ mod tests {
         // Every pair attracts: the surface forces take all contacts, and in a periodic box the
         // particles have no Rapier collider, before and after a rebuild. With walls they have
         // one (for the walls), and still no particle pair reaches Rapier's solver.
-        let attracting = "[interactions.vdw]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3\n";
         for (boundary, colliders) in [("periodic", 0), ("walls", 30)] {
-            let text = format!(
-                "[[species]]\ncount = 30\nvolume_fraction = 0.2\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\nboundary = \"{boundary}\"\n[chemistry]\npH = 2.5\nionic_strength_mol_per_l = 0.1\n{attracting}[run]\nsteps = 40\n"
-            );
-            let scene = Scene::parse(&text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap();
+            let scene = attracting_scene(30, 0.2, &format!("[domain]\nplanar = true\nboundary = \"{boundary}\""));
             let mut world = World::new(&scene, Path::new("s.toml")).unwrap();
             assert!(world.surface.as_ref().unwrap().owns_contacts());
             let particle_colliders = |w: &World| w.physics.colliders.iter().filter(|(_, c)| c.user_data != u128::MAX).count();
@@ -462,10 +464,7 @@ mod tests {
             assert!(before.iter().all(|g| *g == super::super::particle_groups(true)), "{boundary}: particles pair in Rapier");
         }
         // The guards are inelastic: with a restitution, Rapier keeps the particle pairs.
-        let text = format!(
-            "[[species]]\ncount = 30\nvolume_fraction = 0.2\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[contact]\nrestitution = 0.5\n[chemistry]\npH = 2.5\nionic_strength_mol_per_l = 0.1\n{attracting}[run]\nsteps = 40\n"
-        );
-        let scene = Scene::parse(&text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap();
+        let scene = attracting_scene(30, 0.2, "[domain]\nplanar = true\n[contact]\nrestitution = 0.5");
         let world = World::new(&scene, Path::new("s.toml")).unwrap();
         assert!(!world.surface.as_ref().unwrap().owns_contacts());
         assert!(world.rapier_pairs());
