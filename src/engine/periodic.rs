@@ -372,6 +372,28 @@ mod tests {
         out
     }
 
+    /// Updates `images` for the particles (`unwrapped` positions, `displacements`, `radii`), a
+    /// ghost being a unit ball, and checks their ghosts against the brute-force rule at `step`;
+    /// `reference` carries the rule's keys from step to step. Returns the ghosts' keys.
+    fn update_and_check(
+        images: &mut PeriodicImages,
+        b: &SimBox,
+        margin: f64,
+        (unwrapped, displacements, radii): (&[Vec3], &[Vec3], &[f64]),
+        world: &mut PhysicsWorld,
+        reference: &mut BTreeSet<(u32, Shift)>,
+        step: usize,
+    ) -> BTreeSet<(u32, Shift)> {
+        let ball = |_: usize, at: Vec3, w: &mut PhysicsWorld| {
+            w.insert(RigidBodyBuilder::dynamic().translation(Vector::new(at.x, at.y, at.z)), ColliderBuilder::ball(1.0)).0
+        };
+        images.update(unwrapped, displacements, radii, world, ball);
+        *reference = brute_force_keys(b, margin, unwrapped, radii, reference);
+        let got: BTreeSet<(u32, Shift)> = images.ghosts.keys().copied().collect();
+        assert_eq!(&got, reference, "step {step}");
+        got
+    }
+
     #[test]
     fn candidate_list_gives_the_ghosts_of_a_full_search_every_step() {
         // 400 spheres of radius 1 at 6 % in a periodic cube, Gaussian steps of 0.02 per axis:
@@ -389,16 +411,10 @@ mod tests {
             .collect();
         let mut displacements = vec![Vec3::zeros(); n];
         let mut world = PhysicsWorld::new();
-        let make = |_: usize, at: Vec3, w: &mut PhysicsWorld| {
-            w.insert(RigidBodyBuilder::dynamic().translation(Vector::new(at.x, at.y, at.z)), ColliderBuilder::ball(1.0)).0
-        };
         let mut reference = BTreeSet::new();
         let (mut steps_with_ghosts, steps) = (0, 600);
         for step in 0..steps {
-            images.update(&unwrapped, &displacements, &radii, &mut world, make);
-            reference = brute_force_keys(&b, margin, &unwrapped, &radii, &reference);
-            let got: BTreeSet<(u32, Shift)> = images.ghosts.keys().copied().collect();
-            assert_eq!(got, reference, "step {step}");
+            let got = update_and_check(&mut images, &b, margin, (&unwrapped, &displacements, &radii), &mut world, &mut reference, step);
             assert_eq!(world.bodies.len(), images.len(), "bodies of removed ghosts are removed");
             steps_with_ghosts += usize::from(!got.is_empty());
             for k in 0..n {
@@ -440,16 +456,10 @@ mod tests {
         let mut unwrapped = vec![Vec3::new(1.0, 20.0, 20.0), Vec3::new(1.0 - 7.0 + l, 20.0, 20.0)];
         let mut displacements = vec![Vec3::zeros(); 2];
         let mut world = PhysicsWorld::new();
-        let make = |_: usize, at: Vec3, w: &mut PhysicsWorld| {
-            w.insert(RigidBodyBuilder::dynamic().translation(Vector::new(at.x, at.y, at.z)), ColliderBuilder::ball(1.0)).0
-        };
         let mut reference = BTreeSet::new();
         let mut ghost_steps = Vec::new();
         for step in 0..6 {
-            images.update(&unwrapped, &displacements, &radii, &mut world, make);
-            reference = brute_force_keys(&b, margin, &unwrapped, &radii, &reference);
-            let got: BTreeSet<(u32, Shift)> = images.ghosts.keys().copied().collect();
-            assert_eq!(got, reference, "step {step}");
+            let got = update_and_check(&mut images, &b, margin, (&unwrapped, &displacements, &radii), &mut world, &mut reference, step);
             if !got.is_empty() {
                 ghost_steps.push(step);
             }
@@ -473,15 +483,9 @@ mod tests {
         let mut unwrapped = vec![Vec3::new(0.1, 2.0, 2.0), Vec3::new(2.5, 2.0, 2.0)];
         let mut displacements = vec![Vec3::zeros(); 2];
         let mut world = PhysicsWorld::new();
-        let make = |_: usize, at: Vec3, w: &mut PhysicsWorld| {
-            w.insert(RigidBodyBuilder::dynamic().translation(Vector::new(at.x, at.y, at.z)), ColliderBuilder::ball(1.0)).0
-        };
         let mut reference = BTreeSet::new();
         for step in 0..20 {
-            images.update(&unwrapped, &displacements, &radii, &mut world, make);
-            reference = brute_force_keys(&b, margin, &unwrapped, &radii, &reference);
-            let got: BTreeSet<(u32, Shift)> = images.ghosts.keys().copied().collect();
-            assert_eq!(got, reference, "step {step}");
+            update_and_check(&mut images, &b, margin, (&unwrapped, &displacements, &radii), &mut world, &mut reference, step);
             unwrapped[1].x += 0.02;
             displacements[1].x += 0.02;
         }
