@@ -98,25 +98,16 @@ fn arrival_time(w: &mut World, h1: f64, max_steps: usize) -> Result<f64> {
 }
 
 fn approach_case(case: &str, text: &str, viscosity: f64, h0_of: impl Fn(&DlvoPair) -> f64) -> Result<CaseResult> {
-    let probe = pair_scene(text, viscosity, 1e-6)?;
-    let law = first_pair_law(&probe)?;
-    let h0 = h0_of(&law);
-    let gamma = 6.0 * PI * viscosity * RADIUS;
-    let reference = overdamped_approach_time(&|h| law.force(h, RADIUS, RADIUS), h0, HC, gamma, gamma, &[HC], 1e-12)
-        .map_err(|e| Error::Runtime(format!("{case}: reference: {e}")))?;
-    let interactions = probe.surface_interactions(Path::new(".")).ok().and_then(|x| x.1).expect("interactions");
-    let dt = interaction_time_step(&probe, &interactions, DEFAULT_STEP_FRACTION, None).expect("a resolving step");
-    let s = pair_scene(text, viscosity, dt)?;
-    let mut w = pair_world(&s, h0)?;
-    let measured = arrival_time(&mut w, HC, 20_000_000)?;
+    let p = approach_against_step(case, text, viscosity, h0_of, &[1.0])?.remove(0);
     Ok(CaseResult {
         case: case.into(),
-        reference,
-        measured,
+        reference: p.reference,
+        measured: p.measured,
         tolerance: 0.01,
         reason: format!(
-            "deterministic; first-order step error at the interaction rule's dt = {dt:.2e} s ({:.0} steps; tests/approach.rs measures order 1)",
-            reference / dt
+            "deterministic; first-order step error at the interaction rule's dt = {:.2e} s ({:.0} steps; tests/approach.rs measures order 1)",
+            p.dt,
+            p.reference / p.dt
         ),
     })
 }
@@ -132,25 +123,39 @@ pub struct ApproachPoint {
     pub reference: f64,
 }
 
-/// The van der Waals approach from 40 nm to the JKR gap (the `approach_time_vdw_40nm_to_contact`
-/// case) at dt = each of `factors` x the interaction rule's step, against its quadrature.
-pub fn vdw_approach_against_step(factors: &[f64]) -> Result<Vec<ApproachPoint>> {
-    let probe = pair_scene(VDW_JKR, MU, 1e-6)?;
+/// The approach of a pair under the law of scene sections `text` (fluid viscosity `viscosity`)
+/// from the gap `h0_of` its law gives down to the JKR gap, at dt = each of `factors` x the
+/// interaction rule's step, against its quadrature; `case` names it in errors.
+fn approach_against_step(
+    case: &str,
+    text: &str,
+    viscosity: f64,
+    h0_of: impl Fn(&DlvoPair) -> f64,
+    factors: &[f64],
+) -> Result<Vec<ApproachPoint>> {
+    let probe = pair_scene(text, viscosity, 1e-6)?;
     let law = first_pair_law(&probe)?;
-    let (h0, gamma) = (40e-9, 6.0 * PI * MU * RADIUS);
+    let h0 = h0_of(&law);
+    let gamma = 6.0 * PI * viscosity * RADIUS;
     let reference = overdamped_approach_time(&|h| law.force(h, RADIUS, RADIUS), h0, HC, gamma, gamma, &[HC], 1e-12)
-        .map_err(|e| Error::Runtime(format!("approach reference: {e}")))?;
+        .map_err(|e| Error::Runtime(format!("{case}: reference: {e}")))?;
     let interactions = probe.surface_interactions(Path::new(".")).ok().and_then(|x| x.1).expect("interactions");
     let rule = interaction_time_step(&probe, &interactions, DEFAULT_STEP_FRACTION, None).expect("a resolving step");
     let mut points = Vec::new();
     for &factor in factors {
         let dt = factor * rule;
-        let mut w = pair_world(&pair_scene(VDW_JKR, MU, dt)?, h0)?;
+        let mut w = pair_world(&pair_scene(text, viscosity, dt)?, h0)?;
         let t = std::time::Instant::now();
         let measured = arrival_time(&mut w, HC, 20_000_000)?;
         points.push(ApproachPoint { dt, steps: w.step_count(), wall_s: t.elapsed().as_secs_f64(), measured, reference });
     }
     Ok(points)
+}
+
+/// The van der Waals approach from 40 nm to the JKR gap (the `approach_time_vdw_40nm_to_contact`
+/// case) at dt = each of `factors` x the interaction rule's step, against its quadrature.
+pub fn vdw_approach_against_step(factors: &[f64]) -> Result<Vec<ApproachPoint>> {
+    approach_against_step("approach_time_vdw_40nm_to_contact", VDW_JKR, MU, |_| 40e-9, factors)
 }
 
 /// A separating load on particles 0 and 1 along their line of centres (N, > 0 pulls apart).
