@@ -18,9 +18,7 @@ use std::io::Write;
 use std::path::Path;
 
 use flocdem::plots::figure::{Axis, Figure, Series};
-use flocdem::validation::coagulation::{
-    CoagulationMeasurement, FAST_CHEMISTRY, SLOW_CHEMISTRY, measure, suspension_text,
-};
+use flocdem::validation::coagulation::{CoagulationMeasurement, FAST_CHEMISTRY, SLOW_CHEMISTRY, measure, suspension_text};
 use flocdem::validation::scenes::scene;
 
 struct Case {

@@ -5,11 +5,11 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use flocdem::forces::dlvo::{Attraction, DlvoPair};
-use flocdem::forces::edl::DoubleLayer;
-use flocdem::forces::jkr::{AdhesiveVdw, WorkOfAdhesion};
-use flocdem::forces::pair::PairLaw;
-use flocdem::forces::vdw::VanDerWaals;
+use flocdem::theory::dlvo::{Attraction, DlvoPair};
+use flocdem::theory::edl::DoubleLayer;
+use flocdem::theory::jkr::{AdhesiveVdw, WorkOfAdhesion};
+use flocdem::theory::pair::PairLaw;
+use flocdem::theory::vdw::VanDerWaals;
 
 const N: usize = 2_000_000;
 const REPEATS: usize = 9;

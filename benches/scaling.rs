@@ -20,7 +20,7 @@ use flocdem::plots::figure::{Axis, Figure, Series};
 mod common;
 use common::ADHESIVE;
 use flocdem::scene::Scene;
-use flocdem::snapshot::Dim;
+use flocdem::geom::Dim;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

@@ -14,7 +14,8 @@ use flocdem::analysis::fractal::fit_mass_radius;
 use flocdem::analysis::generator::{TunableFractal, arrange_apart, fcc_ball, tunable_ensemble};
 use flocdem::analysis::structure::measure_aggregate;
 use flocdem::io::particle_file::read_particle_file;
-use flocdem::snapshot::{Dim, ParticleSet};
+use flocdem::geom::Dim;
+use flocdem::snapshot::ParticleSet;
 
 const RUNS: usize = 5;
 

@@ -18,7 +18,7 @@ use std::time::Instant;
 use flocdem::analysis::generator::{TunableFractal, tunable_aggregate};
 use flocdem::analysis::surface::sphere3d::surface_3d;
 use flocdem::analysis::surface::trace2d::surface_2d;
-use flocdem::snapshot::Dim;
+use flocdem::geom::Dim;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

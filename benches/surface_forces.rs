@@ -8,11 +8,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use flocdem::engine::World;
-use flocdem::engine::langevin::LangevinStep;
-use flocdem::engine::particle::ParticleProps;
+use flocdem::theory::langevin::LangevinStep;
+use flocdem::theory::particle::ParticleProps;
 use flocdem::forces::{ForceContext, ForceModel, SurfaceForces};
 use flocdem::scene::Scene;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -6,16 +6,19 @@
 //! (aggregates, structure, surface) -> [`io`] (CSV, JSON, VTK, plots).
 
 pub mod analysis;
-pub mod chemistry;
 pub mod cli;
 pub mod constants;
 pub mod engine;
 pub mod error;
+pub mod files;
+pub mod geom;
 pub mod forces;
 pub mod io;
 pub mod plots;
 pub mod scene;
 pub mod snapshot;
+pub mod theory;
+pub mod timestep;
 pub mod validation;
 
 pub use error::Error;

@@ -7,14 +7,14 @@ mod common;
 
 use common::{ConstantForce, scene, world_with};
 use flocdem::engine::World;
-use flocdem::forces::approach::{LinePair, LineState, integrate_line_pair, overdamped_approach_time};
-use flocdem::forces::dlvo::DlvoPair;
-use flocdem::forces::pair::PairLaw;
-use flocdem::forces::timestep::{DEFAULT_STEP_FRACTION, pair_time_step};
+use flocdem::theory::approach::{LinePair, LineState, integrate_line_pair, overdamped_approach_time};
+use flocdem::theory::dlvo::DlvoPair;
+use flocdem::theory::pair::PairLaw;
+use flocdem::timestep::interaction::{DEFAULT_STEP_FRACTION, pair_time_step};
 use flocdem::forces::{ForceContext, ForceModel};
 use flocdem::scene::Scene;
 use flocdem::scene::interactions::interaction_time_step;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -161,7 +161,7 @@ fn overdamped_approach_inside_a_double_layer_barrier_matches_quadrature() {
     let text = BARRIER;
     let probe = pair_scene(&with_dt(text, 1e-6), 100.0 * MU);
     let law = law_of(&probe);
-    let points = flocdem::forces::dlvo::stationary_points(&law, R, R, 0.2e-9, 100e-9);
+    let points = flocdem::theory::dlvo::stationary_points(&law, R, R, 0.2e-9, 100e-9);
     let barrier = points.iter().find(|p| p.1).expect("a barrier").0;
     assert!(barrier > 1.2 * HC, "barrier at {barrier:e} m");
     let h0 = 0.9 * barrier;

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{ConstantForce, scene, world_with};
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use std::f64::consts::PI;
 
 const R: f64 = 0.5e-6;

@@ -5,7 +5,7 @@ mod common;
 
 use common::{lattice, mean_and_error, scene, world_with};
 use flocdem::constants::BOLTZMANN;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use std::f64::consts::PI;
 
 const RADIUS: f64 = 0.5e-6;

@@ -4,19 +4,19 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use flocdem::chemistry::{ZetaTable, debye_length, symmetric_salt_ionic_strength};
+use flocdem::theory::chemistry::{ZetaTable, debye_length, symmetric_salt_ionic_strength};
 use flocdem::constants::*;
-use flocdem::forces::approach::*;
-use flocdem::forces::dlvo::*;
-use flocdem::forces::edl::DoubleLayer;
-use flocdem::forces::jkr::{AdhesiveVdw, WorkOfAdhesion};
-use flocdem::forces::pair::{PairLaw, effective_radius, force_on_j};
-use flocdem::forces::timestep::*;
-use flocdem::forces::vdw::VanDerWaals;
+use flocdem::theory::approach::*;
+use flocdem::theory::dlvo::*;
+use flocdem::theory::edl::DoubleLayer;
+use flocdem::theory::jkr::{AdhesiveVdw, WorkOfAdhesion};
+use flocdem::theory::pair::{PairLaw, effective_radius, force_on_j};
+use flocdem::timestep::interaction::*;
+use flocdem::theory::vdw::VanDerWaals;
 use flocdem::scene::KeyError;
 use flocdem::scene::chemistry::*;
 use flocdem::scene::interactions::*;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 
 const T: f64 = ROOM_TEMPERATURE;
 const KT: f64 = BOLTZMANN * ROOM_TEMPERATURE;

@@ -4,7 +4,7 @@
 
 use flocdem::io::particle_file::{ReadOptions, read_particle_file_with};
 use flocdem::scene::Scene;
-use flocdem::snapshot::Dim;
+use flocdem::geom::Dim;
 use std::path::Path;
 
 const VALID_SCENE: &str = "[[species]]\ncount = 40\nvolume_fraction = 0.1\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[run]\nsteps = 20\n[output]\ncheckpoint_interval_steps = 5\n";

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use flocdem::io::particle_file::{ReadOptions, read_particle_file, read_particle_file_with};
-use flocdem::snapshot::Dim;
+use flocdem::geom::Dim;
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -120,7 +120,7 @@ fn lammps_scaled_coordinates_and_diameters_are_converted() {
         "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS ff ff ff\n-2 2\n0 4\n0 8\nITEM: ATOMS id xs ys zs diameter\n4 0.5 0.25 0.5 3\n",
     );
     let s = read_particle_file(&p, None).unwrap();
-    assert_eq!(s.positions[0], flocdem::snapshot::Vec3::new(0.0, 1.0, 4.0));
+    assert_eq!(s.positions[0], flocdem::geom::Vec3::new(0.0, 1.0, 4.0));
     assert_eq!(s.radii[0], 1.5);
 }
 

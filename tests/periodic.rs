@@ -5,7 +5,7 @@ mod common;
 use common::{ConstantForce, scene};
 use flocdem::engine::{InitialParticles, World};
 use flocdem::forces::{ForceContext, ForceModel};
-use flocdem::snapshot::{SimBox, Vec3};
+use flocdem::geom::{SimBox, Vec3};
 use std::f64::consts::PI;
 use std::path::Path;
 

@@ -8,7 +8,8 @@ use std::process::Command;
 
 use flocdem::analysis::population::{PopulationSettings, analyse, label_particles};
 use flocdem::io::timeseries::StreamedCsv;
-use flocdem::snapshot::{Dim, ParticleSet, Vec3};
+use flocdem::geom::{Dim, Vec3};
+use flocdem::snapshot::ParticleSet;
 
 fn flocdem() -> Command {
     Command::new(env!("CARGO_BIN_EXE_flocdem"))

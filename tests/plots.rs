@@ -2,9 +2,7 @@
 
 use std::path::Path;
 
-use flocdem::plots::study::{
-    FitCurve, ScatterLabels, aggregate_count_vs_time, external_fraction_vs_time, scatter_with_fit, smoluchowski_count,
-};
+use flocdem::plots::study::{FitCurve, ScatterLabels, aggregate_count_vs_time, external_fraction_vs_time, scatter_with_fit, smoluchowski_count};
 use flocdem::plots::{Axis, Figure, PlotFiles, Scale, Series};
 
 /// Width and height from decoding the PNG (the whole image, not just the header).

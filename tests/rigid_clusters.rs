@@ -4,7 +4,7 @@
 //! holds the distance (friction and rolling resistance off).
 
 use flocdem::engine::world::World;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use flocdem::validation::coagulation::{FAST_CHEMISTRY, suspension_text};
 use flocdem::validation::scenes as validation;
 use std::f64::consts::PI;

@@ -6,7 +6,7 @@ mod common;
 
 use common::{ConstantForce, world_with};
 use flocdem::scene::Scene;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use std::f64::consts::PI;
 use std::path::Path;
 

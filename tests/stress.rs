@@ -9,7 +9,7 @@ use common::{scene, world_with};
 use flocdem::constants::BOLTZMANN;
 use flocdem::engine::World;
 use flocdem::error::Error;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use std::f64::consts::PI;
 use std::path::Path;
 use std::process::Command;
@@ -60,8 +60,8 @@ fn run_stably(world: &mut World, steps: usize) -> f64 {
 
 /// The largest accepted multiple of the automatic step (rms step 2 % of the radius) at a fraction.
 fn largest_factor(fraction: f64, planar: bool) -> f64 {
-    let limit = flocdem::engine::world::MAX_RMS_STEP_FRACTION
-        .min(flocdem::engine::world::MAX_RMS_STEP_PER_GAP * flocdem::engine::world::mean_gap_in_radii(fraction, planar));
+    let limit = flocdem::timestep::MAX_RMS_STEP_FRACTION
+        .min(flocdem::timestep::MAX_RMS_STEP_PER_GAP * flocdem::timestep::mean_gap_in_radii(fraction, planar));
     (limit / 0.02).powi(2)
 }
 

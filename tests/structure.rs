@@ -6,12 +6,10 @@ use std::process::Command;
 
 use flocdem::analysis::aggregates::{Aggregate, DEFAULT_CONTACT_TOLERANCE, find_aggregates};
 use flocdem::analysis::fractal::{correlation_dimension, fit_mass_radius};
-use flocdem::analysis::generator::{
-    TunableFractal, arrange_apart, fcc_ball, hexagonal_patch, ring, simple_lattice, straight_chain,
-    tunable_aggregate, tunable_ensemble, vicsek,
-};
+use flocdem::analysis::generator::{TunableFractal, arrange_apart, fcc_ball, hexagonal_patch, ring, simple_lattice, straight_chain, tunable_aggregate, tunable_ensemble, vicsek};
 use flocdem::analysis::structure::{AggregateStructure, longest_dimension, measure_aggregate};
-use flocdem::snapshot::{Dim, ParticleSet, SimBox, Vec3};
+use flocdem::geom::{Dim, SimBox, Vec3};
+use flocdem::snapshot::ParticleSet;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

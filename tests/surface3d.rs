@@ -268,7 +268,8 @@ fn overlapping_pair_loses_its_lens_caps_at_zero_probe() {
 fn analyze_columns_match_the_direct_computation() {
     use flocdem::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
     use flocdem::analysis::surface::{surface_columns, surface_of_aggregate};
-    use flocdem::snapshot::{Dim, ParticleSet, Vec3};
+    use flocdem::geom::{Dim, Vec3};
+    use flocdem::snapshot::ParticleSet;
     let centres = octahedron(3.0);
     // Two aggregates: the octahedral shell (its spheres 3 sqrt 2 apart do not touch, so each
     // is its own aggregate without a label) -- give labels instead.

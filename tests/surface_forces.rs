@@ -6,12 +6,12 @@
 mod common;
 
 use common::{scene, world_with};
-use flocdem::engine::langevin::LangevinStep;
-use flocdem::engine::particle::ParticleProps;
-use flocdem::forces::pair::PairLaw;
+use flocdem::theory::langevin::LangevinStep;
+use flocdem::theory::particle::ParticleProps;
+use flocdem::theory::pair::PairLaw;
 use flocdem::forces::{ForceContext, ForceModel, SurfaceForces};
 use flocdem::scene::Scene;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
@@ -57,7 +57,7 @@ fn surface_forces_are_in_the_loop_only_when_a_model_is_on() {
 
 /// The engine for `s` over `positions`, with its particles' properties and Langevin steps at `dt`.
 fn engine(s: &Scene, n: usize, dt: f64) -> (SurfaceForces, Vec<ParticleProps>) {
-    let props: Vec<ParticleProps> = (0..n).map(|_| ParticleProps::new(R, 1050.0, s, 0)).collect();
+    let props: Vec<ParticleProps> = (0..n).map(|_| ParticleProps::new(R, 1050.0, &s.medium(), 0)).collect();
     let steps: Vec<LangevinStep> = props.iter().map(|p| LangevinStep::new(p.mass, p.gamma, 0.0, dt)).collect();
     let interactions = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
     (SurfaceForces::new(&interactions, 1, &props, &steps, 0.1 * R).unwrap(), props)

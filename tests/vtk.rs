@@ -4,7 +4,8 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use flocdem::io::vtk::{ParticleAnalysis, write_legacy_vtk, write_vtp};
-use flocdem::snapshot::{Dim, ParticleSet, Snapshot, Vec3};
+use flocdem::geom::{Dim, Vec3};
+use flocdem::snapshot::{ParticleSet, Snapshot};
 
 /// Five particles with values whose decimal forms are not short (round trip must be exact).
 fn five_particle_snapshot() -> Snapshot {

@@ -6,7 +6,7 @@ use std::path::Path;
 use flocdem::analysis::generator::{fcc_ball, hexagonal_patch};
 use flocdem::engine::{InitialParticles, World};
 use flocdem::scene::Scene;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 
 /// Surface forces of an aggregating suspension, as scene text for the default species: 0.1 M
 /// salt, zeta -5 mV (no barrier), van der Waals, double layer and JKR bonds. Every pair attracts,

@@ -3,7 +3,7 @@
 #![no_main]
 
 use flocdem::io::particle_file::{ReadOptions, read_particle_file_with};
-use flocdem::snapshot::Dim;
+use flocdem::geom::Dim;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -17,9 +17,9 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use crate::analysis::cell_grid::CellGrid;
+use crate::geom::{CellGrid, UnionFind, Vec3};
 use crate::error::Error;
-use crate::snapshot::{ParticleSet, Vec3};
+use crate::snapshot::ParticleSet;
 
 /// Default contact tolerance: gap <= 1e-3 min(r_i, r_j). See the module documentation.
 pub const DEFAULT_CONTACT_TOLERANCE: f64 = 1e-3;
@@ -130,39 +130,6 @@ pub fn component_labels(set: &ParticleSet, tolerance: f64) -> Result<Vec<usize>,
         lowest[root] = lowest[root].min(i);
     }
     Ok((0..set.len()).map(|i| lowest[sets.find(i)]).collect())
-}
-
-/// Disjoint sets with path halving and union by size.
-struct UnionFind {
-    parent: Vec<usize>,
-    size: Vec<usize>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind {
-            parent: (0..n).collect(),
-            size: vec![1; n],
-        }
-    }
-    fn find(&mut self, mut x: usize) -> usize {
-        while self.parent[x] != x {
-            self.parent[x] = self.parent[self.parent[x]];
-            x = self.parent[x];
-        }
-        x
-    }
-    fn union(&mut self, a: usize, b: usize) {
-        let (mut a, mut b) = (self.find(a), self.find(b));
-        if a == b {
-            return;
-        }
-        if self.size[a] < self.size[b] {
-            std::mem::swap(&mut a, &mut b);
-        }
-        self.parent[b] = a;
-        self.size[a] += self.size[b];
-    }
 }
 
 /// The aggregates of `set`, from its labels when it has them, else from contacts at

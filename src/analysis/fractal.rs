@@ -2,7 +2,7 @@
 //! ensemble from the mass-radius relation N = k_f (R_g/a)^D_f.
 
 use crate::analysis::structure::{Gyration, centre_of_mass, radius_of_gyration};
-use crate::snapshot::{Dim, Vec3};
+use crate::geom::{Dim, Vec3};
 
 /// Smallest aggregate given a per-aggregate fractal dimension.
 pub const MIN_PARTICLES_FOR_DIMENSION: usize = 30;

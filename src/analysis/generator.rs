@@ -19,7 +19,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::Error;
-use crate::snapshot::{Dim, ParticleSet, Vec3};
+use crate::geom::{Dim, Vec3};
+use crate::snapshot::ParticleSet;
 
 /// A prescribed mass-radius relation N = k_f (R_g/a)^D_f.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,12 +2,9 @@
 //! correlations between them.
 
 pub mod aggregates;
-pub mod cell_grid;
 pub mod fit;
-pub mod encounter;
 pub mod fractal;
 pub mod generator;
-pub mod kinetics;
 pub mod population;
 pub mod structure;
 pub mod surface;

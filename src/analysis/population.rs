@@ -14,7 +14,8 @@ use crate::analysis::surface::surface_of_aggregate;
 use crate::analysis::surface::trace2d::surface_2d;
 use crate::error::Result;
 use crate::io::aggregate_table::{AggregateRow, SurfaceColumns};
-use crate::snapshot::{Dim, ParticleSet};
+use crate::geom::Dim;
+use crate::snapshot::ParticleSet;
 use std::f64::consts::PI;
 
 /// How a population is measured.

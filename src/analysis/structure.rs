@@ -7,7 +7,7 @@
 
 use crate::analysis::aggregates::Aggregate;
 use crate::analysis::fractal::correlation_dimension;
-use crate::snapshot::{Dim, Vec3};
+use crate::geom::{Dim, Vec3};
 
 /// Which radius of gyration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

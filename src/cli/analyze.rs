@@ -10,17 +10,12 @@ use crate::analysis::surface::surface_columns;
 use std::path::{Path, PathBuf};
 
 use crate::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
-use crate::analysis::fractal::{
-    CORE_GYRATION, ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION,
-    MIN_PARTICLES_FOR_DIMENSION, MassRadiusFit, fit_mass_radius,
-};
+use crate::analysis::fractal::{CORE_GYRATION, ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION, MIN_PARTICLES_FOR_DIMENSION, MassRadiusFit, fit_mass_radius};
 use crate::analysis::structure::measure_aggregate;
 use crate::error::Error;
-use crate::io::aggregate_table::{
-    AggregateRow, write_aggregate_rows, write_aggregate_table,
-};
+use crate::io::aggregate_table::{AggregateRow, write_aggregate_rows, write_aggregate_table};
 use crate::io::particle_file::{ReadOptions, read_particle_file_with};
-use crate::snapshot::Dim;
+use crate::geom::Dim;
 
 /// Structure and Go-chess surface of every aggregate in a particle file.
 #[derive(Debug, Clone, clap::Args)]
@@ -148,7 +143,7 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         }
     }
     if let Some(p) = summary_path {
-        crate::io::atomic::write_atomically_with(&p, |w| {
+        crate::files::write_atomically_with(&p, |w| {
             serde_json::to_writer_pretty(&mut *w, &summary).map_err(std::io::Error::other)?;
             std::io::Write::write_all(w, b"\n")
         })?;

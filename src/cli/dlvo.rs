@@ -3,9 +3,9 @@
 //! optionally the profile as `gap_m,force_N,energy_kT`.
 
 use crate::error::{Error, Result};
-use crate::forces::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_csv};
+use crate::theory::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_csv};
 use crate::scene::Scene;
-use crate::forces::timestep::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
+use crate::timestep::interaction::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
 use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index};
 use std::path::{Path, PathBuf};
 

@@ -17,7 +17,7 @@ use serde::Serialize;
 
 use crate::analysis::fit::{HingeFit, ModelFit, Observation, Predictor, best_fit, fit_all, fit_hinge};
 use crate::error::{Error, Result};
-use crate::io::atomic::write_atomically;
+use crate::files::write_atomically;
 use crate::plots::study::{FitCurve, ScatterLabels, scatter_with_fit};
 
 /// Flags of `flocdem fit`.

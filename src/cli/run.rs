@@ -21,12 +21,13 @@ use crate::cli::run_report::{self, CoagulationReference, FinalMetrics};
 use crate::engine::{Checkpoint, World};
 use crate::error::{Error, Result};
 use crate::io::aggregate_table::StreamedAggregateTable;
-use crate::io::atomic::write_atomically;
+use crate::files::write_atomically;
 use crate::io::snapshot_csv;
 use crate::io::timeseries::{StreamedCsv, format_value};
 use crate::io::vtk::{ParticleAnalysis, write_legacy_vtk, write_vtp};
 use crate::scene::Scene;
-use crate::snapshot::{Dim, Snapshot};
+use crate::geom::Dim;
+use crate::snapshot::Snapshot;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -464,7 +465,7 @@ pub fn resume(dir: &Path, quiet: bool) -> Result<RunSummary> {
         .map_err(|e| Error::input(&checkpoint_path, format!("recorder state unreadable: {e}")))?;
     let world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
     // A kill during a write leaves its temporary file; the resumed run writes that file again.
-    crate::io::atomic::remove_leftover_temporaries(dir)?;
+    crate::files::remove_leftover_temporaries(dir)?;
     let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;
     drive(&scene, dir, world, recorder, quiet)
 }

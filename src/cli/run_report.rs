@@ -3,17 +3,17 @@
 
 use std::path::Path;
 
-use crate::analysis::kinetics::{coagulation_time, constant_kernel_count, fast_coagulation_kernel, fit_constant_kernel_tau};
+use crate::theory::kinetics::{coagulation_time, constant_kernel_count, fast_coagulation_kernel, fit_constant_kernel_tau};
 use crate::analysis::population::{Population, PopulationTotals};
 use crate::cli::fit::{FitArgs, fit_report, plot_fit, read_fit_input};
 use crate::error::Result;
-use crate::forces::dlvo::{PairContext, dlvo_report};
-use crate::io::atomic::write_atomically;
+use crate::theory::dlvo::{PairContext, dlvo_report};
+use crate::files::write_atomically;
 use crate::plots::render::PlotFiles;
 use crate::plots::run_figures::{self, CountCurve};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
 use crate::scene::Scene;
-use crate::snapshot::Dim;
+use crate::geom::Dim;
 
 /// Fuchs W of the first species with itself and the Smoluchowski time it gives.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

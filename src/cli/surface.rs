@@ -18,9 +18,10 @@ use crate::analysis::surface::section::{self, Axis, Section};
 use crate::analysis::surface::sphere3d::surface_3d;
 use crate::analysis::surface::trace2d::{Surface2d, surface_2d};
 use crate::error::Error;
-use crate::io::atomic::write_atomically_with;
+use crate::files::write_atomically_with;
 use crate::io::particle_file::read_particle_file;
-use crate::snapshot::{Dim, ParticleSet};
+use crate::geom::Dim;
+use crate::snapshot::ParticleSet;
 
 /// Go-chess surface only: external, closed-pore, inaccessible and total surface per aggregate.
 #[derive(Debug, Clone, clap::Args)]

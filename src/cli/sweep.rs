@@ -32,7 +32,7 @@ use std::time::Instant;
 use crate::cli::fit::{FitArgs, fit_report, plot_fit};
 use crate::cli::run::run_scene;
 use crate::error::{Error, Result};
-use crate::io::atomic::{write_atomically, write_atomically_with};
+use crate::files::{write_atomically, write_atomically_with};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
 use crate::scene::Scene;
 

@@ -18,7 +18,8 @@
 use super::World;
 use crate::error::{Error, Result};
 use crate::scene::Scene;
-use crate::snapshot::{Contact, Vec3};
+use crate::snapshot::Contact;
+use crate::geom::Vec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d_f64::prelude::*;
@@ -360,7 +361,7 @@ impl Checkpoint {
 
     /// Writes the checkpoint atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
-        crate::io::atomic::write_atomically(path, &self.encode())
+        crate::files::write_atomically(path, &self.encode())
     }
 
     /// Reads a checkpoint file.

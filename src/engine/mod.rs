@@ -1,10 +1,7 @@
 //! The world: Rapier bodies, our force models and the step loop.
 
-pub mod langevin;
-pub mod particle;
 pub mod periodic;
 pub mod placement;
-pub mod timestep;
 pub mod world;
 
 pub use world::checkpoint::{Checkpoint, WorldState};

@@ -25,8 +25,7 @@
 //! the next build, and its minimum image moves with its offset. After a lattice move the shifted
 //! pairs are picked from the neighbour list again ([`PeriodicImages::forget`]).
 
-use crate::analysis::cell_grid::CellGrid;
-use crate::snapshot::{SimBox, Vec3};
+use crate::geom::{CellGrid, SimBox, Vec3};
 use rapier3d_f64::prelude::*;
 use std::collections::BTreeMap;
 

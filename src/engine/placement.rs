@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::scene::{Boundary, RadiusDistribution, RadiusSpec, Scene};
-use crate::snapshot::{SimBox, Vec3};
+use crate::geom::{SimBox, Vec3};
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, LogNormal, Normal};
 use std::collections::HashMap;

@@ -14,18 +14,19 @@
 //! masses are the Langevin step's effective masses, so contact corrections are shared by mobility
 //! in the overdamped limit and by mass in the inertial one.
 
-use super::langevin::LangevinStep;
-use super::particle::ParticleProps;
+use crate::theory::langevin::LangevinStep;
+use crate::timestep::{self, MAX_DRIFT_FRACTION, rms_step};
+use crate::theory::particle::ParticleProps;
 use super::periodic::{GHOST, GHOST_FLAG, GhostFilter, PeriodicImages, REAL, Shift, WALL};
 use super::placement;
-use crate::analysis::cell_grid::CellGrid;
+use crate::geom::{CellGrid, Dim, SimBox, UnionFind, Vec3};
 use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
-use crate::forces::spring_dashpot::{self, SpringDashpot};
+use crate::forces::spring_dashpot::SpringDashpot;
 use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance, StepMotion, SurfaceForces};
 use crate::scene::contact::{WALL_DAMPING_RATIO, WALL_NATURAL_PERIOD_STEPS};
 use crate::scene::{Boundary, Scene};
-use crate::snapshot::{Contact, Dim, ParticleSet, SimBox, Snapshot, Vec3};
+use crate::snapshot::{Contact, ParticleSet, Snapshot};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -40,20 +41,12 @@ pub mod checkpoint;
 const PLACEMENT_STREAM: u64 = 1;
 const BROWNIAN_STREAM: u64 = 2;
 
-/// Largest rms Brownian step a scene may take, as a fraction of the smallest radius: beyond it a
-/// step can carry a particle through another before Rapier sees the contact.
-pub const MAX_RMS_STEP_FRACTION: f64 = 0.2;
-
 /// Verlet skin of the periodic images' candidate list, in rms steps (of the most mobile
 /// particle, per axis). The list is rebuilt when a particle has moved half the skin; over K steps
 /// the farthest of N particles moves about x_N sqrt(K) rms steps, with x_N = 4.0 / 4.6 / 5.1 at
 /// N = 1e3 / 1e4 / 1e5 (the 1 - 1/N quantile of a chi distribution with 3 degrees of freedom),
 /// so 40 rms steps rebuild every (40 / (2 x_N))^2 = 25 / 19 / 15 steps in free diffusion.
 const IMAGE_SKIN_RMS_STEPS: f64 = 40.0;
-
-/// Largest displacement the deterministic forces may cause in one step, as a fraction of the
-/// particle's radius: beyond it the step does not resolve them and contacts can be passed through.
-pub const MAX_DRIFT_FRACTION: f64 = 0.5;
 
 fn to_rapier(v: &Vec3) -> Vector {
     Vector::new(v.x, v.y, v.z)
@@ -172,14 +165,20 @@ impl World {
         let brownian = scene.brownian.enabled.unwrap_or(true);
         let rotational_brownian = scene.brownian.rotational.unwrap_or(true);
         let n = init.positions.len();
+        let medium = scene.medium();
         let props: Vec<ParticleProps> = (0..n)
             .map(|i| {
                 let s = init.species[i];
-                ParticleProps::new(init.radii[i], scene.species[s as usize].density, scene, s)
+                ParticleProps::new(init.radii[i], scene.species[s as usize].density, &medium, s)
             })
             .collect();
-        check_step_size(scene, &props, dt, brownian, file)?;
-        check_contact_step(scene, &props, dt, file)?;
+        let volume_fraction: f64 = scene.species.iter().map(|s| s.volume_fraction.unwrap_or(0.0)).sum();
+        let temperature = scene.fluid.temperature.expect("resolved");
+        timestep::check_step_size(&props, dt, brownian, temperature, volume_fraction, scene.is_planar())
+            .map_err(|e| Error::input(file, e))?;
+        if let Some(stiffness) = scene.contact.normal_stiffness() {
+            timestep::check_contact_step(&stiffness, &props, scene.species.len() as u32, dt).map_err(|e| Error::input(file, e))?;
+        }
         check_start_positions(&sim_box, &init, contact_max_overlap(scene), file)?;
         let translation_steps: Vec<LangevinStep> = props
             .iter()
@@ -205,7 +204,7 @@ impl World {
         ip.normalized_max_linear_velocity = 2.0 * r_min / dt / r_mean;
         ip.normalized_max_corrective_velocity = 0.1 * r_min / dt / r_mean;
         // Speculative contacts reach a few rms steps ahead.
-        let rms_step = rms_step(&props, dt, scene).max(1e-3 * r_min);
+        let rms_step = rms_step(&props, dt, brownian, temperature).max(1e-3 * r_min);
         ip.normalized_prediction_distance = (5.0 * rms_step / r_mean).max(0.002);
         ip.normalized_allowed_linear_error = 1e-3;
         // Under the spring-dashpot model only walls are Rapier contacts: they keep the defaults.
@@ -800,30 +799,21 @@ impl World {
             return;
         }
         let n = self.bodies.len();
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn find(parent: &mut [usize], mut x: usize) -> usize {
-            while parent[x] != x {
-                parent[x] = parent[parent[x]];
-                x = parent[x];
-            }
-            x
-        }
+        let mut sets = UnionFind::new(n);
         let ghost_pairs: std::collections::HashSet<(u32, u32)> =
             self.ghost_contacts.iter().map(|&(a, b, _)| (a.min(b) as u32, a.max(b) as u32)).collect();
         for c in &self.contacts {
             if !ghost_pairs.contains(&(c.i, c.j)) {
-                let (a, b) = (find(&mut parent, c.i as usize), find(&mut parent, c.j as usize));
-                parent[a] = b;
+                sets.union(c.i as usize, c.j as usize);
             }
         }
         let mut moved = vec![false; n];
         for &(real, ghost, shift) in &self.ghost_contacts.clone() {
-            let (a, b) = (find(&mut parent, real), find(&mut parent, ghost));
+            let (a, b) = (sets.find(real), sets.find(ghost));
             if a == b || moved[real] || moved[ghost] {
                 continue;
             }
-            let size_a = (0..n).filter(|&k| find(&mut parent, k) == a).count();
-            let size_b = (0..n).filter(|&k| find(&mut parent, k) == b).count();
+            let (size_a, size_b) = (sets.set_size(a), sets.set_size(b));
             let images = self.images.as_ref().expect("ghost contacts need images");
             let (root, vector) = if size_b <= size_a {
                 (b, images.shift_vector(&shift))
@@ -831,13 +821,13 @@ impl World {
                 (a, -images.shift_vector(&shift))
             };
             for k in 0..n {
-                if find(&mut parent, k) == root {
+                if sets.find(k) == root {
                     self.unwrapped[k] += vector;
                     moved[k] = true;
                     self.physics.bodies[self.bodies[k]].set_translation(to_rapier(&self.unwrapped[k]), true);
                 }
             }
-            parent[a] = b;
+            sets.union(a, b);
         }
         if let Some(images) = &mut self.images {
             images.forget(&moved, &mut self.physics);
@@ -1016,19 +1006,6 @@ fn surface_forces(
     Ok(Some(surface))
 }
 
-/// The rms displacement of the most mobile particle in one step, m.
-fn rms_step(props: &[ParticleProps], dt: f64, scene: &Scene) -> f64 {
-    let t = scene.fluid.temperature.expect("resolved");
-    let brownian = scene.brownian.enabled.unwrap_or(true);
-    props
-        .iter()
-        .map(|p| {
-            let diffusive = if brownian { (2.0 * p.diffusion_coefficient(t) * dt).sqrt() } else { 0.0 };
-            diffusive + p.body_force.norm() / p.gamma * dt
-        })
-        .fold(0.0, f64::max)
-}
-
 fn contact_max_overlap(scene: &Scene) -> f64 {
     scene.contact.max_overlap.expect("resolved")
 }
@@ -1065,57 +1042,6 @@ fn check_start_positions(sim_box: &SimBox, init: &InitialParticles, max_overlap:
     Ok(())
 }
 
-/// Largest rms step a crowded scene may take, as a fraction of the mean surface gap between
-/// neighbours: measured (docs/stress.md) to blow up beyond about 0.2-0.25 of it at 10-30 %
-/// volume fraction (Rapier's solver no longer resolves the overlaps of many simultaneous contacts).
-pub const MAX_RMS_STEP_PER_GAP: f64 = 0.15;
-
-/// Random close packing, the fraction at which the mean gap vanishes: 0.64 (3D spheres), 0.82
-/// (planar discs).
-fn close_packing(planar: bool) -> f64 {
-    if planar { 0.82 } else { 0.64 }
-}
-
-/// Mean surface gap between neighbours in radii, (phi_rcp/phi)^(1/d) - 1 (lattice estimate).
-pub fn mean_gap_in_radii(volume_fraction: f64, planar: bool) -> f64 {
-    let d = if planar { 2.0 } else { 3.0 };
-    ((close_packing(planar) / volume_fraction.max(1e-12)).powf(1.0 / d) - 1.0).max(0.0)
-}
-
-/// Refuses steps whose rms displacement is a large fraction of a radius, or of the mean gap
-/// between neighbours in a crowded scene.
-fn check_step_size(scene: &Scene, props: &[ParticleProps], dt: f64, _brownian: bool, file: &Path) -> Result<()> {
-    let fraction: f64 = scene.species.iter().map(|s| s.volume_fraction.unwrap_or(0.0)).sum();
-    let gap = mean_gap_in_radii(fraction, scene.is_planar());
-    let limit = MAX_RMS_STEP_FRACTION.min(MAX_RMS_STEP_PER_GAP * gap);
-    for p in props {
-        let step = rms_step(std::slice::from_ref(p), dt, scene);
-        if step > limit * p.radius {
-            let allowed = dt * (limit * p.radius / step).powi(2);
-            let why = if limit < MAX_RMS_STEP_FRACTION {
-                format!(
-                    " ({:.0} % of the mean gap {:.2} radii at total fraction {fraction:.3})",
-                    100.0 * MAX_RMS_STEP_PER_GAP,
-                    gap
-                )
-            } else {
-                String::new()
-            };
-            return Err(Error::input(
-                file,
-                format!(
-                    "run.dt: {dt:e} s moves a particle of radius {:.3e} m by {:.3e} m per step ({:.1} % of its radius); allowed at most {:.1} %{why}: use dt <= {allowed:.2e} s or \"auto\"",
-                    p.radius,
-                    step,
-                    100.0 * step / p.radius,
-                    100.0 * limit
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// Collision groups of a real particle: with walls, ghosts and each other, or (spring-dashpot
 /// contact, which takes particle pairs out of Rapier's solver) with walls only. Groups rather
 /// than a contact hook returning `SolverFlags::empty()`: that keeps the pair in Rapier's narrow
@@ -1123,24 +1049,6 @@ fn check_step_size(scene: &Scene, props: &[ParticleProps], dt: f64, _brownian: b
 pub(super) fn particle_groups(spring_dashpot: bool) -> InteractionGroups {
     let with = if spring_dashpot { WALL } else { REAL | GHOST | WALL };
     InteractionGroups::new(REAL, with, InteractionTestMode::And)
-}
-
-/// Refuses a step above the spring-dashpot contact's limit
-/// ([`spring_dashpot::MAX_DT_FRACTION`] of the shortest undamped contact time of these particles).
-fn check_contact_step(scene: &Scene, props: &[ParticleProps], dt: f64, file: &Path) -> Result<()> {
-    let Some(stiffness) = scene.contact.normal_stiffness() else { return Ok(()) };
-    // The smallest particle of each species decides (see shortest_contact_time).
-    let smallest: Vec<(f64, f64)> = (0..scene.species.len() as u32)
-        .filter_map(|s| {
-            props.iter().filter(|p| p.species == s).min_by(|a, b| a.radius.total_cmp(&b.radius)).map(|p| (p.mass, p.radius))
-        })
-        .collect();
-    let t_c0 = spring_dashpot::shortest_contact_time(&stiffness, &smallest);
-    let allowed = spring_dashpot::MAX_DT_FRACTION * t_c0;
-    if dt > allowed {
-        return Err(Error::input(file, spring_dashpot::step_refusal(dt, t_c0)));
-    }
-    Ok(())
 }
 
 /// A particle's body and ball collider. Rapier's mass and inertia are the Langevin step's effective

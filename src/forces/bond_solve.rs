@@ -3,8 +3,8 @@
 //! ([`hold_tangential`]), and the rigid start of clusters of sticking bonds
 //! ([`weld_sticking_clusters`]).
 
-use crate::engine::langevin::LangevinStep;
-use crate::snapshot::Vec3;
+use crate::theory::langevin::LangevinStep;
+use crate::geom::Vec3;
 
 /// A pair constraint found at the start of the step, solved on the free step: particles, centre
 /// offset from i to j (minimum image, m), and the range its end-of-step centre distance must

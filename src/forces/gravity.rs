@@ -1,9 +1,9 @@
 //! Gravity with buoyancy: V (rho_p - rho_f) g on every particle.
 
 use super::{ForceContext, ForceModel};
-use crate::snapshot::Vec3;
+use crate::geom::Vec3;
 
-/// Adds each particle's buoyant weight ([`crate::engine::particle::ParticleProps::body_force`]).
+/// Adds each particle's buoyant weight ([`crate::theory::particle::ParticleProps::body_force`]).
 pub struct BuoyantWeight;
 
 impl ForceModel for BuoyantWeight {

@@ -3,31 +3,25 @@
 //! Every model is one type implementing [`ForceModel`]; the world holds only the models a scene
 //! switches on, so a model that is off costs nothing. Models add forces and torques to the
 //! accumulators; drag and Brownian forces are not models but part of the exact integrator
-//! ([`crate::engine::langevin`]), contact forces come from Rapier's solver (or, under
+//! ([`crate::theory::langevin`]), contact forces come from Rapier's solver (or, under
 //! `[contact] model = "spring_dashpot"`, from [`spring_dashpot`], which the world runs after every
 //! other model), and rolling resistance acts implicitly on the step's rotations ([`rolling`]).
 
-pub mod approach;
 mod bond_solve;
-pub mod dlvo;
-pub mod edl;
 mod gravity;
-pub mod jkr;
-pub mod pair;
-pub mod quadrature;
 pub mod rolling;
 pub mod spring_dashpot;
 pub mod surface_forces;
-pub mod timestep;
-pub mod vdw;
+
 
 pub use gravity::BuoyantWeight;
 pub use rolling::RollingResistance;
 pub use bond_solve::StepMotion;
 pub use surface_forces::SurfaceForces;
 
-use crate::engine::particle::ParticleProps;
-use crate::snapshot::{Contact, SimBox, Vec3};
+use crate::theory::particle::ParticleProps;
+use crate::snapshot::Contact;
+use crate::geom::{SimBox, Vec3};
 
 /// What a force model may read: the state at the start of the step.
 pub struct ForceContext<'a> {

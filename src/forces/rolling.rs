@@ -7,8 +7,9 @@
 //! overdamped limit a static torque below the cap is held exactly; one above it rolls the pair at
 //! the rate set by the excess.
 
-use crate::engine::langevin::LangevinStep;
-use crate::snapshot::{Contact, SimBox, Vec3};
+use crate::theory::langevin::LangevinStep;
+use crate::snapshot::Contact;
+use crate::geom::{SimBox, Vec3};
 
 /// Rolling resistance with coefficient `mu_r` (dimensionless: lever arm in units of R*).
 pub struct RollingResistance {

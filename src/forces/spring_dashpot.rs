@@ -19,7 +19,7 @@
 //! Rev. E 64, 051302, 2001), and one step rule serves both.
 //!
 //! **Time integration.** The world's step holds the force constant over the step (exact for drag
-//! and noise, [`crate::engine::langevin`]); for a spring that is an explicit update, first order
+//! and noise, [`crate::theory::langevin`]); for a spring that is an explicit update, first order
 //! when the force is taken at the start of the step (restitution off by 8 % at 50 steps per
 //! contact). So the force of each pair is taken at the middle of the part of the step in which the
 //! pair touches, on the free motion predicted from the start: x(t) = x + m c(t) v + b(t) F0,
@@ -53,72 +53,15 @@
 //! however often the list was rebuilt, so a resumed run continues bit for bit.
 
 use super::{ForceContext, ForceModel};
-use crate::analysis::cell_grid::CellGrid;
-use crate::engine::langevin::LangevinStep;
-use crate::engine::particle::ParticleProps;
-use crate::scene::NormalStiffness;
-use crate::snapshot::{Contact, SimBox, Vec3};
+use crate::geom::{CellGrid, SimBox, Vec3};
+use crate::theory::langevin::LangevinStep;
+use crate::theory::particle::ParticleProps;
+use crate::snapshot::Contact;
+use crate::theory::contact::{NormalStiffness, damping_ratio};
 use std::collections::HashMap;
-use std::f64::consts::PI;
-
-/// Largest step a scene may take, as a fraction of the shortest undamped contact time
-/// pi sqrt(m*/k_n): restitution within 1.3 % for e >= 0.3 (3.2 % at e = 0.05), contact time
-/// within 0.5 %.
-pub const MAX_DT_FRACTION: f64 = 1.0 / 20.0;
-
-/// The automatic step, as a fraction of the shortest undamped contact time: restitution within
-/// 0.4 % and contact time within 0.1 % for e >= 0.05 (the issue asks for 2 %).
-pub const AUTO_DT_FRACTION: f64 = 1.0 / 50.0;
 
 /// Tangential to normal stiffness (and damping) ratio, 2/7 (see the module doc).
 pub const TANGENTIAL_RATIO: f64 = 2.0 / 7.0;
-
-/// Damping ratio zeta of the linear spring-dashpot that gives restitution `e` in [0, 1]:
-/// -ln e / sqrt(pi^2 + ln^2 e) (1 at e = 0: critical damping).
-pub fn damping_ratio(e: f64) -> f64 {
-    if e <= 0.0 {
-        return 1.0;
-    }
-    let l = e.ln();
-    -l / (PI * PI + l * l).sqrt()
-}
-
-/// Contact time pi/(omega_0 sqrt(1 - zeta^2)) of a linear spring-dashpot, s (infinite at zeta >= 1).
-pub fn contact_time(stiffness: f64, reduced_mass: f64, zeta: f64) -> f64 {
-    let omega_0 = (stiffness / reduced_mass).sqrt();
-    let s = 1.0 - zeta * zeta;
-    if s <= 0.0 { f64::INFINITY } else { PI / (omega_0 * s.sqrt()) }
-}
-
-/// Undamped contact time pi sqrt(m*/k_n), s: the step rule's time scale (defined for every e).
-pub fn undamped_contact_time(stiffness: f64, reduced_mass: f64) -> f64 {
-    PI * (reduced_mass / stiffness).sqrt()
-}
-
-/// The shortest undamped contact time over pairs of the given particles (mass kg, radius m),
-/// under `stiffness`: the smallest pair of each species is enough (t_c0 grows with both radii at
-/// a given density), so callers pass one (mass, radius) per species.
-pub fn shortest_contact_time(stiffness: &NormalStiffness, particles: &[(f64, f64)]) -> f64 {
-    let mut shortest = f64::INFINITY;
-    for (a, &(ma, ra)) in particles.iter().enumerate() {
-        for &(mb, rb) in &particles[a..] {
-            let k = stiffness.of_pair(ra * rb / (ra + rb));
-            shortest = shortest.min(undamped_contact_time(k, ma * mb / (ma + mb)));
-        }
-    }
-    shortest
-}
-
-/// The one-line refusal of a step `dt` (s) above [`MAX_DT_FRACTION`] of the shortest undamped
-/// contact time `t_c0` (s).
-pub fn step_refusal(dt: f64, t_c0: f64) -> String {
-    format!(
-        "run.dt: {dt:e} s is too long for the spring-dashpot contact: allowed at most {:.3e} s (1/{:.0} of the shortest undamped contact time pi sqrt(m*/k_n) = {t_c0:.3e} s; beyond it restitution errs by more than 1 % at e = 0.3): use a smaller dt or \"auto\" (1/{:.0} of it)",
-        MAX_DT_FRACTION * t_c0,
-        1.0 / MAX_DT_FRACTION,
-        1.0 / AUTO_DT_FRACTION
-    )
-}
 
 /// A particle's predicted free motion over part of a step: velocity change per force c (s/kg),
 /// displacement per force b (m/N), and their rotational counterparts.
@@ -408,20 +351,5 @@ impl ForceModel for SpringDashpot {
             }
         }
         (self.start_forces, self.start_torques) = (f0, t0);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn damping_ratio_inverts_the_restitution_closed_form() {
-        for e in [0.05, 0.3, 0.6, 0.9, 1.0] {
-            let z = damping_ratio(e);
-            let back = (-PI * z / (1.0 - z * z).sqrt()).exp();
-            assert!((back - e).abs() < 1e-12, "e {e}: zeta {z} gives {back}");
-        }
-        assert_eq!(damping_ratio(0.0), 1.0);
     }
 }

@@ -46,15 +46,15 @@
 //! particle contacts ([`SurfaceForces::take_all_contacts`]) and Rapier sees no particle pair.
 
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
-use super::dlvo::DlvoPair;
-use super::pair::PairLaw;
-use super::vdw::CONTACT_SEPARATION;
+use crate::theory::dlvo::DlvoPair;
+use crate::theory::pair::PairLaw;
+use crate::theory::vdw::CONTACT_SEPARATION;
 use super::{ForceContext, ForceModel};
-use crate::engine::langevin::LangevinStep;
-use crate::engine::particle::ParticleProps;
-use crate::analysis::cell_grid::CellGrid;
+use crate::theory::langevin::LangevinStep;
+use crate::theory::particle::ParticleProps;
+use crate::geom::{CellGrid, SimBox, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
-use crate::snapshot::{Contact, SimBox, Vec3};
+use crate::snapshot::Contact;
 
 /// Most projected Gauss-Seidel sweeps over the bonds and guards per step. One sweep is exact for
 /// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
@@ -84,7 +84,7 @@ const BOND_TOLERANCE: f64 = 1e-4;
 /// Listed pairs within this fraction of their contact distance (plus 8 rms steps each) are
 /// checked for overlap on the free step when this engine takes all contacts: the most a step's
 /// drift can close, since the world refuses a step moving a particle by more than half its
-/// radius beyond its noise ([`crate::engine::world::MAX_DRIFT_FRACTION`]).
+/// radius beyond its noise ([`crate::timestep::MAX_DRIFT_FRACTION`]).
 const WATCH_DRIFT_FRACTION: f64 = 0.5;
 
 /// The law of one species pair as the engine uses it.

@@ -107,7 +107,7 @@ pub fn write_aggregate_rows(out: impl Write, rows: &[AggregateRow]) -> std::io::
 /// Writes the table to `path` whole or not at all: into a temporary file in the same folder,
 /// renamed over `path` once complete.
 pub fn write_aggregate_table(path: &Path, rows: &[AggregateRow]) -> Result<(), Error> {
-    crate::io::atomic::write_atomically_with(path, |f| write_aggregate_rows(f, rows))
+    crate::files::write_atomically_with(path, |f| write_aggregate_rows(f, rows))
 }
 
 

@@ -29,9 +29,9 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use crate::analysis::cell_grid::CellGrid;
+use crate::geom::{CellGrid, Dim, SimBox, Vec3};
 use crate::error::Error;
-use crate::snapshot::{Dim, ParticleSet, SimBox, Vec3};
+use crate::snapshot::ParticleSet;
 
 /// Centre distance below `DEEP_OVERLAP_FRACTION * (r_i + r_j)` is rejected as unphysical.
 pub const DEEP_OVERLAP_FRACTION: f64 = 0.5;

@@ -1,6 +1,6 @@
 //! `particles/NNNNNN.csv`: one row per particle at one output time, SI columns with units.
 
-use super::atomic::write_atomically_with;
+use crate::files::write_atomically_with;
 use crate::error::Result;
 use crate::snapshot::Snapshot;
 use std::io::Write;

@@ -44,7 +44,7 @@ impl StreamedCsv {
             )));
         }
         let keep = format!("{expected}\n{}", kept.concat());
-        crate::io::atomic::write_atomically(path, keep.as_bytes())?;
+        crate::files::write_atomically(path, keep.as_bytes())?;
         let file = std::fs::OpenOptions::new().append(true).open(path).map_err(|e| Error::io(path, e))?;
         Ok(StreamedCsv { path: path.to_path_buf(), columns: header.len(), writer: BufWriter::new(file), rows })
     }

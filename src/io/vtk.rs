@@ -22,8 +22,9 @@ use std::io::Write as _;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::io::atomic::write_atomically_with;
-use crate::snapshot::{Snapshot, Vec3};
+use crate::files::write_atomically_with;
+use crate::snapshot::Snapshot;
+use crate::geom::Vec3;
 
 /// Per-particle results of analysis to attach to a snapshot; each slice, when given, has one
 /// entry per particle in snapshot order.

@@ -6,7 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::io::atomic::write_atomically;
+use crate::files::write_atomically;
 use crate::plots::font;
 
 /// The two files a plot was written to.

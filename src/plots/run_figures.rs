@@ -10,7 +10,7 @@ use crate::analysis::surface::section;
 use crate::analysis::surface::trace2d::surface_2d;
 use crate::error::Result;
 use crate::plots::figure::{Axis, Figure, PlotFiles, Series};
-use crate::snapshot::Dim;
+use crate::geom::Dim;
 
 /// A model curve of the cluster count, with the label saying what it is.
 #[derive(Debug, Clone, PartialEq)]

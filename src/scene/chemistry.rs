@@ -20,7 +20,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::{KeyError, check_range};
-use crate::chemistry::{ZetaTable, debye_length};
+use crate::theory::chemistry::{ZetaTable, debye_length};
 use crate::constants::WATER_RELATIVE_PERMITTIVITY;
 
 /// Default ionic strength (mol/L): 10 mM, Debye length 3.0 nm in water at 25 C.
@@ -29,7 +29,7 @@ pub const DEFAULT_IONIC_STRENGTH_MOL_PER_L: f64 = 0.01;
 pub const DEFAULT_PH: f64 = 7.0;
 /// Default counter-ion valence.
 pub const DEFAULT_VALENCE: u32 = 1;
-/// Name of the built-in zeta table ([`crate::chemistry::MICROBIAL_CELLS_CSV`]).
+/// Name of the built-in zeta table ([`crate::theory::chemistry::MICROBIAL_CELLS_CSV`]).
 pub const BUILTIN_MICROBIAL_CELLS: &str = "builtin:microbial_cells";
 
 /// Where a species' zeta(pH) table comes from.

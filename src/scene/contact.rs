@@ -9,7 +9,7 @@
 //!   solver off for particle pairs. Finite contact time and the analytic restitution, at the price
 //!   of a step of a fraction of the contact time. The normal stiffness k_n is given either directly
 //!   (`stiffness`, N/m, the same for every pair) or from `youngs_modulus` and `poisson_ratio`, as the
-//!   secant stiffness of a Hertz contact at an overlap of 1 % of R* (see [`hertz_secant_stiffness`]):
+//!   secant stiffness of a Hertz contact at an overlap of 1 % of R* (see [`crate::theory::contact::hertz_secant_stiffness`]):
 //!   the contact stays linear, so the closed forms of physics.md hold for each pair.
 //!
 //! Keys of one model are refused under the other (a scene that sets a key that does nothing is
@@ -17,6 +17,7 @@
 //! softness (period one step, critically damped) under `spring_dashpot`.
 
 use super::{KeyError, check_range};
+use crate::theory::contact::NormalStiffness;
 use serde::{Deserialize, Serialize};
 
 /// The contact model between particles.
@@ -30,42 +31,9 @@ pub enum ContactModel {
     SpringDashpot,
 }
 
-/// Overlap, as a fraction of R*, at which the Hertz force sets the linear stiffness from Young's
-/// modulus: small strain (Hertz holds), an order below the default `max_overlap` of 0.2.
-pub const HERTZ_REFERENCE_OVERLAP: f64 = 0.01;
-
 /// Constraint softness that walls keep under `spring_dashpot` (the constraint model's defaults).
 pub const WALL_NATURAL_PERIOD_STEPS: f64 = 1.0;
 pub const WALL_DAMPING_RATIO: f64 = 1.0;
-
-/// Linear stiffness (N/m) of a Hertz contact of effective radius `r_star` (m) between two spheres of
-/// one material: the secant F_H(d)/d at d = 0.01 R*, F_H = (4/3) E* sqrt(R*) d^(3/2), with
-/// E* = E / (2 (1 - nu^2)) (Johnson, Contact Mechanics, 1985, ch. 4).
-pub fn hertz_secant_stiffness(youngs_modulus: f64, poisson_ratio: f64, r_star: f64) -> f64 {
-    let e_star = youngs_modulus / (2.0 * (1.0 - poisson_ratio * poisson_ratio));
-    4.0 / 3.0 * e_star * (r_star * HERTZ_REFERENCE_OVERLAP * r_star).sqrt()
-}
-
-/// Where a pair's normal stiffness comes from (resolved `spring_dashpot` scenes).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum NormalStiffness {
-    /// The same k_n (N/m) for every pair.
-    Given(f64),
-    /// Hertz secant stiffness from E (Pa) and nu, per pair.
-    Hertz { youngs_modulus: f64, poisson_ratio: f64 },
-}
-
-impl NormalStiffness {
-    /// k_n (N/m) of a pair of effective radius `r_star` (m).
-    pub fn of_pair(&self, r_star: f64) -> f64 {
-        match *self {
-            NormalStiffness::Given(k) => k,
-            NormalStiffness::Hertz { youngs_modulus, poisson_ratio } => {
-                hertz_secant_stiffness(youngs_modulus, poisson_ratio, r_star)
-            }
-        }
-    }
-}
 
 /// `[contact]`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -96,7 +64,7 @@ pub struct ContactSection {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<f64>,
     /// Spring-dashpot only: Young's modulus of the particles, Pa; k_n is then the Hertz secant
-    /// stiffness at 1 % of R* ([`hertz_secant_stiffness`]).
+    /// stiffness at 1 % of R* ([`crate::theory::contact::hertz_secant_stiffness`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub youngs_modulus: Option<f64>,
     /// Spring-dashpot with `youngs_modulus` only: Poisson ratio in [0, 0.5] (default 0.5, cells

@@ -1,7 +1,7 @@
 //! `[domain]`: the box, its boundaries, and whether motion is planar.
 
 use super::{KeyError, SpeciesSection, check_range};
-use crate::snapshot::{SimBox, Vec3};
+use crate::geom::{SimBox, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// What happens at the box faces.

@@ -22,11 +22,11 @@ use std::path::Path;
 
 use super::chemistry::ResolvedChemistry;
 use super::{KeyError, Scene, check_range};
-use crate::forces::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
-use crate::forces::edl::DoubleLayer;
-use crate::forces::jkr::{AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
-use crate::forces::timestep::{DEFAULT_ACCESSIBLE_ENERGY_KT, auto_time_step};
-use crate::forces::vdw::VanDerWaals;
+use crate::theory::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
+use crate::theory::edl::DoubleLayer;
+use crate::theory::jkr::{AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
+use crate::timestep::interaction::{DEFAULT_ACCESSIBLE_ENERGY_KT, auto_time_step};
+use crate::theory::vdw::VanDerWaals;
 
 /// Default Hamaker constant (J): the upper end of the range for bacteria in water.
 pub const DEFAULT_HAMAKER_CONSTANT: f64 = 1e-20;
@@ -346,7 +346,7 @@ pub fn derived_values_as_comments(chemistry: &ResolvedChemistry, interactions: O
 }
 
 /// The `auto` time step the surface forces allow (s): the smallest
-/// [`crate::forces::timestep::auto_time_step`] over every species pair, each evaluated at the
+/// [`crate::timestep::interaction::auto_time_step`] over every species pair, each evaluated at the
 /// smallest, mean and largest radius of both species with Stokes friction 6 pi mu r, and
 /// `fraction` of the interaction length per step, at every gap (`committed_capture` None) or at
 /// the gaps whose outcome is open (Some(p): see `auto_time_step`). `None` when no surface force

@@ -16,14 +16,16 @@ mod output;
 mod run;
 mod species;
 
-pub use contact::{ContactModel, ContactSection, NormalStiffness};
+pub use contact::{ContactModel, ContactSection};
 pub use domain::{Boundary, DomainSection};
 pub use fluid::{BrownianSection, FluidSection, GravitySection};
 pub use output::OutputSection;
-pub use run::{MAX_DT, RunSection, TimeStep, TimeStepChoice};
+pub use run::{MAX_DT, RunSection, TimeStep};
 pub use species::{RadiusDistribution, RadiusSpec, SpeciesSection};
 
 use crate::error::{Error, Result};
+use crate::geom::Vec3;
+use crate::theory::particle::Medium;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -177,6 +179,23 @@ impl Scene {
         Ok(resolved.to_toml()
             + &interactions::derived_values_as_comments(&chemistry, interactions.as_ref())
             + &choice.as_comment())
+    }
+
+    /// The fluid and gravity particles move in. Resolved scenes only.
+    pub fn medium(&self) -> Medium {
+        let gravity = self.gravity.enabled.unwrap_or(true).then(|| {
+            let g = self.gravity.acceleration.expect("resolved gravity");
+            let mut g = Vec3::new(g[0], g[1], g[2]);
+            if self.is_planar() {
+                g.z = 0.0;
+            }
+            g
+        });
+        Medium {
+            viscosity: self.fluid.viscosity.expect("resolved fluid"),
+            fluid_density: self.fluid.density.expect("resolved fluid"),
+            gravity,
+        }
     }
 
     /// Whether the scene is planar (motion in the z = 0 plane). Resolved scenes only.

@@ -1,9 +1,9 @@
 //! `[run]`: time step, length of the run, seed and output interval.
 //!
 //! **Why `dt = "auto"` is the Brownian step by default.** The Brownian rule (rms step a
-//! fraction of the smallest radius, [`crate::engine::timestep`]) gives 1e-5..1e-4 s for 0.5 um
+//! fraction of the smallest radius, [`crate::timestep`]) gives 1e-5..1e-4 s for 0.5 um
 //! cells; resolving the surface forces' range (a tenth of the Debye length, h_c or the vdW decay
-//! length per step, [`crate::forces::timestep`]) needs 1e-8..1e-7 s, a thousand times more steps
+//! length per step, [`crate::timestep::interaction`]) needs 1e-8..1e-7 s, a thousand times more steps
 //! for the whole run although only pairs inside the range need it. At the Brownian step the
 //! approach inside the range is not resolved, but what decides aggregation still holds: capture
 //! cannot tunnel through contact (the capture limiter lands the pair in contact) and a bond holds
@@ -11,12 +11,14 @@
 //! [`crate::forces::surface_forces`]. `resolve_interactions = true` takes the smaller of the two
 //! rules instead, for runs whose result depends on the approach itself (barrier crossing rates,
 //! approach times). `resolve_encounters = true` resolves the range only at the gaps whose outcome
-//! is still open (capture probability below 0.999, see [`crate::forces::timestep::auto_time_step`]):
+//! is still open (capture probability below 0.999, see [`crate::timestep::interaction::auto_time_step`]):
 //! what encounter and barrier-crossing *rates* need, without resolving the fall into the primary
 //! minimum that decides nothing.
 
 use super::{KeyError, Scene, check_range};
-use crate::forces::timestep::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
+use crate::theory::particle::ParticleProps;
+use crate::timestep::interaction::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
+use crate::timestep::{self, TimeStepChoice};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -38,7 +40,7 @@ pub const MAX_DT: f64 = 1e3;
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunSection {
-    /// Time step, s, or `"auto"` (default): see [`crate::engine::timestep`].
+    /// Time step, s, or `"auto"` (default): see [`crate::timestep`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt: Option<TimeStep>,
     /// Largest step displacement for `dt = "auto"`, as a fraction of the smallest radius (default 0.02).
@@ -90,18 +92,23 @@ impl RunSection {
         let resolve_encounters = self.resolve_encounters.unwrap_or(false) && !resolve_interactions;
         // The auto rule is capped at the largest dt a scene may give, so that the resolved scene
         // (which records the value) resolves again (found by fuzzing: a 0.5 mm particle got 1e5 s).
-        let brownian_dt = crate::engine::timestep::brownian_dt(scene, fraction);
+        let smallest = smallest_particles(scene);
+        let temperature = scene.fluid.temperature.expect("resolved");
+        let brownian_dt = timestep::brownian_dt(&smallest, scene.brownian.enabled.unwrap_or(true), temperature, fraction);
         if !(brownian_dt.is_finite() && brownian_dt > 0.0) {
             return Err(KeyError::new("run.dt", format!("\"auto\" gives {brownian_dt:e} s for this scene: give dt in s")));
         }
         let brownian_dt = brownian_dt.min(MAX_DT);
-        let contact_time = crate::engine::timestep::shortest_contact_time(scene);
+        let contact_time = scene.contact.normal_stiffness().map(|stiffness| {
+            let smallest: Vec<(f64, f64)> = smallest.iter().map(|p| (p.mass, p.radius)).collect();
+            timestep::shortest_contact_time(&stiffness, &smallest)
+        });
         if let Some(t) = contact_time {
             if !(t.is_finite() && t > 0.0) {
                 return Err(KeyError::new("contact.stiffness", format!("gives a contact time of {t:e} s: allowed a positive finite time")));
             }
         }
-        let contact_dt = contact_time.map(|t| crate::forces::spring_dashpot::AUTO_DT_FRACTION * t);
+        let contact_dt = contact_time.map(|t| timestep::AUTO_DT_FRACTION * t);
         let interaction_dt = match &scene.interactions {
             Some(_) => {
                 let (_, interactions) = scene.surface_interactions(scene_dir)?;
@@ -113,7 +120,7 @@ impl RunSection {
             None => None,
         };
         let auto = || {
-            let (dt, rule) = auto_choice(brownian_dt, interaction_dt, resolve_interactions || resolve_encounters);
+            let (dt, rule) = timestep::auto_choice(brownian_dt, interaction_dt, resolve_interactions || resolve_encounters);
             match contact_dt {
                 Some(c) if c < dt => (c, "contact"),
                 _ => (dt, rule),
@@ -128,8 +135,8 @@ impl RunSection {
             Some(TimeStep::Value(dt)) => {
                 check_range("run.dt", *dt, 0.0, false, MAX_DT, "s")?;
                 if let Some(t_c0) = contact_time {
-                    if *dt > crate::forces::spring_dashpot::MAX_DT_FRACTION * t_c0 {
-                        let message = crate::forces::spring_dashpot::step_refusal(*dt, t_c0);
+                    if *dt > timestep::MAX_DT_FRACTION * t_c0 {
+                        let message = timestep::step_refusal(*dt, t_c0);
                         let message = message.strip_prefix("run.dt: ").unwrap_or(&message).to_string();
                         return Err(KeyError::new("run.dt", message));
                     }
@@ -182,55 +189,8 @@ impl RunSection {
     }
 }
 
-/// The step a scene runs at and the rule that chose it (recorded in scene.resolved.toml).
-#[derive(Debug, Clone, PartialEq)]
-pub struct TimeStepChoice {
-    /// The step (s).
-    pub dt: f64,
-    /// "given", "brownian", "interaction_range" or "contact".
-    pub rule: &'static str,
-    /// The Brownian rule's step (s), [`crate::engine::timestep::auto_dt`].
-    pub brownian_dt: f64,
-    /// The step resolving the surface forces' range (s), if any surface force is on.
-    pub interaction_dt: Option<f64>,
-    /// The spring-dashpot contact's step (s): 1/50 of the shortest undamped contact time, if that model is on.
-    pub contact_dt: Option<f64>,
-    pub resolve_interactions: bool,
-    pub resolve_encounters: bool,
-}
-
-impl TimeStepChoice {
-    /// One TOML comment line stating the rule, for scene.resolved.toml.
-    pub fn as_comment(&self) -> String {
-        let range = match self.interaction_dt {
-            Some(t) => format!("{t:.4e} s"),
-            None => "none (no surface force)".to_string(),
-        };
-        let why = match self.rule {
-            "given" => "run.dt given".to_string(),
-            "interaction_range" if self.resolve_encounters => {
-                "auto with resolve_encounters = true: the step resolving open encounters is the smaller".to_string()
-            }
-            "interaction_range" => "auto with resolve_interactions = true: the interaction range's step is the smaller".to_string(),
-            "contact" => "auto: the spring-dashpot contact's step (1/50 of the shortest contact time) is the smaller".to_string(),
-            _ if self.resolve_encounters => "auto with resolve_encounters = true: the Brownian step is the smaller".to_string(),
-            _ if self.resolve_interactions => "auto with resolve_interactions = true: the Brownian step is the smaller".to_string(),
-            _ => "auto: the Brownian step (resolve_interactions = false; approaches inside the interaction range are not resolved, capture and bonds are handled by the limiter and implicit bonds)".to_string(),
-        };
-        let contact = match self.contact_dt {
-            Some(t) => format!(", spring-dashpot contact rule {t:.4e} s"),
-            None => String::new(),
-        };
-        format!(
-            "# run.dt = {:.6e} s, rule {}: {why}; Brownian rule {:.4e} s, interaction-range rule {range}{contact}\n",
-            self.dt, self.rule, self.brownian_dt
-        )
-    }
-}
-
-fn auto_choice(brownian_dt: f64, interaction_dt: Option<f64>, resolve_interactions: bool) -> (f64, &'static str) {
-    match interaction_dt {
-        Some(t) if resolve_interactions && t < brownian_dt => (t, "interaction_range"),
-        _ => (brownian_dt, "brownian"),
-    }
+/// One particle per species at its smallest radius: the particles the step rules are set by.
+fn smallest_particles(scene: &Scene) -> Vec<ParticleProps> {
+    let medium = scene.medium();
+    scene.species.iter().map(|s| ParticleProps::new(s.radius.lower_bound(), s.density, &medium, 0)).collect()
 }

@@ -1,10 +1,10 @@
 //! Many-body coagulation rates: a 3D dilute suspension is run, every monomer-monomer capture
 //! is counted between frequent samples of aggregate membership
-//! ([`crate::analysis::kinetics::MonomerCaptures`]), and the count is compared with what the
+//! ([`crate::theory::kinetics::MonomerCaptures`]), and the count is compared with what the
 //! two-body rate predicts for the monomers present, (1/2) k(t) N1^2 / V integrated over the run.
 //!
 //! k(t) is the numerical solution of the radial Smoluchowski problem with the scene's own DLVO
-//! profile ([`crate::analysis::encounter`]): its long-time value is 8 kT / (3 mu W) with W
+//! profile ([`crate::theory::encounter`]): its long-time value is 8 kT / (3 mu W) with W
 //! Fuchs's stability ratio, and it carries the transient (1 + R/sqrt(pi D t) without
 //! interactions) that a random start has. The total number of aggregates is not used: in a
 //! free-draining simulation (no hydrodynamic interaction) a cluster of i particles diffuses
@@ -17,13 +17,13 @@
 use super::CaseResult;
 use super::scenes::{file, first_pair_law, scene};
 use crate::analysis::aggregates::component_labels;
-use crate::analysis::encounter::{EncounterProblem, encounter_history};
-use crate::analysis::kinetics::MonomerCaptures;
+use crate::theory::encounter::{EncounterProblem, encounter_history};
+use crate::theory::kinetics::MonomerCaptures;
 use crate::constants::BOLTZMANN;
 use crate::engine::World;
 use crate::error::{Error, Result};
-use crate::forces::dlvo::fuchs_stability_ratio;
-use crate::forces::pair::PairLaw;
+use crate::theory::dlvo::fuchs_stability_ratio;
+use crate::theory::pair::PairLaw;
 use crate::scene::Scene;
 use std::time::Instant;
 

@@ -7,7 +7,7 @@ use super::CaseResult;
 use super::scenes::{DENSITY, RADIUS, VISCOSITY, scene, world_with};
 use crate::error::{Error, Result};
 use crate::forces::{ForceContext, ForceModel};
-use crate::snapshot::Vec3;
+use crate::geom::Vec3;
 use std::f64::consts::PI;
 
 /// Equal and opposite constant forces on particles 0 and 1 along x.
@@ -131,7 +131,7 @@ pub fn spring_dashpot_impacts() -> Result<Vec<CaseResult>> {
             }
         }
         let mass = DENSITY * 4.0 / 3.0 * PI * RADIUS.powi(3);
-        let zeta = crate::forces::spring_dashpot::damping_ratio(e);
+        let zeta = crate::theory::contact::damping_ratio(e);
         let omega_0 = (SPRING_STIFFNESS / (mass / 2.0)).sqrt();
         let reason = "deterministic; second-order update at t_c0/50: measured within 0.4 % of e, 0.1 % of t_c (forces/spring_dashpot.rs); the issue's bound";
         out.push(CaseResult { case: format!("spring_dashpot_restitution_e{e}"), reference: e, measured: restitution, tolerance: 0.02, reason: reason.into() });

@@ -7,7 +7,7 @@ use super::{CaseResult, mean_and_error};
 use crate::constants::BOLTZMANN;
 use crate::engine::World;
 use crate::error::Result;
-use crate::snapshot::Vec3;
+use crate::geom::Vec3;
 use std::f64::consts::PI;
 
 fn diffusion_coefficient() -> f64 {

@@ -2,9 +2,9 @@
 
 use crate::engine::{InitialParticles, World};
 use crate::error::{Error, Result};
-use crate::forces::dlvo::DlvoPair;
+use crate::theory::dlvo::DlvoPair;
 use crate::scene::Scene;
-use crate::snapshot::Vec3;
+use crate::geom::Vec3;
 use std::path::Path;
 
 /// Radius, density, viscosity and temperature of the validation particle: a 1 um cell in water.

@@ -7,14 +7,14 @@ use super::CaseResult;
 use super::scenes::{RADIUS, first_pair_law, world_with};
 use crate::engine::World;
 use crate::error::{Error, Result};
-use crate::forces::approach::overdamped_approach_time;
-use crate::forces::dlvo::DlvoPair;
-use crate::forces::pair::PairLaw;
-use crate::forces::timestep::{DEFAULT_STEP_FRACTION, pair_time_step};
+use crate::theory::approach::overdamped_approach_time;
+use crate::theory::dlvo::DlvoPair;
+use crate::theory::pair::PairLaw;
+use crate::timestep::interaction::{DEFAULT_STEP_FRACTION, pair_time_step};
 use crate::forces::{ForceContext, ForceModel};
 use crate::scene::Scene;
 use crate::scene::interactions::interaction_time_step;
-use crate::snapshot::Vec3;
+use crate::geom::Vec3;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -188,7 +188,7 @@ pub fn two_particle_cases(quick: bool) -> Result<Vec<CaseResult>> {
         approach_case("approach_time_vdw_40nm_to_contact", VDW_JKR, MU, |_| 40e-9)?,
         // Viscosity 100 x water so that tau_m/T = 1e-5 and the overdamped reference applies.
         approach_case("approach_time_inside_dl_barrier", BARRIER, 100.0 * MU, |law| {
-            let points = crate::forces::dlvo::stationary_points(law, RADIUS, RADIUS, 0.2e-9, 100e-9);
+            let points = crate::theory::dlvo::stationary_points(law, RADIUS, RADIUS, 0.2e-9, 100e-9);
             0.9 * points.iter().find(|p| p.1).map_or(6e-9, |p| p.0)
         })?,
     ];

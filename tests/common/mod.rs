@@ -4,7 +4,7 @@
 use flocdem::engine::{InitialParticles, World};
 use flocdem::forces::{ForceContext, ForceModel};
 use flocdem::scene::Scene;
-use flocdem::snapshot::Vec3;
+use flocdem::geom::Vec3;
 use std::path::Path;
 
 /// Parses and resolves scene text.

@@ -14,7 +14,9 @@ pub mod section;
 pub mod sphere3d;
 pub mod trace2d;
 
-use crate::snapshot::{Dim, ParticleSet, Vec3};
+use crate::geom::{Dim, Vec3};
+
+use crate::snapshot::ParticleSet;
 use rapier3d_f64::parry::bounding_volume::Aabb;
 use rapier3d_f64::parry::math::Vector;
 use rapier3d_f64::parry::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};

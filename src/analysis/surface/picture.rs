@@ -11,7 +11,7 @@ use plotters::prelude::*;
 
 use super::trace2d::{Arc, Circle as TraceCircle, Surface2d};
 use crate::error::Error;
-use crate::io::atomic::write_atomically;
+use crate::files::write_atomically;
 use crate::plots::render::{Drawing, drawing_failure, render_png, render_svg};
 
 /// One traced 2D set of particles to draw.

@@ -28,7 +28,7 @@
 
 use super::trace2d::{self, Circle};
 use super::{SurfaceResult, TANGENCY_TOLERANCE, candidate_pairs};
-use crate::snapshot::{Dim, Vec3};
+use crate::geom::{Dim, UnionFind, Vec3};
 use std::f64::consts::{PI, TAU};
 
 /// Exposed surface of one union of spheres, areas in the input's length unit squared.
@@ -458,28 +458,3 @@ fn sphere_patches(caps: &[Cap], pole: Vec3) -> (Vec<f64>, Vec<ArcRecord>) {
     (areas, arcs_out)
 }
 
-/// Disjoint sets with path halving.
-struct UnionFind {
-    parent: Vec<usize>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind { parent: (0..n).collect() }
-    }
-
-    fn find(&mut self, mut x: usize) -> usize {
-        while self.parent[x] != x {
-            self.parent[x] = self.parent[self.parent[x]];
-            x = self.parent[x];
-        }
-        x
-    }
-
-    fn union(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            self.parent[ra.max(rb)] = ra.min(rb);
-        }
-    }
-}

@@ -14,7 +14,7 @@
 //! walk takes the sharpest right turn, which keeps the face of F on its right.
 
 use super::{SurfaceResult, TANGENCY_TOLERANCE, candidate_pairs};
-use crate::snapshot::Dim;
+use crate::geom::Dim;
 use std::f64::consts::TAU;
 
 /// A circle in the plane.

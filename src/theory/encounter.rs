@@ -15,7 +15,7 @@
 //!
 //! Checks (tests below): with V = 0 the closed form K = 4 pi r_a D (t + 2 r_a sqrt(t/(pi D)))
 //! (Smoluchowski 1917); with a potential, k(t) tends to 4 pi R D / W with W Fuchs's stability
-//! ratio from [`crate::forces::dlvo::fuchs_stability_ratio`], an independent quadrature.
+//! ratio from [`crate::theory::dlvo::fuchs_stability_ratio`], an independent quadrature.
 //!
 //! Discretisation: node-centred finite volumes on a grid in r that is geometric in the gap near
 //! capture (the potential changes on the scale of the gap there) and geometric in r far out; the
@@ -181,7 +181,7 @@ pub fn free_cumulative_rate(r_a: f64, diffusivity: f64, t: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::constants::BOLTZMANN;
-    use crate::forces::dlvo::fuchs_stability_ratio;
+    use crate::theory::dlvo::fuchs_stability_ratio;
 
     const KT: f64 = BOLTZMANN * 298.15;
     // Two 0.5 um spheres in water: D_rel = 2 kT / (6 pi mu a).

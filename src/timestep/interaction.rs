@@ -20,9 +20,9 @@
 //! 0.8 % at f = 0.05 (error proportional to f: first order). An engine that adapts the step per
 //! pair should use f = 0.05 to stay within the 1 %.
 
-use super::dlvo::DlvoPair;
-use super::pair::PairLaw;
-use super::vdw::CONTACT_SEPARATION;
+use crate::theory::dlvo::DlvoPair;
+use crate::theory::pair::PairLaw;
+use crate::theory::vdw::CONTACT_SEPARATION;
 use crate::constants::BOLTZMANN;
 
 /// Default fraction f of the interaction length a step may move a pair.

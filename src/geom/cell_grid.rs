@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use crate::snapshot::{SimBox, Vec3};
+use crate::geom::{SimBox, Vec3};
 
 /// Particle indices binned into cubic cells of edge >= the cutoff.
 #[derive(Debug, Clone)]

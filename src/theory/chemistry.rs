@@ -41,7 +41,7 @@ pub struct ZetaTable {
 
 /// The default zeta(pH) table for microbial cells (representative, not one organism): the file
 /// `data/zeta/microbial_cells.csv`, compiled into the binary so a run needs no data folder.
-pub const MICROBIAL_CELLS_CSV: &str = include_str!("../data/zeta/microbial_cells.csv");
+pub const MICROBIAL_CELLS_CSV: &str = include_str!("../../data/zeta/microbial_cells.csv");
 
 impl ZetaTable {
     /// A table from (pH, zeta in V) points. The pH column must be strictly increasing, every

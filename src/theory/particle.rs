@@ -1,11 +1,21 @@
-//! Per-particle physical properties derived from the scene.
+//! A sphere's mass, inertia and Stokes friction in a fluid, and its buoyant weight.
 
 use crate::constants::BOLTZMANN;
-use crate::scene::Scene;
-use crate::snapshot::Vec3;
+use crate::geom::Vec3;
 use std::f64::consts::PI;
 
-/// Mass, inertia and Stokes friction of one sphere in the scene's fluid.
+/// The fluid and field a particle moves in (the scene resolves it: `Scene::medium`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Medium {
+    /// Dynamic viscosity, Pa s.
+    pub viscosity: f64,
+    /// Fluid density, kg/m^3.
+    pub fluid_density: f64,
+    /// Gravitational acceleration, m/s^2 (in-plane part in planar scenes); `None` with gravity off.
+    pub gravity: Option<Vec3>,
+}
+
+/// Mass, inertia and Stokes friction of one sphere in a fluid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParticleProps {
     pub species: u32,
@@ -24,9 +34,9 @@ pub struct ParticleProps {
 }
 
 impl ParticleProps {
-    /// Properties of a sphere of radius `radius` and density `density` in `scene` (resolved fluid and gravity).
-    pub fn new(radius: f64, density: f64, scene: &Scene, species: u32) -> Self {
-        let mu = scene.fluid.viscosity.expect("resolved fluid");
+    /// Properties of a sphere of radius `radius` and density `density` in `medium`.
+    pub fn new(radius: f64, density: f64, medium: &Medium, species: u32) -> Self {
+        let mu = medium.viscosity;
         let volume = 4.0 / 3.0 * PI * radius.powi(3);
         let mass = density * volume;
         let mut p = ParticleProps {
@@ -38,21 +48,15 @@ impl ParticleProps {
             gamma_rot: 8.0 * PI * mu * radius.powi(3),
             body_force: Vec3::zeros(),
         };
-        p.body_force = p.buoyant_weight(density, scene);
+        p.body_force = p.buoyant_weight(density, medium);
         p
     }
 
-    fn buoyant_weight(&self, density: f64, scene: &Scene) -> Vec3 {
-        if !scene.gravity.enabled.unwrap_or(true) {
-            return Vec3::zeros();
+    fn buoyant_weight(&self, density: f64, medium: &Medium) -> Vec3 {
+        match medium.gravity {
+            Some(g) => g * (self.mass / density * (density - medium.fluid_density)),
+            None => Vec3::zeros(),
         }
-        let g = scene.gravity.acceleration.expect("resolved gravity");
-        let mut g = Vec3::new(g[0], g[1], g[2]);
-        if scene.is_planar() {
-            g.z = 0.0;
-        }
-        let rho_f = scene.fluid.density.expect("resolved fluid");
-        g * (self.mass / density * (density - rho_f))
     }
 
     /// Stokes-Einstein D = k_B T / gamma, m^2/s.

@@ -1,7 +1,7 @@
 //! The pair-law interface: a stateless evaluator of one pair's central force and energy from the
 //! surface gap and the two radii (HOOMD style). The pair engine owns neighbours and cutoffs.
 
-use crate::snapshot::Vec3;
+use crate::geom::Vec3;
 
 /// A central interaction between two spheres of radii `ri`, `rj` (m) at surface gap
 /// `h = s - ri - rj` (m), s the centre distance. Parameters that depend on the species pair
