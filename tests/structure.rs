@@ -623,7 +623,8 @@ fn analyze_writes_interface_columns_and_a_summary_with_the_fit() {
 
 #[test]
 fn aggregate_table_leaves_undefined_cells_empty_and_fails_without_partial_file() {
-    use flocdem::io::aggregate_table::{AggregateRow, COLUMNS, write_aggregate_table};
+    use flocdem::analysis::measured::AggregateRow;
+    use flocdem::io::aggregate_table::{COLUMNS, write_aggregate_table};
     let dir = tempfile::tempdir().unwrap();
     let (_, s) = one_aggregate(Dim::Two, straight_chain(3, 1.0), 1.0);
     let mut row = AggregateRow::from_structure(5, s);

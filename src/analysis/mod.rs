@@ -5,6 +5,7 @@ pub mod aggregates;
 pub mod fit;
 pub mod fractal;
 pub mod generator;
+pub mod measured;
 pub mod population;
 pub mod structure;
 pub mod surface;

@@ -13,7 +13,7 @@ use crate::analysis::surface::section::{self, Axis};
 use crate::analysis::surface::surface_of_aggregate;
 use crate::analysis::surface::trace2d::surface_2d;
 use crate::error::Result;
-use crate::io::aggregate_table::{AggregateRow, SurfaceColumns};
+use crate::analysis::measured::{AggregateRow, SurfaceColumns};
 use crate::geom::Dim;
 use crate::snapshot::ParticleSet;
 use std::f64::consts::PI;

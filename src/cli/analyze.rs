@@ -13,7 +13,8 @@ use crate::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
 use crate::analysis::fractal::{CORE_GYRATION, ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION, MIN_PARTICLES_FOR_DIMENSION, MassRadiusFit, fit_mass_radius};
 use crate::analysis::structure::measure_aggregate;
 use crate::error::Error;
-use crate::io::aggregate_table::{AggregateRow, write_aggregate_rows, write_aggregate_table};
+use crate::analysis::measured::AggregateRow;
+use crate::io::aggregate_table::{write_aggregate_rows, write_aggregate_table};
 use crate::io::particle_file::{ReadOptions, read_particle_file_with};
 use crate::geom::Dim;
 

@@ -13,7 +13,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::analysis::aggregates::{Aggregate, DEFAULT_CONTACT_TOLERANCE, find_aggregates};
-use crate::analysis::surface::picture::{self, Traced};
+use crate::plots::surface_picture::{self, Traced};
 use crate::analysis::surface::section::{self, Axis, Section};
 use crate::analysis::surface::sphere3d::surface_3d;
 use crate::analysis::surface::trace2d::{Surface2d, surface_2d};
@@ -151,10 +151,10 @@ pub fn run(args: SurfaceArgs) -> Result<(), Error> {
             let items: Vec<Traced> = traced.iter().map(|(c, r, s)| Traced { centres: c, radii: r, surface: s }).collect();
             let numbered = |p: &Path| if views.len() > 1 { numbered_path(p, v) } else { p.to_path_buf() };
             if let Some(p) = &args.svg {
-                picture::write_svg(&numbered(p), &items)?;
+                surface_picture::write_svg(&numbered(p), &items)?;
             }
             if let Some(p) = &args.png {
-                picture::write_png(&numbered(p), &items)?;
+                surface_picture::write_png(&numbered(p), &items)?;
             }
         }
     }

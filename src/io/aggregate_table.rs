@@ -11,12 +11,12 @@
 //! areas in 3D.
 //!
 //! To add a column (e.g. `t_s` for time series): add a field, its name in [`COLUMNS`] and its
-//! cell in [`AggregateRow::cells`].
+//! cell in [`row_cells`] (and the field in [`AggregateRow`]).
 
 use std::io::Write;
 use std::path::Path;
 
-use crate::analysis::structure::AggregateStructure;
+use crate::analysis::measured::AggregateRow;
 use crate::error::Error;
 
 /// Column names, in file order.
@@ -36,24 +36,6 @@ pub const COLUMNS: [&str; 13] = [
     "radius_of_gyration_with_primaries",
 ];
 
-/// Go-chess surface of one aggregate (see gochess.md); `None` until computed.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct SurfaceColumns {
-    pub total_surface: Option<f64>,
-    pub external_surface: Option<f64>,
-    pub closed_pore_surface: Option<f64>,
-    pub inaccessible_surface: Option<f64>,
-    pub n_closed_pores: Option<usize>,
-}
-
-/// One row of the table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AggregateRow {
-    pub aggregate: u64,
-    pub structure: AggregateStructure,
-    pub surface: SurfaceColumns,
-}
-
 /// A number as a cell: shortest round-trip decimal; empty when absent or not finite.
 fn real(v: Option<f64>) -> String {
     match v {
@@ -62,36 +44,25 @@ fn real(v: Option<f64>) -> String {
     }
 }
 
-impl AggregateRow {
-    /// A row with the structure filled and the surface empty.
-    pub fn from_structure(aggregate: u64, structure: AggregateStructure) -> Self {
-        AggregateRow {
-            aggregate,
-            structure,
-            surface: SurfaceColumns::default(),
-        }
-    }
-
-    /// The row's cells in [`COLUMNS`] order.
-    pub fn cells(&self) -> Vec<String> {
-        let s = &self.structure;
-        let f = &self.surface;
-        vec![
-            self.aggregate.to_string(),
-            s.n_particles.to_string(),
-            real(Some(s.radius_of_gyration)),
-            real(Some(s.equivalent_diameter)),
-            real(Some(s.longest_dimension)),
-            real(Some(s.coordination_number)),
-            real(s.fractal_dimension),
-            real(f.total_surface),
-            real(f.external_surface),
-            real(f.closed_pore_surface),
-            real(f.inaccessible_surface),
-            f.n_closed_pores.map(|n| n.to_string()).unwrap_or_default(),
-            real(Some(s.radius_of_gyration_with_primaries)),
-        ]
-    }
+/// The cells of `row` in [`COLUMNS`] order.
+pub fn row_cells(row: &AggregateRow) -> Vec<String> {
+    let s = &row.structure;
+    let f = &row.surface;
+    vec![
+        row.aggregate.to_string(),
+        s.n_particles.to_string(),
+        real(Some(s.radius_of_gyration)),
+        real(Some(s.equivalent_diameter)),
+        real(Some(s.longest_dimension)),
+        real(Some(s.coordination_number)),
+        real(s.fractal_dimension),
+        real(f.total_surface),
+        real(f.external_surface),
+        real(f.closed_pore_surface),
+        real(f.inaccessible_surface),
+        f.n_closed_pores.map(|n| n.to_string()).unwrap_or_default(),
+        real(Some(s.radius_of_gyration_with_primaries)),
+    ]
 }
 
 /// Writes the table (header and rows) to `out`.
@@ -99,7 +70,7 @@ pub fn write_aggregate_rows(out: impl Write, rows: &[AggregateRow]) -> std::io::
     let mut w = csv::Writer::from_writer(out);
     w.write_record(COLUMNS)?;
     for row in rows {
-        w.write_record(row.cells())?;
+        w.write_record(row_cells(row))?;
     }
     w.flush()
 }
@@ -144,7 +115,7 @@ impl StreamedAggregateTable {
     /// Appends the row of one aggregate at time `t_s`.
     pub fn append(&mut self, t_s: f64, row: &AggregateRow, primary_surface: f64) -> Result<(), Error> {
         let mut cells = vec![crate::io::timeseries::format_value(t_s)];
-        cells.extend(row.cells());
+        cells.extend(row_cells(row));
         cells.push(real(Some(primary_surface)));
         self.csv.append_cells(&cells)
     }

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use crate::analysis::aggregates::Aggregate;
-use crate::analysis::surface::picture::{self, Traced};
+use crate::plots::surface_picture::{self, Traced};
 use crate::analysis::surface::section;
 use crate::analysis::surface::trace2d::surface_2d;
 use crate::error::Result;
@@ -83,8 +83,8 @@ pub fn largest_aggregates(
             png: dir.join(format!("largest_aggregate_{}.png", k + 1)),
             svg: dir.join(format!("largest_aggregate_{}.svg", k + 1)),
         };
-        picture::write_png(&files.png, &items)?;
-        picture::write_svg(&files.svg, &items)?;
+        surface_picture::write_png(&files.png, &items)?;
+        surface_picture::write_svg(&files.svg, &items)?;
         written.push(files);
     }
     Ok(written)

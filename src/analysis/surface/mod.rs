@@ -9,7 +9,6 @@
 //! - [`section`]: slices and projections of 3D aggregates, traced in 2D.
 //! - [`picture`]: SVG and PNG drawings of a 2D trace.
 
-pub mod picture;
 pub mod section;
 pub mod sphere3d;
 pub mod trace2d;
@@ -97,9 +96,9 @@ pub fn surface_of_aggregate(dim: Dim, aggregate: &crate::analysis::aggregates::A
 
 /// The surface columns of `flocdem analyze`'s table for one aggregate
 /// (`row.surface = surface_columns(set.dim, aggregate, probe_radius)`).
-pub fn surface_columns(dim: Dim, aggregate: &crate::analysis::aggregates::Aggregate, probe_radius: f64) -> crate::io::aggregate_table::SurfaceColumns {
+pub fn surface_columns(dim: Dim, aggregate: &crate::analysis::aggregates::Aggregate, probe_radius: f64) -> crate::analysis::measured::SurfaceColumns {
     let s = surface_of_aggregate(dim, aggregate, probe_radius);
-    crate::io::aggregate_table::SurfaceColumns {
+    crate::analysis::measured::SurfaceColumns {
         total_surface: Some(s.total_surface),
         external_surface: Some(s.external_surface),
         closed_pore_surface: Some(s.closed_pore_surface),

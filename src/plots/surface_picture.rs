@@ -9,7 +9,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::trace2d::{Arc, Circle as TraceCircle, Surface2d};
+use crate::analysis::surface::trace2d::{Arc, Circle as TraceCircle, Surface2d};
 use crate::error::Error;
 use crate::files::write_atomically;
 use crate::plots::render::{Drawing, drawing_failure, render_png, render_svg};
