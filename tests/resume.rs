@@ -225,3 +225,87 @@ fn resume_without_a_checkpoint_is_refused_with_one_line() {
     assert_eq!(stderr.lines().count(), 1);
     assert!(stderr.contains("no checkpoint.bin"), "{stderr}");
 }
+
+/// A scene whose zeta potential comes from a table file beside it, relative to its folder.
+const ZETA_TABLE_SCENE: &str = r#"
+name = "zeta_file"
+[[species]]
+name = "cells"
+count = 150
+volume_fraction = 0.3
+radius = 0.5e-6
+density = 1080.0
+[domain]
+planar = true
+[chemistry]
+pH = 5.0
+ionic_strength_mol_per_l = 0.01
+[chemistry.species.cells]
+zeta_table = "tables/zeta.csv"
+[interactions]
+[run]
+steps = 20000
+dt = 2e-5
+seed = 3
+output_interval = 2e-2
+[output]
+checkpoint_interval_steps = 100000
+"#;
+
+const ZETA_CSV: &str = "pH,zeta_V\n3.0,-0.005\n7.0,-0.025\n";
+
+/// The folder of a scene with a relative zeta table file, and the scene's path in it.
+fn scene_with_zeta_file(root: &Path) -> PathBuf {
+    std::fs::create_dir_all(root.join("tables")).unwrap();
+    std::fs::write(root.join("tables/zeta.csv"), ZETA_CSV).unwrap();
+    let scene = root.join("scene.toml");
+    std::fs::write(&scene, ZETA_TABLE_SCENE).unwrap();
+    scene
+}
+
+#[test]
+fn a_resolved_scene_with_a_relative_zeta_table_reruns_from_another_folder_without_the_table() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scene_with_zeta_file(&tmp.path().join("project"));
+    let first = tmp.path().join("first");
+    finish(&scene, &first);
+    let resolved = std::fs::read_to_string(first.join("scene.resolved.toml")).unwrap();
+    assert!(!resolved.contains("zeta.csv"), "the table is written inline:\n{resolved}");
+    // The table is gone and the rerun starts elsewhere: the resolved scene alone must do.
+    std::fs::remove_dir_all(tmp.path().join("project")).unwrap();
+    let elsewhere = tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let again = tmp.path().join("again");
+    let out = bin()
+        .current_dir(&elsewhere)
+        .arg("run")
+        .arg(first.join("scene.resolved.toml"))
+        .arg("--out")
+        .arg(&again)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(contents(&first) == contents(&again), "the rerun of the resolved scene writes other bytes");
+}
+
+#[test]
+fn a_run_with_a_relative_zeta_table_resumes_after_sigint_from_another_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scene_with_zeta_file(&tmp.path().join("project"));
+    let whole = tmp.path().join("whole");
+    finish(&scene, &whole);
+    let cut = tmp.path().join("cut");
+    let mut child = start(&scene, &cut);
+    assert!(wait_for(&cut.join("particles/000001.csv"), &mut child));
+    assert!(Command::new("kill").arg("-INT").arg(child.id().to_string()).status().unwrap().success());
+    child.wait().unwrap();
+    // 20 000 steps take seconds; the signal comes after the first of 20 snapshots.
+    assert_eq!(status(&cut), "interrupted");
+    std::fs::remove_dir_all(tmp.path().join("project")).unwrap();
+    let elsewhere = tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let resumed = bin().current_dir(&elsewhere).arg("run").arg("--resume").arg(&cut).arg("--quiet").output().unwrap();
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert!(contents(&whole) == contents(&cut), "the resumed run writes other bytes than the uninterrupted one");
+}

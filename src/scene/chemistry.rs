@@ -158,6 +158,24 @@ impl ChemistrySection {
         }
     }
 
+    /// The section with every zeta table file (other than the built-in one) read from `scene_dir`
+    /// and written inline, checked like inline points: a resolved scene then reads no file, so it
+    /// reruns and resumes from any folder.
+    pub fn with_tables_inline(&self, scene_dir: &Path) -> Result<ChemistrySection, KeyError> {
+        let mut inlined = self.clone();
+        for (name, entry) in inlined.species.iter_mut().flat_map(|m| m.iter_mut()) {
+            let Some(source @ ZetaTableSource::File(path)) = &entry.zeta_table else { continue };
+            if path.starts_with("builtin:") {
+                continue;
+            }
+            let key = format!("chemistry.species.{name}.zeta_table");
+            let (table, _) = load_table(source, scene_dir).map_err(|e| KeyError::new(&key, e))?;
+            entry.zeta_table = Some(ZetaTableSource::Points(table.points().iter().map(|&(ph, z)| [ph, z]).collect()));
+        }
+        inlined.validate()?;
+        Ok(inlined)
+    }
+
     /// Validates, fills defaults and computes the Debye length at `temperature` (K) and each of
     /// `species`' zeta; table paths are relative to `scene_dir`. Errors name the key.
     pub fn resolve(&self, species: &[&str], temperature: f64, scene_dir: &Path) -> Result<ResolvedChemistry, KeyError> {

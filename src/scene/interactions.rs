@@ -265,8 +265,8 @@ impl InteractionsSection {
 
 /// Validates `[chemistry]` and `[interactions]` of `scene` and writes them, defaults filled in,
 /// into `resolved` (whose species and fluid are already resolved). Zeta table files are read
-/// later, by [`Scene::surface_interactions`].
-pub(super) fn fill_surface_sections(scene: &Scene, resolved: &mut Scene) -> Result<(), KeyError> {
+/// here, relative to `scene_dir`, and written inline, so that the resolved scene reads no file.
+pub(super) fn fill_surface_sections(scene: &Scene, resolved: &mut Scene, scene_dir: &Path) -> Result<(), KeyError> {
     let chemistry = scene.chemistry.clone().unwrap_or_default();
     chemistry.validate()?;
     let names: Vec<&str> = resolved.species.iter().filter_map(|s| s.name.as_deref()).collect();
@@ -283,7 +283,7 @@ pub(super) fn fill_surface_sections(scene: &Scene, resolved: &mut Scene) -> Resu
         section.validate()?;
         resolved.interactions = Some(section.with_defaults(temperature, chemistry.debye_length(temperature)));
     }
-    resolved.chemistry = Some(chemistry.with_defaults(&names));
+    resolved.chemistry = Some(chemistry.with_defaults(&names).with_tables_inline(scene_dir)?);
     Ok(())
 }
 

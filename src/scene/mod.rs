@@ -158,7 +158,7 @@ impl Scene {
             interactions: None,
             analysis: None,
         };
-        interactions::fill_surface_sections(self, &mut resolved)?;
+        interactions::fill_surface_sections(self, &mut resolved, scene_dir)?;
         resolved.run = self.run.resolve(&resolved, scene_dir)?;
         limits::check(&resolved)?;
         resolved.output = self.output.resolve(&resolved.run)?;
