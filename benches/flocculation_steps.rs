@@ -10,7 +10,7 @@
 //! `FLOCDEM_FLOC_FIRST_SEED=k` the first seed (1).
 
 use flocdem::analysis::population::{analyse, label_particles};
-use flocdem::cli::run::population_settings;
+use flocdem::simulation::population_settings;
 use flocdem::engine::world::World;
 use flocdem::scene::{Scene, TimeStep};
 use std::io::Write;

@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release --example flocculation [-- --out DIR] [-- --quiet]`
 
-use flocdem::cli::run::run_scene;
+use flocdem::simulation::run_scene;
 use flocdem::scene::Scene;
 use std::path::{Path, PathBuf};
 
@@ -28,7 +28,7 @@ fn main() {
     match result {
         Ok(summary) => {
             if !quiet {
-                flocdem::cli::progress::print_summary_table(&summary.table_rows(&out));
+                flocdem::simulation::progress::print_summary_table(&summary.table_rows(&out));
             }
             println!("outputs in {}:", out.display());
             let mut listing: Vec<(String, &str)> = vec![

@@ -16,6 +16,7 @@ pub mod forces;
 pub mod io;
 pub mod plots;
 pub mod scene;
+pub mod simulation;
 pub mod snapshot;
 pub mod theory;
 pub mod timestep;

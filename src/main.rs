@@ -24,7 +24,7 @@ enum Command {
     /// Structure and surface of every aggregate in a particle file (CSV or LAMMPS dump).
     Analyze(cli::analyze::AnalyzeArgs),
     /// Fit external surface against fractal dimension and coordination number (AIC-ranked model forms).
-    Fit(cli::fit::FitArgs),
+    Fit(flocdem::simulation::fit::FitArgs),
     /// Go-chess surface (external, closed-pore, inaccessible, total) of every aggregate in a particle file.
     Surface(cli::surface::SurfaceArgs),
     /// Closed-form validation cases: case, reference, measured, relative error, tolerance, pass (exit 1 if any fails).

@@ -3,9 +3,7 @@
 pub mod analyze;
 pub mod dlvo;
 pub mod fit;
-pub mod progress;
 pub mod run;
-pub mod run_report;
 pub mod surface;
 pub mod sweep;
 pub mod validate;

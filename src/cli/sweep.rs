@@ -29,8 +29,8 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use crate::cli::fit::{FitArgs, fit_report, plot_fit};
-use crate::cli::run::run_scene;
+use crate::simulation::fit::{FitArgs, fit_report, plot_fit};
+use crate::simulation::run_scene;
 use crate::error::{Error, Result};
 use crate::files::{write_atomically, write_atomically_with};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
@@ -507,7 +507,7 @@ pub fn run(args: &SweepArgs) -> Result<SweepOutcome> {
     }
     let outcome = run_sweep(&sweep, jobs, args.quiet)?;
     if !args.quiet {
-        crate::cli::progress::print_summary_table(&[
+        crate::simulation::progress::print_summary_table(&[
             ("points", outcome.points.to_string()),
             ("run now", outcome.ran.to_string()),
             ("resumed (already finished)", outcome.resumed.to_string()),

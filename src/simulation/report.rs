@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::theory::kinetics::{coagulation_time, constant_kernel_count, fast_coagulation_kernel, fit_constant_kernel_tau};
 use crate::analysis::population::{Population, PopulationTotals};
-use crate::cli::fit::{FitArgs, fit_report, plot_fit, read_fit_input};
+use crate::simulation::fit::{FitArgs, fit_report, plot_fit, read_fit_input};
 use crate::error::Result;
 use crate::theory::dlvo::{PairContext, dlvo_report};
 use crate::files::write_atomically;

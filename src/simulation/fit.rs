@@ -1,0 +1,327 @@
+//! `flocdem fit AGGREGATES.csv [-o FIT.json] [--plot DIR]`: external surface against fractal
+//! dimension and coordination number, in the forms of [`crate::analysis::fit`], ranked by AIC.
+//!
+//! The response is S = external_surface / primary surface, the primary surface being that of the
+//! aggregate's particles as isolated spheres (circles). Its source, in order of precedence:
+//! 1. a `primary_surface` column, when the file has one;
+//! 2. `--primary-radius a` (with `--dim`): N 2 pi a (2D) or N 4 pi a^2 (3D), N = `n_particles`;
+//! 3. otherwise the `total_surface` column: the r_p = 0 surface, which equals the primary surface
+//!    for particles that touch without overlapping and is smaller by the overlap caps otherwise.
+//!
+//! FIT.json records which was used, the row counts, every form's coefficients with standard
+//! errors, R^2 and AIC, and the threshold scans in C and D_f.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::analysis::fit::{HingeFit, ModelFit, Observation, Predictor, best_fit, fit_all, fit_hinge};
+use crate::error::{Error, Result};
+use crate::plots::study::{FitCurve, ScatterLabels, scatter_with_fit};
+
+/// Flags of `flocdem fit`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FitArgs {
+    /// Per-aggregate table (columns of `flocdem analyze`, optionally with `t_s` first).
+    pub aggregates: PathBuf,
+    /// Write the fit as JSON here (default: print the JSON on stdout).
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+    /// Also draw fit-against-data and surface-against-structure plots (PNG and SVG) into DIR.
+    #[arg(long = "plot", value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Primary particle radius, in the file's length unit: normalize by N 2 pi a (2D) or N 4 pi a^2 (3D)
+    /// instead of the `total_surface` column.
+    #[arg(long = "primary-radius", value_name = "A")]
+    pub primary_radius: Option<f64>,
+    /// Dimension for --primary-radius (surfaces are perimeters in 2D, areas in 3D).
+    #[arg(long = "dim", default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+    pub dim: u8,
+    /// Leave out aggregates with fewer particles (D_f and C mean little for a few particles).
+    #[arg(long = "min-particles", default_value_t = 1)]
+    pub min_particles: u64,
+    /// With a `t_s` column: use only the rows of the last analysis time.
+    #[arg(long = "final-only")]
+    pub final_only: bool,
+}
+
+/// What the response was divided by.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "by", rename_all = "snake_case")]
+pub enum Normalization {
+    /// The file's `primary_surface` column.
+    PrimarySurfaceColumn,
+    /// n_particles times the surface of one primary particle of this radius.
+    PrimaryRadius { radius: f64, dim: u8 },
+    /// The file's `total_surface` column (the r_p = 0 surface).
+    TotalSurface,
+}
+
+impl Normalization {
+    fn description(self) -> &'static str {
+        match self {
+            Normalization::PrimarySurfaceColumn => "external_surface / primary_surface (column of the input)",
+            Normalization::PrimaryRadius { dim: 2, .. } => "external_surface / (n_particles * 2 pi a)",
+            Normalization::PrimaryRadius { .. } => "external_surface / (n_particles * 4 pi a^2)",
+            Normalization::TotalSurface => {
+                "external_surface / total_surface (r_p = 0 surface: the primary particles' surface less overlap caps)"
+            }
+        }
+    }
+}
+
+/// How many rows of the file went into the fit, and why the others did not.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct RowCounts {
+    pub read: usize,
+    pub used: usize,
+    /// A needed cell was empty (e.g. D_f of a single particle).
+    pub skipped_empty: usize,
+    /// Fewer particles than --min-particles.
+    pub skipped_small: usize,
+    /// Not the last `t_s` (with --final-only).
+    pub skipped_earlier_time: usize,
+    /// D_f, C or S not positive: outside the log forms' domain, left out of all forms alike.
+    pub skipped_out_of_domain: usize,
+}
+
+/// The rows of an aggregates table, normalized and filtered.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitInput {
+    pub observations: Vec<Observation>,
+    pub normalization: Normalization,
+    pub rows: RowCounts,
+}
+
+struct Columns {
+    n_particles: usize,
+    coordination_number: usize,
+    fractal_dimension: usize,
+    external_surface: usize,
+    denominator: Option<usize>,
+    t_s: Option<usize>,
+}
+
+/// Reads and normalizes `path`. Bad input (missing column, non-numeric or non-finite cell, bad
+/// flag) is an [`Error::Input`] naming the file, line and column.
+pub fn read_fit_input(path: &Path, args: &FitArgs) -> Result<FitInput> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| Error::input(path, format!("cannot read: {e}")))?;
+    let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
+    let find = |name: &str| headers.iter().position(|h| h == name);
+    let require = |name: &str| {
+        find(name).ok_or_else(|| {
+            Error::input(
+                path,
+                format!(
+                    "missing column '{name}' (need n_particles, coordination_number, fractal_dimension, \
+                     external_surface and total_surface or primary_surface or --primary-radius)"
+                ),
+            )
+        })
+    };
+    let normalization = if find("primary_surface").is_some() {
+        Normalization::PrimarySurfaceColumn
+    } else if let Some(radius) = args.primary_radius {
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(Error::input(path, format!("--primary-radius {radius}: must be a positive length")));
+        }
+        Normalization::PrimaryRadius { radius, dim: args.dim }
+    } else {
+        Normalization::TotalSurface
+    };
+    let columns = Columns {
+        n_particles: require("n_particles")?,
+        coordination_number: require("coordination_number")?,
+        fractal_dimension: require("fractal_dimension")?,
+        external_surface: require("external_surface")?,
+        denominator: match normalization {
+            Normalization::PrimarySurfaceColumn => Some(require("primary_surface")?),
+            Normalization::TotalSurface => Some(require("total_surface")?),
+            Normalization::PrimaryRadius { .. } => None,
+        },
+        t_s: find("t_s"),
+    };
+
+    // (t_s, n_particles, observation) per complete row, filtered after the last time is known.
+    let mut complete: Vec<(Option<f64>, f64, Observation)> = Vec::new();
+    let mut rows = RowCounts::default();
+    for record in reader.records() {
+        let record = record.map_err(|e| Error::input(path, format!("malformed CSV: {e}")))?;
+        rows.read += 1;
+        let line = record.position().map_or(rows.read + 1, |p| p.line() as usize);
+        // None: empty cell. A present cell must be a finite number.
+        let cell = |index: usize, name: &str| -> Result<Option<f64>> {
+            let text = record.get(index).unwrap_or("");
+            if text.is_empty() {
+                return Ok(None);
+            }
+            match text.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(Some(v)),
+                _ => Err(Error::input(path, format!("line {line}, column '{name}': '{text}' is not a finite number"))),
+            }
+        };
+        let n = cell(columns.n_particles, "n_particles")?;
+        let c = cell(columns.coordination_number, "coordination_number")?;
+        let d = cell(columns.fractal_dimension, "fractal_dimension")?;
+        let external = cell(columns.external_surface, "external_surface")?;
+        let denominator = match (columns.denominator, normalization) {
+            (Some(index), Normalization::PrimarySurfaceColumn) => cell(index, "primary_surface")?,
+            (Some(index), _) => cell(index, "total_surface")?,
+            (None, Normalization::PrimaryRadius { radius, dim }) => n.map(|n| {
+                let one = match dim {
+                    2 => 2.0 * std::f64::consts::PI * radius,
+                    _ => 4.0 * std::f64::consts::PI * radius * radius,
+                };
+                n * one
+            }),
+            (None, _) => None,
+        };
+        let t = match columns.t_s {
+            Some(index) => cell(index, "t_s")?,
+            None => None,
+        };
+        let (Some(n), Some(c), Some(d), Some(external), Some(denominator)) = (n, c, d, external, denominator) else {
+            rows.skipped_empty += 1;
+            continue;
+        };
+        if columns.t_s.is_some() && t.is_none() {
+            rows.skipped_empty += 1;
+            continue;
+        }
+        let s = if denominator > 0.0 { external / denominator } else { f64::NAN };
+        complete.push((
+            t,
+            n,
+            Observation { fractal_dimension: d, coordination_number: c, normalized_external_surface: s },
+        ));
+    }
+
+    let last_time = complete.iter().filter_map(|r| r.0).fold(f64::NEG_INFINITY, f64::max);
+    let mut observations = Vec::with_capacity(complete.len());
+    for (t, n, observation) in complete {
+        if args.final_only && t.is_some_and(|t| t < last_time) {
+            rows.skipped_earlier_time += 1;
+        } else if n < args.min_particles as f64 {
+            rows.skipped_small += 1;
+        } else if !observation.in_every_domain() {
+            rows.skipped_out_of_domain += 1;
+        } else {
+            observations.push(observation);
+        }
+    }
+    rows.used = observations.len();
+    Ok(FitInput { observations, normalization, rows })
+}
+
+/// FIT.json.
+#[derive(Debug, Serialize)]
+pub struct FitReport {
+    pub input: String,
+    pub response: &'static str,
+    pub normalization: Normalization,
+    pub normalization_description: &'static str,
+    pub predictors: [&'static str; 2],
+    pub rows: RowCounts,
+    pub min_particles: u64,
+    pub final_only: bool,
+    /// Name of the form with the smallest AIC.
+    pub best_model: &'static str,
+    pub models: Vec<ModelFit>,
+    /// The linear form with a threshold in C and, separately, in D_f (absent with under 10 rows).
+    pub threshold_scans: Vec<HingeFit>,
+}
+
+/// The fit of `args.aggregates` as FIT.json holds it, with the observations used and the
+/// best form (for plots). Errors: bad input, or too few usable rows ([`Error::Input`]).
+pub fn fit_report(args: &FitArgs) -> Result<(FitReport, Vec<Observation>, ModelFit)> {
+    let path = args.aggregates.as_path();
+    let input = read_fit_input(path, args)?;
+    // Rows that reach the solver are valid; a fit failure is still the input's (too few rows, collinear).
+    let models = fit_all(&input.observations).map_err(|e| match e {
+        Error::Input(m) => Error::input(path, format!("{m} (rows: {:?})", input.rows)),
+        other => other,
+    })?;
+    let best = best_fit(&models).ok_or_else(|| Error::Runtime("no model was fitted".to_string()))?.clone();
+    let report = FitReport {
+        input: path.display().to_string(),
+        response: "S = normalized external surface",
+        normalization: input.normalization,
+        normalization_description: input.normalization.description(),
+        predictors: ["fractal_dimension (D_f)", "coordination_number (C)"],
+        rows: input.rows,
+        min_particles: args.min_particles,
+        final_only: args.final_only,
+        best_model: best.form.name(),
+        models: models.clone(),
+        threshold_scans: [Predictor::CoordinationNumber, Predictor::FractalDimension]
+            .iter()
+            .filter_map(|&p| fit_hinge(p, &input.observations).ok())
+            .collect(),
+    };
+    Ok((report, input.observations, best))
+}
+
+/// `fit_vs_data`, `external_vs_coordination` and `external_vs_fractal_dimension` in `dir`.
+/// The one-predictor curves hold the other predictor at its mean over the rows used.
+pub fn plot_fit(dir: &Path, observations: &[Observation], best: &ModelFit) -> Result<()> {
+    let s: Vec<f64> = observations.iter().map(|o| o.normalized_external_surface).collect();
+    let d: Vec<f64> = observations.iter().map(|o| o.fractal_dimension).collect();
+    let c: Vec<f64> = observations.iter().map(|o| o.coordination_number).collect();
+    let predicted: Vec<f64> =
+        observations.iter().map(|o| best.predict(o.fractal_dimension, o.coordination_number)).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let span = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (0..=100).map(|k| lo + (hi - lo) * k as f64 / 100.0).collect::<Vec<f64>>()
+    };
+    let all: Vec<f64> = s.iter().chain(&predicted).copied().collect();
+    let identity = span(&all);
+    let best_label = format!("{} fit", best.form.name());
+    scatter_with_fit(
+        dir,
+        "fit_vs_data",
+        ScatterLabels { title: "Fit against data", x: "S measured", y: "S predicted", data: best_label.as_str() },
+        &s,
+        &predicted,
+        Some(FitCurve { label: "S predicted = S measured", x: &identity, y: &identity }),
+    )?;
+    let c_grid = span(&c);
+    let d_mean = mean(&d);
+    let s_of_c: Vec<f64> = c_grid.iter().map(|&c| best.predict(d_mean, c)).collect();
+    let label_c = format!("{} at mean D_f = {d_mean:.3}", best.form.name());
+    scatter_with_fit(
+        dir,
+        "external_vs_coordination",
+        ScatterLabels {
+            title: "External surface against coordination number",
+            x: "coordination number C",
+            y: "S = external / primary surface",
+            data: "aggregates",
+        },
+        &c,
+        &s,
+        Some(FitCurve { label: label_c.as_str(), x: &c_grid, y: &s_of_c }),
+    )?;
+    let d_grid = span(&d);
+    let c_mean = mean(&c);
+    let s_of_d: Vec<f64> = d_grid.iter().map(|&d| best.predict(d, c_mean)).collect();
+    let label_d = format!("{} at mean C = {c_mean:.3}", best.form.name());
+    scatter_with_fit(
+        dir,
+        "external_vs_fractal_dimension",
+        ScatterLabels {
+            title: "External surface against fractal dimension",
+            x: "fractal dimension D_f",
+            y: "S = external / primary surface",
+            data: "aggregates",
+        },
+        &d,
+        &s,
+        Some(FitCurve { label: label_d.as_str(), x: &d_grid, y: &s_of_d }),
+    )?;
+    Ok(())
+}

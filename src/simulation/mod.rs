@@ -1,0 +1,563 @@
+//! The run loop of the library: a [`Simulation`] owns a resolved scene's world, the schedule of
+//! its outputs, analyses and checkpoints, and the rule that Rapier is rebuilt after every
+//! scheduled checkpoint (on which byte-identical resume rests). `flocdem run`, the example and
+//! the benches call it; the CLI only parses arguments and prints.
+//!
+//! The run folder says how far it got: summary.json has `status` "running" from the start, and
+//! "finished", "failed" or "interrupted" at the end (a run killed outright stays "running").
+//! Every file is written whole (temporary name, then rename) except the streamed CSVs, which are
+//! flushed record by record. A checkpoint is written every `[output] checkpoint_interval` and on
+//! SIGINT/SIGTERM; after a finished run it is removed.
+//!
+//! Outputs in DIR (interfaces.md): `timeseries.csv` (one row per output or analysis time),
+//! `aggregates.csv` (one row per aggregate per analysis time), `particles/NNNNNN.{csv,vtp,vtk}`
+//! (per output time, with aggregate labels and coordination numbers), `sections.csv` (3D runs
+//! with `analysis.slice` or `analysis.projection`), `scene.resolved.toml`, `summary.json`,
+//! `fit.json` (when the aggregates allow a fit) and `plots/`. Analysis runs only at analysis
+//! times (`[analysis] interval`), never inside the step loop otherwise.
+
+use crate::analysis::population::{Population, PopulationSettings, PopulationTotals, SectionSpec, analyse, label_particles};
+use crate::analysis::surface::section::{Axis, parse_slices};
+use crate::simulation::progress::Progress;
+use crate::simulation::report::{self as run_report, CoagulationReference, FinalMetrics};
+use crate::engine::{Checkpoint, World};
+use crate::error::{Error, Result};
+use crate::io::aggregate_table::StreamedAggregateTable;
+use crate::files::write_atomically;
+use crate::io::snapshot_csv;
+use crate::io::timeseries::{StreamedCsv, format_value};
+use crate::io::vtk::{ParticleAnalysis, write_legacy_vtk, write_vtp};
+use crate::scene::Scene;
+use crate::geom::Dim;
+use crate::snapshot::Snapshot;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::time::Instant;
+
+pub mod fit;
+pub mod progress;
+pub mod report;
+
+/// Name of the checkpoint file in a run folder.
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+
+/// Columns of `timeseries.csv` written at every output time.
+pub const TIMESERIES_HEADER: [&str; 6] = ["t_s", "step", "n_contacts", "mean_coordination", "msd_m2", "max_overlap_m"];
+
+/// Columns of `timeseries.csv` filled at analysis times (empty cells otherwise, and where a
+/// value is undefined, e.g. the fractal dimension with too few aggregates). Surfaces carry
+/// `_m` (perimeters, planar runs) or `_m2` (areas, 3D), see [`timeseries_header`].
+pub const ANALYSIS_COLUMNS: [&str; 13] = [
+    "n_aggregates",
+    "mean_aggregate_size",
+    "largest_aggregate_size",
+    "mean_coordination_number",
+    "fractal_dimension",
+    "total_surface",
+    "external_surface",
+    "closed_pore_surface",
+    "primary_surface",
+    "total_surface_fraction",
+    "external_surface_fraction",
+    "closed_pore_surface_fraction",
+    "n_closed_pores",
+];
+
+/// The full `timeseries.csv` header of a run in `dim`.
+pub fn timeseries_header(dim: Dim) -> Vec<String> {
+    let unit = match dim {
+        Dim::Two => "_m",
+        Dim::Three => "_m2",
+    };
+    let mut header: Vec<String> = TIMESERIES_HEADER.iter().map(|s| s.to_string()).collect();
+    header.extend(ANALYSIS_COLUMNS.iter().map(|c| {
+        if c.ends_with("_surface") { format!("{c}{unit}") } else { c.to_string() }
+    }));
+    header
+}
+
+/// Columns of `sections.csv` (3D runs with slices or projections).
+pub const SECTIONS_HEADER: [&str; 9] = [
+    "t_s",
+    "aggregate",
+    "section",
+    "n_circles",
+    "total_surface_m",
+    "external_surface_m",
+    "closed_pore_surface_m",
+    "inaccessible_surface_m",
+    "n_closed_pores",
+];
+
+/// What a finished run reports (`summary.json`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunSummary {
+    pub status: String,
+    pub scene: String,
+    pub n_particles: usize,
+    pub planar: bool,
+    pub dt_s: f64,
+    pub steps: u64,
+    pub t_end_s: f64,
+    pub snapshots: usize,
+    pub analyses: usize,
+    pub wall_time_s: f64,
+    pub us_per_particle_step: f64,
+    pub force_models: Vec<String>,
+    /// Aggregates at the first analysis (t = 0).
+    pub n_aggregates_initial: Option<usize>,
+    /// The last analysis.
+    pub final_metrics: Option<FinalMetrics>,
+    /// n_aggregates_initial / final n_aggregates.
+    pub aggregation_factor: Option<f64>,
+    /// Fuchs W and the Smoluchowski time of the scene (absent without surface forces).
+    pub coagulation: Option<CoagulationReference>,
+    /// "fit.json", or why no fit was written.
+    pub fit: String,
+    /// Files written into plots/.
+    pub plots: Vec<String>,
+    pub error: Option<String>,
+}
+
+impl RunSummary {
+    /// The rows of the end-of-run summary table.
+    pub fn table_rows(&self, out: &Path) -> Vec<(&'static str, String)> {
+        let mut rows = vec![
+            ("scene", self.scene.clone()),
+            ("status", self.status.clone()),
+            ("particles", format!("{} ({})", self.n_particles, if self.planar { "planar" } else { "3D" })),
+            ("steps", format!("{} of {:.3e} s to t = {:.4} s", self.steps, self.dt_s, self.t_end_s)),
+            ("wall time", format!("{:.1} s ({:.2} us per particle-step)", self.wall_time_s, self.us_per_particle_step)),
+            ("force models", self.force_models.join(", ")),
+        ];
+        if let Some(c) = &self.coagulation {
+            rows.push(("Fuchs W", format!("{:.4e}", c.stability_ratio)));
+            let basis = if self.planar { "3D formula at n = n_A/2a: a rough guide in 2D" } else { "3D, n0 = N/V" };
+            rows.push(("Smoluchowski tau", format!("{:.4e} s ({basis})", c.coagulation_time_s)));
+        }
+        if let (Some(n0), Some(m)) = (self.n_aggregates_initial, &self.final_metrics) {
+            rows.push(("aggregates", format!("{n0} -> {} ({:.1}x fewer)", m.n_aggregates, self.aggregation_factor.unwrap_or(1.0))));
+            rows.push(("mean / largest size", format!("{:.2} / {}", m.mean_aggregate_size, m.largest_aggregate_size)));
+            rows.push(("mean coordination", format!("{:.3}", m.mean_coordination_number)));
+            rows.push((
+                "fractal dimension",
+                m.fractal_dimension.map_or("undefined (too few aggregates)".to_string(), |d| format!("{d:.3}")),
+            ));
+            if let Some(f) = m.external_surface_fraction {
+                rows.push(("external surface", format!("{:.3} of the primary particles'", f)));
+            }
+            if let (Some(f), Some(p)) = (m.closed_pore_surface_fraction, m.n_closed_pores) {
+                rows.push(("closed pores", format!("{p} ({f:.3} of the primary surface)")));
+            }
+        }
+        rows.push(("fit", self.fit.clone()));
+        rows.push(("outputs", out.display().to_string()));
+        rows
+    }
+}
+
+/// One mean-square-displacement and overlap record of a snapshot.
+fn timeseries_record(snapshot: &Snapshot, world: &World) -> [f64; 6] {
+    let n = snapshot.particles.len().max(1) as f64;
+    let msd = world.displacements().iter().map(|d| d.norm_squared()).sum::<f64>() / n;
+    let max_overlap = snapshot.contacts.iter().map(|c| (-c.gap).max(0.0)).fold(0.0, f64::max);
+    [
+        snapshot.time,
+        snapshot.step as f64,
+        snapshot.contacts.len() as f64,
+        2.0 * snapshot.contacts.len() as f64 / n,
+        msd,
+        max_overlap,
+    ]
+}
+
+/// The analysis cells of a timeseries row (all `None` away from analysis times).
+fn analysis_cells(totals: Option<&PopulationTotals>) -> Vec<Option<f64>> {
+    let Some(t) = totals else {
+        return vec![None; ANALYSIS_COLUMNS.len()];
+    };
+    vec![
+        Some(t.n_aggregates as f64),
+        Some(t.mean_size),
+        Some(t.largest_size as f64),
+        Some(t.mean_coordination_number),
+        t.mass_radius.map(|f| f.fractal_dimension),
+        t.total_surface,
+        t.external_surface,
+        t.closed_pore_surface,
+        Some(t.primary_surface),
+        t.fraction(t.total_surface),
+        t.fraction(t.external_surface),
+        t.fraction(t.closed_pore_surface),
+        t.n_closed_pores.map(|n| n as f64),
+    ]
+}
+
+/// The analysis settings of a resolved scene for particles of mean radius `mean_radius`.
+pub fn population_settings(scene: &Scene, mean_radius: f64) -> PopulationSettings {
+    let a = scene.analysis.clone().expect("resolved scenes carry [analysis]");
+    let mut sections = Vec::new();
+    if let Some(spec) = &a.slice {
+        // Checked when the scene was resolved.
+        if let Ok((axis, offsets)) = parse_slices(spec) {
+            sections.extend(offsets.into_iter().map(|offset| SectionSpec::Slice { axis, offset }));
+        }
+    }
+    if let Some(axis) = a.projection.as_deref().and_then(Axis::parse) {
+        sections.push(SectionSpec::Projection { axis });
+    }
+    PopulationSettings {
+        probe_radius: a.probe_radius_for(mean_radius),
+        contact_tolerance: a.contact_tolerance.expect("resolved"),
+        surface: a.surface.expect("resolved"),
+        fit_min_particles: a.fit_min_particles.expect("resolved"),
+        sections,
+    }
+}
+
+/// The streamed outputs of a run and what the end of the run needs from them.
+struct Recorder {
+    out: PathBuf,
+    particles_dir: PathBuf,
+    settings: PopulationSettings,
+    timeseries: StreamedCsv,
+    aggregates: StreamedAggregateTable,
+    sections: Option<StreamedCsv>,
+    snapshots: usize,
+    /// (t_s, totals) at each analysis time.
+    history: Vec<(f64, PopulationTotals)>,
+    last: Option<Population>,
+}
+
+/// What a checkpoint keeps of the recorder: how much of each file was written, and the analysis
+/// history the final plots and summary are drawn from.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RecorderState {
+    snapshots: usize,
+    timeseries_rows: usize,
+    aggregates_rows: usize,
+    sections_rows: Option<usize>,
+    history: Vec<(f64, PopulationTotals)>,
+}
+
+impl Recorder {
+    fn state(&self) -> RecorderState {
+        RecorderState {
+            snapshots: self.snapshots,
+            timeseries_rows: self.timeseries.rows(),
+            aggregates_rows: self.aggregates.rows(),
+            sections_rows: self.sections.as_ref().map(|s| s.rows()),
+            history: self.history.clone(),
+        }
+    }
+
+    /// Reopens the files of the run in `out` as they were at a checkpoint: later records and
+    /// snapshots (written after it) are dropped, to be written again.
+    fn resume(out: &Path, scene: &Scene, settings: PopulationSettings, state: RecorderState) -> Result<Recorder> {
+        let particles_dir = out.join("particles");
+        for entry in std::fs::read_dir(&particles_dir).map_err(|e| Error::io(&particles_dir, e))? {
+            let path = entry.map_err(|e| Error::io(&particles_dir, e))?.path();
+            let index = path.file_stem().and_then(|s| s.to_str()).and_then(|s| s.parse::<usize>().ok());
+            if index.is_some_and(|k| k >= state.snapshots) {
+                std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+            }
+        }
+        let dim = if scene.is_planar() { Dim::Two } else { Dim::Three };
+        let header = timeseries_header(dim);
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        let sections = match state.sections_rows {
+            Some(rows) => Some(StreamedCsv::resume(&out.join("sections.csv"), &SECTIONS_HEADER, rows)?),
+            None => None,
+        };
+        Ok(Recorder {
+            out: out.to_path_buf(),
+            timeseries: StreamedCsv::resume(&out.join("timeseries.csv"), &header, state.timeseries_rows)?,
+            aggregates: StreamedAggregateTable::resume(&out.join("aggregates.csv"), state.aggregates_rows)?,
+            particles_dir,
+            settings,
+            sections,
+            snapshots: state.snapshots,
+            history: state.history,
+            last: None,
+        })
+    }
+
+    fn create(out: &Path, scene: &Scene, settings: PopulationSettings) -> Result<Recorder> {
+        let particles_dir = out.join("particles");
+        std::fs::create_dir_all(&particles_dir).map_err(|e| Error::io(&particles_dir, e))?;
+        let dim = if scene.is_planar() { Dim::Two } else { Dim::Three };
+        let header = timeseries_header(dim);
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        let sections = if settings.sections.is_empty() {
+            None
+        } else {
+            Some(StreamedCsv::create(&out.join("sections.csv"), &SECTIONS_HEADER)?)
+        };
+        Ok(Recorder {
+            out: out.to_path_buf(),
+            timeseries: StreamedCsv::create(&out.join("timeseries.csv"), &header)?,
+            aggregates: StreamedAggregateTable::create(&out.join("aggregates.csv"))?,
+            particles_dir,
+            settings,
+            sections,
+            snapshots: 0,
+            history: Vec::new(),
+            last: None,
+        })
+    }
+
+    /// Records the world's state: a snapshot when `output`, an analysis when `analysis`.
+    fn record(&mut self, world: &World, output: bool, analysis: bool) -> Result<()> {
+        let snapshot = world.snapshot();
+        let set = &snapshot.particles;
+        let labelled = label_particles(set, self.settings.contact_tolerance)?;
+        if output {
+            let stem = self.particles_dir.join(format!("{:06}", self.snapshots));
+            snapshot_csv::write(&stem.with_extension("csv"), &snapshot)?;
+            let per_particle = ParticleAnalysis {
+                aggregate: Some(&labelled.labels),
+                coordination_number: Some(&labelled.coordination),
+            };
+            write_vtp(&stem.with_extension("vtp"), &snapshot, per_particle)?;
+            write_legacy_vtk(&stem.with_extension("vtk"), &snapshot, per_particle)?;
+            self.snapshots += 1;
+        }
+        let mut cells: Vec<Option<f64>> = timeseries_record(&snapshot, world).iter().map(|&v| Some(v)).collect();
+        if analysis {
+            let population = analyse(set, labelled, &self.settings);
+            for (row, &primary) in population.rows.iter().zip(&population.primary_surface) {
+                self.aggregates.append(snapshot.time, row, primary)?;
+            }
+            if let Some(csv) = &mut self.sections {
+                for s in &population.sections {
+                    csv.append_cells(&[
+                        format_value(snapshot.time),
+                        s.aggregate.to_string(),
+                        s.section.clone(),
+                        s.n_circles.to_string(),
+                        format!("{}", s.total_surface),
+                        format!("{}", s.external_surface),
+                        format!("{}", s.closed_pore_surface),
+                        format!("{}", s.inaccessible_surface),
+                        s.n_closed_pores.to_string(),
+                    ])?;
+                }
+            }
+            cells.extend(analysis_cells(Some(&population.totals)));
+            self.history.push((snapshot.time, population.totals.clone()));
+            self.last = Some(population);
+        } else {
+            cells.extend(analysis_cells(None));
+        }
+        self.timeseries.append_optional(&cells)
+    }
+}
+
+/// The flag SIGINT and SIGTERM set, registered once per process. A second signal while the
+/// flag is set ends the process at once (exit code 130 for SIGINT, 143 for SIGTERM).
+fn interrupt_flag() -> &'static Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        for (signal, code) in [(signal_hook::consts::SIGINT, 130), (signal_hook::consts::SIGTERM, 143)] {
+            // Registration fails only for forbidden signals; a run without handlers still runs.
+            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&flag));
+            let _ = signal_hook::flag::register(signal, Arc::clone(&flag));
+        }
+        flag
+    })
+}
+
+fn mean_radius(world: &World) -> f64 {
+    let s = world.snapshot();
+    s.particles.radii.iter().sum::<f64>() / s.particles.len().max(1) as f64
+}
+
+/// A run ready to step: its resolved scene, its world and the recorder of its out folder.
+pub struct Simulation {
+    scene: Scene,
+    /// Where the scene came from (the out folder of a resumed run); names it in messages.
+    scene_dir: PathBuf,
+    world: World,
+    recorder: Recorder,
+}
+
+impl Simulation {
+    /// A new run of a parsed (unresolved) scene into `out`. `scene_file` names the scene in
+    /// messages; zeta tables are read relative to its folder when the scene is resolved.
+    pub fn create(written: &Scene, scene_file: &Path, out: &Path) -> Result<Simulation> {
+        let scene = written.resolve(scene_file)?;
+        let resolved_text = written.resolved_text(&scene, scene_file)?;
+        let world = World::new(&scene, scene_file)?;
+        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        // A summary or checkpoint from an earlier run in this folder would make this run look
+        // complete or resumable.
+        for name in ["summary.json", CHECKPOINT_FILE] {
+            let path = out.join(name);
+            if path.exists() {
+                std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+            }
+        }
+        write_atomically(&out.join("scene.resolved.toml"), resolved_text.as_bytes())?;
+        let scene_dir = scene_file.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let recorder = Recorder::create(out, &scene, population_settings(&scene, mean_radius(&world)))?;
+        Ok(Simulation { scene, scene_dir, world, recorder })
+    }
+
+    /// The interrupted run in `dir`, from its checkpoint.
+    pub fn resume(dir: &Path) -> Result<Simulation> {
+        let checkpoint_path = dir.join(CHECKPOINT_FILE);
+        if !checkpoint_path.is_file() {
+            return Err(Error::input(dir, format!("--resume: no {CHECKPOINT_FILE} in this folder: nothing to resume")));
+        }
+        let checkpoint = Checkpoint::read(&checkpoint_path)?;
+        let scene = Scene::parse(&checkpoint.scene_toml, &checkpoint_path)?.resolve(&checkpoint_path)?;
+        if scene.to_toml() != checkpoint.scene_toml {
+            return Err(Error::Runtime(format!(
+                "{}: the resolved scene does not resolve to itself; cannot resume exactly",
+                checkpoint_path.display()
+            )));
+        }
+        let state: RecorderState = serde_json::from_str(&checkpoint.run_state)
+            .map_err(|e| Error::input(&checkpoint_path, format!("recorder state unreadable: {e}")))?;
+        let world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
+        // A kill during a write leaves its temporary file; the resumed run writes that file again.
+        crate::files::remove_leftover_temporaries(dir)?;
+        let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;
+        Ok(Simulation { scene, scene_dir: dir.to_path_buf(), world, recorder })
+    }
+
+    /// The resolved scene being run.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Steps to the end of the scene, recording outputs, checkpoints and the summary into the
+    /// out folder (a resumed run starts past step 0); a progress bar unless `quiet`.
+    pub fn run(self, quiet: bool) -> Result<RunSummary> {
+        drive(&self.scene, &self.scene_dir, self.world, self.recorder, quiet)
+    }
+}
+
+/// Runs a parsed (unresolved) scene into `out` ([`Simulation::create`], then [`Simulation::run`]).
+pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> Result<RunSummary> {
+    Simulation::create(scene, scene_file, out)?.run(quiet)
+}
+
+/// Steps `world` to the end of the resolved `scene`, recording outputs, checkpoints and the
+/// summary into the recorder's folder (a resumed run starts past step 0).
+fn drive(scene: &Scene, scene_dir: &Path, mut world: World, mut recorder: Recorder, quiet: bool) -> Result<RunSummary> {
+    let out = recorder.out.clone();
+    let summary_path = out.join("summary.json");
+    let checkpoint_path = out.join(CHECKPOINT_FILE);
+    let coagulation = run_report::coagulation_reference(scene, scene_dir);
+    let start = Instant::now();
+    let first_step = world.step_count();
+    let steps = scene.run.steps.expect("resolved");
+    let output_every = scene.run.output_every();
+    let analysis_every = scene.analysis.as_ref().expect("resolved").every(world.dt());
+    let checkpoint_every = scene.output.checkpoint_every();
+    let scene_toml = scene.to_toml();
+    let interrupted = interrupt_flag();
+    let mut summary = RunSummary {
+        status: "running".into(),
+        scene: scene.name.clone().unwrap_or_default(),
+        n_particles: world.len(),
+        planar: scene.is_planar(),
+        dt_s: world.dt(),
+        steps,
+        t_end_s: 0.0,
+        snapshots: 0,
+        analyses: 0,
+        wall_time_s: 0.0,
+        us_per_particle_step: 0.0,
+        force_models: world.model_names().iter().map(|s| s.to_string()).collect(),
+        n_aggregates_initial: None,
+        final_metrics: None,
+        aggregation_factor: None,
+        coagulation,
+        fit: "not attempted".into(),
+        plots: Vec::new(),
+        error: None,
+    };
+    let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
+    write_atomically(&summary_path, json.as_bytes())?;
+    let checkpoint = |world: &World, recorder: &Recorder| -> Result<()> {
+        let run_state = serde_json::to_string(&recorder.state()).expect("recorder state serializes");
+        Checkpoint { scene_toml: scene_toml.clone(), snapshots: recorder.snapshots as u64, run_state, world: world.capture() }
+            .write(&checkpoint_path)
+    };
+    let mut progress = Progress::new(steps, quiet);
+    let mut result = if first_step == 0 { recorder.record(&world, true, true) } else { Ok(()) };
+    let mut stopped_by_signal = false;
+    while result.is_ok() && world.step_count() < steps {
+        if interrupted.load(Ordering::Relaxed) {
+            // Not on the rebuild schedule: the resumed run continues from this exact state but
+            // with Rapier's warm-start caches rebuilt (see engine::checkpoint).
+            result = checkpoint(&world, &recorder);
+            stopped_by_signal = true;
+            break;
+        }
+        result = world.step();
+        let k = world.step_count();
+        progress.set(k, world.time());
+        let (output, analysis) = (k % output_every == 0 || k == steps, k % analysis_every == 0 || k == steps);
+        if result.is_ok() && (output || analysis) {
+            result = recorder.record(&world, output, analysis);
+        }
+        if result.is_ok() && k % checkpoint_every == 0 && k < steps {
+            result = checkpoint(&world, &recorder);
+            world.rebuild_physics();
+        }
+    }
+    progress.finish();
+    let wall = start.elapsed().as_secs_f64();
+    summary.t_end_s = world.time();
+    summary.snapshots = recorder.snapshots;
+    summary.analyses = recorder.history.len();
+    summary.wall_time_s = wall;
+    let stepped = world.step_count() - first_step;
+    summary.us_per_particle_step = 1e6 * wall / (stepped.max(1) as f64 * world.len().max(1) as f64);
+    summary.n_aggregates_initial = recorder.history.first().map(|h| h.1.n_aggregates);
+    summary.final_metrics = recorder.history.last().map(|(t, totals)| FinalMetrics::new(*t, totals));
+    summary.aggregation_factor = match (summary.n_aggregates_initial, &summary.final_metrics) {
+        (Some(n0), Some(m)) if m.n_aggregates > 0 => Some(n0 as f64 / m.n_aggregates as f64),
+        _ => None,
+    };
+    if result.is_ok() && !stopped_by_signal {
+        let dim = if scene.is_planar() { Dim::Two } else { Dim::Three };
+        let ending = run_report::finish(
+            &recorder.out,
+            dim,
+            &recorder.history,
+            recorder.last.as_ref(),
+            recorder.settings.probe_radius,
+            summary.coagulation.as_ref(),
+        );
+        match ending {
+            Ok(e) => {
+                summary.fit = e.fit;
+                summary.plots = e.plots;
+            }
+            Err(e) => result = Err(e),
+        }
+    }
+    if result.is_ok() && stopped_by_signal {
+        result = Err(Error::Runtime(format!(
+            "interrupted at step {} of {steps}; checkpoint written: continue with `flocdem run --resume {}`",
+            world.step_count(),
+            out.display()
+        )));
+        summary.status = "interrupted".into();
+    } else {
+        summary.status = if result.is_ok() { "finished".into() } else { "failed".into() };
+    }
+    summary.error = result.as_ref().err().map(|e| e.to_string());
+    let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
+    write_atomically(&summary_path, json.as_bytes())?;
+    if result.is_ok() && checkpoint_path.exists() {
+        std::fs::remove_file(&checkpoint_path).map_err(|e| Error::io(&checkpoint_path, e))?;
+    }
+    result.map(|_| summary)
+}
