@@ -1,5 +1,5 @@
 //! Two particles under the scene's surface forces in the engine, no Brownian force, against
-//! references computed independently (src/forces/approach.rs: quadrature and Dormand-Prince):
+//! references computed independently (src/theory/approach.rs: quadrature and Dormand-Prince):
 //! approach times overdamped and with inertia, bonds under pull, barrier under push; and a
 //! Brownian suspension at the large default step, which must capture without tunnelling.
 
