@@ -164,7 +164,7 @@ impl World {
         self.physics = physics;
         self.bodies = bodies;
         if let Some(images) = &self.images {
-            self.images = Some(super::super::periodic::PeriodicImages::new(&self.sim_box, images.margin(), images.skin()));
+            self.images = Some(crate::engine::periodic::PeriodicImages::new(&self.sim_box, images.margin(), images.skin()));
         }
         self.update_images();
     }

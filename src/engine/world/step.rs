@@ -1,0 +1,214 @@
+//! One step, top to bottom ([`World::step`]): forces from the models, the drift check, the exact
+//! Langevin update handed to Rapier (or moved by our own arrays when Rapier has nothing to solve),
+//! the read-back, periodic images, contacts, joins across faces and the overlap check.
+
+use super::*;
+
+impl World {
+    /// Advances one step.
+    pub fn step(&mut self) -> Result<()> {
+        let t0 = std::time::Instant::now();
+        self.accumulate_forces();
+        let t1 = std::time::Instant::now();
+        self.owned_pairs.clear();
+        if let Some(surface) = &self.surface {
+            surface.constrained_pairs(&mut self.owned_pairs);
+            self.owned_pairs.sort_unstable();
+        }
+        self.advance_langevin();
+        self.check_drift()?;
+        let t2 = std::time::Instant::now();
+        if let Some(images) = &mut self.images {
+            images.sync(&mut self.physics, &self.bodies);
+        }
+        // Without colliders (our engines solve every contact, and there are no walls) a Rapier
+        // step would only move each body by its velocity: the read-back does that from our own
+        // arrays ([`World::read_back_particles`]). The bodies are left where they were; a
+        // checkpoint's rebuild places them afresh.
+        if self.colliders() {
+            if self.images.is_some() || self.surface.is_some() {
+                let filter = PairFilter { owned: &self.owned_pairs };
+                self.physics.step_with_events(&filter, &());
+            } else {
+                self.physics.step();
+            }
+        }
+        let t3 = std::time::Instant::now();
+        self.read_back()?;
+        self.step += 1;
+        self.collect_contacts();
+        let checked = self.check_overlaps();
+        let t4 = std::time::Instant::now();
+        self.join_across_faces();
+        self.update_images();
+        let t5 = std::time::Instant::now();
+        let p = &mut self.profile;
+        p.forces_s += (t1 - t0).as_secs_f64();
+        p.langevin_s += (t2 - t1).as_secs_f64();
+        p.rapier_s += (t3 - t2).as_secs_f64();
+        p.after_s += (t4 - t3).as_secs_f64();
+        p.images_s += (t5 - t4).as_secs_f64();
+        checked
+    }
+
+    /// What force models read: the state at the start of the step.
+    pub(super) fn force_context(&self) -> ForceContext<'_> {
+        ForceContext {
+            positions: &self.positions,
+            velocities: &self.velocities,
+            angular_velocities: &self.angular_velocities,
+            props: &self.props,
+            contacts: &self.contacts,
+            sim_box: &self.sim_box,
+            planar: self.planar,
+            dt: self.dt,
+        }
+    }
+
+    pub(super) fn accumulate_forces(&mut self) {
+        let mut forces = std::mem::take(&mut self.forces);
+        let mut torques = std::mem::take(&mut self.torques);
+        let mut models = std::mem::take(&mut self.models);
+        let mut surface = self.surface.take();
+        let mut spring = self.spring.take();
+        forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+        torques.iter_mut().for_each(|t| *t = Vec3::zeros());
+        let ctx = self.force_context();
+        for model in all_models(&mut models, &mut surface) {
+            model.accumulate(&ctx, &mut forces, &mut torques);
+        }
+        // Last: its predictor reads the forces of the others.
+        if let Some(spring) = &mut spring {
+            spring.accumulate(&ctx, &mut forces, &mut torques);
+        }
+        (self.forces, self.torques, self.models, self.surface, self.spring) = (forces, torques, models, surface, spring);
+    }
+
+    /// Stops the run when a step would move a particle by more than half its radius beyond what
+    /// its thermal noise can (8 standard deviations): the step cannot resolve its forces, and
+    /// contacts would be passed through. Checked on the final step, after the implicit bonds.
+    pub(super) fn check_drift(&mut self) -> Result<()> {
+        for i in 0..self.bodies.len() {
+            let moved = self.handed_linvel[i].norm() * self.dt;
+            let allowed = MAX_DRIFT_FRACTION * self.radii[i] + 8.0 * self.translation_steps[i].displacement_noise();
+            if moved > allowed || !moved.is_finite() {
+                let what = if moved.is_finite() {
+                    format!(
+                        "its forces would move it by {moved:.3e} m in one step, {:.0} % of its radius (allowed {:.0} % plus its thermal step): lower dt",
+                        100.0 * moved / self.radii[i],
+                        100.0 * MAX_DRIFT_FRACTION
+                    )
+                } else {
+                    "its force became non-finite".to_string()
+                };
+                return Err(self.blow_up(i, what));
+            }
+        }
+        Ok(())
+    }
+
+    /// The exact drag + Brownian update, then the implicit stages on the free step: adhesive
+    /// bonds on the displacements, rolling resistance on the rotations; each body gets the step's
+    /// displacement and rotation as its velocities.
+    pub(super) fn advance_langevin(&mut self) {
+        let (translation_axes, rotation_axes): (&[usize], &[usize]) =
+            if self.planar { (&[0, 1], &[2]) } else { (&[0, 1, 2], &[0, 1, 2]) };
+        for i in 0..self.bodies.len() {
+            let mut dx = Vec3::zeros();
+            let mut v = Vec3::zeros();
+            let ts = &self.translation_steps[i];
+            for &a in translation_axes {
+                let (z1, z2) = normals(&mut self.rng, self.brownian);
+                (dx[a], v[a]) = ts.advance(self.velocities[i][a], self.forces[i][a], z1, z2);
+            }
+            let mut dtheta = Vec3::zeros();
+            let mut w = Vec3::zeros();
+            let rs = &self.rotation_steps[i];
+            for &a in rotation_axes {
+                let (z1, z2) = normals(&mut self.rng, self.rotational_brownian);
+                (dtheta[a], w[a]) = rs.advance(self.angular_velocities[i][a], self.torques[i][a], z1, z2);
+            }
+            self.handed_linvel[i] = dx / self.dt;
+            self.rotations[i] = dtheta;
+            self.end_velocity[i] = v;
+            self.end_angular_velocity[i] = w;
+        }
+        if let Some(surface) = &mut self.surface {
+            let mut motion = StepMotion {
+                handed: &mut self.handed_linvel,
+                end_velocity: &mut self.end_velocity,
+                rotations: &mut self.rotations,
+                end_angular_velocity: &mut self.end_angular_velocity,
+            };
+            surface.hold_bonds(&self.translation_steps, &self.rotation_steps, self.dt, (&self.forces, &self.torques), &mut motion);
+        }
+        // Pairs the surface forces constrained this step had their rolling resistance there.
+        let skip: &[(u32, u32)] = if self.spring.is_some() { &[] } else { &self.owned_pairs };
+        if let Some(rolling) = &self.rolling {
+            rolling.apply(
+                &self.contacts,
+                skip,
+                &self.positions,
+                &self.radii,
+                &self.sim_box,
+                &self.rotation_steps,
+                &mut self.rotations,
+                &mut self.end_angular_velocity,
+            );
+        }
+        for i in 0..self.bodies.len() {
+            self.handed_angvel[i] = self.rotations[i] / self.dt;
+            if self.colliders() {
+                let body = &mut self.physics.bodies[self.bodies[i]];
+                body.set_linvel(to_rapier(&self.handed_linvel[i]), true);
+                body.set_angvel(to_rapier(&self.handed_angvel[i]), true);
+            }
+        }
+    }
+
+    /// The read-back when Rapier holds the bodies only: each particle moves by its step's
+    /// displacement and turns by its rotation, as a Rapier step without contacts would move it.
+    pub(super) fn advance_without_rapier(&mut self) -> Result<()> {
+        for i in 0..self.bodies.len() {
+            let p = self.unwrapped[i] + self.handed_linvel[i] * self.dt;
+            let (v, w) = (self.end_velocity[i], self.end_angular_velocity[i]);
+            if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite()) && w.iter().all(|x| x.is_finite())) {
+                return Err(self.blow_up(i, "its position or velocity became non-finite".to_string()));
+            }
+            self.orientations[i] = (Rotation::from_scaled_axis(to_rapier(&self.rotations[i])) * self.orientations[i]).normalize();
+            self.displacements[i] += p - self.unwrapped[i];
+            self.unwrapped[i] = p;
+            self.positions[i] = self.sim_box.wrap(&p);
+            self.velocities[i] = v;
+            self.angular_velocities[i] = w;
+        }
+        Ok(())
+    }
+
+    pub(super) fn update_images(&mut self) {
+        let Some(images) = &mut self.images else { return };
+        let (props, rsteps, tsteps, planar, scene) =
+            (&self.props, &self.rotation_steps, &self.translation_steps, self.planar, &self.scene);
+        images.update(&self.unwrapped, &self.displacements, &self.radii, &mut self.physics, |i, at, physics| {
+            let (body, collider) = particle_body(
+                &props[i],
+                &tsteps[i],
+                &rsteps[i],
+                at,
+                planar,
+                scene,
+                GHOST_FLAG | i as u128,
+                InteractionGroups::new(GHOST, REAL, InteractionTestMode::And),
+            );
+            physics.insert(body, collider.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)).0
+        });
+    }
+}
+
+pub(super) fn normals(rng: &mut ChaCha8Rng, on: bool) -> (f64, f64) {
+    if on {
+        (StandardNormal.sample(rng), StandardNormal.sample(rng))
+    } else {
+        (0.0, 0.0)
+    }
+}
