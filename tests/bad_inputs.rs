@@ -38,7 +38,7 @@ fn check(case: &Case, scratch: &Path) -> Option<String> {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_flocdem"));
     cmd.arg(&case.command[0]).arg(&file).args(&case.command[1..]);
     match case.command[0].as_str() {
-        "run" => cmd.arg("--out").arg(&out).arg("--quiet"),
+        "run" | "sweep" => cmd.arg("--out").arg(&out).arg("--quiet"),
         _ => cmd.arg("-o").arg(out.with_extension("csv")),
     };
     let result = cmd.output().unwrap();

@@ -33,6 +33,7 @@ use crate::cli::fit::{FitArgs, fit_report, plot_fit};
 use crate::cli::run::run_scene;
 use crate::error::{Error, Result};
 use crate::io::atomic::{write_atomically, write_atomically_with};
+use crate::io::bounded::{MAX_TEXT_INPUT_BYTES, read_bounded_text};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
 use crate::scene::Scene;
 
@@ -133,7 +134,7 @@ fn set_path(table: &mut toml::Table, segments: &[Segment], value: toml::Value) -
 
 /// Reads and checks a sweep file: every point's scene parses and resolves.
 pub fn load_sweep(path: &Path, out_override: Option<&Path>) -> Result<Sweep> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = read_bounded_text(path, MAX_TEXT_INPUT_BYTES, "give a sweep file (TOML)")?;
     let table: toml::Table = toml::from_str(&text).map_err(|e| Error::input(path, e.message().trim().replace('\n', " ")))?;
     for key in table.keys() {
         if !["scene", "out", "grid"].contains(&key.as_str()) {
@@ -145,8 +146,11 @@ pub fn load_sweep(path: &Path, out_override: Option<&Path>) -> Result<Sweep> {
         .get("scene")
         .and_then(|v| v.as_str())
         .ok_or_else(|| Error::input(path, "scene: required, the base scene file (a path relative to this file)"))?;
+    if base_name.trim().is_empty() {
+        return Err(Error::input(path, "scene: is empty; give the base scene file (a path relative to this file)"));
+    }
     let base_file = dir.join(base_name);
-    let base_text = std::fs::read_to_string(&base_file).map_err(|e| Error::io(&base_file, e))?;
+    let base_text = read_bounded_text(&base_file, MAX_TEXT_INPUT_BYTES, "give the base scene file (TOML) as `scene`")?;
     // The base must be a valid scene on its own.
     Scene::parse(&base_text, &base_file)?;
     let base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::input(&base_file, e.message().trim()))?;

@@ -2,6 +2,7 @@
 
 pub mod aggregate_table;
 pub mod atomic;
+pub mod bounded;
 pub mod particle_file;
 pub mod snapshot_csv;
 pub mod timeseries;

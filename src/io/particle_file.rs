@@ -56,20 +56,16 @@ pub fn read_particle_file(path: &Path, dim: Option<Dim>) -> Result<ParticleSet, 
 
 /// [`read_particle_file`] with all options.
 pub fn read_particle_file_with(path: &Path, options: &ReadOptions) -> Result<ParticleSet, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::InvalidData => Error::input(
+    let bytes = crate::io::bounded::read_bounded(
+        path,
+        crate::io::bounded::MAX_PARTICLE_FILE_BYTES,
+        "give a CSV particle file or a LAMMPS text dump",
+    )?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        Error::input(
             path,
             "is not UTF-8 text; expected a CSV particle file or a LAMMPS text dump",
-        ),
-        std::io::ErrorKind::NotFound => Error::input(
-            path,
-            "no such file; give a CSV particle file or a LAMMPS text dump",
-        ),
-        std::io::ErrorKind::IsADirectory => Error::input(
-            path,
-            "is a folder; give a CSV particle file or a LAMMPS text dump",
-        ),
-        _ => Error::io(path, e),
+        )
     })?;
     // Spreadsheet programs often start CSV files with a byte-order mark.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);

@@ -215,7 +215,7 @@ fn load_table(source: &ZetaTableSource, scene_dir: &Path) -> Result<(ZetaTable, 
         }
         ZetaTableSource::File(path) => {
             let full = scene_dir.join(path);
-            let text = std::fs::read_to_string(&full).map_err(|e| format!("cannot read {}: {e}", full.display()))?;
+            let text = crate::io::bounded::read_bounded_text(&full, crate::io::bounded::MAX_TEXT_INPUT_BYTES, "give a `pH,zeta_V` CSV table").map_err(|e| e.to_string())?;
             let table = ZetaTable::from_csv(&text).map_err(|e| format!("{}: {e}", full.display()))?;
             Ok((table, path.clone()))
         }

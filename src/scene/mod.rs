@@ -105,7 +105,7 @@ impl Scene {
 
     /// Reads and parses a scene file.
     pub fn load(path: &Path) -> Result<Scene> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::io::bounded::read_bounded(path, crate::io::bounded::MAX_TEXT_INPUT_BYTES, "give a scene file (TOML)")?;
         let text = String::from_utf8(bytes)
             .map_err(|e| Error::input(path, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
         if text.trim().is_empty() {

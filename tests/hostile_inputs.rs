@@ -1,0 +1,118 @@
+//! Inputs no one writes by hand but every command meets: devices, folders, names too long for the
+//! file system, files and streams beyond the read bound, sweeps beyond the point limit, a reader
+//! that closes the pipe, slices that are not finite, and a degenerate but valid radius
+//! distribution. Bad input is refused with exit code 2 and one stderr line naming the file (or
+//! the flag), never a panic, a hang or an allocation the input sizes; valid input runs.
+
+#![cfg(unix)]
+
+use std::ffi::OsStr;
+use std::io::Write;
+use std::os::unix::process::ExitStatusExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use flocdem::io::bounded::{MAX_PARTICLE_FILE_BYTES, MAX_TEXT_INPUT_BYTES};
+
+fn flocdem<I: IntoIterator<Item = S>, S: AsRef<OsStr>>(args: I) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_flocdem"));
+    c.args(args);
+    c
+}
+
+const SCENE: &str = "[[species]]\nname = \"cell\"\ncount = 30\nvolume_fraction = 0.1\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[run]\nsteps = 20\n";
+
+const PARTICLES_3D: &str = "x,y,z,r\n0,0,0,1\n2,0,0,1\n0,2,0,1\n";
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Asserts exit code 2 and one stderr line holding `names` and every `expected`; returns the line.
+fn refused(cmd: &mut Command, names: &str, expected: &[&str]) -> String {
+    let o = cmd.stdin(Stdio::null()).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{cmd:?}: stderr {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{cmd:?}: one line: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.contains(names), "{cmd:?}: names {names}: {stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "{cmd:?}: expected {e:?} in {stderr}");
+    }
+    stderr
+}
+
+#[test]
+fn devices_folders_missing_files_and_long_names_are_bad_input_naming_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_str().unwrap().to_string();
+    let out = tmp.path().join("out.csv");
+    let long = tmp.path().join(format!("{}.toml", "n".repeat(300)));
+    let long = long.to_str().unwrap();
+    for command in ["run", "dlvo", "sweep"] {
+        refused(&mut flocdem([command, "/dev/zero"]), "/dev/zero", &["NUL byte"]);
+        refused(&mut flocdem([command, &dir]), &dir, &["is a folder"]);
+        refused(&mut flocdem([command, &format!("{dir}/missing.toml")]), "missing.toml", &["no such file"]);
+        refused(&mut flocdem([command, long]), long, &["too long"]);
+    }
+    for command in ["analyze", "surface"] {
+        refused(&mut flocdem([command, "/dev/zero"]).arg("-o").arg(&out), "/dev/zero", &["NUL byte"]);
+        refused(&mut flocdem([command, &dir]).arg("-o").arg(&out), &dir, &["is a folder"]);
+        refused(&mut flocdem([command, long]).arg("-o").arg(&out), long, &["too long"]);
+    }
+    assert!(!out.exists());
+}
+
+#[test]
+fn zeta_tables_and_sweep_base_scenes_are_read_with_the_same_checks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let with_table = |table: &str| {
+        format!("{SCENE}[chemistry]\n[chemistry.species.cell]\nzeta_table = \"{table}\"\n[interactions]\n")
+    };
+    for (table, problem) in [("/dev/zero", "NUL byte"), (".", "is a folder"), ("missing.csv", "no such file")] {
+        let scene = write(tmp.path(), "bad.toml", &with_table(table));
+        for command in ["run", "dlvo"] {
+            refused(&mut flocdem([command]).arg(&scene), "bad.toml", &["chemistry.species.cell.zeta_table", problem]);
+        }
+    }
+    for (base, problem) in [("/dev/zero", "NUL byte"), (".", "is a folder"), ("missing.toml", "no such file")] {
+        let sweep = write(tmp.path(), "sweep.toml", &format!("scene = \"{base}\"\n[grid]\n\"run.seed\" = [1, 2]\n"));
+        let out = tmp.path().join("sweep_out");
+        refused(&mut flocdem(["sweep"]).arg(&sweep).arg("--out").arg(&out), base, &[problem]);
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn files_and_streams_beyond_the_bound_are_refused_without_being_read_whole() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A sparse particle file one byte beyond the bound: refused by its length, nothing read.
+    let huge = tmp.path().join("huge.csv");
+    std::fs::File::create(&huge).unwrap().set_len(MAX_PARTICLE_FILE_BYTES + 1).unwrap();
+    refused(&mut flocdem(["analyze"]).arg(&huge).arg("-o").arg(tmp.path().join("a.csv")), "huge.csv", &["4 GiB"]);
+    // A scene of comment lines beyond the bound (text, no NUL byte).
+    let line = "# a comment line that makes the scene far longer than any scene needs to be\n";
+    let long = SCENE.to_string() + &line.repeat((MAX_TEXT_INPUT_BYTES as usize) / line.len() + 1);
+    let scene = write(tmp.path(), "long.toml", &long);
+    refused(&mut flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "long.toml", &["16 MiB"]);
+    // A stream with no length and no end: a FIFO fed text until the reader goes away.
+    let fifo = tmp.path().join("endless.toml");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let writer = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            let mut f = std::fs::OpenOptions::new().write(true).open(&fifo).unwrap();
+            let block = "# endless\n".repeat(1000);
+            let mut written = 0u64;
+            while f.write_all(block.as_bytes()).is_ok() {
+                written += block.len() as u64;
+            }
+            written
+        })
+    };
+    refused(&mut flocdem(["dlvo"]).arg(&fifo), "endless.toml", &["more than the 16 MiB allowed"]);
+    let written = writer.join().unwrap();
+    assert!(written <= 2 * MAX_TEXT_INPUT_BYTES, "the reader stopped at the bound ({written} bytes written)");
+}
