@@ -372,6 +372,18 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
                 ),
             ));
         }
+        // A third number is a tilt factor (`xlo_bound xhi_bound xy`): a triclinic box, even where
+        // the header does not say `xy xz yz`. Read as orthogonal it would misplace every atom.
+        if v.len() > 2 {
+            return Err(Error::input(
+                path,
+                format!(
+                    "line {}: {} numbers, but orthogonal box bounds are `lo hi`; a third number is a tilt factor of a triclinic box, which is not supported",
+                    lineno(box_item + 1 + k),
+                    v.len()
+                ),
+            ));
+        }
         lo[k] = parse(v[0])?;
         hi[k] = parse(v[1])?;
         periodic[k] = flags.get(k).is_some_and(|f| *f == "pp");
@@ -435,7 +447,9 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
     let id_col = col(&["id"]);
     let type_col = col(&["type"]);
     let label_col = col(&["aggregate", "c_cluster", "c_agg"]);
-    let mut particles = Vec::with_capacity(n);
+    // `n` comes from the file: the capacity is what the timestep's lines can hold, never more
+    // (a count beyond them is refused in the loop, where the atoms run out).
+    let mut particles = Vec::with_capacity(n.min(block.len() - (atoms_item + 1)));
     for a in 0..n {
         let k = atoms_item + 1 + a;
         let line = lineno(k);
@@ -474,6 +488,19 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
                 pos[k] = real(c)?;
                 if scaled[k] {
                     pos[k] = lo[k] + pos[k] * (hi[k] - lo[k]);
+                    // Scaled by the box, a coordinate within the limit can leave it.
+                    if !(pos[k].abs() <= MAX_MAGNITUDE) {
+                        return Err(Error::input(
+                            path,
+                            format!(
+                                "line {line}, column {} (`{}`): `{}` scales by the box to {:e}, beyond +-{MAX_MAGNITUDE:e}; lengths must stay below it so that squared distances are finite",
+                                c + 1,
+                                cols[c],
+                                cells[c],
+                                pos[k]
+                            ),
+                        ));
+                    }
                 }
             }
         }
