@@ -116,3 +116,57 @@ fn files_and_streams_beyond_the_bound_are_refused_without_being_read_whole() {
     let written = writer.join().unwrap();
     assert!(written <= 2 * MAX_TEXT_INPUT_BYTES, "the reader stopped at the bound ({written} bytes written)");
 }
+
+#[test]
+fn a_lognormal_radius_of_sigma_zero_runs_at_the_median() {
+    let tmp = tempfile::tempdir().unwrap();
+    for sigma in ["0.0", "1e-300"] {
+        let text = SCENE.replace(
+            "radius = 0.5e-6",
+            &format!("radius = {{ distribution = \"lognormal\", median = 0.37e-6, sigma = {sigma} }}"),
+        );
+        let scene = write(tmp.path(), "sigma0.toml", &text);
+        let out = tmp.path().join(format!("o{sigma}"));
+        let o = flocdem(["run", "--quiet"]).arg(&scene).arg("--out").arg(&out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let snapshot = std::fs::read_to_string(out.join("particles/000000.csv")).unwrap();
+        for row in snapshot.lines().skip(1) {
+            assert_eq!(row.split(',').nth(5), Some("3.7e-7"), "{row}");
+        }
+    }
+}
+
+#[test]
+fn lognormal_draws_are_the_library_draws_and_degenerate_ones_are_the_median() {
+    use flocdem::engine::placement::draw_radius;
+    use flocdem::scene::{RadiusDistribution, RadiusSpec};
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, LogNormal};
+    // The draw the placement made before sigma = 0 was handled: LogNormal::sample, redrawn
+    // outside [lo, hi]. For sigma > 0 the same stream gives the same radii, bit for bit.
+    for (median, sigma) in [(0.5e-6, 0.2), (1e-6, 1.0), (3e-8, 0.05)] {
+        let spec = RadiusSpec::Distribution(RadiusDistribution::Lognormal { median, sigma });
+        let (lo, hi) = (spec.lower_bound(), spec.upper_bound());
+        let mut a = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut b = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let law = LogNormal::new(median.ln(), sigma).unwrap();
+        for _ in 0..100_000 {
+            let old = loop {
+                let r = law.sample(&mut b);
+                if r >= lo && r <= hi && r > 0.0 {
+                    break r;
+                }
+            };
+            assert_eq!(draw_radius(&spec, &mut a).to_bits(), old.to_bits());
+        }
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    for k in 0..1000 {
+        let median = 1e-9 * 1.0137f64.powi(k);
+        for sigma in [0.0, 1e-300, 1e-17] {
+            let spec = RadiusSpec::Distribution(RadiusDistribution::Lognormal { median, sigma });
+            let r = draw_radius(&spec, &mut rng);
+            assert!(r >= spec.lower_bound() && r <= spec.upper_bound(), "median {median}, sigma {sigma}: {r}");
+        }
+    }
+}

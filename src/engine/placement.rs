@@ -4,7 +4,7 @@ use crate::error::{Error, Result};
 use crate::scene::{Boundary, RadiusDistribution, RadiusSpec, Scene};
 use crate::snapshot::{SimBox, Vec3};
 use rand::{Rng, RngExt};
-use rand_distr::{Distribution, LogNormal, Normal};
+use rand_distr::{Distribution, LogNormal, Normal, StandardNormal};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -20,7 +20,15 @@ pub fn draw_radius<R: Rng>(spec: &RadiusSpec, rng: &mut R) -> f64 {
         let r = match *spec {
             RadiusSpec::Value(r) => return r,
             RadiusSpec::Distribution(RadiusDistribution::Lognormal { median, sigma }) => {
-                LogNormal::new(median.ln(), sigma).expect("checked sigma").sample(rng)
+                // The same draw as `LogNormal::sample`, with its z-score kept: inside the 4-sigma
+                // cut a draw can fall outside [lo, hi] by round-off only (exp(ln m) need not be
+                // m), and with sigma = 0 every draw would, so it is clamped, not redrawn.
+                let z: f64 = StandardNormal.sample(rng);
+                let r = LogNormal::new(median.ln(), sigma).expect("checked sigma").from_zscore(z);
+                if z.abs() <= 4.0 {
+                    return r.clamp(lo, hi);
+                }
+                r
             }
             RadiusSpec::Distribution(RadiusDistribution::Normal { mean, std }) => {
                 Normal::new(mean, std).expect("checked std").sample(rng)

@@ -136,6 +136,7 @@ impl Scene {
             .enumerate()
             .map(|(i, s)| s.resolve(i))
             .collect::<std::result::Result<Vec<_>, _>>()?;
+        species::check_unique_names(&species)?;
         let domain = self.domain.resolve(&species)?;
         let species = species
             .iter()

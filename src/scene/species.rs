@@ -106,7 +106,8 @@ impl RadiusSpec {
             RadiusSpec::Distribution(RadiusDistribution::Lognormal { median, sigma }) => {
                 check_range(&format!("{key}.median"), median, lo, true, hi, "m")?;
                 check_range(&format!("{key}.sigma"), sigma, 0.0, true, 1.0, "(of ln r)")?;
-                check_range(&format!("{key} (median x exp(4 sigma))"), self.upper_bound(), lo, true, hi, "m")
+                check_range(&format!("{key} (median x exp(4 sigma))"), self.upper_bound(), lo, true, hi, "m")?;
+                check_range(&format!("{key} (median x exp(-4 sigma))"), self.lower_bound(), lo, true, hi, "m")
             }
             RadiusSpec::Distribution(RadiusDistribution::Normal { mean, std }) => {
                 check_range(&format!("{key}.mean"), mean, lo, true, hi, "m")?;
@@ -118,6 +119,21 @@ impl RadiusSpec {
             }
         }
     }
+}
+
+/// Refuses two species with one name (names fill in as `species<i>` where not given): outputs and
+/// `[chemistry.species.NAME]` tell species apart by name.
+pub(super) fn check_unique_names(species: &[SpeciesSection]) -> Result<(), KeyError> {
+    for (j, s) in species.iter().enumerate() {
+        if let Some(i) = species[..j].iter().position(|t| t.name == s.name) {
+            let name = s.name.as_deref().unwrap_or_default();
+            return Err(KeyError::new(
+                format!("species[{j}].name"),
+                format!("is \"{name}\", the name of species[{i}] too; every species needs its own name"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl SpeciesSection {
