@@ -118,6 +118,32 @@ fn files_and_streams_beyond_the_bound_are_refused_without_being_read_whole() {
 }
 
 #[test]
+fn a_sweep_beyond_the_point_limit_is_refused_before_any_file_is_written() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_inputs");
+    let tmp = tempfile::tempdir().unwrap();
+    for (file, expected) in [
+        ("sweep_too_many_points.toml", "10100 points"),
+        ("sweep_points_overflow.toml", "more than 18446744073709551615 points"),
+    ] {
+        let out = tmp.path().join(file);
+        let started = std::time::Instant::now();
+        refused(&mut flocdem(["sweep"]).arg(corpus.join(file)).arg("--out").arg(&out), file, &[expected, "at most 10000"]);
+        assert!(started.elapsed().as_secs() < 20, "refused before any point was checked");
+        assert!(!out.exists(), "{file}: the out folder was created");
+    }
+    // Within the limit the count is not refused: a grid of 10000 points reaches the value checks
+    // (here: a pH below 0, refused naming the key).
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/flocculation.toml");
+    let values = |lo: i32| (lo..lo + 100).map(|v| format!("{v}.0")).collect::<Vec<_>>().join(", ");
+    let sweep = write(
+        tmp.path(),
+        "at_limit.toml",
+        &format!("scene = {:?}\n[grid]\n\"chemistry.pH\" = [{}]\n\"run.seed\" = [{}]\n", base.to_str().unwrap(), values(-1), values(1)),
+    );
+    refused(&mut flocdem(["sweep"]).arg(&sweep).arg("--out").arg(tmp.path().join("at")), "at_limit.toml", &["chemistry.pH"]);
+}
+
+#[test]
 fn a_lognormal_radius_of_sigma_zero_runs_at_the_median() {
     let tmp = tempfile::tempdir().unwrap();
     for sigma in ["0.0", "1e-300"] {

@@ -11,7 +11,8 @@
 //! Points are the Cartesian product of the lists (keys in sorted order, the last varying
 //! fastest), numbered from 0; point k runs into `OUT/pKKK/` (its scene as `point.toml`, then
 //! every output of `flocdem run`). Every point is checked before any runs: a key that is not a
-//! scene key or a value a scene refuses exits 2 naming the key.
+//! scene key or a value a scene refuses exits 2 naming the key, and so does a grid of more than
+//! [`MAX_SWEEP_POINTS`] points.
 //!
 //! **Resumable:** a point whose folder holds the same `point.toml` and a `summary.json` saying
 //! `finished` is not run again. **Deterministic:** each point is its own scene with its own
@@ -36,6 +37,10 @@ use crate::io::atomic::{write_atomically, write_atomically_with};
 use crate::io::bounded::{MAX_TEXT_INPUT_BYTES, read_bounded_text};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
 use crate::scene::Scene;
+
+/// Most points a sweep may have: a point is a whole run with its own folder of outputs, and every
+/// point's scene is resolved before any runs. A larger grid is refused before any file is written.
+pub const MAX_SWEEP_POINTS: usize = 10_000;
 
 /// Arguments of `flocdem sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -163,6 +168,18 @@ pub fn load_sweep(path: &Path, out_override: Option<&Path>) -> Result<Sweep> {
         .get("grid")
         .and_then(|g| g.as_table())
         .ok_or_else(|| Error::input(path, "grid: required, a table of dotted scene keys, each a list of values"))?;
+    // The point count, checked before any value is tried or any point built: every list counts
+    // at least 1 here (an empty or non-list value is refused below).
+    let lengths: Vec<usize> = grid.values().map(|v| v.as_array().map_or(1, |a| a.len().max(1))).collect();
+    let count = lengths.iter().try_fold(1usize, |acc, &n| acc.checked_mul(n));
+    if count.is_none_or(|n| n > MAX_SWEEP_POINTS) {
+        let product = lengths.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" x ");
+        let points = count.map_or(format!("more than {}", usize::MAX), |n| n.to_string());
+        return Err(Error::input(
+            path,
+            format!("grid: {product} = {points} points, allowed at most {MAX_SWEEP_POINTS}; split the sweep into several files"),
+        ));
+    }
     let mut keys = Vec::new();
     for (key, values) in grid {
         let values = values
