@@ -33,7 +33,25 @@ enum Command {
     Sweep(cli::sweep::SweepArgs),
 }
 
+/// Restores the default action of SIGPIPE, which the Rust runtime ignores: a command whose reader
+/// goes away (`flocdem dlvo SCENE | head`) then ends quietly, as command-line tools do, instead of
+/// panicking in `println!` or reporting a failed write to stdout.
+#[cfg(unix)]
+fn default_sigpipe() {
+    unsafe extern "C" {
+        fn signal(signum: i32, handler: usize) -> usize;
+    }
+    const SIGPIPE: i32 = 13;
+    const SIG_DFL: usize = 0;
+    // SAFETY: sets the disposition of one signal to the default action, before any thread starts.
+    unsafe {
+        signal(SIGPIPE, SIG_DFL);
+    }
+}
+
 fn main() {
+    #[cfg(unix)]
+    default_sigpipe();
     let parsed = Cli::parse();
     let result = match parsed.command {
         Command::Run(args) => cli::run::run(args).map(|_| ()),

@@ -143,6 +143,28 @@ fn a_sweep_beyond_the_point_limit_is_refused_before_any_file_is_written() {
     refused(&mut flocdem(["sweep"]).arg(&sweep).arg("--out").arg(tmp.path().join("at")), "at_limit.toml", &["chemistry.pH"]);
 }
 
+/// Runs the command with its stdout closed before it writes: it must end quietly, with exit code 0
+/// or killed by SIGPIPE, and nothing on stderr.
+fn quiet_on_closed_stdout(cmd: &mut Command) {
+    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).stdin(Stdio::null()).spawn().unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() || o.status.signal() == Some(13), "{cmd:?}: {:?}, stderr {stderr}", o.status);
+    assert!(stderr.is_empty(), "{cmd:?}: stderr {stderr}");
+}
+
+#[test]
+fn a_reader_that_closes_the_pipe_ends_the_command_quietly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
+    quiet_on_closed_stdout(&mut flocdem(["dlvo"]).arg(scenes.join("dlvo_cells.toml")));
+    quiet_on_closed_stdout(&mut flocdem(["dlvo"]).arg(scenes.join("flocculation.toml")));
+    let particles = write(tmp.path(), "p.csv", PARTICLES_3D);
+    quiet_on_closed_stdout(&mut flocdem(["analyze"]).arg(&particles));
+    quiet_on_closed_stdout(&mut flocdem(["surface"]).arg(&particles));
+}
+
 #[test]
 fn a_lognormal_radius_of_sigma_zero_runs_at_the_median() {
     let tmp = tempfile::tempdir().unwrap();
