@@ -166,6 +166,21 @@ fn a_reader_that_closes_the_pipe_ends_the_command_quietly() {
 }
 
 #[test]
+fn slices_that_are_not_finite_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let particles = write(tmp.path(), "p.csv", PARTICLES_3D);
+    let out = tmp.path().join("s.csv");
+    for spec in ["z=nan", "y=inf", "x=-inf", "z=-1e308:1e308:3", "z=1.5e308:-1.5e308:2", "z=NaN:1:2"] {
+        refused(&mut flocdem(["surface"]).arg(&particles).arg("--slice").arg(spec).arg("-o").arg(&out), spec, &["--slice", "finite"]);
+    }
+    assert!(!out.exists());
+    // The same spec in a scene names the key.
+    let scene3d = SCENE.replace("planar = true", "planar = false").replace("0.1\n", "0.02\n");
+    let scene = write(tmp.path(), "slice.toml", &format!("{scene3d}[analysis]\nslice = \"z=-1e308:1e308:5\"\n"));
+    refused(&mut flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "slice.toml", &["analysis.slice", "finite"]);
+}
+
+#[test]
 fn a_lognormal_radius_of_sigma_zero_runs_at_the_median() {
     let tmp = tempfile::tempdir().unwrap();
     for sigma in ["0.0", "1e-300"] {

@@ -144,5 +144,9 @@ pub fn parse_slices(spec: &str) -> Result<(Axis, Vec<f64>), String> {
         }
         _ => return Err(format!("--slice {spec:?}: {allowed}")),
     };
+    // FROM and TO finite can still give inf or NaN between them (TO - FROM overflows).
+    if let Some(bad) = offsets.iter().find(|o| !o.is_finite()) {
+        return Err(format!("--slice {spec:?}: gives the offset {bad}; FROM, TO and every offset between them must be finite; {allowed}"));
+    }
     Ok((axis, offsets))
 }
