@@ -181,6 +181,21 @@ fn slices_that_are_not_finite_are_refused() {
 }
 
 #[test]
+fn an_analysis_interval_that_is_not_finite_in_steps_is_refused_naming_the_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (dt, interval) in [("1e-4", "1.7e308"), ("1e-9", "1e300")] {
+        let text = SCENE.replace("steps = 20\n", &format!("steps = 20\ndt = {dt}\n")) + &format!("[analysis]\ninterval = {interval}\n");
+        let scene = write(tmp.path(), "interval.toml", &text);
+        refused(&mut flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "interval.toml", &["analysis.interval", "allowed"]);
+    }
+    // A large interval that stays finite in steps is still valid (one analysis, at the end).
+    let text = SCENE.replace("steps = 20\n", "steps = 20\ndt = 1e-4\n") + "[analysis]\ninterval = 1e300\n";
+    let scene = write(tmp.path(), "large.toml", &text);
+    let o = flocdem(["run", "--quiet"]).arg(&scene).arg("--out").arg(tmp.path().join("large")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
 fn a_lognormal_radius_of_sigma_zero_runs_at_the_median() {
     let tmp = tempfile::tempdir().unwrap();
     for sigma in ["0.0", "1e-300"] {

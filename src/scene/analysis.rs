@@ -57,7 +57,14 @@ impl AnalysisSection {
     pub(super) fn resolve(&self, planar: bool, output_interval: f64, dt: f64) -> Result<AnalysisSection, KeyError> {
         let interval = self.interval.unwrap_or(output_interval);
         check_range("analysis.interval", interval, 0.0, false, f64::MAX, "s")?;
+        let given = interval;
         let interval = ((interval / dt).round()).max(1.0) * dt;
+        if !interval.is_finite() {
+            return Err(KeyError::new(
+                "analysis.interval",
+                format!("is {given:e} s, which in whole steps of {dt:e} s is not a finite time; allowed a smaller interval"),
+            ));
+        }
         let (probe_radius, probe_radius_factor) = match (self.probe_radius, self.probe_radius_factor) {
             (Some(_), Some(_)) => {
                 return Err(KeyError::new("analysis.probe_radius", "give probe_radius or probe_radius_factor, not both"));
