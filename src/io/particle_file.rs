@@ -56,20 +56,16 @@ pub fn read_particle_file(path: &Path, dim: Option<Dim>) -> Result<ParticleSet, 
 
 /// [`read_particle_file`] with all options.
 pub fn read_particle_file_with(path: &Path, options: &ReadOptions) -> Result<ParticleSet, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::InvalidData => Error::input(
+    let bytes = crate::files::read_bounded(
+        path,
+        crate::files::MAX_PARTICLE_FILE_BYTES,
+        "give a CSV particle file or a LAMMPS text dump",
+    )?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        Error::input(
             path,
             "is not UTF-8 text; expected a CSV particle file or a LAMMPS text dump",
-        ),
-        std::io::ErrorKind::NotFound => Error::input(
-            path,
-            "no such file; give a CSV particle file or a LAMMPS text dump",
-        ),
-        std::io::ErrorKind::IsADirectory => Error::input(
-            path,
-            "is a folder; give a CSV particle file or a LAMMPS text dump",
-        ),
-        _ => Error::io(path, e),
+        )
     })?;
     // Spreadsheet programs often start CSV files with a byte-order mark.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
@@ -376,6 +372,18 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
                 ),
             ));
         }
+        // A third number is a tilt factor (`xlo_bound xhi_bound xy`): a triclinic box, even where
+        // the header does not say `xy xz yz`. Read as orthogonal it would misplace every atom.
+        if v.len() > 2 {
+            return Err(Error::input(
+                path,
+                format!(
+                    "line {}: {} numbers, but orthogonal box bounds are `lo hi`; a third number is a tilt factor of a triclinic box, which is not supported",
+                    lineno(box_item + 1 + k),
+                    v.len()
+                ),
+            ));
+        }
         lo[k] = parse(v[0])?;
         hi[k] = parse(v[1])?;
         periodic[k] = flags.get(k).is_some_and(|f| *f == "pp");
@@ -439,7 +447,9 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
     let id_col = col(&["id"]);
     let type_col = col(&["type"]);
     let label_col = col(&["aggregate", "c_cluster", "c_agg"]);
-    let mut particles = Vec::with_capacity(n);
+    // `n` comes from the file: the capacity is what the timestep's lines can hold, never more
+    // (a count beyond them is refused in the loop, where the atoms run out).
+    let mut particles = Vec::with_capacity(n.min(block.len() - (atoms_item + 1)));
     for a in 0..n {
         let k = atoms_item + 1 + a;
         let line = lineno(k);
@@ -478,6 +488,19 @@ fn parse_lammps(path: &Path, text: &str, frame: Option<usize>) -> Result<RawSet,
                 pos[k] = real(c)?;
                 if scaled[k] {
                     pos[k] = lo[k] + pos[k] * (hi[k] - lo[k]);
+                    // Scaled by the box, a coordinate within the limit can leave it.
+                    if !(pos[k].abs() <= MAX_MAGNITUDE) {
+                        return Err(Error::input(
+                            path,
+                            format!(
+                                "line {line}, column {} (`{}`): `{}` scales by the box to {:e}, beyond +-{MAX_MAGNITUDE:e}; lengths must stay below it so that squared distances are finite",
+                                c + 1,
+                                cols[c],
+                                cells[c],
+                                pos[k]
+                            ),
+                        ));
+                    }
                 }
             }
         }

@@ -1,0 +1,8 @@
+//! Files on the floor: whole-or-nothing writes ([`atomic`]: temporary name, then rename) and
+//! bounded reads ([`bounded`]: no input is read past a stated size), for every layer above.
+
+pub mod atomic;
+pub mod bounded;
+
+pub use atomic::{remove_leftover_temporaries, write_atomically, write_atomically_with};
+pub use bounded::{MAX_PARTICLE_FILE_BYTES, MAX_TEXT_INPUT_BYTES, read_bounded, read_bounded_text};
