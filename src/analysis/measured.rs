@@ -3,7 +3,7 @@
 
 use crate::analysis::structure::AggregateStructure;
 
-/// Go-chess surface of one aggregate (see gochess.md); `None` until computed.
+/// Go-chess surface of one aggregate (README, "The Go-chess surface"); `None` until computed.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SurfaceColumns {
     pub total_surface: Option<f64>,

@@ -3,7 +3,7 @@
 //! aggregate in a particle file, one row per aggregate (and per slice).
 //!
 //! Columns: `aggregate, n_particles, total_surface, external_surface, closed_pore_surface,
-//! inaccessible_surface, n_closed_pores` (interfaces.md), then `section` (`2d`, `3d`,
+//! inaccessible_surface, n_closed_pores` (README, "Analysis of particle files"), then `section` (`2d`, `3d`,
 //! `slice z=OFFSET`, `projection z`), `surface_measure` (`perimeter` or `area`),
 //! `probe_radius`, `envelope_area` (2D traces), `pore_sizes` (2D: pore areas of the expanded
 //! union; 3D: particle area facing each cavity; `;`-separated, largest first) and

@@ -41,9 +41,5 @@ pub struct ForceContext<'a> {
 pub trait ForceModel: Send {
     /// Short name used in blow-up messages and benchmarks.
     fn name(&self) -> &'static str;
-    /// Whether the model reads the contact list (the world builds it only when some model does).
-    fn needs_contacts(&self) -> bool {
-        false
-    }
     fn accumulate(&mut self, ctx: &ForceContext, forces: &mut [Vec3], torques: &mut [Vec3]);
 }

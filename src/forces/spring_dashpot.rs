@@ -7,7 +7,7 @@
 //! each particle, along the line of centres, while d > 0. The dashpot eta_n = 2 zeta sqrt(m* k_n),
 //! m* = m_i m_j/(m_i + m_j) (physical masses), with zeta = -ln e / sqrt(pi^2 + ln^2 e) so that an
 //! isolated impact in vacuum leaves with e = exp(-pi zeta/sqrt(1 - zeta^2)) after
-//! t_c = pi/(omega_0 sqrt(1 - zeta^2)), omega_0 = sqrt(k_n/m*) (physics.md). As in those closed
+//! t_c = pi/(omega_0 sqrt(1 - zeta^2)), omega_0 = sqrt(k_n/m*) ([`crate::theory::contact`]). As in those closed
 //! forms the force is not clipped at zero: the dashpot pulls slightly at the end of an impact.
 //!
 //! **Tangential.** The history xi integrates the relative tangential velocity of the contact

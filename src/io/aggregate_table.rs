@@ -1,5 +1,5 @@
 //! The per-aggregate table (`flocdem analyze`, `DIR/aggregates.csv`): one row per aggregate with
-//! the interfaces.md columns, in the particle file's own length unit.
+//! the columns README lists ("Analysis of particle files"), in the particle file's own length unit.
 //!
 //! Columns, in order: `aggregate, n_particles, radius_of_gyration, equivalent_diameter,
 //! longest_dimension, coordination_number, fractal_dimension, total_surface, external_surface,

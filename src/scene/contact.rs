@@ -10,7 +10,7 @@
 //!   of a step of a fraction of the contact time. The normal stiffness k_n is given either directly
 //!   (`stiffness`, N/m, the same for every pair) or from `youngs_modulus` and `poisson_ratio`, as the
 //!   secant stiffness of a Hertz contact at an overlap of 1 % of R* (see [`crate::theory::contact::hertz_secant_stiffness`]):
-//!   the contact stays linear, so the closed forms of physics.md hold for each pair.
+//!   the contact stays linear, so the linear closed forms ([`crate::theory::contact`]) hold for each pair.
 //!
 //! Keys of one model are refused under the other (a scene that sets a key that does nothing is
 //! mis-specified); walls stay Rapier constraints under both models, with the constraint's default

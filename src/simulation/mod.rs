@@ -9,7 +9,7 @@
 //! flushed record by record. A checkpoint is written every `[output] checkpoint_interval` and on
 //! SIGINT/SIGTERM; after a finished run it is removed.
 //!
-//! Outputs in DIR (interfaces.md): `timeseries.csv` (one row per output or analysis time),
+//! Outputs in DIR (README, "Outputs of `flocdem run`"): `timeseries.csv` (one row per output or analysis time),
 //! `aggregates.csv` (one row per aggregate per analysis time), `particles/NNNNNN.{csv,vtp,vtk}`
 //! (per output time, with aggregate labels and coordination numbers), `sections.csv` (3D runs
 //! with `analysis.slice` or `analysis.projection`), `scene.resolved.toml`, `summary.json`,

@@ -4,7 +4,7 @@
 use super::pair::{PairLaw, effective_radius};
 use super::vdw::VanDerWaals;
 
-/// Default gap (m) below which JKR adhesion replaces van der Waals: 4 nm (physics.md).
+/// Default gap (m) below which JKR adhesion replaces van der Waals: 4 nm (the reference study's adhesion zone).
 pub const DEFAULT_CUTOFF_GAP: f64 = 4e-9;
 
 /// Where the work of adhesion W (J/m^2) comes from.

@@ -154,7 +154,7 @@ mod tests {
 
     #[test]
     fn the_half_life_at_one_percent_matches_the_design_note() {
-        // timescales.md: a = 0.5 um, 1 % volume fraction, water at 298 K: tau = 8.5 s.
+        // a = 0.5 um, 1 % volume fraction, water at 298 K: tau = 8.5 s.
         let a: f64 = 0.5e-6;
         let n0 = 0.01 / (4.0 / 3.0 * std::f64::consts::PI * a.powi(3));
         let tau = coagulation_time(fast_coagulation_kernel(298.0, 0.89e-3), 1.0, n0);

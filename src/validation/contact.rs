@@ -1,7 +1,7 @@
 //! Contacts through Rapier's solver: head-on restitution equals the set coefficient; a pair
 //! pressed by a constant force holds a steady overlap whose contact force balances the load.
 //! The explicit spring-dashpot contact (`model = "spring_dashpot"`): head-on restitution and
-//! contact time against the linear closed forms of physics.md.
+//! contact time against the linear closed forms of [`crate::theory::contact`].
 
 use super::CaseResult;
 use super::scenes::{DENSITY, RADIUS, VISCOSITY, scene, world_with};

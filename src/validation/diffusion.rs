@@ -1,4 +1,4 @@
-//! Free Brownian motion against its closed forms (physics.md): MSD per axis 2 D t in the
+//! Free Brownian motion against its closed forms (README, "Validation and benchmarks"): MSD per axis 2 D t in the
 //! overdamped limit, 2 D [t - tau_m (1 - exp(-t/tau_m))] and <v_x^2> = kT/m with inertia
 //! resolved, and the orientation correlation exp(-2 D_r t) of rotational diffusion.
 

@@ -1,4 +1,4 @@
-//! Validation against closed forms (physics.md): each case runs the engine on a scene whose
+//! Validation against closed forms (README, "Validation and benchmarks"): each case runs the engine on a scene whose
 //! answer is known and reports the reference, the measurement, the relative error and the
 //! tolerance with its reason. `flocdem validate` prints the table; `--quick` runs each case
 //! with fewer samples (wider, still statistically safe, tolerances) to stay under a minute.

@@ -1,5 +1,5 @@
 //! The Go-chess surface of an aggregate (Peng et al., Powder Technology 2014; definitions in
-//! the design note gochess.md): which part of the particles' surface a probe of radius `r_p`
+//! README, "The Go-chess surface"): which part of the particles' surface a probe of radius `r_p`
 //! coming from the bulk liquid can touch (external), which part faces closed pores, and which
 //! part lies in crevices no probe reaches (inaccessible).
 //!
@@ -13,9 +13,8 @@ pub mod section;
 pub mod sphere3d;
 pub mod trace2d;
 
-use crate::geom::{Dim, Vec3};
+use crate::geom::Dim;
 
-use crate::snapshot::ParticleSet;
 use rapier3d_f64::parry::bounding_volume::Aabb;
 use rapier3d_f64::parry::math::Vector;
 use rapier3d_f64::parry::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
@@ -25,7 +24,7 @@ pub use trace2d::Surface2d;
 
 /// Relative tolerance under which two circles (spheres) count as touching:
 /// `|d - (R_i + R_j)| <= TANGENCY_TOLERANCE (R_i + R_j)`. Touching pairs are joined at one
-/// point (the `r_p -> 0+` limit of gochess.md). The arc this can hide on an overlap of that
+/// point (the `r_p -> 0+` limit). The arc this can hide on an overlap of that
 /// size is at most `2 sqrt(2e-10) R ~ 3e-5 R`; genuine DEM overlaps are far larger and are
 /// computed exactly.
 pub const TANGENCY_TOLERANCE: f64 = 1e-10;
@@ -55,28 +54,6 @@ pub struct SurfaceResult {
     pub error_estimate: f64,
     /// External surface per member particle, in the order of `members`.
     pub per_particle_external: Vec<f64>,
-}
-
-/// Go-chess surface of the aggregate made of `members` (indices into `particles`), using
-/// `positions` for their centres (already unwrapped across periodic boundaries, one per member).
-/// 2D files use x and y. `probe_radius >= 0`.
-pub fn aggregate_surface(
-    particles: &ParticleSet,
-    members: &[usize],
-    positions: &[Vec3],
-    probe_radius: f64,
-) -> SurfaceResult {
-    let radii: Vec<f64> = members.iter().map(|&i| particles.radii[i]).collect();
-    match particles.dim {
-        Dim::Two => {
-            let centres: Vec<[f64; 2]> = positions.iter().map(|p| [p.x, p.y]).collect();
-            trace2d::surface_2d(&centres, &radii, probe_radius).into_result(probe_radius)
-        }
-        Dim::Three => {
-            let centres: Vec<[f64; 3]> = positions.iter().map(|p| [p.x, p.y, p.z]).collect();
-            sphere3d::surface_3d(&centres, &radii, probe_radius).into_result(probe_radius)
-        }
-    }
 }
 
 /// Go-chess surface of an aggregate found by [`crate::analysis::aggregates::find_aggregates`]

@@ -1,5 +1,5 @@
-//! 2D sections of a 3D aggregate, traced with [`super::trace2d`] (gochess.md, "2D slices and
-//! projections"):
+//! 2D sections of a 3D aggregate, traced with [`super::trace2d`] (README, "The Go-chess surface":
+//! slices and projections):
 //! - a slice by the plane `axis = centroid + offset` cuts each sphere at distance `d < r` from
 //!   its centre in a circle of radius `sqrt(r^2 - d^2)`. A pore closed in a slice may be open in
 //!   3D, so slice results are labelled as such.

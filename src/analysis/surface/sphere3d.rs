@@ -1,4 +1,4 @@
-//! Exact Go-chess surface of a union of spheres (gochess.md, "3D").
+//! Exact Go-chess surface of a union of spheres (README, "The Go-chess surface").
 //!
 //! Method (analytic, no grid, no accuracy parameter to tune):
 //! 1. On each expanded sphere `S_i` (radius `R_i = r_i + r_p`), every overlapping neighbour `j`

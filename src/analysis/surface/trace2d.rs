@@ -1,4 +1,4 @@
-//! Exact trace of the boundary of a union of circles (gochess.md, "2D: an exact trace").
+//! Exact trace of the boundary of a union of circles (README, "The Go-chess surface").
 //!
 //! Each circle loses the arcs covered by its neighbours (found with a parry BVH); the free
 //! arcs that remain are the boundary of the union U. A stone rolling around U walks a free arc

@@ -61,7 +61,7 @@ impl World {
         let ip = &mut physics.integration_parameters;
         ip.dt = dt;
         ip.length_unit = r_mean;
-        // Caps set from the physics, not Rapier's game defaults (engine.md): a step moves a body
+        // Caps set from the physics, not Rapier's game defaults: a step moves a body
         // by at most a few rms steps (<= 0.2 r, refused above), so a cap of 2 r_min per step never
         // clips physical motion; overlap is pushed out at up to 0.1 r_min per step.
         ip.normalized_max_linear_velocity = 2.0 * r_min / dt / r_mean;
