@@ -321,8 +321,13 @@ fn a_restored_spring_dashpot_world_steps_exactly_as_the_original() {
         original.step().unwrap();
     }
     let state = original.capture();
+    let springs = state
+        .pair_histories
+        .iter()
+        .find(|h| h.name == flocdem::forces::spring_dashpot::TANGENTIAL_HISTORY)
+        .expect("the spring-dashpot declares its tangential springs");
     assert!(
-        !state.tangential_springs.is_empty() && state.tangential_springs.iter().all(|&(_, _, xi)| xi.norm() > 0.0),
+        !springs.records.is_empty() && springs.records.iter().all(|(_, _, xi)| Vec3::new(xi[0], xi[1], xi[2]).norm() > 0.0),
         "no stretched tangential spring in the touching row"
     );
     original.rebuild_physics();

@@ -43,3 +43,25 @@ pub trait ForceModel: Send {
     fn name(&self) -> &'static str;
     fn accumulate(&mut self, ctx: &ForceContext, forces: &mut [Vec3], torques: &mut [Vec3]);
 }
+
+/// Per-pair state a contact model carries from one step to the next, as the model declares it:
+/// its name, the number of values per pair, and the pairs' records. Checkpoints save and restore
+/// every declared history alike, so a model with new per-pair state declares it here instead of
+/// needing its own checkpoint field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairHistory {
+    /// Unique among the models of a world; names the record in the checkpoint.
+    pub name: String,
+    /// Values per pair.
+    pub width: usize,
+    /// (i, j, values), i != j, sorted by pair; every `values` has `width` entries.
+    pub records: Vec<(u32, u32, Vec<f64>)>,
+}
+
+/// A contact model with per-pair history ([`PairHistory`]).
+pub trait HasPairHistory {
+    /// The history now (between steps).
+    fn pair_history(&self) -> PairHistory;
+    /// Restores a history of this model's name and width (checked by the caller).
+    fn set_pair_history(&mut self, history: &PairHistory);
+}

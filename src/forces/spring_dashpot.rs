@@ -52,7 +52,7 @@
 //! a particle has moved more than skin/2, sorted by (i, j): forces are summed in the same order
 //! however often the list was rebuilt, so a resumed run continues bit for bit.
 
-use super::{ForceContext, ForceModel};
+use super::{ForceContext, ForceModel, HasPairHistory, PairHistory};
 use crate::geom::{CellGrid, SimBox, Vec3};
 use crate::theory::langevin::LangevinStep;
 use crate::theory::particle::ParticleProps;
@@ -164,18 +164,6 @@ impl SpringDashpot {
     /// Neighbour-list builds so far.
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds
-    }
-
-    /// The tangential springs of the touching pairs, sorted by pair (checkpoints).
-    pub fn tangential_history(&self) -> Vec<(u32, u32, Vec3)> {
-        let mut h: Vec<(u32, u32, Vec3)> = self.history.iter().map(|(&(i, j), &x)| (i, j, x)).collect();
-        h.sort_by_key(|&(i, j, _)| (i, j));
-        h
-    }
-
-    /// Restores the tangential springs (checkpoints).
-    pub fn set_tangential_history(&mut self, history: &[(u32, u32, Vec3)]) {
-        self.history = history.iter().map(|&(i, j, x)| ((i, j), x)).collect();
     }
 
     /// Normal stiffness k_n (N/m), dashpot eta_n (kg/s) of a pair.
@@ -353,3 +341,19 @@ impl ForceModel for SpringDashpot {
         (self.start_forces, self.start_torques) = (f0, t0);
     }
 }
+
+/// The tangential springs: (i, j, xi in m), three values per pair.
+impl HasPairHistory for SpringDashpot {
+    fn pair_history(&self) -> PairHistory {
+        let mut records: Vec<(u32, u32, Vec<f64>)> = self.history.iter().map(|(&(i, j), x)| (i, j, vec![x.x, x.y, x.z])).collect();
+        records.sort_by_key(|r| (r.0, r.1));
+        PairHistory { name: TANGENTIAL_HISTORY.to_string(), width: 3, records }
+    }
+
+    fn set_pair_history(&mut self, history: &PairHistory) {
+        self.history = history.records.iter().map(|(i, j, x)| ((*i, *j), Vec3::new(x[0], x[1], x[2]))).collect();
+    }
+}
+
+/// Name of the spring-dashpot contact's [`PairHistory`].
+pub const TANGENTIAL_HISTORY: &str = "spring_dashpot.tangential_springs";

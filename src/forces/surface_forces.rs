@@ -49,7 +49,7 @@ use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sti
 use crate::theory::dlvo::DlvoPair;
 use crate::theory::pair::PairLaw;
 use crate::theory::vdw::CONTACT_SEPARATION;
-use super::{ForceContext, ForceModel};
+use super::{ForceContext, ForceModel, HasPairHistory, PairHistory};
 use crate::theory::langevin::LangevinStep;
 use crate::theory::particle::ParticleProps;
 use crate::geom::{CellGrid, SimBox, Vec3};
@@ -332,19 +332,6 @@ impl SurfaceForces {
         out.extend(self.bonds.iter().chain(&self.guards).map(|b| (b.i.min(b.j), b.i.max(b.j))));
     }
 
-    /// The bonds of the last step with their normal force, (i, j, N), sorted: what the next
-    /// step reads (which bonds stick, the warm start), for checkpoints.
-    pub fn bond_history(&self) -> Vec<(u32, u32, f64)> {
-        let mut h: Vec<(u32, u32, f64)> = self.last_bond_forces.iter().map(|(&(i, j), &f)| (i, j, f)).collect();
-        h.sort_by_key(|&(i, j, _)| (i, j));
-        h
-    }
-
-    /// Restores [`Self::bond_history`].
-    pub fn set_bond_history(&mut self, history: &[(u32, u32, f64)]) {
-        self.last_bond_forces = history.iter().map(|&(i, j, f)| ((i, j), f)).collect();
-    }
-
     /// Number of bonds held in the last step.
     pub fn bond_count(&self) -> usize {
         self.bonds.len()
@@ -585,3 +572,20 @@ impl ForceModel for SurfaceForces {
         }
     }
 }
+
+/// The bonds of the last step with their normal force (N), one value per pair: which bonds
+/// stick and their warm start.
+impl HasPairHistory for SurfaceForces {
+    fn pair_history(&self) -> PairHistory {
+        let mut records: Vec<(u32, u32, Vec<f64>)> = self.last_bond_forces.iter().map(|(&(i, j), &f)| (i, j, vec![f])).collect();
+        records.sort_by_key(|r| (r.0, r.1));
+        PairHistory { name: BOND_HISTORY.to_string(), width: 1, records }
+    }
+
+    fn set_pair_history(&mut self, history: &PairHistory) {
+        self.last_bond_forces = history.records.iter().map(|(i, j, f)| ((*i, *j), f[0])).collect();
+    }
+}
+
+/// Name of the surface forces' [`PairHistory`].
+pub const BOND_HISTORY: &str = "surface_forces.bonds";

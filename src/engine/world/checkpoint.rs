@@ -8,15 +8,19 @@
 //! a resumed one, so both continue bit for bit from the same state. Captured: the step, the
 //! Brownian stream (ChaCha8 seed, stream and word position), unwrapped and wrapped positions,
 //! velocities, angular velocities, orientations, displacements since the start, the last
-//! step's contacts (rolling resistance and the force models read them) and, under the
-//! spring-dashpot contact, its tangential springs (version 3), and the surface forces' bonds of
-//! the last step (version 4; versions 2 and 3 still read).
+//! step's contacts (rolling resistance and the force models read them) and every contact model's
+//! declared per-pair history ([`PairHistory`]: the spring-dashpot's tangential springs, the
+//! surface forces' bonds of the last step), saved alike by name (version 5). Versions 2-4 are
+//! still read: version 3 kept the tangential springs and version 4 the bonds in fields of their own.
 //!
 //! The file is a little-endian binary: magic, version, then length-prefixed fields; every f64 is
 //! stored as its bits, so nothing is lost to decimal printing.
 
 use super::World;
 use crate::error::{Error, Result};
+use crate::forces::PairHistory;
+use crate::forces::spring_dashpot::TANGENTIAL_HISTORY;
+use crate::forces::surface_forces::BOND_HISTORY;
 use crate::scene::Scene;
 use crate::snapshot::Contact;
 use crate::geom::Vec3;
@@ -26,7 +30,7 @@ use rapier3d_f64::prelude::*;
 use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"FLOCDEMCKPT\0";
-const VERSION: u32 = 4;
+const VERSION: u32 = 5;
 /// Version 2 files (no tangential springs) are still read: their runs had no spring-dashpot contact.
 const OLDEST_VERSION: u32 = 2;
 
@@ -47,12 +51,9 @@ pub struct WorldState {
     /// Unit quaternions `[w, x, y, z]`.
     pub orientations: Vec<[f64; 4]>,
     pub contacts: Vec<Contact>,
-    /// Tangential springs of the spring-dashpot contact, (i, j, xi in m), sorted; empty under
-    /// the constraint contact.
-    pub tangential_springs: Vec<(u32, u32, Vec3)>,
-    /// The surface forces' bonds of the last step with their normal force, (i, j, N), sorted:
-    /// which bonds stick and their warm start (version 4; empty from older files).
-    pub bond_forces: Vec<(u32, u32, f64)>,
+    /// The per-pair history each contact model of the world declares, in the world's model
+    /// order (empty histories included).
+    pub pair_histories: Vec<PairHistory>,
 }
 
 /// A checkpoint file: the resolved scene, how many snapshots (and timeseries rows) were written,
@@ -84,8 +85,7 @@ impl World {
             displacements: self.displacements.clone(),
             orientations: self.orientations.iter().map(|q| [q.w, q.x, q.y, q.z]).collect(),
             contacts: self.contacts.clone(),
-            tangential_springs: self.spring.as_ref().map_or_else(Vec::new, |s| s.tangential_history()),
-            bond_forces: self.surface.as_ref().map_or_else(Vec::new, |s| s.bond_history()),
+            pair_histories: self.history_models().iter().map(|m| m.pair_history()).collect(),
         }
     }
 
@@ -103,6 +103,12 @@ impl World {
         ];
         if lengths.iter().any(|&l| l != n) || state.species.iter().any(|&s| s as usize >= scene.species.len()) {
             return Err(Error::input(file, "checkpoint: per-particle records disagree in length or species"));
+        }
+        let out_of_range = |i: u32, j: u32| i == j || i.max(j) as usize >= n;
+        if state.contacts.iter().any(|c| out_of_range(c.i, c.j))
+            || state.pair_histories.iter().any(|h| h.records.iter().any(|r| out_of_range(r.0, r.1) || r.2.len() != h.width))
+        {
+            return Err(Error::input(file, format!("checkpoint: a contact or pair record names a pair outside the {n} particles")));
         }
         let init = super::InitialParticles {
             species: state.species.clone(),
@@ -123,11 +129,18 @@ impl World {
         world.displacements = state.displacements.clone();
         world.orientations = state.orientations.iter().map(|q| Rotation::from_xyzw(q[1], q[2], q[3], q[0])).collect();
         world.contacts = state.contacts.clone();
-        if let Some(spring) = &mut world.spring {
-            spring.set_tangential_history(&state.tangential_springs);
-        }
-        if let Some(surface) = &mut world.surface {
-            surface.set_bond_history(&state.bond_forces);
+        for history in &state.pair_histories {
+            let models = world.history_models_mut();
+            let Some(model) = models.into_iter().find(|m| m.pair_history().name == history.name) else {
+                if history.records.is_empty() {
+                    continue; // an older file's empty field for a model this scene does not have
+                }
+                return Err(Error::input(file, format!("checkpoint: pair history `{}` belongs to no contact model of this scene", history.name)));
+            };
+            if model.pair_history().width != history.width {
+                return Err(Error::input(file, format!("checkpoint: pair history `{}` has {} values per pair", history.name, history.width)));
+            }
+            model.set_pair_history(history);
         }
         world.rebuild_physics();
         Ok(world)
@@ -228,6 +241,13 @@ impl Reader<'_> {
         let n = self.len(24)?;
         (0..n).map(|_| Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))).collect()
     }
+    /// Pair records (i, j, `width` values).
+    fn records(&mut self, width: usize) -> std::result::Result<Vec<(u32, u32, Vec<f64>)>, ()> {
+        let n = self.len(8 + 8 * width)?;
+        (0..n)
+            .map(|_| Ok((self.u32()?, self.u32()?, (0..width).map(|_| self.f64()).collect::<std::result::Result<_, ()>>()?)))
+            .collect()
+    }
     fn done(&self) -> Short {
         if self.at == self.bytes.len() { Ok(()) } else { Err(()) }
     }
@@ -265,17 +285,17 @@ impl Checkpoint {
             w.f64(c.gap);
             w.f64(c.normal_force);
         }
-        w.len(s.tangential_springs.len());
-        for &(i, j, xi) in &s.tangential_springs {
-            w.u32(i);
-            w.u32(j);
-            (0..3).for_each(|k| w.f64(xi[k]));
-        }
-        w.len(s.bond_forces.len());
-        for &(i, j, f) in &s.bond_forces {
-            w.u32(i);
-            w.u32(j);
-            w.f64(f);
+        w.len(s.pair_histories.len());
+        for h in &s.pair_histories {
+            w.len(h.name.len());
+            w.0.extend_from_slice(h.name.as_bytes());
+            w.len(h.width);
+            w.len(h.records.len());
+            for (i, j, values) in &h.records {
+                w.u32(*i);
+                w.u32(*j);
+                values.iter().for_each(|&x| w.f64(x));
+            }
         }
         w.0
     }
@@ -318,20 +338,28 @@ impl Checkpoint {
             let contacts = (0..n)
                 .map(|_| Ok(Contact { i: r.u32()?, j: r.u32()?, gap: r.f64()?, normal_force: r.f64()? }))
                 .collect::<std::result::Result<_, ()>>()?;
-            let tangential_springs = if version >= 3 {
-                let n = r.len(32)?;
-                (0..n)
-                    .map(|_| Ok((r.u32()?, r.u32()?, Vec3::new(r.f64()?, r.f64()?, r.f64()?))))
-                    .collect::<std::result::Result<_, ()>>()?
+            let mut pair_histories = Vec::new();
+            if version >= 5 {
+                let count = r.len(24)?;
+                for _ in 0..count {
+                    let n = r.len(1)?;
+                    let name = String::from_utf8(r.take(n)?.to_vec()).map_err(|_| ())?;
+                    let width = r.u64()?;
+                    if width > 64 {
+                        return Err(());
+                    }
+                    let width = width as usize;
+                    pair_histories.push(PairHistory { name, width, records: r.records(width)? });
+                }
             } else {
-                Vec::new()
-            };
-            let bond_forces = if version >= 4 {
-                let n = r.len(16)?;
-                (0..n).map(|_| Ok((r.u32()?, r.u32()?, r.f64()?))).collect::<std::result::Result<_, ()>>()?
-            } else {
-                Vec::new()
-            };
+                // Versions 3 and 4 kept the two histories in fields of their own.
+                if version >= 3 {
+                    pair_histories.push(PairHistory { name: TANGENTIAL_HISTORY.to_string(), width: 3, records: r.records(3)? });
+                }
+                if version >= 4 {
+                    pair_histories.push(PairHistory { name: BOND_HISTORY.to_string(), width: 1, records: r.records(1)? });
+                }
+            }
             r.done()?;
             Ok(Checkpoint {
                 scene_toml,
@@ -351,8 +379,7 @@ impl Checkpoint {
                     displacements,
                     orientations,
                     contacts,
-                    tangential_springs,
-                    bond_forces,
+                    pair_histories,
                 },
             })
         })()
@@ -392,6 +419,52 @@ mod tests {
         assert_eq!(Checkpoint::decode(&bytes, Path::new("c")).unwrap(), c);
         for cut in [0, 11, bytes.len() / 2, bytes.len() - 1] {
             assert!(Checkpoint::decode(&bytes[..cut], Path::new("c")).is_err(), "cut at {cut}");
+        }
+    }
+
+    #[test]
+    fn a_version_4_file_restores_its_bonds_into_the_declared_history() {
+        let scene = attracting_scene(60, 0.3, "[domain]\nplanar = true");
+        let mut world = World::new(&scene, Path::new("s.toml")).unwrap();
+        for _ in 0..150 {
+            world.step().unwrap();
+        }
+        let state = world.capture();
+        let bonds = state.pair_histories.iter().find(|h| h.name == BOND_HISTORY).unwrap().clone();
+        assert!(!bonds.records.is_empty(), "no bonds to carry");
+        let v5 = Checkpoint { scene_toml: scene.to_toml(), snapshots: 0, run_state: "{}".into(), world: state.clone() }.encode();
+        // Version 4 ends with its own two fields instead of the named histories: no tangential
+        // springs (count 0), then the bonds as (i, j, force).
+        let tail = 8 + (8 + BOND_HISTORY.len() + 8 + 8 + 16 * bonds.records.len());
+        let mut v4 = v5[..v5.len() - tail].to_vec();
+        v4[12..16].copy_from_slice(&4u32.to_le_bytes());
+        v4.extend_from_slice(&0u64.to_le_bytes());
+        v4.extend_from_slice(&(bonds.records.len() as u64).to_le_bytes());
+        for (i, j, f) in &bonds.records {
+            v4.extend_from_slice(&i.to_le_bytes());
+            v4.extend_from_slice(&j.to_le_bytes());
+            v4.extend_from_slice(&f[0].to_bits().to_le_bytes());
+        }
+        let old = Checkpoint::decode(&v4, Path::new("c")).unwrap().world;
+        let restored = World::restore(&scene, &old, Path::new("c")).unwrap();
+        assert_eq!(restored.capture().pair_histories, state.pair_histories);
+    }
+
+    #[test]
+    fn a_checkpoint_naming_a_pair_outside_the_particles_is_refused_not_a_panic() {
+        let scene = attracting_scene(60, 0.3, "[domain]\nplanar = true");
+        let mut world = World::new(&scene, Path::new("s.toml")).unwrap();
+        for _ in 0..50 {
+            world.step().unwrap();
+        }
+        let mut contact = world.capture();
+        assert!(!contact.contacts.is_empty());
+        contact.contacts[0].j = 60;
+        let mut history = world.capture();
+        history.pair_histories[0].records.push((3, 1000, vec![0.0]));
+        for state in [contact, history] {
+            let e = World::restore(&scene, &state, Path::new("c")).err().expect("refused");
+            assert!(e.to_string().contains("outside the 60 particles"), "{e}");
         }
     }
 

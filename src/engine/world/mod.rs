@@ -23,7 +23,7 @@ use crate::geom::{CellGrid, Dim, SimBox, UnionFind, Vec3};
 use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
 use crate::forces::spring_dashpot::SpringDashpot;
-use crate::forces::{BuoyantWeight, ForceContext, ForceModel, RollingResistance, StepMotion, SurfaceForces};
+use crate::forces::{BuoyantWeight, HasPairHistory, ForceContext, ForceModel, RollingResistance, StepMotion, SurfaceForces};
 use crate::scene::contact::{WALL_DAMPING_RATIO, WALL_NATURAL_PERIOD_STEPS};
 use crate::scene::{Boundary, Scene};
 use crate::snapshot::{Contact, ParticleSet, Snapshot};
@@ -157,6 +157,17 @@ impl World {
     /// resolve that pair's approach (see [`crate::forces::surface_forces`]). 0 without surface forces.
     pub fn capture_limited_pairs(&self) -> u64 {
         self.surface.as_ref().map_or(0, |s| s.capture_limited_pairs())
+    }
+
+    /// The contact models with per-pair history, in a fixed order (the checkpoint's).
+    fn history_models(&self) -> Vec<&dyn HasPairHistory> {
+        let spring = self.spring.as_ref().map(|m| m as &dyn HasPairHistory);
+        spring.into_iter().chain(self.surface.as_ref().map(|m| m as &dyn HasPairHistory)).collect()
+    }
+
+    fn history_models_mut(&mut self) -> Vec<&mut dyn HasPairHistory> {
+        let spring = self.spring.as_mut().map(|m| m as &mut dyn HasPairHistory);
+        spring.into_iter().chain(self.surface.as_mut().map(|m| m as &mut dyn HasPairHistory)).collect()
     }
 
     /// The surface-force engine, if the scene has surface forces on.
