@@ -1,5 +1,6 @@
 //! The world: Rapier bodies, our force models and the step loop.
 
+pub mod contacts;
 pub mod periodic;
 pub mod placement;
 pub mod world;

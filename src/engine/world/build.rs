@@ -79,22 +79,24 @@ impl World {
 
         let spring_dashpot = contact.normal_stiffness().is_some();
         let mut surface = surface_forces(scene, &props, &translation_steps, &sim_box, rms_step, file)?;
+        // Our guards are inelastic: a restitution above 0 keeps particle pairs in Rapier.
+        let bonds_take_all = surface.as_ref().is_some_and(|s| s.can_take_all_contacts(&props)) && contact.restitution == Some(0.0);
+        let walls = scene.domain.boundary == Some(Boundary::Walls);
+        let routing = ContactRouting::decide(scene.species.len(), spring_dashpot, bonds_take_all, walls);
         if let Some(surface) = surface.as_mut() {
-            if spring_dashpot {
+            if routing.all_pairs(ContactSolver::SpringDashpot) {
                 // The spring-dashpot contact needs its overlap: bonds only hold against separation.
                 surface.leave_contact_to_forces();
             } else {
                 surface.set_contact_friction(contact.friction.expect("resolved"), contact.rolling_friction.expect("resolved"));
-                // Our guards are inelastic: a restitution above 0 keeps particle pairs in Rapier.
-                if surface.can_take_all_contacts(&props) && contact.restitution == Some(0.0) {
+                if routing.all_pairs(ContactSolver::BondSolve) {
                     surface.take_all_contacts();
                 }
             }
         }
-        // Particle pairs are Rapier contacts only when no engine of ours solves them; without
-        // them and without walls a particle needs no collider (Rapier then only integrates).
-        let rapier_pairs = rapier_solves_pairs(spring_dashpot, surface.as_ref());
-        let colliders = needs_colliders(rapier_pairs, scene);
+        // Without Rapier's particle pairs and without walls a particle needs no collider (Rapier
+        // then only integrates).
+        let (rapier_pairs, colliders) = (routing.rapier_pairs(), routing.colliders());
 
         let mut bodies = Vec::with_capacity(n);
         for i in 0..n {
@@ -190,6 +192,7 @@ impl World {
             surface,
             rolling,
             spring,
+            routing,
             contacts: Vec::new(),
             ghost_contacts: Vec::new(),
             ghost_dx: if images.is_some() { vec![Vec3::zeros(); n] } else { Vec::new() },
@@ -340,17 +343,6 @@ pub(super) fn particle_body(
         .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
         .user_data(user_data);
     (body, collider)
-}
-
-/// Whether Rapier solves particle pairs: not under the spring-dashpot contact, nor when the
-/// surface forces take every contact.
-pub(super) fn rapier_solves_pairs(spring_dashpot: bool, surface: Option<&SurfaceForces>) -> bool {
-    !spring_dashpot && !surface.is_some_and(SurfaceForces::owns_contacts)
-}
-
-/// Whether particles need Rapier colliders: for Rapier's particle pairs, or for walls.
-pub(super) fn needs_colliders(rapier_pairs: bool, scene: &Scene) -> bool {
-    rapier_pairs || scene.domain.boundary == Some(Boundary::Walls)
 }
 
 /// Inserts a particle's body, with its collider when `with_collider`.

@@ -1,11 +1,11 @@
 //! The world: one dynamic Rapier body per particle (with a ball collider when Rapier has
 //! contacts to solve for it), our force models, and the step that joins them.
 //!
-//! Who solves particle contacts: Rapier's constraint (default), unless an engine of ours does.
-//! The spring-dashpot model takes them all. So do the surface forces when every pair of the scene
-//! attracts (bonds and guards with friction and rolling resistance, [`SurfaceForces`]). Then
-//! particle pairs never enter Rapier; with no walls either, particles have no collider and the
-//! bodies are moved by their velocity without Rapier's pipeline.
+//! Who solves particle contacts is decided once, when the world is built, by
+//! [`ContactRouting`] (per species pair and for the walls: Rapier's constraint, the surface
+//! forces' bond solve or the spring-dashpot). When no pair is Rapier's, particle pairs never enter
+//! Rapier; with no walls either, particles have no collider and the bodies are moved by their
+//! velocity without Rapier's pipeline.
 //!
 //! Each step: the force models add their forces; the exact Langevin update ([`LangevinStep`])
 //! turns force, drag and Brownian noise into the step's displacement, handed to Rapier as the
@@ -39,7 +39,8 @@ mod diagnostics;
 mod rapier_bridge;
 mod step;
 
-use build::{add_walls, all_models, insert_particle, needs_colliders, particle_body, particle_groups, rapier_solves_pairs};
+use super::contacts::{ContactRouting, ContactSolver};
+use build::{add_walls, all_models, insert_particle, particle_body, particle_groups};
 use rapier_bridge::{PairFilter, to_rapier};
 
 /// Random streams drawn from the scene seed: one for placement, one for the Brownian forces.
@@ -116,6 +117,8 @@ pub struct World {
     /// The explicit spring-dashpot contact between particles (`[contact] model = "spring_dashpot"`):
     /// Rapier then never sees particle pairs (collision groups) and solves walls only.
     spring: Option<SpringDashpot>,
+    /// Who solves each contact, decided when the world was built.
+    routing: ContactRouting,
     contacts: Vec<Contact>,
     /// Contacts through ghosts in the last step: (real particle, ghost's particle, ghost's shift).
     ghost_contacts: Vec<(usize, usize, Shift)>,
@@ -270,14 +273,19 @@ impl World {
         self.profile
     }
 
+    /// Who solves each contact ([`ContactRouting`]).
+    pub fn contact_routing(&self) -> &ContactRouting {
+        &self.routing
+    }
+
     /// Whether Rapier sees particle pairs (no engine of ours solves their contact).
     pub(super) fn rapier_pairs(&self) -> bool {
-        rapier_solves_pairs(self.spring.is_some(), self.surface.as_ref())
+        self.routing.rapier_pairs()
     }
 
     /// Whether particles have Rapier colliders (particle pairs or walls need them).
     pub(super) fn colliders(&self) -> bool {
-        needs_colliders(self.rapier_pairs(), &self.scene)
+        self.routing.colliders()
     }
 
     /// The plain-data state now.

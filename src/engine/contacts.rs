@@ -1,0 +1,126 @@
+//! Who solves each contact, decided in one place when a world is built: per pair of species and
+//! for the walls, one of Rapier's constraint, the surface forces' implicit bond solve or the
+//! spring-dashpot contact. The rest of the engine asks this routing instead of deriving it.
+//!
+//! The rule ([`ContactRouting::decide`]):
+//! - `[contact] model = "spring_dashpot"`: the spring-dashpot takes every particle pair (the
+//!   surface forces' bonds then only hold against separation);
+//! - else, when the surface forces can take every pair (every pair of species present attracts)
+//!   and the restitution is 0 (their guards are inelastic): the bond solve takes every pair, with
+//!   friction, rolling and twisting resistance;
+//! - else Rapier's constraint takes every pair.
+//!
+//! Walls are always Rapier's. Today the rule gives one solver to every pair of a scene; the
+//! routing is per species pair so that a scene can mix them once the step can (a pair's solver
+//! then follows its species, with no other change to the callers).
+
+use crate::scene::interactions::pair_index;
+
+/// A contact solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactSolver {
+    /// Rapier's impulse-based constraint.
+    Rapier,
+    /// The surface forces' implicit bond and guard solve ([`crate::forces::SurfaceForces`]).
+    BondSolve,
+    /// The explicit spring-dashpot contact ([`crate::forces::spring_dashpot`]).
+    SpringDashpot,
+}
+
+impl ContactSolver {
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactSolver::Rapier => "rapier",
+            ContactSolver::BondSolve => "bond_solve",
+            ContactSolver::SpringDashpot => "spring_dashpot",
+        }
+    }
+}
+
+/// The solver of every species pair's contacts and of the walls'.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactRouting {
+    n_species: usize,
+    /// One per species pair, in [`pair_index`] order.
+    pairs: Vec<ContactSolver>,
+    /// `None` without walls.
+    walls: Option<ContactSolver>,
+}
+
+impl ContactRouting {
+    /// The routing of a scene with `n_species` species: `spring_dashpot` when that model is on;
+    /// `bonds_take_all` when the surface forces can take every pair and the restitution is 0;
+    /// `walls` when the domain has walls (see the module doc for the rule).
+    pub fn decide(n_species: usize, spring_dashpot: bool, bonds_take_all: bool, walls: bool) -> ContactRouting {
+        let solver = if spring_dashpot {
+            ContactSolver::SpringDashpot
+        } else if bonds_take_all {
+            ContactSolver::BondSolve
+        } else {
+            ContactSolver::Rapier
+        };
+        let n_pairs = n_species * (n_species + 1) / 2;
+        ContactRouting { n_species, pairs: vec![solver; n_pairs], walls: walls.then_some(ContactSolver::Rapier) }
+    }
+
+    /// The solver of contacts between species `a` and `b`.
+    pub fn pair(&self, a: usize, b: usize) -> ContactSolver {
+        self.pairs[pair_index(a, b, self.n_species)]
+    }
+
+    /// The solver of particle-wall contacts, `None` without walls.
+    pub fn walls(&self) -> Option<ContactSolver> {
+        self.walls
+    }
+
+    /// Whether any species pair is Rapier's (particle pairs then enter Rapier's narrow phase).
+    pub fn rapier_pairs(&self) -> bool {
+        self.pairs.contains(&ContactSolver::Rapier)
+    }
+
+    /// Whether every species pair is `solver`'s.
+    pub fn all_pairs(&self, solver: ContactSolver) -> bool {
+        self.pairs.iter().all(|&s| s == solver)
+    }
+
+    /// Whether particles need Rapier colliders: for Rapier's particle pairs or for walls.
+    pub fn colliders(&self) -> bool {
+        self.rapier_pairs() || self.walls.is_some()
+    }
+
+    /// One line for people: `a-b: solver, ...; walls: solver`, species named by `names`.
+    pub fn describe(&self, names: &[String]) -> String {
+        let mut parts = Vec::new();
+        for a in 0..self.n_species {
+            for b in a..self.n_species {
+                let name = |k: usize| names.get(k).cloned().unwrap_or_else(|| format!("species{k}"));
+                parts.push(format!("{}-{}: {}", name(a), name(b), self.pair(a, b).name()));
+            }
+        }
+        let walls = self.walls.map_or("none".to_string(), |w| w.name().to_string());
+        format!("{}; walls: {walls}", parts.join(", "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rule_gives_each_pair_and_the_walls_their_solver() {
+        let spring = ContactRouting::decide(2, true, true, true);
+        assert!(spring.all_pairs(ContactSolver::SpringDashpot) && !spring.rapier_pairs());
+        assert_eq!(spring.walls(), Some(ContactSolver::Rapier));
+        assert!(spring.colliders(), "walls need colliders");
+        let bonds = ContactRouting::decide(3, false, true, false);
+        assert_eq!(bonds.pair(2, 0), ContactSolver::BondSolve);
+        assert!(!bonds.colliders(), "no Rapier pair and no wall: no collider");
+        let rapier = ContactRouting::decide(1, false, false, false);
+        assert!(rapier.rapier_pairs() && rapier.colliders());
+        let names = vec!["cells".to_string(), "clay".to_string()];
+        assert_eq!(
+            ContactRouting::decide(2, false, true, true).describe(&names),
+            "cells-cells: bond_solve, cells-clay: bond_solve, clay-clay: bond_solve; walls: rapier"
+        );
+    }
+}
