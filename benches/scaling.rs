@@ -10,7 +10,7 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use flocdem::analysis::generator::{TunableFractal, tunable_aggregate};
+use common::generator::{TunableFractal, tunable_aggregate};
 use flocdem::analysis::surface::sphere3d::surface_3d;
 use flocdem::analysis::surface::trace2d::surface_2d;
 use flocdem::engine::World;

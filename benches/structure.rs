@@ -6,12 +6,14 @@
 //!
 //! Run: `cargo bench --bench structure`. Prints medians; writes `target/bench/structure.csv`.
 
+mod common;
+
 use std::io::Write;
 use std::time::Instant;
 
 use flocdem::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
 use flocdem::analysis::fractal::fit_mass_radius;
-use flocdem::analysis::generator::{TunableFractal, arrange_apart, fcc_ball, tunable_ensemble};
+use common::generator::{TunableFractal, arrange_apart, fcc_ball, tunable_ensemble};
 use flocdem::analysis::structure::measure_aggregate;
 use flocdem::io::particle_file::read_particle_file;
 use flocdem::geom::Dim;

@@ -11,11 +11,13 @@
 //!
 //! Run: `cargo bench --bench surface`.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::io::Write;
 use std::time::Instant;
 
-use flocdem::analysis::generator::{TunableFractal, tunable_aggregate};
+use common::generator::{TunableFractal, tunable_aggregate};
 use flocdem::analysis::surface::sphere3d::surface_3d;
 use flocdem::analysis::surface::trace2d::surface_2d;
 use flocdem::geom::Dim;

@@ -2,11 +2,13 @@
 //! patches and packings, Vicsek fractals, lattices, the tunable generator, periodic unwrapping,
 //! and the analyze command end to end.
 
+mod common;
+
 use std::process::Command;
 
 use flocdem::analysis::aggregates::{Aggregate, DEFAULT_CONTACT_TOLERANCE, find_aggregates};
 use flocdem::analysis::fractal::{correlation_dimension, fit_mass_radius};
-use flocdem::analysis::generator::{TunableFractal, arrange_apart, fcc_ball, hexagonal_patch, ring, simple_lattice, straight_chain, tunable_aggregate, tunable_ensemble, vicsek};
+use common::generator::{TunableFractal, arrange_apart, fcc_ball, hexagonal_patch, ring, simple_lattice, straight_chain, tunable_aggregate, tunable_ensemble, vicsek};
 use flocdem::analysis::structure::{AggregateStructure, longest_dimension, measure_aggregate};
 use flocdem::geom::{Dim, SimBox, Vec3};
 use flocdem::snapshot::ParticleSet;
@@ -692,7 +694,7 @@ fn tunable_aggregates_obey_the_prescribed_mass_radius_relation_at_every_size_fro
 
 #[test]
 fn tunable_cluster_aggregates_touch_without_overlap_and_obey_the_relation() {
-    use flocdem::analysis::generator::tunable_cluster_aggregate;
+    use common::generator::tunable_cluster_aggregate;
     for (dim, df, kf) in [(Dim::Three, 1.8, 1.3), (Dim::Two, 1.45, 1.1)] {
         let a = 0.4;
         let t = TunableFractal {
@@ -719,7 +721,7 @@ fn tunable_cluster_aggregates_touch_without_overlap_and_obey_the_relation() {
 
 #[test]
 fn ensemble_of_cluster_cluster_aggregates_recovers_prescribed_dimension() {
-    use flocdem::analysis::generator::tunable_cluster_aggregate;
+    use common::generator::tunable_cluster_aggregate;
     let t = TunableFractal {
         dim: Dim::Three,
         fractal_dimension: 1.8,

@@ -1,6 +1,8 @@
 //! The exact 3D Go-chess surface (Gauss-Bonnet patches, cavities from boundary connectivity)
 //! against closed forms and against independent numerical quadrature done in the test.
 
+mod common;
+
 use flocdem::analysis::surface::sphere3d::surface_3d;
 use std::f64::consts::PI;
 
@@ -222,7 +224,7 @@ fn degenerate_spheres_give_finite_results() {
 
 #[test]
 fn fcc_ball_octahedral_holes_are_cavities_only_while_gates_are_shut_and_the_probe_fits() {
-    use flocdem::analysis::generator::fcc_ball;
+    use common::generator::fcc_ball;
     let positions = fcc_ball(5.5, 1.0);
     let centres: Vec<[f64; 3]> = positions.iter().map(|p| [p.x, p.y, p.z]).collect();
     let radii = vec![1.0; centres.len()];

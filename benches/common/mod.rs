@@ -1,9 +1,13 @@
 //! Helpers shared by the engine benchmarks: the aggregated start both `engine` and
 //! `contact_models` time, and the adhesive surface forces `engine` and `scaling` switch on.
+#![allow(dead_code)] // each bench uses a part
+
+#[path = "../../tests/fixtures/generator.rs"]
+pub mod generator;
 
 use std::path::Path;
 
-use flocdem::analysis::generator::{fcc_ball, hexagonal_patch};
+use generator::{fcc_ball, hexagonal_patch};
 use flocdem::engine::{InitialParticles, World};
 use flocdem::scene::Scene;
 use flocdem::geom::Vec3;

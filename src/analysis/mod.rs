@@ -4,7 +4,6 @@
 pub mod aggregates;
 pub mod fit;
 pub mod fractal;
-pub mod generator;
 pub mod measured;
 pub mod population;
 pub mod structure;

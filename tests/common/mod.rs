@@ -1,6 +1,9 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+#[path = "../fixtures/generator.rs"]
+pub mod generator;
+
 use flocdem::engine::{InitialParticles, World};
 use flocdem::forces::{ForceContext, ForceModel};
 use flocdem::scene::Scene;
