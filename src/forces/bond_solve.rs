@@ -3,6 +3,7 @@
 //! ([`hold_tangential`]), and the rigid start of clusters of sticking bonds
 //! ([`weld_sticking_clusters`]).
 
+use super::tangential::{rolling_cap, tangential_part, within};
 use crate::theory::langevin::LangevinStep;
 use crate::geom::Vec3;
 
@@ -134,11 +135,7 @@ pub(super) fn hold_tangential(
     let mid = b.offset + moved * 0.5;
     // Tangential: across the step's mid line of centres, about which a twist then leaves no slip.
     let Some(m) = mid.try_normalize(0.0) else { return 0.0 };
-    let tangential = |v: Vec3| v - m * m.dot(&v);
-    let capped = |v: Vec3, cap: f64| {
-        let size = v.norm();
-        if size > cap { v * (cap / size) } else { v }
-    };
+    let tangential = |v: Vec3| tangential_part(v, &m);
     let (ti, tj, qi, qj) = (&steps[i], &steps[j], &rotation_steps[i], &rotation_steps[j]);
     let mut largest = 0.0f64;
     if mu > 0.0 {
@@ -150,7 +147,7 @@ pub(super) fn hold_tangential(
             + tj.displacement_per_force()
             + ei * ei * qi.displacement_per_force()
             + ej * ej * qj.displacement_per_force();
-        let total = capped(tangential(b.friction) - slip / mobility, mu * load);
+        let total = within(tangential(b.friction) - slip / mobility, mu * load);
         let delta = total - b.friction;
         b.friction = total;
         // delta on j and -delta on i at the contact point: torques -e_j m x delta and -e_i m x delta.
@@ -165,7 +162,7 @@ pub(super) fn hold_tangential(
         let rolling = tangential(motion.rotations[i] - motion.rotations[j]);
         let mobility = qi.displacement_per_force() + qj.displacement_per_force();
         let r_star = b.ri * b.rj / (b.ri + b.rj);
-        let total = capped(tangential(b.rolling) - rolling / mobility, mu_r * r_star * load);
+        let total = within(tangential(b.rolling) - rolling / mobility, rolling_cap(mu_r, r_star, load));
         let delta = total - b.rolling;
         b.rolling = total;
         motion.turn(i, delta, 1.0, qi);
@@ -173,7 +170,7 @@ pub(super) fn hold_tangential(
         largest = largest.max(delta.norm() * mobility * r_star);
         // Twisting about the line of centres, with the same coefficient.
         let twist = m.dot(&(motion.rotations[i] - motion.rotations[j]));
-        let cap = mu_r * r_star * load;
+        let cap = rolling_cap(mu_r, r_star, load);
         let total = (b.twist - twist / mobility).clamp(-cap, cap);
         let delta = m * (total - b.twist);
         b.twist = total;
@@ -312,7 +309,7 @@ fn tree_bond_loads(fs: Vec3, ts: Vec3, child_is_j: bool, m: Vec3, nhat: Vec3, ar
     // Force on j = -force nhat + friction; on i the opposite.
     let on_j = if child_is_j { fs } else { -fs };
     let force = -on_j.dot(&nhat);
-    let friction = on_j - m * m.dot(&on_j);
+    let friction = tangential_part(on_j, &m);
     // The friction's torque on either end is -arm m x friction; the rest of ts is the pure
     // torque: -(rolling + twist m) on j, +(rolling + twist m) on i.
     let pure = (ts + m.cross(&friction) * arm) * if child_is_j { -1.0 } else { 1.0 };

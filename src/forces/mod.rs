@@ -12,6 +12,7 @@ mod gravity;
 pub mod rolling;
 pub mod spring_dashpot;
 pub mod surface_forces;
+pub mod tangential;
 
 
 pub use gravity::BuoyantWeight;

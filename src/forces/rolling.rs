@@ -7,6 +7,7 @@
 //! overdamped limit a static torque below the cap is held exactly; one above it rolls the pair at
 //! the rate set by the excess.
 
+use super::tangential::{rolling_cap, tangential_part};
 use crate::theory::langevin::LangevinStep;
 use crate::snapshot::Contact;
 use crate::geom::{SimBox, Vec3};
@@ -43,13 +44,13 @@ impl RollingResistance {
             };
             // Relative rotation over the step without its twisting part (along the normal).
             let turn = dtheta[i] - dtheta[j];
-            let rolling = turn - n * n.dot(&turn);
+            let rolling = tangential_part(turn, &n);
             let angle = rolling.norm();
             if angle == 0.0 {
                 continue;
             }
             let r_star = radii[i] * radii[j] / (radii[i] + radii[j]);
-            let limit = self.mu_r * r_star * c.normal_force;
+            let limit = rolling_cap(self.mu_r, r_star, c.normal_force);
             let (si, sj) = (&steps[i], &steps[j]);
             let stop = angle / (si.displacement_per_force() + sj.displacement_per_force());
             let torque = rolling * (-limit.min(stop) / angle);

@@ -52,6 +52,7 @@
 //! a particle has moved more than skin/2, sorted by (i, j): forces are summed in the same order
 //! however often the list was rebuilt, so a resumed run continues bit for bit.
 
+use super::tangential::{tangential_part, within};
 use super::{ForceContext, ForceModel, HasPairHistory, PairHistory};
 use crate::geom::{CellGrid, SimBox, Vec3};
 use crate::theory::langevin::LangevinStep;
@@ -212,7 +213,7 @@ impl SpringDashpot {
         let normal_force = k * overlap - eta * v_n;
         let v_t = v_rel - n * v_n;
         // Turn the history into the current tangent plane, keeping its length.
-        let mut xi_t = xi - n * n.dot(&xi);
+        let mut xi_t = tangential_part(xi, &n);
         let (before, after) = (xi.norm(), xi_t.norm());
         if after > 0.0 {
             xi_t *= before / after;
@@ -221,9 +222,8 @@ impl SpringDashpot {
         let (kt, etat) = (TANGENTIAL_RATIO * k, TANGENTIAL_RATIO * eta);
         let mut tangential = -(xi_t * kt) - v_t * etat;
         let limit = self.friction * normal_force.max(0.0);
-        let size = tangential.norm();
-        if size > limit {
-            tangential *= if size > 0.0 { limit / size } else { 0.0 };
+        if tangential.norm() > limit {
+            tangential = within(tangential, limit);
             xi_t = -(tangential + v_t * etat) / kt;
         }
         Some(PairForce { on_j: n * normal_force + tangential, tangential, normal: n, normal_force, history: xi_t })
