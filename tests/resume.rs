@@ -309,3 +309,44 @@ fn a_run_with_a_relative_zeta_table_resumes_after_sigint_from_another_folder() {
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(contents(&whole) == contents(&cut), "the resumed run writes other bytes than the uninterrupted one");
 }
+
+#[test]
+fn a_second_run_or_resume_into_a_held_folder_is_refused_naming_the_holder_and_a_killed_holder_frees_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("resume.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let held = tmp.path().join("held");
+    // Ten times the usual length, so that the holder is still running while the others try.
+    let mut holder = bin()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&held)
+        .arg("--steps")
+        .arg("30000")
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    assert!(wait_for(&held.join("checkpoint.bin"), &mut holder), "the holder wrote no checkpoint");
+    let second = bin().arg("run").arg(&scene).arg("--out").arg(&held).arg("--quiet").output().unwrap();
+    let resumed = resume(&held);
+    let still_running = holder.try_wait().unwrap().is_none();
+    holder.kill().unwrap();
+    holder.wait().unwrap();
+    assert!(still_running, "the holder ended before the others tried: lengthen the run");
+    for (what, out) in [("run", &second), ("--resume", &resumed)] {
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{what}: {stderr}");
+        assert!(stderr.contains(&held.display().to_string()), "{what}: {stderr}");
+        assert!(stderr.contains(&format!("process {}", holder.id())), "{what}: {stderr}");
+    }
+    // The holder was killed outright: the OS released its lock, its stale file does not hold.
+    assert!(held.join(".flocdem.lock").exists());
+    let again = bin().arg("run").arg(&scene).arg("--out").arg(&held).arg("--steps").arg("50").arg("--quiet").output().unwrap();
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert_eq!(status(&held), "finished");
+    assert!(!held.join(".flocdem.lock").exists(), "a run that ends removes its lock file");
+}

@@ -36,6 +36,7 @@ use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 pub mod fit;
+pub mod lock;
 pub mod progress;
 pub mod report;
 
@@ -381,6 +382,8 @@ pub struct Simulation {
     scene_dir: PathBuf,
     world: World,
     recorder: Recorder,
+    /// One run per out folder, held to the end of [`Simulation::run`].
+    _lock: lock::OutFolderLock,
 }
 
 impl Simulation {
@@ -391,6 +394,7 @@ impl Simulation {
         let resolved_text = written.resolved_text(&scene, scene_file)?;
         let world = World::new(&scene, scene_file)?;
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        let lock = lock::OutFolderLock::acquire(out)?;
         // A summary or checkpoint from an earlier run in this folder would make this run look
         // complete or resumable.
         for name in ["summary.json", CHECKPOINT_FILE] {
@@ -402,7 +406,7 @@ impl Simulation {
         write_atomically(&out.join("scene.resolved.toml"), resolved_text.as_bytes())?;
         let scene_dir = scene_file.parent().unwrap_or(Path::new(".")).to_path_buf();
         let recorder = Recorder::create(out, &scene, population_settings(&scene, mean_radius(&world)))?;
-        Ok(Simulation { scene, scene_dir, world, recorder })
+        Ok(Simulation { scene, scene_dir, world, recorder, _lock: lock })
     }
 
     /// The interrupted run in `dir`, from its checkpoint.
@@ -411,6 +415,7 @@ impl Simulation {
         if !checkpoint_path.is_file() {
             return Err(Error::input(dir, format!("--resume: no {CHECKPOINT_FILE} in this folder: nothing to resume")));
         }
+        let lock = lock::OutFolderLock::acquire(dir)?;
         let checkpoint = Checkpoint::read(&checkpoint_path)?;
         let scene = Scene::parse(&checkpoint.scene_toml, &checkpoint_path)?.resolve(&checkpoint_path)?;
         if scene.to_toml() != checkpoint.scene_toml {
@@ -425,7 +430,7 @@ impl Simulation {
         // A kill during a write leaves its temporary file; the resumed run writes that file again.
         crate::files::remove_leftover_temporaries(dir)?;
         let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;
-        Ok(Simulation { scene, scene_dir: dir.to_path_buf(), world, recorder })
+        Ok(Simulation { scene, scene_dir: dir.to_path_buf(), world, recorder, _lock: lock })
     }
 
     /// The resolved scene being run.
@@ -436,7 +441,8 @@ impl Simulation {
     /// Steps to the end of the scene, recording outputs, checkpoints and the summary into the
     /// out folder (a resumed run starts past step 0); a progress bar unless `quiet`.
     pub fn run(self, quiet: bool) -> Result<RunSummary> {
-        drive(&self.scene, &self.scene_dir, self.world, self.recorder, quiet)
+        let Simulation { scene, scene_dir, world, recorder, _lock } = self;
+        drive(&scene, &scene_dir, world, recorder, quiet)
     }
 }
 
