@@ -180,3 +180,61 @@ fn every_command_explains_itself() {
         assert!(String::from_utf8_lossy(&o.stdout).contains("Usage"));
     }
 }
+
+/// Runs flocdem with `args`; (exit code, stderr).
+fn flocdem_with(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
+    let out = flocdem().args(args).output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn an_output_on_an_input_or_on_another_output_is_refused_before_anything_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let particles = write(tmp.path(), "p.csv", "x,y,r\n0,0,1\n2,0,1\n10,0,1\n");
+    let before = std::fs::read(&particles).unwrap();
+    let scene = write(tmp.path(), "s.toml", SMALL);
+    let t = tmp.path().join("t.csv");
+    let os = |s: &str| std::ffi::OsString::from(s);
+    let p = particles.as_os_str().to_owned();
+    let t_os = t.as_os_str().to_owned();
+    // The same file under another spelling of its path.
+    let p_again = tmp.path().join(".").join("p.csv").into_os_string();
+    let cases: Vec<(Vec<std::ffi::OsString>, &str)> = vec![
+        (vec![os("analyze"), p.clone(), os("-o"), p_again.clone()], "is the input file"),
+        (vec![os("surface"), p.clone(), os("-o"), p_again.clone()], "is the input file"),
+        (vec![os("fit"), p.clone(), os("-o"), p_again.clone()], "is the input file"),
+        (vec![os("dlvo"), scene.as_os_str().to_owned(), os("-o"), scene.as_os_str().to_owned()], "is the input file"),
+        (vec![os("analyze"), p.clone(), os("-o"), t_os.clone(), os("--summary"), t_os.clone()], "also the path given to -o"),
+        (vec![os("surface"), p.clone(), os("-o"), t_os.clone(), os("--per-particle"), t_os.clone()], "also the path given to -o"),
+    ];
+    for (args, expected) in cases {
+        let refs: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+        let (code, stderr) = flocdem_with(&refs);
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert_eq!(std::fs::read(&particles).unwrap(), before, "{args:?} changed the input");
+        assert!(!t.exists(), "{args:?} wrote an output");
+    }
+    assert_eq!(std::fs::read(&scene).unwrap(), SMALL.as_bytes());
+}
+
+#[cfg(unix)]
+#[test]
+fn an_output_onto_a_symlink_writes_its_target_and_keeps_the_link() {
+    let tmp = tempfile::tempdir().unwrap();
+    let particles = write(tmp.path(), "p.csv", "x,y,r\n0,0,1\n2,0,1\n10,0,1\n");
+    let target = write(tmp.path(), "target.csv", "old\n");
+    let link = tmp.path().join("link.csv");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let out = flocdem().arg("analyze").arg(&particles).arg("-o").arg(&link).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link was replaced by a file");
+    assert!(std::fs::read_to_string(&target).unwrap().starts_with("aggregate"), "the target was not written");
+    // A link to the input is the input.
+    let to_input = tmp.path().join("to_input.csv");
+    std::os::unix::fs::symlink(&particles, &to_input).unwrap();
+    let out = flocdem().arg("analyze").arg(&particles).arg("-o").arg(&to_input).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(std::fs::read_to_string(&particles).unwrap().starts_with("x,y,r"));
+}

@@ -83,6 +83,12 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
             args.contact_tolerance
         )));
     }
+    let summary_path = args.summary.clone().or_else(|| args.output.as_ref().map(|o| o.with_extension("summary.json")));
+    let mut outputs: Vec<(&str, &Path)> = args.output.iter().map(|p| ("-o", p.as_path())).collect();
+    if let Some(p) = &summary_path {
+        outputs.push((if args.summary.is_some() { "--summary" } else { "the summary beside -o" }, p.as_path()));
+    }
+    crate::files::check_outputs(&[&args.file], &outputs)?;
     let set = read_particle_file_with(
         &args.file,
         &ReadOptions {
@@ -131,11 +137,6 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         }),
         ensemble_fit: fit,
     };
-    let summary_path = args.summary.clone().or_else(|| {
-        args.output
-            .as_ref()
-            .map(|o| o.with_extension("summary.json"))
-    });
     match &args.output {
         Some(out) => write_aggregate_table(out, &rows)?,
         None => {

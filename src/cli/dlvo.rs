@@ -47,6 +47,9 @@ impl std::fmt::Display for DlvoOutcome {
 
 /// Loads the scene, analyses the pair at the species' mean radii, writes the CSV if asked.
 pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
+    if let Some(out) = &args.output {
+        crate::files::check_outputs(&[&args.scene], &[("-o", out)])?;
+    }
     let mut scene = Scene::load(&args.scene)?;
     // The profile is wanted even where the scene runs without surface forces.
     if scene.interactions.is_none() {

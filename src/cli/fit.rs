@@ -7,6 +7,9 @@ use crate::simulation::fit::{FitArgs, FitReport, fit_report, plot_fit};
 
 /// Fits, writes FIT.json (or prints it) and the plots; prints a summary table when writing a file.
 pub fn run(args: &FitArgs) -> Result<()> {
+    if let Some(out) = &args.output {
+        crate::files::check_outputs(&[&args.aggregates], &[("-o", out)])?;
+    }
     let (report, observations, best) = fit_report(args)?;
     let best = &best;
     let input_observations = observations;

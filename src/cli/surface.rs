@@ -116,6 +116,9 @@ pub fn run(args: SurfaceArgs) -> Result<(), Error> {
         })?),
         None => None,
     };
+    let outputs = [("-o", &args.output), ("--per-particle", &args.per_particle), ("--svg", &args.svg), ("--png", &args.png)];
+    let outputs: Vec<(&str, &Path)> = outputs.iter().filter_map(|(o, p)| p.as_deref().map(|p| (*o, p))).collect();
+    crate::files::check_outputs(&[&args.file], &outputs)?;
     let set = read_particle_file(&args.file, dim)?;
     if set.dim == Dim::Two && (slices.is_some() || projection.is_some()) {
         return Err(Error::input(&args.file, "is a 2D particle file: --slice and --project need 3D particles (x,y,z,r)"));
