@@ -159,9 +159,23 @@ pub fn load_sweep(path: &Path, out_override: Option<&Path>) -> Result<Sweep> {
     // The base must be a valid scene on its own.
     Scene::parse(&base_text, &base_file)?;
     let base: toml::Table = toml::from_str(&base_text).map_err(|e| Error::input(&base_file, e.message().trim()))?;
+    // The file's `out` is confined to the working folder (checked also under `--out DIR`, which
+    // places a sweep anywhere and replaces it).
+    if let Some(v) = table.get("out") {
+        let text = v.as_str().ok_or_else(|| Error::input(path, "out: must be a folder path (a string)"))?;
+        let confined = !text.is_empty()
+            && !text.chars().any(char::is_control)
+            && Path::new(text).components().all(|c| matches!(c, std::path::Component::Normal(_) | std::path::Component::CurDir));
+        if !confined {
+            return Err(Error::input(
+                path,
+                format!("out: is {text:?}, allowed: a relative folder path below the working folder, without `..` (use --out DIR to write elsewhere)"),
+            ));
+        }
+    }
     let out = match (out_override, table.get("out")) {
         (Some(o), _) => o.to_path_buf(),
-        (None, Some(v)) => PathBuf::from(v.as_str().ok_or_else(|| Error::input(path, "out: must be a folder path (a string)"))?),
+        (None, Some(v)) => PathBuf::from(v.as_str().expect("checked above")),
         (None, None) => PathBuf::from("out").join(path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sweep".into())),
     };
     let grid = table

@@ -127,6 +127,9 @@ impl Scene {
         if self.species.is_empty() {
             return Err(KeyError::new("species", "at least one [[species]] table is required"));
         }
+        if let Some(name) = &self.name {
+            check_name(name)?;
+        }
         let fluid = self.fluid.resolve()?;
         let brownian = self.brownian.resolve()?;
         let gravity = self.gravity.resolve()?;
@@ -218,6 +221,27 @@ impl Scene {
             .unwrap_or_else(|| "scene".to_string());
         PathBuf::from("out").join(stem)
     }
+}
+
+/// A scene's `name` names its default out folder `out/<name>`: it must be one plain path
+/// component (no separator, not `.` or `..`, no control character), so that the folder stays
+/// inside `out/`. `--out DIR` places a run anywhere.
+fn check_name(name: &str) -> std::result::Result<(), KeyError> {
+    let plain = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && !name.contains(['/', '\\'])
+        && !name.chars().any(char::is_control)
+        && name.len() <= 200;
+    if plain {
+        return Ok(());
+    }
+    Err(KeyError::new(
+        "name",
+        format!(
+            "is {name:?}, allowed: a plain name of 1 to 200 bytes (the default out folder out/<name>), without `/`, `\\`, control characters, or `.`/`..` alone; use --out DIR to write elsewhere"
+        ),
+    ))
 }
 
 /// One line from a TOML error: `line L, column C: message`.
