@@ -248,3 +248,39 @@ fn lognormal_draws_are_the_library_draws_and_degenerate_ones_are_the_median() {
         }
     }
 }
+
+#[test]
+fn messages_quote_keys_never_other_content_and_escape_control_characters() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A file that is not a scene, given as one: its first line is not quoted.
+    let not_a_scene = write(tmp.path(), "accounts", "admin:SECRET-TOKEN-41:0:0:/root:/bin/sh\nmore\n");
+    for command in ["run", "dlvo", "sweep"] {
+        let line = refused(&mut flocdem([command, not_a_scene.to_str().unwrap()]), "accounts", &[]);
+        assert!(!line.contains("SECRET"), "{command}: {line}");
+    }
+    for command in ["analyze", "surface"] {
+        let line = refused(&mut flocdem([command, not_a_scene.to_str().unwrap()]), "accounts", &["missing column"]);
+        assert!(!line.contains("SECRET"), "{command}: {line}");
+    }
+    // A key=value line of another format: the key is quoted, never the value.
+    let config = write(tmp.path(), "app.conf", "token = \"SECRET-TOKEN-42\" trailing\n");
+    let line = refused(&mut flocdem(["run", config.to_str().unwrap()]), "app.conf", &["`token`"]);
+    assert!(!line.contains("SECRET"), "{line}");
+    // ANSI escapes, bells and bidi overrides in a key, a value (TOML escapes in the scene) and a
+    // file name reach the terminal escaped.
+    let keys = write(tmp.path(), "keys.toml", "\"\\u001b[2J\\u0007\" = 1\n[[species]]\ncount = 1\nradius = 1e-6\ndensity = 1000.0\n");
+    let named = write(tmp.path(), "named.toml", &format!("name = \"x\\u001b]0;title\\u0007\"\n{SCENE}"));
+    let bad_file = tmp.path().join("in\u{1b}[31mred\u{202e}.csv");
+    std::fs::write(&bad_file, "x,y,r\n0,0,\u{1b}[5m\n").unwrap();
+    for (cmd, names) in [
+        (flocdem(["run", keys.to_str().unwrap()]), "keys.toml"),
+        (flocdem(["run", named.to_str().unwrap()]), "named.toml"),
+        (flocdem([OsStr::new("analyze"), bad_file.as_os_str()]), "red"),
+        (flocdem([OsStr::new("analyze"), tmp.path().join("gone\u{1b}[1m.csv").as_os_str()]), "gone"),
+    ] {
+        let mut cmd = cmd;
+        let line = refused(&mut cmd, names, &[]);
+        assert!(!line.chars().any(|c| c.is_control() && c != '\n' || c == '\u{202e}'), "{cmd:?}: {line:?}");
+        assert!(line.contains("\\u{1b}"), "{cmd:?}: {line:?}");
+    }
+}

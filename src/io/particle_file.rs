@@ -225,9 +225,15 @@ fn parse_csv(path: &Path, text: &str) -> Result<RawSet, Error> {
         return Err(Error::input(
             path,
             format!(
-                "line 1: missing column(s) {}; the header must name x,y,r (2D) or x,y,z,r (3D) (or x_m,y_m,z_m,r_m), found `{}`",
+                "line 1: missing column(s) {}; the header must name x,y,r (2D) or x,y,z,r (3D) (or x_m,y_m,z_m,r_m), found {}",
                 missing.join(", "),
-                header.join(",")
+                // Names only: the file may not be a particle file at all, and its first line is
+                // not quoted unless it looks like a header.
+                if header.len() <= 32 && header.iter().all(|h| h.len() <= 32 && h.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')) {
+                    format!("`{}`", header.join(","))
+                } else {
+                    format!("{} column(s), not all of them column names", header.len())
+                }
             ),
         ));
     };

@@ -250,8 +250,9 @@ fn describe_toml_error(e: &toml::de::Error, text: &str) -> String {
     match e.span() {
         Some(span) => {
             let (line, column) = line_column(text, span.start);
-            // The line itself names the key or table (TOML's messages often do not).
-            let source: String = text.lines().nth(line - 1).unwrap_or("").trim().chars().take(60).collect();
+            // The line's key or table header names what is wrong (TOML's messages often do not);
+            // nothing else of the line is quoted: the file may not be a scene at all.
+            let source = key_of_line(text.lines().nth(line - 1).unwrap_or(""));
             if source.is_empty() {
                 format!("line {line}, column {column}: {message}")
             } else {
@@ -260,6 +261,23 @@ fn describe_toml_error(e: &toml::de::Error, text: &str) -> String {
         }
         None => message,
     }
+}
+
+/// The key (`a.b` of `a.b = ...`) or table header (`[a.b]`, `[[a]]`) of a TOML line, when it is
+/// one of TOML's key characters only and at most 60 of them; otherwise empty. Values are never
+/// quoted.
+fn key_of_line(line: &str) -> String {
+    let line = line.trim();
+    let key = if line.starts_with('[') {
+        match line.find(']') {
+            Some(end) => &line[..end + if line[end + 1..].starts_with(']') { 2 } else { 1 }],
+            None => "",
+        }
+    } else {
+        line.split_once('=').map_or("", |(k, _)| k.trim_end())
+    };
+    let key_chars = |c: char| c.is_ascii_alphanumeric() || "_-.[]\" ".contains(c);
+    if key.len() <= 60 && key.chars().all(key_chars) { key.to_string() } else { String::new() }
 }
 
 /// 1-based line and column of a byte offset.
