@@ -23,6 +23,9 @@ use super::{KeyError, check_range};
 use crate::theory::chemistry::{ZetaTable, debye_length};
 use crate::constants::WATER_RELATIVE_PERMITTIVITY;
 
+/// Smallest ionic strength a scene may give, mol/L: that of pure water.
+pub const MIN_IONIC_STRENGTH_MOL_PER_L: f64 = 1e-7;
+
 /// Default ionic strength (mol/L): 10 mM, Debye length 3.0 nm in water at 25 C.
 pub const DEFAULT_IONIC_STRENGTH_MOL_PER_L: f64 = 0.01;
 /// Default pH.
@@ -98,7 +101,8 @@ impl ChemistrySection {
     /// Checks every given key's range; the error names the key and the allowed range.
     pub fn validate(&self) -> Result<(), KeyError> {
         if let Some(i) = self.ionic_strength_mol_per_l {
-            check_range("chemistry.ionic_strength_mol_per_l", i, 0.0, false, 5.0, "mol/L")?;
+            // From pure water (1e-7 mol/L of H+ and OH-: a Debye length of ~1 um) to brines.
+            check_range("chemistry.ionic_strength_mol_per_l", i, MIN_IONIC_STRENGTH_MOL_PER_L, true, 5.0, "mol/L")?;
         }
         if let Some(ph) = self.ph {
             check_range("chemistry.pH", ph, 0.0, true, 14.0, "")?;

@@ -106,8 +106,11 @@ mod tests {
 
     #[test]
     fn memory_beyond_the_limit_is_refused_with_its_estimate() {
-        // 9e6 particles x 2048 B = 17.2 GiB > 16 GiB; one step keeps the time estimate small.
-        let e = scene(9_000_000, 1).unwrap_err().to_string();
+        // Two species of 4.5e6: 9e6 particles x 2048 B = 17.2 GiB > 16 GiB; one step keeps the
+        // time estimate small.
+        let one = "[[species]]\ncount = 4500000\nvolume_fraction = 0.05\nradius = 0.5e-6\ndensity = 1080.0\n";
+        let text = format!("{one}name = \"a\"\n{one}name = \"b\"\n[run]\nsteps = 1\n");
+        let e = Scene::parse(&text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("species: 9e6 particles need an estimated 17.2 GiB"), "{e}");
     }
 
@@ -121,6 +124,15 @@ mod tests {
         assert!(with(0.37).is_ok());
         let e = with(0.39).unwrap_err().to_string();
         assert!(e.contains("species[0].volume_fraction: brings the total volume fraction to 0.390, allowed at most 0.38"), "{e}");
+    }
+
+    #[test]
+    fn the_largest_count_a_species_may_give_fits_the_memory_limit() {
+        let most = crate::scene::species::MAX_PARTICLES;
+        assert!(most as f64 * BYTES_PER_PARTICLE <= MAX_BYTES);
+        assert!(scene(most, 1).is_ok());
+        let e = scene(most + 1, 1).unwrap_err().to_string();
+        assert!(e.contains("species[0].count: is 8000001, allowed 1 to 8e6"), "{e}");
     }
 
     #[test]

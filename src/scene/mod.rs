@@ -95,7 +95,11 @@ pub(crate) fn check_range(
     let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
     Err(KeyError::new(
         key,
-        format!("is {value}, allowed {lo_bracket}{lo:e}, {hi:e}]{unit}"),
+        if value != 0.0 && !(1e-5..1e16).contains(&value.abs()) {
+            format!("is {value:e}, allowed {lo_bracket}{lo:e}, {hi:e}]{unit}")
+        } else {
+            format!("is {value}, allowed {lo_bracket}{lo:e}, {hi:e}]{unit}")
+        },
     ))
 }
 

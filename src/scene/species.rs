@@ -4,9 +4,16 @@ use super::{DomainSection, KeyError, check_range};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Largest particle count a scene may ask for: Rapier holds about 1 kB per body, and a run
-/// stepping 1e7 bodies at ~2 us each already takes 20 s per step.
-pub const MAX_PARTICLES: u64 = 10_000_000;
+/// Largest particle count a scene may ask for: below what the memory limit allows
+/// ([`super::limits::MAX_BYTES`] / [`super::limits::BYTES_PER_PARTICLE`] = 8.4e6), so that a
+/// count the key accepts is not refused by the estimate; a run stepping 8e6 bodies at ~2 us each
+/// already takes 16 s per step.
+pub const MAX_PARTICLES: u64 = 8_000_000;
+
+/// Particle densities a scene may give, kg/m^3: from the lightest solids (aerogels, ~1) to
+/// beyond the densest metals (osmium, 2.26e4). A density far below that gives particles of no
+/// mass, whose step cannot be taken.
+pub const DENSITY_RANGE: (f64, f64) = (1.0, 1e5);
 
 /// One `[[species]]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -146,7 +153,7 @@ impl SpeciesSection {
     pub(super) fn resolve(&self, index: usize) -> Result<SpeciesSection, KeyError> {
         let key = |k: &str| format!("species[{index}].{k}");
         self.radius.check(&key("radius"))?;
-        check_range(&key("density"), self.density, 0.0, false, 1e5, "kg/m^3")?;
+        check_range(&key("density"), self.density, DENSITY_RANGE.0, true, DENSITY_RANGE.1, "kg/m^3")?;
         if let Some(n) = self.count {
             if n == 0 || n > MAX_PARTICLES {
                 return Err(KeyError::new(key("count"), format!("is {n}, allowed 1 to {MAX_PARTICLES:e}")));
