@@ -238,3 +238,36 @@ fn an_output_onto_a_symlink_writes_its_target_and_keeps_the_link() {
     assert_eq!(out.status.code(), Some(2));
     assert!(std::fs::read_to_string(&particles).unwrap().starts_with("x,y,r"));
 }
+
+/// The surface-forces part of the line `flocdem run` prints at its start, and the first line
+/// `flocdem dlvo` prints, for `scene`.
+fn surface_forces_of_run_and_dlvo(dir: &Path, scene: &Path) -> (String, String, String) {
+    let run = flocdem().arg("run").arg(scene).arg("--out").arg(dir.join("out")).arg("--steps").arg("20").output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert!(run.status.success(), "{stderr}");
+    let line = stderr.lines().find(|l| l.starts_with("force models: ")).unwrap_or_else(|| panic!("no start line: {stderr}"));
+    let (_, surface) = line.split_once("; surface forces: ").unwrap_or_else(|| panic!("{line}"));
+    let dlvo = flocdem().arg("dlvo").arg(scene).output().unwrap();
+    assert!(dlvo.status.success(), "{}", String::from_utf8_lossy(&dlvo.stderr));
+    let stdout = String::from_utf8_lossy(&dlvo.stdout).into_owned();
+    (line.to_string(), format!("surface forces: {surface}"), stdout.lines().next().unwrap().to_string())
+}
+
+#[test]
+fn run_and_dlvo_state_the_same_surface_forces_and_chemistry_without_interactions_is_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let chemistry = format!("{SMALL}[chemistry]\npH = 3.5\nionic_strength_mol_per_l = 0.1\n");
+    let scene = write(tmp.path(), "charged.toml", &chemistry);
+    let (line, run_says, dlvo_says) = surface_forces_of_run_and_dlvo(tmp.path(), &scene);
+    assert!(line.starts_with("force models: drag, Brownian (translational and rotational)"), "{line}");
+    assert!(run_says.contains("none: [chemistry] is set, but the scene has no [interactions] table"), "{run_says}");
+    assert!(dlvo_says.starts_with(&run_says), "run: {run_says}\ndlvo: {dlvo_says}");
+    assert!(dlvo_says.contains("the profile below is what [interactions] would give"), "{dlvo_says}");
+
+    let with = format!("{chemistry}[interactions.vdw]\nhamaker_constant = 5e-21\n[interactions.jkr]\nenabled = false\n");
+    let scene = write(tmp.path(), "interacting.toml", &with);
+    let (line, run_says, dlvo_says) = surface_forces_of_run_and_dlvo(tmp.path(), &scene);
+    assert!(line.contains("surface_forces"), "{line}");
+    assert!(run_says.contains("vdW A = 5e-21 J") && run_says.contains("EDL zeta") && !run_says.contains("JKR"), "{run_says}");
+    assert_eq!(run_says, dlvo_says);
+}

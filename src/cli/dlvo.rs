@@ -6,13 +6,14 @@ use crate::error::{Error, Result};
 use crate::theory::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_csv};
 use crate::scene::Scene;
 use crate::timestep::interaction::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
-use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index};
+use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index, surface_forces_description};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `flocdem dlvo`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct DlvoArgs {
-    /// Scene file (TOML, SI units). Without an [interactions] section every model takes its defaults.
+    /// Scene file (TOML, SI units). Without an [interactions] section a run of the scene has no
+    /// surface forces (said first); the profile is then that of the defaults [interactions] would take.
     pub scene: PathBuf,
     /// Write the profile here as CSV (gap_m,force_N,energy_kT).
     #[arg(short = 'o', long = "output")]
@@ -25,6 +26,8 @@ pub struct DlvoArgs {
 /// What `flocdem dlvo` prints.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DlvoOutcome {
+    /// The surface forces a run of the scene has, as `flocdem run` states them at its start.
+    pub surface_forces: String,
     pub report: DlvoReport,
     /// The `auto` step the scene's surface forces allow, over all species pairs (s).
     pub interaction_time_step_s: Option<f64>,
@@ -34,6 +37,7 @@ pub struct DlvoOutcome {
 
 impl std::fmt::Display for DlvoOutcome {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "{}", self.surface_forces)?;
         write!(f, "{}", self.report)?;
         if let Some(dt) = self.interaction_time_step_s {
             write!(f, "\ninteraction time step (all pairs, fraction {DEFAULT_STEP_FRACTION}): {dt:.4e} s")?;
@@ -51,8 +55,11 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
         crate::files::check_outputs(&[&args.scene], &[("-o", out)])?;
     }
     let mut scene = Scene::load(&args.scene)?;
-    // The profile is wanted even where the scene runs without surface forces.
-    if scene.interactions.is_none() {
+    // The profile is wanted even where the scene runs without surface forces; the first line
+    // says that a run has none (as `flocdem run` does).
+    let without_interactions = scene.interactions.is_none();
+    let chemistry_written = scene.chemistry.is_some();
+    if without_interactions {
         scene.interactions = Some(InteractionsSection::default());
     }
     // How long a run would last does not change the profile; a scene need not say.
@@ -64,6 +71,14 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
     let (chemistry, interactions) =
         scene.surface_interactions(dir).map_err(|e| Error::input(&args.scene, format!("{}: {}", e.key, e.message)))?;
     let interactions = interactions.expect("interactions set above");
+    let surface_forces = if without_interactions {
+        format!(
+            "{}; the profile below is what [interactions] would give with every model at its default",
+            surface_forces_description(&chemistry, None, chemistry_written)
+        )
+    } else {
+        surface_forces_description(&chemistry, Some(&interactions), chemistry_written)
+    };
     let species = scene.species_radii();
     let index_of = |name: &str| {
         species.iter().position(|s| s.name == name).ok_or_else(|| {
@@ -101,5 +116,5 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
     let interaction_time_step_s = interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION, None);
     let encounter_time_step_s =
         interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION, Some(DEFAULT_COMMITTED_CAPTURE));
-    Ok(DlvoOutcome { report, interaction_time_step_s, encounter_time_step_s })
+    Ok(DlvoOutcome { surface_forces, report, interaction_time_step_s, encounter_time_step_s })
 }

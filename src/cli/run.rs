@@ -2,11 +2,12 @@
 //! `flocdem run --resume DIR`: continue an interrupted run from DIR/checkpoint.bin. The run itself
 //! is [`crate::simulation`]'s; this file parses the arguments and prints the summary table.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::scene::Scene;
+use crate::scene::interactions::surface_forces_description;
 use crate::simulation::progress::print_summary_table;
-use crate::simulation::{RunSummary, Simulation, run_scene};
-use std::path::PathBuf;
+use crate::simulation::{RunSummary, Simulation};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `flocdem run`.
 #[derive(Debug, Clone, clap::Args)]
@@ -51,14 +52,42 @@ pub fn apply_overrides(scene: &mut Scene, args: &RunArgs) {
     }
 }
 
+/// The line a run prints at its start: the force models in the step and the surface forces
+/// (or why none act). `chemistry_written`: the scene as written has `[chemistry]`.
+pub fn start_line(simulation: &Simulation, file: &Path, chemistry_written: bool) -> Result<String> {
+    let scene = simulation.scene();
+    let brownian = match (scene.brownian.enabled.unwrap_or(true), scene.brownian.rotational.unwrap_or(true)) {
+        (true, true) => "drag, Brownian (translational and rotational)",
+        (true, false) => "drag, Brownian (translational)",
+        (false, true) => "drag, Brownian (rotational)",
+        (false, false) => "drag, no Brownian motion",
+    };
+    let mut models = vec![brownian.to_string()];
+    models.extend(simulation.force_models().iter().map(|m| m.to_string()));
+    // Zeta tables are inline in a resolved scene: no file is read here.
+    let (chemistry, interactions) = scene
+        .surface_interactions(file.parent().unwrap_or(Path::new(".")))
+        .map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))?;
+    let surface = surface_forces_description(&chemistry, interactions.as_ref(), chemistry_written);
+    Ok(format!("force models: {}; {surface}", models.join(", ")))
+}
+
 pub fn run(args: RunArgs) -> Result<RunSummary> {
     if args.resume {
-        return Simulation::resume(&args.scene)?.run(args.quiet);
+        let simulation = Simulation::resume(&args.scene)?;
+        if !args.quiet {
+            eprintln!("{}", start_line(&simulation, &args.scene, true)?);
+        }
+        return simulation.run(args.quiet);
     }
     let mut scene = Scene::load(&args.scene)?;
     apply_overrides(&mut scene, &args);
     let out = args.out.clone().unwrap_or_else(|| scene.default_output_dir(&args.scene));
-    let summary = run_scene(&scene, &args.scene, &out, args.quiet)?;
+    let simulation = Simulation::create(&scene, &args.scene, &out)?;
+    if !args.quiet {
+        eprintln!("{}", start_line(&simulation, &args.scene, scene.chemistry.is_some())?);
+    }
+    let summary = simulation.run(args.quiet)?;
     if !args.quiet {
         print_summary_table(&summary.table_rows(&out));
     }

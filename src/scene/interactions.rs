@@ -321,6 +321,44 @@ impl Scene {
     }
 }
 
+/// What surface forces a run of a resolved scene has, in one line for the start of a run and
+/// for `flocdem dlvo`. Without `[interactions]` none act, whatever `[chemistry]` says; the line
+/// says so, naming `[chemistry]` when `chemistry_written` (the scene as written has one).
+pub fn surface_forces_description(
+    chemistry: &ResolvedChemistry,
+    interactions: Option<&ResolvedInteractions>,
+    chemistry_written: bool,
+) -> String {
+    let Some(i) = interactions else {
+        let cause = if chemistry_written {
+            "[chemistry] is set, but the scene has no [interactions] table"
+        } else {
+            "the scene has no [interactions] table"
+        };
+        return format!(
+            "surface forces: none: {cause}, so no van der Waals, double-layer or JKR force acts (add [interactions] to switch them on; each model is then on unless `enabled = false`)"
+        );
+    };
+    let mut on = Vec::new();
+    if i.vdw_enabled {
+        on.push(format!("vdW A = {:e} J", i.hamaker_constant_j));
+    }
+    if i.edl_enabled {
+        let zetas: Vec<String> = chemistry.zeta_v.iter().map(|(name, z)| format!("{name} {z:.4} V")).collect();
+        on.push(format!("EDL zeta {}, Debye length {:.3e} m", zetas.join(", "), chemistry.debye_length_m));
+    }
+    if i.jkr_enabled {
+        let w: Vec<String> = i.pairs.iter().filter_map(|p| p.work_of_adhesion_j_per_m2).map(|w| format!("{w:.3e}")).collect();
+        let w = if w.is_empty() { String::new() } else { format!(", W = {} J/m^2", w.join("/")) };
+        on.push(format!("JKR cutoff gap {:e} m{w}", i.jkr_cutoff_gap_m));
+    }
+    if on.is_empty() {
+        "surface forces: none ([interactions] is present, every model has `enabled = false`)".to_string()
+    } else {
+        format!("surface forces: {}", on.join("; "))
+    }
+}
+
 /// The derived values (Debye length, zetas, W, cutoffs) as TOML comment lines, to append to
 /// scene.resolved.toml: recorded for the reader, while the file still loads as a scene (the
 /// values follow from its keys).

@@ -438,6 +438,11 @@ impl Simulation {
         &self.scene
     }
 
+    /// The force models in the step loop (summary.json `force_models`).
+    pub fn force_models(&self) -> Vec<&'static str> {
+        self.world.model_names()
+    }
+
     /// Steps to the end of the scene, recording outputs, checkpoints and the summary into the
     /// out folder (a resumed run starts past step 0); a progress bar unless `quiet`.
     pub fn run(self, quiet: bool) -> Result<RunSummary> {
