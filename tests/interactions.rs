@@ -656,7 +656,7 @@ fn chemistry_errors_name_the_key_and_the_allowed_range() {
         let chem: ChemistrySection = toml::from_str(text).unwrap();
         line(chem.resolve(&["cell"], T, Path::new(".")).unwrap_err())
     };
-    assert_eq!(bad("ionic_strength_mol_per_l = -1"), "chemistry.ionic_strength_mol_per_l: is -1, allowed (0e0, 5e0] mol/L");
+    assert_eq!(bad("ionic_strength_mol_per_l = -1"), "chemistry.ionic_strength_mol_per_l: is -1, allowed [1e-7, 5e0] mol/L");
     assert!(bad("pH = 15").contains("chemistry.pH"));
     assert!(bad("valence = 0").contains("chemistry.valence"));
     assert!(bad("[species.cell]\nzeta = 0.5").contains("chemistry.species.cell.zeta"));
@@ -696,7 +696,7 @@ fn interactions_section_resolves_every_species_pair_with_its_cutoff_and_work_of_
 fn interactions_errors_name_the_key_and_the_allowed_range() {
     let chem = ChemistrySection::default().resolve(&["cell", "clay"], T, Path::new(".")).unwrap();
     let bad = |text: &str| line(toml::from_str::<InteractionsSection>(text).unwrap().resolve(&chem, &cells()).unwrap_err());
-    assert_eq!(bad("[vdw]\nhamaker_constant = 1e-15"), "interactions.vdw.hamaker_constant: is 0.000000000000001, allowed (0e0, 1e-18] J");
+    assert_eq!(bad("[vdw]\nhamaker_constant = 1e-15"), "interactions.vdw.hamaker_constant: is 1e-15, allowed (0e0, 1e-18] J");
     assert!(bad("[jkr]\ncutoff_gap = -1e-9").contains("interactions.jkr.cutoff_gap"));
     assert!(bad("[jkr]\nwork_of_adhesion = 2.0").contains("interactions.jkr.work_of_adhesion"));
     assert!(bad("[vdw]\nenabled = false").contains("required when interactions.vdw.enabled = false"));
