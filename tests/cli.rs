@@ -237,6 +237,12 @@ fn an_output_onto_a_symlink_writes_its_target_and_keeps_the_link() {
     let out = flocdem().arg("analyze").arg(&particles).arg("-o").arg(&to_input).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(std::fs::read_to_string(&particles).unwrap().starts_with("x,y,r"));
+    // A link to a device (a pipe here) is written into, not replaced, and gets no summary beside.
+    let out = flocdem().arg("analyze").arg(&particles).arg("-o").arg("/dev/stdout").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("aggregate,"));
+    assert!(std::fs::symlink_metadata("/dev/stdout").unwrap().file_type().is_symlink());
+    assert!(!Path::new("/dev/stdout.summary.json").exists());
 }
 
 /// The surface-forces part of the line `flocdem run` prints at its start, and the first line

@@ -83,7 +83,9 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
             args.contact_tolerance
         )));
     }
-    let summary_path = args.summary.clone().or_else(|| args.output.as_ref().map(|o| o.with_extension("summary.json")));
+    // No summary beside a device or pipe (`-o /dev/stdout`): only beside a file.
+    let beside = args.output.as_ref().filter(|o| !std::fs::metadata(o).is_ok_and(|m| !m.is_file() && !m.is_dir()));
+    let summary_path = args.summary.clone().or_else(|| beside.map(|o| o.with_extension("summary.json")));
     let mut outputs: Vec<(&str, &Path)> = args.output.iter().map(|p| ("-o", p.as_path())).collect();
     if let Some(p) = &summary_path {
         outputs.push((if args.summary.is_some() { "--summary" } else { "the summary beside -o" }, p.as_path()));

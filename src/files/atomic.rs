@@ -113,16 +113,18 @@ pub fn write_atomically_with(
     path: &Path,
     fill: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<()> {
-    let target = symlink_target(path);
-    let special = std::fs::metadata(&target).is_ok_and(|m| !m.is_file() && !m.is_dir());
+    // Followed by the kernel: `/dev/stdout` names a pipe or a terminal through /proc links that
+    // are not paths.
+    let special = std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir());
     if special {
         let outcome = (|| {
-            let mut writer = BufWriter::new(std::fs::OpenOptions::new().write(true).open(&target)?);
+            let mut writer = BufWriter::new(std::fs::OpenOptions::new().write(true).open(path)?);
             fill(&mut writer)?;
             writer.flush()
         })();
         return outcome.map_err(|source| Error::io(path, source));
     }
+    let target = symlink_target(path);
     let path = target.as_path();
     let temp = temporary_path(path);
     let outcome = (|| {
