@@ -95,7 +95,11 @@ pub(crate) fn check_range(
     let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
     Err(KeyError::new(
         key,
-        format!("is {value}, allowed {lo_bracket}{lo:e}, {hi:e}]{unit}"),
+        if value != 0.0 && !(1e-5..1e16).contains(&value.abs()) {
+            format!("is {value:e}, allowed {lo_bracket}{lo:e}, {hi:e}]{unit}")
+        } else {
+            format!("is {value}, allowed {lo_bracket}{lo:e}, {hi:e}]{unit}")
+        },
     ))
 }
 
@@ -126,6 +130,9 @@ impl Scene {
     fn resolve_keys(&self, scene_dir: &Path) -> std::result::Result<Scene, KeyError> {
         if self.species.is_empty() {
             return Err(KeyError::new("species", "at least one [[species]] table is required"));
+        }
+        if let Some(name) = &self.name {
+            check_name(name)?;
         }
         let fluid = self.fluid.resolve()?;
         let brownian = self.brownian.resolve()?;
@@ -220,14 +227,36 @@ impl Scene {
     }
 }
 
+/// A scene's `name` names its default out folder `out/<name>`: it must be one plain path
+/// component (no separator, not `.` or `..`, no control character), so that the folder stays
+/// inside `out/`. `--out DIR` places a run anywhere.
+fn check_name(name: &str) -> std::result::Result<(), KeyError> {
+    let plain = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && !name.contains(['/', '\\'])
+        && !name.chars().any(char::is_control)
+        && name.len() <= 200;
+    if plain {
+        return Ok(());
+    }
+    Err(KeyError::new(
+        "name",
+        format!(
+            "is {name:?}, allowed: a plain name of 1 to 200 bytes (the default out folder out/<name>), without `/`, `\\`, control characters, or `.`/`..` alone; use --out DIR to write elsewhere"
+        ),
+    ))
+}
+
 /// One line from a TOML error: `line L, column C: message`.
 fn describe_toml_error(e: &toml::de::Error, text: &str) -> String {
     let message = e.message().trim().replace('\n', " ");
     match e.span() {
         Some(span) => {
             let (line, column) = line_column(text, span.start);
-            // The line itself names the key or table (TOML's messages often do not).
-            let source: String = text.lines().nth(line - 1).unwrap_or("").trim().chars().take(60).collect();
+            // The line's key or table header names what is wrong (TOML's messages often do not);
+            // nothing else of the line is quoted: the file may not be a scene at all.
+            let source = key_of_line(text.lines().nth(line - 1).unwrap_or(""));
             if source.is_empty() {
                 format!("line {line}, column {column}: {message}")
             } else {
@@ -236,6 +265,23 @@ fn describe_toml_error(e: &toml::de::Error, text: &str) -> String {
         }
         None => message,
     }
+}
+
+/// The key (`a.b` of `a.b = ...`) or table header (`[a.b]`, `[[a]]`) of a TOML line, when it is
+/// one of TOML's key characters only and at most 60 of them; otherwise empty. Values are never
+/// quoted.
+fn key_of_line(line: &str) -> String {
+    let line = line.trim();
+    let key = if line.starts_with('[') {
+        match line.find(']') {
+            Some(end) => &line[..end + if line[end + 1..].starts_with(']') { 2 } else { 1 }],
+            None => "",
+        }
+    } else {
+        line.split_once('=').map_or("", |(k, _)| k.trim_end())
+    };
+    let key_chars = |c: char| c.is_ascii_alphanumeric() || "_-.[]\" ".contains(c);
+    if key.len() <= 60 && key.chars().all(key_chars) { key.to_string() } else { String::new() }
 }
 
 /// 1-based line and column of a byte offset.
