@@ -24,6 +24,10 @@
 //! analysis time, with the point and swept values first), `fit.json` over those aggregates when
 //! there are enough, and `plots/` (external surface against coordination number and fractal
 //! dimension, per aggregate and per point).
+//!
+//! Length: over 500 lines because one command's whole flow lives here (the grid and its limits,
+//! points run in parallel and resumed, the combined CSV and plots); the grid and the point runner
+//! are the parts to split out when sweeps gain Slurm arrays.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;

@@ -44,6 +44,10 @@
 //! (`bond_solve::weld_sticking_clusters`); a bond yields (breaks, slides, rolls) only to the
 //! deterministic part of its load. When every pair of the scene attracts, this engine takes all
 //! particle contacts ([`SurfaceForces::take_all_contacts`]) and Rapier sees no particle pair.
+//!
+//! Length: over 500 lines because the pair engine keeps its neighbour list, capture limiter, watch
+//! list and bond bookkeeping together (they share the pair arrays); the bond solve itself is in
+//! `bond_solve.rs`.
 
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
 use crate::theory::dlvo::DlvoPair;

@@ -25,6 +25,9 @@
 //! ids, no particles, a 2D/3D mismatch, and particles overlapping far beyond contact (centre
 //! distance below half the sum of their radii: such a file is almost certainly in the wrong
 //! unit or has a radius column that is a diameter).
+//!
+//! Length: over 500 lines for two formats (CSV and LAMMPS dumps) with their checks; a file per
+//! format is the split to make when a third format comes.
 
 use std::collections::HashMap;
 use std::path::Path;

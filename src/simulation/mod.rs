@@ -15,6 +15,9 @@
 //! with `analysis.slice` or `analysis.projection`), `scene.resolved.toml`, `summary.json`,
 //! `fit.json` (when the aggregates allow a fit) and `plots/`. Analysis runs only at analysis
 //! times (`[analysis] interval`), never inside the step loop otherwise.
+//!
+//! Length: over 500 lines because the recorder (the streamed files and what a checkpoint keeps of
+//! them) still lives beside the loop; it is the next part to move into a file of its own.
 
 use crate::analysis::population::{Population, PopulationSettings, PopulationTotals, SectionSpec, analyse, label_particles};
 use crate::analysis::surface::section::{Axis, parse_slices};

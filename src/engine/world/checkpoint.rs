@@ -15,6 +15,9 @@
 //!
 //! The file is a little-endian binary: magic, version, then length-prefixed fields; every f64 is
 //! stored as its bits, so nothing is lost to decimal printing.
+//!
+//! Length: over 500 lines with its tests, which sit beside the format they check (restore, rebuild,
+//! old versions, refusals); the codec itself is about 350.
 
 use super::World;
 use crate::error::{Error, Result};
