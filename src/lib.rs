@@ -15,6 +15,7 @@ pub mod geom;
 pub mod forces;
 pub mod io;
 pub mod plots;
+pub mod provenance;
 pub mod scene;
 pub mod simulation;
 pub mod snapshot;

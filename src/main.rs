@@ -7,7 +7,7 @@ use flocdem::cli;
 #[derive(Parser)]
 #[command(
     name = "flocdem",
-    version,
+    version = flocdem::provenance::LONG_VERSION,
     about = "Colloidal and microbial aggregation: DEM simulation on Rapier and aggregate analysis (structure, Go-chess surface)"
 )]
 struct Cli {

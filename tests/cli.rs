@@ -277,3 +277,33 @@ fn run_and_dlvo_state_the_same_surface_forces_and_chemistry_without_interactions
     assert!(run_says.contains("vdW A = 5e-21 J") && run_says.contains("EDL zeta") && !run_says.contains("JKR"), "{run_says}");
     assert_eq!(run_says, dlvo_says);
 }
+
+#[test]
+fn version_and_provenance_name_the_build_and_hash_the_resolved_scene() {
+    let out = flocdem().arg("--version").output().unwrap();
+    let version = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success());
+    assert!(version.starts_with(&format!("flocdem {} (commit ", env!("CARGO_PKG_VERSION"))), "{version}");
+
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("s.toml");
+    std::fs::write(&scene, "[[species]]\ncount = 20\nvolume_fraction = 0.1\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[run]\nsteps = 20\nseed = 11\n").unwrap();
+    let dir = tmp.path().join("o");
+    let run = flocdem().arg("run").arg(&scene).arg("--out").arg(&dir).arg("--quiet").output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let p = &summary["provenance"];
+    assert_eq!(p["flocdem_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(p["seed"], 11);
+    let commit = p["commit"].as_str().unwrap();
+    assert!(version.contains(&format!("(commit {commit})")), "{version} vs {commit}");
+    // The documented check, by the system's sha256sum: the resolved scene's non-comment, non-blank lines.
+    let resolved = std::fs::read_to_string(dir.join("scene.resolved.toml")).unwrap();
+    assert!(resolved.starts_with("# flocdem ") && resolved.lines().next().unwrap().ends_with(p["resolved_scene_sha256"].as_str().unwrap()));
+    let keys: String = resolved.lines().filter(|l| !l.is_empty() && !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+    let keys_file = tmp.path().join("keys");
+    std::fs::write(&keys_file, keys).unwrap();
+    let sum = Command::new("sha256sum").arg(&keys_file).output().expect("sha256sum (coreutils)");
+    let sum = String::from_utf8_lossy(&sum.stdout).split_whitespace().next().unwrap_or("").to_string();
+    assert_eq!(p["resolved_scene_sha256"].as_str().unwrap(), sum);
+}

@@ -184,7 +184,10 @@ impl Scene {
         let key_error = |e: KeyError| Error::input(file, format!("{}: {}", e.key, e.message));
         let (chemistry, interactions) = resolved.surface_interactions(dir).map_err(key_error)?;
         let choice = self.run.time_step_choice(resolved, dir).map_err(key_error)?;
-        Ok(resolved.to_toml()
+        let toml = resolved.to_toml();
+        let header = crate::provenance::Provenance::of(&toml, resolved.run.seed).header();
+        Ok(header
+            + &toml
             + &interactions::derived_values_as_comments(&chemistry, interactions.as_ref())
             + &choice.as_comment())
     }

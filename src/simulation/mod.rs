@@ -30,6 +30,7 @@ use crate::files::write_atomically;
 use crate::io::snapshot_csv;
 use crate::io::timeseries::{StreamedCsv, format_value};
 use crate::io::vtk::{ParticleAnalysis, write_legacy_vtk, write_vtp};
+use crate::provenance::Provenance;
 use crate::scene::Scene;
 use crate::geom::Dim;
 use crate::snapshot::Snapshot;
@@ -122,6 +123,8 @@ pub struct RunSummary {
     /// Files written into plots/.
     pub plots: Vec<String>,
     pub error: Option<String>,
+    /// flocdem version, commit, resolved-scene hash and seed.
+    pub provenance: Provenance,
 }
 
 impl RunSummary {
@@ -494,6 +497,7 @@ fn drive(scene: &Scene, scene_dir: &Path, mut world: World, mut recorder: Record
         fit: "not attempted".into(),
         plots: Vec::new(),
         error: None,
+        provenance: Provenance::of(&scene.to_toml(), scene.run.seed),
     };
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     write_atomically(&summary_path, json.as_bytes())?;
