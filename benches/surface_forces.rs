@@ -61,9 +61,16 @@ fn model_alone(s: &Scene, world: &World, steps: usize) -> (f64, f64, f64, f64) {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut samples = Vec::new();
     let skin = world.surface_forces().unwrap().skin();
+    // As the world's engine: the scene's step, temperature and Brownian motion.
+    let settings = flocdem::forces::surface_forces::EncounterSettings {
+        dt: world.dt(),
+        temperature: s.fluid.temperature.unwrap(),
+        planar: s.is_planar(),
+        brownian: s.brownian.enabled.unwrap_or(true),
+    };
     let mut rebuilds_per_step = 0.0;
     for _ in 0..REPEATS {
-        let mut model = SurfaceForces::new(&interactions, 1, &props, &lsteps, skin).unwrap();
+        let mut model = SurfaceForces::new(&interactions, 1, &props, &lsteps, skin, settings).unwrap();
         let mut positions = world.positions().to_vec();
         let zeros = vec![Vec3::zeros(); n];
         let mut f = vec![Vec3::zeros(); n];

@@ -77,7 +77,10 @@ fn a_run_records_analysis_over_time_and_aggregates_csv_agrees_with_it() {
     // Rows at output times (every 0.1 s) and analysis times (every 0.05 s, rounded to whole
     // steps, so the two need not coincide); only analysis rows have the analysis cells.
     let (trows, others): (Vec<Vec<String>>, Vec<Vec<String>>) = trows.into_iter().partition(|r| !r[n_agg].is_empty());
-    assert!(others.iter().all(|r| r[6..].iter().all(String::is_empty)), "{text}");
+    // The encounter counts after the analysis columns are written on every row.
+    let counts = column(&th, "unresolved_approaches");
+    assert!(others.iter().all(|r| r[6..counts].iter().all(String::is_empty)), "{text}");
+    assert!(others.iter().all(|r| r[counts..].iter().all(|c| !c.is_empty())), "{text}");
     // t = 0, six more multiples of the interval, and the last step when it is not one of them.
     assert!((7..=8).contains(&trows.len()), "{text}");
     let (ah, arows) = read_csv(&out.join("aggregates.csv"));

@@ -9,6 +9,7 @@ use common::{scene, world_with};
 use flocdem::theory::langevin::LangevinStep;
 use flocdem::theory::particle::ParticleProps;
 use flocdem::theory::pair::PairLaw;
+use flocdem::forces::surface_forces::EncounterSettings;
 use flocdem::forces::{ForceContext, ForceModel, SurfaceForces};
 use flocdem::scene::Scene;
 use flocdem::geom::Vec3;
@@ -55,12 +56,17 @@ fn surface_forces_are_in_the_loop_only_when_a_model_is_on() {
     assert!(names(&box_scene(DLVO, "steps = 1")).contains(&"surface_forces".to_string()));
 }
 
+/// The encounter model off: these engines step without Brownian motion (zero-temperature steps).
+fn no_encounters(dt: f64) -> EncounterSettings {
+    EncounterSettings { dt, temperature: 298.15, planar: false, brownian: false }
+}
+
 /// The engine for `s` over `positions`, with its particles' properties and Langevin steps at `dt`.
 fn engine(s: &Scene, n: usize, dt: f64) -> (SurfaceForces, Vec<ParticleProps>) {
     let props: Vec<ParticleProps> = (0..n).map(|_| ParticleProps::new(R, 1050.0, &s.medium(), 0)).collect();
     let steps: Vec<LangevinStep> = props.iter().map(|p| LangevinStep::new(p.mass, p.gamma, 0.0, dt)).collect();
     let interactions = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
-    (SurfaceForces::new(&interactions, 1, &props, &steps, 0.1 * R).unwrap(), props)
+    (SurfaceForces::new(&interactions, 1, &props, &steps, 0.1 * R, no_encounters(dt)).unwrap(), props)
 }
 
 /// Random non-overlapping positions in the scene's box, some pairs placed a few nm apart.

@@ -69,7 +69,12 @@ pub fn start_line(simulation: &Simulation, file: &Path, chemistry_written: bool)
         .surface_interactions(file.parent().unwrap_or(Path::new(".")))
         .map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))?;
     let surface = surface_forces_description(&chemistry, interactions.as_ref(), chemistry_written);
-    Ok(format!("force models: {}; {surface}", models.join(", ")))
+    let mut line = format!("force models: {}; {surface}", models.join(", "));
+    // One line per species pair with a barrier: what the step does with it.
+    for j in simulation.encounter_judgements().iter().filter(|j| j.treatment != "no_barrier") {
+        line.push_str(&format!("\nencounters {}-{}: {}", j.species_i, j.species_j, j.description));
+    }
+    Ok(line)
 }
 
 pub fn run(args: RunArgs) -> Result<RunSummary> {

@@ -61,7 +61,9 @@ impl Bond {
     /// carries a Hertz force of 4 F_c against an adhesive 4 F_c; the load counted here, F_c plus
     /// the compression, falls to zero as a tensile load reaches pull-off.
     pub(super) fn load(&self) -> f64 {
-        (self.strength - self.force).max(0.0)
+        // A capture of the encounter model holds at any strength: its load is its compression.
+        let strength = if self.strength.is_finite() { self.strength } else { 0.0 };
+        (strength - self.force).max(0.0)
     }
 
     /// The constraint's force for a free end distance `free` (its own force removed) and the

@@ -50,7 +50,7 @@
 //! `bond_solve.rs`.
 
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
-use crate::theory::dlvo::DlvoPair;
+use crate::theory::dlvo::{DlvoPair, fuchs_stability_ratio};
 use crate::theory::pair::PairLaw;
 use crate::theory::vdw::CONTACT_SEPARATION;
 use super::{ForceContext, ForceModel, HasPairHistory, PairHistory};
@@ -59,6 +59,7 @@ use crate::theory::particle::ParticleProps;
 use crate::geom::{CellGrid, SimBox, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
+use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, encounter, zone_at};
 
 /// Most projected Gauss-Seidel sweeps over the bonds and guards per step. One sweep is exact for
 /// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
@@ -91,6 +92,10 @@ const BOND_TOLERANCE: f64 = 1e-4;
 /// radius beyond its noise ([`crate::timestep::MAX_DRIFT_FRACTION`]).
 const WATCH_DRIFT_FRACTION: f64 = 0.5;
 
+/// How far beyond its barrier's top (or bond gap) a pair inside an encounter zone is kept, as a
+/// fraction of that gap.
+const INSIDE_MARGIN: f64 = 0.05;
+
 /// The law of one species pair as the engine uses it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeciesPairLaw {
@@ -101,6 +106,74 @@ pub struct SpeciesPairLaw {
     pub bond_gap: f64,
     /// Largest repulsive drift per step (m) before the repulsion limiter acts: the Debye length.
     pub repulsion_range: f64,
+    /// The encounter zone's edge gap (m) and barrier gap (m), when the encounter model decides
+    /// this species pair ([`crate::timestep::encounter`]; found at the species' largest radii).
+    pub zone: Option<(f64, f64)>,
+}
+
+/// What the encounter model needs beyond the laws: the step and how the particles move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EncounterSettings {
+    pub dt: f64,
+    pub temperature: f64,
+    pub planar: bool,
+    /// Brownian motion on: without it there is no diffusive encounter and no zone.
+    pub brownian: bool,
+}
+
+/// Counts of the encounter model and the limiters so far (pair-steps).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EncounterCounts {
+    /// Steps in which a pair from outside an encounter zone ended inside its edge (approaches the
+    /// step did not resolve, decided by the encounter model).
+    pub approaches: u64,
+    /// Of those and of pairs already inside, captured by the encounter model.
+    pub captures: u64,
+    /// Approaches reflected at the edge (escapes).
+    pub escapes: u64,
+    /// Sum of the capture probabilities drawn: the expected number of captures (an unbiased
+    /// estimate of `captures` with far less noise when captures are rare).
+    pub expected_captures: f64,
+    /// Pair-steps in which the capture limiter reduced an attraction.
+    pub capture_limited: u64,
+    /// Pair-steps in which a repulsion was reduced to one Debye length of drift.
+    pub repulsion_limited: u64,
+}
+
+impl EncounterCounts {
+    /// Names of [`Self::values`], for timeseries.csv: counts since the previous row.
+    pub const COLUMNS: [&'static str; 6] = [
+        "unresolved_approaches",
+        "encounter_captures",
+        "encounter_escapes",
+        "encounter_expected_captures",
+        "capture_limited_pairs",
+        "repulsion_limited_pairs",
+    ];
+
+    /// The counts as numbers, in [`Self::COLUMNS`] order.
+    pub fn values(&self) -> [f64; 6] {
+        [
+            self.approaches as f64,
+            self.captures as f64,
+            self.escapes as f64,
+            self.expected_captures,
+            self.capture_limited as f64,
+            self.repulsion_limited as f64,
+        ]
+    }
+
+    /// What was counted since `earlier`.
+    pub fn since(&self, earlier: &EncounterCounts) -> EncounterCounts {
+        EncounterCounts {
+            approaches: self.approaches - earlier.approaches,
+            captures: self.captures - earlier.captures,
+            escapes: self.escapes - earlier.escapes,
+            expected_captures: self.expected_captures - earlier.expected_captures,
+            capture_limited: self.capture_limited - earlier.capture_limited,
+            repulsion_limited: self.repulsion_limited - earlier.repulsion_limited,
+        }
+    }
 }
 
 /// The surface-force pair engine (see the module doc).
@@ -149,6 +222,80 @@ pub struct SurfaceForces {
     rebuilds: u64,
     capture_limited: u64,
     repulsion_limited: u64,
+    /// The encounter model's inputs, and each radii pair's zone (keyed by the radii's bits).
+    encounter: Option<EncounterSettings>,
+    zones: std::collections::HashMap<(u64, u64), Option<EncounterZone>>,
+    /// Listed pairs of zone laws that may end a step inside their edge: neighbour index, start
+    /// offset, and whether they started inside.
+    zone_watch: Vec<(u32, Vec3, bool)>,
+    counts: EncounterCounts,
+    /// How the step treats each present species pair's barrier (at the species' largest radii).
+    judgements: Vec<SpeciesJudgement>,
+}
+
+/// How the step treats one species pair's barrier, for the start of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeciesJudgement {
+    pub species: (u32, u32),
+    pub encounter: Encounter,
+    pub motion: PairMotion,
+    /// Fuchs stability ratio of the pair (from contact), when it has a barrier.
+    pub stability_ratio: Option<f64>,
+}
+
+/// The pair motion of radii `radii` with per-axis rms steps `noise` (m) for `law`'s zone.
+fn pair_motion(law: &SpeciesPairLaw, radii: (f64, f64), noise: (f64, f64), s: EncounterSettings) -> PairMotion {
+    PairMotion {
+        ri: radii.0,
+        rj: radii.1,
+        diffusivity: (noise.0 * noise.0 + noise.1 * noise.1) / (2.0 * s.dt),
+        temperature: s.temperature,
+        dt: s.dt,
+        planar: s.planar,
+        capture_gap: law.bond_gap,
+        cutoff_gap: law.cutoff_gap,
+    }
+}
+
+/// Judges every present species pair's barrier at the species' largest radii and gives the laws
+/// whose barrier the step does not resolve their zone.
+fn set_zones(
+    laws: &mut [Option<SpeciesPairLaw>],
+    n_species: usize,
+    props: &[ParticleProps],
+    steps: &[LangevinStep],
+    settings: EncounterSettings,
+) -> Vec<SpeciesJudgement> {
+    // Each species' largest particle: radius and rms step.
+    let mut largest: Vec<Option<(f64, f64)>> = vec![None; n_species];
+    for (p, s) in props.iter().zip(steps) {
+        let slot = &mut largest[p.species as usize];
+        if slot.is_none_or(|(r, _)| p.radius > r) {
+            *slot = Some((p.radius, s.displacement_noise()));
+        }
+    }
+    let mut out = Vec::new();
+    for a in 0..n_species {
+        for b in a..n_species {
+            let (Some((ra, na)), Some((rb, nb))) = (largest[a], largest[b]) else { continue };
+            let Some(law) = laws[pair_index(a, b, n_species)].as_mut() else { continue };
+            let motion = pair_motion(law, (ra, rb), (na, nb), settings);
+            let e = encounter(&law.law, &motion);
+            if let Encounter::Zone(barrier, zone) = e {
+                law.zone = Some((zone.edge_gap_m, barrier.gap_m));
+            }
+            let stability_ratio = (e != Encounter::NoBarrier).then(|| {
+                let energy = |h: f64| law.law.energy(h, ra, rb);
+                let breaks: Vec<f64> = match e {
+                    Encounter::Zone(b, _) | Encounter::Resolved(b) | Encounter::Weak(b, _) | Encounter::NoWell(b) => vec![b.gap_m],
+                    Encounter::NoBarrier => Vec::new(),
+                };
+                fuchs_stability_ratio(&energy, ra + rb, settings.temperature, &breaks, 1e-8).map_or(f64::NAN, |w| w.w)
+            }).filter(|w| w.is_finite());
+            out.push(SpeciesJudgement { species: (a as u32, b as u32), encounter: e, motion, stability_ratio });
+        }
+    }
+    out
 }
 
 impl SurfaceForces {
@@ -161,8 +308,9 @@ impl SurfaceForces {
         props: &[ParticleProps],
         steps: &[LangevinStep],
         skin: f64,
+        settings: EncounterSettings,
     ) -> Option<Self> {
-        let laws: Vec<Option<SpeciesPairLaw>> = interactions
+        let mut laws: Vec<Option<SpeciesPairLaw>> = interactions
             .pairs
             .iter()
             .map(|p| {
@@ -172,6 +320,7 @@ impl SurfaceForces {
                     cutoff_gap,
                     bond_gap: p.law.attraction.and_then(|a| a.jkr_cutoff_gap()).unwrap_or(CONTACT_SEPARATION),
                     repulsion_range: p.law.double_layer.map_or(f64::INFINITY, |e| e.debye_length()),
+                    zone: None,
                 })
             })
             .collect();
@@ -179,6 +328,7 @@ impl SurfaceForces {
             return None;
         }
         let r_max = props.iter().map(|p| p.radius).fold(0.0, f64::max);
+        let judgements = if settings.brownian { set_zones(&mut laws, n_species, props, steps, settings) } else { Vec::new() };
         let present: Vec<bool> = (0..n_species).map(|s| props.iter().any(|p| p.species == s as u32)).collect();
         let mut max_cut: f64 = 0.0;
         for a in 0..n_species {
@@ -216,6 +366,39 @@ impl SurfaceForces {
             rebuilds: 0,
             capture_limited: 0,
             repulsion_limited: 0,
+            encounter: settings.brownian.then_some(settings),
+            zones: std::collections::HashMap::new(),
+            zone_watch: Vec::new(),
+            counts: EncounterCounts::default(),
+            judgements,
+        })
+    }
+
+    /// How the step treats each present species pair's barrier (empty without Brownian motion).
+    pub fn judgements(&self) -> &[SpeciesJudgement] {
+        &self.judgements
+    }
+
+    /// The encounter model's counts so far, with the limiters'.
+    pub fn encounter_counts(&self) -> EncounterCounts {
+        EncounterCounts { capture_limited: self.capture_limited, repulsion_limited: self.repulsion_limited, ..self.counts }
+    }
+
+    /// Restores the counts of a checkpoint.
+    pub fn set_encounter_counts(&mut self, counts: EncounterCounts) {
+        self.counts = counts;
+        (self.capture_limited, self.repulsion_limited) = (counts.capture_limited, counts.repulsion_limited);
+    }
+
+    /// The zone of particles `i` and `j` (their radii's, cached), if their law has one.
+    fn zone_of(&mut self, law: &SpeciesPairLaw, i: usize, j: usize, steps_noise: (f64, f64)) -> Option<EncounterZone> {
+        let (edge, barrier_gap) = law.zone?;
+        let settings = self.encounter?;
+        let (ri, rj) = (self.radii[i].min(self.radii[j]), self.radii[i].max(self.radii[j]));
+        let key = (ri.to_bits(), rj.to_bits());
+        *self.zones.entry(key).or_insert_with(|| {
+            let m = pair_motion(law, (ri, rj), steps_noise, settings);
+            zone_at(&law.law, &m, barrier_gap, edge)
         })
     }
 
@@ -394,6 +577,7 @@ impl SurfaceForces {
         dt: f64,
         loads: (&[Vec3], &[Vec3]),
         motion: &mut StepMotion,
+        rng: &mut dyn rand::Rng,
     ) {
         let apply = |b: &Bond, delta: f64, end: &Vec3, motion: &mut StepMotion| {
             let (i, j) = (b.i as usize, b.j as usize);
@@ -415,6 +599,7 @@ impl SurfaceForces {
             self.slot[k as usize] = (self.bonds.len() + self.guards.len()) as u32;
             self.guards.push(Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, 0.0, bond_gap, (contact, f64::INFINITY)));
         }
+        self.decide_encounters(motion, dt, rng);
         let (mu, mu_r) = if self.solve_contact { (self.friction, self.rolling) } else { (0.0, 0.0) };
         let weld = mu > 0.0 && mu_r > 0.0;
         if weld {
@@ -481,6 +666,67 @@ impl SurfaceForces {
     }
 }
 
+impl SurfaceForces {
+    /// The encounter model on the free step (`crate::timestep::encounter`): each watched zone
+    /// pair whose step ends inside its edge is captured with its zone's probability (a constraint
+    /// lands it at half its bond gap, where it bonds next step), and otherwise, if it came from
+    /// outside, reflected about the edge (a constraint sets its end distance to the mirror
+    /// image). A pair that started inside (placed there, or pushed there by its neighbours)
+    /// is only offered capture: reflecting it could fight the bonds that hold it.
+    fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) {
+        let watch = std::mem::take(&mut self.zone_watch);
+        for &(k, d, inside) in &watch {
+            if (self.slot[k as usize] as usize) < self.bonds.len() {
+                continue; // bonded this step: captured already
+            }
+            let (i, j) = self.neighbours[k as usize];
+            let (iu, ju) = (i as usize, j as usize);
+            let Some(law) = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)] else {
+                continue;
+            };
+            let Some((edge, barrier_gap)) = law.zone else { continue };
+            let contact = self.radii[iu] + self.radii[ju];
+            let end = (d + (motion.handed[ju] - motion.handed[iu]) * dt).norm();
+            // Every watched pair keeps clear of its barrier unless captured: a capture elsewhere
+            // in the solve can drag a particle onto it. A bond forms inside the bond gap: only a
+            // capture may make one.
+            let beyond_barrier = contact + barrier_gap.max(law.bond_gap) * (1.0 + INSIDE_MARGIN);
+            let slot = (self.bonds.len() + self.guards.len()) as u32;
+            let keep_clear = |shortest: f64, this: &mut Self| {
+                let mut guard = Bond::new((i, j), (this.radii[iu], this.radii[ju]), d, 0.0, law.bond_gap, (shortest, f64::INFINITY));
+                guard.sticks = false; // no friction between surfaces apart
+                if this.slot[k as usize] == u32::MAX {
+                    this.slot[k as usize] = slot;
+                }
+                this.guards.push(guard);
+            };
+            if end >= contact + edge {
+                keep_clear(beyond_barrier, self);
+                continue;
+            }
+            let noise = (self.displacement_noise[iu], self.displacement_noise[ju]);
+            let Some(zone) = self.zone_of(&law, iu, ju, noise) else { continue };
+            let p = zone.capture_probability;
+            self.counts.approaches += u64::from(!inside);
+            self.counts.expected_captures += p;
+            if rand::RngExt::random::<f64>(rng) < p {
+                self.counts.captures += 1;
+                let mut capture = Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, f64::INFINITY, law.bond_gap, (contact, contact + 0.5 * law.bond_gap));
+                capture.sticks = false;
+                self.slot[k as usize] = slot;
+                self.guards.push(capture);
+            } else if inside {
+                keep_clear(beyond_barrier, self);
+            } else {
+                // From outside: the mirror image about the edge.
+                self.counts.escapes += 1;
+                keep_clear(2.0 * (contact + edge) - end, self);
+            }
+        }
+        self.zone_watch = watch;
+    }
+}
+
 impl ForceModel for SurfaceForces {
     fn name(&self) -> &'static str {
         "surface_forces"
@@ -493,6 +739,7 @@ impl ForceModel for SurfaceForces {
         self.bonds.clear();
         self.guards.clear();
         self.watch.clear();
+        self.zone_watch.clear();
         self.slot.clear();
         self.slot.resize(self.neighbours.len(), u32::MAX);
         let mut guard_slots: Vec<usize> = Vec::new();
@@ -510,6 +757,13 @@ impl ForceModel for SurfaceForces {
             if self.owns_contacts && h >= law.bond_gap + noise && h < WATCH_DRIFT_FRACTION * (ri + rj) + noise {
                 // No guard from the rule below, but a step's drift could still close it.
                 self.watch.push((k as u32, d));
+            }
+            // A zone pair that may end the step inside its edge is decided after the free step.
+            let zone_edge = law.zone.map(|z| z.0);
+            if let Some(edge) = zone_edge {
+                if h < edge + noise && s > 0.0 {
+                    self.zone_watch.push((k as u32, d, h < edge));
+                }
             }
             if h > law.cutoff_gap || s == 0.0 {
                 continue;
@@ -553,6 +807,10 @@ impl ForceModel for SurfaceForces {
             if self.solve_contact && (law.law.attraction.is_some() || self.owns_contacts) && h < law.bond_gap + noise {
                 guard_slots.push(k);
                 self.guards.push(Bond::new((i, j), (ri, rj), d, 0.0, law.bond_gap, (contact, f64::INFINITY)));
+            }
+            // Inside an encounter zone the profile is the encounter model's, not a force.
+            if zone_edge.is_some_and(|edge| h < edge) {
+                continue;
             }
             // Relative displacement per unit pair force over the step, m/N.
             let mobility = self.displacement_per_force[iu] + self.displacement_per_force[ju];

@@ -24,6 +24,8 @@ use crate::analysis::surface::section::{Axis, parse_slices};
 use crate::simulation::progress::Progress;
 use crate::simulation::report::{self as run_report, CoagulationReference, FinalMetrics};
 use crate::engine::{Checkpoint, World};
+use crate::forces::surface_forces::EncounterCounts;
+use crate::timestep::encounter::{self, Encounter};
 use crate::error::{Error, Result};
 use crate::io::aggregate_table::StreamedAggregateTable;
 use crate::files::write_atomically;
@@ -79,7 +81,67 @@ pub fn timeseries_header(dim: Dim) -> Vec<String> {
     header.extend(ANALYSIS_COLUMNS.iter().map(|c| {
         if c.ends_with("_surface") { format!("{c}{unit}") } else { c.to_string() }
     }));
+    header.extend(EncounterCounts::COLUMNS.iter().map(|c| c.to_string()));
     header
+}
+
+/// How the step treats one species pair's barrier (summary.json `encounters`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EncounterJudgement {
+    pub species_i: String,
+    pub species_j: String,
+    /// "no_barrier", "no_well", "resolved", "too_weak" or "encounter_model".
+    pub treatment: String,
+    /// The same in words, as the run's start line gives it.
+    pub description: String,
+    pub barrier_kt: Option<f64>,
+    pub barrier_gap_m: Option<f64>,
+    pub barrier_width_m: Option<f64>,
+    pub stability_ratio: Option<f64>,
+    pub dt_s: f64,
+    pub rms_relative_step_m: f64,
+    pub edge_gap_m: Option<f64>,
+    pub capture_probability: Option<f64>,
+}
+
+/// What the encounter model judged and counted (summary.json `encounters`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EncounterReport {
+    pub pairs: Vec<EncounterJudgement>,
+    /// Totals over the run (timeseries.csv has them per interval).
+    pub counts: EncounterCounts,
+}
+
+/// The judgements of `world` for `scene`'s species (empty without surface forces).
+pub fn encounter_judgements(scene: &Scene, world: &World) -> Vec<EncounterJudgement> {
+    let name = |k: u32| scene.species[k as usize].name.clone().unwrap_or_else(|| format!("species{k}"));
+    world
+        .encounter_judgements()
+        .iter()
+        .map(|j| {
+            let (treatment, barrier, zone) = match &j.encounter {
+                Encounter::NoBarrier => ("no_barrier", None, None),
+                Encounter::NoWell(b) => ("no_well", Some(*b), None),
+                Encounter::Resolved(b) => ("resolved", Some(*b), None),
+                Encounter::Weak(b, _) => ("too_weak", Some(*b), None),
+                Encounter::Zone(b, z) => ("encounter_model", Some(*b), Some(*z)),
+            };
+            EncounterJudgement {
+                species_i: name(j.species.0),
+                species_j: name(j.species.1),
+                treatment: treatment.to_string(),
+                description: encounter::describe(&j.encounter, &j.motion, j.stability_ratio),
+                barrier_kt: barrier.map(|b| b.height_kt),
+                barrier_gap_m: barrier.map(|b| b.gap_m),
+                barrier_width_m: barrier.map(|b| b.width_m),
+                stability_ratio: j.stability_ratio,
+                dt_s: j.motion.dt,
+                rms_relative_step_m: j.motion.rms_step(),
+                edge_gap_m: zone.map(|z| z.edge_gap_m),
+                capture_probability: zone.map(|z| z.capture_probability),
+            }
+        })
+        .collect()
 }
 
 /// Columns of `sections.csv` (3D runs with slices or projections).
@@ -125,6 +187,8 @@ pub struct RunSummary {
     pub error: Option<String>,
     /// flocdem version, commit, resolved-scene hash and seed.
     pub provenance: Provenance,
+    /// How the step treats each species pair's barrier and what the encounter model counted.
+    pub encounters: EncounterReport,
 }
 
 impl RunSummary {
@@ -235,6 +299,8 @@ struct Recorder {
     /// (t_s, totals) at each analysis time.
     history: Vec<(f64, PopulationTotals)>,
     last: Option<Population>,
+    /// The world's encounter counts at the last timeseries row.
+    counts_at_last_row: EncounterCounts,
 }
 
 /// What a checkpoint keeps of the recorder: how much of each file was written, and the analysis
@@ -246,11 +312,18 @@ struct RecorderState {
     aggregates_rows: usize,
     sections_rows: Option<usize>,
     history: Vec<(f64, PopulationTotals)>,
+    /// The world's encounter counts at the checkpoint and at the last timeseries row.
+    #[serde(default)]
+    counts: EncounterCounts,
+    #[serde(default)]
+    counts_at_last_row: EncounterCounts,
 }
 
 impl Recorder {
-    fn state(&self) -> RecorderState {
+    fn state(&self, world: &World) -> RecorderState {
         RecorderState {
+            counts: world.encounter_counts(),
+            counts_at_last_row: self.counts_at_last_row,
             snapshots: self.snapshots,
             timeseries_rows: self.timeseries.rows(),
             aggregates_rows: self.aggregates.rows(),
@@ -287,6 +360,7 @@ impl Recorder {
             snapshots: state.snapshots,
             history: state.history,
             last: None,
+            counts_at_last_row: state.counts_at_last_row,
         })
     }
 
@@ -311,6 +385,7 @@ impl Recorder {
             snapshots: 0,
             history: Vec::new(),
             last: None,
+            counts_at_last_row: EncounterCounts::default(),
         })
     }
 
@@ -357,6 +432,9 @@ impl Recorder {
         } else {
             cells.extend(analysis_cells(None));
         }
+        let counts = world.encounter_counts();
+        cells.extend(counts.since(&self.counts_at_last_row).values().iter().map(|&v| Some(v)));
+        self.counts_at_last_row = counts;
         self.timeseries.append_optional(&cells)
     }
 }
@@ -432,7 +510,8 @@ impl Simulation {
         }
         let state: RecorderState = serde_json::from_str(&checkpoint.run_state)
             .map_err(|e| Error::input(&checkpoint_path, format!("recorder state unreadable: {e}")))?;
-        let world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
+        let mut world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
+        world.set_encounter_counts(state.counts);
         // A kill during a write leaves its temporary file; the resumed run writes that file again.
         crate::files::remove_leftover_temporaries(dir)?;
         let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;
@@ -442,6 +521,11 @@ impl Simulation {
     /// The resolved scene being run.
     pub fn scene(&self) -> &Scene {
         &self.scene
+    }
+
+    /// How the step treats each species pair's barrier (summary.json `encounters`).
+    pub fn encounter_judgements(&self) -> Vec<EncounterJudgement> {
+        encounter_judgements(&self.scene, &self.world)
     }
 
     /// The force models in the step loop (summary.json `force_models`).
@@ -498,11 +582,12 @@ fn drive(scene: &Scene, scene_dir: &Path, mut world: World, mut recorder: Record
         plots: Vec::new(),
         error: None,
         provenance: Provenance::of(&scene.to_toml(), scene.run.seed),
+        encounters: EncounterReport { pairs: encounter_judgements(scene, &world), counts: world.encounter_counts() },
     };
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     write_atomically(&summary_path, json.as_bytes())?;
     let checkpoint = |world: &World, recorder: &Recorder| -> Result<()> {
-        let run_state = serde_json::to_string(&recorder.state()).expect("recorder state serializes");
+        let run_state = serde_json::to_string(&recorder.state(world)).expect("recorder state serializes");
         Checkpoint { scene_toml: scene_toml.clone(), snapshots: recorder.snapshots as u64, run_state, world: world.capture() }
             .write(&checkpoint_path)
     };
@@ -532,6 +617,7 @@ fn drive(scene: &Scene, scene_dir: &Path, mut world: World, mut recorder: Record
     progress.finish();
     let wall = start.elapsed().as_secs_f64();
     summary.t_end_s = world.time();
+    summary.encounters.counts = world.encounter_counts();
     summary.snapshots = recorder.snapshots;
     summary.analyses = recorder.history.len();
     summary.wall_time_s = wall;

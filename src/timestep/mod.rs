@@ -12,6 +12,7 @@
 pub mod brownian;
 pub mod choice;
 pub mod contact;
+pub mod encounter;
 pub mod interaction;
 
 pub use brownian::{

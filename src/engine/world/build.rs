@@ -243,7 +243,13 @@ pub(super) fn surface_forces(
     let Some(interactions) = interactions else { return Ok(None) };
     let r_min = props.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
     let skin = (20.0 * rms_step).max(0.2 * r_min);
-    let Some(surface) = SurfaceForces::new(&interactions, scene.species.len(), props, steps, skin) else {
+    let settings = EncounterSettings {
+        dt: scene.run.dt(),
+        temperature: scene.fluid.temperature.expect("resolved"),
+        planar: scene.is_planar(),
+        brownian: scene.brownian.enabled.unwrap_or(true),
+    };
+    let Some(surface) = SurfaceForces::new(&interactions, scene.species.len(), props, steps, skin, settings) else {
         return Ok(None);
     };
     let l = sim_box.lengths();

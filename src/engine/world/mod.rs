@@ -24,6 +24,7 @@ use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
 use crate::forces::spring_dashpot::SpringDashpot;
 use crate::forces::{BuoyantWeight, HasPairHistory, ForceContext, ForceModel, RollingResistance, StepMotion, SurfaceForces};
+use crate::forces::surface_forces::{EncounterCounts, EncounterSettings, SpeciesJudgement};
 use crate::scene::contact::{WALL_DAMPING_RATIO, WALL_NATURAL_PERIOD_STEPS};
 use crate::scene::{Boundary, Scene};
 use crate::snapshot::{Contact, ParticleSet, Snapshot};
@@ -158,6 +159,24 @@ impl World {
 
     /// Pair-steps so far in which the surface forces' capture limiter acted: the step did not
     /// resolve that pair's approach (see [`crate::forces::surface_forces`]). 0 without surface forces.
+    /// The encounter model's and the limiters' counts so far (zero without surface forces).
+    pub fn encounter_counts(&self) -> EncounterCounts {
+        self.surface.as_ref().map_or_else(EncounterCounts::default, |s| s.encounter_counts())
+    }
+
+    /// Restores the encounter counts a checkpoint's recorder kept.
+    pub fn set_encounter_counts(&mut self, counts: EncounterCounts) {
+        if let Some(s) = &mut self.surface {
+            s.set_encounter_counts(counts);
+        }
+    }
+
+    /// How the step treats each species pair's barrier (empty without surface forces or
+    /// Brownian motion).
+    pub fn encounter_judgements(&self) -> &[SpeciesJudgement] {
+        self.surface.as_ref().map_or(&[], |s| s.judgements())
+    }
+
     pub fn capture_limited_pairs(&self) -> u64 {
         self.surface.as_ref().map_or(0, |s| s.capture_limited_pairs())
     }

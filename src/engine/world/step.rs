@@ -140,7 +140,7 @@ impl World {
                 rotations: &mut self.rotations,
                 end_angular_velocity: &mut self.end_angular_velocity,
             };
-            surface.hold_bonds(&self.translation_steps, &self.rotation_steps, self.dt, (&self.forces, &self.torques), &mut motion);
+            surface.hold_bonds(&self.translation_steps, &self.rotation_steps, self.dt, (&self.forces, &self.torques), &mut motion, &mut self.rng);
         }
         // Pairs the surface forces constrained this step had their rolling resistance there.
         let skip: &[(u32, u32)] = if self.spring.is_some() { &[] } else { &self.owned_pairs };
