@@ -36,7 +36,7 @@ fn main() {
     let (ri, rj) = (0.5e-6, 0.3e-6);
     let vdw = VanDerWaals::new(1e-20);
     let edl = DoubleLayer::new(-0.03, -0.025, 1, 1.0 / 3.04e-9, 78.5, 298.15);
-    let jkr = AdhesiveVdw { vdw: Some(vdw), cutoff_gap: 4e-9, work_of_adhesion: WorkOfAdhesion::ContinuousWithVdw };
+    let jkr = AdhesiveVdw::fixed(Some(vdw), 4e-9, WorkOfAdhesion::ContinuousWithVdw);
     let dlvo = DlvoPair { attraction: Some(Attraction::Adhesive(jkr)), double_layer: Some(edl) };
     let models: Vec<(&str, &dyn PairLaw)> = vec![("vdw", &vdw), ("edl", &edl), ("jkr_vdw", &jkr), ("dlvo_total", &dlvo)];
     let mut rows = vec!["model,quantity,ns_per_eval_median,ns_min,ns_max".to_string()];

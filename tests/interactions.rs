@@ -12,7 +12,7 @@ use flocdem::theory::edl::DoubleLayer;
 use flocdem::theory::jkr::{AdhesiveVdw, WorkOfAdhesion};
 use flocdem::theory::pair::{PairLaw, effective_radius, force_on_j};
 use flocdem::timestep::interaction::*;
-use flocdem::theory::vdw::VanDerWaals;
+use flocdem::theory::vdw::{CONTACT_SEPARATION, VanDerWaals};
 use flocdem::scene::KeyError;
 use flocdem::scene::chemistry::*;
 use flocdem::scene::interactions::*;
@@ -198,7 +198,7 @@ fn edl_repels_like_charges_and_attracts_opposite_ones() {
 // ---------------------------------------------------------------- JKR
 
 fn adhesive(work: WorkOfAdhesion) -> AdhesiveVdw {
-    AdhesiveVdw { vdw: Some(VanDerWaals::new(1e-20)), cutoff_gap: 4e-9, work_of_adhesion: work }
+    AdhesiveVdw::fixed(Some(VanDerWaals::new(1e-20)), 4e-9, work)
 }
 
 #[test]
@@ -240,7 +240,7 @@ fn example_pair(ionic_strength: f64, zeta: f64, jkr: bool) -> DlvoPair {
     let v = VanDerWaals::new(1e-20);
     DlvoPair {
         attraction: Some(if jkr {
-            Attraction::Adhesive(AdhesiveVdw { vdw: Some(v), cutoff_gap: 4e-9, work_of_adhesion: WorkOfAdhesion::ContinuousWithVdw })
+            Attraction::Adhesive(AdhesiveVdw::fixed(Some(v), 4e-9, WorkOfAdhesion::ContinuousWithVdw))
         } else {
             Attraction::Vdw(v)
         }),
@@ -441,7 +441,7 @@ fn a_deep_well_short_of_contact_is_the_primary_minimum_not_a_barrier() {
     // Strong JKR adhesion (W = 1e-3 J/m2) against a double layer that still wins in the last few
     // tenths of a nm: V has its deepest well just short of contact and rises (while staying far
     // below zero) to contact; there is no barrier on the way in.
-    let a = AdhesiveVdw { vdw: Some(VanDerWaals::new(1e-20)), cutoff_gap: 4e-9, work_of_adhesion: WorkOfAdhesion::Given(1e-3) };
+    let a = AdhesiveVdw::fixed(Some(VanDerWaals::new(1e-20)), 4e-9, WorkOfAdhesion::Given(1e-3));
     let law = DlvoPair { attraction: Some(Attraction::Adhesive(a)), double_layer: Some(water_edl(-0.025, -0.03, 0.1)) };
     let ft = profile_features(&law, RI, 0.25e-6, T, 0.165e-9, 200e-9);
     assert!(law.force(0.165e-9, RI, 0.25e-6) > 0.0, "the premise: repulsive at contact");
@@ -673,15 +673,28 @@ fn interactions_section_resolves_every_species_pair_with_its_cutoff_and_work_of_
     let section: InteractionsSection = toml::from_str("[vdw]\nhamaker_constant = 5e-21\n").unwrap();
     let r = section.resolve(&chem, &cells()).unwrap();
     assert_eq!(r.pairs.len(), 3);
-    assert_eq!(r.work_of_adhesion_source, "continuous_with_vdw");
+    // The default (zone "continuous"): W = A/(12 pi D0^2), h_c per pair where JKR meets vdW.
+    assert_eq!(r.work_of_adhesion_source, "hamaker_surface_energy");
+    assert_eq!(r.jkr_zone, "continuous");
     assert!(rel(r.force_tolerance_n, default_force_tolerance(T, chem.debye_length_m)) < 1e-15);
     let cell_clay = &r.pairs[pair_index(0, 1, 2)];
     assert_eq!((cell_clay.species_i.as_str(), cell_clay.species_j.as_str()), ("cell", "clay"));
     assert_eq!(pair_index(1, 0, 2), pair_index(0, 1, 2));
     assert_eq!(r.pairs[pair_index(1, 1, 2)].species_i, "clay");
-    // W recorded = |F_vdW(h_c)| / ((3/2) pi R*) at the nominal radii.
-    let w = -VanDerWaals::new(5e-21).exact_force(4e-9, 0.5e-6, 0.2e-6) / (1.5 * PI * effective_radius(0.5e-6, 0.2e-6));
+    let w = 5e-21 / (12.0 * PI * CONTACT_SEPARATION * CONTACT_SEPARATION);
     assert!(rel(cell_clay.work_of_adhesion_j_per_m2.unwrap(), w) < 1e-12);
+    let hc = cell_clay.jkr_cutoff_gap_m.unwrap();
+    let pull_off = 1.5 * PI * effective_radius(0.5e-6, 0.2e-6) * w;
+    assert!(rel(-VanDerWaals::new(5e-21).exact_force(hc, 0.5e-6, 0.2e-6), pull_off) < 1e-9);
+    assert_eq!(cell_clay.law.attraction.unwrap().jkr_cutoff_gap(), Some(hc));
+    // The fixed zone (the old default): W recorded = |F_vdW(h_c)| / ((3/2) pi R*) at the nominal radii.
+    let fixed: InteractionsSection = toml::from_str("[vdw]\nhamaker_constant = 5e-21\n[jkr]\nzone = \"fixed\"\n").unwrap();
+    let rf = fixed.resolve(&chem, &cells()).unwrap();
+    assert_eq!((rf.work_of_adhesion_source.as_str(), rf.jkr_zone.as_str()), ("continuous_with_vdw", "fixed"));
+    let cell_clay_fixed = &rf.pairs[pair_index(0, 1, 2)];
+    assert_eq!(cell_clay_fixed.jkr_cutoff_gap_m, Some(4e-9));
+    let w = -VanDerWaals::new(5e-21).exact_force(4e-9, 0.5e-6, 0.2e-6) / (1.5 * PI * effective_radius(0.5e-6, 0.2e-6));
+    assert!(rel(cell_clay_fixed.work_of_adhesion_j_per_m2.unwrap(), w) < 1e-12);
     // The cutoff uses the largest radii.
     let h = cutoff_gap(&cell_clay.law, 0.6e-6, 0.2e-6, r.force_tolerance_n).unwrap();
     assert_eq!(cell_clay.cutoff_gap_m.unwrap(), h);
@@ -698,8 +711,12 @@ fn interactions_errors_name_the_key_and_the_allowed_range() {
     let bad = |text: &str| line(toml::from_str::<InteractionsSection>(text).unwrap().resolve(&chem, &cells()).unwrap_err());
     assert_eq!(bad("[vdw]\nhamaker_constant = 1e-15"), "interactions.vdw.hamaker_constant: is 1e-15, allowed (0e0, 1e-18] J");
     assert!(bad("[jkr]\ncutoff_gap = -1e-9").contains("interactions.jkr.cutoff_gap"));
+    assert!(bad("[jkr]\nzone = \"continuous\"\ncutoff_gap = 4e-9").contains("interactions.jkr.cutoff_gap"));
+    assert!(bad("[jkr]\nzone = \"near\"").contains("interactions.jkr.zone"));
     assert!(bad("[jkr]\nwork_of_adhesion = 2.0").contains("interactions.jkr.work_of_adhesion"));
-    assert!(bad("[vdw]\nenabled = false").contains("required when interactions.vdw.enabled = false"));
+    // The default continuous zone needs vdW; the fixed zone needs a W without it.
+    assert!(bad("[vdw]\nenabled = false").contains("interactions.jkr.zone"));
+    assert!(bad("[vdw]\nenabled = false\n[jkr]\nzone = \"fixed\"").contains("required when interactions.vdw.enabled = false"));
     assert!(bad("force_tolerance = 0").contains("interactions.force_tolerance"));
     assert!(toml::from_str::<InteractionsSection>("[jkr]\nh_c = 4e-9").unwrap_err().to_string().contains("unknown field"));
 }

@@ -11,10 +11,18 @@
 //! enabled = true                # default true; zetas and Debye length from [chemistry]
 //! [interactions.jkr]
 //! enabled = true                # default true
-//! cutoff_gap = 4e-9             # m, h_c below which JKR replaces vdW, in (0, 1e-7]; default 4e-9
-//! work_of_adhesion = 1e-3       # J/m^2, in (0, 1]; default: the W making the attraction
-//!                               # continuous at h_c for each pair (needs vdw on)
+//! zone = "continuous"           # "continuous" (default) or "fixed"; default "fixed" when
+//!                               # cutoff_gap is given
+//! cutoff_gap = 4e-9             # m, "fixed" zone only: h_c below which JKR replaces vdW, in
+//!                               # (0, 1e-7]; default 4e-9 (the reference study's zone)
+//! work_of_adhesion = 1e-3       # J/m^2, in (0, 1]; default: "continuous" zone: A/(12 pi D0^2)
+//!                               # (Israelachvili 3rd ed. sec. 13.6, W = 2 gamma, D0 = 0.165 nm);
+//!                               # "fixed" zone: the W continuous with vdW at h_c for each pair
 //! ```
+//!
+//! The "continuous" zone puts h_c, per species pair (nominal radii), where the JKR pull-off
+//! force (3/2) pi R* W equals |F_vdW(h)| (about 0.19 nm for the default W): JKR then replaces
+//! only the singular part of van der Waals and leaves the DLVO barrier as it is. It needs vdW on.
 
 use serde::{Deserialize, Serialize};
 
@@ -24,7 +32,7 @@ use super::chemistry::ResolvedChemistry;
 use super::{KeyError, Scene, check_range};
 use crate::theory::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
 use crate::theory::edl::DoubleLayer;
-use crate::theory::jkr::{AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
+use crate::theory::jkr::{AdhesionZone, AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
 use crate::timestep::interaction::{DEFAULT_ACCESSIBLE_ENERGY_KT, auto_time_step};
 use crate::theory::vdw::VanDerWaals;
 
@@ -59,10 +67,16 @@ pub struct JkrSection {
     /// Default true.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub enabled: Option<bool>,
-    /// Gap h_c (m) below which JKR replaces van der Waals, in (0, 1e-7]; default 4e-9.
+    /// Adhesion zone, "continuous" or "fixed"; default "continuous", or "fixed" when
+    /// `cutoff_gap` is given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zone: Option<String>,
+    /// Gap h_c (m) below which JKR replaces van der Waals, in (0, 1e-7]: the "fixed" zone only;
+    /// default 4e-9.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cutoff_gap: Option<f64>,
-    /// Work of adhesion W (J/m^2), in (0, 1]; default: continuous with vdW at h_c.
+    /// Work of adhesion W (J/m^2), in (0, 1]; default: A/(12 pi D0^2) in the "continuous" zone,
+    /// the W continuous with vdW at h_c in the "fixed" zone.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub work_of_adhesion: Option<f64>,
 }
@@ -101,6 +115,9 @@ pub struct ResolvedPair {
     /// JKR work of adhesion in effect at the nominal radii (J/m^2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub work_of_adhesion_j_per_m2: Option<f64>,
+    /// JKR gap h_c of this pair (m): given ("fixed" zone) or at the nominal radii ("continuous").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jkr_cutoff_gap_m: Option<f64>,
     /// Gap (m) beyond which the pair is not evaluated (largest radii); absent if no model is on.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cutoff_gap_m: Option<f64>,
@@ -116,8 +133,9 @@ pub struct ResolvedInteractions {
     pub hamaker_constant_j: f64,
     pub edl_enabled: bool,
     pub jkr_enabled: bool,
-    pub jkr_cutoff_gap_m: f64,
-    /// "given" or "continuous_with_vdw".
+    /// "continuous" or "fixed" (each pair's h_c is in its `jkr_cutoff_gap_m`).
+    pub jkr_zone: String,
+    /// "given", "hamaker_surface_energy" or "continuous_with_vdw".
     pub work_of_adhesion_source: String,
     pub force_tolerance_n: f64,
     /// One entry per unordered species pair (i <= j), in [`pair_index`] order.
@@ -140,6 +158,20 @@ impl InteractionsSection {
     fn jkr_enabled(&self) -> bool {
         self.jkr.as_ref().and_then(|v| v.enabled).unwrap_or(true)
     }
+    /// The adhesion zone: as written, else "fixed" when `cutoff_gap` is given, else "continuous".
+    fn jkr_zone(&self) -> Result<AdhesionZone, KeyError> {
+        let jkr = self.jkr.as_ref();
+        match jkr.and_then(|j| j.zone.as_deref()) {
+            Some("continuous") => Ok(AdhesionZone::Continuous),
+            Some("fixed") => Ok(AdhesionZone::Fixed),
+            Some(other) => Err(KeyError::new(
+                "interactions.jkr.zone",
+                format!("`{other}`: allowed are \"continuous\" (h_c where the JKR pull-off force meets van der Waals; the default) and \"fixed\" (h_c = cutoff_gap, default 4e-9 m)"),
+            )),
+            None if jkr.is_some_and(|j| j.cutoff_gap.is_some()) => Ok(AdhesionZone::Fixed),
+            None => Ok(AdhesionZone::Continuous),
+        }
+    }
 
     /// Checks ranges and consistency; the message names the key and what is allowed.
     pub fn validate(&self) -> Result<(), KeyError> {
@@ -153,6 +185,19 @@ impl InteractionsSection {
             if let Some(w) = j.work_of_adhesion {
                 check_range("interactions.jkr.work_of_adhesion", w, 0.0, false, 1.0, "J/m^2")?;
             }
+        }
+        let zone = self.jkr_zone()?;
+        if zone == AdhesionZone::Continuous && self.jkr.as_ref().is_some_and(|j| j.cutoff_gap.is_some()) {
+            return Err(KeyError::new(
+                "interactions.jkr.cutoff_gap",
+                "not allowed with zone = \"continuous\" (h_c follows from the work of adhesion there); to give h_c write zone = \"fixed\"",
+            ));
+        }
+        if self.jkr_enabled() && !self.vdw_enabled() && zone == AdhesionZone::Continuous {
+            return Err(KeyError::new(
+                "interactions.jkr.zone",
+                "\"continuous\" (the default) needs interactions.vdw.enabled = true (h_c is where the JKR force meets van der Waals); with vdW off write zone = \"fixed\" and a work_of_adhesion",
+            ));
         }
         if self.jkr_enabled()
             && !self.vdw_enabled()
@@ -169,11 +214,14 @@ impl InteractionsSection {
         Ok(())
     }
 
-    /// The section with every default filled in (for scene.resolved.toml). A work of adhesion
-    /// left to continuity stays absent (it is per pair; the resolved pairs record it).
-    /// `temperature` (K) and `debye_length` (m) give the default force tolerance.
+    /// The section with every default filled in (for scene.resolved.toml): the zone always,
+    /// `cutoff_gap` in the "fixed" zone only. A work of adhesion left to its default stays absent
+    /// (its source follows from the zone; the resolved pairs record its value).
+    /// `temperature` (K) and `debye_length` (m) give the default force tolerance. Validated
+    /// sections only.
     pub fn with_defaults(&self, temperature: f64, debye_length: f64) -> InteractionsSection {
         let jkr = self.jkr.clone().unwrap_or_default();
+        let zone = self.jkr_zone().unwrap_or(AdhesionZone::Continuous);
         InteractionsSection {
             vdw: Some(VdwSection {
                 enabled: Some(self.vdw_enabled()),
@@ -184,7 +232,8 @@ impl InteractionsSection {
             edl: Some(EdlSection { enabled: Some(self.edl_enabled()) }),
             jkr: Some(JkrSection {
                 enabled: Some(self.jkr_enabled()),
-                cutoff_gap: Some(jkr.cutoff_gap.unwrap_or(DEFAULT_CUTOFF_GAP)),
+                zone: Some(zone.name().to_string()),
+                cutoff_gap: (zone == AdhesionZone::Fixed).then(|| jkr.cutoff_gap.unwrap_or(DEFAULT_CUTOFF_GAP)),
                 work_of_adhesion: jkr.work_of_adhesion,
             }),
             force_tolerance: Some(
@@ -203,15 +252,25 @@ impl InteractionsSection {
         let jkr_section = full.jkr.as_ref().expect("filled");
         let hamaker = vdw_section.hamaker_constant.expect("filled");
         let (vdw_on, edl_on, jkr_on) = (self.vdw_enabled(), self.edl_enabled(), self.jkr_enabled());
-        let h_c = jkr_section.cutoff_gap.expect("filled");
-        let work = jkr_section.work_of_adhesion.map_or(WorkOfAdhesion::ContinuousWithVdw, WorkOfAdhesion::Given);
+        let zone = self.jkr_zone()?;
+        let work = match (jkr_section.work_of_adhesion, zone) {
+            (Some(w), _) => WorkOfAdhesion::Given(w),
+            (None, AdhesionZone::Continuous) => WorkOfAdhesion::HamakerSurfaceEnergy,
+            (None, AdhesionZone::Fixed) => WorkOfAdhesion::ContinuousWithVdw,
+        };
         let tolerance = full.force_tolerance.expect("filled");
         let kappa = 1.0 / chemistry.debye_length_m;
         let vdw = vdw_on.then(|| VanDerWaals::new(hamaker));
-        let attraction = if jkr_on {
-            Some(Attraction::Adhesive(AdhesiveVdw { vdw, cutoff_gap: h_c, work_of_adhesion: work }))
-        } else {
-            vdw.map(Attraction::Vdw)
+        // The attraction of a species pair at its nominal radii (the continuous zone's h_c
+        // depends on them, by O(h_c/R)).
+        let attraction_of = |ri: f64, rj: f64| -> Option<Attraction> {
+            if !jkr_on {
+                return vdw.map(Attraction::Vdw);
+            }
+            Some(Attraction::Adhesive(match (zone, vdw) {
+                (AdhesionZone::Continuous, Some(v)) => AdhesiveVdw::continuous(v, work, ri, rj),
+                _ => AdhesiveVdw::fixed(vdw, jkr_section.cutoff_gap.unwrap_or(DEFAULT_CUTOFF_GAP), work),
+            }))
         };
         let mut pairs = Vec::new();
         for (i, si) in species.iter().enumerate() {
@@ -233,6 +292,7 @@ impl InteractionsSection {
                 } else {
                     None
                 };
+                let attraction = attraction_of(si.radius_m, sj.radius_m);
                 let law = DlvoPair { attraction, double_layer };
                 let work_of_adhesion_j_per_m2 = match attraction {
                     Some(Attraction::Adhesive(a)) => Some(a.work_of_adhesion(si.radius_m, sj.radius_m)),
@@ -242,6 +302,7 @@ impl InteractionsSection {
                     species_i: si.name.clone(),
                     species_j: sj.name.clone(),
                     work_of_adhesion_j_per_m2,
+                    jkr_cutoff_gap_m: attraction.and_then(|a| a.jkr_cutoff_gap()),
                     cutoff_gap_m: cutoff_gap(&law, si.max_radius_m, sj.max_radius_m, tolerance),
                     law,
                 });
@@ -252,11 +313,8 @@ impl InteractionsSection {
             hamaker_constant_j: hamaker,
             edl_enabled: edl_on,
             jkr_enabled: jkr_on,
-            jkr_cutoff_gap_m: h_c,
-            work_of_adhesion_source: match work {
-                WorkOfAdhesion::Given(_) => "given".to_string(),
-                WorkOfAdhesion::ContinuousWithVdw => "continuous_with_vdw".to_string(),
-            },
+            jkr_zone: zone.name().to_string(),
+            work_of_adhesion_source: work.name().to_string(),
             force_tolerance_n: tolerance,
             pairs,
         })
@@ -349,8 +407,15 @@ pub fn surface_forces_description(
     }
     if i.jkr_enabled {
         let w: Vec<String> = i.pairs.iter().filter_map(|p| p.work_of_adhesion_j_per_m2).map(|w| format!("{w:.3e}")).collect();
-        let w = if w.is_empty() { String::new() } else { format!(", W = {} J/m^2", w.join("/")) };
-        on.push(format!("JKR cutoff gap {:e} m{w}", i.jkr_cutoff_gap_m));
+        let w = if w.is_empty() { String::new() } else { format!(", W = {} J/m^2 ({})", w.join("/"), i.work_of_adhesion_source) };
+        let mut gaps: Vec<String> = Vec::new();
+        for g in i.pairs.iter().filter_map(|p| p.jkr_cutoff_gap_m) {
+            let g = format!("{g:.3e}");
+            if !gaps.contains(&g) {
+                gaps.push(g);
+            }
+        }
+        on.push(format!("JKR zone {}, cutoff gap {} m{w}", i.jkr_zone, gaps.join("/")));
     }
     if on.is_empty() {
         "surface forces: none ([interactions] is present, every model has `enabled = false`)".to_string()

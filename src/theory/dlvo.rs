@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::edl::DoubleLayer;
-use super::jkr::AdhesiveVdw;
+use super::jkr::{AdhesionZone, AdhesiveVdw};
 use super::pair::PairLaw;
 use super::quadrature;
 use super::vdw::{CONTACT_SEPARATION, VanDerWaals};
@@ -38,7 +38,8 @@ impl Attraction {
         }
     }
 
-    /// The JKR cutoff gap, if JKR is on.
+    /// The JKR cutoff gap h_c of this species pair's law (m), if JKR is on: the given one
+    /// (fixed zone) or the one of the pair's nominal radii (continuous zone).
     pub fn jkr_cutoff_gap(&self) -> Option<f64> {
         match self {
             Attraction::Vdw(_) => None,
@@ -323,6 +324,8 @@ pub struct DlvoReport {
     pub temperature_k: f64,
     /// JKR work of adhesion in effect (J/m^2), if JKR is on.
     pub work_of_adhesion_j_per_m2: Option<f64>,
+    /// What the JKR zone does to the barrier and W, if JKR is on.
+    pub adhesion_zone: Option<AdhesionZoneEffect>,
     /// Primary well, barrier, secondary minimum ([`profile_features`]).
     pub features: ProfileFeatures,
     pub stability_ratio: StabilityRatio,
@@ -330,6 +333,48 @@ pub struct DlvoReport {
     pub force_tolerance_n: f64,
     pub cutoff_gap_m: f64,
     pub profile: Vec<ProfilePoint>,
+}
+
+/// What the JKR adhesion zone of a pair does: its h_c and W, and the barrier and stability
+/// ratio of plain DLVO (vdW down to D0 plus the double layer, no JKR) to set against the law's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdhesionZoneEffect {
+    pub zone: AdhesionZone,
+    /// h_c (m).
+    pub cutoff_gap_m: f64,
+    /// W (J/m^2).
+    pub work_of_adhesion_j_per_m2: f64,
+    /// Plain DLVO's features and Fuchs W; `None` when vdW is off (no plain DLVO to compare).
+    pub plain_dlvo: Option<(ProfileFeatures, StabilityRatio)>,
+}
+
+/// Profile features on [D0, cutoff] and the Fuchs W of `pair`, with the gaps that mark its
+/// features (for the profile grid), `lambda` the Debye length (m).
+fn features_and_stability(
+    pair: &DlvoPair,
+    ri: f64,
+    rj: f64,
+    temperature: f64,
+    force_tolerance: f64,
+    lambda: f64,
+) -> Result<(ProfileFeatures, StabilityRatio, f64, Vec<f64>), Error> {
+    let h_lo = CONTACT_SEPARATION;
+    let h_cut = cutoff_gap(pair, ri, rj, force_tolerance).unwrap_or(10.0 * lambda).max(2.0 * h_lo);
+    let features = profile_features(pair, ri, rj, temperature, h_lo, h_cut);
+    let jkr_gap = pair.attraction.and_then(|a| a.jkr_cutoff_gap());
+    let mut breakpoints: Vec<f64> = [
+        features.barrier.map(|b| b.gap_m),
+        features.secondary_minimum.map(|m| m.gap_m),
+        features.primary_minimum.map(|m| m.gap_m),
+        jkr_gap,
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    breakpoints.extend((1..=20).map(|k| k as f64 * lambda));
+    let stability_ratio = fuchs_stability_ratio(&|h| pair.energy(h, ri, rj), ri + rj, temperature, &breakpoints, 1e-10)
+        .map_err(|e| Error::Runtime(format!("Fuchs stability ratio: {e}")))?;
+    Ok((features, stability_ratio, h_cut, breakpoints))
 }
 
 /// Analyses `pair` for radii `ri`, `rj` at `temperature` (K): barrier and secondary minimum
@@ -346,23 +391,29 @@ pub fn dlvo_report(
 ) -> Result<DlvoReport, Error> {
     let kt = BOLTZMANN * temperature;
     let h_lo = CONTACT_SEPARATION;
-    let h_cut = cutoff_gap(pair, ri, rj, force_tolerance).unwrap_or(10.0 * context.debye_length_m).max(2.0 * h_lo);
-    let features = profile_features(pair, ri, rj, temperature, h_lo, h_cut);
-    let (barrier, secondary_minimum) = (features.barrier, features.secondary_minimum);
-    let jkr_gap = pair.attraction.and_then(|a| a.jkr_cutoff_gap());
-    let mut breakpoints: Vec<f64> = [
-        barrier.map(|b| b.gap_m),
-        secondary_minimum.map(|m| m.gap_m),
-        features.primary_minimum.map(|m| m.gap_m),
-        jkr_gap,
-    ]
-        .into_iter()
-        .flatten()
-        .collect();
     let lambda = context.debye_length_m;
-    breakpoints.extend((1..=20).map(|k| k as f64 * lambda));
-    let stability_ratio = fuchs_stability_ratio(&|h| pair.energy(h, ri, rj), ri + rj, temperature, &breakpoints, 1e-10)
-        .map_err(|e| Error::Runtime(format!("Fuchs stability ratio: {e}")))?;
+    let (features, stability_ratio, h_cut, breakpoints) =
+        features_and_stability(pair, ri, rj, temperature, force_tolerance, lambda)?;
+    let jkr_gap = pair.attraction.and_then(|a| a.jkr_cutoff_gap());
+    let adhesion_zone = match pair.attraction {
+        Some(Attraction::Adhesive(a)) => {
+            let plain_dlvo = match a.vdw {
+                Some(v) => {
+                    let plain = DlvoPair { attraction: Some(Attraction::Vdw(v)), double_layer: pair.double_layer };
+                    let (f, w, _, _) = features_and_stability(&plain, ri, rj, temperature, force_tolerance, lambda)?;
+                    Some((f, w))
+                }
+                None => None,
+            };
+            Some(AdhesionZoneEffect {
+                zone: a.zone,
+                cutoff_gap_m: a.cutoff_gap,
+                work_of_adhesion_j_per_m2: a.work_of_adhesion(ri, rj),
+                plain_dlvo,
+            })
+        }
+        _ => None,
+    };
     let resolution = jkr_gap.map_or(lambda, |g| g.min(lambda)) / 20.0;
     let profile = profile_gaps(h_lo, h_cut, resolution, &breakpoints)
         .into_iter()
@@ -381,6 +432,7 @@ pub fn dlvo_report(
         radius_j_m: rj,
         temperature_k: temperature,
         work_of_adhesion_j_per_m2,
+        adhesion_zone,
         features,
         stability_ratio,
         force_tolerance_n: force_tolerance,
@@ -459,6 +511,35 @@ impl fmt::Display for DlvoReport {
             "cutoff gap: {:.4} nm (|F| < {:.3e} N beyond it)",
             self.cutoff_gap_m * 1e9,
             self.force_tolerance_n
+        )?;
+        if let Some(z) = &self.adhesion_zone {
+            write!(f, "\n{z:}; barrier {}, W {:.4e}", barrier_summary(&self.features), self.stability_ratio.w)?;
+            match &z.plain_dlvo {
+                Some((pf, pw)) => write!(f, " (plain DLVO: {}, W {:.4e})", barrier_summary(pf), pw.w)?,
+                None => write!(f, " (plain DLVO: none, van der Waals is off)")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Display for AdhesionZoneEffect {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "JKR zone {}: h_c {:.4} nm, W_adh {:.4e} J/m^2",
+            self.zone.name(),
+            self.cutoff_gap_m * 1e9,
+            self.work_of_adhesion_j_per_m2
         )
+    }
+}
+
+/// "38.30 kT at 1.812 nm", "27.0 kT at contact (0.165 nm)" or "none".
+fn barrier_summary(features: &ProfileFeatures) -> String {
+    match features.barrier {
+        Some(b) if features.barrier_at_contact => format!("{:.4} kT at contact ({:.4} nm)", b.energy_kt, b.gap_m * 1e9),
+        Some(b) => format!("{:.4} kT at {:.4} nm", b.energy_kt, b.gap_m * 1e9),
+        None => "none".to_string(),
     }
 }
