@@ -112,14 +112,20 @@ fn without_friction_and_rolling_resistance_a_dimer_turns_faster_than_a_rigid_one
 
 #[test]
 fn weak_bonds_that_yield_next_to_held_ones_do_not_throw_particles_at_twice_the_auto_step() {
-    // The example scene (JKR from continuity: 26 pN bonds, rolling caps 6e-19 N m, which the
-    // van der Waals pull of a neighbour exceeds) at seed 2 and 2x auto: when clusters were
-    // welded whatever their bonds' loads, a yielding bond beside held (unbounded) ones left a
-    // stalled solve with 0.3 um corrections, and at step 9364 two particles overlapped by 74 %
-    // of R*. Now such a cluster is left to the capped sweeps.
+    // The example scene with its JKR zone as it was then (zone "fixed": 4 nm, W from
+    // continuity: 26 pN bonds, rolling caps 6e-19 N m, which the van der Waals pull of a
+    // neighbour exceeds) at seed 2 and 2x auto: when clusters were welded whatever their bonds'
+    // loads, a yielding bond beside held (unbounded) ones left a stalled solve with 0.3 um
+    // corrections, and at step 9364 two particles overlapped by 74 % of R*. Now such a cluster
+    // is left to the capped sweeps. (The example's default zone, "continuous", gives 450x
+    // stronger bonds, which do not yield like this.)
     use flocdem::scene::{Scene, TimeStep};
+    use flocdem::scene::interactions::JkrSection;
     let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/flocculation.toml");
     let mut s = Scene::load(&file).unwrap();
+    let interactions = s.interactions.as_mut().expect("the example has [interactions]");
+    assert!(interactions.jkr.is_none(), "the example's JKR is at its defaults");
+    interactions.jkr = Some(JkrSection { zone: Some("fixed".into()), ..Default::default() });
     s.run.seed = Some(2);
     let auto = s.clone().resolve(&file).unwrap().run.dt();
     s.run.dt = Some(TimeStep::Value(2.0 * auto));

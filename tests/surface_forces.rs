@@ -131,6 +131,8 @@ fn verlet_list_forces_equal_a_brute_force_sum_over_all_pairs_as_particles_move()
     let interactions = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
     let law = interactions.pairs[0].law;
     let cutoff = interactions.pairs[0].cutoff_gap_m.unwrap();
+    // The JKR gap of the pair (default zone "continuous": 0.59 nm for W = 1e-3 J/m^2).
+    let hc = law.attraction.and_then(|a| a.jkr_cutoff_gap()).unwrap();
     let b = s.domain.sim_box();
     let mut compared = 0;
     for round in 0..30 {
@@ -141,7 +143,7 @@ fn verlet_list_forces_equal_a_brute_force_sum_over_all_pairs_as_particles_move()
                 let d = b.minimum_image(&positions[i], &positions[j]);
                 let h = d.norm() - 2.0 * R;
                 let fh = law.force(h, R, R);
-                if h > cutoff || (h < 4e-9 && fh < 0.0) {
+                if h > cutoff || (h < hc && fh < 0.0) {
                     continue;
                 }
                 reference[j] += d / d.norm() * fh;
@@ -201,18 +203,21 @@ fn unresolved_capture_lands_the_pair_in_contact_and_is_counted() {
         steps = 10
         "#
     ));
+    // The JKR gap h_c where the pull-off force of W = 1e-3 J/m^2 meets vdW (zone "continuous").
+    let hc = s.surface_interactions(Path::new(".")).unwrap().1.unwrap().pairs[0].jkr_cutoff_gap_m.unwrap();
+    assert!((hc - 0.59e-9).abs() < 0.01e-9, "{hc:e}");
     let c = Vec3::new(1e-5, 1e-5, 1e-5);
     let h0 = 20e-9;
     let mut w = world_with(&s, vec![c - Vec3::new(R + h0 / 2.0, 0.0, 0.0), c + Vec3::new(R + h0 / 2.0, 0.0, 0.0)], R);
     w.step().unwrap();
     let gap = (w.positions()[1] - w.positions()[0]).norm() - 2.0 * R;
-    assert!((gap - 2e-9).abs() < 1e-12, "landed at {gap:e} m, the limiter aims at h_c/2 = 2 nm");
+    assert!((gap - hc / 2.0).abs() < 1e-12, "landed at {gap:e} m, the limiter aims at h_c/2 = {:e} m", hc / 2.0);
     assert_eq!(w.capture_limited_pairs(), 1);
     for _ in 0..100 {
         w.step().unwrap();
     }
     let gap = (w.positions()[1] - w.positions()[0]).norm() - 2.0 * R;
-    assert!(gap < 4e-9 && gap > -1e-3 * R, "bonded pair at {gap:e} m");
+    assert!(gap < hc && gap > -1e-3 * R, "bonded pair at {gap:e} m");
     assert_eq!(w.capture_limited_pairs(), 1, "a bonded pair is not limited again");
 }
 

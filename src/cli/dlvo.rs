@@ -1,6 +1,8 @@
 //! `flocdem dlvo SCENE [-o PROFILE.csv] [--pair A,B]`: the interaction profile of a particle pair
-//! in a scene: Debye length, zetas, barrier, secondary minimum, Fuchs stability ratio, and
-//! optionally the profile as `gap_m,force_N,energy_kT`.
+//! in a scene: Debye length, zetas, barrier, secondary minimum, Fuchs stability ratio, with JKR
+//! on one line `JKR zone ZONE: h_c, W_adh; barrier, W (plain DLVO: barrier, W)` setting the
+//! adhesion zone's barrier and W against plain DLVO's (vdW down to 0.165 nm plus the double
+//! layer, no JKR), and optionally the profile as `gap_m,force_N,energy_kT`.
 
 use crate::error::{Error, Result};
 use crate::theory::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_csv};

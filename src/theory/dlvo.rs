@@ -1,6 +1,7 @@
 //! The total DLVO pair interaction (van der Waals, or JKR below h_c, plus the double layer) and
 //! what a user reads off it: barrier, secondary minimum, Fuchs stability ratio, the cutoff gap,
-//! and the `flocdem dlvo` report and profile CSV.
+//! and the `flocdem dlvo` report (with what the JKR adhesion zone does against plain DLVO,
+//! [`AdhesionZoneEffect`]) and profile CSV.
 
 use std::fmt;
 use std::io::Write;

@@ -154,6 +154,7 @@ pub fn suspension_text(n: usize, phi: f64, chemistry: &str, duration: f64, dt: &
         enabled = true
         [interactions.jkr]
         enabled = true
+        zone = "fixed"                # h_c = 4 nm: the capture gap of docs/benchmarks.md's rates
         work_of_adhesion = 1e-3
         [run]
         dt = {dt}
