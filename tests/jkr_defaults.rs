@@ -296,3 +296,39 @@ fn bad_jkr_keys_exit_2_with_one_line_naming_the_key() {
     );
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
 }
+
+#[test]
+fn the_resolved_scene_records_zone_w_source_and_h_c_and_loads_back_to_the_same_law() {
+    use flocdem::scene::Scene;
+    use std::path::Path;
+    let file = Path::new("scene.toml");
+    let two_species = "[[species]]\nname = \"big\"\ncount = 2\nvolume_fraction = 0.01\nradius = 0.5e-6\ndensity = 1080.0\n\
+                       [[species]]\nname = \"small\"\ncount = 2\nvolume_fraction = 0.00064\nradius = 0.2e-6\ndensity = 1080.0\n\
+                       [run]\nsteps = 1\n[interactions]\n[interactions.jkr]\n";
+    for (jkr, zone, source) in [
+        ("", "continuous", "hamaker_surface_energy"),
+        ("work_of_adhesion = 1e-3", "continuous", "given"),
+        ("zone = \"fixed\"", "fixed", "continuous_with_vdw"),
+        ("cutoff_gap = 2e-9\nwork_of_adhesion = 1e-3", "fixed", "given"),
+    ] {
+        let written = Scene::parse(&format!("{two_species}{jkr}\n"), file).unwrap();
+        let resolved = written.resolve(file).unwrap();
+        let text = written.resolved_text(&resolved, file).unwrap();
+        assert!(text.contains(&format!("zone = \"{zone}\"")), "{jkr}: {text}");
+        assert_eq!(text.contains("\ncutoff_gap = "), zone == "fixed", "{jkr}: {text}");
+        assert!(text.contains(&format!("# work_of_adhesion_source = \"{source}\"")), "{jkr}: {text}");
+        assert_eq!(text.matches("# jkr_cutoff_gap_m = ").count(), 3, "{jkr}: {text}");
+        assert_eq!(text.matches("# work_of_adhesion_j_per_m2 = ").count(), 3, "{jkr}: {text}");
+        let laws = |s: &Scene| {
+            let inter = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
+            inter.pairs.iter().map(|p| (p.law, p.jkr_cutoff_gap_m, p.work_of_adhesion_j_per_m2)).collect::<Vec<_>>()
+        };
+        let again = Scene::parse(&text, file).unwrap().resolve(file).unwrap();
+        assert_eq!(laws(&again), laws(&resolved), "{jkr}");
+        // The continuous zone's h_c is per species pair (radius dependent, by O(h_c/R)).
+        if zone == "continuous" {
+            let gaps: Vec<f64> = laws(&resolved).iter().map(|l| l.1.unwrap()).collect();
+            assert!(gaps[0] != gaps[1] && (gaps[0] / gaps[1] - 1.0).abs() < 1e-2, "{gaps:?}");
+        }
+    }
+}
