@@ -2,6 +2,10 @@
 //! what a user reads off it: barrier, secondary minimum, Fuchs stability ratio, the cutoff gap,
 //! and the `flocdem dlvo` report (with what the JKR adhesion zone does against plain DLVO,
 //! [`AdhesionZoneEffect`]) and profile CSV.
+//!
+//! Length: over 500 lines because the pair law and the `flocdem dlvo` report built on it
+//! (features, Fuchs W, the JKR zone against plain DLVO, the CSV) live together; the report,
+//! from [`DlvoReport`] on, is the part to split out.
 
 use std::fmt;
 use std::io::Write;
