@@ -9,6 +9,10 @@ use crate::theory::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_cs
 use crate::scene::Scene;
 use crate::timestep::interaction::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
 use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index, surface_forces_description};
+use crate::constants::BOLTZMANN;
+use crate::theory::particle::ParticleProps;
+use crate::theory::vdw::CONTACT_SEPARATION;
+use crate::timestep::encounter::{self, PairMotion};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `flocdem dlvo`.
@@ -35,6 +39,9 @@ pub struct DlvoOutcome {
     pub interaction_time_step_s: Option<f64>,
     /// The step resolving only open encounters (`resolve_encounters`), s.
     pub encounter_time_step_s: Option<f64>,
+    /// What a run's step does with the pair's barrier, as `flocdem run` says at its start
+    /// (`None` without Brownian motion).
+    pub encounter: Option<String>,
 }
 
 impl std::fmt::Display for DlvoOutcome {
@@ -46,6 +53,9 @@ impl std::fmt::Display for DlvoOutcome {
         }
         if let Some(dt) = self.encounter_time_step_s {
             write!(f, "\nencounter time step (gaps with capture probability below {DEFAULT_COMMITTED_CAPTURE}): {dt:.4e} s")?;
+        }
+        if let Some(e) = &self.encounter {
+            write!(f, "\nat the run's step: {e}")?;
         }
         Ok(())
     }
@@ -118,5 +128,23 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
     let interaction_time_step_s = interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION, None);
     let encounter_time_step_s =
         interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION, Some(DEFAULT_COMMITTED_CAPTURE));
-    Ok(DlvoOutcome { surface_forces, report, interaction_time_step_s, encounter_time_step_s })
+    let encounter = scene.brownian.enabled.unwrap_or(true).then(|| {
+        // The pair at the mean radii, Stokes drag, the scene's step: as the engine judges it.
+        let medium = scene.medium();
+        let gamma = |r: f64| ParticleProps::new(r, 1000.0, &medium, 0).gamma;
+        let motion = PairMotion {
+            ri: si.radius_m,
+            rj: sj.radius_m,
+            diffusivity: BOLTZMANN * chemistry.temperature_k * (1.0 / gamma(si.radius_m) + 1.0 / gamma(sj.radius_m)),
+            temperature: chemistry.temperature_k,
+            dt: scene.run.dt(),
+            planar: scene.is_planar(),
+            capture_gap: pair.law.attraction.and_then(|a| a.jkr_cutoff_gap()).unwrap_or(CONTACT_SEPARATION),
+            cutoff_gap: pair.cutoff_gap_m.unwrap_or(report.cutoff_gap_m),
+        };
+        let judged = encounter::encounter(&pair.law, &motion);
+        let w = (judged != encounter::Encounter::NoBarrier).then_some(report.stability_ratio.w).filter(|w| w.is_finite());
+        encounter::describe(&judged, &motion, w)
+    });
+    Ok(DlvoOutcome { surface_forces, report, interaction_time_step_s, encounter_time_step_s, encounter })
 }

@@ -70,9 +70,12 @@ use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, encounter
 /// What a capped solve leaves is taken back next step (overlap pushed out).
 const MAX_BOND_SWEEPS: usize = 60;
 
-/// A bond sticks (friction and rolling resistance act on it) once its gap is below this
-/// fraction of its bond gap: 40 pm for h_c = 4 nm, a hundred times what a converged solve leaves.
-const STICKING_GAP: f64 = 1e-2;
+/// A bond sticks (friction and rolling resistance act on it) once its gap is below this (m):
+/// 40 pm, a hundred times what a converged solve leaves of a 4 nm bond gap and a fifth of the
+/// continuous JKR zone's 0.19 nm. It was 1 % of the bond gap; with the 0.19 nm zone that is 1.9
+/// pm, which bonds closing under friction took many steps to reach, unwelded meanwhile: the
+/// flocculation example's 6 s took 44 s instead of 17 s.
+const STICKING_GAP: f64 = 40e-12;
 
 /// A solve whose largest correction has not fallen below STALL_RATIO x its best for
 /// STALLED_SWEEPS sweeps is stopped: closed loops of bonds with friction and rolling resistance
@@ -783,7 +786,7 @@ impl ForceModel for SurfaceForces {
                 // several steps), then sticks.
                 let sticks = self.solve_contact
                     && (self.friction > 0.0 || self.rolling > 0.0)
-                    && h <= STICKING_GAP * law.bond_gap
+                    && h <= STICKING_GAP
                     && self.last_bond_forces.contains_key(&(i, j));
                 let lengths = if !self.solve_contact {
                     (0.0, s)

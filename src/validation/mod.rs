@@ -6,6 +6,7 @@
 pub mod coagulation;
 pub mod contact;
 pub mod diffusion;
+pub mod encounters;
 pub mod scenes;
 pub mod sedimentation;
 pub mod surface;
@@ -54,6 +55,7 @@ pub fn run_all(quick: bool) -> Result<Vec<CaseResult>> {
     out.extend(contact::steady_contact_under_load()?);
     out.extend(surface::two_particle_cases(quick)?);
     out.extend(coagulation::coagulation_rates(quick)?);
+    out.extend(encounters::unresolved_barriers(quick)?);
     Ok(out)
 }
 

@@ -1,0 +1,111 @@
+//! Slow coagulation behind barriers the Brownian step does not resolve (issue 14, item 5): the
+//! encounter model's capture rate against the two-body rate k_fast / W, W by the Fuchs
+//! quadrature of the case's own pair law (`theory::dlvo::fuchs_stability_ratio`, written apart
+//! from the model's resistance integral and per-step calibration in `timestep::encounter`).
+//!
+//! Measured: the expected captures (the sum of the capture probabilities drawn), whose
+//! expectation is that of the captures and whose noise is far lower when captures are rare; in a
+//! dilute suspension (0.5 %: the reflected shells' crowding adds under 1 %) of N = 1000 cells over
+//! a time t they should be (1/2) N (N - 1) / V x k_fast / W x t. The statistical error of one
+//! 4 s run is about 7 % (measured over six seeds, tests/encounter_model.rs); the error quoted per
+//! case is the standard error over its seeds.
+
+use super::{CaseResult, mean_and_error};
+use crate::constants::BOLTZMANN;
+use crate::engine::World;
+use crate::error::Result;
+use crate::scene::Scene;
+use crate::theory::dlvo::fuchs_stability_ratio;
+use crate::theory::pair::PairLaw;
+use std::f64::consts::PI;
+use std::path::Path;
+
+const RADIUS: f64 = 0.5e-6;
+const COUNT: usize = 1000;
+const FRACTION: f64 = 0.005;
+
+fn scene_text(zeta: f64, ionic_strength: f64, duration: f64, seed: u64) -> String {
+    format!(
+        r#"
+name = "encounters"
+[[species]]
+name = "cells"
+count = {COUNT}
+volume_fraction = {FRACTION}
+radius = {RADIUS:e}
+density = 1080.0
+[chemistry]
+ionic_strength_mol_per_l = {ionic_strength}
+[chemistry.species.cells]
+zeta = {zeta}
+[interactions]
+[domain]
+boundary = "periodic"
+[gravity]
+enabled = false
+[run]
+duration = {duration}
+seed = {seed}
+"#
+    )
+}
+
+/// One run's expected captures over the two-body prediction, and the pair's W.
+fn one_run(zeta: f64, ionic_strength: f64, duration: f64, seed: u64) -> Result<(f64, f64)> {
+    let file = Path::new("validation.toml");
+    let scene = Scene::parse(&scene_text(zeta, ionic_strength, duration, seed), file)?.resolve(file)?;
+    let (_, interactions) = scene.surface_interactions(Path::new(".")).map_err(|e| crate::error::Error::Runtime(e.message))?;
+    let law = interactions.expect("[interactions] is set").pairs[0].law;
+    let temperature = scene.fluid.temperature.expect("resolved");
+    let viscosity = scene.fluid.viscosity.expect("resolved");
+    let energy = |h: f64| law.energy(h, RADIUS, RADIUS);
+    let w = fuchs_stability_ratio(&energy, 2.0 * RADIUS, temperature, &[1e-9, 2e-9, 4e-9, 8e-9], 1e-10)
+        .map_err(crate::error::Error::Runtime)?
+        .w;
+    let mut world = World::new(&scene, file)?;
+    for _ in 0..scene.run.steps.expect("resolved") {
+        world.step()?;
+    }
+    let volume = COUNT as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / FRACTION;
+    let k_fast = 8.0 * BOLTZMANN * temperature / (3.0 * viscosity);
+    let expected = 0.5 * (COUNT * (COUNT - 1)) as f64 / volume * k_fast / w * world.time();
+    Ok((world.encounter_counts().expected_captures / expected, w))
+}
+
+fn case(name: &str, zeta: f64, ionic_strength: f64, seeds: u64, claim: f64) -> Result<CaseResult> {
+    let mut ratios = Vec::new();
+    let mut w = 0.0;
+    for seed in 1..=seeds {
+        let (r, pair_w) = one_run(zeta, ionic_strength, 4.0, seed)?;
+        ratios.push(r);
+        w = pair_w;
+    }
+    let (mean, se) = if ratios.len() > 1 { mean_and_error(&ratios) } else { (ratios[0], 0.07) };
+    Ok(CaseResult {
+        case: name.to_string(),
+        reference: 1.0,
+        measured: mean,
+        tolerance: claim,
+        reason: format!(
+            "expected captures / (k_fast/W) two-body rate, W = {w:.4e} ({} mM, {:.1} mV), {seeds} run(s) of {COUNT} cells at 0.5 % for 4 s: standard error {:.1} %{}",
+            1e3 * ionic_strength,
+            1e3 * zeta,
+            100.0 * se,
+            if ratios.len() > 1 { "" } else { " (one run: the 7 % measured per run)" }
+        ),
+    })
+}
+
+/// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: one run, tolerance 20 % (about
+/// 3 standard errors). Full: also a W ~ 1e5 case at 1 mM and a W ~ 7e2 case at 100 mM (a barrier
+/// at 0.86 nm), six runs each, tolerance 12 % (about 4 standard errors of 3 %).
+pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
+    if quick {
+        return Ok(vec![case("encounter_model_w1e3_1mM", -0.010, 0.001, 1, 0.20)?]);
+    }
+    Ok(vec![
+        case("encounter_model_w1e3_1mM", -0.010, 0.001, 6, 0.12)?,
+        case("encounter_model_w1e5_1mM", -0.011, 0.001, 6, 0.12)?,
+        case("encounter_model_w7e2_100mM", -0.025, 0.1, 6, 0.12)?,
+    ])
+}
