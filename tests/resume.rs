@@ -350,3 +350,98 @@ fn a_second_run_or_resume_into_a_held_folder_is_refused_naming_the_holder_and_a_
     assert_eq!(status(&held), "finished");
     assert!(!held.join(".flocdem.lock").exists(), "a run that ends removes its lock file");
 }
+
+/// Scene text with bonds (default interactions: van der Waals and JKR; `chemistry` sets the
+/// charge), 1200 steps and a checkpoint every 300.
+fn bonded_scene(name: &str, domain: &str, count: usize, chemistry: &str) -> String {
+    format!(
+        r#"
+name = "{name}"
+[[species]]
+name = "cells"
+count = {count}
+volume_fraction = 0.08
+radius = 0.5e-6
+density = 1080.0
+[domain]
+{domain}
+[chemistry]
+{chemistry}
+[interactions]
+[run]
+steps = 1200
+seed = 5
+output_interval = 4e-3
+[output]
+checkpoint_interval_steps = 300
+"#
+    )
+}
+
+/// Runs `scene` whole, then for each scheduled checkpoint (steps 300, 600, 900) runs it again,
+/// kills it (SIGKILL) as soon as that checkpoint is on disk, resumes it, and compares every file
+/// with the whole run's.
+fn assert_resumes_exactly_after_each_checkpoint(root: &Path, name: &str, text: &str) {
+    let scene = root.join(format!("{name}.toml"));
+    std::fs::write(&scene, text).unwrap();
+    let whole = root.join(format!("{name}_whole"));
+    finish(&scene, &whole);
+    assert_eq!(status(&whole), "finished");
+    for checkpoint_step in [300u64, 600, 900] {
+        let cut = root.join(format!("{name}_cut{checkpoint_step}"));
+        let mut child = start(&scene, &cut);
+        let path = cut.join("checkpoint.bin");
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let step = path.exists().then(|| flocdem::engine::Checkpoint::read(&path).ok()).flatten().map(|c| c.world.step);
+            if step.is_some_and(|s| s >= checkpoint_step) || child.try_wait().unwrap().is_some() || Instant::now() > deadline {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        child.kill().ok();
+        child.wait().unwrap();
+        if status(&cut) == "finished" {
+            panic!("{name}: the run finished before it could be killed after step {checkpoint_step}");
+        }
+        assert_every_record_whole(&cut);
+        let out = resume(&cut);
+        assert!(out.status.success(), "{name} resume after {checkpoint_step}: {}", String::from_utf8_lossy(&out.stderr));
+        let (a, b) = (contents(&whole), contents(&cut));
+        assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>(), "{name}");
+        for ((file, x), (_, y)) in a.iter().zip(&b) {
+            assert!(x == y, "{name}: {} differs after a kill past step {checkpoint_step} and resume", file.display());
+        }
+    }
+}
+
+#[test]
+fn runs_with_bonds_resume_exactly_after_each_checkpoint_in_3d_periodic_walled_and_planar_boxes() {
+    let tmp = tempfile::tempdir().unwrap();
+    // pH 2.5, 100 mM: no barrier, fast aggregation; bonds form within the first checkpoint.
+    let fast = "pH = 2.5\nionic_strength_mol_per_l = 0.1";
+    for (name, domain, count) in [
+        ("periodic3d", "boundary = \"periodic\"", 150),
+        ("walls3d", "boundary = \"walls\"", 150),
+        ("planar", "planar = true\nboundary = \"periodic\"", 150),
+    ] {
+        let text = bonded_scene(name, domain, count, fast);
+        assert_resumes_exactly_after_each_checkpoint(tmp.path(), name, &text);
+        let whole = tmp.path().join(format!("{name}_whole"));
+        let timeseries = std::fs::read_to_string(whole.join("timeseries.csv")).unwrap();
+        let contacts: f64 = timeseries.lines().last().unwrap().split(',').nth(2).unwrap().parse().unwrap();
+        assert!(contacts > 0.0, "{name}: no bond formed, the test would not test bonds");
+    }
+}
+
+#[test]
+fn a_run_behind_a_barrier_resumes_exactly_with_the_encounter_models_draws() {
+    let tmp = tempfile::tempdir().unwrap();
+    // 10 mM, -14 mV: a 6.8 kT barrier 2.7 nm out, W = 1.8: the encounter model decides and captures.
+    let text = bonded_scene("barrier", "boundary = \"periodic\"", 150, "ionic_strength_mol_per_l = 0.01\n[chemistry.species.cells]\nzeta = -0.014");
+    assert_resumes_exactly_after_each_checkpoint(tmp.path(), "barrier", &text);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("barrier_whole/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["encounters"]["pairs"][0]["treatment"], "encounter_model", "{}", summary["encounters"]);
+    assert!(summary["encounters"]["counts"]["approaches"].as_u64().unwrap() > 0, "{}", summary["encounters"]);
+}

@@ -166,6 +166,24 @@ impl EncounterCounts {
         ]
     }
 
+    /// The counts as words, the expected captures as its bits: a checkpoint keeps them exactly
+    /// (JSON's decimal floats may not parse back to the same bits).
+    pub fn to_words(&self) -> [u64; 6] {
+        [self.approaches, self.captures, self.escapes, self.expected_captures.to_bits(), self.capture_limited, self.repulsion_limited]
+    }
+
+    /// The counts of [`Self::to_words`].
+    pub fn from_words(w: [u64; 6]) -> EncounterCounts {
+        EncounterCounts {
+            approaches: w[0],
+            captures: w[1],
+            escapes: w[2],
+            expected_captures: f64::from_bits(w[3]),
+            capture_limited: w[4],
+            repulsion_limited: w[5],
+        }
+    }
+
     /// What was counted since `earlier`.
     pub fn since(&self, earlier: &EncounterCounts) -> EncounterCounts {
         EncounterCounts {
@@ -481,6 +499,14 @@ impl SurfaceForces {
     /// Verlet skin (m).
     pub fn skin(&self) -> f64 {
         self.skin
+    }
+
+    /// Drops the neighbour list: the next step builds it afresh. Called at every checkpoint by
+    /// the run that writes it and by the run that resumes from it, so both build it from the same
+    /// positions at the same step: its order decides the order of the bond solve and of the
+    /// encounter model's draws.
+    pub fn forget_neighbours(&mut self) {
+        self.built_at.clear();
     }
 
     /// Neighbour-list builds so far.

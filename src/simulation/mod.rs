@@ -312,18 +312,19 @@ struct RecorderState {
     aggregates_rows: usize,
     sections_rows: Option<usize>,
     history: Vec<(f64, PopulationTotals)>,
-    /// The world's encounter counts at the checkpoint and at the last timeseries row.
+    /// The world's encounter counts at the checkpoint and at the last timeseries row
+    /// ([`EncounterCounts::to_words`]: exact).
     #[serde(default)]
-    counts: EncounterCounts,
+    counts: [u64; 6],
     #[serde(default)]
-    counts_at_last_row: EncounterCounts,
+    counts_at_last_row: [u64; 6],
 }
 
 impl Recorder {
     fn state(&self, world: &World) -> RecorderState {
         RecorderState {
-            counts: world.encounter_counts(),
-            counts_at_last_row: self.counts_at_last_row,
+            counts: world.encounter_counts().to_words(),
+            counts_at_last_row: self.counts_at_last_row.to_words(),
             snapshots: self.snapshots,
             timeseries_rows: self.timeseries.rows(),
             aggregates_rows: self.aggregates.rows(),
@@ -360,7 +361,7 @@ impl Recorder {
             snapshots: state.snapshots,
             history: state.history,
             last: None,
-            counts_at_last_row: state.counts_at_last_row,
+            counts_at_last_row: EncounterCounts::from_words(state.counts_at_last_row),
         })
     }
 
@@ -511,7 +512,7 @@ impl Simulation {
         let state: RecorderState = serde_json::from_str(&checkpoint.run_state)
             .map_err(|e| Error::input(&checkpoint_path, format!("recorder state unreadable: {e}")))?;
         let mut world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
-        world.set_encounter_counts(state.counts);
+        world.set_encounter_counts(EncounterCounts::from_words(state.counts));
         // A kill during a write leaves its temporary file; the resumed run writes that file again.
         crate::files::remove_leftover_temporaries(dir)?;
         let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;

@@ -179,6 +179,9 @@ impl World {
         }
         self.physics = physics;
         self.bodies = bodies;
+        if let Some(surface) = &mut self.surface {
+            surface.forget_neighbours();
+        }
         if let Some(images) = &self.images {
             self.images = Some(crate::engine::periodic::PeriodicImages::new(&self.sim_box, images.margin(), images.skin()));
         }
