@@ -35,6 +35,13 @@
 //!   resolve those approaches (their rate then rests on the limiter, not on the force law;
 //!   `[run] resolve_interactions = true` picks a step that does).
 //!
+//! * *Encounter zone* (species pairs whose barrier the step does not resolve,
+//!   [`crate::timestep::encounter`]): inside the zone's edge gap no force is applied; after the
+//!   free step, a pair that ends inside the edge is captured with the zone's probability (a
+//!   constraint lands it at half its bond gap) or else reflected about the edge, and every
+//!   watched pair is kept clear of its barrier unless captured (`decide_encounters`), so the
+//!   two-body capture rate is the radial problem's k_fast / W at any step.
+//!
 //! Both regimes apply forces as equal and opposite pairs: total momentum is conserved to round-off.
 //!
 //! **Contact mechanics of bonds.** With the constraint contact, the bond solve also gives each

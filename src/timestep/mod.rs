@@ -8,6 +8,8 @@
 //! - [`interaction`]: the step resolving the surface forces' interaction range at every gap.
 //! - [`contact`]: the spring-dashpot contact's rule and refusal.
 //! - [`choice`]: which rule chose a scene's step, as scene.resolved.toml records it.
+//! - [`encounter`]: whether the step resolves a pair's barrier, and the encounter model's zone and
+//!   capture probability where it does not.
 
 pub mod brownian;
 pub mod choice;
