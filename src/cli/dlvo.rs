@@ -9,9 +9,7 @@ use crate::theory::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_cs
 use crate::scene::Scene;
 use crate::timestep::interaction::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
 use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index, surface_forces_description};
-use crate::constants::BOLTZMANN;
 use crate::theory::particle::ParticleProps;
-use crate::theory::vdw::CONTACT_SEPARATION;
 use crate::timestep::encounter::{self, PairMotion};
 use std::path::{Path, PathBuf};
 
@@ -131,19 +129,20 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
     let encounter = scene.brownian.enabled.unwrap_or(true).then(|| {
         // The pair at the mean radii, Stokes drag, the scene's step: as the engine judges it.
         let medium = scene.medium();
-        let gamma = |r: f64| ParticleProps::new(r, 1000.0, &medium, 0).gamma;
+        // Stokes-Einstein (the density does not enter it).
+        let diffusivity = |r: f64| ParticleProps::new(r, 1000.0, &medium, 0).diffusion_coefficient(chemistry.temperature_k);
         let motion = PairMotion {
             ri: si.radius_m,
             rj: sj.radius_m,
-            diffusivity: BOLTZMANN * chemistry.temperature_k * (1.0 / gamma(si.radius_m) + 1.0 / gamma(sj.radius_m)),
+            diffusivity: diffusivity(si.radius_m) + diffusivity(sj.radius_m),
             temperature: chemistry.temperature_k,
             dt: scene.run.dt(),
             planar: scene.is_planar(),
-            capture_gap: pair.law.attraction.and_then(|a| a.jkr_cutoff_gap()).unwrap_or(CONTACT_SEPARATION),
+            capture_gap: pair.law.bond_gap(),
             cutoff_gap: pair.cutoff_gap_m.unwrap_or(report.cutoff_gap_m),
         };
         let judged = encounter::encounter(&pair.law, &motion);
-        let w = (judged != encounter::Encounter::NoBarrier).then_some(report.stability_ratio.w).filter(|w| w.is_finite());
+        let w = judged.barrier().map(|_| report.stability_ratio.w).filter(|w| w.is_finite());
         encounter::describe(&judged, &motion, w)
     });
     Ok(DlvoOutcome { surface_forces, report, interaction_time_step_s, encounter_time_step_s, encounter })

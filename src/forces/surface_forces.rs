@@ -248,10 +248,8 @@ pub struct SurfaceForces {
     /// Sweeps of the bond solve so far.
     sweeps: u64,
     rebuilds: u64,
-    capture_limited: u64,
-    repulsion_limited: u64,
     /// The encounter model's inputs, and each radii pair's zone (keyed by the radii's bits).
-    encounter: Option<EncounterSettings>,
+    encounter: EncounterSettings,
     zones: std::collections::HashMap<(u64, u64), Option<EncounterZone>>,
     /// Listed pairs of zone laws that may end a step inside their edge: neighbour index, start
     /// offset, and whether they started inside.
@@ -312,13 +310,9 @@ fn set_zones(
             if let Encounter::Zone(barrier, zone) = e {
                 law.zone = Some((zone.edge_gap_m, barrier.gap_m));
             }
-            let stability_ratio = (e != Encounter::NoBarrier).then(|| {
+            let stability_ratio = e.barrier().and_then(|b| {
                 let energy = |h: f64| law.law.energy(h, ra, rb);
-                let breaks: Vec<f64> = match e {
-                    Encounter::Zone(b, _) | Encounter::Resolved(b) | Encounter::Weak(b, _) | Encounter::NoWell(b) => vec![b.gap_m],
-                    Encounter::NoBarrier => Vec::new(),
-                };
-                fuchs_stability_ratio(&energy, ra + rb, settings.temperature, &breaks, 1e-8).map_or(f64::NAN, |w| w.w)
+                fuchs_stability_ratio(&energy, ra + rb, settings.temperature, &[b.gap_m], 1e-8).ok().map(|w| w.w)
             }).filter(|w| w.is_finite());
             out.push(SpeciesJudgement { species: (a as u32, b as u32), encounter: e, motion, stability_ratio });
         }
@@ -346,7 +340,7 @@ impl SurfaceForces {
                 p.law.is_active().then(|| SpeciesPairLaw {
                     law: p.law,
                     cutoff_gap,
-                    bond_gap: p.law.attraction.and_then(|a| a.jkr_cutoff_gap()).unwrap_or(CONTACT_SEPARATION),
+                    bond_gap: p.law.bond_gap(),
                     repulsion_range: p.law.double_layer.map_or(f64::INFINITY, |e| e.debye_length()),
                     zone: None,
                 })
@@ -392,9 +386,7 @@ impl SurfaceForces {
             watch: Vec::new(),
             last_bond_forces: std::collections::HashMap::new(),
             rebuilds: 0,
-            capture_limited: 0,
-            repulsion_limited: 0,
-            encounter: settings.brownian.then_some(settings),
+            encounter: settings,
             zones: std::collections::HashMap::new(),
             zone_watch: Vec::new(),
             counts: EncounterCounts::default(),
@@ -409,19 +401,18 @@ impl SurfaceForces {
 
     /// The encounter model's counts so far, with the limiters'.
     pub fn encounter_counts(&self) -> EncounterCounts {
-        EncounterCounts { capture_limited: self.capture_limited, repulsion_limited: self.repulsion_limited, ..self.counts }
+        self.counts
     }
 
     /// Restores the counts of a checkpoint.
     pub fn set_encounter_counts(&mut self, counts: EncounterCounts) {
         self.counts = counts;
-        (self.capture_limited, self.repulsion_limited) = (counts.capture_limited, counts.repulsion_limited);
     }
 
     /// The zone of particles `i` and `j` (their radii's, cached), if their law has one.
     fn zone_of(&mut self, law: &SpeciesPairLaw, i: usize, j: usize, steps_noise: (f64, f64)) -> Option<EncounterZone> {
         let (edge, barrier_gap) = law.zone?;
-        let settings = self.encounter?;
+        let settings = self.encounter;
         let (ri, rj) = (self.radii[i].min(self.radii[j]), self.radii[i].max(self.radii[j]));
         let key = (ri.to_bits(), rj.to_bits());
         *self.zones.entry(key).or_insert_with(|| {
@@ -524,7 +515,7 @@ impl SurfaceForces {
     /// Pair-steps in which the capture limiter reduced an attraction (the step did not resolve
     /// that pair's approach; it landed in the bond zone instead).
     pub fn capture_limited_pairs(&self) -> u64 {
-        self.capture_limited
+        self.counts.capture_limited
     }
 
     /// Steps whose bond solve stopped at its sweep cap before converging (what it left is taken
@@ -540,7 +531,7 @@ impl SurfaceForces {
 
     /// Pair-steps in which a repulsion was reduced to one Debye length of drift.
     pub fn repulsion_limited_pairs(&self) -> u64 {
-        self.repulsion_limited
+        self.counts.repulsion_limited
     }
 
     /// The bonded pairs (i < j) of the last step: gap below the bond gap and attractive. These are
@@ -707,8 +698,9 @@ impl SurfaceForces {
     /// pair whose step ends inside its edge is captured with its zone's probability (a constraint
     /// lands it at half its bond gap, where it bonds next step), and otherwise, if it came from
     /// outside, reflected about the edge (a constraint sets its end distance to the mirror
-    /// image). A pair that started inside (placed there, or pushed there by its neighbours)
-    /// is only offered capture: reflecting it could fight the bonds that hold it.
+    /// image). A pair that started inside (placed there, or pushed there by its neighbours) is
+    /// not reflected, which could fight the bonds that hold it, but kept beyond its barrier's
+    /// top, as is every watched pair not captured.
     fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) {
         let watch = std::mem::take(&mut self.zone_watch);
         for &(k, d, inside) in &watch {
@@ -854,11 +846,11 @@ impl ForceModel for SurfaceForces {
                 let room = (h - 0.5 * law.bond_gap).max(0.0);
                 if -f * mobility > room {
                     f = -room / mobility;
-                    self.capture_limited += 1;
+                    self.counts.capture_limited += 1;
                 }
             } else if f * mobility > law.repulsion_range {
                 f = law.repulsion_range / mobility;
-                self.repulsion_limited += 1;
+                self.counts.repulsion_limited += 1;
             }
             let on_j = normal * f;
             forces[ju] += on_j;

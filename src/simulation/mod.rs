@@ -25,7 +25,7 @@ use crate::simulation::progress::Progress;
 use crate::simulation::report::{self as run_report, CoagulationReference, FinalMetrics};
 use crate::engine::{Checkpoint, World};
 use crate::forces::surface_forces::EncounterCounts;
-use crate::timestep::encounter::{self, Encounter};
+use crate::timestep::encounter;
 use crate::error::{Error, Result};
 use crate::io::aggregate_table::StreamedAggregateTable;
 use crate::files::write_atomically;
@@ -90,7 +90,7 @@ pub fn timeseries_header(dim: Dim) -> Vec<String> {
 pub struct EncounterJudgement {
     pub species_i: String,
     pub species_j: String,
-    /// "no_barrier", "no_well", "resolved", "too_weak" or "encounter_model".
+    /// [`encounter::Encounter::treatment`].
     pub treatment: String,
     /// The same in words, as the run's start line gives it.
     pub description: String,
@@ -119,17 +119,11 @@ pub fn encounter_judgements(scene: &Scene, world: &World) -> Vec<EncounterJudgem
         .encounter_judgements()
         .iter()
         .map(|j| {
-            let (treatment, barrier, zone) = match &j.encounter {
-                Encounter::NoBarrier => ("no_barrier", None, None),
-                Encounter::NoWell(b) => ("no_well", Some(*b), None),
-                Encounter::Resolved(b) => ("resolved", Some(*b), None),
-                Encounter::Weak(b, _) => ("too_weak", Some(*b), None),
-                Encounter::Zone(b, z) => ("encounter_model", Some(*b), Some(*z)),
-            };
+            let (barrier, zone) = (j.encounter.barrier(), j.encounter.zone());
             EncounterJudgement {
                 species_i: name(j.species.0),
                 species_j: name(j.species.1),
-                treatment: treatment.to_string(),
+                treatment: j.encounter.treatment().to_string(),
                 description: encounter::describe(&j.encounter, &j.motion, j.stability_ratio),
                 barrier_kt: barrier.map(|b| b.height_kt),
                 barrier_gap_m: barrier.map(|b| b.gap_m),

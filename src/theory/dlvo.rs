@@ -85,6 +85,12 @@ impl DlvoPair {
         self.attraction.is_some() || self.double_layer.is_some()
     }
 
+    /// Gap (m) below which an attractive pair is bonded: the JKR cutoff h_c with JKR on, else the
+    /// van der Waals contact separation (0.165 nm).
+    pub fn bond_gap(&self) -> f64 {
+        self.attraction.and_then(|a| a.jkr_cutoff_gap()).unwrap_or(CONTACT_SEPARATION)
+    }
+
     /// |F_attraction| + |F_double layer| at gap h (N): an upper bound on |F| that decreases
     /// with the gap beyond h_c, since each part does.
     pub fn force_bound(&self, h: f64, ri: f64, rj: f64) -> f64 {

@@ -130,6 +130,26 @@ impl Encounter {
             _ => None,
         }
     }
+
+    /// The barrier, if the pair has one.
+    pub fn barrier(&self) -> Option<Barrier> {
+        match *self {
+            Encounter::NoBarrier => None,
+            Encounter::NoWell(b) | Encounter::Resolved(b) | Encounter::Weak(b, _) | Encounter::Zone(b, _) => Some(b),
+        }
+    }
+
+    /// The treatment's name in summary.json: "no_barrier", "no_well", "resolved", "too_weak" or
+    /// "encounter_model".
+    pub fn treatment(&self) -> &'static str {
+        match self {
+            Encounter::NoBarrier => "no_barrier",
+            Encounter::NoWell(_) => "no_well",
+            Encounter::Resolved(_) => "resolved",
+            Encounter::Weak(..) => "too_weak",
+            Encounter::Zone(..) => "encounter_model",
+        }
+    }
 }
 
 fn energy_kt(law: &DlvoPair, m: &PairMotion, h: f64) -> f64 {
