@@ -8,6 +8,9 @@
 //! far less noise when captures are rare (W ~ 1e3: a few per run), so a run of a dilute
 //! suspension measures the two-body rate (1/2) N (N - 1) / V x k_fast / W directly.
 //!
+//! The scenes and the measurement are `flocdem validate`'s (`validation::encounters::scene_text`,
+//! default interactions, and `rate_ratio`).
+//!
 //! Statistics: six runs of 1000 cells at 0.5 % (4 s at dt and 4 dt, 2 s at dt/4, different
 //! seeds) gave ratios 0.936, 1.005, 1.023, 0.877, 1.075, 0.988: mean 0.984, standard deviation
 //! about 7 % per run, set by the number of separate encounters behind the ~1e4-3e4 crossings of
@@ -17,72 +20,13 @@
 //! benchmark's job, not a test's. At 0.5 % the crowding of the reflected shells raises the pair
 //! density at the edge by under 1 % (Carnahan-Starling contact value at the shells' 0.7 %).
 
-use flocdem::constants::BOLTZMANN;
 use flocdem::engine::World;
 use flocdem::scene::Scene;
-use flocdem::theory::dlvo::fuchs_stability_ratio;
-use flocdem::theory::pair::PairLaw;
-use std::f64::consts::PI;
+use flocdem::validation::encounters::{rate_ratio, scene_text};
 use std::path::Path;
-
-const RADIUS: f64 = 0.5e-6;
-const T: f64 = 298.15;
-const VISCOSITY: f64 = 0.89e-3;
-
-fn scene_text(count: usize, fraction: f64, zeta: f64, ionic_strength: f64, duration: f64, dt: Option<f64>, seed: u64) -> String {
-    let dt = dt.map_or(String::new(), |dt| format!("dt = {dt:e}\n"));
-    format!(
-        r#"
-name = "encounters"
-[[species]]
-name = "cells"
-count = {count}
-volume_fraction = {fraction}
-radius = {RADIUS:e}
-density = 1080.0
-[chemistry]
-ionic_strength_mol_per_l = {ionic_strength}
-[chemistry.species.cells]
-zeta = {zeta}
-[interactions]
-[interactions.jkr]
-enabled = false
-[domain]
-boundary = "periodic"
-[gravity]
-enabled = false
-[run]
-duration = {duration}
-seed = {seed}
-{dt}"#
-    )
-}
 
 fn resolved(text: &str) -> Scene {
     Scene::parse(text, Path::new("test.toml")).unwrap().resolve(Path::new("test.toml")).unwrap()
-}
-
-/// Fuchs W of the scene's cell pair, by the independent quadrature.
-fn stability_ratio(scene: &Scene) -> f64 {
-    let (_, interactions) = scene.surface_interactions(Path::new(".")).unwrap();
-    let law = interactions.unwrap().pairs[0].law;
-    let energy = |h: f64| law.energy(h, RADIUS, RADIUS);
-    fuchs_stability_ratio(&energy, 2.0 * RADIUS, T, &[2e-9, 4e-9, 6e-9, 1e-8], 1e-10).unwrap().w
-}
-
-/// Expected captures of a run over the two-body steady rate's captures.
-fn rate_ratio(scene: &Scene, count: usize, fraction: f64) -> (f64, World) {
-    let mut world = World::new(scene, Path::new("test.toml")).unwrap();
-    let steps = scene.run.steps.unwrap();
-    for _ in 0..steps {
-        world.step().unwrap();
-    }
-    let counts = world.encounter_counts();
-    let volume = count as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / fraction;
-    let k_fast = 8.0 * BOLTZMANN * T / (3.0 * VISCOSITY);
-    let w = stability_ratio(scene);
-    let expected = 0.5 * (count * (count - 1)) as f64 / volume * k_fast / w * world.time();
-    (counts.expected_captures / expected, world)
 }
 
 #[test]
@@ -95,8 +39,8 @@ fn the_capture_rate_behind_an_unresolved_barrier_is_k_fast_over_w_at_three_steps
     // encounter, and 2 s keep its count above the floor checked below.
     for (k, (factor, duration)) in [(0.25, 2.0), (1.0, 4.0), (4.0, 4.0)].into_iter().enumerate() {
         let dt = default_dt * factor;
-        let scene = resolved(&scene_text(count, fraction, -0.010, 0.001, duration, Some(dt), 11 + k as u64));
-        let (ratio, world) = rate_ratio(&scene, count, fraction);
+        let text = scene_text(count, fraction, -0.010, 0.001, duration, Some(dt), 11 + k as u64);
+        let (ratio, _, world) = rate_ratio(&text, count, fraction).unwrap();
         let judged = world.encounter_judgements();
         assert!(judged[0].encounter.zone().is_some(), "dt {dt:e}: the model must decide this barrier: {:?}", judged[0].encounter);
         let counts = world.encounter_counts();

@@ -24,14 +24,18 @@ const RADIUS: f64 = 0.5e-6;
 const COUNT: usize = 1000;
 const FRACTION: f64 = 0.005;
 
-fn scene_text(zeta: f64, ionic_strength: f64, duration: f64, seed: u64) -> String {
+/// A dilute 3D periodic suspension of `count` cells (a = 0.5 um) at volume fraction `fraction`
+/// in `ionic_strength` (mol/L) at zeta `zeta` (V), default interactions, no gravity, for
+/// `duration` s at `dt` (s; the auto step if `None`), seed `seed`.
+pub fn scene_text(count: usize, fraction: f64, zeta: f64, ionic_strength: f64, duration: f64, dt: Option<f64>, seed: u64) -> String {
+    let dt = dt.map_or(String::new(), |dt| format!("dt = {dt:e}\n"));
     format!(
         r#"
 name = "encounters"
 [[species]]
 name = "cells"
-count = {COUNT}
-volume_fraction = {FRACTION}
+count = {count}
+volume_fraction = {fraction}
 radius = {RADIUS:e}
 density = 1080.0
 [chemistry]
@@ -46,14 +50,15 @@ enabled = false
 [run]
 duration = {duration}
 seed = {seed}
-"#
+{dt}"#
     )
 }
 
-/// One run's expected captures over the two-body prediction, and the pair's W.
-fn one_run(zeta: f64, ionic_strength: f64, duration: f64, seed: u64) -> Result<(f64, f64)> {
+/// A run of `text` (a [`scene_text`] of `count` cells at `fraction`) to its end: its expected
+/// captures over the two-body prediction, the pair's W, and the world at the end.
+pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, World)> {
     let file = Path::new("validation.toml");
-    let scene = Scene::parse(&scene_text(zeta, ionic_strength, duration, seed), file)?.resolve(file)?;
+    let scene = Scene::parse(text, file)?.resolve(file)?;
     let (_, interactions) = scene.surface_interactions(Path::new(".")).map_err(|e| crate::error::Error::Runtime(e.message))?;
     let law = interactions.expect("[interactions] is set").pairs[0].law;
     let temperature = scene.fluid.temperature.expect("resolved");
@@ -66,17 +71,17 @@ fn one_run(zeta: f64, ionic_strength: f64, duration: f64, seed: u64) -> Result<(
     for _ in 0..scene.run.steps.expect("resolved") {
         world.step()?;
     }
-    let volume = COUNT as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / FRACTION;
+    let volume = count as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / fraction;
     let k_fast = 8.0 * BOLTZMANN * temperature / (3.0 * viscosity);
-    let expected = 0.5 * (COUNT * (COUNT - 1)) as f64 / volume * k_fast / w * world.time();
-    Ok((world.encounter_counts().expected_captures / expected, w))
+    let expected = 0.5 * (count * (count - 1)) as f64 / volume * k_fast / w * world.time();
+    Ok((world.encounter_counts().expected_captures / expected, w, world))
 }
 
 fn case(name: &str, zeta: f64, ionic_strength: f64, seeds: u64, claim: f64) -> Result<CaseResult> {
     let mut ratios = Vec::new();
     let mut w = 0.0;
     for seed in 1..=seeds {
-        let (r, pair_w) = one_run(zeta, ionic_strength, 4.0, seed)?;
+        let (r, pair_w, _) = rate_ratio(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, None, seed), COUNT, FRACTION)?;
         ratios.push(r);
         w = pair_w;
     }
