@@ -69,6 +69,16 @@ fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     files
 }
 
+/// The same files below `a` and `b`, byte for byte (summary.json without its wall times); the
+/// message names the first that differs, `when`.
+fn assert_same_files(a: &Path, b: &Path, when: &str) {
+    let (x, y) = (contents(a), contents(b));
+    assert_eq!(x.iter().map(|f| &f.0).collect::<Vec<_>>(), y.iter().map(|f| &f.0).collect::<Vec<_>>(), "files {when}");
+    for ((name, p), (_, q)) in x.iter().zip(&y) {
+        assert!(p == q, "{} differs {when}", name.display());
+    }
+}
+
 fn status(dir: &Path) -> String {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     v["status"].as_str().unwrap().to_string()
@@ -151,11 +161,7 @@ fn a_run_killed_at_a_random_moment_and_resumed_writes_the_uninterrupted_bytes() 
         let out = resume(&cut);
         assert!(out.status.success(), "resume: {}", String::from_utf8_lossy(&out.stderr));
         assert_eq!(status(&cut), "finished");
-        let (a, b) = (contents(&whole), contents(&cut));
-        assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>());
-        for ((name, x), (_, y)) in a.iter().zip(&b) {
-            assert!(x == y, "{} differs after kill and resume", name.display());
-        }
+        assert_same_files(&whole, &cut, "after kill and resume");
         break;
     }
     assert!(killed_mid_run, "every attempt finished before it was killed");
@@ -407,11 +413,7 @@ fn assert_resumes_exactly_after_each_checkpoint(root: &Path, name: &str, text: &
         assert_every_record_whole(&cut);
         let out = resume(&cut);
         assert!(out.status.success(), "{name} resume after {checkpoint_step}: {}", String::from_utf8_lossy(&out.stderr));
-        let (a, b) = (contents(&whole), contents(&cut));
-        assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>(), "{name}");
-        for ((file, x), (_, y)) in a.iter().zip(&b) {
-            assert!(x == y, "{name}: {} differs after a kill past step {checkpoint_step} and resume", file.display());
-        }
+        assert_same_files(&whole, &cut, &format!("in {name} after a kill past step {checkpoint_step} and resume"));
     }
 }
 
