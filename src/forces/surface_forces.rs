@@ -66,7 +66,7 @@ use crate::theory::particle::ParticleProps;
 use crate::geom::{CellGrid, SimBox, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
-use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, encounter, zone_at};
+use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, encounter, release_distance, zone_at};
 
 /// Most projected Gauss-Seidel sweeps over the bonds and guards per step. One sweep is exact for
 /// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
@@ -116,9 +116,22 @@ pub struct SpeciesPairLaw {
     pub bond_gap: f64,
     /// Largest repulsive drift per step (m) before the repulsion limiter acts: the Debye length.
     pub repulsion_range: f64,
-    /// The encounter zone's edge gap (m) and barrier gap (m), when the encounter model decides
-    /// this species pair ([`crate::timestep::encounter`]; found at the species' largest radii).
-    pub zone: Option<(f64, f64)>,
+    /// The encounter zone's gaps, when the encounter model decides this species pair
+    /// ([`crate::timestep::encounter`]; found at the species' largest radii).
+    pub zone: Option<ZoneGaps>,
+}
+
+/// The gaps (m) of a species pair's encounter zone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ZoneGaps {
+    /// Edge gap h_o.
+    pub edge: f64,
+    /// Barrier top (the capture gap for a barrier-free well).
+    pub barrier: f64,
+    /// Closest gap at which a watched pair not captured is kept: just beyond the barrier (a
+    /// margin of [`INSIDE_MARGIN`]), or the edge for a barrier-free well (whose inside holds
+    /// only bonded pairs).
+    pub keep_clear: f64,
 }
 
 /// What the encounter model needs beyond the laws: the step and how the particles move.
@@ -148,21 +161,27 @@ pub struct EncounterCounts {
     pub capture_limited: u64,
     /// Pair-steps in which a repulsion was reduced to one Debye length of drift.
     pub repulsion_limited: u64,
+    /// Bonded pairs of reversible wells released by the encounter model.
+    pub releases: u64,
+    /// Sum of the release probabilities drawn: the expected number of releases.
+    pub expected_releases: f64,
 }
 
 impl EncounterCounts {
     /// Names of [`Self::values`], for timeseries.csv: counts since the previous row.
-    pub const COLUMNS: [&'static str; 6] = [
+    pub const COLUMNS: [&'static str; 8] = [
         "unresolved_approaches",
         "encounter_captures",
         "encounter_escapes",
         "encounter_expected_captures",
         "capture_limited_pairs",
         "repulsion_limited_pairs",
+        "encounter_releases",
+        "encounter_expected_releases",
     ];
 
     /// The counts as numbers, in [`Self::COLUMNS`] order.
-    pub fn values(&self) -> [f64; 6] {
+    pub fn values(&self) -> [f64; 8] {
         [
             self.approaches as f64,
             self.captures as f64,
@@ -170,24 +189,39 @@ impl EncounterCounts {
             self.expected_captures,
             self.capture_limited as f64,
             self.repulsion_limited as f64,
+            self.releases as f64,
+            self.expected_releases,
         ]
     }
 
-    /// The counts as words, the expected captures as its bits: a checkpoint keeps them exactly
+    /// The counts as words, the expected counts as their bits: a checkpoint keeps them exactly
     /// (JSON's decimal floats may not parse back to the same bits).
-    pub fn to_words(&self) -> [u64; 6] {
-        [self.approaches, self.captures, self.escapes, self.expected_captures.to_bits(), self.capture_limited, self.repulsion_limited]
+    pub fn to_words(&self) -> Vec<u64> {
+        vec![
+            self.approaches,
+            self.captures,
+            self.escapes,
+            self.expected_captures.to_bits(),
+            self.capture_limited,
+            self.repulsion_limited,
+            self.releases,
+            self.expected_releases.to_bits(),
+        ]
     }
 
-    /// The counts of [`Self::to_words`].
-    pub fn from_words(w: [u64; 6]) -> EncounterCounts {
+    /// The counts of [`Self::to_words`]; words missing at the end (a checkpoint written before
+    /// the releases were counted) are zero.
+    pub fn from_words(w: &[u64]) -> EncounterCounts {
+        let at = |k: usize| w.get(k).copied().unwrap_or(0);
         EncounterCounts {
-            approaches: w[0],
-            captures: w[1],
-            escapes: w[2],
-            expected_captures: f64::from_bits(w[3]),
-            capture_limited: w[4],
-            repulsion_limited: w[5],
+            approaches: at(0),
+            captures: at(1),
+            escapes: at(2),
+            expected_captures: f64::from_bits(at(3)),
+            capture_limited: at(4),
+            repulsion_limited: at(5),
+            releases: at(6),
+            expected_releases: f64::from_bits(at(7)),
         }
     }
 
@@ -200,6 +234,8 @@ impl EncounterCounts {
             expected_captures: self.expected_captures - earlier.expected_captures,
             capture_limited: self.capture_limited - earlier.capture_limited,
             repulsion_limited: self.repulsion_limited - earlier.repulsion_limited,
+            releases: self.releases - earlier.releases,
+            expected_releases: self.expected_releases - earlier.expected_releases,
         }
     }
 }
@@ -307,9 +343,15 @@ fn set_zones(
             let Some(law) = laws[pair_index(a, b, n_species)].as_mut() else { continue };
             let motion = pair_motion(law, (ra, rb), (na, nb), settings);
             let e = encounter(&law.law, &motion);
-            if let Encounter::Zone(barrier, zone) = e {
-                law.zone = Some((zone.edge_gap_m, barrier.gap_m));
-            }
+            law.zone = match e {
+                Encounter::Zone(barrier, zone) => Some(ZoneGaps {
+                    edge: zone.edge_gap_m,
+                    barrier: barrier.gap_m,
+                    keep_clear: barrier.gap_m.max(law.bond_gap) * (1.0 + INSIDE_MARGIN),
+                }),
+                Encounter::Well(_, zone) => Some(ZoneGaps { edge: zone.edge_gap_m, barrier: law.bond_gap, keep_clear: zone.edge_gap_m }),
+                _ => None,
+            };
             let stability_ratio = e.barrier().and_then(|b| {
                 let energy = |h: f64| law.law.energy(h, ra, rb);
                 fuchs_stability_ratio(&energy, ra + rb, settings.temperature, &[b.gap_m], 1e-8).ok().map(|w| w.w)
@@ -318,6 +360,23 @@ fn set_zones(
         }
     }
     out
+}
+
+/// The zone of a pair of radii `radii` and rms steps `noise` under `law`, from the `cache`
+/// (keyed by the radii's bits) or computed into it.
+fn zone_for(
+    cache: &mut std::collections::HashMap<(u64, u64), Option<EncounterZone>>,
+    settings: EncounterSettings,
+    law: &SpeciesPairLaw,
+    radii: (f64, f64),
+    noise: (f64, f64),
+) -> Option<EncounterZone> {
+    let gaps = law.zone?;
+    let (ri, rj) = (radii.0.min(radii.1), radii.0.max(radii.1));
+    *cache.entry((ri.to_bits(), rj.to_bits())).or_insert_with(|| {
+        let m = pair_motion(law, (ri, rj), noise, settings);
+        zone_at(&law.law, &m, gaps.barrier, gaps.edge)
+    })
 }
 
 impl SurfaceForces {
@@ -410,15 +469,10 @@ impl SurfaceForces {
     }
 
     /// The zone of particles `i` and `j` (their radii's, cached), if their law has one.
-    fn zone_of(&mut self, law: &SpeciesPairLaw, i: usize, j: usize, steps_noise: (f64, f64)) -> Option<EncounterZone> {
-        let (edge, barrier_gap) = law.zone?;
-        let settings = self.encounter;
-        let (ri, rj) = (self.radii[i].min(self.radii[j]), self.radii[i].max(self.radii[j]));
-        let key = (ri.to_bits(), rj.to_bits());
-        *self.zones.entry(key).or_insert_with(|| {
-            let m = pair_motion(law, (ri, rj), steps_noise, settings);
-            zone_at(&law.law, &m, barrier_gap, edge)
-        })
+    fn zone_of(&mut self, law: &SpeciesPairLaw, i: usize, j: usize) -> Option<EncounterZone> {
+        let radii = (self.radii[i], self.radii[j]);
+        let noise = (self.displacement_noise[i], self.displacement_noise[j]);
+        zone_for(&mut self.zones, self.encounter, law, radii, noise)
     }
 
     /// Leaves contact to an explicit contact force: bonds then only hold against separation, and
@@ -702,6 +756,7 @@ impl SurfaceForces {
     /// not reflected, which could fight the bonds that hold it, but kept beyond its barrier's
     /// top, as is every watched pair not captured.
     fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) {
+        self.release_bonds(rng);
         let watch = std::mem::take(&mut self.zone_watch);
         for &(k, d, inside) in &watch {
             if (self.slot[k as usize] as usize) < self.bonds.len() {
@@ -712,13 +767,14 @@ impl SurfaceForces {
             let Some(law) = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)] else {
                 continue;
             };
-            let Some((edge, barrier_gap)) = law.zone else { continue };
+            let Some(gaps) = law.zone else { continue };
+            let edge = gaps.edge;
             let contact = self.radii[iu] + self.radii[ju];
             let end = (d + (motion.handed[ju] - motion.handed[iu]) * dt).norm();
             // Every watched pair keeps clear of its barrier unless captured: a capture elsewhere
             // in the solve can drag a particle onto it. A bond forms inside the bond gap: only a
             // capture may make one.
-            let beyond_barrier = contact + barrier_gap.max(law.bond_gap) * (1.0 + INSIDE_MARGIN);
+            let beyond_barrier = contact + gaps.keep_clear;
             let slot = (self.bonds.len() + self.guards.len()) as u32;
             let keep_clear = |shortest: f64, this: &mut Self| {
                 let mut guard = Bond::new((i, j), (this.radii[iu], this.radii[ju]), d, 0.0, law.bond_gap, (shortest, f64::INFINITY));
@@ -732,8 +788,7 @@ impl SurfaceForces {
                 keep_clear(beyond_barrier, self);
                 continue;
             }
-            let noise = (self.displacement_noise[iu], self.displacement_noise[ju]);
-            let Some(zone) = self.zone_of(&law, iu, ju, noise) else { continue };
+            let Some(zone) = self.zone_of(&law, iu, ju) else { continue };
             let p = zone.capture_probability;
             self.counts.approaches += u64::from(!inside);
             self.counts.expected_captures += p;
@@ -753,6 +808,34 @@ impl SurfaceForces {
         }
         self.zone_watch = watch;
     }
+
+    /// Releases bonds of reversible wells (zones whose release probability is above 0; their
+    /// bonds hold at any load meanwhile): each leaves with its zone's probability this step, its
+    /// constraint then setting the end distance beyond the edge at a distance drawn by
+    /// [`crate::timestep::encounter::release_distance`] (module doc there).
+    fn release_bonds(&mut self, rng: &mut dyn rand::Rng) {
+        for b in 0..self.bonds.len() {
+            let (i, j) = (self.bonds[b].i as usize, self.bonds[b].j as usize);
+            if self.bonds[b].strength.is_finite() {
+                continue; // not a reversible well's bond
+            }
+            let Some(law) = self.laws[pair_index(self.species[i] as usize, self.species[j] as usize, self.n_species)] else {
+                continue;
+            };
+            let Some(zone) = self.zone_of(&law, i, j).filter(|z| z.release_probability > 0.0) else { continue };
+            let p = zone.release_probability;
+            self.counts.expected_releases += p;
+            if rand::RngExt::random::<f64>(rng) >= p {
+                continue;
+            }
+            self.counts.releases += 1;
+            let sigma = self.displacement_noise[i].hypot(self.displacement_noise[j]);
+            let edge = self.radii[i] + self.radii[j] + zone.edge_gap_m;
+            let length = release_distance(edge, sigma, self.encounter.planar, rng);
+            let bond = &mut self.bonds[b];
+            (bond.min_length, bond.max_length, bond.sticks) = (length, length, false);
+        }
+    }
 }
 
 impl ForceModel for SurfaceForces {
@@ -771,7 +854,8 @@ impl ForceModel for SurfaceForces {
         self.slot.clear();
         self.slot.resize(self.neighbours.len(), u32::MAX);
         let mut guard_slots: Vec<usize> = Vec::new();
-        for (k, &(i, j)) in self.neighbours.iter().enumerate() {
+        for k in 0..self.neighbours.len() {
+            let (i, j) = self.neighbours[k];
             let (iu, ju) = (i as usize, j as usize);
             let (pi, pj) = (&ctx.props[iu], &ctx.props[ju]);
             let Some(law) = self.laws[pair_index(pi.species as usize, pj.species as usize, self.n_species)] else {
@@ -787,7 +871,7 @@ impl ForceModel for SurfaceForces {
                 self.watch.push((k as u32, d));
             }
             // A zone pair that may end the step inside its edge is decided after the free step.
-            let zone_edge = law.zone.map(|z| z.0);
+            let zone_edge = law.zone.map(|z| z.edge);
             if let Some(edge) = zone_edge {
                 if h < edge + noise && s > 0.0 {
                     self.zone_watch.push((k as u32, d, h < edge));
@@ -823,7 +907,11 @@ impl ForceModel for SurfaceForces {
                     (contact, contact.max(contact + 0.5 * h))
                 };
                 self.slot[k] = self.bonds.len() as u32;
-                let mut bond = Bond::new((i, j), (ri, rj), d, -f, law.bond_gap, lengths);
+                // A reversible well's bond leaves only when the encounter model releases it
+                // (`release_bonds`): a strength would let the noise break it at a rate set by dt.
+                let reversible = law.zone.is_some() && self.zone_of(&law, iu, ju).is_some_and(|z| z.release_probability > 0.0);
+                let strength = if reversible { f64::INFINITY } else { -f };
+                let mut bond = Bond::new((i, j), (ri, rj), d, strength, law.bond_gap, lengths);
                 bond.sticks = sticks;
                 self.bonds.push(bond);
                 continue;

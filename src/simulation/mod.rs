@@ -102,6 +102,12 @@ pub struct EncounterJudgement {
     pub rms_relative_step_m: f64,
     pub edge_gap_m: Option<f64>,
     pub capture_probability: Option<f64>,
+    /// Depth of a barrier-free reversible well (k_B T).
+    pub well_depth_kt: Option<f64>,
+    /// Probability per step that a bonded pair leaves its zone (0: bonds are permanent).
+    pub release_probability: Option<f64>,
+    /// Mean time a bonded pair stays (s), for a reversible zone.
+    pub mean_residence_s: Option<f64>,
 }
 
 /// What the encounter model judged and counted (summary.json `encounters`).
@@ -133,6 +139,12 @@ pub fn encounter_judgements(scene: &Scene, world: &World) -> Vec<EncounterJudgem
                 rms_relative_step_m: j.motion.rms_step(),
                 edge_gap_m: zone.map(|z| z.edge_gap_m),
                 capture_probability: zone.map(|z| z.capture_probability),
+                well_depth_kt: match j.encounter {
+                    encounter::Encounter::Well(w, _) => Some(w.depth_kt),
+                    _ => None,
+                },
+                release_probability: zone.map(|z| z.release_probability),
+                mean_residence_s: zone.map(|z| z.mean_residence_s(j.motion.dt)).filter(|t| t.is_finite()),
             }
         })
         .collect()
@@ -309,9 +321,9 @@ struct RecorderState {
     /// The world's encounter counts at the checkpoint and at the last timeseries row
     /// ([`EncounterCounts::to_words`]: exact).
     #[serde(default)]
-    counts: [u64; 6],
+    counts: Vec<u64>,
     #[serde(default)]
-    counts_at_last_row: [u64; 6],
+    counts_at_last_row: Vec<u64>,
 }
 
 impl Recorder {
@@ -355,7 +367,7 @@ impl Recorder {
             snapshots: state.snapshots,
             history: state.history,
             last: None,
-            counts_at_last_row: EncounterCounts::from_words(state.counts_at_last_row),
+            counts_at_last_row: EncounterCounts::from_words(&state.counts_at_last_row),
         })
     }
 
@@ -506,7 +518,7 @@ impl Simulation {
         let state: RecorderState = serde_json::from_str(&checkpoint.run_state)
             .map_err(|e| Error::input(&checkpoint_path, format!("recorder state unreadable: {e}")))?;
         let mut world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
-        world.set_encounter_counts(EncounterCounts::from_words(state.counts));
+        world.set_encounter_counts(EncounterCounts::from_words(&state.counts));
         // A kill during a write leaves its temporary file; the resumed run writes that file again.
         crate::files::remove_leftover_temporaries(dir)?;
         let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;

@@ -30,9 +30,26 @@
 //! P = 0.01 to 0.3), is kept: P solves c P^2 + P = sqrt(pi) kappa_s sqrt(dt/D). Above
 //! [`MAX_CAPTURE_PROBABILITY`] the zone is barely a barrier and the explicit step is used.
 //!
-//! Which pairs: only those with a barrier of at least [`MIN_BARRIER_KT`] and a primary well
-//! inside it; a profile without a barrier (fast aggregation) keeps the explicit step, validated
-//! for it, and one without a well (repulsive to contact) never captures.
+//! **Release (reversible wells).** A captured pair is bonded; it leaves the zone with a
+//! probability p_off per step set by detailed balance, so the zone holds its Boltzmann weight
+//! Z_b = integral_0^{h_o} 4 pi r^2 exp(-U) dh (planar: 2 pi r) in equilibrium. With the outside
+//! density at the edge rho_o = exp(-U_o) (per unit density far away) the captures per step are
+//! P rho_o M, M the mean volume one step carries into the edge's ball (`leak`: A_o sigma /
+//! sqrt(2 pi) for an edge of area A_o flat on the step's scale, sigma the rms relative step
+//! along one axis), and the releases p_off Z_b: so p_off = P exp(-U_o) M / Z_b. A released pair
+//! is put outside the edge at y + xi, y uniform in the ball near its edge and xi a step, kept
+//! when outside (`release_distance`): its density there is the chance that a step from there
+//! ends inside, the distribution captures come from, so detailed balance holds position by
+//! position, at any P. For a flat edge and small P this is Kramers' escape rate from the well
+//! to the edge, p_off / dt = 4 pi D / (Z_b I_in). Below [`MIN_RELEASE_PROBABILITY`] a bond is
+//! permanent (a deep primary minimum).
+//!
+//! Which pairs: those with a barrier of at least [`MIN_BARRIER_KT`] and a primary well inside
+//! it, and those without such a barrier whose well is not resolved by the step and shallow
+//! enough to release ([`Encounter::Well`]: no barrier, so P is the Robin rate's capped at 1,
+//! which gives at most the rate of an absorbing edge); a profile with a deep barrier-free well
+//! (fast aggregation) keeps the explicit step, validated for it, and one without a well
+//! (repulsive to contact) never captures.
 
 use std::f64::consts::PI;
 
@@ -55,6 +72,10 @@ pub const MAX_CAPTURE_PROBABILITY: f64 = 0.3;
 
 /// Second-order coefficient of the calibration (module doc).
 const CALIBRATION_C: f64 = 0.8;
+
+/// Release probability per step below which a bond is permanent: 1e15 pair-steps (a million
+/// bonds over a billion steps) would release fewer than one.
+pub const MIN_RELEASE_PROBABILITY: f64 = 1e-15;
 
 /// What the step needs to know of a pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,6 +113,15 @@ pub struct Barrier {
     pub width_m: f64,
 }
 
+/// A barrier-free well, for reports.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Well {
+    /// Depth at its bottom (k_B T, positive).
+    pub depth_kt: f64,
+    /// Gap of its bottom (m).
+    pub gap_m: f64,
+}
+
 /// A pair's encounter zone (module doc).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct EncounterZone {
@@ -105,6 +135,17 @@ pub struct EncounterZone {
     pub surface_rate_m_per_s: f64,
     /// Capture probability per crossing at the step.
     pub capture_probability: f64,
+    /// ln of the zone's Boltzmann weight Z_b (ln m^3; planar ln m^2).
+    pub ln_bound_weight: f64,
+    /// Probability per step that a bonded pair leaves the zone (0: permanent).
+    pub release_probability: f64,
+}
+
+impl EncounterZone {
+    /// Mean time (s) a captured pair stays, at step `dt`; infinite for a permanent bond.
+    pub fn mean_residence_s(&self, dt: f64) -> f64 {
+        if self.release_probability > 0.0 { dt / self.release_probability } else { f64::INFINITY }
+    }
 }
 
 /// How the step treats a pair's barrier.
@@ -120,13 +161,16 @@ pub enum Encounter {
     Weak(Barrier, f64),
     /// The encounter model decides.
     Zone(Barrier, EncounterZone),
+    /// No barrier, but a well the step does not resolve and shallow enough to release: the
+    /// encounter model decides captures and releases.
+    Well(Well, EncounterZone),
 }
 
 impl Encounter {
     /// The zone, if the encounter model decides this pair.
     pub fn zone(&self) -> Option<&EncounterZone> {
         match self {
-            Encounter::Zone(_, z) => Some(z),
+            Encounter::Zone(_, z) | Encounter::Well(_, z) => Some(z),
             _ => None,
         }
     }
@@ -134,13 +178,13 @@ impl Encounter {
     /// The barrier, if the pair has one.
     pub fn barrier(&self) -> Option<Barrier> {
         match *self {
-            Encounter::NoBarrier => None,
+            Encounter::NoBarrier | Encounter::Well(..) => None,
             Encounter::NoWell(b) | Encounter::Resolved(b) | Encounter::Weak(b, _) | Encounter::Zone(b, _) => Some(b),
         }
     }
 
-    /// The treatment's name in summary.json: "no_barrier", "no_well", "resolved", "too_weak" or
-    /// "encounter_model".
+    /// The treatment's name in summary.json: "no_barrier", "no_well", "resolved", "too_weak",
+    /// "encounter_model" or "reversible_well".
     pub fn treatment(&self) -> &'static str {
         match self {
             Encounter::NoBarrier => "no_barrier",
@@ -148,6 +192,7 @@ impl Encounter {
             Encounter::Resolved(_) => "resolved",
             Encounter::Weak(..) => "too_weak",
             Encounter::Zone(..) => "encounter_model",
+            Encounter::Well(..) => "reversible_well",
         }
     }
 }
@@ -264,6 +309,7 @@ pub fn edge_gap(law: &DlvoPair, m: &PairMotion, b: &Barrier) -> (f64, bool) {
 pub fn encounter(law: &DlvoPair, m: &PairMotion) -> Encounter {
     let b = match barrier(law, m) {
         Ok(b) => b,
+        Err(Encounter::NoBarrier) => return well(law, m).unwrap_or(Encounter::NoBarrier),
         Err(e) => return e,
     };
     let (edge, resolved) = edge_gap(law, m, &b);
@@ -277,21 +323,137 @@ pub fn encounter(law: &DlvoPair, m: &PairMotion) -> Encounter {
     }
 }
 
-/// The zone of `law` for `m` with its edge at `edge` (m), the barrier top at `barrier_gap`:
-/// the edge energy, Robin rate and capture probability. `None` if the quadrature fails.
+/// The reversible well of a barrier-free `law` for `m`, if its release probability is at least
+/// [`MIN_RELEASE_PROBABILITY`]: the edge is the smallest gap beyond which every gap's
+/// [`step_variation`] is within [`EDGE_TOLERANCE_KT`] (scanned out from the capture gap to two
+/// rms steps beyond the cutoff), or the capture gap itself when the step resolves the profile
+/// beyond it (a JKR well inside h_c: every step ending inside is bonded, P = 1).
+fn well(law: &DlvoPair, m: &PairMotion) -> Option<Encounter> {
+    let h_lo = CONTACT_SEPARATION.min(m.capture_gap);
+    let s = m.rms_step();
+    let far = m.cutoff_gap.max(m.capture_gap) + 2.0 * s;
+    let bottom = profile_features(law, m.ri, m.rj, m.temperature, h_lo, far).primary_minimum?;
+    if bottom.energy_kt >= 0.0 {
+        return None;
+    }
+    let spacing = 0.1 * s;
+    let mut h = m.capture_gap;
+    let mut last_unresolved = None;
+    while h < far {
+        if step_variation(law, m, h) > EDGE_TOLERANCE_KT {
+            last_unresolved = Some(h);
+        }
+        h += spacing.max(0.01 * h);
+    }
+    let edge = last_unresolved.map_or(m.capture_gap, |g| g + spacing.max(0.01 * g));
+    let zone = zone_at(law, m, m.capture_gap, edge)?;
+    (zone.release_probability > 0.0).then_some(Encounter::Well(Well { depth_kt: -bottom.energy_kt, gap_m: bottom.gap_m }, zone))
+}
+
+/// ln of the zone's Boltzmann weight Z_b from contact (gap 0) to `edge` (module doc).
+fn ln_bound_weight(law: &DlvoPair, m: &PairMotion, edge: f64) -> Result<f64, String> {
+    let sum = m.ri + m.rj;
+    let mut points = vec![0.0, CONTACT_SEPARATION.min(edge), m.capture_gap.min(edge)];
+    for k in 0..=40 {
+        points.push(m.capture_gap.min(edge) * (edge / m.capture_gap.min(edge)).powf(k as f64 / 40.0));
+    }
+    points.sort_by(f64::total_cmp);
+    points.dedup();
+    let shift = points.iter().map(|&h| -energy_kt(law, m, h)).fold(f64::NEG_INFINITY, f64::max);
+    let planar = m.planar;
+    let mut f = |h: f64| {
+        let r = sum + h;
+        let g = if planar { 2.0 * PI * r } else { 4.0 * PI * r * r };
+        g * (-energy_kt(law, m, h) - shift).exp()
+    };
+    let r = quadrature::integrate(&mut f, &points, 0.0, 1e-8, 20_000)?;
+    Ok(shift + r.value.ln())
+}
+
+/// The zone of `law` for `m` with its edge at `edge` (m), the barrier top at `barrier_gap` (the
+/// capture gap for a barrier-free well): the edge energy, Robin rate, capture probability (at
+/// most 1), Boltzmann weight and release probability. `None` if a quadrature fails.
 pub fn zone_at(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> Option<EncounterZone> {
-    let ln_i = ln_resistance(law, m, barrier_gap, edge).ok()?;
+    // An edge at the capture gap has no inside to resist: every crossing is captured.
+    let ln_i = if edge > m.capture_gap { ln_resistance(law, m, barrier_gap, edge).ok()? } else { f64::NEG_INFINITY };
+    let ln_z = ln_bound_weight(law, m, edge).ok()?;
     let r_o = m.ri + m.rj + edge;
     let u_o = energy_kt(law, m, edge);
     let geometric = if m.planar { r_o } else { r_o * r_o };
     let surface_rate = m.diffusivity * (u_o - ln_i).exp() / geometric;
+    let capture = if surface_rate.is_finite() { capture_probability(surface_rate, m.diffusivity, m.dt).min(1.0) } else { 1.0 };
+    // p_off = P exp(-U_o) M / Z_b, in logs (Z_b may pass f64's range).
+    let ln_release = capture.ln() - u_o + leak(r_o, m.rms_step(), m.planar).ln() - ln_z;
+    let release = ln_release.exp().min(1.0);
     Some(EncounterZone {
         edge_gap_m: edge,
         capture_gap_m: m.capture_gap,
         edge_energy_kt: u_o,
         surface_rate_m_per_s: surface_rate,
-        capture_probability: capture_probability(surface_rate, m.diffusivity, m.dt),
+        capture_probability: capture,
+        ln_bound_weight: ln_z,
+        release_probability: if release >= MIN_RELEASE_PROBABILITY { release } else { 0.0 },
     })
+}
+
+/// The mean volume (m^3; planar m^2) that one step of rms `sigma` per axis carries out of a
+/// ball (planar: a disc) of radius `radius`: M = integral over the ball of Pr(y + xi outside),
+/// which by the kernel's symmetry is also the volume it carries in from outside (module doc).
+/// A half-space gives area x sigma / sqrt(2 pi); the ball's curvature changes that at second
+/// order in sigma / radius. Nested Simpson over the depth (to 10 sigma) and the direction of
+/// the step: along a ray at angle theta to the outward radius from y at distance rho the
+/// boundary is at t = sqrt(R^2 - rho^2 sin^2 theta) - rho cos theta, and the step's length
+/// exceeds t with the chi survival S(t) (3D: erfc(t/(sqrt 2 sigma)) + sqrt(2/pi) (t/sigma)
+/// exp(-t^2 / 2 sigma^2); planar: exp(-t^2 / 2 sigma^2)).
+pub fn leak(radius: f64, sigma: f64, planar: bool) -> f64 {
+    let survival = |t: f64| {
+        let x = t / sigma;
+        if planar {
+            (-0.5 * x * x).exp()
+        } else {
+            libm::erfc(x / 2f64.sqrt()) + (2.0 / PI).sqrt() * x * (-0.5 * x * x).exp()
+        }
+    };
+    let simpson = |f: &dyn Fn(f64) -> f64, a: f64, b: f64, n: usize| {
+        let dx = (b - a) / n as f64;
+        let inner: f64 = (1..n).map(|k| f(a + k as f64 * dx) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
+        (f(a) + f(b) + inner) * dx / 3.0
+    };
+    let escape = |rho: f64| {
+        // Mean of S(t) over step directions: planar uniform in theta, 3D uniform in cos theta.
+        let along = |theta: f64| {
+            let (sin, cos) = theta.sin_cos();
+            let t = (radius * radius - rho * rho * sin * sin).max(0.0).sqrt() - rho * cos;
+            survival(t.max(0.0)) * if planar { 1.0 / PI } else { 0.5 * sin }
+        };
+        simpson(&along, 0.0, PI, 400)
+    };
+    let shell = |rho: f64| if planar { 2.0 * PI * rho } else { 4.0 * PI * rho * rho } * escape(rho);
+    simpson(&shell, (radius - 10.0 * sigma).max(0.0), radius, 400)
+}
+
+/// The centre distance (m) at which a released pair is put, for a zone edge at centre distance
+/// `radius`: |y + xi| for y uniform in the ball (planar: disc) within 10 sigma of its edge and a
+/// step xi of rms `sigma` per axis, kept when outside. Its density outside is then Pr(a step
+/// from there ends inside), the distribution captures come from (module doc).
+pub fn release_distance(radius: f64, sigma: f64, planar: bool, rng: &mut dyn rand::Rng) -> f64 {
+    use rand_distr::{Distribution, StandardNormal};
+    let inner = (radius - 10.0 * sigma).max(0.0);
+    loop {
+        let u: f64 = rand::RngExt::random::<f64>(rng);
+        // Uniform in the shell: rho^d drawn uniform between inner^d and radius^d.
+        let rho = if planar {
+            (inner * inner + u * (radius * radius - inner * inner)).sqrt()
+        } else {
+            (inner.powi(3) + u * (radius.powi(3) - inner.powi(3))).cbrt()
+        };
+        let (x, y): (f64, f64) = (StandardNormal.sample(rng), StandardNormal.sample(rng));
+        let z: f64 = if planar { 0.0 } else { StandardNormal.sample(rng) };
+        let end = ((rho + sigma * x).powi(2) + (sigma * y).powi(2) + (sigma * z).powi(2)).sqrt();
+        if end > radius {
+            return end;
+        }
+    }
 }
 
 /// The judgement in words, for the start of a run and `flocdem dlvo`: barrier height and width,
@@ -309,13 +471,35 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>) -> String {
             b(x)
         ),
         Encounter::Zone(x, z) => format!(
-            "{}: not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing (Robin rate {:.3e} m/s from the radial problem) and reflects it otherwise",
+            "{}: not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing (Robin rate {:.3e} m/s from the radial problem) and reflects it otherwise{}",
             b(x),
             1e9 * z.edge_gap_m,
             z.capture_probability,
-            z.surface_rate_m_per_s
+            z.surface_rate_m_per_s,
+            release_words(z, m.dt)
+        ),
+        Encounter::Well(x, z) => format!(
+            "no barrier, a well {:.3} kT deep at {:.3} nm not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing and reflects it otherwise{}",
+            x.depth_kt,
+            1e9 * x.gap_m,
+            1e9 * z.edge_gap_m,
+            z.capture_probability,
+            release_words(z, m.dt)
         ),
     }
+}
+
+/// What a zone's release does, in words (empty for a permanent bond).
+fn release_words(z: &EncounterZone, dt: f64) -> String {
+    if z.release_probability == 0.0 {
+        return String::new();
+    }
+    format!(
+        "; a bonded pair leaves with probability {:.3e} per step (detailed balance with Z_b {:.3e}; mean stay {:.3e} s)",
+        z.release_probability,
+        z.ln_bound_weight.exp(),
+        z.mean_residence_s(dt)
+    )
 }
 
 #[cfg(test)]
@@ -382,5 +566,94 @@ mod tests {
         assert!(matches!(encounter(&l, &motion(1e-12)), Encounter::Resolved(..)), "{:?}", encounter(&l, &motion(1e-12)));
         // Without charge there is no barrier.
         assert_eq!(encounter(&law(-1e-4, 0.0103), &motion(1e-4)), Encounter::NoBarrier);
+    }
+
+    #[test]
+    fn the_leak_of_a_large_ball_is_the_half_space_one_and_of_a_small_one_less() {
+        // Half-space: area sigma / sqrt(2 pi); the ball's correction is second order.
+        let (r, sigma) = (1e-6, 1e-9);
+        for planar in [false, true] {
+            let area = if planar { 2.0 * PI * r } else { 4.0 * PI * r * r };
+            let flat = area * sigma / (2.0 * PI).sqrt();
+            let m = leak(r, sigma, planar);
+            assert!((m / flat - 1.0).abs() < 1e-4, "planar {planar}: {m:e} vs {flat:e}");
+        }
+        // A step as long as the radius: Monte Carlo of the same definition, written apart.
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (r, sigma) = (1.0, 0.3);
+        let n = 400_000;
+        let mut out = 0u32;
+        for _ in 0..n {
+            // y uniform in the unit ball by rejection, then a step.
+            let y = loop {
+                let v: [f64; 3] = std::array::from_fn(|_| 2.0 * rand::RngExt::random::<f64>(&mut rng) - 1.0);
+                if v.iter().map(|c| c * c).sum::<f64>() < 1.0 {
+                    break v;
+                }
+            };
+            let e: f64 = (0..3).map(|k| { let x: f64 = StandardNormal.sample(&mut rng); (y[k] + sigma * x).powi(2) }).sum();
+            out += u32::from(e > 1.0);
+        }
+        let volume = 4.0 / 3.0 * PI;
+        let mc = volume * out as f64 / n as f64;
+        let se = volume * ((out as f64 / n as f64) * (1.0 - out as f64 / n as f64) / n as f64).sqrt();
+        let m = leak(r, sigma, false);
+        assert!((m - mc).abs() < 4.0 * se, "leak {m} vs Monte Carlo {mc} +- {se}");
+    }
+
+    /// A JKR well alone (van der Waals and double layer off): linear from -U at contact to 0 at
+    /// h_c = 4 nm, W set for the depth.
+    fn jkr_well(depth_kt: f64) -> DlvoPair {
+        use crate::theory::jkr::{AdhesiveVdw, WorkOfAdhesion};
+        let w = depth_kt * BOLTZMANN * T / (1.5 * PI * 0.25e-6 * 4e-9);
+        DlvoPair { attraction: Some(Attraction::Adhesive(AdhesiveVdw::fixed(None, 4e-9, WorkOfAdhesion::Given(w)))), double_layer: None }
+    }
+
+    #[test]
+    fn a_shallow_well_inside_the_bond_gap_releases_by_detailed_balance() {
+        let m = PairMotion { capture_gap: 4e-9, cutoff_gap: 4e-9, ..motion(1e-4) };
+        let Encounter::Well(well, z) = encounter(&jkr_well(5.0), &m) else { panic!("{:?}", encounter(&jkr_well(5.0), &m)) };
+        assert!((well.depth_kt - 5.0 * (1.0 - CONTACT_SEPARATION / 4e-9)).abs() < 1e-9, "{well:?}");
+        // Nothing beyond h_c: the step resolves the outside, the edge is h_c, every crossing captures.
+        assert_eq!((z.edge_gap_m, z.capture_probability), (4e-9, 1.0));
+        // Z_b in closed form: integral_0^hc 4 pi (R + h)^2 exp(U (1 - h/hc)) dh, by parts.
+        let (r, hc, u) = (1e-6, 4e-9, 5.0);
+        let k = u / hc; // exp(U - k h)
+        let antiderivative = |h: f64| {
+            let e = (u - k * h).exp();
+            -e * ((r + h).powi(2) / k + 2.0 * (r + h) / (k * k) + 2.0 / (k * k * k))
+        };
+        let z_b = 4.0 * PI * (antiderivative(hc) - antiderivative(0.0));
+        assert!((z.ln_bound_weight.exp() / z_b - 1.0).abs() < 1e-6, "{} vs {z_b}", z.ln_bound_weight.exp());
+        // p_off = M / Z_b with M the flat-edge leak to second order in sigma / r_o.
+        let r_o = r + hc;
+        let flat = 4.0 * PI * r_o * r_o * m.rms_step() / (2.0 * PI).sqrt();
+        assert!((z.release_probability * z_b / flat - 1.0).abs() < 1e-3, "{}", z.release_probability);
+        // Deeper wells release less, by their weight; a deep one never.
+        let ten = encounter(&jkr_well(10.0), &m).zone().copied().unwrap();
+        assert!(ten.release_probability < z.release_probability / 50.0);
+        assert_eq!(encounter(&jkr_well(60.0), &m), Encounter::NoBarrier);
+    }
+
+    #[test]
+    fn the_default_deep_primary_well_stays_bonded() {
+        // van der Waals with the Hamaker JKR zone, no charge: hundreds of kT, explicit step.
+        use crate::theory::jkr::{AdhesiveVdw, WorkOfAdhesion};
+        let m = motion(1e-4);
+        let adhesive = AdhesiveVdw::continuous(VanDerWaals::new(1e-20), WorkOfAdhesion::HamakerSurfaceEnergy, 0.5e-6, 0.5e-6);
+        let law = DlvoPair { attraction: Some(Attraction::Adhesive(adhesive)), double_layer: None };
+        let m = PairMotion { capture_gap: adhesive.cutoff_gap, cutoff_gap: 3e-7, ..m };
+        assert_eq!(encounter(&law, &m), Encounter::NoBarrier);
+        // Behind a barrier too: the zone captures, and its bonds are permanent.
+        let z = *encounter(&law_with_jkr(-0.018, 0.0103), &PairMotion { capture_gap: adhesive.cutoff_gap, ..motion(1e-4) }).zone().unwrap();
+        assert_eq!(z.release_probability, 0.0);
+    }
+
+    fn law_with_jkr(zeta: f64, ionic_strength: f64) -> DlvoPair {
+        use crate::theory::jkr::{AdhesiveVdw, WorkOfAdhesion};
+        let adhesive = AdhesiveVdw::continuous(VanDerWaals::new(1e-20), WorkOfAdhesion::HamakerSurfaceEnergy, 0.5e-6, 0.5e-6);
+        DlvoPair { attraction: Some(Attraction::Adhesive(adhesive)), ..law(zeta, ionic_strength) }
     }
 }

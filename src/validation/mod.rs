@@ -10,6 +10,7 @@ pub mod encounters;
 pub mod scenes;
 pub mod sedimentation;
 pub mod surface;
+pub mod wells;
 
 use crate::error::Result;
 
@@ -56,6 +57,7 @@ pub fn run_all(quick: bool) -> Result<Vec<CaseResult>> {
     out.extend(surface::two_particle_cases(quick)?);
     out.extend(coagulation::coagulation_rates(quick)?);
     out.extend(encounters::unresolved_barriers(quick)?);
+    out.extend(wells::reversible_wells(quick)?);
     Ok(out)
 }
 
