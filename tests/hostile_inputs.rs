@@ -62,6 +62,10 @@ fn devices_folders_missing_files_and_long_names_are_bad_input_naming_the_file() 
         refused(&mut flocdem([command, &dir]).arg("-o").arg(&out), &dir, &["is a folder"]);
         refused(&mut flocdem([command, long]).arg("-o").arg(&out), long, &["too long"]);
     }
+    // The aggregates table `fit` reads row by row: the same checks as it is read.
+    refused(&mut flocdem(["fit", "/dev/zero"]), "/dev/zero", &["NUL byte"]);
+    refused(&mut flocdem(["fit", &dir]), &dir, &["is a folder"]);
+    refused(&mut flocdem(["fit", long]), long, &["too long"]);
     assert!(!out.exists());
 }
 
@@ -115,6 +119,41 @@ fn files_and_streams_beyond_the_bound_are_refused_without_being_read_whole() {
     refused(&mut flocdem(["dlvo"]).arg(&fifo), "endless.toml", &["more than the 16 MiB allowed"]);
     let written = writer.join().unwrap();
     assert!(written <= 2 * MAX_TEXT_INPUT_BYTES, "the reader stopped at the bound ({written} bytes written)");
+}
+
+/// A sparse file of `bytes` at `path` (nothing written, so the test costs no disk).
+fn sparse(path: &Path, bytes: u64) {
+    std::fs::File::create(path).unwrap().set_len(bytes).unwrap();
+}
+
+#[test]
+fn checkpoints_and_a_sweep_points_files_are_read_with_a_bound() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The checkpoint reader: a device is refused on its first block (it does not start as a
+    // checkpoint does), a file beyond the bound by its length, before a byte is read.
+    let e = flocdem::engine::Checkpoint::read(Path::new("/dev/zero")).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().starts_with("/dev/zero: does not start as this kind of file does"), "{e}");
+    let run = tmp.path().join("run");
+    std::fs::create_dir(&run).unwrap();
+    sparse(&run.join("checkpoint.bin"), flocdem::engine::world::checkpoint::MAX_CHECKPOINT_BYTES + 1);
+    refused(&mut flocdem(["run", "--resume"]).arg(&run), "checkpoint.bin", &["16 GiB"]);
+    // A sweep rerun reads each point's point.toml and summary.json: a huge file or a device in
+    // their place is refused naming it (a huge file read whole, or /dev/zero read forever, before).
+    let base = write(tmp.path(), "base.toml", SCENE);
+    let sweep = write(tmp.path(), "sweep.toml", &format!("scene = {:?}\n[grid]\n\"run.seed\" = [1, 2]\n", base.to_str().unwrap()));
+    let out = tmp.path().join("sweep_out");
+    let o = flocdem(["sweep", "--quiet"]).arg(&sweep).arg("--out").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let point = out.join("p000/point.toml");
+    let kept = std::fs::read(&point).unwrap();
+    sparse(&point, MAX_TEXT_INPUT_BYTES + 1);
+    refused(&mut flocdem(["sweep", "--quiet"]).arg(&sweep).arg("--out").arg(&out), "p000/point.toml", &["16 MiB"]);
+    std::fs::write(&point, kept).unwrap();
+    let summary = out.join("p001/summary.json");
+    std::fs::remove_file(&summary).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", &summary).unwrap();
+    refused(&mut flocdem(["sweep", "--quiet"]).arg(&sweep).arg("--out").arg(&out), "p001/summary.json", &["NUL byte"]);
 }
 
 #[test]

@@ -144,6 +144,12 @@ fn set_path(table: &mut toml::Table, segments: &[Segment], value: toml::Value) -
 /// Reads and checks a sweep file: every point's scene parses and resolves.
 pub fn load_sweep(path: &Path, out_override: Option<&Path>) -> Result<Sweep> {
     let text = read_bounded_text(path, MAX_TEXT_INPUT_BYTES, "give a sweep file (TOML)")?;
+    parse_sweep(&text, path, out_override)
+}
+
+/// [`load_sweep`] on the text of a sweep file; `path` names it in messages, and the base scene
+/// is read relative to its folder.
+pub fn parse_sweep(text: &str, path: &Path, out_override: Option<&Path>) -> Result<Sweep> {
     let table: toml::Table = toml::from_str(&text).map_err(|e| Error::input(path, e.message().trim().replace('\n', " ")))?;
     for key in table.keys() {
         if !["scene", "out", "grid"].contains(&key.as_str()) {
@@ -263,14 +269,31 @@ pub fn point_dir(out: &Path, index: usize) -> PathBuf {
     out.join(format!("p{index:03}"))
 }
 
+/// A file of a point's folder, read with the bound of the sweep's own inputs; `None` when the
+/// point has not written it (yet). Both files read from there are a few kB as the sweep writes
+/// them: `point.toml` is a scene (the base scene with the point's values; scenes are held to
+/// [`MAX_TEXT_INPUT_BYTES`]) and `summary.json` one run's record (a few hundred bytes per species
+/// pair). Anything else there (a device, a folder, a huge file) is refused naming the file.
+fn read_point_file(dir: &Path, name: &str, expected: &str) -> Result<Option<String>> {
+    let path = dir.join(name);
+    if std::fs::symlink_metadata(&path).is_err_and(|e| e.kind() == std::io::ErrorKind::NotFound) {
+        return Ok(None);
+    }
+    read_bounded_text(&path, MAX_TEXT_INPUT_BYTES, expected).map(Some)
+}
+
+/// A point's `summary.json`, parsed (`None`: not written, or not JSON: a run killed while
+/// writing it never leaves half a file, so this is a folder the sweep did not finish).
+fn read_point_summary(dir: &Path) -> Result<Option<serde_json::Value>> {
+    let text = read_point_file(dir, "summary.json", "expected the summary.json of the point's run: remove the point's folder to run the point again")?;
+    Ok(text.and_then(|t| serde_json::from_str(&t).ok()))
+}
+
 /// Whether the point's folder holds this very scene, finished.
-fn already_finished(dir: &Path, scene_text: &str) -> bool {
-    let same_scene = std::fs::read_to_string(dir.join("point.toml")).is_ok_and(|t| t == scene_text);
-    let finished = std::fs::read_to_string(dir.join("summary.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|v| v["status"] == "finished");
-    same_scene && finished
+fn already_finished(dir: &Path, scene_text: &str) -> Result<bool> {
+    let same_scene = read_point_file(dir, "point.toml", "expected the point.toml the sweep wrote: remove the point's folder to run the point again")?
+        .is_some_and(|t| t == scene_text);
+    Ok(same_scene && read_point_summary(dir)?.is_some_and(|v| v["status"] == "finished"))
 }
 
 /// How a sweep went.
@@ -287,8 +310,12 @@ pub struct SweepOutcome {
 /// Runs every point not already finished, `jobs` at a time, then writes the combined outputs.
 pub fn run_sweep(sweep: &Sweep, jobs: usize, quiet: bool) -> Result<SweepOutcome> {
     std::fs::create_dir_all(&sweep.out).map_err(|e| Error::io(&sweep.out, e))?;
-    let todo: Vec<&SweepPoint> =
-        sweep.points.iter().filter(|p| !already_finished(&point_dir(&sweep.out, p.index), &p.scene_text)).collect();
+    let mut todo: Vec<&SweepPoint> = Vec::new();
+    for p in &sweep.points {
+        if !already_finished(&point_dir(&sweep.out, p.index), &p.scene_text)? {
+            todo.push(p);
+        }
+    }
     let resumed = sweep.points.len() - todo.len();
     if !quiet && resumed > 0 {
         eprintln!("sweep: {resumed} of {} points already finished, skipped", sweep.points.len());
@@ -393,10 +420,7 @@ fn write_combined(sweep: &Sweep) -> Result<String> {
     let mut per_point: Vec<(f64, Option<f64>, f64)> = Vec::new();
     for p in &sweep.points {
         let dir = point_dir(&sweep.out, p.index);
-        let summary: serde_json::Value = std::fs::read_to_string(dir.join("summary.json"))
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .unwrap_or(serde_json::Value::Null);
+        let summary = read_point_summary(&dir)?.unwrap_or(serde_json::Value::Null);
         let m = &summary["final_metrics"];
         let mut row = vec![p.index.to_string(), format!("p{:03}", p.index)];
         row.extend(p.values.iter().map(value_cell));
@@ -412,15 +436,20 @@ fn write_combined(sweep: &Sweep) -> Result<String> {
             per_point.push((c, m["fractal_dimension"].as_f64(), e));
         }
         // The point's aggregates at its last analysis time.
-        let Ok(mut reader) = csv::Reader::from_path(dir.join("aggregates.csv")) else { continue };
-        let Ok(h) = reader.headers().cloned() else { continue };
+        let table = dir.join("aggregates.csv");
+        if std::fs::symlink_metadata(&table).is_err() {
+            continue; // the point did not get to its first analysis
+        }
+        let mut reader = csv::Reader::from_reader(crate::files::open_bounded(&table, crate::files::MAX_TABLE_BYTES, "expected the point's aggregates table")?);
+        let h = reader.headers().cloned().map_err(|e| Error::input(&table, format!("cannot read the header: {e}")))?;
         if agg_header.is_none() {
             let mut full: Vec<String> = vec!["point".into()];
             full.extend(sweep.keys.iter().map(|k| k.path.clone()));
             full.extend(h.iter().map(str::to_string));
             agg_header = Some(full);
         }
-        let records: Vec<csv::StringRecord> = reader.records().filter_map(|r| r.ok()).collect();
+        // Up to the first row that does not read (a point killed while writing its last row).
+        let records: Vec<csv::StringRecord> = reader.records().map_while(|r| r.ok()).collect();
         let last_t = records.last().and_then(|r| r.get(0).map(str::to_string));
         for r in records.iter().filter(|r| r.get(0).map(str::to_string) == last_t) {
             let mut full = vec![p.index.to_string()];

@@ -21,6 +21,12 @@ pub const MAX_TEXT_INPUT_BYTES: u64 = 16 << 20;
 /// largest scene) is about 2.5 GB. The file is held in memory while it is parsed.
 pub const MAX_PARTICLE_FILE_BYTES: u64 = 4 << 30;
 
+/// Largest table read as a stream (the aggregates table `flocdem fit` and a sweep's combination
+/// read), bytes (64 GiB): rows are read one at a time, so the bound stops an endless stream, not
+/// memory. The largest run (8e6 particles, ~200 bytes a row, every particle its own aggregate at
+/// each of 20 analyses) writes about 32 GB.
+pub const MAX_TABLE_BYTES: u64 = 64 << 30;
+
 /// Size of the blocks read (and checked for NUL bytes) at a time.
 const BLOCK: usize = 1 << 16;
 
@@ -43,6 +49,28 @@ fn name_too_long(e: &std::io::Error) -> bool {
 /// Reads all of `path`, at most `max_bytes` of it. `expected` says what the file should be, for
 /// messages (e.g. "give a scene file (TOML)"). Errors: see the module documentation.
 pub fn read_bounded(path: &Path, max_bytes: u64, expected: &str) -> Result<Vec<u8>, Error> {
+    read_checked(path, max_bytes, expected, Content::Text)
+}
+
+/// [`read_bounded`] for a binary file (a checkpoint), which may hold NUL bytes: instead the file
+/// must start with `magic`, checked on its first block, so that a device or a foreign file is
+/// refused before more than a block of it is read.
+pub fn read_bounded_binary(path: &Path, max_bytes: u64, magic: &[u8], expected: &str) -> Result<Vec<u8>, Error> {
+    read_checked(path, max_bytes, expected, Content::Binary { magic })
+}
+
+/// What the bytes of a file must be, checked block by block.
+#[derive(Clone, Copy)]
+enum Content<'a> {
+    /// Text: no NUL byte.
+    Text,
+    /// Anything after this start.
+    Binary { magic: &'a [u8] },
+}
+
+/// Opens `path` for a read of at most `max_bytes`: the path's problems and a regular file longer
+/// than the bound are refused naming the file.
+fn open_checked(path: &Path, max_bytes: u64, expected: &str) -> Result<(std::fs::File, std::fs::Metadata), Error> {
     use std::io::ErrorKind;
     let refuse = |what: String| Error::input(path, format!("{what}; {expected}"));
     let file = std::fs::File::open(path).map_err(|e| match e.kind() {
@@ -64,6 +92,43 @@ pub fn read_bounded(path: &Path, max_bytes: u64, expected: &str) -> Result<Vec<u
             human(max_bytes)
         )));
     }
+    Ok((file, metadata))
+}
+
+/// A text input read as a stream (a CSV table parsed row by row) rather than whole: the checks
+/// of [`read_bounded`] (path, length, NUL bytes, the bound while reading) made as it is read; a
+/// failed check is an I/O error of kind `InvalidData` whose message says what was found.
+pub struct BoundedReader {
+    file: std::io::Take<std::fs::File>,
+    read: u64,
+    max_bytes: u64,
+}
+
+/// Opens `path` as a [`BoundedReader`] of at most `max_bytes`.
+pub fn open_bounded(path: &Path, max_bytes: u64, expected: &str) -> Result<BoundedReader, Error> {
+    let (file, _) = open_checked(path, max_bytes, expected)?;
+    Ok(BoundedReader { file: file.take(max_bytes.saturating_add(1)), read: 0, max_bytes })
+}
+
+impl Read for BoundedReader {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.file.read(buf)?;
+        let invalid = |what: String| std::io::Error::new(std::io::ErrorKind::InvalidData, what);
+        if let Some(at) = buf[..n].iter().position(|&b| b == 0) {
+            return Err(invalid(format!("is binary, not UTF-8 text (a NUL byte at byte {})", self.read + at as u64)));
+        }
+        self.read += n as u64;
+        if self.read > self.max_bytes {
+            return Err(invalid(format!("holds more than the {} allowed", human(self.max_bytes))));
+        }
+        Ok(n)
+    }
+}
+
+fn read_checked(path: &Path, max_bytes: u64, expected: &str, content: Content) -> Result<Vec<u8>, Error> {
+    use std::io::ErrorKind;
+    let refuse = |what: String| Error::input(path, format!("{what}; {expected}"));
+    let (file, metadata) = open_checked(path, max_bytes, expected)?;
     let capacity = if metadata.is_file() { metadata.len() as usize } else { BLOCK };
     let mut bytes = Vec::with_capacity(capacity);
     let mut reader = file.take(max_bytes.saturating_add(1));
@@ -76,13 +141,21 @@ pub fn read_bounded(path: &Path, max_bytes: u64, expected: &str) -> Result<Vec<u
             Err(e) if e.kind() == ErrorKind::IsADirectory => return Err(refuse("is a folder".into())),
             Err(e) => return Err(Error::io(path, e)),
         };
-        if let Some(at) = block[..n].iter().position(|&b| b == 0) {
+        if let Content::Text = content
+            && let Some(at) = block[..n].iter().position(|&b| b == 0)
+        {
             return Err(refuse(format!(
                 "is binary, not UTF-8 text (a NUL byte at byte {})",
                 bytes.len() + at
             )));
         }
         bytes.extend_from_slice(&block[..n]);
+        if let Content::Binary { magic } = content {
+            let start = bytes.len().min(magic.len());
+            if bytes[..start] != magic[..start] {
+                return Err(refuse("does not start as this kind of file does".into()));
+            }
+        }
         if bytes.len() as u64 > max_bytes {
             return Err(refuse(format!("holds more than the {} allowed", human(max_bytes))));
         }

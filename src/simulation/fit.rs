@@ -105,10 +105,8 @@ struct Columns {
 /// Reads and normalizes `path`. Bad input (missing column, non-numeric or non-finite cell, bad
 /// flag) is an [`Error::Input`] naming the file, line and column.
 pub fn read_fit_input(path: &Path, args: &FitArgs) -> Result<FitInput> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| Error::input(path, format!("cannot read: {e}")))?;
+    let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
     let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
     let find = |name: &str| headers.iter().position(|h| h == name);
     let require = |name: &str| {

@@ -34,6 +34,11 @@ use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"FLOCDEMCKPT\0";
 const VERSION: u32 = 5;
+/// Largest checkpoint read, bytes: the memory a run may need at most (16 GiB,
+/// [`crate::scene::limits::MAX_BYTES`]). A checkpoint holds a small part of its run's memory
+/// (about 200 bytes per particle with its contacts, against the 2048 the limit counts), so every
+/// run flocdem starts writes a smaller one; `/dev/zero` or a foreign file is refused on its magic.
+pub const MAX_CHECKPOINT_BYTES: u64 = crate::scene::limits::MAX_BYTES as u64;
 /// Version 2 files (no tangential springs) are still read: their runs had no spring-dashpot contact.
 const OLDEST_VERSION: u32 = 2;
 
@@ -397,9 +402,9 @@ impl Checkpoint {
         crate::files::write_atomically(path, &self.encode())
     }
 
-    /// Reads a checkpoint file.
+    /// Reads a checkpoint file, at most [`MAX_CHECKPOINT_BYTES`] of it.
     pub fn read(path: &Path) -> Result<Checkpoint> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::files::read_bounded_binary(path, MAX_CHECKPOINT_BYTES, MAGIC, "give the checkpoint.bin of a flocdem run")?;
         Checkpoint::decode(&bytes, path)
     }
 }
