@@ -219,6 +219,48 @@ fn an_output_on_an_input_or_on_another_output_is_refused_before_anything_is_writ
     assert_eq!(std::fs::read(&scene).unwrap(), SMALL.as_bytes());
 }
 
+#[test]
+fn run_outputs_and_numbered_pictures_never_land_on_the_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    // `run --out OUT` with the scene where the run writes: OUT/scene.resolved.toml, a file it
+    // removes (OUT/summary.json), a file in a folder it fills (OUT/particles/000000.csv).
+    for name in ["scene.resolved.toml", "summary.json", "particles/000000.csv"] {
+        let out = tmp.path().join(format!("out_{}", name.replace('/', "_")));
+        std::fs::create_dir_all(out.join("particles")).unwrap();
+        let scene = write(&out, name, SMALL);
+        let (code, stderr) = flocdem_with(&[
+            "run".as_ref(),
+            scene.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--quiet".as_ref(),
+        ]);
+        assert_eq!(code, Some(2), "{name}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{name}: {stderr}");
+        assert!(stderr.contains("--out") && stderr.contains("input file"), "{name}: {stderr}");
+        assert_eq!(std::fs::read(&scene).unwrap(), SMALL.as_bytes(), "{name}: the scene changed");
+        assert!(!out.join("timeseries.csv").exists(), "{name}: the run started");
+    }
+    // `surface --slice z=A:B:2 --svg pic.svg` writes pic_0.svg and pic_1.svg: an input named
+    // pic_1.svg (a particle file; the readers go by content) is refused, before any picture.
+    let input = write(tmp.path(), "pic_1.svg", "x,y,z,r\n0,0,0,1\n2,0,0,1\n0,2,0,1\n");
+    let before = std::fs::read(&input).unwrap();
+    let svg = tmp.path().join("pic.svg");
+    let (code, stderr) = flocdem_with(&[
+        "surface".as_ref(),
+        input.as_os_str(),
+        "--slice".as_ref(),
+        "z=-0.5:0.5:2".as_ref(),
+        "--svg".as_ref(),
+        svg.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("--svg") && stderr.contains("pic_1.svg: is the input file"), "{stderr}");
+    assert_eq!(std::fs::read(&input).unwrap(), before, "the input changed");
+    assert!(!tmp.path().join("pic_0.svg").exists(), "a picture was written");
+}
+
 #[cfg(unix)]
 #[test]
 fn an_output_onto_a_symlink_writes_its_target_and_keeps_the_link() {

@@ -319,3 +319,22 @@ fn a_file_with_too_few_usable_rows_exits_2() {
     assert_eq!(code, Some(2));
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
 }
+
+#[test]
+fn fit_plots_never_land_on_the_input() {
+    // The table the fit reads, named as one of the figures `--plot DIR` writes: without the
+    // check the plot would replace it.
+    let dir = tempfile::tempdir().unwrap();
+    let plots = dir.path().join("plots");
+    std::fs::create_dir(&plots).unwrap();
+    let csv = plots.join("fit_vs_data.svg");
+    write_aggregates_csv(&csv);
+    let before = std::fs::read(&csv).unwrap();
+    let out = flocdem(&["fit", csv.to_str().unwrap(), "--plot", plots.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("--plot") && stderr.contains("is the input file"), "{stderr}");
+    assert_eq!(std::fs::read(&csv).unwrap(), before, "the input changed");
+    assert_eq!(std::fs::read_dir(&plots).unwrap().count(), 1, "a plot was written");
+}

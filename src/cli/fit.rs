@@ -3,13 +3,14 @@
 
 use crate::error::{Error, Result};
 use crate::files::write_atomically;
-use crate::simulation::fit::{FitArgs, FitReport, fit_report, plot_fit};
+use crate::simulation::fit::{FitArgs, FitReport, fit_plot_files, fit_report, plot_fit};
 
 /// Fits, writes FIT.json (or prints it) and the plots; prints a summary table when writing a file.
 pub fn run(args: &FitArgs) -> Result<()> {
-    if let Some(out) = &args.output {
-        crate::files::check_outputs(&[&args.aggregates], &[("-o", out)])?;
-    }
+    let plots = args.plot.as_deref().map(fit_plot_files).unwrap_or_default();
+    let mut outputs: Vec<(&str, &std::path::Path)> = args.output.iter().map(|o| ("-o", o.as_path())).collect();
+    outputs.extend(plots.iter().map(|p| ("--plot", p.as_path())));
+    crate::files::check_outputs(&[&args.aggregates], &outputs)?;
     let (report, observations, best) = fit_report(args)?;
     let best = &best;
     let input_observations = observations;

@@ -116,8 +116,22 @@ pub fn run(args: SurfaceArgs) -> Result<(), Error> {
         })?),
         None => None,
     };
-    let outputs = [("-o", &args.output), ("--per-particle", &args.per_particle), ("--svg", &args.svg), ("--png", &args.png)];
-    let outputs: Vec<(&str, &Path)> = outputs.iter().filter_map(|(o, p)| p.as_deref().map(|p| (*o, p))).collect();
+    // One 2D view per slice offset (or one for 2D files and projections); 3D: no view.
+    let views: Vec<Option<ViewKind>> = match (&slices, projection) {
+        (Some((axis, offsets)), _) => offsets.iter().map(|&o| Some(ViewKind::Slice(*axis, o))).collect(),
+        (None, Some(axis)) => vec![Some(ViewKind::Projection(axis))],
+        (None, None) => vec![None],
+    };
+    // Pictures of several views are numbered, one file per view.
+    let numbered = |p: &Path, v: usize| if views.len() > 1 { numbered_path(p, v) } else { p.to_path_buf() };
+    let picture_files: Vec<(&str, PathBuf)> = [("--svg", &args.svg), ("--png", &args.png)]
+        .iter()
+        .filter_map(|(o, p)| p.as_deref().map(|p| (*o, p)))
+        .flat_map(|(o, p)| (0..views.len()).map(move |v| (o, numbered(p, v))))
+        .collect();
+    let outputs = [("-o", &args.output), ("--per-particle", &args.per_particle)];
+    let mut outputs: Vec<(&str, &Path)> = outputs.iter().filter_map(|(o, p)| p.as_deref().map(|p| (*o, p))).collect();
+    outputs.extend(picture_files.iter().map(|(o, p)| (*o, p.as_path())));
     crate::files::check_outputs(&[&args.file], &outputs)?;
     let set = read_particle_file(&args.file, dim)?;
     if set.dim == Dim::Two && (slices.is_some() || projection.is_some()) {
@@ -133,12 +147,6 @@ pub fn run(args: SurfaceArgs) -> Result<(), Error> {
     })?;
     let probe = args.probe_radius.unwrap_or_else(|| set.radii.iter().sum::<f64>() / set.len() as f64);
 
-    // One 2D view per slice offset (or one for 2D files and projections); 3D: no view.
-    let views: Vec<Option<ViewKind>> = match (&slices, projection) {
-        (Some((axis, offsets)), _) => offsets.iter().map(|&o| Some(ViewKind::Slice(*axis, o))).collect(),
-        (None, Some(axis)) => vec![Some(ViewKind::Projection(axis))],
-        (None, None) => vec![None],
-    };
     let mut rows = Vec::new();
     let mut per_particle: Vec<(u64, u64, String, f64)> = Vec::new();
     for (v, view) in views.iter().enumerate() {
@@ -152,12 +160,11 @@ pub fn run(args: SurfaceArgs) -> Result<(), Error> {
         }
         if pictures {
             let items: Vec<Traced> = traced.iter().map(|(c, r, s)| Traced { centres: c, radii: r, surface: s }).collect();
-            let numbered = |p: &Path| if views.len() > 1 { numbered_path(p, v) } else { p.to_path_buf() };
             if let Some(p) = &args.svg {
-                surface_picture::write_svg(&numbered(p), &items)?;
+                surface_picture::write_svg(&numbered(p, v), &items)?;
             }
             if let Some(p) = &args.png {
-                surface_picture::write_png(&numbered(p), &items)?;
+                surface_picture::write_png(&numbered(p, v), &items)?;
             }
         }
     }

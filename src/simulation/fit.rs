@@ -262,7 +262,15 @@ pub fn fit_report(args: &FitArgs) -> Result<(FitReport, Vec<Observation>, ModelF
     Ok((report, input.observations, best))
 }
 
-/// `fit_vs_data`, `external_vs_coordination` and `external_vs_fractal_dimension` in `dir`.
+/// The figures [`plot_fit`] writes, each as NAME.png and NAME.svg.
+pub const FIT_PLOTS: [&str; 3] = ["fit_vs_data", "external_vs_coordination", "external_vs_fractal_dimension"];
+
+/// The files [`plot_fit`] writes in `dir`.
+pub fn fit_plot_files(dir: &Path) -> Vec<PathBuf> {
+    FIT_PLOTS.iter().flat_map(|name| ["png", "svg"].map(|ext| dir.join(format!("{name}.{ext}")))).collect()
+}
+
+/// [`FIT_PLOTS`] in `dir`: `fit_vs_data`, `external_vs_coordination` and `external_vs_fractal_dimension`.
 /// The one-predictor curves hold the other predictor at its mean over the rows used.
 pub fn plot_fit(dir: &Path, observations: &[Observation], best: &ModelFit) -> Result<()> {
     let s: Vec<f64> = observations.iter().map(|o| o.normalized_external_surface).collect();
@@ -281,7 +289,7 @@ pub fn plot_fit(dir: &Path, observations: &[Observation], best: &ModelFit) -> Re
     let best_label = format!("{} fit", best.form.name());
     scatter_with_fit(
         dir,
-        "fit_vs_data",
+        FIT_PLOTS[0],
         ScatterLabels { title: "Fit against data", x: "S measured", y: "S predicted", data: best_label.as_str() },
         &s,
         &predicted,
@@ -293,7 +301,7 @@ pub fn plot_fit(dir: &Path, observations: &[Observation], best: &ModelFit) -> Re
     let label_c = format!("{} at mean D_f = {d_mean:.3}", best.form.name());
     scatter_with_fit(
         dir,
-        "external_vs_coordination",
+        FIT_PLOTS[1],
         ScatterLabels {
             title: "External surface against coordination number",
             x: "coordination number C",
@@ -310,7 +318,7 @@ pub fn plot_fit(dir: &Path, observations: &[Observation], best: &ModelFit) -> Re
     let label_d = format!("{} at mean C = {c_mean:.3}", best.form.name());
     scatter_with_fit(
         dir,
-        "external_vs_fractal_dimension",
+        FIT_PLOTS[2],
         ScatterLabels {
             title: "External surface against fractal dimension",
             x: "fractal dimension D_f",

@@ -49,6 +49,42 @@ pub mod report;
 /// Name of the checkpoint file in a run folder.
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
+/// The files a run may write at the top of its out folder (or remove there: a summary or
+/// checkpoint of an earlier run), and the folders all of whose files it writes.
+const RUN_OUTPUT_FILES: [&str; 8] = [
+    "scene.resolved.toml",
+    "summary.json",
+    CHECKPOINT_FILE,
+    "timeseries.csv",
+    "aggregates.csv",
+    "sections.csv",
+    "fit.json",
+    lock::LOCK_FILE,
+];
+const RUN_OUTPUT_FOLDERS: [&str; 2] = ["particles", "plots"];
+
+/// Refuses (bad input, before anything is written) a run into `out` that would write over or
+/// remove its own scene file: `--out DIR` with the scene at `DIR/summary.json`, `DIR/plots/...`.
+/// A scene elsewhere in the folder (a sweep's `point.toml`) is no output.
+fn check_scene_is_no_output(scene_file: &Path, out: &Path) -> Result<()> {
+    let files: Vec<PathBuf> = RUN_OUTPUT_FILES.iter().map(|name| out.join(name)).collect();
+    let outputs: Vec<(&str, &Path)> = files.iter().map(|p| ("--out", p.as_path())).collect();
+    crate::files::check_outputs(&[scene_file], &outputs)?;
+    let scene = crate::files::landing_path(scene_file);
+    for folder in RUN_OUTPUT_FOLDERS {
+        let dir = out.join(folder);
+        if scene.starts_with(crate::files::landing_path(&dir)) {
+            return Err(Error::Input(format!(
+                "--out {}: the run writes the files of {}, where the input file {} is: give another out folder (an output never replaces an input)",
+                out.display(),
+                dir.display(),
+                scene_file.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Columns of `timeseries.csv` written at every output time.
 pub const TIMESERIES_HEADER: [&str; 6] = ["t_s", "step", "n_contacts", "mean_coordination", "msd_m2", "max_overlap_m"];
 
@@ -469,6 +505,7 @@ impl Simulation {
     /// A new run of a parsed (unresolved) scene into `out`. `scene_file` names the scene in
     /// messages; zeta tables are read relative to its folder when the scene is resolved.
     pub fn create(written: &Scene, scene_file: &Path, out: &Path) -> Result<Simulation> {
+        check_scene_is_no_output(scene_file, out)?;
         let scene = written.resolve(scene_file)?;
         let resolved_text = written.resolved_text(&scene, scene_file)?;
         let world = World::new(&scene, scene_file)?;
