@@ -21,11 +21,17 @@ pub enum Error {
     },
 }
 
+/// A control character (C0, DEL, C1) or a bidirectional mark, embedding, override or isolate:
+/// what acts on a terminal or reorders the text shown, rather than showing itself.
+pub fn is_control_or_bidi(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
 /// `text` with every control character (C0, DEL, C1: ANSI escapes, NUL, newlines) and every
 /// bidirectional-override character written as a `\u{..}` escape, so that a message shows what
 /// a file or path held without acting on the terminal, and stays one line.
 pub fn escape_control(text: &str) -> String {
-    let hostile = |c: char| c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+    let hostile = is_control_or_bidi;
     if !text.chars().any(hostile) {
         return text.to_string();
     }

@@ -238,7 +238,7 @@ fn check_name(name: &str) -> std::result::Result<(), KeyError> {
         && name != "."
         && name != ".."
         && !name.contains(['/', '\\'])
-        && !name.chars().any(char::is_control)
+        && !name.chars().any(crate::error::is_control_or_bidi)
         && name.len() <= 200;
     if plain {
         return Ok(());

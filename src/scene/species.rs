@@ -165,6 +165,14 @@ impl SpeciesSection {
         if self.count.is_none() && self.volume_fraction.is_none() {
             return Err(KeyError::new(format!("species[{index}]"), "needs count, volume_fraction, or both"));
         }
+        if let Some(name) = &self.name
+            && name.chars().any(crate::error::is_control_or_bidi)
+        {
+            return Err(KeyError::new(
+                key("name"),
+                format!("is {name:?}, allowed: a name without control or bidirectional-control characters (it labels output columns and `[chemistry.species.NAME]`)"),
+            ));
+        }
         let mut s = self.clone();
         s.name = Some(self.name.clone().unwrap_or_else(|| format!("species{index}")));
         Ok(s)
