@@ -55,6 +55,11 @@ impl Bond {
         Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false }
     }
 
+    /// The pair's effective radius R* = r_i r_j / (r_i + r_j), m: the lever arm of its rolling cap.
+    pub(super) fn r_star(&self) -> f64 {
+        self.ri * self.rj / (self.ri + self.rj)
+    }
+
     /// The normal load the contact carries (N), which caps its friction and rolling torque: the
     /// compression, plus for a bond its strength (the pull-off force). An adhesive contact at
     /// zero external load is pressed together by its own adhesion: JKR's zero-load contact
@@ -163,7 +168,7 @@ pub(super) fn hold_tangential(
     if mu_r > 0.0 {
         let rolling = tangential(motion.rotations[i] - motion.rotations[j]);
         let mobility = qi.displacement_per_force() + qj.displacement_per_force();
-        let r_star = b.ri * b.rj / (b.ri + b.rj);
+        let r_star = b.r_star();
         let total = within(tangential(b.rolling) - rolling / mobility, rolling_cap(mu_r, r_star, load));
         let delta = total - b.rolling;
         b.rolling = total;
@@ -440,7 +445,7 @@ pub(super) fn weld_sticking_clusters(
             let Some(n) = b.offset.try_normalize(0.0) else { return };
             let (normal, friction, rolling, twist) = tree_bond_loads(fs, ts, child_is_j, n, n, if child_is_j { b.rj } else { b.ri });
             let load = (b.strength - normal).max(0.0);
-            let torque_cap = mu_r * b.ri * b.rj / (b.ri + b.rj) * load;
+            let torque_cap = rolling_cap(mu_r, b.r_star(), load);
             holds &= normal <= b.strength
                 && friction.norm() <= mu * load
                 && rolling.norm() <= torque_cap
