@@ -61,6 +61,10 @@ pub struct PairHistory {
 
 /// A contact model with per-pair history ([`PairHistory`]).
 pub trait HasPairHistory {
+    /// The history's name ([`PairHistory::name`]), known without building the records.
+    fn history_name(&self) -> &'static str;
+    /// Values per pair ([`PairHistory::width`]), known without building the records.
+    fn history_width(&self) -> usize;
     /// The history now (between steps).
     fn pair_history(&self) -> PairHistory;
     /// Restores a history of this model's name and width (checked by the caller).

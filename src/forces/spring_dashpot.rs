@@ -344,10 +344,18 @@ impl ForceModel for SpringDashpot {
 
 /// The tangential springs: (i, j, xi in m), three values per pair.
 impl HasPairHistory for SpringDashpot {
+    fn history_name(&self) -> &'static str {
+        TANGENTIAL_HISTORY
+    }
+
+    fn history_width(&self) -> usize {
+        3
+    }
+
     fn pair_history(&self) -> PairHistory {
         let mut records: Vec<(u32, u32, Vec<f64>)> = self.history.iter().map(|(&(i, j), x)| (i, j, vec![x.x, x.y, x.z])).collect();
         records.sort_by_key(|r| (r.0, r.1));
-        PairHistory { name: TANGENTIAL_HISTORY.to_string(), width: 3, records }
+        PairHistory { name: self.history_name().to_string(), width: self.history_width(), records }
     }
 
     fn set_pair_history(&mut self, history: &PairHistory) {

@@ -866,10 +866,18 @@ impl ForceModel for SurfaceForces {
 /// The bonds of the last step with their normal force (N), one value per pair: which bonds
 /// stick and their warm start.
 impl HasPairHistory for SurfaceForces {
+    fn history_name(&self) -> &'static str {
+        BOND_HISTORY
+    }
+
+    fn history_width(&self) -> usize {
+        1
+    }
+
     fn pair_history(&self) -> PairHistory {
         let mut records: Vec<(u32, u32, Vec<f64>)> = self.last_bond_forces.iter().map(|(&(i, j), &f)| (i, j, vec![f])).collect();
         records.sort_by_key(|r| (r.0, r.1));
-        PairHistory { name: BOND_HISTORY.to_string(), width: 1, records }
+        PairHistory { name: self.history_name().to_string(), width: self.history_width(), records }
     }
 
     fn set_pair_history(&mut self, history: &PairHistory) {
