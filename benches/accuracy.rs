@@ -17,11 +17,11 @@ use std::time::Instant;
 use flocdem::constants::BOLTZMANN;
 use flocdem::engine::World;
 use flocdem::plots::figure::{Axis, Figure, Series};
-use flocdem::scene::{Scene, TimeStep};
+use flocdem::scene::{ResolvedScene, Scene, TimeStep};
 
 const RADIUS: f64 = 0.5e-6;
 
-fn scene(n: usize, fraction: f64, dt: Option<f64>, t_end: f64) -> Scene {
+fn scene(n: usize, fraction: f64, dt: Option<f64>, t_end: f64) -> ResolvedScene {
     let text = format!(
         r#"
         [[species]]
@@ -45,10 +45,10 @@ fn scene(n: usize, fraction: f64, dt: Option<f64>, t_end: f64) -> Scene {
 }
 
 /// MSD per axis at the scene's end, its standard error, and the wall time of the steps (placement excluded).
-fn msd_run(s: &Scene) -> (f64, f64, f64) {
+fn msd_run(s: &ResolvedScene) -> (f64, f64, f64) {
     let mut world = World::new(s, Path::new("accuracy.toml")).unwrap();
     let t = Instant::now();
-    for _ in 0..s.run.steps.unwrap() {
+    for _ in 0..s.run.steps {
         world.step().unwrap();
     }
     let wall = t.elapsed().as_secs_f64();
@@ -81,12 +81,12 @@ fn main() {
     for factor in [0.25, 1.0, 4.0, 16.0, 64.0] {
         let s = scene(1000, 0.01, Some(factor * auto), t_free);
         let (msd, err, wall) = msd_run(&s);
-        let t = s.run.duration.unwrap();
+        let t = s.run.duration;
         points.push(Point {
             case: "msd_free_3d",
             factor,
             dt: s.run.dt(),
-            steps: s.run.steps.unwrap(),
+            steps: s.run.steps,
             wall,
             measured: msd,
             reference: 2.0 * d * t,
@@ -100,7 +100,7 @@ fn main() {
     for factor in [0.25, 0.5, 1.0, 2.0, 4.0] {
         let s = scene(2000, 0.3, Some(factor * auto), t_crowded);
         let (msd, err, wall) = msd_run(&s);
-        crowded.push((factor, s.run.dt(), s.run.steps.unwrap(), wall, msd, err));
+        crowded.push((factor, s.run.dt(), s.run.steps, wall, msd, err));
     }
     let reference = crowded[0].4;
     for &(factor, dt, steps, wall, msd, err) in &crowded {

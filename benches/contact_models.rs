@@ -21,7 +21,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use flocdem::engine::World;
-use flocdem::scene::Scene;
+use flocdem::scene::{ResolvedScene, Scene};
 
 const RADIUS: f64 = 0.5e-6;
 const N: usize = 2000;
@@ -33,7 +33,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// `contact`: the `[contact]` table's keys; `dt`: a value in s or `"auto"`.
-fn scene(planar: bool, contact: &str, dt: &str) -> Scene {
+fn scene(planar: bool, contact: &str, dt: &str) -> ResolvedScene {
     let text = format!(
         r#"
         [[species]]

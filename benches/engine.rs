@@ -20,7 +20,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use flocdem::engine::{StepProfile, World};
-use flocdem::scene::Scene;
+use flocdem::scene::{ResolvedScene, Scene};
 
 const RADIUS: f64 = 0.5e-6;
 
@@ -30,7 +30,12 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 
-fn scene(n: usize, fraction: f64, planar: bool, extra: &str) -> Scene {
+fn scene(n: usize, fraction: f64, planar: bool, extra: &str) -> ResolvedScene {
+    written_scene(n, fraction, planar, extra).resolve(Path::new("bench.toml")).unwrap()
+}
+
+/// The bench scene as written (before resolution), for variants that change its keys.
+fn written_scene(n: usize, fraction: f64, planar: bool, extra: &str) -> Scene {
     let text = format!(
         r#"
         [[species]]
@@ -49,8 +54,7 @@ fn scene(n: usize, fraction: f64, planar: bool, extra: &str) -> Scene {
         {extra}
         "#
     );
-    let file = Path::new("bench.toml");
-    Scene::parse(&text, file).unwrap().resolve(file).unwrap()
+    Scene::parse(&text, Path::new("bench.toml")).unwrap()
 }
 
 /// Steps so that a case takes about `budget_particle_steps` particle-steps (at least 5).
@@ -218,10 +222,9 @@ fn main() {
             let mut worlds: Vec<World> = variants
                 .iter()
                 .map(|v| {
-                    let mut s = scene(n, 0.01, planar, v.scene_extra);
+                    let mut s = written_scene(n, 0.01, planar, v.scene_extra);
                     if v.name == "gravity_on" {
                         s.gravity.enabled = Some(true);
-                        s = s.resolve(Path::new("bench.toml")).unwrap();
                     }
                     if v.name == "brownian_off" {
                         // Without noise nothing moves: a drift so that Rapier still has motion to resolve.
@@ -230,8 +233,8 @@ fn main() {
                         s.run.dt = Some(flocdem::scene::TimeStep::Value(world_dt(n, planar)));
                         s.run.duration = None;
                         s.run.output_interval = None;
-                        s = s.resolve(Path::new("bench.toml")).unwrap();
                     }
+                    let s = s.resolve(Path::new("bench.toml")).unwrap();
                     let mut w = build(&s, planar, aggregated, RADIUS);
                     (v.apply)(w.integration_parameters_mut());
                     for _ in 0..3 {

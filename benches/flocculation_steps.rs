@@ -37,7 +37,7 @@ fn run(file: &Path, factor: f64, seed: u64) -> Outcome {
     s.run.output_interval = None;
     let s = s.resolve(file).unwrap();
     let mut w = World::new(&s, file).unwrap();
-    let steps = s.run.steps.unwrap();
+    let steps = s.run.steps;
     let t = Instant::now();
     for _ in 0..steps {
         w.step().unwrap();

@@ -19,7 +19,7 @@ use flocdem::plots::figure::{Axis, Figure, Series};
 #[allow(dead_code)] // the shared aggregated start is not used here
 mod common;
 use common::ADHESIVE;
-use flocdem::scene::Scene;
+use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::geom::Dim;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -29,7 +29,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn scene(n: usize, fraction: f64, planar: bool, adhesive: bool) -> Scene {
+fn scene(n: usize, fraction: f64, planar: bool, adhesive: bool) -> ResolvedScene {
     let extra = if adhesive { ADHESIVE } else { "" };
     let text = format!(
         r#"

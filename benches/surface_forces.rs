@@ -11,7 +11,7 @@ use flocdem::engine::World;
 use flocdem::theory::langevin::LangevinStep;
 use flocdem::theory::particle::ParticleProps;
 use flocdem::forces::{ForceContext, ForceModel, SurfaceForces};
-use flocdem::scene::Scene;
+use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::geom::Vec3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 const R: f64 = 0.5e-6;
 const REPEATS: usize = 7;
 
-fn scene(n: usize, fraction: f64, planar: bool) -> Scene {
+fn scene(n: usize, fraction: f64, planar: bool) -> ResolvedScene {
     let text = format!(
         r#"
         [[species]]
@@ -52,11 +52,11 @@ fn median(mut v: Vec<f64>) -> (f64, f64, f64) {
 
 /// The model alone, with the world's skin: `steps` accumulations with Brownian-size moves (rms
 /// 10 nm per axis, uniform) in between, so the list is rebuilt as in a run.
-fn model_alone(s: &Scene, world: &World, steps: usize) -> (f64, f64, f64, f64) {
+fn model_alone(s: &ResolvedScene, world: &World, steps: usize) -> (f64, f64, f64, f64) {
     let n = world.len();
     let props: Vec<ParticleProps> = world.props().to_vec();
     let lsteps: Vec<LangevinStep> = props.iter().map(|p| LangevinStep::new(p.mass, p.gamma, 0.0, world.dt())).collect();
-    let interactions = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
+    let interactions = s.surface_interactions().unwrap().1.unwrap();
     let b = *world.sim_box();
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut samples = Vec::new();
@@ -64,9 +64,9 @@ fn model_alone(s: &Scene, world: &World, steps: usize) -> (f64, f64, f64, f64) {
     // As the world's engine: the scene's step, temperature and Brownian motion.
     let settings = flocdem::forces::surface_forces::EncounterSettings {
         dt: world.dt(),
-        temperature: s.fluid.temperature.unwrap(),
+        temperature: s.fluid.temperature,
         planar: s.is_planar(),
-        brownian: s.brownian.enabled.unwrap_or(true),
+        brownian: s.brownian.enabled,
     };
     let mut rebuilds_per_step = 0.0;
     for _ in 0..REPEATS {
@@ -103,7 +103,7 @@ fn model_alone(s: &Scene, world: &World, steps: usize) -> (f64, f64, f64, f64) {
 }
 
 /// Whole world steps (Rapier, Langevin, surface forces, bonds).
-fn world_steps(s: &Scene, steps: usize, warmup: usize) -> (f64, f64, f64, World) {
+fn world_steps(s: &ResolvedScene, steps: usize, warmup: usize) -> (f64, f64, f64, World) {
     let mut world = World::new(s, Path::new("bench.toml")).unwrap();
     for _ in 0..warmup {
         world.step().unwrap();

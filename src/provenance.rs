@@ -26,12 +26,12 @@ pub struct Provenance {
     /// SHA-256 of the resolved scene's keys: the lines of scene.resolved.toml that are neither
     /// comments nor blank, each ending in a newline (`grep -v '^#' F | grep -v '^$' | sha256sum`).
     pub resolved_scene_sha256: String,
-    pub seed: Option<u64>,
+    pub seed: u64,
 }
 
 impl Provenance {
     /// For the resolved scene whose TOML is `resolved_toml` and seed `seed`.
-    pub fn of(resolved_toml: &str, seed: Option<u64>) -> Provenance {
+    pub fn of(resolved_toml: &str, seed: u64) -> Provenance {
         let keys: String = resolved_toml
             .lines()
             .filter(|l| !l.is_empty() && !l.starts_with('#'))
@@ -46,7 +46,7 @@ impl Provenance {
             "# flocdem {} (commit {}), seed {}; sha256 of this scene's keys (its lines that are neither comments nor blank): {}\n",
             self.flocdem_version,
             self.commit,
-            self.seed.map_or("none".to_string(), |s| s.to_string()),
+            self.seed,
             self.resolved_scene_sha256
         )
     }

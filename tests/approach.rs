@@ -12,7 +12,7 @@ use flocdem::theory::dlvo::DlvoPair;
 use flocdem::theory::pair::PairLaw;
 use flocdem::timestep::interaction::{DEFAULT_STEP_FRACTION, pair_time_step};
 use flocdem::forces::{ForceContext, ForceModel};
-use flocdem::scene::Scene;
+use flocdem::scene::ResolvedScene;
 use flocdem::scene::interactions::interaction_time_step;
 use flocdem::geom::Vec3;
 use std::f64::consts::PI;
@@ -24,11 +24,11 @@ const HC: f64 = 4e-9;
 
 /// A walled box with two particles' species, no Brownian force, no gravity, and `extra` TOML
 /// (interactions, chemistry, run).
-fn pair_scene(extra: &str, viscosity: f64) -> Scene {
+fn pair_scene(extra: &str, viscosity: f64) -> ResolvedScene {
     noisy_pair_scene(extra, viscosity, false)
 }
 
-fn noisy_pair_scene(extra: &str, viscosity: f64, brownian: bool) -> Scene {
+fn noisy_pair_scene(extra: &str, viscosity: f64, brownian: bool) -> ResolvedScene {
     scene(&format!(
         r#"
         [[species]]
@@ -55,7 +55,7 @@ fn with_dt(text: &str, dt: f64) -> String {
 }
 
 /// Two particles on the x axis at surface gap `h0`.
-fn pair_world(s: &Scene, h0: f64) -> World {
+fn pair_world(s: &ResolvedScene, h0: f64) -> World {
     let c = Vec3::new(1e-5, 1e-5, 1e-5);
     let half = R + h0 / 2.0;
     world_with(s, vec![c - Vec3::new(half, 0.0, 0.0), c + Vec3::new(half, 0.0, 0.0)], R)
@@ -79,8 +79,8 @@ fn arrival_time(w: &mut World, h1: f64, max_steps: usize) -> f64 {
     panic!("gap {} m has not reached {h1} m after {max_steps} steps", gap(w));
 }
 
-fn law_of(s: &Scene) -> DlvoPair {
-    s.surface_interactions(Path::new(".")).unwrap().1.unwrap().pairs[0].law
+fn law_of(s: &ResolvedScene) -> DlvoPair {
+    s.surface_interactions().unwrap().1.unwrap().pairs[0].law
 }
 
 const VDW_JKR: &str = r#"
@@ -95,8 +95,8 @@ const VDW_JKR: &str = r#"
 
 /// The interaction-range step: what `dt = "auto"` with `resolve_interactions = true` picks when
 /// it is below the Brownian rule's (checked in tests/surface_forces.rs).
-fn resolving_step(s: &Scene) -> f64 {
-    let interactions = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
+fn resolving_step(s: &ResolvedScene) -> f64 {
+    let interactions = s.surface_interactions().unwrap().1.unwrap();
     interaction_time_step(s, &interactions, DEFAULT_STEP_FRACTION, None).unwrap()
 }
 

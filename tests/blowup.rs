@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 
 const R: f64 = 0.5e-6;
 
-fn pair_scene() -> flocdem::scene::Scene {
+fn pair_scene() -> flocdem::scene::ResolvedScene {
     scene(
         r#"
         [[species]]

@@ -102,7 +102,7 @@ fn the_resolved_scene_reloads_to_itself() {
     let path = out.join("scene.resolved.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let resolved = flocdem::scene::Scene::parse(&text, &path).unwrap();
-    assert_eq!(resolved.resolve(&path).unwrap(), resolved, "resolving a resolved scene changes nothing");
+    assert_eq!(flocdem::scene::Scene::parse(&resolved.resolve(&path).unwrap().to_toml(), &path).unwrap(), resolved, "resolving a resolved scene changes nothing");
     // Rerunning the resolved scene reproduces the run.
     let again = tmp.path().join("again");
     assert!(flocdem().arg("run").arg("-q").arg(&path).arg("--out").arg(&again).status().unwrap().success());

@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 
 const R: f64 = 0.5e-6;
 
-fn pair_scene(extra: &str, planar: bool) -> flocdem::scene::Scene {
+fn pair_scene(extra: &str, planar: bool) -> flocdem::scene::ResolvedScene {
     let size = if planar { "[2e-5, 2e-5]" } else { "[2e-5, 2e-5, 2e-5]" };
     scene(&format!(
         r#"

@@ -14,7 +14,7 @@ const MU: f64 = 0.89e-3;
 const T: f64 = 298.15;
 
 /// A periodic box holding `n` particles on a lattice 40 radii apart: no two meet within a test.
-fn dilute_scene(n: usize, planar: bool, dt: Option<f64>, steps: u64) -> (flocdem::scene::Scene, Vec<Vec3>) {
+fn dilute_scene(n: usize, planar: bool, dt: Option<f64>, steps: u64) -> (flocdem::scene::ResolvedScene, Vec<Vec3>) {
     let spacing = 40.0 * RADIUS;
     let positions = lattice(n, spacing, planar);
     let per_side = if planar { (n as f64).sqrt().ceil() } else { (n as f64).cbrt().ceil() };
@@ -179,7 +179,7 @@ fn planar_scene_keeps_particles_in_the_plane_and_diffuses_in_two_dimensions() {
     // Gravity along -z and rotational noise must not move anything out of z = 0. MSD per axis
     // over x and y: 4096 x 2 x 10 samples, 0.5 % standard error, 2 % tolerance.
     let (mut scene, positions) = dilute_scene(4096, true, None, 1000);
-    scene.gravity.enabled = Some(true);
+    scene.gravity.enabled = true;
     let mut world = world_with(&scene, positions, RADIUS);
     let lag = 10;
     let samples = window_samples(&mut world, 10, lag, &[0, 1]);

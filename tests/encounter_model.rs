@@ -21,11 +21,11 @@
 //! density at the edge by under 1 % (Carnahan-Starling contact value at the shells' 0.7 %).
 
 use flocdem::engine::World;
-use flocdem::scene::Scene;
+use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::validation::encounters::{rate_ratio, scene_text};
 use std::path::Path;
 
-fn resolved(text: &str) -> Scene {
+fn resolved(text: &str) -> ResolvedScene {
     Scene::parse(text, Path::new("test.toml")).unwrap().resolve(Path::new("test.toml")).unwrap()
 }
 
@@ -58,7 +58,7 @@ fn a_scene_without_a_barrier_keeps_the_explicit_step_and_counts_no_approach() {
     // 10 mM at -10 mV: no barrier (W 0.91); the model must stay out of the step.
     let scene = resolved(&scene_text(200, 0.01, -0.010, 0.01, 0.05, None, 3));
     let mut world = World::new(&scene, Path::new("test.toml")).unwrap();
-    for _ in 0..scene.run.steps.unwrap() {
+    for _ in 0..scene.run.steps {
         world.step().unwrap();
     }
     assert!(world.encounter_judgements()[0].encounter.zone().is_none());

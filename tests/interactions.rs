@@ -624,7 +624,7 @@ fn chemistry_section_resolves_debye_length_and_zetas_from_given_values_and_table
         "#,
     )
     .unwrap();
-    let r = chem.resolve(&["cell", "clay"], T, Path::new(".")).unwrap();
+    let r = chem.resolve(&["cell", "clay"], T).unwrap();
     assert!(rel(r.debye_length_m, debye_length(0.001, T, WATER_RELATIVE_PERMITTIVITY)) < 1e-15);
     // cell: the built-in table at pH 6.5, between its 6.0 and 7.0 points.
     let builtin = ZetaTable::microbial_cells();
@@ -637,7 +637,7 @@ fn chemistry_section_resolves_debye_length_and_zetas_from_given_values_and_table
     let filled = chem.with_defaults(&["cell", "clay"]);
     let text = toml::to_string(&filled).unwrap();
     let again: ChemistrySection = toml::from_str(&text).unwrap();
-    assert_eq!(again.resolve(&["cell", "clay"], T, Path::new(".")).unwrap(), r);
+    assert_eq!(again.resolve(&["cell", "clay"], T).unwrap(), r);
     assert!(toml::to_string(&r).unwrap().contains("debye_length_m"));
 }
 
@@ -646,7 +646,7 @@ fn chemistry_reads_a_zeta_table_file_relative_to_the_scene() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("z.csv"), "# measured\npH,zeta_V\n4,-0.02\n8,-0.03\n").unwrap();
     let chem: ChemistrySection = toml::from_str("pH = 5\n[species.cell]\nzeta_table = \"z.csv\"\n").unwrap();
-    let r = chem.resolve(&["cell"], T, dir.path()).unwrap();
+    let r = chem.with_tables_inline(dir.path()).unwrap().resolve(&["cell"], T).unwrap();
     assert!(rel(r.zeta_v["cell"], -0.0225) < 1e-12);
 }
 
@@ -654,7 +654,7 @@ fn chemistry_reads_a_zeta_table_file_relative_to_the_scene() {
 fn chemistry_errors_name_the_key_and_the_allowed_range() {
     let bad = |text: &str| {
         let chem: ChemistrySection = toml::from_str(text).unwrap();
-        line(chem.resolve(&["cell"], T, Path::new(".")).unwrap_err())
+        line(chem.resolve(&["cell"], T).unwrap_err())
     };
     assert_eq!(bad("ionic_strength_mol_per_l = -1"), "chemistry.ionic_strength_mol_per_l: is -1, allowed [1e-7, 5e0] mol/L");
     assert!(bad("pH = 15").contains("chemistry.pH"));
@@ -669,7 +669,7 @@ fn chemistry_errors_name_the_key_and_the_allowed_range() {
 
 #[test]
 fn interactions_section_resolves_every_species_pair_with_its_cutoff_and_work_of_adhesion() {
-    let chem = ChemistrySection::default().resolve(&["cell", "clay"], T, Path::new(".")).unwrap();
+    let chem = ChemistrySection::default().resolve(&["cell", "clay"], T).unwrap();
     let section: InteractionsSection = toml::from_str("[vdw]\nhamaker_constant = 5e-21\n").unwrap();
     let r = section.resolve(&chem, &cells()).unwrap();
     assert_eq!(r.pairs.len(), 3);
@@ -707,7 +707,7 @@ fn interactions_section_resolves_every_species_pair_with_its_cutoff_and_work_of_
 
 #[test]
 fn interactions_errors_name_the_key_and_the_allowed_range() {
-    let chem = ChemistrySection::default().resolve(&["cell", "clay"], T, Path::new(".")).unwrap();
+    let chem = ChemistrySection::default().resolve(&["cell", "clay"], T).unwrap();
     let bad = |text: &str| line(toml::from_str::<InteractionsSection>(text).unwrap().resolve(&chem, &cells()).unwrap_err());
     assert_eq!(bad("[vdw]\nhamaker_constant = 1e-15"), "interactions.vdw.hamaker_constant: is 1e-15, allowed (0e0, 1e-18] J");
     assert!(bad("[jkr]\ncutoff_gap = -1e-9").contains("interactions.jkr.cutoff_gap"));
@@ -756,12 +756,12 @@ fn a_scene_with_chemistry_and_interactions_resolves_and_repeats_from_its_resolve
     // The resolved file carries both sections, filled in, and filling them again changes nothing.
     // (Only these sections: the whole resolved scene's re-resolution is the loader's own test.)
     let again = flocdem::scene::Scene::parse(&text, file).unwrap();
-    assert_eq!((&again.chemistry, &again.interactions), (&scene.chemistry, &scene.interactions));
+    assert_eq!((again.chemistry.as_ref(), &again.interactions), (Some(&scene.chemistry), &scene.interactions));
     let names = ["cell", "clay"];
-    assert_eq!(again.chemistry.as_ref().unwrap().with_defaults(&names), *scene.chemistry.as_ref().unwrap());
+    assert_eq!(again.chemistry.as_ref().unwrap().with_defaults(&names), scene.chemistry);
     let inter_section = again.interactions.as_ref().unwrap();
     assert_eq!(inter_section.with_defaults(T, 1.0), *inter_section, "force_tolerance is filled, so the Debye length no longer matters");
-    let (chem, inter) = scene.surface_interactions(Path::new(".")).unwrap();
+    let (chem, inter) = scene.surface_interactions().unwrap();
     let inter = inter.unwrap();
     assert!(rel(chem.debye_length_m, debye_length(0.1, T, WATER_RELATIVE_PERMITTIVITY)) < 1e-15);
     assert_eq!(chem.zeta_v["cell"], -0.04);
@@ -772,7 +772,7 @@ fn a_scene_with_chemistry_and_interactions_resolves_and_repeats_from_its_resolve
     // Without [interactions] no surface force is set up.
     let bare = SCENE.split("[chemistry]").next().unwrap();
     let bare = flocdem::scene::Scene::parse(bare, file).unwrap().resolve(file).unwrap();
-    assert!(bare.interactions.is_none() && bare.surface_interactions(Path::new(".")).unwrap().1.is_none());
+    assert!(bare.interactions.is_none() && bare.surface_interactions().unwrap().1.is_none());
 }
 
 #[test]
@@ -818,17 +818,17 @@ fn the_shipped_example_scene_runs_through_dlvo_for_every_pair() {
 fn the_resolved_scene_records_derived_values_and_still_loads() {
     let file = Path::new("scene.toml");
     let scene = flocdem::scene::Scene::parse(SCENE, file).unwrap().resolve(file).unwrap();
-    let (chem, inter) = scene.surface_interactions(Path::new(".")).unwrap();
+    let (chem, inter) = scene.surface_interactions().unwrap();
     let text = scene.to_toml() + &derived_values_as_comments(&chem, inter.as_ref());
     assert!(text.contains("# debye_length_m = ") && text.contains("cutoff_gap_m"), "{text}");
-    assert_eq!(flocdem::scene::Scene::parse(&text, file).unwrap().chemistry, scene.chemistry);
+    assert_eq!(flocdem::scene::Scene::parse(&text, file).unwrap().chemistry, Some(scene.chemistry));
 }
 
 #[test]
 fn the_scene_interaction_step_is_the_smallest_over_pairs_and_radii() {
     let file = Path::new("scene.toml");
     let scene = flocdem::scene::Scene::parse(SCENE, file).unwrap().resolve(file).unwrap();
-    let inter = scene.surface_interactions(Path::new(".")).unwrap().1.unwrap();
+    let inter = scene.surface_interactions().unwrap().1.unwrap();
     let dt = interaction_time_step(&scene, &inter, DEFAULT_STEP_FRACTION, None).unwrap();
     // Independently: the cell-cell pair alone at 0.5 um, and the clay pair at its extremes.
     let g = |r: f64| stokes_gamma(r);

@@ -299,7 +299,7 @@ fn bad_jkr_keys_exit_2_with_one_line_naming_the_key() {
 
 #[test]
 fn the_resolved_scene_records_zone_w_source_and_h_c_and_loads_back_to_the_same_law() {
-    use flocdem::scene::Scene;
+    use flocdem::scene::{ResolvedScene, Scene};
     use std::path::Path;
     let file = Path::new("scene.toml");
     let two_species = "[[species]]\nname = \"big\"\ncount = 2\nvolume_fraction = 0.01\nradius = 0.5e-6\ndensity = 1080.0\n\
@@ -319,8 +319,8 @@ fn the_resolved_scene_records_zone_w_source_and_h_c_and_loads_back_to_the_same_l
         assert!(text.contains(&format!("# work_of_adhesion_source = \"{source}\"")), "{jkr}: {text}");
         assert_eq!(text.matches("# jkr_cutoff_gap_m = ").count(), 3, "{jkr}: {text}");
         assert_eq!(text.matches("# work_of_adhesion_j_per_m2 = ").count(), 3, "{jkr}: {text}");
-        let laws = |s: &Scene| {
-            let inter = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
+        let laws = |s: &ResolvedScene| {
+            let inter = s.surface_interactions().unwrap().1.unwrap();
             inter.pairs.iter().map(|p| (p.law, p.jkr_cutoff_gap_m, p.work_of_adhesion_j_per_m2)).collect::<Vec<_>>()
         };
         let again = Scene::parse(&text, file).unwrap().resolve(file).unwrap();

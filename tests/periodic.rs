@@ -12,7 +12,7 @@ use std::path::Path;
 const R: f64 = 0.5e-6;
 const L: f64 = 2e-5;
 
-fn periodic_scene(planar: bool, brownian: bool) -> flocdem::scene::Scene {
+fn periodic_scene(planar: bool, brownian: bool) -> flocdem::scene::ResolvedScene {
     let size = if planar { format!("[{L:e}, {L:e}]") } else { format!("[{L:e}, {L:e}, {L:e}]") };
     scene(&format!(
         r#"
@@ -37,7 +37,7 @@ fn periodic_scene(planar: bool, brownian: bool) -> flocdem::scene::Scene {
     ))
 }
 
-fn world(scene: &flocdem::scene::Scene, positions: Vec<Vec3>) -> World {
+fn world(scene: &flocdem::scene::ResolvedScene, positions: Vec<Vec3>) -> World {
     let n = positions.len();
     World::with_particles(
         scene,

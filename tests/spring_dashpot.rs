@@ -5,7 +5,7 @@
 mod common;
 
 use common::{ConstantForce, world_with};
-use flocdem::scene::Scene;
+use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::geom::Vec3;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -19,13 +19,13 @@ fn mass() -> f64 {
     DENSITY * 4.0 / 3.0 * PI * R.powi(3)
 }
 
-fn parse(text: &str) -> Result<Scene, String> {
+fn parse(text: &str) -> Result<ResolvedScene, String> {
     let file = Path::new("test.toml");
     Scene::parse(text, file).and_then(|s| s.resolve(file)).map_err(|e| e.to_string())
 }
 
 /// A two-particle scene, Brownian motion and gravity off, `extra` appended.
-fn pair_scene(planar: bool, boundary: &str, extra: &str) -> Scene {
+fn pair_scene(planar: bool, boundary: &str, extra: &str) -> ResolvedScene {
     let size = if planar { "[2e-5, 2e-5]" } else { "[2e-5, 2e-5, 2e-5]" };
     parse(&format!(
         r#"
@@ -51,7 +51,7 @@ fn pair_scene(planar: bool, boundary: &str, extra: &str) -> Scene {
 /// Restitution and contact time (s) of a head-on impact at relative speed 2e-3 m/s, starting at
 /// gap `gap` with particle 0 at `a` moving along +x and particle 1 at `b`; the overlap is read
 /// from the minimum image, so the pair may meet across a periodic face.
-fn impact(scene: &Scene, a: Vec3, b: Vec3) -> (f64, f64) {
+fn impact(scene: &ResolvedScene, a: Vec3, b: Vec3) -> (f64, f64) {
     let mut world = world_with(scene, vec![a, b], R);
     let v0 = 1e-3;
     world.set_velocity(0, Vec3::new(v0, 0.0, 0.0));
@@ -98,7 +98,7 @@ fn closed_form(e: f64) -> f64 {
 
 /// Viscosity 1e-9 Pa s: m/gamma = 0.058 s, so drag changes the speed by 1e-4 over the few
 /// microseconds of approach and impact: the impact is that of the closed forms (vacuum).
-fn vacuum_pair(e: f64, planar: bool, boundary: &str) -> Scene {
+fn vacuum_pair(e: f64, planar: bool, boundary: &str) -> ResolvedScene {
     pair_scene(
         planar,
         boundary,

@@ -114,7 +114,7 @@ fn forty_percent_in_3d_is_refused_because_random_placement_jams_near_thirty_eigh
     assert!(matches!(err, Error::Input(_)) && msg.contains("jams") && !msg.contains('\n'), "{msg}");
 }
 
-fn pair_scene() -> flocdem::scene::Scene {
+fn pair_scene() -> flocdem::scene::ResolvedScene {
     scene(
         r#"
         [[species]]

@@ -11,7 +11,7 @@ use flocdem::theory::particle::ParticleProps;
 use flocdem::theory::pair::PairLaw;
 use flocdem::forces::surface_forces::EncounterSettings;
 use flocdem::forces::{ForceContext, ForceModel, SurfaceForces};
-use flocdem::scene::Scene;
+use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::geom::Vec3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -19,7 +19,7 @@ use std::path::Path;
 
 const R: f64 = 0.5e-6;
 
-fn box_scene(interactions: &str, run: &str) -> Scene {
+fn box_scene(interactions: &str, run: &str) -> ResolvedScene {
     scene(&format!(
         r#"
         [[species]]
@@ -46,7 +46,7 @@ const DLVO: &str = "[interactions]\n[interactions.jkr]\nwork_of_adhesion = 1e-3"
 
 #[test]
 fn surface_forces_are_in_the_loop_only_when_a_model_is_on() {
-    let names = |s: &Scene| {
+    let names = |s: &ResolvedScene| {
         let w = world_with(s, vec![Vec3::new(2e-6, 2e-6, 2e-6), Vec3::new(5e-6, 2e-6, 2e-6)], R);
         w.model_names().iter().map(|n| n.to_string()).collect::<Vec<_>>()
     };
@@ -62,15 +62,15 @@ fn no_encounters(dt: f64) -> EncounterSettings {
 }
 
 /// The engine for `s` over `positions`, with its particles' properties and Langevin steps at `dt`.
-fn engine(s: &Scene, n: usize, dt: f64) -> (SurfaceForces, Vec<ParticleProps>) {
+fn engine(s: &ResolvedScene, n: usize, dt: f64) -> (SurfaceForces, Vec<ParticleProps>) {
     let props: Vec<ParticleProps> = (0..n).map(|_| ParticleProps::new(R, 1050.0, &s.medium(), 0)).collect();
     let steps: Vec<LangevinStep> = props.iter().map(|p| LangevinStep::new(p.mass, p.gamma, 0.0, dt)).collect();
-    let interactions = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
+    let interactions = s.surface_interactions().unwrap().1.unwrap();
     (SurfaceForces::new(&interactions, 1, &props, &steps, 0.1 * R, no_encounters(dt)).unwrap(), props)
 }
 
 /// Random non-overlapping positions in the scene's box, some pairs placed a few nm apart.
-fn random_positions(s: &Scene, n: usize, rng: &mut ChaCha8Rng) -> Vec<Vec3> {
+fn random_positions(s: &ResolvedScene, n: usize, rng: &mut ChaCha8Rng) -> Vec<Vec3> {
     let b = s.domain.sim_box();
     let l = b.lengths();
     let mut p: Vec<Vec3> = Vec::new();
@@ -90,7 +90,7 @@ fn random_positions(s: &Scene, n: usize, rng: &mut ChaCha8Rng) -> Vec<Vec3> {
     p
 }
 
-fn forces_of(model: &mut SurfaceForces, s: &Scene, props: &[ParticleProps], positions: &[Vec3], dt: f64) -> Vec<Vec3> {
+fn forces_of(model: &mut SurfaceForces, s: &ResolvedScene, props: &[ParticleProps], positions: &[Vec3], dt: f64) -> Vec<Vec3> {
     let n = positions.len();
     let zeros = vec![Vec3::zeros(); n];
     let b = s.domain.sim_box();
@@ -134,7 +134,7 @@ fn verlet_list_forces_equal_a_brute_force_sum_over_all_pairs_as_particles_move()
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut positions = random_positions(&s, 300, &mut rng);
     let (mut model, props) = engine(&s, 300, dt);
-    let interactions = s.surface_interactions(Path::new(".")).unwrap().1.unwrap();
+    let interactions = s.surface_interactions().unwrap().1.unwrap();
     let law = interactions.pairs[0].law;
     let cutoff = interactions.pairs[0].cutoff_gap_m.unwrap();
     // The JKR gap of the pair (default zone "continuous": 0.59 nm for W = 1e-3 J/m^2).
@@ -210,7 +210,7 @@ fn unresolved_capture_lands_the_pair_in_contact_and_is_counted() {
         "#
     ));
     // The JKR gap h_c where the pull-off force of W = 1e-3 J/m^2 meets vdW (zone "continuous").
-    let hc = s.surface_interactions(Path::new(".")).unwrap().1.unwrap().pairs[0].jkr_cutoff_gap_m.unwrap();
+    let hc = s.surface_interactions().unwrap().1.unwrap().pairs[0].jkr_cutoff_gap_m.unwrap();
     assert!((hc - 0.59e-9).abs() < 0.01e-9, "{hc:e}");
     let c = Vec3::new(1e-5, 1e-5, 1e-5);
     let h0 = 20e-9;
@@ -255,7 +255,7 @@ fn auto_step_resolves_the_interaction_range_only_when_asked_and_says_so() {
     let resolving = written("resolve_interactions = true");
     let file = Path::new("t.toml");
     let (a, b) = (default.resolve(file).unwrap(), resolving.resolve(file).unwrap());
-    let choice = resolving.run.time_step_choice(&b, Path::new(".")).unwrap();
+    let choice = resolving.run.time_step_choice(&b).unwrap();
     let interaction_dt = choice.interaction_dt.unwrap();
     assert!(interaction_dt < 1e-3 * choice.brownian_dt);
     assert_eq!(a.run.dt(), choice.brownian_dt);

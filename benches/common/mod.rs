@@ -9,7 +9,7 @@ use std::path::Path;
 
 use generator::{fcc_ball, hexagonal_patch};
 use flocdem::engine::{InitialParticles, World};
-use flocdem::scene::Scene;
+use flocdem::scene::ResolvedScene;
 use flocdem::geom::Vec3;
 
 /// Surface forces of an aggregating suspension, as scene text for the default species: 0.1 M
@@ -19,7 +19,7 @@ use flocdem::geom::Vec3;
 pub const ADHESIVE: &str = "[chemistry]\nionic_strength_mol_per_l = 0.1\n[chemistry.species.species0]\nzeta = -0.005\n[interactions.vdw]\nenabled = true\n[interactions.edl]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3";
 
 /// Compact touching clusters on a grid of cells filling the scene's box: as many particles as the scene counts.
-fn clustered(scene: &Scene, planar: bool, radius: f64) -> Vec<Vec3> {
+fn clustered(scene: &ResolvedScene, planar: bool, radius: f64) -> Vec<Vec3> {
     let cluster: Vec<Vec3> = if planar { hexagonal_patch(3, radius) } else { fcc_ball(3.2 * radius, radius) };
     let n = scene.species[0].count.unwrap() as usize;
     let reach = cluster.iter().map(|p| p.norm()).fold(0.0, f64::max) + radius;
@@ -49,7 +49,7 @@ fn clustered(scene: &Scene, planar: bool, radius: f64) -> Vec<Vec3> {
 
 /// The scene's world: placed by the engine (dilute), or in touching clusters (`aggregated`)
 /// of spheres of `radius`.
-pub fn build(scene: &Scene, planar: bool, aggregated: bool, radius: f64) -> World {
+pub fn build(scene: &ResolvedScene, planar: bool, aggregated: bool, radius: f64) -> World {
     let file = Path::new("bench.toml");
     if aggregated {
         let positions = clustered(scene, planar, radius);

@@ -11,7 +11,7 @@ use crate::timestep::interaction::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACT
 use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index, surface_forces_description};
 use crate::theory::particle::ParticleProps;
 use crate::timestep::encounter::{self, PairMotion};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `flocdem dlvo`.
 #[derive(Debug, Clone, clap::Args)]
@@ -77,9 +77,8 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
         scene.run.steps = Some(1);
     }
     let scene = scene.resolve(&args.scene)?;
-    let dir = args.scene.parent().unwrap_or(Path::new("."));
     let (chemistry, interactions) =
-        scene.surface_interactions(dir).map_err(|e| Error::input(&args.scene, format!("{}: {}", e.key, e.message)))?;
+        scene.surface_interactions().map_err(|e| Error::input(&args.scene, format!("{}: {}", e.key, e.message)))?;
     let interactions = interactions.expect("interactions set above");
     let surface_forces = if without_interactions {
         format!(
@@ -126,7 +125,7 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
     let interaction_time_step_s = interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION, None);
     let encounter_time_step_s =
         interaction_time_step(&scene, &interactions, DEFAULT_STEP_FRACTION, Some(DEFAULT_COMMITTED_CAPTURE));
-    let encounter = scene.brownian.enabled.unwrap_or(true).then(|| {
+    let encounter = scene.brownian.enabled.then(|| {
         // The pair at the mean radii, Stokes drag, the scene's step: as the engine judges it.
         let medium = scene.medium();
         // Stokes-Einstein (the density does not enter it).

@@ -56,7 +56,7 @@ pub fn apply_overrides(scene: &mut Scene, args: &RunArgs) {
 /// (or why none act). `chemistry_written`: the scene as written has `[chemistry]`.
 pub fn start_line(simulation: &Simulation, file: &Path, chemistry_written: bool) -> Result<String> {
     let scene = simulation.scene();
-    let brownian = match (scene.brownian.enabled.unwrap_or(true), scene.brownian.rotational.unwrap_or(true)) {
+    let brownian = match (scene.brownian.enabled, scene.brownian.rotational) {
         (true, true) => "drag, Brownian (translational and rotational)",
         (true, false) => "drag, Brownian (translational)",
         (false, true) => "drag, Brownian (rotational)",
@@ -66,7 +66,7 @@ pub fn start_line(simulation: &Simulation, file: &Path, chemistry_written: bool)
     models.extend(simulation.force_models().iter().map(|m| m.to_string()));
     // Zeta tables are inline in a resolved scene: no file is read here.
     let (chemistry, interactions) = scene
-        .surface_interactions(file.parent().unwrap_or(Path::new(".")))
+        .surface_interactions()
         .map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))?;
     let surface = surface_forces_description(&chemistry, interactions.as_ref(), chemistry_written);
     let mut line = format!("force models: {}; {surface}", models.join(", "));

@@ -1,7 +1,7 @@
 //! Initial placement: radii drawn per species, centres by random sequential addition without overlap.
 
 use crate::error::{Error, Result};
-use crate::scene::{Boundary, RadiusDistribution, RadiusSpec, Scene};
+use crate::scene::{Boundary, RadiusDistribution, RadiusSpec, ResolvedScene};
 use crate::geom::{SimBox, Vec3};
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, LogNormal, Normal, StandardNormal};
@@ -97,7 +97,7 @@ impl Grid {
 }
 
 /// Places every particle of a resolved scene; `rng` drives radii and positions.
-pub fn place<R: Rng>(scene: &Scene, sim_box: &SimBox, rng: &mut R, file: &Path) -> Result<Placement> {
+pub fn place<R: Rng>(scene: &ResolvedScene, sim_box: &SimBox, rng: &mut R, file: &Path) -> Result<Placement> {
     let planar = scene.is_planar();
     let mut drawn: Vec<(u32, f64)> = Vec::new();
     for (s, species) in scene.species.iter().enumerate() {
@@ -111,7 +111,7 @@ pub fn place<R: Rng>(scene: &Scene, sim_box: &SimBox, rng: &mut R, file: &Path) 
     let r_max = drawn.first().map_or(0.0, |d| d.1);
     let mut grid = Grid::new(sim_box, 2.0 * r_max);
     let lengths = sim_box.lengths();
-    let walls = scene.domain.boundary == Some(Boundary::Walls);
+    let walls = scene.domain.boundary == Boundary::Walls;
     let mut positions: Vec<Vec3> = Vec::with_capacity(drawn.len());
     let reach = 1i64;
     for (k, &(species, r)) in drawn.iter().enumerate() {

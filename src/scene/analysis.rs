@@ -52,9 +52,29 @@ pub struct AnalysisSection {
     pub projection: Option<String>,
 }
 
+/// `[analysis]` resolved: every default filled in (serializes as the section). Of
+/// `probe_radius` and `probe_radius_factor` exactly one is set; `slice` and `projection` only
+/// when asked for.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Analysis {
+    /// Time between analyses, s, a whole number of steps.
+    pub interval: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub probe_radius: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub probe_radius_factor: Option<f64>,
+    pub contact_tolerance: f64,
+    pub surface: bool,
+    pub fit_min_particles: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slice: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub projection: Option<String>,
+}
+
 impl AnalysisSection {
     /// Fills every default; `output_interval` and `dt` come from the resolved `[run]`.
-    pub(super) fn resolve(&self, planar: bool, output_interval: f64, dt: f64) -> Result<AnalysisSection, KeyError> {
+    pub(super) fn resolve(&self, planar: bool, output_interval: f64, dt: f64) -> Result<Analysis, KeyError> {
         let interval = self.interval.unwrap_or(output_interval);
         check_range("analysis.interval", interval, 0.0, false, f64::MAX, "s")?;
         let given = interval;
@@ -98,24 +118,26 @@ impl AnalysisSection {
         {
             return Err(KeyError::new("analysis.projection", format!("is \"{axis}\", allowed \"x\", \"y\" or \"z\"")));
         }
-        Ok(AnalysisSection {
-            interval: Some(interval),
+        Ok(Analysis {
+            interval,
             probe_radius,
             probe_radius_factor,
-            contact_tolerance: Some(tolerance),
-            surface: Some(self.surface.unwrap_or(true)),
-            fit_min_particles: Some(fit_min),
+            contact_tolerance: tolerance,
+            surface: self.surface.unwrap_or(true),
+            fit_min_particles: fit_min,
             slice: self.slice.clone(),
             projection: self.projection.clone(),
         })
     }
+}
 
-    /// Steps between analyses (resolved sections).
+impl Analysis {
+    /// Steps between analyses.
     pub fn every(&self, dt: f64) -> u64 {
-        ((self.interval.expect("resolved") / dt).round() as u64).max(1)
+        ((self.interval / dt).round() as u64).max(1)
     }
 
-    /// The probe radius for particles of mean radius `mean_radius` (resolved sections).
+    /// The probe radius for particles of mean radius `mean_radius`.
     pub fn probe_radius_for(&self, mean_radius: f64) -> f64 {
         self.probe_radius.unwrap_or_else(|| self.probe_radius_factor.unwrap_or(1.0) * mean_radius)
     }

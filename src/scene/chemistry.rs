@@ -168,12 +168,12 @@ impl ChemistrySection {
     pub fn with_tables_inline(&self, scene_dir: &Path) -> Result<ChemistrySection, KeyError> {
         let mut inlined = self.clone();
         for (name, entry) in inlined.species.iter_mut().flat_map(|m| m.iter_mut()) {
-            let Some(source @ ZetaTableSource::File(path)) = &entry.zeta_table else { continue };
+            let Some(ZetaTableSource::File(path)) = &entry.zeta_table else { continue };
             if path.starts_with("builtin:") {
                 continue;
             }
             let key = format!("chemistry.species.{name}.zeta_table");
-            let (table, _) = load_table(source, scene_dir).map_err(|e| KeyError::new(&key, e))?;
+            let table = load_table_file(path, scene_dir).map_err(|e| KeyError::new(&key, e))?;
             entry.zeta_table = Some(ZetaTableSource::Points(table.points().iter().map(|&(ph, z)| [ph, z]).collect()));
         }
         inlined.validate()?;
@@ -181,8 +181,9 @@ impl ChemistrySection {
     }
 
     /// Validates, fills defaults and computes the Debye length at `temperature` (K) and each of
-    /// `species`' zeta; table paths are relative to `scene_dir`. Errors name the key.
-    pub fn resolve(&self, species: &[&str], temperature: f64, scene_dir: &Path) -> Result<ResolvedChemistry, KeyError> {
+    /// `species`' zeta from built-in or inline tables (a table file is an error: read it first
+    /// with [`ChemistrySection::with_tables_inline`], as resolution does). Errors name the key.
+    pub fn resolve(&self, species: &[&str], temperature: f64) -> Result<ResolvedChemistry, KeyError> {
         self.validate()?;
         for name in self.species.iter().flat_map(|m| m.keys()) {
             if !species.contains(&name.as_str()) {
@@ -205,7 +206,7 @@ impl ChemistrySection {
                 (Some(z), _) => (*z, "given".to_string()),
                 (None, Some(src)) => {
                     let table_key = format!("{key}.zeta_table");
-                    let (table, label) = load_table(src, scene_dir).map_err(|e| KeyError::new(&table_key, e))?;
+                    let (table, label) = load_table(src).map_err(|e| KeyError::new(&table_key, e))?;
                     let z = table
                         .zeta_at(ph)
                         .map_err(|e| KeyError::new(&table_key, format!("({label}) at chemistry.pH: {e}")))?;
@@ -229,21 +230,27 @@ impl ChemistrySection {
     }
 }
 
-fn load_table(source: &ZetaTableSource, scene_dir: &Path) -> Result<(ZetaTable, String), String> {
+/// The table of a built-in or inline source, with its label; a file source is an error: files
+/// are read only by [`ChemistrySection::with_tables_inline`], so that a resolved scene reads none.
+fn load_table(source: &ZetaTableSource) -> Result<(ZetaTable, String), String> {
     match source {
         ZetaTableSource::File(name) if name == BUILTIN_MICROBIAL_CELLS => Ok((ZetaTable::microbial_cells(), name.clone())),
         ZetaTableSource::File(name) if name.starts_with("builtin:") => {
             Err(format!("unknown built-in table `{name}` (available: {BUILTIN_MICROBIAL_CELLS})"))
         }
         ZetaTableSource::File(path) => {
-            let full = scene_dir.join(path);
-            let text = crate::files::read_bounded_text(&full, crate::files::MAX_TEXT_INPUT_BYTES, "give a `pH,zeta_V` CSV table").map_err(|e| e.to_string())?;
-            let table = ZetaTable::from_csv(&text).map_err(|e| format!("{}: {e}", full.display()))?;
-            Ok((table, path.clone()))
+            Err(format!("`{path}` is a file: its points are read when the scene is resolved (with_tables_inline)"))
         }
         ZetaTableSource::Points(points) => {
             let pts: Vec<(f64, f64)> = points.iter().map(|p| (p[0], p[1])).collect();
             Ok((ZetaTable::new(&pts)?, "inline".to_string()))
         }
     }
+}
+
+/// A `pH,zeta_V` CSV table file, `path` relative to `scene_dir`.
+fn load_table_file(path: &str, scene_dir: &Path) -> Result<ZetaTable, String> {
+    let full = scene_dir.join(path);
+    let text = crate::files::read_bounded_text(&full, crate::files::MAX_TEXT_INPUT_BYTES, "give a `pH,zeta_V` CSV table").map_err(|e| e.to_string())?;
+    ZetaTable::from_csv(&text).map_err(|e| format!("{}: {e}", full.display()))
 }

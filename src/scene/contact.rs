@@ -76,21 +76,47 @@ pub struct ContactSection {
     pub max_overlap: Option<f64>,
 }
 
+/// `[contact]` resolved (serializes as the section): the common keys filled in; the
+/// constraint's softness (`natural_period_steps`, `damping_ratio`) set under `constraint` only,
+/// the stiffness (`stiffness`, or `youngs_modulus` with `poisson_ratio`) under `spring_dashpot` only.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Contact {
+    pub model: ContactModel,
+    pub restitution: f64,
+    pub friction: f64,
+    pub rolling_friction: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub natural_period_steps: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub youngs_modulus: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poisson_ratio: Option<f64>,
+    pub max_overlap: f64,
+}
+
 impl ContactSection {
-    pub(super) fn resolve(&self) -> Result<ContactSection, KeyError> {
+    pub(super) fn resolve(&self) -> Result<Contact, KeyError> {
         let model = self.model.unwrap_or_default();
-        let common = ContactSection {
-            model: Some(model),
-            restitution: Some(self.restitution.unwrap_or(0.0)),
-            friction: Some(self.friction.unwrap_or(0.3)),
-            rolling_friction: Some(self.rolling_friction.unwrap_or(0.1)),
-            max_overlap: Some(self.max_overlap.unwrap_or(0.2)),
-            ..ContactSection::default()
+        let common = Contact {
+            model,
+            restitution: self.restitution.unwrap_or(0.0),
+            friction: self.friction.unwrap_or(0.3),
+            rolling_friction: self.rolling_friction.unwrap_or(0.1),
+            natural_period_steps: None,
+            damping_ratio: None,
+            stiffness: None,
+            youngs_modulus: None,
+            poisson_ratio: None,
+            max_overlap: self.max_overlap.unwrap_or(0.2),
         };
-        check_range("contact.restitution", common.restitution.unwrap(), 0.0, true, 1.0, "")?;
-        check_range("contact.friction", common.friction.unwrap(), 0.0, true, 10.0, "")?;
-        check_range("contact.rolling_friction", common.rolling_friction.unwrap(), 0.0, true, 10.0, "")?;
-        check_range("contact.max_overlap", common.max_overlap.unwrap(), 0.0, false, 1.0, "(fraction of R*)")?;
+        check_range("contact.restitution", common.restitution, 0.0, true, 1.0, "")?;
+        check_range("contact.friction", common.friction, 0.0, true, 10.0, "")?;
+        check_range("contact.rolling_friction", common.rolling_friction, 0.0, true, 10.0, "")?;
+        check_range("contact.max_overlap", common.max_overlap, 0.0, false, 1.0, "(fraction of R*)")?;
         let only = |key: &str, given: bool, other: &str| -> Result<(), KeyError> {
             if given {
                 return Err(KeyError::new(
@@ -105,14 +131,10 @@ impl ContactSection {
                 only("stiffness", self.stiffness.is_some(), "spring_dashpot")?;
                 only("youngs_modulus", self.youngs_modulus.is_some(), "spring_dashpot")?;
                 only("poisson_ratio", self.poisson_ratio.is_some(), "spring_dashpot")?;
-                let r = ContactSection {
-                    natural_period_steps: Some(self.natural_period_steps.unwrap_or(1.0)),
-                    damping_ratio: Some(self.damping_ratio.unwrap_or(1.0)),
-                    ..common
-                };
-                check_range("contact.natural_period_steps", r.natural_period_steps.unwrap(), 1.0, true, 1e6, "steps")?;
-                check_range("contact.damping_ratio", r.damping_ratio.unwrap(), 0.0, true, 100.0, "")?;
-                Ok(r)
+                let (period, damping) = (self.natural_period_steps.unwrap_or(1.0), self.damping_ratio.unwrap_or(1.0));
+                check_range("contact.natural_period_steps", period, 1.0, true, 1e6, "steps")?;
+                check_range("contact.damping_ratio", damping, 0.0, true, 100.0, "")?;
+                Ok(Contact { natural_period_steps: Some(period), damping_ratio: Some(damping), ..common })
             }
             ContactModel::SpringDashpot => {
                 only("natural_period_steps", self.natural_period_steps.is_some(), "constraint")?;
@@ -134,27 +156,25 @@ impl ContactSection {
                             ));
                         }
                         check_range("contact.stiffness", k, 0.0, false, 1e12, "N/m")?;
-                        Ok(ContactSection { stiffness: Some(k), ..common })
+                        Ok(Contact { stiffness: Some(k), ..common })
                     }
                     (None, Some(e)) => {
                         let nu = self.poisson_ratio.unwrap_or(0.5);
                         check_range("contact.youngs_modulus", e, 0.0, false, 1e13, "Pa")?;
                         check_range("contact.poisson_ratio", nu, 0.0, true, 0.5, "")?;
-                        Ok(ContactSection { youngs_modulus: Some(e), poisson_ratio: Some(nu), ..common })
+                        Ok(Contact { youngs_modulus: Some(e), poisson_ratio: Some(nu), ..common })
                     }
                 }
             }
         }
     }
 
-    /// The resolved model.
-    pub fn contact_model(&self) -> ContactModel {
-        self.model.unwrap_or_default()
-    }
+}
 
-    /// The normal stiffness of a resolved `spring_dashpot` section (`None` under `constraint`).
+impl Contact {
+    /// The normal stiffness under `spring_dashpot` (`None` under `constraint`).
     pub fn normal_stiffness(&self) -> Option<NormalStiffness> {
-        if self.contact_model() != ContactModel::SpringDashpot {
+        if self.model != ContactModel::SpringDashpot {
             return None;
         }
         match (self.stiffness, self.youngs_modulus) {

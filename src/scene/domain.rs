@@ -33,22 +33,33 @@ pub struct DomainSection {
 /// Relative disagreement allowed between the box volumes implied by several species' count and fraction.
 const FRACTION_CONSISTENCY: f64 = 0.01;
 
-impl DomainSection {
-    /// Box volume (3D, m^3) or area (planar, m^2). Resolved domains only.
+/// `[domain]` resolved (serializes as the section).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Domain {
+    /// Motion in the z = 0 plane only.
+    pub planar: bool,
+    pub boundary: Boundary,
+    /// Box edge lengths, m: two in planar scenes, three in 3D.
+    pub size: Vec<f64>,
+}
+
+impl Domain {
+    /// Box volume (3D, m^3) or area (planar, m^2).
     pub fn measure(&self) -> f64 {
-        self.size.as_ref().expect("resolved").iter().product()
+        self.size.iter().product()
     }
 
     /// The box as `[0, L)` along each axis, with periodic flags; planar boxes have zero z extent.
     pub fn sim_box(&self) -> SimBox {
-        let size = self.size.as_ref().expect("resolved");
-        let planar = self.planar.unwrap_or(false);
-        let periodic = self.boundary == Some(Boundary::Periodic);
+        let (size, planar) = (&self.size, self.planar);
+        let periodic = self.boundary == Boundary::Periodic;
         let hi = Vec3::new(size[0], size[1], if planar { 0.0 } else { size[2] });
         SimBox { lo: Vec3::zeros(), hi, periodic: [periodic, periodic, periodic && !planar] }
     }
+}
 
-    pub(super) fn resolve(&self, species: &[SpeciesSection]) -> Result<DomainSection, KeyError> {
+impl DomainSection {
+    pub(super) fn resolve(&self, species: &[SpeciesSection]) -> Result<Domain, KeyError> {
         let planar = self.planar.unwrap_or(false);
         let dims = if planar { 2 } else { 3 };
         let largest_diameter = species.iter().map(|s| 2.0 * s.radius.upper_bound()).fold(0.0, f64::max);
@@ -127,6 +138,6 @@ impl DomainSection {
                 ));
             }
         }
-        Ok(DomainSection { planar: Some(planar), boundary: Some(boundary), size: Some(size) })
+        Ok(Domain { planar, boundary, size })
     }
 }

@@ -19,15 +19,26 @@ pub struct FluidSection {
     pub temperature: Option<f64>,
 }
 
+/// `[fluid]` resolved: every value filled in (serializes as the section).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fluid {
+    /// Dynamic viscosity, Pa s.
+    pub viscosity: f64,
+    /// Density, kg/m^3.
+    pub density: f64,
+    /// Temperature, K.
+    pub temperature: f64,
+}
+
 impl FluidSection {
-    pub(super) fn resolve(&self) -> Result<FluidSection, KeyError> {
+    pub(super) fn resolve(&self) -> Result<Fluid, KeyError> {
         let viscosity = self.viscosity.unwrap_or(WATER_VISCOSITY);
         let density = self.density.unwrap_or(WATER_DENSITY);
         let temperature = self.temperature.unwrap_or(ROOM_TEMPERATURE);
         check_range("fluid.viscosity", viscosity, 0.0, false, 1e3, "Pa s")?;
         check_range("fluid.density", density, 0.0, true, 2e4, "kg/m^3")?;
         check_range("fluid.temperature", temperature, 0.0, false, 1e4, "K")?;
-        Ok(FluidSection { viscosity: Some(viscosity), density: Some(density), temperature: Some(temperature) })
+        Ok(Fluid { viscosity, density, temperature })
     }
 }
 
@@ -43,9 +54,18 @@ pub struct BrownianSection {
     pub rotational: Option<bool>,
 }
 
+/// `[brownian]` resolved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Brownian {
+    /// Translational Brownian force on.
+    pub enabled: bool,
+    /// Rotational Brownian torque on.
+    pub rotational: bool,
+}
+
 impl BrownianSection {
-    pub(super) fn resolve(&self) -> Result<BrownianSection, KeyError> {
-        Ok(BrownianSection { enabled: Some(self.enabled.unwrap_or(true)), rotational: Some(self.rotational.unwrap_or(true)) })
+    pub(super) fn resolve(&self) -> Result<Brownian, KeyError> {
+        Ok(Brownian { enabled: self.enabled.unwrap_or(true), rotational: self.rotational.unwrap_or(true) })
     }
 }
 
@@ -61,12 +81,21 @@ pub struct GravitySection {
     pub acceleration: Option<[f64; 3]>,
 }
 
+/// `[gravity]` resolved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Gravity {
+    /// On or off.
+    pub enabled: bool,
+    /// Acceleration vector, m/s^2 (in planar scenes only x and y act).
+    pub acceleration: [f64; 3],
+}
+
 impl GravitySection {
-    pub(super) fn resolve(&self) -> Result<GravitySection, KeyError> {
+    pub(super) fn resolve(&self) -> Result<Gravity, KeyError> {
         let g = self.acceleration.unwrap_or([0.0, 0.0, -STANDARD_GRAVITY]);
         for (k, &gk) in g.iter().enumerate() {
             check_range(&format!("gravity.acceleration[{k}]"), gk, -1e7, true, 1e7, "m/s^2")?;
         }
-        Ok(GravitySection { enabled: Some(self.enabled.unwrap_or(true)), acceleration: Some(g) })
+        Ok(Gravity { enabled: self.enabled.unwrap_or(true), acceleration: g })
     }
 }

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use super::chemistry::ResolvedChemistry;
-use super::{KeyError, Scene, check_range};
+use super::{KeyError, ResolvedScene, Scene, check_range};
 use crate::theory::dlvo::{Attraction, DlvoPair, cutoff_gap, default_force_tolerance};
 use crate::theory::edl::DoubleLayer;
 use crate::theory::jkr::{AdhesionZone, AdhesiveVdw, DEFAULT_CUTOFF_GAP, WorkOfAdhesion};
@@ -324,7 +324,7 @@ impl InteractionsSection {
 /// Validates `[chemistry]` and `[interactions]` of `scene` and writes them, defaults filled in,
 /// into `resolved` (whose species and fluid are already resolved). Zeta table files are read
 /// here, relative to `scene_dir`, and written inline, so that the resolved scene reads no file.
-pub(super) fn fill_surface_sections(scene: &Scene, resolved: &mut Scene, scene_dir: &Path) -> Result<(), KeyError> {
+pub(super) fn fill_surface_sections(scene: &Scene, resolved: &mut ResolvedScene, scene_dir: &Path) -> Result<(), KeyError> {
     let chemistry = scene.chemistry.clone().unwrap_or_default();
     chemistry.validate()?;
     let names: Vec<&str> = resolved.species.iter().filter_map(|s| s.name.as_deref()).collect();
@@ -336,18 +336,17 @@ pub(super) fn fill_surface_sections(scene: &Scene, resolved: &mut Scene, scene_d
             ));
         }
     }
-    let temperature = resolved.fluid.temperature.expect("fluid resolved first");
+    let temperature = resolved.fluid.temperature;
     if let Some(section) = &scene.interactions {
         section.validate()?;
         resolved.interactions = Some(section.with_defaults(temperature, chemistry.debye_length(temperature)));
     }
-    resolved.chemistry = Some(chemistry.with_defaults(&names).with_tables_inline(scene_dir)?);
+    resolved.chemistry = chemistry.with_defaults(&names).with_tables_inline(scene_dir)?;
     Ok(())
 }
 
-impl Scene {
-    /// The species as the interactions need them: name, mean radius, largest radius. Resolved
-    /// scenes only.
+impl ResolvedScene {
+    /// The species as the interactions need them: name, mean radius, largest radius.
     pub fn species_radii(&self) -> Vec<SpeciesRadii> {
         self.species
             .iter()
@@ -360,17 +359,12 @@ impl Scene {
             .collect()
     }
 
-    /// Resolved chemistry (Debye length, each species' zeta; zeta table files read relative to
-    /// `scene_dir`) and, if the scene has `[interactions]`, every species pair's law and cutoff.
-    /// Resolved scenes only.
-    pub fn surface_interactions(
-        &self,
-        scene_dir: &Path,
-    ) -> Result<(ResolvedChemistry, Option<ResolvedInteractions>), KeyError> {
+    /// Resolved chemistry (Debye length, each species' zeta, from the inline tables) and, if
+    /// the scene has `[interactions]`, every species pair's law and cutoff.
+    pub fn surface_interactions(&self) -> Result<(ResolvedChemistry, Option<ResolvedInteractions>), KeyError> {
         let species = self.species_radii();
         let names: Vec<&str> = species.iter().map(|s| s.name.as_str()).collect();
-        let temperature = self.fluid.temperature.expect("resolved scene");
-        let chemistry = self.chemistry.clone().unwrap_or_default().resolve(&names, temperature, scene_dir)?;
+        let chemistry = self.chemistry.resolve(&names, self.fluid.temperature)?;
         let interactions = match &self.interactions {
             Some(section) => Some(section.resolve(&chemistry, &species)?),
             None => None,
@@ -455,13 +449,12 @@ pub fn derived_values_as_comments(chemistry: &ResolvedChemistry, interactions: O
 /// the gaps whose outcome is open (Some(p): see `auto_time_step`). `None` when no surface force
 /// acts. Resolved scenes only; the engine takes the minimum of this and its own rule.
 pub fn interaction_time_step(
-    scene: &Scene,
+    scene: &ResolvedScene,
     interactions: &ResolvedInteractions,
     fraction: f64,
     committed_capture: Option<f64>,
 ) -> Option<f64> {
-    let viscosity = scene.fluid.viscosity.expect("resolved scene");
-    let temperature = scene.fluid.temperature.expect("resolved scene");
+    let (viscosity, temperature) = (scene.fluid.viscosity, scene.fluid.temperature);
     let n = scene.species.len();
     let radii: Vec<[f64; 3]> =
         scene.species.iter().map(|s| [s.radius.lower_bound(), s.radius.moment(1), s.radius.upper_bound()]).collect();

@@ -6,7 +6,7 @@
 //! a particle holds about 2 kB (Rapier's body, collider and broad-phase entries, about 1 kB, plus
 //! the world's ~40 per-particle vectors and the snapshot buffers).
 
-use super::{KeyError, Scene};
+use super::{KeyError, ResolvedScene};
 
 /// Upper measured cost of one particle over one step, s.
 pub const SECONDS_PER_PARTICLE_STEP: f64 = 2e-6;
@@ -44,7 +44,7 @@ pub fn estimate(particles: f64, steps: f64) -> CostEstimate {
 }
 
 /// Refuses a resolved scene (counts and steps filled in) whose estimate exceeds the limits.
-pub fn check(scene: &Scene) -> Result<CostEstimate, KeyError> {
+pub fn check(scene: &ResolvedScene) -> Result<CostEstimate, KeyError> {
     let planar = scene.is_planar();
     let jam = if planar { PLACEMENT_JAMMING_FRACTION.0 } else { PLACEMENT_JAMMING_FRACTION.1 };
     let total: f64 = scene.species.iter().map(|s| s.volume_fraction.unwrap_or(0.0)).sum();
@@ -58,7 +58,7 @@ pub fn check(scene: &Scene) -> Result<CostEstimate, KeyError> {
         ));
     }
     let particles: f64 = scene.species.iter().map(|s| s.count.unwrap_or(0) as f64).sum();
-    let steps = scene.run.steps.unwrap_or(0) as f64;
+    let steps = scene.run.steps as f64;
     let e = estimate(particles, steps);
     if e.bytes > MAX_BYTES {
         return Err(KeyError::new(
@@ -87,9 +87,10 @@ pub fn check(scene: &Scene) -> Result<CostEstimate, KeyError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::Scene;
     use std::path::Path;
 
-    fn scene(count: u64, steps: u64) -> Result<Scene, crate::error::Error> {
+    fn scene(count: u64, steps: u64) -> Result<ResolvedScene, crate::error::Error> {
         let text = format!(
             "[[species]]\ncount = {count}\nvolume_fraction = 0.1\nradius = 0.5e-6\ndensity = 1080.0\n[run]\nsteps = {steps}\n"
         );

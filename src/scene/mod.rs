@@ -2,8 +2,11 @@
 //!
 //! A scene is TOML in SI units. Every section is its own type in its own file, with
 //! `deny_unknown_fields`, `Option` fields for what has a default, and a `resolve` step that fills
-//! every default in, so that `scene.resolved.toml` repeats the run exactly. Later sections
-//! (chemistry, interactions, analysis, output) slot in as further fields of [`Scene`].
+//! every default in. [`Scene`] is the scene as written; [`Scene::resolve`] returns a
+//! [`ResolvedScene`], whose sections are plain (`Fluid`, `Run`, ...: an `Option` only where a key
+//! is absent by design, such as the stiffness under the constraint model) and which reads no file
+//! (zeta tables inline). It serializes to `scene.resolved.toml` with the section keys, so that the
+//! file loads again as a [`Scene`] and repeats the run exactly.
 
 pub mod analysis;
 pub mod chemistry;
@@ -16,11 +19,12 @@ mod output;
 mod run;
 mod species;
 
-pub use contact::{ContactModel, ContactSection};
-pub use domain::{Boundary, DomainSection};
-pub use fluid::{BrownianSection, FluidSection, GravitySection};
-pub use output::OutputSection;
-pub use run::{MAX_DT, RunSection, TimeStep};
+pub use analysis::Analysis;
+pub use contact::{Contact, ContactModel, ContactSection};
+pub use domain::{Boundary, Domain, DomainSection};
+pub use fluid::{Brownian, BrownianSection, Fluid, FluidSection, Gravity, GravitySection};
+pub use output::{Output, OutputSection};
+pub use run::{MAX_DT, Run, RunSection, TimeStep};
 pub use species::{RadiusDistribution, RadiusSpec, SpeciesSection};
 
 use crate::error::{Error, Result};
@@ -29,7 +33,7 @@ use crate::theory::particle::Medium;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// A whole scene, as written by the user or (after [`Scene::resolve`]) with every default filled in.
+/// A whole scene, as written by the user ([`Scene::resolve`] gives the [`ResolvedScene`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
@@ -63,6 +67,29 @@ pub struct Scene {
     /// What a run measures at its analysis times (aggregates, structure, surface); defaults filled by resolve.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub analysis: Option<analysis::AnalysisSection>,
+}
+
+/// A scene with every default and derived value filled in ([`Scene::resolve`]): what the engine
+/// is built from. Serializes as the sections of a [`Scene`] (the keys of `scene.resolved.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResolvedScene {
+    /// Names the default output folder `out/<name>` (`scene` when the file gives none).
+    pub name: String,
+    /// Each with its name, count and volume fraction.
+    pub species: Vec<SpeciesSection>,
+    pub fluid: Fluid,
+    pub brownian: Brownian,
+    pub gravity: Gravity,
+    pub domain: Domain,
+    pub contact: Contact,
+    pub run: Run,
+    pub output: Output,
+    /// Every default filled in, every zeta table inline (built-in or points).
+    pub chemistry: chemistry::ChemistrySection,
+    /// `None`: no surface force acts (the scene has no `[interactions]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interactions: Option<interactions::InteractionsSection>,
+    pub analysis: Analysis,
 }
 
 /// A problem with one key, found after parsing: `key` is its dotted path, `message` what is allowed.
@@ -122,12 +149,12 @@ impl Scene {
 
     /// Fills every default and derived value in (box size, dt, radii draws are not stored),
     /// checking each key. The result serializes to `scene.resolved.toml`.
-    pub fn resolve(&self, file: &Path) -> Result<Scene> {
+    pub fn resolve(&self, file: &Path) -> Result<ResolvedScene> {
         let dir = file.parent().unwrap_or(Path::new("."));
         self.resolve_keys(dir).map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))
     }
 
-    fn resolve_keys(&self, scene_dir: &Path) -> std::result::Result<Scene, KeyError> {
+    fn resolve_keys(&self, scene_dir: &Path) -> std::result::Result<ResolvedScene, KeyError> {
         if self.species.is_empty() {
             return Err(KeyError::new("species", "at least one [[species]] table is required"));
         }
@@ -152,38 +179,39 @@ impl Scene {
             .enumerate()
             .map(|(i, s)| s.with_count(i, &domain))
             .collect::<std::result::Result<Vec<_>, _>>()?;
-        let mut resolved = Scene {
-            name: Some(self.name.clone().unwrap_or_else(|| "scene".to_string())),
+        // Run, output and analysis depend on the step, which depends on every other section:
+        // they are filled in below, in that order (the step rules do not read them).
+        let mut resolved = ResolvedScene {
+            name: self.name.clone().unwrap_or_else(|| "scene".to_string()),
             species,
             fluid,
             brownian,
             gravity,
             domain,
             contact,
-            run: self.run.clone(),
-            output: OutputSection::default(),
-            chemistry: None,
+            run: Run::default(),
+            output: Output { checkpoint_interval_steps: 1 },
+            chemistry: chemistry::ChemistrySection::default(),
             interactions: None,
-            analysis: None,
+            analysis: Analysis::default(),
         };
         interactions::fill_surface_sections(self, &mut resolved, scene_dir)?;
-        resolved.run = self.run.resolve(&resolved, scene_dir)?;
+        resolved.run = self.run.resolve(&resolved)?;
         limits::check(&resolved)?;
         resolved.output = self.output.resolve(&resolved.run)?;
-        let (interval, dt) = (resolved.run.output_interval.expect("resolved"), resolved.run.dt());
-        resolved.analysis = Some(self.analysis.clone().unwrap_or_default().resolve(planar, interval, dt)?);
-        debug_assert!(planar == resolved.domain.planar.unwrap());
+        let (interval, dt) = (resolved.run.output_interval, resolved.run.dt);
+        resolved.analysis = self.analysis.clone().unwrap_or_default().resolve(planar, interval, dt)?;
+        debug_assert!(planar == resolved.domain.planar);
         Ok(resolved)
     }
 
     /// The text of scene.resolved.toml: `resolved` (this scene as written, resolved) as TOML,
     /// then as comments the derived chemistry and interaction values and the time step's rule
-    /// ([`TimeStepChoice::as_comment`]). `file` is the scene file (zeta tables are relative to it).
-    pub fn resolved_text(&self, resolved: &Scene, file: &Path) -> Result<String> {
-        let dir = file.parent().unwrap_or(Path::new("."));
+    /// ([`TimeStepChoice::as_comment`]). `file` is the scene file, named in errors.
+    pub fn resolved_text(&self, resolved: &ResolvedScene, file: &Path) -> Result<String> {
         let key_error = |e: KeyError| Error::input(file, format!("{}: {}", e.key, e.message));
-        let (chemistry, interactions) = resolved.surface_interactions(dir).map_err(key_error)?;
-        let choice = self.run.time_step_choice(resolved, dir).map_err(key_error)?;
+        let (chemistry, interactions) = resolved.surface_interactions().map_err(key_error)?;
+        let choice = self.run.time_step_choice(resolved).map_err(key_error)?;
         let toml = resolved.to_toml();
         let header = crate::provenance::Provenance::of(&toml, resolved.run.seed).header();
         Ok(header
@@ -192,29 +220,7 @@ impl Scene {
             + &choice.as_comment())
     }
 
-    /// The fluid and gravity particles move in. Resolved scenes only.
-    pub fn medium(&self) -> Medium {
-        let gravity = self.gravity.enabled.unwrap_or(true).then(|| {
-            let g = self.gravity.acceleration.expect("resolved gravity");
-            let mut g = Vec3::new(g[0], g[1], g[2]);
-            if self.is_planar() {
-                g.z = 0.0;
-            }
-            g
-        });
-        Medium {
-            viscosity: self.fluid.viscosity.expect("resolved fluid"),
-            fluid_density: self.fluid.density.expect("resolved fluid"),
-            gravity,
-        }
-    }
-
-    /// Whether the scene is planar (motion in the z = 0 plane). Resolved scenes only.
-    pub fn is_planar(&self) -> bool {
-        self.domain.planar.unwrap_or(false)
-    }
-
-    /// The scene as TOML text (after [`Scene::resolve`]: every default written out).
+    /// The scene as TOML text.
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("a scene always serializes")
     }
@@ -227,6 +233,32 @@ impl Scene {
             .or_else(|| scene_file.file_stem().map(|s| s.to_string_lossy().into_owned()))
             .unwrap_or_else(|| "scene".to_string());
         PathBuf::from("out").join(stem)
+    }
+}
+
+impl ResolvedScene {
+    /// The fluid and gravity particles move in.
+    pub fn medium(&self) -> Medium {
+        let gravity = self.gravity.enabled.then(|| {
+            let g = self.gravity.acceleration;
+            let mut g = Vec3::new(g[0], g[1], g[2]);
+            if self.is_planar() {
+                g.z = 0.0;
+            }
+            g
+        });
+        Medium { viscosity: self.fluid.viscosity, fluid_density: self.fluid.density, gravity }
+    }
+
+    /// Whether the scene is planar (motion in the z = 0 plane).
+    pub fn is_planar(&self) -> bool {
+        self.domain.planar
+    }
+
+    /// The scene as TOML text, every default written out: the keys of `scene.resolved.toml`,
+    /// which [`Scene::parse`] reads back.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a scene always serializes")
     }
 }
 

@@ -1,6 +1,6 @@
 //! `[output]`: how often the run writes a checkpoint to resume from.
 
-use super::{KeyError, RunSection, check_range};
+use super::{KeyError, Run, check_range};
 use serde::{Deserialize, Serialize};
 
 /// Checkpoints a run writes when `[output]` gives no interval: this many over the run.
@@ -19,15 +19,23 @@ pub struct OutputSection {
     pub checkpoint_interval_steps: Option<u64>,
 }
 
-impl OutputSection {
-    /// Steps between checkpoints (resolved scenes).
-    pub fn checkpoint_every(&self) -> u64 {
-        self.checkpoint_interval_steps.expect("resolved").max(1)
-    }
+/// `[output]` resolved: the interval in whole steps (serializes as the section).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Output {
+    /// Steps between checkpoints, at least 1.
+    pub checkpoint_interval_steps: u64,
+}
 
-    /// `run` is resolved.
-    pub(super) fn resolve(&self, run: &RunSection) -> Result<OutputSection, KeyError> {
-        let steps = run.steps.expect("run resolved first");
+impl Output {
+    /// Steps between checkpoints.
+    pub fn checkpoint_every(&self) -> u64 {
+        self.checkpoint_interval_steps.max(1)
+    }
+}
+
+impl OutputSection {
+    pub(super) fn resolve(&self, run: &Run) -> Result<Output, KeyError> {
+        let steps = run.steps;
         let every = match (self.checkpoint_interval, self.checkpoint_interval_steps) {
             (Some(_), Some(_)) => {
                 return Err(KeyError::new(
@@ -37,7 +45,7 @@ impl OutputSection {
             }
             (Some(t), None) => {
                 check_range("output.checkpoint_interval", t, 0.0, false, f64::MAX, "s")?;
-                ((t / run.dt()).round() as u64).max(1)
+                ((t / run.dt).round() as u64).max(1)
             }
             (None, Some(0)) => {
                 return Err(KeyError::new("output.checkpoint_interval_steps", "is 0, allowed at least 1"));
@@ -45,6 +53,6 @@ impl OutputSection {
             (None, Some(n)) => n,
             (None, None) => steps.div_ceil(DEFAULT_CHECKPOINTS_PER_RUN).max(1),
         };
-        Ok(OutputSection { checkpoint_interval: None, checkpoint_interval_steps: Some(every) })
+        Ok(Output { checkpoint_interval_steps: every })
     }
 }

@@ -15,12 +15,11 @@
 //! what encounter and barrier-crossing *rates* need, without resolving the fall into the primary
 //! minimum that decides nothing.
 
-use super::{KeyError, Scene, check_range};
+use super::{KeyError, ResolvedScene, check_range};
 use crate::theory::particle::ParticleProps;
 use crate::timestep::interaction::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
 use crate::timestep::{self, TimeStepChoice};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// The time step: `"auto"` or a value in s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,23 +68,39 @@ pub struct RunSection {
     pub output_interval: Option<f64>,
 }
 
-impl RunSection {
-    /// The resolved time step, s.
+/// `[run]` resolved (serializes as the section): the step chosen, the length in steps and in
+/// time (`duration` = `steps` x `dt`), the seed, and the output interval in whole steps.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Run {
+    /// Time step, s.
+    pub dt: f64,
+    pub displacement_fraction: f64,
+    pub resolve_interactions: bool,
+    pub resolve_encounters: bool,
+    /// s.
+    pub duration: f64,
+    pub steps: u64,
+    pub seed: u64,
+    /// Time between snapshots, s, a whole number of steps.
+    pub output_interval: f64,
+}
+
+impl Run {
+    /// The time step, s.
     pub fn dt(&self) -> f64 {
-        match self.dt {
-            Some(TimeStep::Value(dt)) => dt,
-            _ => panic!("run.dt is resolved to a value"),
-        }
+        self.dt
     }
 
-    /// Steps between snapshots (resolved scenes).
+    /// Steps between snapshots.
     pub fn output_every(&self) -> u64 {
-        ((self.output_interval.expect("resolved") / self.dt()).round() as u64).max(1)
+        ((self.output_interval / self.dt).round() as u64).max(1)
     }
+}
 
-    /// The time step this section asks for in `scene` (every other section resolved; zeta
-    /// tables read relative to `scene_dir`), with the rule that chose it.
-    pub fn time_step_choice(&self, scene: &Scene, scene_dir: &Path) -> Result<TimeStepChoice, KeyError> {
+impl RunSection {
+    /// The time step this section asks for in `scene` (every other section resolved: its
+    /// `run`, `output` and `analysis` are not read), with the rule that chose it.
+    pub fn time_step_choice(&self, scene: &ResolvedScene) -> Result<TimeStepChoice, KeyError> {
         let fraction = self.displacement_fraction.unwrap_or(0.02);
         check_range("run.displacement_fraction", fraction, 0.0, false, 0.5, "(of the smallest radius)")?;
         let resolve_interactions = self.resolve_interactions.unwrap_or(false);
@@ -93,8 +108,7 @@ impl RunSection {
         // The auto rule is capped at the largest dt a scene may give, so that the resolved scene
         // (which records the value) resolves again (found by fuzzing: a 0.5 mm particle got 1e5 s).
         let smallest = smallest_particles(scene);
-        let temperature = scene.fluid.temperature.expect("resolved");
-        let brownian_dt = timestep::brownian_dt(&smallest, scene.brownian.enabled.unwrap_or(true), temperature, fraction);
+        let brownian_dt = timestep::brownian_dt(&smallest, scene.brownian.enabled, scene.fluid.temperature, fraction);
         if !(brownian_dt.is_finite() && brownian_dt > 0.0) {
             return Err(KeyError::new("run.dt", format!("\"auto\" gives {brownian_dt:e} s for this scene: give dt in s")));
         }
@@ -111,7 +125,7 @@ impl RunSection {
         let contact_dt = contact_time.map(|t| timestep::AUTO_DT_FRACTION * t);
         let interaction_dt = match &scene.interactions {
             Some(_) => {
-                let (_, interactions) = scene.surface_interactions(scene_dir)?;
+                let (_, interactions) = scene.surface_interactions()?;
                 let committed = resolve_encounters.then_some(DEFAULT_COMMITTED_CAPTURE);
                 interactions.and_then(|i| {
                     crate::scene::interactions::interaction_time_step(scene, &i, DEFAULT_STEP_FRACTION, committed)
@@ -147,10 +161,10 @@ impl RunSection {
         Ok(TimeStepChoice { dt, rule, brownian_dt, interaction_dt, contact_dt, resolve_interactions, resolve_encounters })
     }
 
-    /// `scene` has every other section resolved; zeta tables are read relative to `scene_dir`.
-    pub(super) fn resolve(&self, scene: &Scene, scene_dir: &Path) -> Result<RunSection, KeyError> {
+    /// `scene` has every other section resolved (as [`RunSection::time_step_choice`] needs).
+    pub(super) fn resolve(&self, scene: &ResolvedScene) -> Result<Run, KeyError> {
         let fraction = self.displacement_fraction.unwrap_or(0.02);
-        let choice = self.time_step_choice(scene, scene_dir)?;
+        let choice = self.time_step_choice(scene)?;
         let dt = choice.dt;
         let steps = match (self.duration, self.steps) {
             // A resolved scene carries both; they must agree to the step.
@@ -176,21 +190,21 @@ impl RunSection {
         let interval = self.output_interval.unwrap_or(duration / 20.0);
         check_range("run.output_interval", interval, 0.0, false, f64::MAX, "s")?;
         let every = ((interval / dt).round() as u64).clamp(1, steps);
-        Ok(RunSection {
-            dt: Some(TimeStep::Value(dt)),
-            displacement_fraction: Some(fraction),
-            resolve_interactions: Some(choice.resolve_interactions),
-            resolve_encounters: Some(choice.resolve_encounters),
-            duration: Some(duration),
-            steps: Some(steps),
-            seed: Some(self.seed.unwrap_or(1)),
-            output_interval: Some(every as f64 * dt),
+        Ok(Run {
+            dt,
+            displacement_fraction: fraction,
+            resolve_interactions: choice.resolve_interactions,
+            resolve_encounters: choice.resolve_encounters,
+            duration,
+            steps,
+            seed: self.seed.unwrap_or(1),
+            output_interval: every as f64 * dt,
         })
     }
 }
 
 /// One particle per species at its smallest radius: the particles the step rules are set by.
-fn smallest_particles(scene: &Scene) -> Vec<ParticleProps> {
+fn smallest_particles(scene: &ResolvedScene) -> Vec<ParticleProps> {
     let medium = scene.medium();
     scene.species.iter().map(|s| ParticleProps::new(s.radius.lower_bound(), s.density, &medium, 0)).collect()
 }

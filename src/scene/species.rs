@@ -1,6 +1,6 @@
 //! `[[species]]`: one kind of particle: how many, how large, how dense.
 
-use super::{DomainSection, KeyError, check_range};
+use super::{Domain, KeyError, check_range};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -171,8 +171,8 @@ impl SpeciesSection {
     }
 
     /// Fills `count` from `volume_fraction` once the domain is known, and `volume_fraction` from `count`.
-    pub(super) fn with_count(&self, index: usize, domain: &DomainSection) -> Result<SpeciesSection, KeyError> {
-        let planar = domain.planar.unwrap_or(false);
+    pub(super) fn with_count(&self, index: usize, domain: &Domain) -> Result<SpeciesSection, KeyError> {
+        let planar = domain.planar;
         let measure = domain.measure();
         let mut s = self.clone();
         match (self.count, self.volume_fraction) {

@@ -33,7 +33,7 @@ use crate::io::snapshot_csv;
 use crate::io::timeseries::{StreamedCsv, format_value};
 use crate::io::vtk::{ParticleAnalysis, write_legacy_vtk, write_vtp};
 use crate::provenance::Provenance;
-use crate::scene::Scene;
+use crate::scene::{ResolvedScene, Scene};
 use crate::geom::Dim;
 use crate::snapshot::Snapshot;
 use std::path::{Path, PathBuf};
@@ -113,7 +113,7 @@ pub struct EncounterReport {
 }
 
 /// The judgements of `world` for `scene`'s species (empty without surface forces).
-pub fn encounter_judgements(scene: &Scene, world: &World) -> Vec<EncounterJudgement> {
+pub fn encounter_judgements(scene: &ResolvedScene, world: &World) -> Vec<EncounterJudgement> {
     let name = |k: u32| scene.species[k as usize].name.clone().unwrap_or_else(|| format!("species{k}"));
     world
         .encounter_judgements()
@@ -260,8 +260,8 @@ fn analysis_cells(totals: Option<&PopulationTotals>) -> Vec<Option<f64>> {
 }
 
 /// The analysis settings of a resolved scene for particles of mean radius `mean_radius`.
-pub fn population_settings(scene: &Scene, mean_radius: f64) -> PopulationSettings {
-    let a = scene.analysis.clone().expect("resolved scenes carry [analysis]");
+pub fn population_settings(scene: &ResolvedScene, mean_radius: f64) -> PopulationSettings {
+    let a = &scene.analysis;
     let mut sections = Vec::new();
     if let Some(spec) = &a.slice {
         // Checked when the scene was resolved.
@@ -274,9 +274,9 @@ pub fn population_settings(scene: &Scene, mean_radius: f64) -> PopulationSetting
     }
     PopulationSettings {
         probe_radius: a.probe_radius_for(mean_radius),
-        contact_tolerance: a.contact_tolerance.expect("resolved"),
-        surface: a.surface.expect("resolved"),
-        fit_min_particles: a.fit_min_particles.expect("resolved"),
+        contact_tolerance: a.contact_tolerance,
+        surface: a.surface,
+        fit_min_particles: a.fit_min_particles,
         sections,
     }
 }
@@ -329,7 +329,7 @@ impl Recorder {
 
     /// Reopens the files of the run in `out` as they were at a checkpoint: later records and
     /// snapshots (written after it) are dropped, to be written again.
-    fn resume(out: &Path, scene: &Scene, settings: PopulationSettings, state: RecorderState) -> Result<Recorder> {
+    fn resume(out: &Path, scene: &ResolvedScene, settings: PopulationSettings, state: RecorderState) -> Result<Recorder> {
         let particles_dir = out.join("particles");
         for entry in std::fs::read_dir(&particles_dir).map_err(|e| Error::io(&particles_dir, e))? {
             let path = entry.map_err(|e| Error::io(&particles_dir, e))?.path();
@@ -359,7 +359,7 @@ impl Recorder {
         })
     }
 
-    fn create(out: &Path, scene: &Scene, settings: PopulationSettings) -> Result<Recorder> {
+    fn create(out: &Path, scene: &ResolvedScene, settings: PopulationSettings) -> Result<Recorder> {
         let particles_dir = out.join("particles");
         std::fs::create_dir_all(&particles_dir).map_err(|e| Error::io(&particles_dir, e))?;
         let dim = if scene.is_planar() { Dim::Two } else { Dim::Three };
@@ -456,9 +456,7 @@ fn mean_radius(world: &World) -> f64 {
 
 /// A run ready to step: its resolved scene, its world and the recorder of its out folder.
 pub struct Simulation {
-    scene: Scene,
-    /// Where the scene came from (the out folder of a resumed run); names it in messages.
-    scene_dir: PathBuf,
+    scene: ResolvedScene,
     world: World,
     recorder: Recorder,
     /// One run per out folder, held to the end of [`Simulation::run`].
@@ -483,9 +481,8 @@ impl Simulation {
             }
         }
         write_atomically(&out.join("scene.resolved.toml"), resolved_text.as_bytes())?;
-        let scene_dir = scene_file.parent().unwrap_or(Path::new(".")).to_path_buf();
         let recorder = Recorder::create(out, &scene, population_settings(&scene, mean_radius(&world)))?;
-        Ok(Simulation { scene, scene_dir, world, recorder, _lock: lock })
+        Ok(Simulation { scene, world, recorder, _lock: lock })
     }
 
     /// The interrupted run in `dir`, from its checkpoint.
@@ -510,11 +507,11 @@ impl Simulation {
         // A kill during a write leaves its temporary file; the resumed run writes that file again.
         crate::files::remove_leftover_temporaries(dir)?;
         let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;
-        Ok(Simulation { scene, scene_dir: dir.to_path_buf(), world, recorder, _lock: lock })
+        Ok(Simulation { scene, world, recorder, _lock: lock })
     }
 
     /// The resolved scene being run.
-    pub fn scene(&self) -> &Scene {
+    pub fn scene(&self) -> &ResolvedScene {
         &self.scene
     }
 
@@ -531,8 +528,8 @@ impl Simulation {
     /// Steps to the end of the scene, recording outputs, checkpoints and the summary into the
     /// out folder (a resumed run starts past step 0); a progress bar unless `quiet`.
     pub fn run(self, quiet: bool) -> Result<RunSummary> {
-        let Simulation { scene, scene_dir, world, recorder, _lock } = self;
-        drive(&scene, &scene_dir, world, recorder, quiet)
+        let Simulation { scene, world, recorder, _lock } = self;
+        drive(&scene, world, recorder, quiet)
     }
 }
 
@@ -543,22 +540,22 @@ pub fn run_scene(scene: &Scene, scene_file: &Path, out: &Path, quiet: bool) -> R
 
 /// Steps `world` to the end of the resolved `scene`, recording outputs, checkpoints and the
 /// summary into the recorder's folder (a resumed run starts past step 0).
-fn drive(scene: &Scene, scene_dir: &Path, mut world: World, mut recorder: Recorder, quiet: bool) -> Result<RunSummary> {
+fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet: bool) -> Result<RunSummary> {
     let out = recorder.out.clone();
     let summary_path = out.join("summary.json");
     let checkpoint_path = out.join(CHECKPOINT_FILE);
-    let coagulation = run_report::coagulation_reference(scene, scene_dir);
+    let coagulation = run_report::coagulation_reference(scene);
     let start = Instant::now();
     let first_step = world.step_count();
-    let steps = scene.run.steps.expect("resolved");
+    let steps = scene.run.steps;
     let output_every = scene.run.output_every();
-    let analysis_every = scene.analysis.as_ref().expect("resolved").every(world.dt());
+    let analysis_every = scene.analysis.every(world.dt());
     let checkpoint_every = scene.output.checkpoint_every();
     let scene_toml = scene.to_toml();
     let interrupted = interrupt_flag();
     let mut summary = RunSummary {
         status: "running".into(),
-        scene: scene.name.clone().unwrap_or_default(),
+        scene: scene.name.clone(),
         n_particles: world.len(),
         planar: scene.is_planar(),
         dt_s: world.dt(),

@@ -12,7 +12,7 @@ use crate::files::write_atomically;
 use crate::plots::render::PlotFiles;
 use crate::plots::run_figures::{self, CountCurve};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
-use crate::scene::Scene;
+use crate::scene::ResolvedScene;
 use crate::geom::Dim;
 
 /// Fuchs W of the first species with itself and the Smoluchowski time it gives.
@@ -32,9 +32,9 @@ pub struct CoagulationReference {
 
 /// Fuchs W and tau of a resolved scene; `None` without `[interactions]` (particles then never
 /// stick, so no coagulation law applies) or when the pair law cannot be resolved.
-pub fn coagulation_reference(scene: &Scene, scene_dir: &Path) -> Option<CoagulationReference> {
+pub fn coagulation_reference(scene: &ResolvedScene) -> Option<CoagulationReference> {
     scene.interactions.as_ref()?;
-    let (chemistry, interactions) = scene.surface_interactions(scene_dir).ok()?;
+    let (chemistry, interactions) = scene.surface_interactions().ok()?;
     let interactions = interactions?;
     let species = scene.species_radii();
     let s = species.first()?;
@@ -55,7 +55,7 @@ pub fn coagulation_reference(scene: &Scene, scene_dir: &Path) -> Option<Coagulat
     )
     .ok()?;
     let w = report.stability_ratio.w;
-    let kernel = fast_coagulation_kernel(scene.fluid.temperature?, scene.fluid.viscosity?);
+    let kernel = fast_coagulation_kernel(scene.fluid.temperature, scene.fluid.viscosity);
     let n: u64 = scene.species.iter().filter_map(|s| s.count).sum();
     let measure = scene.domain.measure();
     let (density, basis) = if scene.is_planar() {

@@ -24,7 +24,7 @@ use crate::engine::World;
 use crate::error::{Error, Result};
 use crate::theory::dlvo::fuchs_stability_ratio;
 use crate::theory::pair::PairLaw;
-use crate::scene::Scene;
+use crate::scene::ResolvedScene;
 use std::time::Instant;
 
 /// What one coagulation run measured.
@@ -67,7 +67,7 @@ impl CoagulationMeasurement {
 /// Runs `scene` (one species, 3D, periodic, JKR on) to its duration, sampling membership every
 /// `sample_interval_s`, and compares the monomer-monomer captures with the two-body prediction.
 /// `progress` is called with the fraction done at each sample.
-pub fn measure(scene: &Scene, sample_interval_s: f64, mut progress: impl FnMut(f64)) -> Result<CoagulationMeasurement> {
+pub fn measure(scene: &ResolvedScene, sample_interval_s: f64, mut progress: impl FnMut(f64)) -> Result<CoagulationMeasurement> {
     let law = first_pair_law(scene)?;
     let capture_gap = law
         .attraction
@@ -75,7 +75,7 @@ pub fn measure(scene: &Scene, sample_interval_s: f64, mut progress: impl FnMut(f
         .ok_or_else(|| Error::Input("coagulation scene: [interactions.jkr] must be on (capture is a bond)".into()))?;
     let mut world = World::new(scene, file())?;
     let started = Instant::now();
-    let t_end = scene.run.duration.ok_or_else(|| Error::Input("coagulation scene: run.duration is needed".into()))?;
+    let t_end = scene.run.duration;
     let radius = world.props()[0].radius;
     let tolerance = capture_gap / radius;
     let labels = |w: &World| component_labels(&w.snapshot().particles, tolerance);
@@ -93,7 +93,7 @@ pub fn measure(scene: &Scene, sample_interval_s: f64, mut progress: impl FnMut(f
     }
     let wall_s = started.elapsed().as_secs_f64();
     let p = &world.props()[0];
-    let temperature = scene.fluid.temperature.expect("resolved");
+    let temperature = scene.fluid.temperature;
     let kt = BOLTZMANN * temperature;
     let energy = |h: f64| law.energy(h, radius, radius);
     let problem = EncounterProblem {

@@ -24,7 +24,7 @@ impl ForceModel for Squeeze {
     }
 }
 
-fn pair_scene(extra: &str, planar: bool) -> Result<crate::scene::Scene> {
+fn pair_scene(extra: &str, planar: bool) -> Result<crate::scene::ResolvedScene> {
     let size = if planar { "[2e-5, 2e-5]" } else { "[2e-5, 2e-5, 2e-5]" };
     scene(&format!(
         r#"

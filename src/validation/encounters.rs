@@ -59,16 +59,16 @@ seed = {seed}
 pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, World)> {
     let file = Path::new("validation.toml");
     let scene = Scene::parse(text, file)?.resolve(file)?;
-    let (_, interactions) = scene.surface_interactions(Path::new(".")).map_err(|e| crate::error::Error::Runtime(e.message))?;
+    let (_, interactions) = scene.surface_interactions().map_err(|e| crate::error::Error::Runtime(e.message))?;
     let law = interactions.expect("[interactions] is set").pairs[0].law;
-    let temperature = scene.fluid.temperature.expect("resolved");
-    let viscosity = scene.fluid.viscosity.expect("resolved");
+    let temperature = scene.fluid.temperature;
+    let viscosity = scene.fluid.viscosity;
     let energy = |h: f64| law.energy(h, RADIUS, RADIUS);
     let w = fuchs_stability_ratio(&energy, 2.0 * RADIUS, temperature, &[1e-9, 2e-9, 4e-9, 8e-9], 1e-10)
         .map_err(crate::error::Error::Runtime)?
         .w;
     let mut world = World::new(&scene, file)?;
-    for _ in 0..scene.run.steps.expect("resolved") {
+    for _ in 0..scene.run.steps {
         world.step()?;
     }
     let volume = count as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / fraction;

@@ -3,7 +3,7 @@
 use crate::engine::{InitialParticles, World};
 use crate::error::{Error, Result};
 use crate::theory::dlvo::DlvoPair;
-use crate::scene::Scene;
+use crate::scene::{ResolvedScene, Scene};
 use crate::geom::Vec3;
 use std::path::Path;
 
@@ -19,15 +19,15 @@ pub fn file() -> &'static Path {
 }
 
 /// Parses and resolves scene text.
-pub fn scene(text: &str) -> Result<Scene> {
+pub fn scene(text: &str) -> Result<ResolvedScene> {
     Scene::parse(text, file())?.resolve(file())
 }
 
 /// The pair law of the scene's first species pair (its surface interactions resolved as a
 /// run would resolve them); an input error when the scene has none on.
-pub fn first_pair_law(s: &Scene) -> Result<DlvoPair> {
+pub fn first_pair_law(s: &ResolvedScene) -> Result<DlvoPair> {
     let (_, interactions) = s
-        .surface_interactions(Path::new("."))
+        .surface_interactions()
         .map_err(|e| Error::Runtime(format!("validation scene: {}: {}", e.key, e.message)))?;
     interactions
         .map(|i| i.pairs[0].law)
@@ -35,7 +35,7 @@ pub fn first_pair_law(s: &Scene) -> Result<DlvoPair> {
 }
 
 /// A world of one species of radius `radius` at the given positions.
-pub fn world_with(scene: &Scene, positions: Vec<Vec3>, radius: f64) -> Result<World> {
+pub fn world_with(scene: &ResolvedScene, positions: Vec<Vec3>, radius: f64) -> Result<World> {
     let n = positions.len();
     World::with_particles(
         scene,
@@ -64,7 +64,7 @@ pub fn lattice(n: usize, spacing: f64, planar: bool) -> Vec<Vec3> {
 
 /// A periodic box of `n` free particles on a lattice 40 radii apart (none meet within a case),
 /// gravity off, with `dt` (None: auto) and `extra` scene text.
-pub fn dilute(n: usize, planar: bool, dt: Option<f64>, extra: &str) -> Result<(Scene, Vec<Vec3>)> {
+pub fn dilute(n: usize, planar: bool, dt: Option<f64>, extra: &str) -> Result<(ResolvedScene, Vec<Vec3>)> {
     let spacing = 40.0 * RADIUS;
     let positions = lattice(n, spacing, planar);
     let per_side = if planar { (n as f64).sqrt().ceil() } else { (n as f64).cbrt().ceil() };

@@ -12,11 +12,10 @@ use crate::theory::dlvo::DlvoPair;
 use crate::theory::pair::PairLaw;
 use crate::timestep::interaction::{DEFAULT_STEP_FRACTION, pair_time_step};
 use crate::forces::{ForceContext, ForceModel};
-use crate::scene::Scene;
+use crate::scene::ResolvedScene;
 use crate::scene::interactions::interaction_time_step;
 use crate::geom::Vec3;
 use std::f64::consts::PI;
-use std::path::Path;
 
 const MU: f64 = 0.89e-3;
 /// JKR cutoff gap of the cases, m.
@@ -48,7 +47,7 @@ const BARRIER: &str = r#"
     work_of_adhesion = 1e-3
 "#;
 
-fn pair_scene(extra: &str, viscosity: f64, dt: f64) -> Result<Scene> {
+fn pair_scene(extra: &str, viscosity: f64, dt: f64) -> Result<ResolvedScene> {
     super::scenes::scene(&format!(
         r#"
         [[species]]
@@ -73,7 +72,7 @@ fn pair_scene(extra: &str, viscosity: f64, dt: f64) -> Result<Scene> {
     ))
 }
 
-fn pair_world(s: &Scene, h0: f64) -> Result<World> {
+fn pair_world(s: &ResolvedScene, h0: f64) -> Result<World> {
     let c = Vec3::new(1e-5, 1e-5, 1e-5);
     let half = RADIUS + h0 / 2.0;
     world_with(s, vec![c - Vec3::new(half, 0.0, 0.0), c + Vec3::new(half, 0.0, 0.0)], RADIUS)
@@ -139,7 +138,7 @@ fn approach_against_step(
     let gamma = 6.0 * PI * viscosity * RADIUS;
     let reference = overdamped_approach_time(&|h| law.force(h, RADIUS, RADIUS), h0, HC, gamma, gamma, &[HC], 1e-12)
         .map_err(|e| Error::Runtime(format!("{case}: reference: {e}")))?;
-    let interactions = probe.surface_interactions(Path::new(".")).ok().and_then(|x| x.1).expect("interactions");
+    let interactions = probe.surface_interactions().ok().and_then(|x| x.1).expect("interactions");
     let rule = interaction_time_step(&probe, &interactions, DEFAULT_STEP_FRACTION, None).expect("a resolving step");
     let mut points = Vec::new();
     for &factor in factors {

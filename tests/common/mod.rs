@@ -3,20 +3,21 @@
 
 #[path = "../fixtures/generator.rs"]
 pub mod generator;
+pub mod scenes;
 
 use flocdem::engine::{InitialParticles, World};
 use flocdem::forces::{ForceContext, ForceModel};
-use flocdem::scene::Scene;
+use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::geom::Vec3;
 use std::path::Path;
 
 /// Parses and resolves scene text.
-pub fn scene(text: &str) -> Scene {
+pub fn scene(text: &str) -> ResolvedScene {
     Scene::parse(text, Path::new("test.toml")).unwrap().resolve(Path::new("test.toml")).unwrap()
 }
 
 /// A world of one species with the particles given.
-pub fn world_with(scene: &Scene, positions: Vec<Vec3>, radius: f64) -> World {
+pub fn world_with(scene: &ResolvedScene, positions: Vec<Vec3>, radius: f64) -> World {
     let n = positions.len();
     World::with_particles(
         scene,

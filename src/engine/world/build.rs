@@ -6,9 +6,9 @@ use super::*;
 
 impl World {
     /// Builds the world of a resolved scene, placing particles at random without overlap.
-    pub fn new(scene: &Scene, file: &Path) -> Result<World> {
+    pub fn new(scene: &ResolvedScene, file: &Path) -> Result<World> {
         let sim_box = scene.domain.sim_box();
-        let seed = scene.run.seed.expect("resolved seed");
+        let seed = scene.run.seed;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(PLACEMENT_STREAM);
         let p = placement::place(scene, &sim_box, &mut rng, file)?;
@@ -20,13 +20,13 @@ impl World {
     }
 
     /// Builds the world of a resolved scene with the particles given.
-    pub fn with_particles(scene: &Scene, init: InitialParticles, file: &Path) -> Result<World> {
+    pub fn with_particles(scene: &ResolvedScene, init: InitialParticles, file: &Path) -> Result<World> {
         let sim_box = scene.domain.sim_box();
         let planar = scene.is_planar();
         let dt = scene.run.dt();
-        let kt = BOLTZMANN * scene.fluid.temperature.expect("resolved");
-        let brownian = scene.brownian.enabled.unwrap_or(true);
-        let rotational_brownian = scene.brownian.rotational.unwrap_or(true);
+        let kt = BOLTZMANN * scene.fluid.temperature;
+        let brownian = scene.brownian.enabled;
+        let rotational_brownian = scene.brownian.rotational;
         let n = init.positions.len();
         let medium = scene.medium();
         let props: Vec<ParticleProps> = (0..n)
@@ -36,7 +36,7 @@ impl World {
             })
             .collect();
         let volume_fraction: f64 = scene.species.iter().map(|s| s.volume_fraction.unwrap_or(0.0)).sum();
-        let temperature = scene.fluid.temperature.expect("resolved");
+        let temperature = scene.fluid.temperature;
         timestep::check_step_size(&props, dt, brownian, temperature, volume_fraction, scene.is_planar())
             .map_err(|e| Error::input(file, e))?;
         if let Some(stiffness) = scene.contact.normal_stiffness() {
@@ -80,15 +80,15 @@ impl World {
         let spring_dashpot = contact.normal_stiffness().is_some();
         let mut surface = surface_forces(scene, &props, &translation_steps, &sim_box, rms_step, file)?;
         // Our guards are inelastic: a restitution above 0 keeps particle pairs in Rapier.
-        let bonds_take_all = surface.as_ref().is_some_and(|s| s.can_take_all_contacts(&props)) && contact.restitution == Some(0.0);
-        let walls = scene.domain.boundary == Some(Boundary::Walls);
+        let bonds_take_all = surface.as_ref().is_some_and(|s| s.can_take_all_contacts(&props)) && contact.restitution == 0.0;
+        let walls = scene.domain.boundary == Boundary::Walls;
         let routing = ContactRouting::decide(scene.species.len(), spring_dashpot, bonds_take_all, walls);
         if let Some(surface) = surface.as_mut() {
             if routing.all_pairs(ContactSolver::SpringDashpot) {
                 // The spring-dashpot contact needs its overlap: bonds only hold against separation.
                 surface.leave_contact_to_forces();
             } else {
-                surface.set_contact_friction(contact.friction.expect("resolved"), contact.rolling_friction.expect("resolved"));
+                surface.set_contact_friction(contact.friction, contact.rolling_friction);
                 if routing.all_pairs(ContactSolver::BondSolve) {
                     surface.take_all_contacts();
                 }
@@ -113,7 +113,7 @@ impl World {
             );
             bodies.push(insert_particle(&mut physics, body.linvel(to_rapier(&v0)), collider, colliders));
         }
-        if scene.domain.boundary == Some(Boundary::Walls) {
+        if scene.domain.boundary == Boundary::Walls {
             add_walls(&mut physics, &sim_box, planar, r_max, scene);
         }
 
@@ -121,16 +121,16 @@ impl World {
         if props.iter().any(|p| p.body_force != Vec3::zeros()) {
             models.push(Box::new(BuoyantWeight));
         }
-        let mu_r = contact.rolling_friction.expect("resolved");
+        let mu_r = contact.rolling_friction;
         let rolling = (mu_r > 0.0).then_some(RollingResistance { mu_r });
         let spring = contact.normal_stiffness().map(|k| {
             // Skin as for the surface forces; at the spring's small steps the fifth of a radius rules.
             let skin = (20.0 * rms_step).max(0.2 * r_min);
-            SpringDashpot::new(k, contact.restitution.expect("resolved"), contact.friction.expect("resolved"), &props, dt, skin)
+            SpringDashpot::new(k, contact.restitution, contact.friction, &props, dt, skin)
         });
 
         let velocities: Vec<Vec3> = (0..n).map(|i| init.velocities.get(i).copied().unwrap_or_else(Vec3::zeros)).collect();
-        let mut rng = ChaCha8Rng::seed_from_u64(scene.run.seed.expect("resolved"));
+        let mut rng = ChaCha8Rng::seed_from_u64(scene.run.seed);
         rng.set_stream(BROWNIAN_STREAM);
         if let Some(spring) = &spring {
             let l = sim_box.lengths();
@@ -205,7 +205,7 @@ impl World {
             kt,
             dt,
             step: 0,
-            max_overlap_fraction: contact.max_overlap.expect("resolved"),
+            max_overlap_fraction: contact.max_overlap,
             rng,
             profile: StepProfile::default(),
         };
@@ -227,7 +227,7 @@ pub(super) fn all_models<'a>(
 /// whichever is larger: the fastest of a thousand particles moves about 4.5 rms steps per step
 /// (3D), so the list lasts about (10/4.5)^2 = 5 steps at least, longer at smaller steps.
 pub(super) fn surface_forces(
-    scene: &Scene,
+    scene: &ResolvedScene,
     props: &[ParticleProps],
     steps: &[LangevinStep],
     sim_box: &SimBox,
@@ -237,17 +237,16 @@ pub(super) fn surface_forces(
     if scene.interactions.is_none() {
         return Ok(None);
     }
-    let dir = file.parent().unwrap_or(Path::new("."));
     let (_, interactions) =
-        scene.surface_interactions(dir).map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))?;
+        scene.surface_interactions().map_err(|e| Error::input(file, format!("{}: {}", e.key, e.message)))?;
     let Some(interactions) = interactions else { return Ok(None) };
     let r_min = props.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
     let skin = (20.0 * rms_step).max(0.2 * r_min);
     let settings = EncounterSettings {
         dt: scene.run.dt(),
-        temperature: scene.fluid.temperature.expect("resolved"),
+        temperature: scene.fluid.temperature,
         planar: scene.is_planar(),
-        brownian: scene.brownian.enabled.unwrap_or(true),
+        brownian: scene.brownian.enabled,
     };
     let Some(surface) = SurfaceForces::new(&interactions, scene.species.len(), props, steps, skin, settings) else {
         return Ok(None);
@@ -268,8 +267,8 @@ pub(super) fn surface_forces(
     Ok(Some(surface))
 }
 
-pub(super) fn contact_max_overlap(scene: &Scene) -> f64 {
-    scene.contact.max_overlap.expect("resolved")
+pub(super) fn contact_max_overlap(scene: &ResolvedScene) -> f64 {
+    scene.contact.max_overlap
 }
 
 /// Refuses start positions that are not finite or overlap beyond what a run would stop at, before
@@ -322,7 +321,7 @@ pub(super) fn particle_body(
     rotation: &LangevinStep,
     at: Vec3,
     planar: bool,
-    scene: &Scene,
+    scene: &ResolvedScene,
     user_data: u128,
     groups: InteractionGroups,
 ) -> (RigidBodyBuilder, ColliderBuilder) {
@@ -341,8 +340,8 @@ pub(super) fn particle_body(
     let contact = &scene.contact;
     let collider = ColliderBuilder::ball(props.radius)
         .density(0.0)
-        .friction(contact.friction.expect("resolved"))
-        .restitution(contact.restitution.expect("resolved"))
+        .friction(contact.friction)
+        .restitution(contact.restitution)
         .collision_groups(groups)
         // Every particle pair passes the engine's filter: ghost rules, and pairs whose normal
         // contact the surface forces solve themselves (see `PairFilter`).
@@ -362,7 +361,7 @@ pub(super) fn insert_particle(
 }
 
 /// Static walls at the box faces (x and y in planar scenes), thick enough that no step crosses them.
-pub(super) fn add_walls(physics: &mut PhysicsWorld, sim_box: &SimBox, planar: bool, r_max: f64, scene: &Scene) {
+pub(super) fn add_walls(physics: &mut PhysicsWorld, sim_box: &SimBox, planar: bool, r_max: f64, scene: &ResolvedScene) {
     let l = sim_box.lengths();
     let centre = (sim_box.lo + sim_box.hi) / 2.0;
     let t = 2.0 * r_max;
@@ -376,8 +375,8 @@ pub(super) fn add_walls(physics: &mut PhysicsWorld, sim_box: &SimBox, planar: bo
             c[a] += side * (l[a] / 2.0 + t / 2.0);
             let collider = ColliderBuilder::cuboid(half.x, half.y, half.z)
                 .translation(to_rapier(&c))
-                .friction(scene.contact.friction.expect("resolved"))
-                .restitution(scene.contact.restitution.expect("resolved"))
+                .friction(scene.contact.friction)
+                .restitution(scene.contact.restitution)
                 .collision_groups(InteractionGroups::new(WALL, REAL, InteractionTestMode::And))
                 .user_data(u128::MAX);
             physics.colliders.insert(collider);

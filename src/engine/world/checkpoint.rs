@@ -24,7 +24,7 @@ use crate::error::{Error, Result};
 use crate::forces::PairHistory;
 use crate::forces::spring_dashpot::TANGENTIAL_HISTORY;
 use crate::forces::surface_forces::BOND_HISTORY;
-use crate::scene::Scene;
+use crate::scene::ResolvedScene;
 use crate::snapshot::Contact;
 use crate::geom::Vec3;
 use rand::SeedableRng;
@@ -93,7 +93,7 @@ impl World {
     }
 
     /// The world of a resolved scene in the state captured, with its Rapier world rebuilt.
-    pub fn restore(scene: &Scene, state: &WorldState, file: &Path) -> Result<World> {
+    pub fn restore(scene: &ResolvedScene, state: &WorldState, file: &Path) -> Result<World> {
         let n = state.positions.len();
         let lengths = [
             state.species.len(),
@@ -134,13 +134,13 @@ impl World {
         world.contacts = state.contacts.clone();
         for history in &state.pair_histories {
             let models = world.history_models_mut();
-            let Some(model) = models.into_iter().find(|m| m.pair_history().name == history.name) else {
+            let Some(model) = models.into_iter().find(|m| m.history_name() == history.name) else {
                 if history.records.is_empty() {
                     continue; // an older file's empty field for a model this scene does not have
                 }
                 return Err(Error::input(file, format!("checkpoint: pair history `{}` belongs to no contact model of this scene", history.name)));
             };
-            if model.pair_history().width != history.width {
+            if model.history_width() != history.width {
                 return Err(Error::input(file, format!("checkpoint: pair history `{}` has {} values per pair", history.name, history.width)));
             }
             model.set_pair_history(history);
@@ -173,7 +173,7 @@ impl World {
             physics.bodies[h].set_rotation(self.orientations[i], false);
             bodies.push(h);
         }
-        if self.scene.domain.boundary == Some(crate::scene::Boundary::Walls) {
+        if self.scene.domain.boundary == crate::scene::Boundary::Walls {
             let r_max = self.radii.iter().copied().fold(0.0, f64::max);
             super::add_walls(&mut physics, &self.sim_box, self.planar, r_max, &self.scene);
         }
@@ -407,8 +407,9 @@ impl Checkpoint {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::Scene;
 
-    fn scene() -> Scene {
+    fn scene() -> ResolvedScene {
         let text = "[[species]]\ncount = 30\nvolume_fraction = 0.2\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[run]\nsteps = 40\n";
         Scene::parse(text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap()
     }
@@ -476,7 +477,7 @@ mod tests {
 
     /// A planar scene in which every pair attracts (van der Waals and JKR bonds, pH 2.5, 0.1 M):
     /// `count` cells at area fraction `fraction`, with `extra` sections.
-    fn attracting_scene(count: usize, fraction: f64, extra: &str) -> Scene {
+    fn attracting_scene(count: usize, fraction: f64, extra: &str) -> ResolvedScene {
         let text = format!(
             "[[species]]\ncount = {count}\nvolume_fraction = {fraction}\nradius = 0.5e-6\ndensity = 1080.0\n{extra}\n[chemistry]\npH = 2.5\nionic_strength_mol_per_l = 0.1\n[interactions.vdw]\nenabled = true\n[interactions.jkr]\nenabled = true\nwork_of_adhesion = 1e-3\n[run]\nsteps = 400\n"
         );
@@ -485,7 +486,7 @@ mod tests {
 
     /// Checkpoints `original` (through the file's bytes), rebuilds it as a checkpointing run does,
     /// restores a second world from the bytes, and checks that both step alike for `steps` steps.
-    fn assert_restored_steps_exactly(scene: &Scene, mut original: World, steps: usize) {
+    fn assert_restored_steps_exactly(scene: &ResolvedScene, mut original: World, steps: usize) {
         let file = Path::new("s.toml");
         let state = original.capture();
         let bytes = Checkpoint { scene_toml: scene.to_toml(), snapshots: 0, run_state: "{}".into(), world: state.clone() }.encode();

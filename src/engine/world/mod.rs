@@ -26,7 +26,7 @@ use crate::forces::spring_dashpot::SpringDashpot;
 use crate::forces::{BuoyantWeight, HasPairHistory, ForceContext, ForceModel, RollingResistance, StepMotion, SurfaceForces};
 use crate::forces::surface_forces::{EncounterCounts, EncounterSettings, SpeciesJudgement};
 use crate::scene::contact::{WALL_DAMPING_RATIO, WALL_NATURAL_PERIOD_STEPS};
-use crate::scene::{Boundary, Scene};
+use crate::scene::{Boundary, ResolvedScene};
 use crate::snapshot::{Contact, ParticleSet, Snapshot};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -84,7 +84,7 @@ pub struct StepProfile {
 
 /// A running simulation.
 pub struct World {
-    scene: Scene,
+    scene: ResolvedScene,
     physics: PhysicsWorld,
     bodies: Vec<RigidBodyHandle>,
     props: Vec<ParticleProps>,
@@ -217,7 +217,7 @@ impl World {
         self.dt
     }
 
-    pub fn scene(&self) -> &Scene {
+    pub fn scene(&self) -> &ResolvedScene {
         &self.scene
     }
 
