@@ -2,6 +2,8 @@
 //! snapshots a reader can parse, population totals against closed forms, and sweeps (same
 //! results whatever --jobs, resumable, bad keys refused).
 
+mod common;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,17 +18,9 @@ fn flocdem() -> Command {
 }
 
 /// 40 sticky cells (isoelectric, 100 mM) at 30 % area fraction: they meet within the run.
-const STICKY: &str = r#"
-name = "sticky"
-[[species]]
-name = "cells"
-count = 40
-volume_fraction = 0.3
-radius = 0.5e-6
-density = 1080.0
-[domain]
-planar = true
-[chemistry]
+fn sticky() -> String {
+    common::scenes::cells("sticky", 40, 0.3, "planar = true")
+        + r#"[chemistry]
 pH = 2.5
 ionic_strength_mol_per_l = 0.1
 [interactions]
@@ -38,7 +32,8 @@ displacement_fraction = 0.05
 duration = 0.3
 output_interval = 0.1
 seed = 3
-"#;
+"#
+}
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -60,7 +55,7 @@ fn column(header: &[String], name: &str) -> usize {
 #[test]
 fn a_run_records_analysis_over_time_and_aggregates_csv_agrees_with_it() {
     let tmp = tempfile::tempdir().unwrap();
-    let scene = write(tmp.path(), "sticky.toml", STICKY);
+    let scene = write(tmp.path(), "sticky.toml", &sticky());
     let out = tmp.path().join("out");
     let o = flocdem().arg("run").arg(&scene).arg("--out").arg(&out).arg("-q").output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -117,7 +112,7 @@ fn a_run_records_analysis_over_time_and_aggregates_csv_agrees_with_it() {
 #[test]
 fn vtk_snapshots_of_a_run_parse_and_carry_the_aggregates_of_aggregates_csv() {
     let tmp = tempfile::tempdir().unwrap();
-    let scene = write(tmp.path(), "sticky.toml", STICKY);
+    let scene = write(tmp.path(), "sticky.toml", &sticky());
     let out = tmp.path().join("out");
     assert!(flocdem().arg("run").arg(&scene).arg("--out").arg(&out).arg("-q").status().unwrap().success());
     // The last snapshot (t = 0.3 s) is also an analysis time.
@@ -209,7 +204,7 @@ fn undefined_timeseries_values_are_empty_cells_and_a_nan_is_refused() {
 
 /// A tiny base scene and a 2 x 2 sweep over pH and area fraction.
 fn sweep_files(dir: &Path, grid: &str) -> PathBuf {
-    let base = STICKY.replace("count = 40", "count = 16").replace("duration = 0.3", "duration = 0.05");
+    let base = sticky().replace("count = 40", "count = 16").replace("duration = 0.3", "duration = 0.05");
     write(dir, "base.toml", &base);
     write(dir, "sweep.toml", &format!("scene = \"base.toml\"\n[grid]\n{grid}"))
 }
@@ -275,7 +270,7 @@ fn analysis_keys_are_checked_naming_the_key() {
         ("intervall = 1.0", "intervall"),
     ] {
         let tmp = tempfile::tempdir().unwrap();
-        let scene = write(tmp.path(), "s.toml", &STICKY.replace("[analysis]\n", &format!("[analysis]\n{extra}\n")));
+        let scene = write(tmp.path(), "s.toml", &sticky().replace("[analysis]\n", &format!("[analysis]\n{extra}\n")));
         let o = flocdem().arg("run").arg(&scene).arg("--out").arg(tmp.path().join("o")).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{extra}");
         let err = String::from_utf8(o.stderr).unwrap();

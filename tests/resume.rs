@@ -3,36 +3,46 @@
 //! uninterrupted run writes; a signal writes a checkpoint and marks the run interrupted; two
 //! processes with the same scene and seed write identical files.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
 /// 150 discs at area fraction 0.3 in a periodic box (ghosts across faces), 3000 steps, a
 /// checkpoint every 250 steps: about a second of running, long enough to be killed mid-run.
-const SCENE: &str = r#"
-name = "resume"
-[[species]]
-count = 150
-volume_fraction = 0.3
-radius = 0.5e-6
-density = 1080.0
-[domain]
-planar = true
-[run]
+fn scene_text() -> String {
+    common::scenes::cells("resume", 150, 0.3, "planar = true")
+        + r#"[run]
 steps = 3000
 dt = 2e-5
 seed = 7
 output_interval = 2e-3
 [output]
 checkpoint_interval_steps = 250
-"#;
+"#
+}
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_flocdem"))
 }
 
 fn start(scene: &Path, out: &Path) -> Child {
-    bin().arg("run").arg(scene).arg("--out").arg(out).arg("--quiet").stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap()
+    start_with(scene, out, &[], Stdio::null())
+}
+
+/// `flocdem run SCENE --out OUT --quiet ARGS...` in the background, its stderr to `stderr`.
+fn start_with(scene: &Path, out: &Path, args: &[&str], stderr: Stdio) -> Child {
+    bin().arg("run").arg(scene).arg("--out").arg(out).args(args).arg("--quiet").stdout(Stdio::null()).stderr(stderr).spawn().unwrap()
+}
+
+/// Starts a run of `scene` into `out`, waits for its first snapshot, sends it SIGINT and
+/// returns what it printed when it ended.
+fn run_until_snapshot_then_interrupt(scene: &Path, out: &Path) -> std::process::Output {
+    let mut child = start_with(scene, out, &[], Stdio::piped());
+    assert!(wait_for(&out.join("particles/000001.csv"), &mut child), "no snapshot written");
+    assert!(Command::new("kill").arg("-INT").arg(child.id().to_string()).status().unwrap().success());
+    child.wait_with_output().unwrap()
 }
 
 fn finish(scene: &Path, out: &Path) {
@@ -136,7 +146,7 @@ fn wait_for(path: &Path, child: &mut Child) -> bool {
 fn a_run_killed_at_a_random_moment_and_resumed_writes_the_uninterrupted_bytes() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("resume.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, scene_text()).unwrap();
     let whole = tmp.path().join("whole");
     finish(&scene, &whole);
     assert_eq!(status(&whole), "finished");
@@ -171,23 +181,9 @@ fn a_run_killed_at_a_random_moment_and_resumed_writes_the_uninterrupted_bytes() 
 fn sigint_writes_a_checkpoint_marks_the_run_interrupted_and_resume_finishes_it() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("resume.toml");
-    std::fs::write(&scene, SCENE.replace("checkpoint_interval_steps = 250", "checkpoint_interval_steps = 100000")).unwrap();
+    std::fs::write(&scene, scene_text().replace("checkpoint_interval_steps = 250", "checkpoint_interval_steps = 100000")).unwrap();
     let out = tmp.path().join("run");
-    let mut child = bin()
-        .arg("run")
-        .arg(&scene)
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // The first snapshot is on disk once the loop runs.
-    assert!(wait_for(&out.join("particles/000001.csv"), &mut child));
-    let sent = Command::new("kill").arg("-INT").arg(child.id().to_string()).status().unwrap();
-    assert!(sent.success());
-    let result = child.wait_with_output().unwrap();
+    let result = run_until_snapshot_then_interrupt(&scene, &out);
     if status(&out) == "finished" {
         return; // finished before the signal arrived: nothing to check on this machine
     }
@@ -215,7 +211,7 @@ fn two_processes_with_the_same_scene_and_seed_write_identical_files() {
     // Periodic ghosts used to sit in a HashMap, whose order differs between processes.
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("resume.toml");
-    std::fs::write(&scene, SCENE.replace("steps = 3000", "steps = 1000")).unwrap();
+    std::fs::write(&scene, scene_text().replace("steps = 3000", "steps = 1000")).unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     finish(&scene, &a);
     finish(&scene, &b);
@@ -233,17 +229,9 @@ fn resume_without_a_checkpoint_is_refused_with_one_line() {
 }
 
 /// A scene whose zeta potential comes from a table file beside it, relative to its folder.
-const ZETA_TABLE_SCENE: &str = r#"
-name = "zeta_file"
-[[species]]
-name = "cells"
-count = 150
-volume_fraction = 0.3
-radius = 0.5e-6
-density = 1080.0
-[domain]
-planar = true
-[chemistry]
+fn zeta_table_scene() -> String {
+    common::scenes::cells("zeta_file", 150, 0.3, "planar = true")
+        + r#"[chemistry]
 pH = 5.0
 ionic_strength_mol_per_l = 0.01
 [chemistry.species.cells]
@@ -256,7 +244,8 @@ seed = 3
 output_interval = 2e-2
 [output]
 checkpoint_interval_steps = 100000
-"#;
+"#
+}
 
 const ZETA_CSV: &str = "pH,zeta_V\n3.0,-0.005\n7.0,-0.025\n";
 
@@ -265,7 +254,7 @@ fn scene_with_zeta_file(root: &Path) -> PathBuf {
     std::fs::create_dir_all(root.join("tables")).unwrap();
     std::fs::write(root.join("tables/zeta.csv"), ZETA_CSV).unwrap();
     let scene = root.join("scene.toml");
-    std::fs::write(&scene, ZETA_TABLE_SCENE).unwrap();
+    std::fs::write(&scene, zeta_table_scene()).unwrap();
     scene
 }
 
@@ -302,10 +291,7 @@ fn a_run_with_a_relative_zeta_table_resumes_after_sigint_from_another_folder() {
     let whole = tmp.path().join("whole");
     finish(&scene, &whole);
     let cut = tmp.path().join("cut");
-    let mut child = start(&scene, &cut);
-    assert!(wait_for(&cut.join("particles/000001.csv"), &mut child));
-    assert!(Command::new("kill").arg("-INT").arg(child.id().to_string()).status().unwrap().success());
-    child.wait().unwrap();
+    run_until_snapshot_then_interrupt(&scene, &cut);
     // 20 000 steps take seconds; the signal comes after the first of 20 snapshots.
     assert_eq!(status(&cut), "interrupted");
     std::fs::remove_dir_all(tmp.path().join("project")).unwrap();
@@ -320,21 +306,10 @@ fn a_run_with_a_relative_zeta_table_resumes_after_sigint_from_another_folder() {
 fn a_second_run_or_resume_into_a_held_folder_is_refused_naming_the_holder_and_a_killed_holder_frees_it() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("resume.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, scene_text()).unwrap();
     let held = tmp.path().join("held");
     // Ten times the usual length, so that the holder is still running while the others try.
-    let mut holder = bin()
-        .arg("run")
-        .arg(&scene)
-        .arg("--out")
-        .arg(&held)
-        .arg("--steps")
-        .arg("30000")
-        .arg("--quiet")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut holder = start_with(&scene, &held, &["--steps", "30000"], Stdio::null());
     assert!(wait_for(&held.join("checkpoint.bin"), &mut holder), "the holder wrote no checkpoint");
     let second = bin().arg("run").arg(&scene).arg("--out").arg(&held).arg("--quiet").output().unwrap();
     let resumed = resume(&held);
@@ -360,18 +335,9 @@ fn a_second_run_or_resume_into_a_held_folder_is_refused_naming_the_holder_and_a_
 /// Scene text with bonds (default interactions: van der Waals and JKR; `chemistry` sets the
 /// charge), 1200 steps and a checkpoint every 300.
 fn bonded_scene(name: &str, domain: &str, count: usize, chemistry: &str) -> String {
-    format!(
-        r#"
-name = "{name}"
-[[species]]
-name = "cells"
-count = {count}
-volume_fraction = 0.08
-radius = 0.5e-6
-density = 1080.0
-[domain]
-{domain}
-[chemistry]
+    common::scenes::cells(name, count, 0.08, domain)
+        + &format!(
+            r#"[chemistry]
 {chemistry}
 [interactions]
 [run]
@@ -381,7 +347,7 @@ output_interval = 4e-3
 [output]
 checkpoint_interval_steps = 300
 "#
-    )
+        )
 }
 
 /// Runs `scene` whole, then for each scheduled checkpoint (steps 300, 600, 900) runs it again,
