@@ -25,3 +25,92 @@ fn a_five_kt_well_holds_its_boltzmann_weight_at_three_steps() {
     let mean = ratios.iter().sum::<f64>() / 3.0;
     assert!((mean - 1.0).abs() < 0.10, "mean {mean:.4} of {ratios:?}");
 }
+
+/// The scene of issue 14's report (bonds never broke thermally: a ~3 kT well aggregated like a
+/// 1000 kT one, 1000 -> 644 in 2 s): 1000 cells of 0.5 um at 1 %, A = 1e-21 J, W_adh = 1e-6
+/// J/m^2, no double layer: a 3.2 kT van der Waals and JKR well, which the step does not
+/// resolve out to a 44 nm edge.
+const WEAK_WELL: &str = r#"
+name = "weak_well"
+[[species]]
+name = "cells"
+count = 1000
+volume_fraction = 0.01
+radius = 0.5e-6
+density = 1080.0
+[chemistry]
+ionic_strength_mol_per_l = 0.0103
+[interactions.vdw]
+hamaker_constant = 1e-21
+[interactions.edl]
+enabled = false
+[interactions.jkr]
+work_of_adhesion = 1e-6
+[domain]
+boundary = "periodic"
+[gravity]
+enabled = false
+[run]
+duration = 3.0
+seed = 5
+"#;
+
+/// Mass action: the time-averaged number of pairs inside the zone's edge against (1/2) N (N - 1)
+/// Z_b / (V - V_o + Z_b), Z_b = integral_0^{h_o} 4 pi r^2 exp(-U/kT) dh by Simpson here over the
+/// law's energy (the law is checked against its closed forms in tests/interactions.rs). Each
+/// cell has 0.03 partners on average, so crowding lowers the count by about 1 % (a partner
+/// blocks a quarter of a cell's shell). Statistics: the count's standard error from ten blocks
+/// of the run is printed; measured 4 % (17 Dec 2026); the tolerance, 12 %, is three of them.
+#[test]
+fn a_weak_well_holds_its_mass_action_pair_count_and_releases_as_often_as_it_captures() {
+    use flocdem::constants::BOLTZMANN;
+    use flocdem::engine::World;
+    use flocdem::scene::Scene;
+    use flocdem::theory::pair::PairLaw;
+    use flocdem::validation::wells::count_pairs;
+    use std::f64::consts::PI;
+    let file = std::path::Path::new("weak_well.toml");
+    let scene = Scene::parse(WEAK_WELL, file).unwrap().resolve(file).unwrap();
+    let mut world = World::new(&scene, file).unwrap();
+    let judged = world.encounter_judgements()[0];
+    let zone = *judged.encounter.zone().expect("the weak well gets a zone");
+    assert!(zone.release_probability > 0.0, "{zone:?}");
+    let (a, edge, t) = (0.5e-6, zone.edge_gap_m, judged.motion.temperature);
+    let law = world.surface_forces().unwrap().law(0, 0).unwrap().law;
+    let n = 4000;
+    let dh = edge / n as f64;
+    let f = |k: usize| {
+        let h = k as f64 * dh;
+        4.0 * PI * (2.0 * a + h).powi(2) * (-law.energy(h, a, a) / (BOLTZMANN * t)).exp()
+    };
+    let z_b = (f(0) + f(n) + (1..n).map(|k| f(k) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum::<f64>()) * dh / 3.0;
+    let l = world.sim_box().lengths();
+    let volume = l.x * l.y * l.z - 4.0 / 3.0 * PI * (2.0 * a + edge).powi(3) + z_b;
+    let expected = 0.5 * 1000.0 * 999.0 * z_b / volume;
+    let steps = scene.run.steps;
+    let settle = steps / 10;
+    let mut blocks = vec![(0u64, 0u64); 10];
+    for step in 0..steps {
+        world.step().unwrap();
+        if step >= settle && step % 5 == 0 {
+            let b = (((step - settle) * 10) / (steps - settle)) as usize;
+            let (zone_pairs, _) = count_pairs(&world, a, edge, edge);
+            blocks[b.min(9)].0 += zone_pairs;
+            blocks[b.min(9)].1 += 1;
+        }
+    }
+    let means: Vec<f64> = blocks.iter().map(|&(s, c)| s as f64 / c as f64).collect();
+    let mean = means.iter().sum::<f64>() / 10.0;
+    let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / 90.0).sqrt();
+    let counts = world.encounter_counts();
+    eprintln!(
+        "pairs in the zone {mean:.3} +- {se:.3} against mass action {expected:.3} ({:.4}); captures {}, releases {}",
+        mean / expected,
+        counts.captures,
+        counts.releases
+    );
+    assert!((mean / expected - 1.0).abs() < 0.12, "pairs {mean:.3} +- {se:.3} against {expected:.3}");
+    // In equilibrium the releases balance the captures (to the bonds held at the end).
+    let held = mean.round() as i64;
+    assert!(((counts.captures as i64 - counts.releases as i64) - held).abs() < 5 * (held + 5), "{counts:?}");
+}

@@ -131,8 +131,8 @@ pub struct WellMeasurement {
     pub releases: u64,
 }
 
-/// Pairs with gap below `edge` and below `outer` at `world`'s positions.
-fn count_pairs(world: &World, radius: f64, edge: f64, outer: f64) -> (u64, u64) {
+/// Pairs (of equal radii `radius`) with gap below `edge` and below `outer` at `world`'s positions.
+pub fn count_pairs(world: &World, radius: f64, edge: f64, outer: f64) -> (u64, u64) {
     let positions: &[Vec3] = world.positions();
     let sim_box = world.sim_box();
     let reach = 2.0 * radius + outer;
@@ -187,10 +187,11 @@ pub fn measure(case: &WellCase, settle: u64) -> Result<WellMeasurement> {
 pub const DEFAULT_DT: f64 = 2e-5;
 
 /// The case of depth `depth_kt` at `dt` (s), seed `seed`, as long in physical time as `steps`
-/// at [`DEFAULT_DT`]; the box as small as the step's neighbour reach allows.
+/// at [`DEFAULT_DT`] (at larger steps, as many steps: their box is larger, its excursions
+/// rarer); the box as small as the step's neighbour reach allows.
 pub fn pair_case(depth_kt: f64, dt: f64, steps_at_default: u64, seed: u64) -> WellCase {
     let fraction = if dt > 2.0 * DEFAULT_DT { 0.0045 } else { 0.015 };
-    let steps = (steps_at_default as f64 * DEFAULT_DT / dt).round() as u64;
+    let steps = (steps_at_default as f64 * DEFAULT_DT / dt.min(DEFAULT_DT)).round() as u64;
     WellCase { depth_kt, radius: 0.1e-6, count: 2, fraction, dt, steps, seed }
 }
 
