@@ -157,6 +157,27 @@ fn checkpoints_and_a_sweep_points_files_are_read_with_a_bound() {
 }
 
 #[test]
+fn a_resumed_runs_own_tables_are_read_only_as_far_as_its_checkpoint_counts() {
+    use flocdem::io::timeseries::StreamedCsv;
+    // A device in the place of timeseries.csv: refused on its first block, not read forever.
+    let e = StreamedCsv::resume(Path::new("/dev/zero"), &["t_s"], 3).err().expect("refused");
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().contains("NUL byte"), "{e}");
+    // A table that grew after the checkpoint: the counted records are kept, the rest dropped,
+    // and appending goes on from there.
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("timeseries.csv");
+    std::fs::write(&path, "t_s\n1\n2\n3\n").unwrap();
+    let mut csv = StreamedCsv::resume(&path, &["t_s"], 2).unwrap();
+    csv.append(&[4.0]).unwrap();
+    drop(csv);
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "t_s\n1\n2\n4\n");
+    // Fewer whole records than counted: refused.
+    std::fs::write(&path, "t_s\n1\n2").unwrap();
+    assert!(StreamedCsv::resume(&path, &["t_s"], 2).is_err());
+}
+
+#[test]
 fn a_sweep_beyond_the_point_limit_is_refused_before_any_file_is_written() {
     let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_inputs");
     let tmp = tempfile::tempdir().unwrap();

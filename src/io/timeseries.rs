@@ -29,21 +29,32 @@ impl StreamedCsv {
     /// `rows` records, drops any later ones (written after the checkpoint, to be written again),
     /// and appends from there.
     pub fn resume(path: &Path, header: &[&str], rows: usize) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let mut lines = text.split_inclusive('\n');
+        // Read only the header and the records the checkpoint counts: the file may have grown
+        // after it (or be something else entirely, such as a device), and is never read whole.
+        use std::io::BufRead;
+        let mut reader = std::io::BufReader::new(crate::files::open_bounded(
+            path,
+            crate::files::MAX_TABLE_BYTES,
+            "expected the run's own CSV output",
+        )?);
+        let mut next_line = || -> Result<String> {
+            let mut line = String::new();
+            reader.read_line(&mut line).map_err(|e| Error::io(path, e))?;
+            Ok(line)
+        };
         let expected = header.join(",");
-        if lines.next().map(|l| l.trim_end()) != Some(expected.as_str()) {
+        if next_line()?.trim_end() != expected {
             return Err(Error::Runtime(format!("{}: header is not `{expected}`: not this run's file", path.display())));
         }
-        let kept: Vec<&str> = lines.take(rows).collect();
-        if kept.len() < rows || kept.last().is_some_and(|l| !l.ends_with('\n')) {
-            return Err(Error::Runtime(format!(
-                "{}: holds {} whole records, the checkpoint counts {rows}",
-                path.display(),
-                kept.iter().filter(|l| l.ends_with('\n')).count()
-            )));
+        let mut kept = String::new();
+        for whole in 0..rows {
+            let line = next_line()?;
+            if !line.ends_with('\n') {
+                return Err(Error::Runtime(format!("{}: holds {whole} whole records, the checkpoint counts {rows}", path.display())));
+            }
+            kept.push_str(&line);
         }
-        let keep = format!("{expected}\n{}", kept.concat());
+        let keep = format!("{expected}\n{kept}");
         crate::files::write_atomically(path, keep.as_bytes())?;
         let file = std::fs::OpenOptions::new().append(true).open(path).map_err(|e| Error::io(path, e))?;
         Ok(StreamedCsv { path: path.to_path_buf(), columns: header.len(), writer: BufWriter::new(file), rows })
