@@ -39,7 +39,11 @@ impl StreamedCsv {
         )?);
         let mut next_line = || -> Result<String> {
             let mut line = String::new();
-            reader.read_line(&mut line).map_err(|e| Error::io(path, e))?;
+            reader.read_line(&mut line).map_err(|e| match e.kind() {
+                // What the bounded reader refuses (a NUL byte, the bound) is bad input.
+                std::io::ErrorKind::InvalidData => Error::input(path, e.to_string()),
+                _ => Error::io(path, e),
+            })?;
             Ok(line)
         };
         let expected = header.join(",");
