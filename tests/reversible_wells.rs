@@ -67,7 +67,7 @@ fn a_weak_well_holds_its_mass_action_pair_count_and_releases_as_often_as_it_capt
     use flocdem::engine::World;
     use flocdem::scene::Scene;
     use flocdem::theory::pair::PairLaw;
-    use flocdem::validation::wells::count_pairs;
+    use flocdem::validation::wells::{count_pairs, simpson};
     use std::f64::consts::PI;
     let file = std::path::Path::new("weak_well.toml");
     let scene = Scene::parse(WEAK_WELL, file).unwrap().resolve(file).unwrap();
@@ -77,13 +77,8 @@ fn a_weak_well_holds_its_mass_action_pair_count_and_releases_as_often_as_it_capt
     assert!(zone.release_probability > 0.0, "{zone:?}");
     let (a, edge, t) = (0.5e-6, zone.edge_gap_m, judged.motion.temperature);
     let law = world.surface_forces().unwrap().law(0, 0).unwrap().law;
-    let n = 4000;
-    let dh = edge / n as f64;
-    let f = |k: usize| {
-        let h = k as f64 * dh;
-        4.0 * PI * (2.0 * a + h).powi(2) * (-law.energy(h, a, a) / (BOLTZMANN * t)).exp()
-    };
-    let z_b = (f(0) + f(n) + (1..n).map(|k| f(k) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum::<f64>()) * dh / 3.0;
+    let weight = |h: f64| 4.0 * PI * (2.0 * a + h).powi(2) * (-law.energy(h, a, a) / (BOLTZMANN * t)).exp();
+    let z_b = simpson(&weight, 0.0, edge, 4000);
     let l = world.sim_box().lengths();
     let volume = l.x * l.y * l.z - 4.0 / 3.0 * PI * (2.0 * a + edge).powi(3) + z_b;
     let expected = 0.5 * 1000.0 * 999.0 * z_b / volume;

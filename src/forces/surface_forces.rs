@@ -909,7 +909,7 @@ impl ForceModel for SurfaceForces {
                 self.slot[k] = self.bonds.len() as u32;
                 // A reversible well's bond leaves only when the encounter model releases it
                 // (`release_bonds`): a strength would let the noise break it at a rate set by dt.
-                let reversible = law.zone.is_some() && self.zone_of(&law, iu, ju).is_some_and(|z| z.release_probability > 0.0);
+                let reversible = self.zone_of(&law, iu, ju).is_some_and(|z| z.release_probability > 0.0);
                 let strength = if reversible { f64::INFINITY } else { -f };
                 let mut bond = Bond::new((i, j), (ri, rj), d, strength, law.bond_gap, lengths);
                 bond.sticks = sticks;

@@ -101,13 +101,7 @@ seed = {seed}
     pub fn bound_weight(&self, h: f64) -> f64 {
         let contact = 2.0 * self.radius;
         let f = |g: f64| 4.0 * PI * (contact + g).powi(2) * (-self.energy_kt(g)).exp();
-        let simpson = |a: f64, b: f64| {
-            let n = 2000;
-            let dx = (b - a) / n as f64;
-            let inner: f64 = (1..n).map(|k| f(a + k as f64 * dx) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
-            (f(a) + f(b) + inner) * dx / 3.0
-        };
-        if h <= WELL_GAP { simpson(0.0, h) } else { simpson(0.0, WELL_GAP) + simpson(WELL_GAP, h) }
+        if h <= WELL_GAP { simpson(&f, 0.0, h, 2000) } else { simpson(&f, 0.0, WELL_GAP, 2000) + simpson(&f, WELL_GAP, h, 2000) }
     }
 
     /// Expected number of pairs within gap `h` for the box volume `volume` (m^3).
@@ -117,6 +111,14 @@ seed = {seed}
         let pairs = 0.5 * (self.count * (self.count - 1)) as f64;
         pairs * z / (z + volume - inside)
     }
+}
+
+/// Composite Simpson's rule of `f` over [a, b] with `n` (even) intervals: the references here
+/// are integrated apart from the engine's adaptive quadrature (`theory::quadrature`).
+pub fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    let dx = (b - a) / n as f64;
+    let inner: f64 = (1..n).map(|k| f(a + k as f64 * dx) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
+    (f(a) + f(b) + inner) * dx / 3.0
 }
 
 /// What a run measured: time-averaged pairs within the edge and within [`OUTER_GAP`], their
