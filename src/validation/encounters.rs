@@ -101,14 +101,15 @@ fn case(name: &str, zeta: f64, ionic_strength: f64, seeds: u64, claim: f64) -> R
     })
 }
 
-/// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: one run, tolerance 20 % (about
-/// 3 standard errors). Full: also a W ~ 6e5 case at 1 mM and a W ~ 7e2 case at 100 mM (a barrier
+/// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: six runs (standard error about
+/// 7 % / sqrt 6 = 2.9 %), tolerance 10 % (3.4 standard errors; with the full rows' measured 2.8 %
+/// above 1, 2.5 of them: a false alarm about 1 run in 160). Full: also a W ~ 6e5 case at 1 mM and a W ~ 7e2 case at 100 mM (a barrier
 /// at 0.86 nm), six runs each, tolerance 12 %. Measured (17 Dec 2026, the same six seeds through
 /// `flocdem run`): W 1.41e3: 1.028 +- 0.014; W 6.06e5: 1.004 +- 0.033; W 7.43e2 (100 mM):
 /// 0.938 +- 0.037 (mean +- standard error), so 12 % is over 3 standard errors for each.
 pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
-        return Ok(vec![case("encounter_model_w1e3_1mM", -0.010, 0.001, 1, 0.20)?]);
+        return Ok(vec![case("encounter_model_w1e3_1mM", -0.010, 0.001, 6, 0.10)?]);
     }
     Ok(vec![
         case("encounter_model_w1e3_1mM", -0.010, 0.001, 6, 0.12)?,
