@@ -63,7 +63,7 @@ use crate::theory::vdw::CONTACT_SEPARATION;
 use super::{ForceContext, ForceModel, HasPairHistory, PairHistory};
 use crate::theory::langevin::LangevinStep;
 use crate::theory::particle::ParticleProps;
-use crate::geom::{CellGrid, SimBox, Vec3};
+use crate::geom::{CellGrid, SimBox, UnionFind, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
 use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, encounter, release_distance, zone_at};
@@ -129,8 +129,12 @@ pub struct ZoneGaps {
     /// Barrier top (the capture gap for a barrier-free well).
     pub barrier: f64,
     /// Closest gap at which a watched pair not captured is kept: just beyond the barrier (a
-    /// margin of [`INSIDE_MARGIN`]), or the edge for a barrier-free well (whose inside holds
-    /// only bonded pairs).
+    /// margin of [`INSIDE_MARGIN`]), or just beyond the bond gap for a barrier-free well (no
+    /// barrier to keep: a pair that a capture elsewhere drags inside the edge is decided there
+    /// next step, and only a capture makes a bond). Keeping such pairs at the edge set guards
+    /// that captures in a cluster could not all meet: 400 spheres at 3 % in a 3 kT well 20 nm
+    /// wide blew up at step 110 (`validation::wells::cluster_case`, 17 Dec 2026); it also pushed
+    /// a pair found inside unbonded out to the edge, a release the model did not draw.
     pub keep_clear: f64,
 }
 
@@ -349,7 +353,9 @@ fn set_zones(
                     barrier: barrier.gap_m,
                     keep_clear: barrier.gap_m.max(law.bond_gap) * (1.0 + INSIDE_MARGIN),
                 }),
-                Encounter::Well(_, zone) => Some(ZoneGaps { edge: zone.edge_gap_m, barrier: law.bond_gap, keep_clear: zone.edge_gap_m }),
+                Encounter::Well(_, zone) => {
+                    Some(ZoneGaps { edge: zone.edge_gap_m, barrier: law.bond_gap, keep_clear: law.bond_gap * (1.0 + INSIDE_MARGIN) })
+                }
                 _ => None,
             };
             let stability_ratio = e.barrier().and_then(|b| {
@@ -756,8 +762,28 @@ impl SurfaceForces {
     /// not reflected, which could fight the bonds that hold it, but kept beyond its barrier's
     /// top, as is every watched pair not captured.
     fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) {
-        self.release_bonds(rng);
+        let released = self.release_bonds(rng);
         let watch = std::mem::take(&mut self.zone_watch);
+        // In reversible wells (bonds that hold at any load until released), particles already
+        // joined by bonds (those held this step) are not captured by each other: the capture
+        // would close a ring that their bonds, welded rigid, cannot bend to (a chain of five in a
+        // 20 nm-wide well blew up this way, `validation::wells::cluster_case`). Permanent bonds
+        // behind a barrier keep their ring closures: their finite strength lets the solve yield.
+        // A particle whose bond is released this step is not captured in the same step either:
+        // the release's distance and a capture's contact, with the welded bonds around them,
+        // asked for more than one solve could meet (the same case, step 7659).
+        let mut linked = (!watch.is_empty()).then(|| {
+            let mut sets = UnionFind::new(self.radii.len());
+            let mut busy = vec![false; self.radii.len()];
+            for (b, bond) in self.bonds.iter().enumerate() {
+                if released.contains(&b) {
+                    (busy[bond.i as usize], busy[bond.j as usize]) = (true, true);
+                } else {
+                    sets.union(bond.i as usize, bond.j as usize);
+                }
+            }
+            (sets, busy)
+        });
         for &(k, d, inside) in &watch {
             if (self.slot[k as usize] as usize) < self.bonds.len() {
                 continue; // bonded this step: captured already
@@ -789,11 +815,20 @@ impl SurfaceForces {
                 continue;
             }
             let Some(zone) = self.zone_of(&law, iu, ju) else { continue };
+            if let Some((sets, busy)) = linked.as_mut().filter(|_| zone.release_probability > 0.0) {
+                if busy[iu] || busy[ju] || sets.find(iu) == sets.find(ju) {
+                    keep_clear(contact + law.bond_gap * (1.0 + INSIDE_MARGIN), self);
+                    continue;
+                }
+            }
             let p = zone.capture_probability;
             self.counts.approaches += u64::from(!inside);
             self.counts.expected_captures += p;
             if rand::RngExt::random::<f64>(rng) < p {
                 self.counts.captures += 1;
+                if let Some((sets, _)) = linked.as_mut() {
+                    sets.union(iu, ju);
+                }
                 let mut capture = Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, f64::INFINITY, law.bond_gap, (contact, contact + 0.5 * law.bond_gap));
                 capture.sticks = false;
                 self.slot[k as usize] = slot;
@@ -812,8 +847,10 @@ impl SurfaceForces {
     /// Releases bonds of reversible wells (zones whose release probability is above 0; their
     /// bonds hold at any load meanwhile): each leaves with its zone's probability this step, its
     /// constraint then setting the end distance beyond the edge at a distance drawn by
-    /// [`crate::timestep::encounter::release_distance`] (module doc there).
-    fn release_bonds(&mut self, rng: &mut dyn rand::Rng) {
+    /// [`crate::timestep::encounter::release_distance`] (module doc there). Returns the indices
+    /// of the bonds released.
+    fn release_bonds(&mut self, rng: &mut dyn rand::Rng) -> Vec<usize> {
+        let mut released = Vec::new();
         for b in 0..self.bonds.len() {
             let (i, j) = (self.bonds[b].i as usize, self.bonds[b].j as usize);
             if self.bonds[b].strength.is_finite() {
@@ -834,7 +871,9 @@ impl SurfaceForces {
             let length = release_distance(edge, sigma, self.encounter.planar, rng);
             let bond = &mut self.bonds[b];
             (bond.min_length, bond.max_length, bond.sticks) = (length, length, false);
+            released.push(b);
         }
+        released
     }
 }
 

@@ -27,8 +27,8 @@ use crate::scene::Scene;
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// JKR cutoff gap of the well (m).
-const WELL_GAP: f64 = 4e-9;
+/// JKR cutoff gap of the pair cases' well (m).
+pub const WELL_GAP: f64 = 4e-9;
 /// Steps between samples of the pair count.
 pub const SAMPLE_EVERY: u64 = 5;
 /// The fixed outer gap (m): beyond the edge at every step used here.
@@ -36,10 +36,11 @@ pub const OUTER_GAP: f64 = 60e-9;
 const TEMPERATURE: f64 = 298.15;
 
 /// One case: `count` spheres of radius `radius` (m) at volume fraction `fraction`, a well of
-/// `depth_kt`, step `dt` (s), `steps` steps, seed `seed`.
+/// `depth_kt` and width `well_gap` (m), step `dt` (s), `steps` steps, seed `seed`.
 #[derive(Debug, Clone, Copy)]
 pub struct WellCase {
     pub depth_kt: f64,
+    pub well_gap: f64,
     pub radius: f64,
     pub count: usize,
     pub fraction: f64,
@@ -52,11 +53,11 @@ impl WellCase {
     /// The work of adhesion (J/m^2) that makes the well `depth_kt` deep.
     pub fn work_of_adhesion(&self) -> f64 {
         let reduced = 0.5 * self.radius;
-        self.depth_kt * BOLTZMANN * TEMPERATURE / (1.5 * PI * reduced * WELL_GAP)
+        self.depth_kt * BOLTZMANN * TEMPERATURE / (1.5 * PI * reduced * self.well_gap)
     }
 
     pub fn scene_text(&self) -> String {
-        let WellCase { radius, count, fraction, dt, steps, seed, .. } = *self;
+        let WellCase { radius, count, fraction, dt, steps, seed, well_gap, .. } = *self;
         let w = self.work_of_adhesion();
         format!(
             r#"
@@ -77,7 +78,7 @@ enabled = false
 enabled = false
 [interactions.jkr]
 zone = "fixed"
-cutoff_gap = {WELL_GAP:e}
+cutoff_gap = {well_gap:e}
 work_of_adhesion = {w:e}
 [domain]
 boundary = "periodic"
@@ -94,14 +95,15 @@ seed = {seed}
     /// The well's energy (k_B T) at gap `h`, written here: linear from -U at contact to 0 at
     /// h_c, zero beyond.
     fn energy_kt(&self, h: f64) -> f64 {
-        if h < WELL_GAP { -self.depth_kt * (1.0 - h / WELL_GAP) } else { 0.0 }
+        if h < self.well_gap { -self.depth_kt * (1.0 - h / self.well_gap) } else { 0.0 }
     }
 
     /// Z(h) = integral_0^h 4 pi r^2 exp(-U) dh (m^3), composite Simpson on each side of h_c.
     pub fn bound_weight(&self, h: f64) -> f64 {
         let contact = 2.0 * self.radius;
         let f = |g: f64| 4.0 * PI * (contact + g).powi(2) * (-self.energy_kt(g)).exp();
-        if h <= WELL_GAP { simpson(&f, 0.0, h, 2000) } else { simpson(&f, 0.0, WELL_GAP, 2000) + simpson(&f, WELL_GAP, h, 2000) }
+        let gap = self.well_gap;
+        if h <= gap { simpson(&f, 0.0, h, 2000) } else { simpson(&f, 0.0, gap, 2000) + simpson(&f, gap, h, 2000) }
     }
 
     /// Expected number of pairs within gap `h` for the box volume `volume` (m^3).
@@ -194,7 +196,7 @@ pub const DEFAULT_DT: f64 = 2e-5;
 pub fn pair_case(depth_kt: f64, dt: f64, steps_at_default: u64, seed: u64) -> WellCase {
     let fraction = if dt > 2.0 * DEFAULT_DT { 0.0045 } else { 0.015 };
     let steps = (steps_at_default as f64 * DEFAULT_DT / dt.min(DEFAULT_DT)).round() as u64;
-    WellCase { depth_kt, radius: 0.1e-6, count: 2, fraction, dt, steps, seed }
+    WellCase { depth_kt, well_gap: WELL_GAP, radius: 0.1e-6, count: 2, fraction, dt, steps, seed }
 }
 
 fn well_case(depth_kt: f64, dt: f64, seeds: u64, steps_at_default: u64, tolerance: f64) -> Result<CaseResult> {
@@ -223,9 +225,11 @@ fn well_case(depth_kt: f64, dt: f64, seeds: u64, steps_at_default: u64, toleranc
 }
 
 /// Bound fractions of reversible wells. Quick: the 5 kT well at the default step, two runs of
-/// 2e6 steps (standard error about 3 %), tolerance 12 %. Full: wells of 2, 5 and 10 kT at a
-/// quarter of, at, and 4x the default step, four runs each (standard error about 2 %),
-/// tolerance 10 %.
+/// 2e6 steps (standard error about 2.5 %), tolerance 12 %. Full: wells of 2, 5 and 10 kT at a
+/// quarter of, at, and 4x the default step, eight runs each, tolerance 5 % (the issue's). One run
+/// scatters by 3.4 % (16 seeds of the 5 kT well at the default step, 17 Dec 2026), so eight give
+/// a standard error near 1.2 %: 5 % is four of them. About 1.5 hours alone on one core (the
+/// quarter-step rows are 8e6 steps a run).
 pub fn reversible_wells(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(vec![well_case(5.0, DEFAULT_DT, 2, 2_000_000, 0.12)?]);
@@ -233,8 +237,87 @@ pub fn reversible_wells(quick: bool) -> Result<Vec<CaseResult>> {
     let mut out = Vec::new();
     for depth in [2.0, 5.0, 10.0] {
         for dt in [0.25 * DEFAULT_DT, DEFAULT_DT, 4.0 * DEFAULT_DT] {
-            out.push(well_case(depth, dt, 4, 2_000_000, 0.10)?);
+            out.push(well_case(depth, dt, 8, 2_000_000, 0.05)?);
         }
     }
     Ok(out)
+}
+
+/// Width of the many-particle case's well (m): wide enough that a few per cent of the volume
+/// holds half a partner per particle.
+pub const CLUSTER_GAP: f64 = 20e-9;
+
+/// The many-particle case (issue 14, item 2: a 3 kT well reaching its equilibrium monomer
+/// fraction): 400 spheres of 0.1 um at 3 % in the linear JKR well 3 kT deep and [`CLUSTER_GAP`]
+/// wide, at the default step (the step resolves none of it: the zone's edge is the well's gap),
+/// 1 s (5e4 steps), seed `seed`. About 0.5 partners per particle: the monomer fraction is far
+/// from 1 and clusters of three and more hold a tenth of the particles.
+pub fn cluster_case(seed: u64) -> WellCase {
+    WellCase { depth_kt: 3.0, well_gap: CLUSTER_GAP, radius: 0.1e-6, count: 400, fraction: 0.03, dt: DEFAULT_DT, steps: 50_000, seed }
+}
+
+/// The reference of [`cluster_case`]: equilibrium of the same particles and well by Metropolis
+/// Monte Carlo, written apart from the engine (`tools/well_cluster_mc.c`: hard spheres, the
+/// linear well, single-particle moves; `well_cluster_mc 400 1e-7 0.03 2e-8 3 20000 SEED`, seeds
+/// 1 and 2, 17 Dec 2026: monomer fractions 0.6200 and 0.6269, partners 0.4846 and 0.4675, each
+/// +- 0.003 and 0.005 over 20 blocks): the mean of the two runs, standard errors 0.0035 and
+/// 0.009 (half their difference). Ideal mass action of monomers and dimers alone would give a
+/// monomer fraction of 0.73 here: a third of the bonded particles are in clusters of three and
+/// more, which the Monte Carlo holds exactly.
+pub const CLUSTER_REFERENCE: ClusterCounts = ClusterCounts { monomer_fraction: 0.6235, partners_per_particle: 0.4760 };
+
+/// Monomer fraction and partners per particle of a suspension.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClusterCounts {
+    pub monomer_fraction: f64,
+    pub partners_per_particle: f64,
+}
+
+/// Particles with no partner within gap `edge`, and partners within it per particle, at
+/// `world`'s positions (spheres of radius `radius`).
+pub fn cluster_counts(world: &World, radius: f64, edge: f64) -> ClusterCounts {
+    let positions: &[Vec3] = world.positions();
+    let reach = 2.0 * radius + edge;
+    let grid = CellGrid::new(positions, reach, Some(world.sim_box()));
+    let mut partners = vec![0u32; positions.len()];
+    grid.for_each_pair(positions, reach, |i, j, _| {
+        partners[i] += 1;
+        partners[j] += 1;
+    });
+    let n = positions.len() as f64;
+    ClusterCounts {
+        monomer_fraction: partners.iter().filter(|&&p| p == 0).count() as f64 / n,
+        partners_per_particle: partners.iter().map(|&p| f64::from(p)).sum::<f64>() / n,
+    }
+}
+
+/// Time averages of [`cluster_counts`] over `case` after `settle` steps, sampled every 50
+/// steps, with their standard errors from ten blocks, and the zone's edge (m).
+pub fn measure_clusters(case: &WellCase, settle: u64) -> Result<(ClusterCounts, ClusterCounts, f64)> {
+    let file = Path::new("validation.toml");
+    let scene = Scene::parse(&case.scene_text(), file)?.resolve(file)?;
+    let mut world = World::new(&scene, file)?;
+    let edge = world
+        .encounter_judgements()
+        .first()
+        .and_then(|j| j.encounter.zone().copied())
+        .ok_or_else(|| Error::Runtime(format!("the {} kT well got no encounter zone", case.depth_kt)))?
+        .edge_gap_m;
+    for _ in 0..settle {
+        world.step()?;
+    }
+    let mut blocks = vec![(0.0, 0.0, 0u64); 10];
+    for step in 0..case.steps {
+        world.step()?;
+        if step % 50 == 0 {
+            let c = cluster_counts(&world, case.radius, edge);
+            let b = &mut blocks[((step * 10) / case.steps) as usize];
+            (b.0, b.1, b.2) = (b.0 + c.monomer_fraction, b.1 + c.partners_per_particle, b.2 + 1);
+        }
+    }
+    let monomers: Vec<f64> = blocks.iter().map(|b| b.0 / b.2 as f64).collect();
+    let partners: Vec<f64> = blocks.iter().map(|b| b.1 / b.2 as f64).collect();
+    let (m, m_se) = mean_and_error(&monomers);
+    let (p, p_se) = mean_and_error(&partners);
+    Ok((ClusterCounts { monomer_fraction: m, partners_per_particle: p }, ClusterCounts { monomer_fraction: m_se, partners_per_particle: p_se }, edge))
 }
