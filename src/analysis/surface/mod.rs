@@ -54,6 +54,10 @@ pub struct SurfaceResult {
     pub error_estimate: f64,
     /// External surface per member particle, in the order of `members`.
     pub per_particle_external: Vec<f64>,
+    /// Closed-pore surface per member particle, in the order of `members`.
+    pub per_particle_closed_pore: Vec<f64>,
+    /// Total (`r_p = 0`) surface per member particle, in the order of `members`.
+    pub per_particle_total: Vec<f64>,
 }
 
 /// Go-chess surface of an aggregate found by [`crate::analysis::aggregates::find_aggregates`]

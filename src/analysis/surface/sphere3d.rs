@@ -46,6 +46,10 @@ pub struct Surface3d {
     pub cavity_areas: Vec<f64>,
     /// External area per input sphere.
     pub per_particle_external: Vec<f64>,
+    /// Area facing closed cavities per input sphere.
+    pub per_particle_cavity: Vec<f64>,
+    /// Area not inside another sphere (`r_p = 0`) per input sphere.
+    pub per_particle_total: Vec<f64>,
     /// Bound on the round-off in each area.
     pub error_estimate: f64,
 }
@@ -68,6 +72,8 @@ impl Surface3d {
             envelope_area: None,
             error_estimate: self.error_estimate,
             per_particle_external: self.per_particle_external,
+            per_particle_closed_pore: self.per_particle_cavity,
+            per_particle_total: self.per_particle_total,
         }
     }
 }
@@ -81,8 +87,13 @@ pub fn surface_3d(centres: &[[f64; 3]], radii: &[f64], probe_radius: f64) -> Sur
 
     let scale = |i: usize| (radii[i] / expanded[i]).powi(2);
     let total_area: f64 = bare.patches.iter().map(|p| p.area).sum();
+    let mut per_particle_total = vec![0.0; radii.len()];
+    for p in &bare.patches {
+        per_particle_total[p.sphere] += p.area;
+    }
     let mut external = 0.0;
     let mut per_particle_external = vec![0.0; radii.len()];
+    let mut per_particle_cavity = vec![0.0; radii.len()];
     let mut cavity_by_component = std::collections::BTreeMap::<usize, f64>::new();
     for (k, p) in boundary.patches.iter().enumerate() {
         let area = p.area * scale(p.sphere);
@@ -92,6 +103,7 @@ pub fn surface_3d(centres: &[[f64; 3]], radii: &[f64], probe_radius: f64) -> Sur
             per_particle_external[p.sphere] += area;
         } else {
             *cavity_by_component.entry(component).or_insert(0.0) += area;
+            per_particle_cavity[p.sphere] += area;
         }
     }
     let mut cavity_areas: Vec<f64> = cavity_by_component.into_values().collect();
@@ -107,6 +119,8 @@ pub fn surface_3d(centres: &[[f64; 3]], radii: &[f64], probe_radius: f64) -> Sur
         inaccessible_area: if inaccessible < 0.0 { 0.0 } else { inaccessible },
         cavity_areas,
         per_particle_external,
+        per_particle_cavity,
+        per_particle_total,
         error_estimate,
     }
 }

@@ -395,6 +395,10 @@ pub struct Surface2d {
     pub envelope_area: f64,
     /// External perimeter per input circle.
     pub per_particle_external: Vec<f64>,
+    /// Perimeter facing closed pores per input circle.
+    pub per_particle_closed_pore: Vec<f64>,
+    /// Perimeter not inside another circle (`r_p = 0`) per input circle.
+    pub per_particle_total: Vec<f64>,
     /// The trace of the expanded circles (radius `r_i + r_p`), for drawing.
     pub arrangement: Arrangement,
 }
@@ -423,6 +427,8 @@ impl Surface2d {
             envelope_area: Some(self.envelope_area),
             error_estimate: self.error_estimate(),
             per_particle_external: self.per_particle_external,
+            per_particle_closed_pore: self.per_particle_closed_pore,
+            per_particle_total: self.per_particle_total,
         }
     }
 }
@@ -438,14 +444,22 @@ pub fn surface_2d(centres: &[[f64; 2]], radii: &[f64], probe_radius: f64) -> Sur
     // Arc lengths map back to the particle by r_i / (r_i + r_p): the particle arc spans the same angle.
     let back = |arc: &Arc| radii[arc.circle] * arc.sweep;
     let total_perimeter: f64 = bare.cycles.iter().flat_map(|c| &c.arcs).map(back).sum();
+    let mut per_particle_total = vec![0.0; radii.len()];
+    for arc in bare.cycles.iter().flat_map(|c| &c.arcs) {
+        per_particle_total[arc.circle] += back(arc);
+    }
     let mut external = 0.0;
     let mut closed = 0.0;
     let mut per_particle_external = vec![0.0; radii.len()];
+    let mut per_particle_closed_pore = vec![0.0; radii.len()];
     let mut envelope_area = 0.0;
     for (c, cycle) in arrangement.cycles.iter().enumerate() {
         let length: f64 = cycle.arcs.iter().map(back).sum();
         if arrangement.cycle_face[c].is_some() {
             closed += length;
+            for arc in &cycle.arcs {
+                per_particle_closed_pore[arc.circle] += back(arc);
+            }
             continue;
         }
         external += length;
@@ -468,6 +482,8 @@ pub fn surface_2d(centres: &[[f64; 2]], radii: &[f64], probe_radius: f64) -> Sur
         pore_areas,
         envelope_area,
         per_particle_external,
+        per_particle_closed_pore,
+        per_particle_total,
         arrangement,
     }
 }
