@@ -34,7 +34,7 @@ fn main() {
             let mut listing: Vec<(String, &str)> = vec![
                 ("timeseries.csv".into(), "aggregate count, sizes, coordination, D_f, surfaces against time"),
                 ("aggregates.csv".into(), "one row per aggregate per analysis time (structure and Go-chess surface)"),
-                ("particles/".into(), "per output time: NNNNNN.csv, .vtp (ParaView, OVITO) and .vtk (ParaView)"),
+                ("particles/".into(), "per output time: NNNNNN.csv, .vtp (ParaView, OVITO) and .vtk (ParaView); per-particle surface at analysis times"),
                 ("scene.resolved.toml".into(), "the scene with every default filled in"),
                 ("summary.json".into(), "status, timing, final metrics, Fuchs W and Smoluchowski tau"),
             ];
@@ -51,6 +51,9 @@ fn main() {
             }
             if !summary.fit.starts_with("fit.json") {
                 println!("fit: {}", summary.fit);
+            }
+            if let Some(report) = &summary.report {
+                println!("report (open in a browser): {}", out.join(report).display());
             }
         }
         Err(e) => {

@@ -152,6 +152,141 @@ fn vtk_snapshots_of_a_run_parse_and_carry_the_aggregates_of_aggregates_csv() {
     }
 }
 
+/// 30 sticky cells in 3D at 20 %: analyses every 0.15 s, snapshots every 0.1 s, so the snapshots
+/// at 0.1 and 0.2 s fall between analyses.
+fn sticky_3d() -> String {
+    sticky()
+        .replace("name = \"sticky\"", "name = \"sticky3d\"")
+        .replace("count = 40", "count = 30")
+        .replace("volume_fraction = 0.3", "volume_fraction = 0.2")
+        .replace("planar = true", "planar = false")
+        .replace("interval = 0.05", "interval = 0.15")
+}
+
+/// Runs scene `text` quietly into `dir/out` (written as `dir/s.toml`); the run must succeed.
+fn run_into(dir: &Path, text: &str) -> PathBuf {
+    let scene = write(dir, "s.toml", text);
+    let out = dir.join("out");
+    let o = flocdem().arg("run").arg(&scene).arg("--out").arg(&out).arg("-q").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+/// The point-data arrays of a VTP file, by name.
+fn vtp_arrays(path: &Path) -> std::collections::HashMap<String, Vec<f64>> {
+    let xml = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let point_data = doc.descendants().find(|n| n.has_tag_name("PointData")).unwrap();
+    point_data
+        .children()
+        .filter(|n| n.has_tag_name("DataArray"))
+        .map(|n| {
+            let values = n.text().unwrap_or("").split_whitespace().map(|v| v.parse::<f64>().unwrap()).collect();
+            (n.attribute("Name").unwrap().to_string(), values)
+        })
+        .collect()
+}
+
+/// The per-particle surface written into the snapshots at analysis times, summed over each
+/// aggregate's particles, gives that aggregate's row of aggregates.csv (computed by the
+/// per-aggregate path and written by another writer); between analyses the VTK files have no
+/// surface arrays and the CSV's surface cells are empty.
+#[test]
+fn per_particle_surface_in_vtp_sums_to_aggregates_csv() {
+    // Snapshots every 0.1 s, analyses every 0.05 s (2D) or 0.15 s (3D), each rounded to whole
+    // steps: the first and last snapshots are analysed, and some 3D ones are not.
+    for (text, unit, n, min_between) in [(sticky(), "m", 40, 0), (sticky_3d(), "m2", 30, 1)] {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = run_into(tmp.path(), &text);
+        let (ah, arows) = read_csv(&out.join("aggregates.csv"));
+        let names = [format!("external_surface_{unit}"), format!("closed_pore_surface_{unit}"), format!("total_surface_{unit}")];
+        let table_columns = [column(&ah, "external_surface"), column(&ah, "closed_pore_surface"), column(&ah, "total_surface")];
+        let (mut analysed, mut between) = (0, 0);
+        for k in 0..4 {
+            let arrays = vtp_arrays(&out.join(format!("particles/{k:06}.vtp")));
+            let legacy = std::fs::read_to_string(out.join(format!("particles/{k:06}.vtk"))).unwrap();
+            let (ph, prows) = read_csv(&out.join(format!("particles/{k:06}.csv")));
+            let csv_columns = names.each_ref().map(|name| column(&ph, name));
+            let time = {
+                let xml = std::fs::read_to_string(out.join(format!("particles/{k:06}.vtp"))).unwrap();
+                let doc = roxmltree::Document::parse(&xml).unwrap();
+                let t = doc.descendants().find(|n| n.attribute("Name") == Some("TimeValue")).unwrap();
+                t.text().unwrap().trim().parse::<f64>().unwrap()
+            };
+            // The aggregates.csv rows at the snapshot's time, if it is an analysis time.
+            let here: Vec<&Vec<String>> = arows.iter().filter(|r| r[0].parse::<f64>().unwrap() == time).collect();
+            if here.is_empty() {
+                between += 1;
+                assert!(names.iter().all(|name| !arrays.contains_key(name) && !legacy.contains(name.as_str())), "snapshot {k}");
+                assert!(prows.iter().all(|r| csv_columns.iter().all(|&c| r[c].is_empty())), "snapshot {k}");
+                continue;
+            }
+            analysed += 1;
+            for name in &names {
+                assert!(legacy.contains(&format!("{name} 1 {n} double")), "{name} missing from {k:06}.vtk");
+            }
+            let labels = &arrays["aggregate"];
+            for row in &here {
+                let label: f64 = row[column(&ah, "aggregate")].parse().unwrap();
+                for (name, &c) in names.iter().zip(&table_columns) {
+                    let expected: f64 = row[c].parse().unwrap();
+                    let sum: f64 = arrays[name].iter().zip(labels).filter(|(_, l)| **l == label).map(|(v, _)| v).sum();
+                    assert!((sum - expected).abs() <= 1e-9 * expected.abs().max(1e-18), "{name} of aggregate {label} at t = {time}: {sum} vs {expected}");
+                }
+            }
+            // The CSV carries the same values (shortest round-trip forms of the same f64).
+            for (name, &c) in names.iter().zip(&csv_columns) {
+                let from_csv: Vec<f64> = prows.iter().map(|r| r[c].parse().unwrap()).collect();
+                assert_eq!(from_csv, arrays[name], "{name} in {k:06}.csv");
+            }
+            // Each particle's external surface lies between 0 and its own surface.
+            let own = |r: f64| if unit == "m" { 2.0 * std::f64::consts::PI * r } else { 4.0 * std::f64::consts::PI * r * r };
+            for (e, r) in arrays[&names[0]].iter().zip(&arrays["radius"]) {
+                assert!(*e >= 0.0 && *e <= own(*r) * (1.0 + 1e-12), "external {e} of a particle of radius {r}");
+            }
+        }
+        assert!(analysed >= 2 && between >= min_between, "{analysed} snapshots at analysis times, {between} between");
+    }
+}
+
+/// `report.html` holds the run's summary, every PNG plot, the three.js view with the largest
+/// aggregates of the last analysis as JSON, and asks for nothing from the network.
+#[test]
+fn a_run_writes_a_self_contained_report_with_the_largest_aggregates() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_into(tmp.path(), &sticky_3d());
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["report"], "report.html");
+    // No external resource: every src and href is a data: URL or a relative link.
+    for attribute in ["src=\"", "href=\""] {
+        for (k, _) in html.match_indices(attribute) {
+            let value = &html[k + attribute.len()..];
+            assert!(!value.starts_with("http") && !value.starts_with("//"), "external {attribute}{}", &value[..40.min(value.len())]);
+        }
+    }
+    assert!(html.contains("<script type=\"importmap\">") && html.contains("\"three\":\"data:text/javascript;base64,"));
+    // One embedded image per PNG plot; 3D runs add the shaded pictures of their largest aggregates.
+    let pngs: Vec<&str> = summary["plots"].as_array().unwrap().iter().filter_map(|p| p.as_str()).filter(|p| p.ends_with(".png")).collect();
+    assert_eq!(html.matches("src=\"data:image/png;base64,").count(), pngs.len());
+    assert!(pngs.contains(&"plots/largest_aggregate_1_3d.png"), "{pngs:?}");
+    assert!(html.contains(&format!("<td>{}</td>", summary["status"].as_str().unwrap())));
+    // The view's aggregates: the largest of the final analysis, largest first.
+    let start = html.find("<script type=\"application/json\" id=\"aggregate-data\">").unwrap();
+    let json = &html[start..];
+    let json = &json[json.find('>').unwrap() + 1..json.find("</script>").unwrap()];
+    let data: serde_json::Value = serde_json::from_str(json).unwrap();
+    let sizes: Vec<usize> = data["aggregates"].as_array().unwrap().iter().map(|a| a["radii_um"].as_array().unwrap().len()).collect();
+    let (ah, arows) = read_csv(&out.join("aggregates.csv"));
+    let t_last = arows.last().unwrap()[0].clone();
+    let mut table: Vec<usize> =
+        arows.iter().filter(|r| r[0] == t_last).map(|r| r[column(&ah, "n_particles")].parse().unwrap()).filter(|&n| n >= 2).collect();
+    table.sort_unstable_by(|a, b| b.cmp(a));
+    table.truncate(3);
+    assert_eq!(sizes, table);
+    assert!(!sizes.is_empty(), "no aggregate formed");
+}
+
 #[test]
 fn population_totals_match_the_closed_form_of_a_touching_pair_and_a_lone_disc() {
     // gochess.md: two touching circles of radius r with probe r_p lose arcs of half-angle t,
@@ -232,6 +367,14 @@ fn a_sweep_gives_the_same_files_whatever_jobs_and_skips_finished_points() {
     // Last key fastest: point 1 is pH 2.5 at fraction 0.3.
     assert_eq!((rows[1][column(&h, "chemistry.pH")].as_str(), rows[1][column(&h, "species[0].volume_fraction")].as_str()), ("2.5", "0.3"));
     assert!(rows.iter().all(|r| r[column(&h, "status")] == "finished"));
+    // The sweep's report links each point's own report (relative links), and embeds its plots.
+    let report = String::from_utf8(read("one/report.html")).unwrap();
+    for k in 0..4 {
+        assert!(report.contains(&format!("<a href=\"p{k:03}/report.html\">")), "point {k} not linked");
+        assert!(tmp.path().join(format!("one/p{k:03}/report.html")).is_file());
+    }
+    let plots = std::fs::read_dir(tmp.path().join("one/plots")).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "png")).count();
+    assert_eq!(report.matches("src=\"data:image/png;base64,").count(), plots);
     // Rerun: every point is already finished and is left alone.
     let before = std::fs::metadata(tmp.path().join("two/p002/summary.json")).unwrap().modified().unwrap();
     let log = run("two", "2");

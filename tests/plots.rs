@@ -190,3 +190,88 @@ fn an_aggregate_is_drawn_to_scale_with_its_boundaries() {
     assert!(text.contains("external boundary") && text.contains("closed pores") && text.contains("x (um)"));
     assert_eq!((w, h), (752, 762));
 }
+
+
+/// Decoded RGB pixels and width of a PNG held in memory.
+fn rgb_pixels(png_bytes: &[u8]) -> (Vec<u8>, usize) {
+    let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size()];
+    let frame = reader.next_frame(&mut pixels).unwrap();
+    assert_eq!(frame.color_type, png::ColorType::Rgb);
+    pixels.truncate(frame.buffer_size());
+    (pixels, frame.width as usize)
+}
+
+/// Unit vector of a colour: its chromaticity, whatever its brightness.
+fn direction(c: [f64; 3]) -> [f64; 3] {
+    let n = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt().max(1e-9);
+    c.map(|v| v / n)
+}
+
+/// A 3D aggregate drawn as shaded spheres: not blank, and at the centre of every sphere nothing
+/// hides (the nearest in each view), the pixel has the chromaticity of the colour scale at that
+/// sphere's external fraction (computed here by the Go-chess code), brighter towards the light
+/// than at the far rim; a sphere facing a closed pore is ringed in blue.
+#[test]
+fn shaded_aggregate_shows_each_sphere_in_the_colour_of_its_external_fraction() {
+    use flocdem::analysis::surface::sphere3d::surface_3d;
+    use flocdem::plots::colour_scale::external_fraction_colour;
+    use flocdem::plots::render::render_png;
+    use flocdem::plots::shaded_view::{ShadedAggregate, VIEWS};
+    // An L of touching unit spheres: the ends are more exposed than the corner and the middles.
+    let centres = vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 2.0]];
+    let radii = vec![1.0; centres.len()];
+    let s = surface_3d(&centres, &radii, 1.0);
+    let own = 4.0 * std::f64::consts::PI;
+    let fraction: Vec<f64> = s.per_particle_external.iter().map(|e| e / own).collect();
+    assert!(fraction[2] > fraction[0] + 0.1, "{fraction:?}");
+    let aggregate = ShadedAggregate {
+        title: "L of six spheres".into(),
+        centres: centres.clone(),
+        radii,
+        external_fraction: fraction.clone(),
+        closed_pore: vec![false, false, false, false, true, false],
+    };
+    let (pixels, width) = rgb_pixels(&render_png(&aggregate).unwrap());
+    let at = |x: f64, y: f64| -> [f64; 3] {
+        let k = 3 * (y.round() as usize * width + x.round() as usize);
+        [pixels[k], pixels[k + 1], pixels[k + 2]].map(f64::from)
+    };
+    let not_white = pixels.chunks(3).filter(|c| c.iter().any(|&v| v < 240)).count();
+    assert!(not_white > pixels.len() / 3 / 20, "{not_white} drawn pixels");
+    let mut centres_checked = 0;
+    for panel in 0..VIEWS.len() {
+        let placed = aggregate.placed(panel);
+        for (k, s) in placed.iter().enumerate() {
+            // Hidden if a sphere drawn later (nearer) covers this centre.
+            let covered = placed[k + 1..].iter().any(|t| {
+                let d = ((t.centre_px.0 - s.centre_px.0).powi(2) + (t.centre_px.1 - s.centre_px.1).powi(2)).sqrt();
+                d < t.radius_px + 2.0
+            });
+            if covered {
+                continue;
+            }
+            let expected = external_fraction_colour(fraction[s.index]).map(f64::from);
+            let seen = at(s.centre_px.0, s.centre_px.1);
+            let (a, b) = (direction(seen), direction(expected));
+            let distance = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            assert!(distance < 0.03, "panel {panel}, sphere {}: {seen:?} against {expected:?}", s.index);
+            // Lit from the upper left: brighter there than at the lower right rim.
+            let r = 0.7 * s.radius_px;
+            let (lit, dark) = (at(s.centre_px.0 - 0.6 * r, s.centre_px.1 - 0.8 * r), at(s.centre_px.0 + 0.6 * r, s.centre_px.1 + 0.8 * r));
+            assert!(lit.iter().sum::<f64>() > dark.iter().sum::<f64>() + 30.0, "{lit:?} vs {dark:?}");
+            centres_checked += 1;
+            // The pore ring: blue (0, 114, 178) on the sphere's rim, where no other disc is near.
+            let alone = |p: (f64, f64)| {
+                placed.iter().filter(|t| t.index != s.index).all(|t| ((t.centre_px.0 - p.0).powi(2) + (t.centre_px.1 - p.1).powi(2)).sqrt() > t.radius_px + 4.0)
+            };
+            let rims = [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)].map(|(dx, dy)| (s.centre_px.0 + dx * s.radius_px, s.centre_px.1 + dy * s.radius_px));
+            let Some(&(x, y)) = rims.iter().find(|&&p| alone(p)) else { continue };
+            let rim = at(x, y);
+            let blue = (rim[0] < 60.0) && (rim[1] - 114.0).abs() < 40.0 && (rim[2] - 178.0).abs() < 40.0;
+            assert_eq!(blue, aggregate.closed_pore[s.index], "panel {panel}, sphere {} rim {rim:?}", s.index);
+        }
+    }
+    assert!(centres_checked >= 10, "{centres_checked}");
+}

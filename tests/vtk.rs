@@ -124,7 +124,7 @@ fn legacy_vtk_round_trips_points_and_every_point_field() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("000001.vtk");
     let snapshot = five_particle_snapshot();
-    let analysis = ParticleAnalysis { aggregate: Some(&AGGREGATES), coordination_number: Some(&COORDINATION) };
+    let analysis = ParticleAnalysis { aggregate: Some(&AGGREGATES), coordination_number: Some(&COORDINATION), surface: None };
     write_legacy_vtk(&path, &snapshot, analysis).unwrap();
 
     let vtk = parse_legacy(&path);
@@ -183,7 +183,7 @@ fn vtp_is_polydata_of_vertices_only_with_every_field_round_tripped() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("000001.vtp");
     let snapshot = five_particle_snapshot();
-    let analysis = ParticleAnalysis { aggregate: Some(&AGGREGATES), coordination_number: Some(&COORDINATION) };
+    let analysis = ParticleAnalysis { aggregate: Some(&AGGREGATES), coordination_number: Some(&COORDINATION), surface: None };
     write_vtp(&path, &snapshot, analysis).unwrap();
 
     let text = std::fs::read_to_string(&path).unwrap();
@@ -242,7 +242,7 @@ fn mismatched_analysis_or_non_finite_state_writes_nothing() {
     let path = dir.path().join("bad.vtk");
     let snapshot = five_particle_snapshot();
     let short = [0u64; 4];
-    let analysis = ParticleAnalysis { aggregate: Some(&short), coordination_number: None };
+    let analysis = ParticleAnalysis { aggregate: Some(&short), coordination_number: None, surface: None };
     assert!(write_legacy_vtk(&path, &snapshot, analysis).is_err());
     let mut broken = snapshot.clone();
     broken.particles.positions[2].x = f64::NAN;

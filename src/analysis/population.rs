@@ -114,11 +114,38 @@ impl PopulationTotals {
     }
 }
 
+/// Each particle's share of its aggregate's Go-chess surface, in set order: perimeters in 2D,
+/// areas in 3D. Summed over an aggregate's members, each gives that aggregate's value
+/// (`tests/pipeline.rs`, `per_particle_surface_in_vtp_sums_to_aggregates_csv`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParticleSurfaces {
+    pub external: Vec<f64>,
+    pub closed_pore: Vec<f64>,
+    /// Surface not inside another particle (`r_p = 0`).
+    pub total: Vec<f64>,
+}
+
+impl ParticleSurfaces {
+    fn zeros(n: usize) -> Self {
+        Self { external: vec![0.0; n], closed_pore: vec![0.0; n], total: vec![0.0; n] }
+    }
+
+    pub fn len(&self) -> usize {
+        self.external.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.external.is_empty()
+    }
+}
+
 /// The analysed population of one snapshot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Population {
     pub dim: Dim,
     pub labelled: Labelled,
+    /// Per-particle surface (`None` when the surface is off).
+    pub particle_surfaces: Option<ParticleSurfaces>,
     /// One row per aggregate, in label order.
     pub rows: Vec<AggregateRow>,
     /// Primary particles' surface per aggregate, in the order of `rows`.
@@ -141,10 +168,16 @@ pub fn analyse(set: &ParticleSet, labelled: Labelled, settings: &PopulationSetti
     let mut rows = Vec::with_capacity(labelled.aggregates.len());
     let mut primary = Vec::with_capacity(labelled.aggregates.len());
     let mut sections = Vec::new();
+    let mut particle_surfaces = settings.surface.then(|| ParticleSurfaces::zeros(set.len()));
     for a in &labelled.aggregates {
         let mut row = AggregateRow::from_structure(a.label, measure_aggregate(dim, a));
-        if settings.surface {
+        if let Some(per_particle) = &mut particle_surfaces {
             let s = surface_of_aggregate(dim, a, settings.probe_radius);
+            for (k, &i) in a.members.iter().enumerate() {
+                per_particle.external[i] = s.per_particle_external[k];
+                per_particle.closed_pore[i] = s.per_particle_closed_pore[k];
+                per_particle.total[i] = s.per_particle_total[k];
+            }
             row.surface = SurfaceColumns {
                 total_surface: Some(s.total_surface),
                 external_surface: Some(s.external_surface),
@@ -180,7 +213,7 @@ pub fn analyse(set: &ParticleSet, labelled: Labelled, settings: &PopulationSetti
         closed_pore_surface: sum(|s| s.closed_pore_surface),
         n_closed_pores: settings.surface.then(|| rows.iter().filter_map(|r| r.surface.n_closed_pores).sum()),
     };
-    Population { dim, labelled, rows, primary_surface: primary, sections, totals }
+    Population { dim, labelled, particle_surfaces, rows, primary_surface: primary, sections, totals }
 }
 
 /// Traces one 2D section of a 3D aggregate.

@@ -39,6 +39,7 @@ use crate::simulation::run_scene;
 use crate::error::{Error, Result};
 use crate::files::{write_atomically, write_atomically_with};
 use crate::files::{MAX_TEXT_INPUT_BYTES, read_bounded_text};
+use crate::plots::report_page::{PointsTable, ReportPage};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
 use crate::scene::Scene;
 
@@ -408,8 +409,36 @@ fn value_cell(v: &toml::Value) -> String {
     }
 }
 
-/// Writes `sweep.csv`, `final_aggregates.csv`, `fit.json` and `plots/`; returns what became of the fit.
+/// Writes `sweep.csv`, `final_aggregates.csv`, `fit.json`, `plots/` and `report.html`; returns
+/// what became of the fit.
 fn write_combined(sweep: &Sweep) -> Result<String> {
+    let (fit, points) = write_tables_and_plots(sweep)?;
+    let plots_dir = sweep.out.join("plots");
+    let mut plots: Vec<PathBuf> = match std::fs::read_dir(&plots_dir) {
+        Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "png")).collect(),
+        Err(_) => Vec::new(),
+    };
+    plots.sort();
+    let page = ReportPage {
+        title: format!("flocdem sweep: {}", sweep.out.display()),
+        summary: vec![
+            ("base scene".into(), sweep.base_file.display().to_string()),
+            ("points".into(), sweep.points.len().to_string()),
+            ("swept keys".into(), sweep.keys.iter().map(|k| k.path.clone()).collect::<Vec<_>>().join(", ")),
+            ("combined table".into(), "sweep.csv".into()),
+            ("fit".into(), fit.clone()),
+        ],
+        points: Some(points),
+        plots,
+        aggregates: Vec::new(),
+    };
+    page.write(&sweep.out.join("report.html"))?;
+    Ok(fit)
+}
+
+/// Writes `sweep.csv`, `final_aggregates.csv`, `fit.json` and `plots/`; returns what became of
+/// the fit and the table of points.
+fn write_tables_and_plots(sweep: &Sweep) -> Result<(String, PointsTable)> {
     let mut header: Vec<String> = vec!["point".into(), "folder".into()];
     header.extend(sweep.keys.iter().map(|k| k.path.clone()));
     header.extend(METRICS.iter().map(|(column, _)| column.to_string()));
@@ -469,6 +498,7 @@ fn write_combined(sweep: &Sweep) -> Result<String> {
         })
     };
     write_csv(&sweep.out.join("sweep.csv"), &header, &rows)?;
+    let table = PointsTable { header, rows, folder_column: 1 };
     let plots = sweep.out.join("plots");
     if per_point.len() >= 2 {
         let c: Vec<f64> = per_point.iter().map(|p| p.0).collect();
@@ -506,7 +536,7 @@ fn write_combined(sweep: &Sweep) -> Result<String> {
         }
     }
     let Some(agg_header) = agg_header else {
-        return Ok("not written: no point has an aggregates.csv".into());
+        return Ok(("not written: no point has an aggregates.csv".into(), table));
     };
     let agg_path = sweep.out.join("final_aggregates.csv");
     write_csv(&agg_path, &agg_header, &agg_rows)?;
@@ -556,9 +586,9 @@ fn write_combined(sweep: &Sweep) -> Result<String> {
             let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
             write_atomically(&sweep.out.join("fit.json"), format!("{json}\n").as_bytes())?;
             plot_fit(&plots, &observations, &best)?;
-            Ok(format!("fit.json (best form {}, {} aggregates)", report.best_model, report.rows.used))
+            Ok((format!("fit.json (best form {}, {} aggregates)", report.best_model, report.rows.used), table))
         }
-        Err(e) => Ok(format!("not written: {e}")),
+        Err(e) => Ok((format!("not written: {e}"), table)),
     }
 }
 

@@ -13,7 +13,9 @@
 //! Particle Identifier and the other arrays; the legacy file is refused, as expected).
 //!
 //! Point data: `id`, `radius` (m), `species`, `aggregate` and `coordination_number` when given,
-//! `velocity` (m/s) when the snapshot carries velocities. Names have no spaces (OVITO turns each
+//! `velocity` (m/s) when the snapshot carries velocities, and at analysis times each particle's
+//! Go-chess surface (`external_surface_m2`, `closed_pore_surface_m2`, `total_surface_m2`; `_m`,
+//! perimeters, in planar runs): snapshots between analyses leave these arrays out (never NaN). Names have no spaces (OVITO turns each
 //! into a property name). Numbers are written with Rust's shortest round-trip `{:e}` form, so a
 //! reader gets back the exact f64.
 
@@ -21,8 +23,10 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
+use crate::analysis::population::ParticleSurfaces;
 use crate::error::{Error, Result};
 use crate::files::write_atomically_with;
+use crate::io::snapshot_csv::{SurfaceCells, surface_columns};
 use crate::snapshot::Snapshot;
 use crate::geom::Vec3;
 
@@ -34,6 +38,8 @@ pub struct ParticleAnalysis<'a> {
     pub aggregate: Option<&'a [u64]>,
     /// Number of touching neighbours per particle.
     pub coordination_number: Option<&'a [f64]>,
+    /// Go-chess surface per particle (analysis times only).
+    pub surface: Option<&'a ParticleSurfaces>,
 }
 
 /// The columns to write, checked once for both encodings.
@@ -45,6 +51,8 @@ struct PointFields<'a> {
     aggregate: Option<&'a [u64]>,
     coordination_number: Option<&'a [f64]>,
     velocity: Option<&'a [Vec3]>,
+    /// (array name, values) of the per-particle surface.
+    surface: Vec<(String, &'a [f64])>,
 }
 
 impl<'a> PointFields<'a> {
@@ -80,7 +88,15 @@ impl<'a> PointFields<'a> {
                 snapshot.step
             )));
         }
+        let surface = match analysis.surface {
+            Some(s) => {
+                SurfaceCells::Measured(s).values(path, snapshot)?;
+                surface_columns(p.dim).into_iter().zip([s.external.as_slice(), &s.closed_pore, &s.total]).collect()
+            }
+            None => Vec::new(),
+        };
         Ok(Self {
+            surface,
             positions: &p.positions,
             ids: &p.ids,
             radii: &p.radii,
@@ -135,7 +151,10 @@ pub fn write_legacy_vtk(path: &Path, snapshot: &Snapshot, analysis: ParticleAnal
             let _ = writeln!(text, "{:e} {:e} {:e}", v[0], v[1], v[2]);
         }
     }
-    let n_arrays = 2 + usize::from(fields.aggregate.is_some()) + usize::from(fields.coordination_number.is_some());
+    let n_arrays = 2
+        + usize::from(fields.aggregate.is_some())
+        + usize::from(fields.coordination_number.is_some())
+        + fields.surface.len();
     let _ = writeln!(text, "FIELD FieldData {n_arrays}");
     let int_array = |text: &mut String, name: &str, values: &mut dyn Iterator<Item = u64>| -> Result<()> {
         let _ = writeln!(text, "{name} 1 {n} int");
@@ -149,9 +168,10 @@ pub fn write_legacy_vtk(path: &Path, snapshot: &Snapshot, analysis: ParticleAnal
     if let Some(aggregate) = fields.aggregate {
         int_array(&mut text, "aggregate", &mut aggregate.iter().copied())?;
     }
-    if let Some(c) = fields.coordination_number {
-        let _ = writeln!(text, "coordination_number 1 {n} double");
-        for v in c {
+    let coordination = fields.coordination_number.map(|c| ("coordination_number", c));
+    for (name, values) in coordination.into_iter().chain(fields.surface.iter().map(|(k, v)| (k.as_str(), *v))) {
+        let _ = writeln!(text, "{name} 1 {n} double");
+        for v in values {
             let _ = writeln!(text, "{v:e}");
         }
     }
@@ -194,6 +214,9 @@ pub fn write_vtp(path: &Path, snapshot: &Snapshot, analysis: ParticleAnalysis<'_
     }
     if let Some(c) = fields.coordination_number {
         data_array(&mut text, "Float64", "coordination_number", 1, c.iter().map(|x| format!("{x:e}")));
+    }
+    for (name, values) in &fields.surface {
+        data_array(&mut text, "Float64", name, 1, values.iter().map(|x| format!("{x:e}")));
     }
     let vector = |v: &Vec3| format!("{:e} {:e} {:e}", v[0], v[1], v[2]);
     if let Some(velocity) = fields.velocity {

@@ -19,7 +19,9 @@
 //! Length: over 500 lines because the recorder (the streamed files and what a checkpoint keeps of
 //! them) still lives beside the loop; it is the next part to move into a file of its own.
 
-use crate::analysis::population::{Population, PopulationSettings, PopulationTotals, SectionSpec, analyse, label_particles};
+use crate::analysis::population::{
+    Labelled, ParticleSurfaces, Population, PopulationSettings, PopulationTotals, SectionSpec, analyse, label_particles,
+};
 use crate::analysis::surface::section::{Axis, parse_slices};
 use crate::simulation::progress::Progress;
 use crate::simulation::report::{self as run_report, CoagulationReference, FinalMetrics};
@@ -29,7 +31,7 @@ use crate::timestep::encounter;
 use crate::error::{Error, Result};
 use crate::io::aggregate_table::StreamedAggregateTable;
 use crate::files::write_atomically;
-use crate::io::snapshot_csv;
+use crate::io::snapshot_csv::{self, SurfaceCells};
 use crate::io::timeseries::{StreamedCsv, format_value};
 use crate::io::vtk::{ParticleAnalysis, write_legacy_vtk, write_vtp};
 use crate::provenance::Provenance;
@@ -51,9 +53,10 @@ pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
 /// The files a run may write at the top of its out folder (or remove there: a summary or
 /// checkpoint of an earlier run), and the folders all of whose files it writes.
-const RUN_OUTPUT_FILES: [&str; 8] = [
+const RUN_OUTPUT_FILES: [&str; 9] = [
     "scene.resolved.toml",
     "summary.json",
+    "report.html",
     CHECKPOINT_FILE,
     "timeseries.csv",
     "aggregates.csv",
@@ -226,6 +229,8 @@ pub struct RunSummary {
     pub fit: String,
     /// Files written into plots/.
     pub plots: Vec<String>,
+    /// "report.html" (summary, plots and a 3D view in one page) once written.
+    pub report: Option<String>,
     pub error: Option<String>,
     /// flocdem version, commit, resolved-scene hash and seed.
     pub provenance: Provenance,
@@ -266,6 +271,9 @@ impl RunSummary {
         }
         rows.push(("fit", self.fit.clone()));
         rows.push(("outputs", out.display().to_string()));
+        if let Some(report) = &self.report {
+            rows.push(("report", out.join(report).display().to_string()));
+        }
         rows
     }
 }
@@ -432,22 +440,32 @@ impl Recorder {
         })
     }
 
+    /// Writes `particles/NNNNNN.{csv,vtp,vtk}`; `surfaces` at analysis times (when the run
+    /// measures the surface), so that ParaView and OVITO can colour particles by it.
+    fn write_snapshot(&mut self, snapshot: &Snapshot, labelled: &Labelled, surfaces: Option<&ParticleSurfaces>) -> Result<()> {
+        let surface_cells = match surfaces {
+            Some(s) => SurfaceCells::Measured(s),
+            None if self.settings.surface => SurfaceCells::NotMeasured,
+            None => SurfaceCells::Absent,
+        };
+        let stem = self.particles_dir.join(format!("{:06}", self.snapshots));
+        snapshot_csv::write(&stem.with_extension("csv"), snapshot, surface_cells)?;
+        let per_particle = ParticleAnalysis {
+            aggregate: Some(&labelled.labels),
+            coordination_number: Some(&labelled.coordination),
+            surface: surfaces,
+        };
+        write_vtp(&stem.with_extension("vtp"), snapshot, per_particle)?;
+        write_legacy_vtk(&stem.with_extension("vtk"), snapshot, per_particle)?;
+        self.snapshots += 1;
+        Ok(())
+    }
+
     /// Records the world's state: a snapshot when `output`, an analysis when `analysis`.
     fn record(&mut self, world: &World, output: bool, analysis: bool) -> Result<()> {
         let snapshot = world.snapshot();
         let set = &snapshot.particles;
         let labelled = label_particles(set, self.settings.contact_tolerance)?;
-        if output {
-            let stem = self.particles_dir.join(format!("{:06}", self.snapshots));
-            snapshot_csv::write(&stem.with_extension("csv"), &snapshot)?;
-            let per_particle = ParticleAnalysis {
-                aggregate: Some(&labelled.labels),
-                coordination_number: Some(&labelled.coordination),
-            };
-            write_vtp(&stem.with_extension("vtp"), &snapshot, per_particle)?;
-            write_legacy_vtk(&stem.with_extension("vtk"), &snapshot, per_particle)?;
-            self.snapshots += 1;
-        }
         let mut cells: Vec<Option<f64>> = timeseries_record(&snapshot, world).iter().map(|&v| Some(v)).collect();
         if analysis {
             let population = analyse(set, labelled, &self.settings);
@@ -471,9 +489,15 @@ impl Recorder {
             }
             cells.extend(analysis_cells(Some(&population.totals)));
             self.history.push((snapshot.time, population.totals.clone()));
+            if output {
+                self.write_snapshot(&snapshot, &population.labelled, population.particle_surfaces.as_ref())?;
+            }
             self.last = Some(population);
         } else {
             cells.extend(analysis_cells(None));
+            if output {
+                self.write_snapshot(&snapshot, &labelled, None)?;
+            }
         }
         let counts = world.encounter_counts();
         cells.extend(counts.since(&self.counts_at_last_row).values().iter().map(|&v| Some(v)));
@@ -621,6 +645,7 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
         coagulation,
         fit: "not attempted".into(),
         plots: Vec::new(),
+        report: None,
         error: None,
         provenance: Provenance::of(&scene.to_toml(), scene.run.seed),
         encounters: EncounterReport { pairs: encounter_judgements(scene, &world), counts: world.encounter_counts() },
@@ -699,6 +724,16 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
         summary.status = if result.is_ok() { "finished".into() } else { "failed".into() };
     }
     summary.error = result.as_ref().err().map(|e| e.to_string());
+    if result.is_ok() {
+        summary.report = Some("report.html".into());
+        let value = serde_json::to_value(&summary).expect("summary serializes");
+        if let Err(e) = run_report::write_report(&recorder.out, &value, &summary.plots, recorder.last.as_ref()) {
+            summary.report = None;
+            summary.status = "failed".into();
+            summary.error = Some(e.to_string());
+            result = Err(e);
+        }
+    }
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     write_atomically(&summary_path, json.as_bytes())?;
     if result.is_ok() && checkpoint_path.exists() {

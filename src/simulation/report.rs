@@ -4,7 +4,10 @@
 use std::path::Path;
 
 use crate::theory::kinetics::{coagulation_time, constant_kernel_count, fast_coagulation_kernel, fit_constant_kernel_tau};
-use crate::analysis::population::{Population, PopulationTotals};
+use crate::analysis::aggregates::Aggregate;
+use crate::analysis::population::{Population, PopulationTotals, primary_surface};
+use crate::plots::report_page::{ReportPage, ViewedAggregate, flatten_json};
+use crate::plots::shaded_view::{ShadedAggregate, draw_shaded};
 use crate::simulation::fit::{FitArgs, fit_report, plot_fit, read_fit_input};
 use crate::error::Result;
 use crate::theory::dlvo::{PairContext, dlvo_report};
@@ -119,8 +122,44 @@ pub struct Ending {
     pub plots: Vec<String>,
 }
 
-/// Largest final aggregates drawn.
+/// Largest final aggregates drawn (and shown in the report's 3D view).
 const DRAWN_AGGREGATES: usize = 3;
+
+/// The `count` largest aggregates of `population` with two or more particles, largest first
+/// (ties by label), for the report's 3D view; empty when the surface was not measured.
+pub fn viewed_aggregates(population: &Population, count: usize) -> Vec<ViewedAggregate> {
+    let Some(surfaces) = &population.particle_surfaces else { return Vec::new() };
+    let mut order: Vec<&Aggregate> = population.labelled.aggregates.iter().filter(|a| a.len() >= 2).collect();
+    order.sort_by(|a, b| b.len().cmp(&a.len()).then(a.label.cmp(&b.label)));
+    order
+        .into_iter()
+        .take(count)
+        .map(|a| {
+            let centres: Vec<[f64; 3]> = a.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
+            let pick = |values: &[f64]| -> Vec<f64> { a.members.iter().map(|&i| values[i]).collect() };
+            let primary: Vec<f64> = a.radii.iter().map(|&r| primary_surface(population.dim, r)).collect();
+            ViewedAggregate::new(a.label, &centres, &a.radii, &pick(&surfaces.external), &pick(&surfaces.closed_pore), &primary)
+        })
+        .collect()
+}
+
+/// Keys of summary.json the report leaves out: the plots (shown instead), and the wall time and
+/// its rate, so that the same scene and seed give the same report byte for byte.
+const NOT_IN_REPORT: [&str; 3] = ["plots", "wall_time_s", "us_per_particle_step"];
+
+/// Writes `out/report.html`: `summary` (summary.json's content) as a table, the PNG plots
+/// among `plots` (relative to `out`), and the 3D view of the largest final aggregates.
+pub fn write_report(out: &Path, summary: &serde_json::Value, plots: &[String], last: Option<&Population>) -> Result<()> {
+    let scene = summary["scene"].as_str().unwrap_or("run");
+    let page = ReportPage {
+        title: format!("flocdem run: {scene}"),
+        summary: flatten_json(summary).into_iter().filter(|(k, _)| !NOT_IN_REPORT.contains(&k.as_str())).collect(),
+        points: None,
+        plots: plots.iter().filter(|p| p.ends_with(".png")).map(|p| out.join(p)).collect(),
+        aggregates: last.map(|p| viewed_aggregates(p, DRAWN_AGGREGATES)).unwrap_or_default(),
+    };
+    page.write(&out.join("report.html"))
+}
 
 /// Draws the plots and writes `fit.json` into `out`.
 pub fn finish(
@@ -168,6 +207,12 @@ pub fn finish(
     if let Some(p) = last {
         let multi: Vec<_> = p.labelled.aggregates.iter().filter(|a| a.len() >= 2).cloned().collect();
         files.extend(run_figures::largest_aggregates(&dir, dim, &multi, probe_radius, DRAWN_AGGREGATES)?);
+        if dim == Dim::Three {
+            for (k, v) in viewed_aggregates(p, DRAWN_AGGREGATES).iter().enumerate() {
+                let title = format!("Aggregate {} ({} particles), um; colour: external fraction", v.label, v.radii_um.len());
+                files.push(draw_shaded(&dir, &format!("largest_aggregate_{}_3d", k + 1), &ShadedAggregate::from_viewed(title, v))?);
+            }
+        }
     }
     let fit_args = FitArgs {
         aggregates: out.join("aggregates.csv"),
