@@ -38,8 +38,14 @@ try {
     return route.abort();
   });
   await page.goto(url);
-  await page.waitForFunction(() => window.flocdemView && window.flocdemView.rendered, null, { timeout: 60000 });
-  const view = await page.evaluate(() => window.flocdemView);
+  // Until the view says it rendered, or an error shows it never will (60 s at most).
+  const deadline = Date.now() + 60000;
+  let view = null;
+  while (!view && problems.length === 0 && Date.now() < deadline) {
+    view = await page.evaluate(() => (window.flocdemView && window.flocdemView.rendered ? window.flocdemView : null));
+    if (!view) await page.waitForTimeout(100);
+  }
+  if (!view) throw new Error('the 3D view did not render');
   const canvas = page.locator('#aggregate-view');
   const first = await canvas.screenshot({ path: join(shots, 'report_view.png') });
 
@@ -65,6 +71,8 @@ try {
   const after = await page.evaluate(analyse, { png: moved.toString('base64'), fill: null, view });
   console.log(`3D view rotated: ${after.summary}`);
   if (!after.ok) problems.push(`rotated 3D view: ${after.reasons.join('; ')}`);
+} catch (e) {
+  problems.push(e.message);
 } finally {
   await browser.close();
 }
