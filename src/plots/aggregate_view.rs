@@ -31,7 +31,8 @@ const DISC_VERTICES: usize = 64;
 const PARTICLE_FILL: RGBColor = RGBColor(150, 170, 200);
 const PARTICLE_EDGE: RGBColor = RGBColor(60, 80, 110);
 const EXTERNAL: RGBColor = RGBColor(213, 94, 0);
-const PORE: RGBColor = RGBColor(0, 114, 178);
+/// Closed pores, in every picture of an aggregate (also the ring of [`crate::plots::shaded_view`]).
+pub(crate) const PORE: RGBColor = RGBColor(0, 114, 178);
 
 /// Draws `view` into `dir/name.png` and `dir/name.svg`. In SVG each particle is one `<polygon>`.
 pub fn draw_aggregate(dir: &std::path::Path, name: &str, view: &AggregateView<'_>) -> Result<PlotFiles> {

@@ -10,6 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::Result;
+use crate::plots::aggregate_view::PORE;
 use crate::plots::colour_scale::{STOPS, external_fraction_colour};
 use crate::plots::render::{Drawing, PlotFiles, drawing_failure, write_png_and_svg};
 use crate::plots::report_page::ViewedAggregate;
@@ -49,7 +50,6 @@ const PANEL_MARGIN: f64 = 24.0;
 /// Concentric discs per sphere: the shading's steps.
 const SHADES: u32 = 10;
 const OUTLINE: RGBColor = RGBColor(40, 40, 40);
-const PORE: RGBColor = RGBColor(0, 114, 178);
 
 /// Where one sphere lands on the image: pixel centre and radius, and its distance order.
 #[derive(Debug, Clone, Copy, PartialEq)]
