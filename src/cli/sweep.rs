@@ -428,6 +428,7 @@ fn write_combined(sweep: &Sweep) -> Result<String> {
             ("combined table".into(), "sweep.csv".into()),
             ("fit".into(), fit.clone()),
         ],
+        details: Vec::new(),
         points: Some(points),
         plots,
         aggregates: Vec::new(),

@@ -70,6 +70,8 @@ pub struct ReportPage {
     pub title: String,
     /// (key, value) rows of the summary table.
     pub summary: Vec<(String, String)>,
+    /// Further rows, folded away under "every key of summary.json".
+    pub details: Vec<(String, String)>,
     pub points: Option<PointsTable>,
     /// PNG files to embed, with an `.svg` of the same stem beside each (linked, relative to the
     /// report's folder).
@@ -130,7 +132,7 @@ fn module_url(source: &str) -> String {
 }
 
 const STYLE: &str = "body{font-family:sans-serif;margin:1.5em auto;max-width:1100px;color:#222}\
-table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left;font-size:0.9em}\
+table{border-collapse:collapse;margin:0.5em 0;max-width:100%}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left;font-size:0.9em;overflow-wrap:anywhere}\
 th{background:#f0f0f0}figure{display:inline-block;margin:0.5em;vertical-align:top}figure img{max-width:520px;border:1px solid #ddd}\
 #aggregate-view{border:1px solid #ccc;display:block}.scale{display:flex;align-items:center;gap:8px;margin:0.4em 0}\
 .scale .bar{width:260px;height:14px;border:1px solid #888}";
@@ -149,12 +151,21 @@ impl ReportPage {
             let _ = write!(h, "<script type=\"importmap\">{map}</script>\n");
         }
         let _ = write!(h, "</head>\n<body>\n<h1>{title}</h1>\n");
-        if !self.summary.is_empty() {
-            h.push_str("<h2>Summary</h2>\n<table id=\"summary\">\n");
-            for (k, v) in &self.summary {
+        let table = |h: &mut String, id: &str, rows: &[(String, String)]| {
+            let _ = writeln!(h, "<table id=\"{id}\">");
+            for (k, v) in rows {
                 let _ = writeln!(h, "<tr><th>{}</th><td>{}</td></tr>", escape(k), escape(v));
             }
             h.push_str("</table>\n");
+        };
+        if !self.summary.is_empty() {
+            h.push_str("<h2>Summary</h2>\n");
+            table(&mut h, "summary", &self.summary);
+        }
+        if !self.details.is_empty() {
+            h.push_str("<details><summary>every key of summary.json</summary>\n");
+            table(&mut h, "summary-json", &self.details);
+            h.push_str("</details>\n");
         }
         if let Some(points) = &self.points {
             h.push_str("<h2>Points</h2>\n<table id=\"points\">\n<tr>");

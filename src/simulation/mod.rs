@@ -727,7 +727,8 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
     if result.is_ok() {
         summary.report = Some("report.html".into());
         let value = serde_json::to_value(&summary).expect("summary serializes");
-        if let Err(e) = run_report::write_report(&recorder.out, &value, &summary.plots, recorder.last.as_ref()) {
+        let headline = summary.table_rows(&recorder.out);
+        if let Err(e) = run_report::write_report(&recorder.out, &headline, &value, &summary.plots, recorder.last.as_ref()) {
             summary.report = None;
             summary.status = "failed".into();
             summary.error = Some(e.to_string());

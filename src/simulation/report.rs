@@ -147,13 +147,29 @@ pub fn viewed_aggregates(population: &Population, count: usize) -> Vec<ViewedAgg
 /// its rate, so that the same scene and seed give the same report byte for byte.
 const NOT_IN_REPORT: [&str; 3] = ["plots", "wall_time_s", "us_per_particle_step"];
 
-/// Writes `out/report.html`: `summary` (summary.json's content) as a table, the PNG plots
-/// among `plots` (relative to `out`), and the 3D view of the largest final aggregates.
-pub fn write_report(out: &Path, summary: &serde_json::Value, plots: &[String], last: Option<&Population>) -> Result<()> {
+/// Rows of the run's summary table the report leaves out: the wall time, and paths that depend
+/// on where the run was written.
+const HEADLINES_NOT_IN_REPORT: [&str; 3] = ["wall time", "outputs", "report"];
+
+/// Writes `out/report.html`: `headline` (the run's summary table) and `summary` (summary.json's
+/// content, folded) as tables, the PNG plots among `plots` (relative to `out`), and the 3D view
+/// of the largest final aggregates.
+pub fn write_report(
+    out: &Path,
+    headline: &[(&str, String)],
+    summary: &serde_json::Value,
+    plots: &[String],
+    last: Option<&Population>,
+) -> Result<()> {
     let scene = summary["scene"].as_str().unwrap_or("run");
     let page = ReportPage {
         title: format!("flocdem run: {scene}"),
-        summary: flatten_json(summary).into_iter().filter(|(k, _)| !NOT_IN_REPORT.contains(&k.as_str())).collect(),
+        summary: headline
+            .iter()
+            .filter(|(k, _)| !HEADLINES_NOT_IN_REPORT.contains(k))
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect(),
+        details: flatten_json(summary).into_iter().filter(|(k, _)| !NOT_IN_REPORT.contains(&k.as_str())).collect(),
         points: None,
         plots: plots.iter().filter(|p| p.ends_with(".png")).map(|p| out.join(p)).collect(),
         aggregates: last.map(|p| viewed_aggregates(p, DRAWN_AGGREGATES)).unwrap_or_default(),
