@@ -190,3 +190,31 @@ fn an_aggregate_is_drawn_to_scale_with_its_boundaries() {
     assert!(text.contains("external boundary") && text.contains("closed pores") && text.contains("x (um)"));
     assert_eq!((w, h), (752, 762));
 }
+
+/// Issue 16: the aggregate count's log axis drew the label 100 twice (plotters' log key points
+/// add 9 x 10^k + 10^k beside the bold 10^(k+1)). Every range from a tenth of a decade to nine
+/// decades, at both ends of a decade, must give distinct, increasing labels inside the range,
+/// at least two of them, and no grid value twice.
+#[test]
+fn log_axis_tick_labels_are_distinct_increasing_and_inside_the_range() {
+    use flocdem::plots::figure::{log_tick_labels, log_ticks};
+    let mut ranges = vec![(0.8, 300.0), (1.0, 100.0), (0.5, 120.0), (90.0, 110.0), (3e-7, 2e-3)];
+    for lo_exp in [-3.0, -0.3, 0.0, 0.95, 2.0] {
+        for decades in [0.1, 0.3, 0.7, 1.0, 1.5, 2.0, 3.0, 6.0, 9.0] {
+            let lo: f64 = 10f64.powf(lo_exp);
+            ranges.push((lo, lo * 10f64.powf(decades)));
+        }
+    }
+    for (lo, hi) in ranges {
+        let ticks = log_ticks(lo, hi);
+        let labels = log_tick_labels(lo, hi);
+        let unique: std::collections::HashSet<&String> = labels.iter().collect();
+        assert_eq!(unique.len(), labels.len(), "{lo}..{hi}: labels {labels:?}");
+        assert!(labels.len() >= 2, "{lo}..{hi}: labels {labels:?}");
+        assert!(ticks.labelled.windows(2).all(|w| w[0] < w[1]), "{lo}..{hi}: {ticks:?}");
+        assert!(ticks.labelled.iter().all(|&v| v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9)), "{lo}..{hi}: {ticks:?}");
+        let mut all: Vec<f64> = ticks.labelled.iter().chain(&ticks.unlabelled).copied().collect();
+        all.sort_by(f64::total_cmp);
+        assert!(all.windows(2).all(|w| w[1] > w[0] * (1.0 + 1e-9)), "{lo}..{hi}: a grid value twice in {all:?}");
+    }
+}

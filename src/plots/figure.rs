@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use plotters::coord::combinators::WithKeyPoints;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
@@ -181,9 +182,9 @@ impl Figure {
         }
         match (self.x.scale, self.y.scale) {
             (Scale::Linear, Scale::Linear) => self.draw_on(root, &drawable, x0..x1, y0..y1),
-            (Scale::Log, Scale::Linear) => self.draw_on(root, &drawable, (x0..x1).log_scale(), y0..y1),
-            (Scale::Linear, Scale::Log) => self.draw_on(root, &drawable, x0..x1, (y0..y1).log_scale()),
-            (Scale::Log, Scale::Log) => self.draw_on(root, &drawable, (x0..x1).log_scale(), (y0..y1).log_scale()),
+            (Scale::Log, Scale::Linear) => self.draw_on(root, &drawable, log_axis(x0, x1), y0..y1),
+            (Scale::Linear, Scale::Log) => self.draw_on(root, &drawable, x0..x1, log_axis(y0, y1)),
+            (Scale::Log, Scale::Log) => self.draw_on(root, &drawable, log_axis(x0, x1), log_axis(y0, y1)),
         }
     }
 
@@ -274,6 +275,64 @@ impl Drawing for Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()> {
         self.draw_figure(root)
     }
+}
+
+/// Ticks of a base-10 log axis from `lo` to `hi` (both > 0): `labelled` carry a label and a
+/// grid line, `unlabelled` only a light grid line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogTicks {
+    pub labelled: Vec<f64>,
+    pub unlabelled: Vec<f64>,
+}
+
+/// Powers of ten inside [lo, hi] labelled where at least three fall inside; else 1, 2 and 5
+/// times them (at least three), else every 1..9 times them, else every 1.0..9.9 times them (for
+/// ranges under a decade); the 1..9 multiples not labelled get a light grid line. Each value is built as
+/// an integer mantissa times a power of ten, so none is met twice: plotters' own log key points
+/// add 9 x 10^k + 10^k = 10^(k+1) as a light point beside the bold 10^(k+1), which drew the label
+/// 100 twice on a band of crowded grid lines (issue 16).
+pub fn log_ticks(lo: f64, hi: f64) -> LogTicks {
+    let mut ticks = LogTicks { labelled: Vec::new(), unlabelled: Vec::new() };
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+        return ticks;
+    }
+    let (k0, k1) = (lo.log10().floor() as i32 - 1, hi.log10().ceil() as i32);
+    let inside = |v: f64| v >= lo * (1.0 - 1e-12) && v <= hi * (1.0 + 1e-12);
+    // Mantissas m in [1, 10) written as m_int / 10^digits.
+    let values = |mantissas: &[u32], digits: i32| -> Vec<f64> {
+        (k0..=k1)
+            .flat_map(|k| mantissas.iter().map(move |&m| decimal(m, k - digits)))
+            .filter(|&v| inside(v))
+            .collect()
+    };
+    let ones: Vec<u32> = (1..=9).collect();
+    let tenths: Vec<u32> = (10..=99).collect();
+    let unlabelled = values(&ones, 0);
+    ticks.labelled = [values(&[1], 0), values(&[1, 2, 5], 0), unlabelled.clone(), values(&tenths, 1)]
+        .into_iter()
+        .enumerate()
+        .find(|(level, v)| v.len() >= if *level < 2 { 3 } else { 2 })
+        .map(|(_, v)| v)
+        .unwrap_or_default();
+    ticks.unlabelled = unlabelled.into_iter().filter(|v| !ticks.labelled.contains(v)).collect();
+    ticks
+}
+
+/// m 10^e, correctly rounded (a multiply or a divide by an exact power of ten), so that the same
+/// number built from two mantissas is the same f64.
+fn decimal(m: u32, e: i32) -> f64 {
+    if e >= 0 { f64::from(m) * 10f64.powi(e) } else { f64::from(m) / 10f64.powi(-e) }
+}
+
+/// The labels [`log_ticks`] draws, as the figure formats them.
+pub fn log_tick_labels(lo: f64, hi: f64) -> Vec<String> {
+    log_ticks(lo, hi).labelled.iter().map(|&v| format_tick(v)).collect()
+}
+
+/// A log axis from `lo` to `hi` with the ticks of [`log_ticks`].
+fn log_axis(lo: f64, hi: f64) -> WithKeyPoints<LogCoord<f64>> {
+    let ticks = log_ticks(lo, hi);
+    (lo..hi).log_scale().with_key_points(ticks.labelled).with_light_points(ticks.unlabelled)
 }
 
 /// Tick labels short enough for the label area: plain decimals for moderate magnitudes,
