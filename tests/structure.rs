@@ -193,7 +193,7 @@ fn vicsek_fractals_have_exact_size_gyration_and_dimension() {
             assert!(rel(s.longest_dimension, 2.0 * r * 3f64.powi(g as i32)) < 1e-12);
             sizes.push(n);
             gyration.push(s.radius_of_gyration);
-            per_aggregate.extend(s.fractal_dimension);
+            per_aggregate.extend(s.fractal_dimension_correlation_integral);
         }
         // The -1 in 9^g - 1 bends the smallest generations slightly: slope within 0.02 of exact.
         let fit = fit_mass_radius(&sizes, &gyration, r, 3).unwrap();
@@ -202,7 +202,7 @@ fn vicsek_fractals_have_exact_size_gyration_and_dimension() {
             "{dim:?}: ensemble {} vs {exact}",
             fit.fractal_dimension
         );
-        // Per aggregate the dense central cross raises the slope; the excess shrinks with every
+        // Per aggregate (the correlation integral) the dense central cross raises the slope; the excess shrinks with every
         // generation (2D g3..g6: 1.70, 1.62, 1.57, 1.51; 3D g3..g5: 2.07, 1.96, 1.91).
         let errors: Vec<f64> = per_aggregate.iter().map(|d| d - exact).collect();
         assert!(
@@ -351,7 +351,10 @@ fn tunable_generator_is_reproducible_from_its_seed() {
 }
 
 /// Generates an ensemble, writes it as one particle set (aggregates apart, found from contacts)
-/// and fits it: (D_f, k_f, per-aggregate estimates for N >= 200).
+/// and fits it: (D_f, k_f, per-aggregate correlation-integral estimates for N >= 200). These
+/// per-aggregate checks pin the correlation integral's behaviour on this project's own
+/// generator (a regression); the reported `fractal_dimension` is checked against independent
+/// generators in tests/fractal_dimension.rs.
 fn ensemble_recovery(
     t: &TunableFractal,
     count: usize,
@@ -373,7 +376,7 @@ fn ensemble_recovery(
     let per: Vec<f64> = found
         .iter()
         .filter(|f| f.1.n_particles >= 200)
-        .map(|f| f.1.fractal_dimension.unwrap())
+        .map(|f| f.1.fractal_dimension_correlation_integral.unwrap())
         .collect();
     (fit.fractal_dimension, fit.prefactor, per)
 }
@@ -586,7 +589,8 @@ fn analyze_writes_interface_columns_and_a_summary_with_the_fit() {
         lines.next().unwrap(),
         "aggregate,n_particles,radius_of_gyration,equivalent_diameter,longest_dimension,coordination_number,\
          fractal_dimension,total_surface,external_surface,closed_pore_surface,inaccessible_surface,n_closed_pores,\
-         radius_of_gyration_with_primaries"
+         radius_of_gyration_with_primaries,fractal_prefactor,fractal_dimension_correlation_integral,\
+         fractal_dimension_mass_radius,fractal_dimension_gyration"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 12);

@@ -205,3 +205,210 @@ pub fn fit_mass_radius(
         gyration_ratio_max: used.iter().map(|u| u.1).fold(0.0, f64::max),
     })
 }
+
+/// Smallest sub-cluster the sub-cluster estimator fits ([`subcluster_dimension`]).
+pub const SUBCLUSTER_MIN_PARTICLES: usize = 6;
+
+/// A per-aggregate mass-radius fit over the aggregate's own sub-clusters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SubclusterFit {
+    pub fractal_dimension: f64,
+    /// k_f of N = k_f (R_g/a)^D_f, R_g with the primaries' own gyration.
+    pub prefactor: f64,
+    /// Sub-clusters fitted, the whole aggregate included.
+    pub n_subclusters: usize,
+}
+
+/// Per-aggregate fractal dimension from the mass-radius relation of its sub-clusters: the
+/// aggregate is cut in two at the contact that splits it most evenly (along a breadth-first
+/// spanning tree of its contact graph), each part likewise, down to parts of
+/// [`SUBCLUSTER_MIN_PARTICLES`]; D_f and k_f are the slope and intercept of ln N_s on
+/// ln(R_g,s / a) over all parts s (the whole aggregate included), each weighted by N_s.
+///
+/// Why: a cluster-cluster aggregate is made of sub-clusters that obey the relation it obeys
+/// (FracVAL by construction at every join, DLCA statistically), and a tree-like aggregate
+/// splits at the contact that joined its two largest parts; the fit then sees the relation
+/// itself, not the edge-bent counts of a correlation integral. R_g includes the primaries' own
+/// gyration (3/5 r^2, disc r^2/2, as FracVAL's relation does), a is the mean primary radius.
+/// Measured bias and scatter on FracVAL aggregates: docs/fractal_dimension.md.
+///
+/// `None` below [`MIN_PARTICLES_FOR_DIMENSION`] particles, when the contacts do not connect
+/// the aggregate (aggregates labelled in a file need not touch), or when fewer than 3 parts
+/// span R_g.
+pub fn subcluster_dimension(
+    dim: Dim,
+    positions: &[Vec3],
+    radii: &[f64],
+    contacts: &[(usize, usize)],
+) -> Option<SubclusterFit> {
+    let n = positions.len();
+    if n < MIN_PARTICLES_FOR_DIMENSION {
+        return None;
+    }
+    let tree = spanning_tree(n, contacts)?;
+    let a = radii.iter().sum::<f64>() / n as f64;
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    let mut ws = Vec::new();
+    for part in even_bisections(&tree, SUBCLUSTER_MIN_PARTICLES) {
+        let p: Vec<Vec3> = part.iter().map(|&i| positions[i]).collect();
+        let r: Vec<f64> = part.iter().map(|&i| radii[i]).collect();
+        let rg = radius_of_gyration(dim, &p, &r, Gyration::WithPrimaries);
+        xs.push((rg / a).ln());
+        ys.push((part.len() as f64).ln());
+        ws.push(part.len() as f64);
+    }
+    let fit = weighted_least_squares(&xs, &ys, &ws)?;
+    let prefactor = fit.1.exp();
+    (fit.0.is_finite() && prefactor.is_finite() && xs.len() >= 3).then_some(SubclusterFit {
+        fractal_dimension: fit.0,
+        prefactor,
+        n_subclusters: xs.len(),
+    })
+}
+
+/// Adjacency of a breadth-first spanning tree of the graph on `n` nodes with edges `contacts`,
+/// from node 0; `None` when the graph is not connected.
+fn spanning_tree(n: usize, contacts: &[(usize, usize)]) -> Option<Vec<Vec<usize>>> {
+    let mut graph = vec![Vec::new(); n];
+    for &(i, j) in contacts {
+        graph[i].push(j);
+        graph[j].push(i);
+    }
+    let mut tree = vec![Vec::new(); n];
+    let mut seen = vec![false; n];
+    let mut queue = std::collections::VecDeque::from([0]);
+    seen[0] = true;
+    let mut reached = 1;
+    while let Some(v) = queue.pop_front() {
+        for &w in &graph[v] {
+            if !seen[w] {
+                seen[w] = true;
+                reached += 1;
+                tree[v].push(w);
+                tree[w].push(v);
+                queue.push_back(w);
+            }
+        }
+    }
+    (reached == n).then_some(tree)
+}
+
+/// The whole tree and every part of its recursive most-even bisection with at least
+/// `min_size` nodes: a part is cut at the tree edge that maximizes the smaller side.
+fn even_bisections(tree: &[Vec<usize>], min_size: usize) -> Vec<Vec<usize>> {
+    // part[v]: which part node v now belongs to; parts are cut in place.
+    let mut part = vec![0usize; tree.len()];
+    let mut next_part = 1;
+    let mut pending = vec![(0usize, (0..tree.len()).collect::<Vec<usize>>())];
+    let mut out = Vec::new();
+    while let Some((id, nodes)) = pending.pop() {
+        if nodes.len() < min_size {
+            continue;
+        }
+        // Breadth-first order within the part from its first node, parents, subtree sizes.
+        let m = nodes.len();
+        let mut order = vec![nodes[0]];
+        let mut parent = std::collections::HashMap::from([(nodes[0], usize::MAX)]);
+        let mut k = 0;
+        while k < order.len() {
+            let v = order[k];
+            for &w in &tree[v] {
+                if part[w] == id && !parent.contains_key(&w) {
+                    parent.insert(w, v);
+                    order.push(w);
+                }
+            }
+            k += 1;
+        }
+        let mut size: std::collections::HashMap<usize, usize> = order.iter().map(|&v| (v, 1)).collect();
+        for &v in order.iter().skip(1).rev() {
+            let s = size[&v];
+            *size.get_mut(&parent[&v]).unwrap() += s;
+        }
+        // The child whose subtree is the most even cut (first in breadth-first order on ties).
+        let cut = order.iter().skip(1).copied().max_by_key(|v| (size[v].min(m - size[v]), std::cmp::Reverse(*v)));
+        out.push(nodes);
+        let Some(cut) = cut else { continue };
+        // The subtree below the cut: children are the tree neighbours whose parent is v.
+        let mut below = vec![cut];
+        let mut k = 0;
+        while k < below.len() {
+            let v = below[k];
+            below.extend(tree[v].iter().copied().filter(|w| part[*w] == id && parent.get(w) == Some(&v)));
+            k += 1;
+        }
+        let new_id = next_part;
+        next_part += 1;
+        for &v in &below {
+            part[v] = new_id;
+        }
+        let rest: Vec<usize> = order.iter().copied().filter(|&v| part[v] == id).collect();
+        pending.push((new_id, below));
+        pending.push((id, rest));
+    }
+    out
+}
+
+/// Weighted least squares y = b + m x: (m, b); `None` without spread in x.
+fn weighted_least_squares(xs: &[f64], ys: &[f64], ws: &[f64]) -> Option<(f64, f64)> {
+    let w: f64 = ws.iter().sum();
+    let mx = xs.iter().zip(ws).map(|(x, w)| x * w).sum::<f64>() / w;
+    let my = ys.iter().zip(ws).map(|(y, w)| y * w).sum::<f64>() / w;
+    let sxx: f64 = xs.iter().zip(ws).map(|(x, w)| w * (x - mx).powi(2)).sum();
+    let sxy: f64 = xs.iter().zip(ys).zip(ws).map(|((x, y), w)| w * (x - mx) * (y - my)).sum();
+    if !(sxx > 1e-300) {
+        return None;
+    }
+    let slope = sxy / sxx;
+    Some((slope, my - slope * mx))
+}
+
+/// Samples of the mass-radius estimator ([`mass_radius_dimension`]).
+const MASS_RADIUS_SAMPLES: usize = 16;
+
+/// Per-aggregate fractal dimension from the mass-radius relation about the centre of mass:
+/// slope of ln M(r) on ln r, M(r) the number of centres within r of the centre of mass, at 16
+/// log-spaced r from 2 a to R_g (centres). Kept for comparison: few particles sit near the
+/// centre of an open aggregate, so M(r) is noisy at small r and bent by the edge at large r
+/// (docs/fractal_dimension.md). `None` as [`correlation_dimension`] is.
+pub fn mass_radius_dimension(dim: Dim, positions: &[Vec3], radii: &[f64]) -> Option<f64> {
+    let n = positions.len();
+    if n < MIN_PARTICLES_FOR_DIMENSION {
+        return None;
+    }
+    let a = radii.iter().sum::<f64>() / n as f64;
+    let rg = radius_of_gyration(dim, positions, radii, Gyration::Centres);
+    let (inner, outer) = (FIT_INNER_RADII * a, rg);
+    if outer.is_nan() || outer < MIN_FIT_SPAN * inner {
+        return None;
+    }
+    let cm = centre_of_mass(dim, positions, radii);
+    let mut d: Vec<f64> = positions.iter().map(|p| (p - cm).norm()).collect();
+    d.sort_by(f64::total_cmp);
+    let step = (outer / inner).ln() / (MASS_RADIUS_SAMPLES - 1) as f64;
+    let (xs, ys): (Vec<f64>, Vec<f64>) = (0..MASS_RADIUS_SAMPLES)
+        .map(|s| inner.ln() + step * s as f64)
+        .map(|ln_r| (ln_r, d.partition_point(|&x| x <= ln_r.exp())))
+        .filter(|&(_, m)| m > 0)
+        .map(|(ln_r, m)| (ln_r, (m as f64).ln()))
+        .unzip();
+    least_squares(&xs, &ys).map(|f| f.slope).filter(|s| s.is_finite())
+}
+
+/// The prefactor [`gyration_dimension`] assumes: 1.3, the value reported for DLCA-like
+/// aggregates with R_g including the primaries (Sorensen and Roberts, J. Colloid Interface Sci.
+/// 186 (1997) 447: k_f = 1.3 +- 0.2 at D_f = 1.8) and used by DEM studies that define a single
+/// aggregate's D_f as ln(N/k_f) / ln(R_g/a).
+pub const STATED_PREFACTOR: f64 = 1.3;
+
+/// D_f = ln(N / k_f) / ln(R_g / a) with k_f = [`STATED_PREFACTOR`], R_g with the primaries' own
+/// gyration (as FracVAL's relation), a the mean radius: exact when the aggregate obeys the
+/// relation with that k_f, off by D_f ln(k_f / 1.3) / ln(N / k_f) otherwise. `None` below
+/// [`MIN_PARTICLES_FOR_DIMENSION`] particles or when R_g <= 1.5 a.
+pub fn gyration_dimension(n: usize, radius_of_gyration_with_primaries: f64, mean_radius: f64) -> Option<f64> {
+    let ratio = radius_of_gyration_with_primaries / mean_radius;
+    (n >= MIN_PARTICLES_FOR_DIMENSION && ratio > 1.5)
+        .then(|| (n as f64 / STATED_PREFACTOR).ln() / ratio.ln())
+        .filter(|d| d.is_finite())
+}

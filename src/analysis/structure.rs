@@ -6,7 +6,7 @@
 //! touching particles).
 
 use crate::analysis::aggregates::Aggregate;
-use crate::analysis::fractal::correlation_dimension;
+use crate::analysis::fractal::{correlation_dimension, gyration_dimension, mass_radius_dimension, subcluster_dimension};
 use crate::geom::{Dim, Vec3};
 
 /// Which radius of gyration.
@@ -139,21 +139,36 @@ pub struct AggregateStructure {
     pub equivalent_diameter: f64,
     pub longest_dimension: f64,
     pub coordination_number: f64,
-    /// Correlation-integral estimate ([`correlation_dimension`]); `None` when the aggregate is
-    /// too small for it.
+    /// The sub-cluster estimate ([`subcluster_dimension`]); `None` when the aggregate is too
+    /// small for it or its contacts do not connect it.
     pub fractal_dimension: Option<f64>,
+    /// k_f of the same fit.
+    pub fractal_prefactor: Option<f64>,
+    /// The other estimators, for comparison ([`correlation_dimension`],
+    /// [`mass_radius_dimension`], [`gyration_dimension`]).
+    pub fractal_dimension_correlation_integral: Option<f64>,
+    pub fractal_dimension_mass_radius: Option<f64>,
+    pub fractal_dimension_gyration: Option<f64>,
 }
 
 /// Measures one (unwrapped) aggregate.
 pub fn measure_aggregate(dim: Dim, aggregate: &Aggregate) -> AggregateStructure {
     let (p, r) = (&aggregate.positions, &aggregate.radii);
+    let contacts: Vec<(usize, usize)> = aggregate.contacts.iter().map(|c| (c.a, c.b)).collect();
+    let subclusters = subcluster_dimension(dim, p, r, &contacts);
+    let with_primaries = radius_of_gyration(dim, p, r, Gyration::WithPrimaries);
+    let mean_radius = r.iter().sum::<f64>() / r.len().max(1) as f64;
     AggregateStructure {
         n_particles: aggregate.len(),
         radius_of_gyration: radius_of_gyration(dim, p, r, Gyration::Centres),
-        radius_of_gyration_with_primaries: radius_of_gyration(dim, p, r, Gyration::WithPrimaries),
+        radius_of_gyration_with_primaries: with_primaries,
         equivalent_diameter: equivalent_diameter(dim, r),
         longest_dimension: longest_dimension(p, r),
         coordination_number: coordination_number(aggregate.len(), aggregate.contacts.len()),
-        fractal_dimension: correlation_dimension(dim, p, r),
+        fractal_dimension: subclusters.map(|f| f.fractal_dimension),
+        fractal_prefactor: subclusters.map(|f| f.prefactor),
+        fractal_dimension_correlation_integral: correlation_dimension(dim, p, r),
+        fractal_dimension_mass_radius: mass_radius_dimension(dim, p, r),
+        fractal_dimension_gyration: gyration_dimension(aggregate.len(), with_primaries, mean_radius),
     }
 }

@@ -10,7 +10,7 @@ use crate::analysis::surface::surface_columns;
 use std::path::{Path, PathBuf};
 
 use crate::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
-use crate::analysis::fractal::{CORE_GYRATION, ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION, MIN_PARTICLES_FOR_DIMENSION, MassRadiusFit, fit_mass_radius};
+use crate::analysis::fractal::{CORE_GYRATION, ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION, MIN_PARTICLES_FOR_DIMENSION, MassRadiusFit, SUBCLUSTER_MIN_PARTICLES, fit_mass_radius};
 use crate::analysis::structure::measure_aggregate;
 use crate::error::Error;
 use crate::analysis::measured::AggregateRow;
@@ -128,7 +128,7 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         mean_primary_radius: mean_radius,
         radius_of_gyration: "radius_of_gyration: solid-weighted centres (r^3 in 3D, r^2 in 2D), without the particles' own gyration; radius_of_gyration_with_primaries adds 3/5 r^2 (sphere) or 1/2 r^2 (disc)",
         fractal_dimension_estimator: format!(
-            "core-referenced correlation integral: slope of ln C(r) on ln r, C(r) = mean count of centres within r of particles within {CORE_GYRATION} R_g of the centre of mass, for {FIT_INNER_RADII} a <= r <= {FIT_OUTER_GYRATION} R_g; empty below {MIN_PARTICLES_FOR_DIMENSION} particles or R_g < 3.3 a"
+            "sub-cluster fit: slope of ln N_s on ln(R_g,s/a) over the parts of recursive most-even cuts of the contact tree (down to {SUBCLUSTER_MIN_PARTICLES} particles, weights N_s, R_g with the primaries' own gyration); empty below {MIN_PARTICLES_FOR_DIMENSION} particles or when contacts do not connect the aggregate. fractal_dimension_correlation_integral: core-referenced correlation integral, {CORE_GYRATION} R_g core, {FIT_INNER_RADII} a <= r <= {FIT_OUTER_GYRATION} R_g"
         ),
         ensemble_fit_min_particles: args.fit_min_particles.max(ENSEMBLE_MIN_PARTICLES),
         ensemble_fit_missing: fit.is_none().then(|| {
