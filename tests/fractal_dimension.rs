@@ -60,8 +60,8 @@ fn assert_within(folder: &str, tolerance: f64, bias: f64) {
 
 /// 3D: the issue asks for 0.05 and the sub-cluster fit does not reach it on FracVAL aggregates of
 /// N = 100-300. Measured on the bench set (docs/fractal_dimension.md: other seeds, 18 aggregates
-/// at N = 100 and 3 at N = 300): bias -0.015 / -0.09, sd 0.084 / 0.05 between aggregates, max
-/// |error| 0.20. So each file within 0.25 (bias + 3 sd) and the mean of the 9 files within 0.07
+/// at N = 100 and 4 at N = 300): bias -0.015 / -0.053, sd 0.084 / 0.083 between aggregates,
+/// max |error| 0.20. So each file within 0.25 (bias + 3 sd) and the mean of the 9 files within 0.07
 /// (bias + 2 sd of a mean of 9). On these files today: max 0.14, mean -0.013. The tolerance
 /// pins what is measured; it is not the requirement (that is left open in the docs).
 #[test]
