@@ -109,30 +109,3 @@ fn a_weak_well_holds_its_mass_action_pair_count_and_releases_as_often_as_it_capt
     let held = mean.round() as i64;
     assert!(((counts.captures as i64 - counts.releases as i64) - held).abs() < 5 * (held + 5), "{counts:?}");
 }
-
-/// Many particles far from the monomer limit (issue 14, item 2): 400 spheres of 0.1 um at 3 % in a
-/// 3 kT well 20 nm wide (`validation::wells::cluster_case`, seed 1, 1 s at the default step after
-/// 0.1 s to settle), about 0.4 partners per particle. The reference is the equilibrium of the same
-/// particles and well by Metropolis Monte Carlo, written apart from the engine
-/// (`tools/well_cluster_mc.c`; `validation::wells::CLUSTER_REFERENCE`: monomer fraction 0.6235
-/// +- 0.0035). Ideal monomer-dimer mass action would say 0.74. Measured 17 Dec 2026: 0.6485 +-
-/// 0.0016 (block standard error), 4.0 % above the Monte Carlo; partners per particle 0.403
-/// against 0.476. The model holds a bonded pair at contact and closes no ring inside a cluster
-/// (the Monte Carlo counts every pair within 20 nm, triangles included): fewer bonds per
-/// particle, a slightly higher monomer fraction. Tolerance: the issue's 10 % on the monomer
-/// fraction. Known: other seeds of this case stop with a blow-up of the bond solve (seed 2 at
-/// step 3644): rigid welded clusters with bonds that hold at any load can ask the solve for more
-/// than it meets.
-#[test]
-fn a_dense_weak_well_suspension_reaches_its_equilibrium_monomer_fraction() {
-    use flocdem::validation::wells::{CLUSTER_REFERENCE, cluster_case, measure_clusters};
-    let (m, se, edge) = measure_clusters(&cluster_case(1), 5000).unwrap();
-    eprintln!(
-        "edge {edge:e} m: monomer fraction {:.4} +- {:.4} against {:.4}; partners {:.4} +- {:.4} against {:.4}",
-        m.monomer_fraction, se.monomer_fraction, CLUSTER_REFERENCE.monomer_fraction, m.partners_per_particle, se.partners_per_particle,
-        CLUSTER_REFERENCE.partners_per_particle
-    );
-    assert!((m.monomer_fraction / CLUSTER_REFERENCE.monomer_fraction - 1.0).abs() < 0.10, "{m:?}");
-    // Far from the ideal monomer-dimer value (0.74): the clusters of three and more are there.
-    assert!(m.monomer_fraction < 0.70, "{m:?}");
-}

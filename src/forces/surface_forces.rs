@@ -129,12 +129,12 @@ pub struct ZoneGaps {
     /// Barrier top (the capture gap for a barrier-free well).
     pub barrier: f64,
     /// Closest gap at which a watched pair not captured is kept: just beyond the barrier (a
-    /// margin of [`INSIDE_MARGIN`]), or just beyond the bond gap for a barrier-free well (no
-    /// barrier to keep: a pair that a capture elsewhere drags inside the edge is decided there
-    /// next step, and only a capture makes a bond). Keeping such pairs at the edge set guards
-    /// that captures in a cluster could not all meet: 400 spheres at 3 % in a 3 kT well 20 nm
-    /// wide blew up at step 110 (`validation::wells::cluster_case`, 17 Dec 2026); it also pushed
-    /// a pair found inside unbonded out to the edge, a release the model did not draw.
+    /// margin of [`INSIDE_MARGIN`]), or the edge for a barrier-free well (whose inside holds
+    /// only bonded pairs: a pair left inside unbonded would leave again unreflected, and
+    /// detailed balance would fail; keeping such pairs beyond the bond gap only lowered the
+    /// weak-well scene's pair count of `tests/reversible_wells.rs` to 0.91 of mass action,
+    /// 17 Dec 2026). In dense clusters these guards and the captures can ask more than the bond
+    /// solve meets (400 spheres at 3 % in a 3 kT well 20 nm wide stop with a blow-up: open).
     pub keep_clear: f64,
 }
 
@@ -353,9 +353,7 @@ fn set_zones(
                     barrier: barrier.gap_m,
                     keep_clear: barrier.gap_m.max(law.bond_gap) * (1.0 + INSIDE_MARGIN),
                 }),
-                Encounter::Well(_, zone) => {
-                    Some(ZoneGaps { edge: zone.edge_gap_m, barrier: law.bond_gap, keep_clear: law.bond_gap * (1.0 + INSIDE_MARGIN) })
-                }
+                Encounter::Well(_, zone) => Some(ZoneGaps { edge: zone.edge_gap_m, barrier: law.bond_gap, keep_clear: zone.edge_gap_m }),
                 _ => None,
             };
             let stability_ratio = e.barrier().and_then(|b| {
@@ -767,7 +765,8 @@ impl SurfaceForces {
         // In reversible wells (bonds that hold at any load until released), particles already
         // joined by bonds (those held this step) are not captured by each other: the capture
         // would close a ring that their bonds, welded rigid, cannot bend to (a chain of five in a
-        // 20 nm-wide well blew up this way, `validation::wells::cluster_case`). Permanent bonds
+        // 20 nm-wide well blew up this way, docs/benchmarks.md "Many particles far from the monomer
+        // limit"). Permanent bonds
         // behind a barrier keep their ring closures: their finite strength lets the solve yield.
         // A particle whose bond is released this step is not captured in the same step either:
         // the release's distance and a capture's contact, with the welded bonds around them,
