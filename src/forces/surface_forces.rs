@@ -765,12 +765,11 @@ impl SurfaceForces {
         // In reversible wells (bonds that hold at any load until released), particles already
         // joined by bonds (those held this step) are not captured by each other: the capture
         // would close a ring that their bonds, welded rigid, cannot bend to (a chain of five in a
-        // 20 nm-wide well blew up this way, docs/benchmarks.md "Many particles far from the monomer
-        // limit"). Permanent bonds
-        // behind a barrier keep their ring closures: their finite strength lets the solve yield.
-        // A particle whose bond is released this step is not captured in the same step either:
-        // the release's distance and a capture's contact, with the welded bonds around them,
-        // asked for more than one solve could meet (the same case, step 7659).
+        // 20 nm-wide well blew up this way: docs/benchmarks.md, "Many particles far from the
+        // monomer limit"). Permanent bonds behind a barrier keep their ring closures: their
+        // finite strength lets the solve yield. A particle whose bond is released this step is
+        // not captured in the same step either: the release's distance and a capture's contact,
+        // with the welded bonds around them, asked for more than one solve could meet.
         let mut linked = (!watch.is_empty()).then(|| {
             let mut sets = UnionFind::new(self.radii.len());
             let mut busy = vec![false; self.radii.len()];
