@@ -770,18 +770,10 @@ impl SurfaceForces {
         // finite strength lets the solve yield. A particle whose bond is released this step is
         // not captured in the same step either: the release's distance and a capture's contact,
         // with the welded bonds around them, asked for more than one solve could meet.
-        let mut linked = (!watch.is_empty()).then(|| {
-            let mut sets = UnionFind::new(self.radii.len());
-            let mut busy = vec![false; self.radii.len()];
-            for (b, bond) in self.bonds.iter().enumerate() {
-                if released.contains(&b) {
-                    (busy[bond.i as usize], busy[bond.j as usize]) = (true, true);
-                } else {
-                    sets.union(bond.i as usize, bond.j as usize);
-                }
-            }
-            (sets, busy)
-        });
+        // Built at the first reversible-well pair of the step (barrier zones never need it),
+        // with the captures decided before it.
+        let mut linked: Option<(UnionFind, Vec<bool>)> = None;
+        let mut captured: Vec<(usize, usize)> = Vec::new();
         for &(k, d, inside) in &watch {
             if (self.slot[k as usize] as usize) < self.bonds.len() {
                 continue; // bonded this step: captured already
@@ -813,7 +805,8 @@ impl SurfaceForces {
                 continue;
             }
             let Some(zone) = self.zone_of(&law, iu, ju) else { continue };
-            if let Some((sets, busy)) = linked.as_mut().filter(|_| zone.release_probability > 0.0) {
+            if zone.release_probability > 0.0 {
+                let (sets, busy) = linked.get_or_insert_with(|| self.bonded_sets(&released, &captured));
                 if busy[iu] || busy[ju] || sets.find(iu) == sets.find(ju) {
                     keep_clear(contact + law.bond_gap * (1.0 + INSIDE_MARGIN), self);
                     continue;
@@ -824,8 +817,9 @@ impl SurfaceForces {
             self.counts.expected_captures += p;
             if rand::RngExt::random::<f64>(rng) < p {
                 self.counts.captures += 1;
-                if let Some((sets, _)) = linked.as_mut() {
-                    sets.union(iu, ju);
+                match linked.as_mut() {
+                    Some((sets, _)) => _ = sets.union(iu, ju),
+                    None => captured.push((iu, ju)),
                 }
                 let mut capture = Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, f64::INFINITY, law.bond_gap, (contact, contact + 0.5 * law.bond_gap));
                 capture.sticks = false;
@@ -840,6 +834,24 @@ impl SurfaceForces {
             }
         }
         self.zone_watch = watch;
+    }
+
+    /// The particles joined by this step's bonds (less the `released` ones) and by the
+    /// `captured` pairs, and those in a released bond (`decide_encounters`).
+    fn bonded_sets(&self, released: &[usize], captured: &[(usize, usize)]) -> (UnionFind, Vec<bool>) {
+        let mut sets = UnionFind::new(self.radii.len());
+        let mut busy = vec![false; self.radii.len()];
+        for (b, bond) in self.bonds.iter().enumerate() {
+            if released.contains(&b) {
+                (busy[bond.i as usize], busy[bond.j as usize]) = (true, true);
+            } else {
+                sets.union(bond.i as usize, bond.j as usize);
+            }
+        }
+        for &(i, j) in captured {
+            sets.union(i, j);
+        }
+        (sets, busy)
     }
 
     /// Releases bonds of reversible wells (zones whose release probability is above 0; their

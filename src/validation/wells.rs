@@ -27,8 +27,8 @@ use crate::scene::Scene;
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// JKR cutoff gap of the pair cases' well (m).
-pub const WELL_GAP: f64 = 4e-9;
+/// JKR cutoff gap of the well (m).
+const WELL_GAP: f64 = 4e-9;
 /// Steps between samples of the pair count.
 pub const SAMPLE_EVERY: u64 = 5;
 /// The fixed outer gap (m): beyond the edge at every step used here.
@@ -36,11 +36,10 @@ pub const OUTER_GAP: f64 = 60e-9;
 const TEMPERATURE: f64 = 298.15;
 
 /// One case: `count` spheres of radius `radius` (m) at volume fraction `fraction`, a well of
-/// `depth_kt` and width `well_gap` (m), step `dt` (s), `steps` steps, seed `seed`.
+/// `depth_kt`, step `dt` (s), `steps` steps, seed `seed`.
 #[derive(Debug, Clone, Copy)]
 pub struct WellCase {
     pub depth_kt: f64,
-    pub well_gap: f64,
     pub radius: f64,
     pub count: usize,
     pub fraction: f64,
@@ -53,11 +52,11 @@ impl WellCase {
     /// The work of adhesion (J/m^2) that makes the well `depth_kt` deep.
     pub fn work_of_adhesion(&self) -> f64 {
         let reduced = 0.5 * self.radius;
-        self.depth_kt * BOLTZMANN * TEMPERATURE / (1.5 * PI * reduced * self.well_gap)
+        self.depth_kt * BOLTZMANN * TEMPERATURE / (1.5 * PI * reduced * WELL_GAP)
     }
 
     pub fn scene_text(&self) -> String {
-        let WellCase { radius, count, fraction, dt, steps, seed, well_gap, .. } = *self;
+        let WellCase { radius, count, fraction, dt, steps, seed, .. } = *self;
         let w = self.work_of_adhesion();
         format!(
             r#"
@@ -78,7 +77,7 @@ enabled = false
 enabled = false
 [interactions.jkr]
 zone = "fixed"
-cutoff_gap = {well_gap:e}
+cutoff_gap = {WELL_GAP:e}
 work_of_adhesion = {w:e}
 [domain]
 boundary = "periodic"
@@ -95,15 +94,14 @@ seed = {seed}
     /// The well's energy (k_B T) at gap `h`, written here: linear from -U at contact to 0 at
     /// h_c, zero beyond.
     fn energy_kt(&self, h: f64) -> f64 {
-        if h < self.well_gap { -self.depth_kt * (1.0 - h / self.well_gap) } else { 0.0 }
+        if h < WELL_GAP { -self.depth_kt * (1.0 - h / WELL_GAP) } else { 0.0 }
     }
 
     /// Z(h) = integral_0^h 4 pi r^2 exp(-U) dh (m^3), composite Simpson on each side of h_c.
     pub fn bound_weight(&self, h: f64) -> f64 {
         let contact = 2.0 * self.radius;
         let f = |g: f64| 4.0 * PI * (contact + g).powi(2) * (-self.energy_kt(g)).exp();
-        let gap = self.well_gap;
-        if h <= gap { simpson(&f, 0.0, h, 2000) } else { simpson(&f, 0.0, gap, 2000) + simpson(&f, gap, h, 2000) }
+        if h <= WELL_GAP { simpson(&f, 0.0, h, 2000) } else { simpson(&f, 0.0, WELL_GAP, 2000) + simpson(&f, WELL_GAP, h, 2000) }
     }
 
     /// Expected number of pairs within gap `h` for the box volume `volume` (m^3).
@@ -196,7 +194,7 @@ pub const DEFAULT_DT: f64 = 2e-5;
 pub fn pair_case(depth_kt: f64, dt: f64, steps_at_default: u64, seed: u64) -> WellCase {
     let fraction = if dt > 2.0 * DEFAULT_DT { 0.0045 } else { 0.015 };
     let steps = (steps_at_default as f64 * DEFAULT_DT / dt.min(DEFAULT_DT)).round() as u64;
-    WellCase { depth_kt, well_gap: WELL_GAP, radius: 0.1e-6, count: 2, fraction, dt, steps, seed }
+    WellCase { depth_kt, radius: 0.1e-6, count: 2, fraction, dt, steps, seed }
 }
 
 fn well_case(depth_kt: f64, dt: f64, seeds: u64, steps_at_default: u64, tolerance: f64) -> Result<CaseResult> {
