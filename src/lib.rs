@@ -20,6 +20,7 @@ pub mod scene;
 pub mod simulation;
 pub mod snapshot;
 pub mod theory;
+pub mod threads;
 pub mod timestep;
 pub mod validation;
 

@@ -13,6 +13,10 @@ use flocdem::cli;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Worker threads of every computing command (default: all cores). Outputs do not depend on
+    /// it: each particle draws its own random stream, and sums run in a fixed order.
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
 }
 
 #[derive(Subcommand)]
@@ -53,6 +57,10 @@ fn main() {
     #[cfg(unix)]
     default_sigpipe();
     let parsed = Cli::parse();
+    if let Err(e) = flocdem::threads::configure(parsed.threads) {
+        eprintln!("flocdem: {e}");
+        std::process::exit(e.exit_code());
+    }
     let result = match parsed.command {
         Command::Run(args) => cli::run::run(args).map(|_| ()),
         Command::Dlvo(args) => cli::dlvo::run(&args).map(|report| println!("{report}")),

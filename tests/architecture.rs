@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 /// The layers, lowest first; a module may use its own layer and those before it.
 const LAYERS: [&[&str]; 12] = [
-    &["constants", "error", "geom", "files", "provenance"],
+    &["constants", "error", "geom", "files", "provenance", "threads"],
     &["snapshot"],
     &["theory"],
     &["timestep"],

@@ -54,41 +54,6 @@ fn resume(dir: &Path) -> std::process::Output {
     bin().arg("run").arg("--resume").arg(dir).arg("--quiet").output().unwrap()
 }
 
-/// Every file below `dir`, relative path and bytes; summary.json without its wall-time fields.
-fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut files = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let mut bytes = std::fs::read(&p).unwrap();
-                if p.file_name().unwrap() == "summary.json" {
-                    let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-                    v.as_object_mut().unwrap().remove("wall_time_s");
-                    v.as_object_mut().unwrap().remove("us_per_particle_step");
-                    bytes = v.to_string().into_bytes();
-                }
-                files.push((p.strip_prefix(dir).unwrap().to_path_buf(), bytes));
-            }
-        }
-    }
-    files.sort();
-    files
-}
-
-/// The same files below `a` and `b`, byte for byte (summary.json without its wall times); the
-/// message names the first that differs, `when`.
-fn assert_same_files(a: &Path, b: &Path, when: &str) {
-    let (x, y) = (contents(a), contents(b));
-    assert_eq!(x.iter().map(|f| &f.0).collect::<Vec<_>>(), y.iter().map(|f| &f.0).collect::<Vec<_>>(), "files {when}");
-    for ((name, p), (_, q)) in x.iter().zip(&y) {
-        assert!(p == q, "{} differs {when}", name.display());
-    }
-}
-
 fn status(dir: &Path) -> String {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     v["status"].as_str().unwrap().to_string()
@@ -171,7 +136,7 @@ fn a_run_killed_at_a_random_moment_and_resumed_writes_the_uninterrupted_bytes() 
         let out = resume(&cut);
         assert!(out.status.success(), "resume: {}", String::from_utf8_lossy(&out.stderr));
         assert_eq!(status(&cut), "finished");
-        assert_same_files(&whole, &cut, "after kill and resume");
+        common::assert_same_files(&whole, &cut, "after kill and resume");
         break;
     }
     assert!(killed_mid_run, "every attempt finished before it was killed");
@@ -215,7 +180,7 @@ fn two_processes_with_the_same_scene_and_seed_write_identical_files() {
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     finish(&scene, &a);
     finish(&scene, &b);
-    assert_eq!(contents(&a), contents(&b));
+    assert_eq!(common::contents(&a), common::contents(&b));
 }
 
 #[test]
@@ -281,7 +246,7 @@ fn a_resolved_scene_with_a_relative_zeta_table_reruns_from_another_folder_withou
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(contents(&first) == contents(&again), "the rerun of the resolved scene writes other bytes");
+    assert!(common::contents(&first) == common::contents(&again), "the rerun of the resolved scene writes other bytes");
 }
 
 #[test]
@@ -299,7 +264,7 @@ fn a_run_with_a_relative_zeta_table_resumes_after_sigint_from_another_folder() {
     std::fs::create_dir_all(&elsewhere).unwrap();
     let resumed = bin().current_dir(&elsewhere).arg("run").arg("--resume").arg(&cut).arg("--quiet").output().unwrap();
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
-    assert!(contents(&whole) == contents(&cut), "the resumed run writes other bytes than the uninterrupted one");
+    assert!(common::contents(&whole) == common::contents(&cut), "the resumed run writes other bytes than the uninterrupted one");
 }
 
 #[test]
@@ -379,7 +344,7 @@ fn assert_resumes_exactly_after_each_checkpoint(root: &Path, name: &str, text: &
         assert_every_record_whole(&cut);
         let out = resume(&cut);
         assert!(out.status.success(), "{name} resume after {checkpoint_step}: {}", String::from_utf8_lossy(&out.stderr));
-        assert_same_files(&whole, &cut, &format!("in {name} after a kill past step {checkpoint_step} and resume"));
+        common::assert_same_files(&whole, &cut, &format!("in {name} after a kill past step {checkpoint_step} and resume"));
     }
 }
 

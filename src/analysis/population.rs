@@ -6,6 +6,7 @@
 //! linear in N) serves every snapshot's VTK labels; [`analyse`] adds structure and surface per
 //! aggregate and runs only at analysis times.
 
+use rayon::prelude::*;
 use crate::analysis::aggregates::{Aggregate, find_aggregates};
 use crate::analysis::fractal::{MassRadiusFit, fit_mass_radius};
 use crate::analysis::structure::measure_aggregate;
@@ -165,31 +166,45 @@ pub fn primary_surface(dim: Dim, r: f64) -> f64 {
 /// Structure and surface of every aggregate of `labelled` (found on `set`).
 pub fn analyse(set: &ParticleSet, labelled: Labelled, settings: &PopulationSettings) -> Population {
     let dim = set.dim;
-    let mut rows = Vec::with_capacity(labelled.aggregates.len());
-    let mut primary = Vec::with_capacity(labelled.aggregates.len());
+    // Each aggregate on its own (in parallel), then gathered in label order.
+    let measured: Vec<_> = labelled
+        .aggregates
+        .par_iter()
+        .map(|a| {
+            let mut row = AggregateRow::from_structure(a.label, measure_aggregate(dim, a));
+            let surface = settings.surface.then(|| surface_of_aggregate(dim, a, settings.probe_radius));
+            if let Some(s) = &surface {
+                row.surface = SurfaceColumns {
+                    total_surface: Some(s.total_surface),
+                    external_surface: Some(s.external_surface),
+                    closed_pore_surface: Some(s.closed_pore_surface),
+                    inaccessible_surface: Some(s.inaccessible_surface),
+                    n_closed_pores: Some(s.n_closed_pores),
+                };
+            }
+            let sections: Vec<SectionRow> = if dim == Dim::Three {
+                settings.sections.iter().map(|spec| section_row(a, *spec, settings.probe_radius)).collect()
+            } else {
+                Vec::new()
+            };
+            let primary: f64 = a.radii.iter().map(|&r| primary_surface(dim, r)).sum();
+            (row, surface, sections, primary)
+        })
+        .collect();
+    let mut rows = Vec::with_capacity(measured.len());
+    let mut primary = Vec::with_capacity(measured.len());
     let mut sections = Vec::new();
     let mut particle_surfaces = settings.surface.then(|| ParticleSurfaces::zeros(set.len()));
-    for a in &labelled.aggregates {
-        let mut row = AggregateRow::from_structure(a.label, measure_aggregate(dim, a));
-        if let Some(per_particle) = &mut particle_surfaces {
-            let s = surface_of_aggregate(dim, a, settings.probe_radius);
+    for (a, (row, surface, aggregate_sections, aggregate_primary)) in labelled.aggregates.iter().zip(measured) {
+        if let (Some(per_particle), Some(s)) = (&mut particle_surfaces, &surface) {
             for (k, &i) in a.members.iter().enumerate() {
                 per_particle.external[i] = s.per_particle_external[k];
                 per_particle.closed_pore[i] = s.per_particle_closed_pore[k];
                 per_particle.total[i] = s.per_particle_total[k];
             }
-            row.surface = SurfaceColumns {
-                total_surface: Some(s.total_surface),
-                external_surface: Some(s.external_surface),
-                closed_pore_surface: Some(s.closed_pore_surface),
-                inaccessible_surface: Some(s.inaccessible_surface),
-                n_closed_pores: Some(s.n_closed_pores),
-            };
         }
-        if dim == Dim::Three {
-            sections.extend(settings.sections.iter().map(|spec| section_row(a, *spec, settings.probe_radius)));
-        }
-        primary.push(a.radii.iter().map(|&r| primary_surface(dim, r)).sum());
+        sections.extend(aggregate_sections);
+        primary.push(aggregate_primary);
         rows.push(row);
     }
     let n = set.len();

@@ -6,6 +6,7 @@
 //! `OUT.summary.json` (or `--summary PATH`); without `-o` the table goes to standard output and
 //! the summary only to `--summary PATH` when given. Files are written whole or not at all.
 
+use rayon::prelude::*;
 use crate::analysis::surface::surface_columns;
 use std::path::{Path, PathBuf};
 
@@ -105,7 +106,7 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
     let mean_radius = set.radii.iter().sum::<f64>() / set.len() as f64;
     let probe_radius = args.probe_radius.unwrap_or(mean_radius);
     let rows: Vec<AggregateRow> = aggregates
-        .iter()
+        .par_iter()
         .map(|a| {
             let mut row = AggregateRow::from_structure(a.label, measure_aggregate(set.dim, a));
             row.surface = surface_columns(set.dim, a, probe_radius);

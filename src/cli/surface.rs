@@ -10,6 +10,7 @@
 //! `error_estimate` (bound on the numerical error of each surface value). Lengths in the file's
 //! unit. Outputs are written whole or not at all.
 
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 use crate::analysis::aggregates::{Aggregate, DEFAULT_CONTACT_TOLERANCE, find_aggregates};
@@ -151,8 +152,17 @@ pub fn run(args: SurfaceArgs) -> Result<(), Error> {
     let mut per_particle: Vec<(u64, u64, String, f64)> = Vec::new();
     for (v, view) in views.iter().enumerate() {
         let mut traced: Vec<TracedSection> = Vec::new();
-        for aggregate in &aggregates {
-            let (row, particle_values) = measure(&set, aggregate, *view, probe, &mut traced);
+        // Each aggregate on its own (in parallel), then gathered in label order.
+        let measured: Vec<_> = aggregates
+            .par_iter()
+            .map(|aggregate| {
+                let mut own = Vec::new();
+                let (row, particle_values) = measure(&set, aggregate, *view, probe, &mut own);
+                (row, particle_values, own)
+            })
+            .collect();
+        for (aggregate, (row, particle_values, own)) in aggregates.iter().zip(measured) {
+            traced.extend(own);
             for (member, value) in particle_values {
                 per_particle.push((set.ids[member], aggregate.label, row.section.clone(), value));
             }

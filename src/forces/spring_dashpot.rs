@@ -59,7 +59,7 @@ use crate::theory::langevin::LangevinStep;
 use crate::theory::particle::ParticleProps;
 use crate::snapshot::Contact;
 use crate::theory::contact::{NormalStiffness, damping_ratio};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Tangential to normal stiffness (and damping) ratio, 2/7 (see the module doc).
 pub const TANGENTIAL_RATIO: f64 = 2.0 / 7.0;
@@ -147,7 +147,7 @@ impl SpringDashpot {
             max_contact: 2.0 * r_max,
             neighbours: Vec::new(),
             built_at: Vec::new(),
-            history: HashMap::new(),
+            history: HashMap::default(),
             half_step: props.iter().map(|p| Response::over(p, 0.5 * dt)).collect(),
             full_step: props.iter().map(|p| Response::over(p, dt)).collect(),
             dt,

@@ -56,6 +56,7 @@
 //! list and bond bookkeeping together (they share the pair arrays); the bond solve itself is in
 //! `bond_solve.rs`.
 
+use rayon::prelude::*;
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
 use crate::theory::dlvo::{DlvoPair, fuchs_stability_ratio};
 use crate::theory::pair::PairLaw;
@@ -76,6 +77,9 @@ use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, encounter
 /// steps stopped here); without that start compact planar clusters took the full 60 every step.
 /// What a capped solve leaves is taken back next step (overlap pushed out).
 const MAX_BOND_SWEEPS: usize = 60;
+
+/// Listed pairs per rayon task in the pair evaluation (a few microseconds of work each).
+const PAIRS_PER_TASK: usize = 1024;
 
 /// A bond sticks (friction and rolling resistance act on it) once its gap is below this (m):
 /// 40 pm, a hundred times what a converged solve leaves of a 4 nm bond gap and a fifth of the
@@ -279,7 +283,7 @@ pub struct SurfaceForces {
     /// (own contacts only): neighbour index and start offset.
     watch: Vec<(u32, Vec3)>,
     /// Each bond's force at the end of the last step (N), for the warm start.
-    last_bond_forces: std::collections::HashMap<(u32, u32), f64>,
+    last_bond_forces: rustc_hash::FxHashMap<(u32, u32), f64>,
     species: Vec<u32>,
     /// Buffers of the rigid start, kept between steps.
     weld: WeldScratch,
@@ -290,7 +294,9 @@ pub struct SurfaceForces {
     rebuilds: u64,
     /// The encounter model's inputs, and each radii pair's zone (keyed by the radii's bits).
     encounter: EncounterSettings,
-    zones: std::collections::HashMap<(u64, u64), Option<EncounterZone>>,
+    zones: rustc_hash::FxHashMap<(u64, u64), Option<EncounterZone>>,
+    /// This step's offset and law force of each listed pair ([`SurfaceForces::evaluate_pairs`]).
+    evaluations: Vec<(Vec3, f64)>,
     /// Listed pairs of zone laws that may end a step inside their edge: neighbour index, start
     /// offset, and whether they started inside.
     zone_watch: Vec<(u32, Vec3, bool)>,
@@ -369,7 +375,7 @@ fn set_zones(
 /// The zone of a pair of radii `radii` and rms steps `noise` under `law`, from the `cache`
 /// (keyed by the radii's bits) or computed into it.
 fn zone_for(
-    cache: &mut std::collections::HashMap<(u64, u64), Option<EncounterZone>>,
+    cache: &mut rustc_hash::FxHashMap<(u64, u64), Option<EncounterZone>>,
     settings: EncounterSettings,
     law: &SpeciesPairLaw,
     radii: (f64, f64),
@@ -447,10 +453,11 @@ impl SurfaceForces {
             sweeps: 0,
             slot: Vec::new(),
             watch: Vec::new(),
-            last_bond_forces: std::collections::HashMap::new(),
+            last_bond_forces: rustc_hash::FxHashMap::default(),
             rebuilds: 0,
             encounter: settings,
-            zones: std::collections::HashMap::new(),
+            zones: rustc_hash::FxHashMap::default(),
+            evaluations: Vec::new(),
             zone_watch: Vec::new(),
             counts: EncounterCounts::default(),
             judgements,
@@ -619,7 +626,35 @@ impl SurfaceForces {
             return true;
         }
         let limit2 = (0.5 * self.skin).powi(2);
-        positions.iter().zip(&self.built_at).any(|(p, q)| sim_box.minimum_image(q, p).norm_squared() > limit2)
+        positions
+            .par_iter()
+            .zip(&self.built_at)
+            .with_min_len(PAIRS_PER_TASK)
+            .any(|(p, q)| sim_box.minimum_image(q, p).norm_squared() > limit2)
+    }
+
+    /// Each listed pair's minimum-image offset and, within its law's cutoff, the law's force:
+    /// the costly part of the step's pair loop, computed in parallel into `evaluations` (in list
+    /// order, so what [`ForceModel::accumulate`] then decides pair by pair does not depend on the
+    /// threads).
+    fn evaluate_pairs(&mut self, ctx: &ForceContext) {
+        let (laws, n_species) = (&self.laws, self.n_species);
+        self.neighbours
+            .par_iter()
+            .with_min_len(PAIRS_PER_TASK)
+            .map(|&(i, j)| {
+                let (pi, pj) = (&ctx.props[i as usize], &ctx.props[j as usize]);
+                let d = ctx.sim_box.minimum_image(&ctx.positions[i as usize], &ctx.positions[j as usize]);
+                let Some(law) = &laws[pair_index(pi.species as usize, pj.species as usize, n_species)] else {
+                    return (d, 0.0);
+                };
+                // As the pair loop computes it, to the bit.
+                let s = d.norm();
+                let h = s - pi.radius - pj.radius;
+                let f = if h > law.cutoff_gap || s == 0.0 { 0.0 } else { law.law.force(h, pi.radius, pj.radius) };
+                (d, f)
+            })
+            .collect_into_vec(&mut self.evaluations);
     }
 
     fn rebuild(&mut self, ctx: &ForceContext) {
@@ -903,6 +938,7 @@ impl ForceModel for SurfaceForces {
         self.slot.clear();
         self.slot.resize(self.neighbours.len(), u32::MAX);
         let mut guard_slots: Vec<usize> = Vec::new();
+        self.evaluate_pairs(ctx);
         for k in 0..self.neighbours.len() {
             let (i, j) = self.neighbours[k];
             let (iu, ju) = (i as usize, j as usize);
@@ -911,7 +947,7 @@ impl ForceModel for SurfaceForces {
                 continue;
             };
             let (ri, rj) = (pi.radius, pj.radius);
-            let d = ctx.sim_box.minimum_image(&ctx.positions[iu], &ctx.positions[ju]);
+            let (d, law_force) = self.evaluations[k];
             let s = d.norm();
             let h = s - ri - rj;
             let noise = 8.0 * (self.displacement_noise[iu] + self.displacement_noise[ju]);
@@ -930,7 +966,7 @@ impl ForceModel for SurfaceForces {
                 continue;
             }
             let normal = d / s;
-            let mut f = law.law.force(h, ri, rj);
+            let mut f = law_force;
             let contact = ri + rj;
             if h < law.bond_gap && f < 0.0 {
                 // The bond keeps its pair from overlapping and lets it open by at most half its

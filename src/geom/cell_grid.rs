@@ -2,7 +2,7 @@
 //! minimum image along periodic box axes. Cost O(N) for bounded density instead of all pairs;
 //! hashed cells keep memory O(N) however sparse the particles are (an ensemble spread over a box).
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 use crate::geom::{SimBox, Vec3};
 
@@ -53,13 +53,13 @@ impl CellGrid {
             wrap_cells,
             sim_box,
             order: Vec::new(),
-            cells: HashMap::new(),
+            cells: HashMap::default(),
             runs: Vec::new(),
         };
         let keys: Vec<[i64; 3]> = positions.iter().map(|p| grid.key(p)).collect();
         let mut order: Vec<u32> = (0..positions.len() as u32).collect();
         order.sort_unstable_by_key(|&i| (keys[i as usize], i));
-        let mut cells = HashMap::with_capacity(positions.len() / 2 + 1);
+        let mut cells = HashMap::with_capacity_and_hasher(positions.len() / 2 + 1, Default::default());
         let mut start = 0usize;
         while start < order.len() {
             let key = keys[order[start] as usize];

@@ -9,7 +9,7 @@ use flocdem::engine::{InitialParticles, World};
 use flocdem::forces::{ForceContext, ForceModel};
 use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::geom::Vec3;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Parses and resolves scene text.
 pub fn scene(text: &str) -> ResolvedScene {
@@ -70,3 +70,39 @@ pub fn lattice(n: usize, spacing: f64, planar: bool) -> Vec<Vec3> {
     }
     p
 }
+
+/// Every file below `dir`, relative path and bytes; summary.json without its wall-time fields.
+pub fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let mut bytes = std::fs::read(&p).unwrap();
+                if p.file_name().unwrap() == "summary.json" {
+                    let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                    v.as_object_mut().unwrap().remove("wall_time_s");
+                    v.as_object_mut().unwrap().remove("us_per_particle_step");
+                    bytes = v.to_string().into_bytes();
+                }
+                files.push((p.strip_prefix(dir).unwrap().to_path_buf(), bytes));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+/// The same files below `a` and `b`, byte for byte (summary.json without its wall times); the
+/// message names the first that differs, `when`.
+pub fn assert_same_files(a: &Path, b: &Path, when: &str) {
+    let (x, y) = (contents(a), contents(b));
+    assert_eq!(x.iter().map(|f| &f.0).collect::<Vec<_>>(), y.iter().map(|f| &f.0).collect::<Vec<_>>(), "files {when}");
+    for ((name, p), (_, q)) in x.iter().zip(&y) {
+        assert!(p == q, "{} differs {when}", name.display());
+    }
+}
+

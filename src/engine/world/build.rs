@@ -207,6 +207,7 @@ impl World {
             step: 0,
             max_overlap_fraction: contact.max_overlap,
             rng,
+            noise_key: ChaCha8Rng::seed_from_u64(scene.run.seed),
             profile: StepProfile::default(),
         };
         world.update_images();

@@ -139,7 +139,11 @@ pub struct World {
     dt: f64,
     step: u64,
     max_overlap_fraction: f64,
+    /// The bond solve's draws (encounters decided, wells released), in the solve's order.
     rng: ChaCha8Rng,
+    /// The scene seed's key, from which each particle's Brownian draws come
+    /// ([`step::block_noise`]: a stream per block of particles).
+    noise_key: ChaCha8Rng,
     profile: StepProfile,
 }
 

@@ -3,6 +3,7 @@
 //! the read-back, periodic images, contacts, joins across faces and the overlap check.
 
 use super::*;
+use rayon::prelude::*;
 
 impl World {
     /// Advances one step.
@@ -113,26 +114,42 @@ impl World {
     pub(super) fn advance_langevin(&mut self) {
         let (translation_axes, rotation_axes): (&[usize], &[usize]) =
             if self.planar { (&[0, 1], &[2]) } else { (&[0, 1, 2], &[0, 1, 2]) };
-        for i in 0..self.bodies.len() {
-            let mut dx = Vec3::zeros();
-            let mut v = Vec3::zeros();
-            let ts = &self.translation_steps[i];
-            for &a in translation_axes {
-                let (z1, z2) = normals(&mut self.rng, self.brownian);
-                (dx[a], v[a]) = ts.advance(self.velocities[i][a], self.forces[i][a], z1, z2);
-            }
-            let mut dtheta = Vec3::zeros();
-            let mut w = Vec3::zeros();
-            let rs = &self.rotation_steps[i];
-            for &a in rotation_axes {
-                let (z1, z2) = normals(&mut self.rng, self.rotational_brownian);
-                (dtheta[a], w[a]) = rs.advance(self.angular_velocities[i][a], self.torques[i][a], z1, z2);
-            }
-            self.handed_linvel[i] = dx / self.dt;
-            self.rotations[i] = dtheta;
-            self.end_velocity[i] = v;
-            self.end_angular_velocity[i] = w;
-        }
+        let (brownian, rotational_brownian) = (self.brownian, self.rotational_brownian);
+        let (key, step, dt) = (&self.noise_key, self.step, self.dt);
+        let (tsteps, rsteps) = (&self.translation_steps, &self.rotation_steps);
+        let (velocities, angular_velocities) = (&self.velocities, &self.angular_velocities);
+        let (forces, torques) = (&self.forces, &self.torques);
+        // Each block of NOISE_BLOCK particles draws from its own stream at this step: the same
+        // numbers whatever the thread that computes it.
+        self.handed_linvel
+            .par_chunks_mut(NOISE_BLOCK)
+            .zip(self.rotations.par_chunks_mut(NOISE_BLOCK))
+            .zip(self.end_velocity.par_chunks_mut(NOISE_BLOCK).zip(self.end_angular_velocity.par_chunks_mut(NOISE_BLOCK)))
+            .enumerate()
+            .for_each(|(block, ((handed, rotations), (end_v, end_w)))| {
+                let mut rng = block_noise(key, block, step);
+                for k in 0..handed.len() {
+                    let i = block * NOISE_BLOCK + k;
+                    let mut dx = Vec3::zeros();
+                    let mut v = Vec3::zeros();
+                    let ts = &tsteps[i];
+                    for &a in translation_axes {
+                        let (z1, z2) = normals(&mut rng, brownian);
+                        (dx[a], v[a]) = ts.advance(velocities[i][a], forces[i][a], z1, z2);
+                    }
+                    let mut dtheta = Vec3::zeros();
+                    let mut w = Vec3::zeros();
+                    let rs = &rsteps[i];
+                    for &a in rotation_axes {
+                        let (z1, z2) = normals(&mut rng, rotational_brownian);
+                        (dtheta[a], w[a]) = rs.advance(angular_velocities[i][a], torques[i][a], z1, z2);
+                    }
+                    handed[k] = dx / dt;
+                    rotations[k] = dtheta;
+                    end_v[k] = v;
+                    end_w[k] = w;
+                }
+            });
         if let Some(surface) = &mut self.surface {
             let mut motion = StepMotion {
                 handed: &mut self.handed_linvel,
@@ -203,6 +220,29 @@ impl World {
             physics.insert(body, collider.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)).0
         });
     }
+}
+
+/// Particles whose Brownian draws share one stream, in particle order: the unit of parallel
+/// work of the Langevin update (a few microseconds) and of the noise's layout, fixed so that
+/// the draws do not depend on the threads.
+const NOISE_BLOCK: usize = 64;
+
+/// Stream ids of the particle blocks' Brownian draws start here (block b draws from stream
+/// `BLOCK_STREAMS + b` of the scene seed's key), above the placement's and the bond solve's.
+const BLOCK_STREAMS: u64 = 1 << 32;
+
+/// Words (32-bit) of a block's stream reserved per step: a step draws 12 normals per particle
+/// (6 in planar runs), about 1600 words for a block with the ziggurat's rare rejections;
+/// 8192 leave a margin the rejections never reach, so steps never share draws.
+const WORDS_PER_STEP: u128 = 8192;
+
+/// The generator of particle block `block`'s Brownian draws at step `step`: the scene seed's
+/// key, the block's stream, the step's stretch of words (ChaCha is counter-based: seeking is free).
+pub(super) fn block_noise(key: &ChaCha8Rng, block: usize, step: u64) -> ChaCha8Rng {
+    let mut rng = key.clone();
+    rng.set_stream(BLOCK_STREAMS + block as u64);
+    rng.set_word_pos(u128::from(step) * WORDS_PER_STEP);
+    rng
 }
 
 pub(super) fn normals(rng: &mut ChaCha8Rng, on: bool) -> (f64, f64) {

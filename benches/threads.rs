@@ -1,0 +1,139 @@
+//! Thread scaling: the engine step of 1e4 adhesive spheres at 1 % (periodic, `dt = "auto"`,
+//! dilute and aggregated starts) and the analysis (structure and Go-chess surface) of 200 3D
+//! aggregates of 100 spheres, each with 1 thread and with every core, in one process.
+//!
+//! Blocks of the two thread counts alternate (1, N, 1, N, ...) so that a load that comes and goes
+//! on a shared machine falls on both; each line quotes the medians and their ratio.
+//!
+//! Run: `cargo bench --bench threads` (about two minutes). Writes `target/bench/threads.csv` and
+//! the plot `target/bench/threads.{png,svg}` (copied by hand into docs/).
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use common::generator::{TunableFractal, tunable_aggregate};
+use flocdem::analysis::population::{PopulationSettings, analyse, label_particles};
+use flocdem::engine::World;
+use flocdem::geom::{Dim, Vec3};
+use flocdem::plots::figure::{Axis, Figure, Series};
+use flocdem::scene::{ResolvedScene, Scene};
+use flocdem::snapshot::ParticleSet;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+#[allow(dead_code)] // the rest of the shared helpers is not used here
+mod common;
+use common::ADHESIVE;
+
+const BLOCKS: usize = 7;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn scene(n: usize) -> ResolvedScene {
+    let text = format!(
+        "[[species]]\ncount = {n}\nvolume_fraction = 0.01\nradius = 0.5e-6\ndensity = 1050.0\n[gravity]\nenabled = false\n[domain]\nboundary = \"periodic\"\n{ADHESIVE}\n[run]\ndt = \"auto\"\nduration = 1.0\nseed = 1\n"
+    );
+    let file = Path::new("threads.toml");
+    Scene::parse(&text, file).unwrap().resolve(file).unwrap()
+}
+
+/// 200 tunable aggregates (D_f 1.8, k_f 1.3, 100 spheres each) set apart on a grid.
+fn many_aggregates() -> ParticleSet {
+    let radius = 1.0;
+    let target = TunableFractal { dim: Dim::Three, fractal_dimension: 1.8, prefactor: 1.3, radius };
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut positions = Vec::new();
+    for k in 0..200 {
+        let aggregate = tunable_aggregate(100, &target, &mut rng).unwrap();
+        let at = Vec3::new((k % 10) as f64, ((k / 10) % 10) as f64, (k / 100) as f64) * 100.0 * radius;
+        positions.extend(aggregate.iter().map(|p| p + at));
+    }
+    let n = positions.len();
+    ParticleSet {
+        dim: Dim::Three,
+        ids: (0..n as u64).collect(),
+        positions,
+        radii: vec![radius; n],
+        species: vec![0; n],
+        labels: None,
+        sim_box: None,
+    }
+}
+
+/// Median wall time (s) of one unit of `work` in each of `BLOCKS` blocks per thread count,
+/// blocks of 1 thread and `all` threads alternating.
+fn alternate(all: usize, mut work: impl FnMut() -> f64) -> (f64, f64) {
+    let pools: Vec<rayon::ThreadPool> =
+        [1, all].iter().map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap()).collect();
+    let (mut one, mut many) = (Vec::new(), Vec::new());
+    for _ in 0..BLOCKS {
+        one.push(pools[0].install(&mut work));
+        many.push(pools[1].install(&mut work));
+    }
+    (median(one), median(many))
+}
+
+fn main() {
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    std::fs::create_dir_all("target/bench").unwrap();
+    let mut csv = std::fs::File::create("target/bench/threads.csv").unwrap();
+    writeln!(csv, "case,threads,median_s_per_unit,unit,speedup").unwrap();
+    let mut rows = Vec::new();
+
+    for aggregated in [false, true] {
+        let n = 10_000;
+        let mut world = common::build(&scene(n), false, aggregated, 0.5e-6);
+        for _ in 0..5 {
+            world.step().unwrap();
+        }
+        let steps = 40;
+        let (one, many) = alternate(all, || {
+            let t = Instant::now();
+            for _ in 0..steps {
+                world.step().unwrap();
+            }
+            t.elapsed().as_secs_f64() * 1e6 / (steps * n) as f64
+        });
+        let case = if aggregated { "step_aggregated_1e4" } else { "step_dilute_1e4" };
+        rows.push((case, one, many, "us per particle-step"));
+    }
+
+    let set = many_aggregates();
+    let labelled = label_particles(&set, 1e-3).unwrap();
+    let settings = PopulationSettings {
+        probe_radius: 1.0,
+        contact_tolerance: 1e-3,
+        surface: true,
+        fit_min_particles: 10,
+        sections: Vec::new(),
+    };
+    let (one, many) = alternate(all, || {
+        let t = Instant::now();
+        let population = analyse(&set, labelled.clone(), &settings);
+        assert_eq!(population.rows.len(), 200);
+        t.elapsed().as_secs_f64()
+    });
+    rows.push(("analysis_200x100_3d", one, many, "s per analysis"));
+
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for (k, (case, one, many, unit)) in rows.iter().enumerate() {
+        let speedup = one / many;
+        println!("{case:>22}: {one:.4} ({unit}) with 1 thread, {many:.4} with {all}: {speedup:.2}x");
+        writeln!(csv, "{case},1,{one},{unit},1").unwrap();
+        writeln!(csv, "{case},{all},{many},{unit},{speedup}").unwrap();
+        xs.push(k as f64);
+        ys.push(speedup);
+    }
+    let figure = Figure::new(
+        format!("Speed-up with {all} threads over 1 (medians of {BLOCKS} alternating blocks)"),
+        Axis::linear("case: 0 dilute step, 1 aggregated step, 2 analysis (1e4 spheres; 200 aggregates)"),
+        Axis::linear("speed-up"),
+    )
+    .with(Series::points(format!("{all} threads"), &xs, &ys))
+    .with(Series::line("ideal", &[0.0, 2.0], &[all as f64, all as f64]));
+    figure.write(Path::new("target/bench"), "threads").unwrap();
+}

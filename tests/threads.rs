@@ -1,0 +1,130 @@
+//! Threads never change a result: `flocdem run`, `analyze` and `surface` with `--threads 1` and
+//! `--threads 2` write the same bytes in every file (summary.json without its wall times).
+//!
+//! The scenes are big enough for every parallel loop to split: more particles than one block of
+//! Brownian draws (64), more listed pairs than one pair-evaluation task (1024), and several
+//! aggregates with surfaces at each analysis.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn flocdem(threads: usize) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_flocdem"));
+    c.arg("--threads").arg(threads.to_string());
+    c
+}
+
+fn run(scene: &Path, out: &Path, threads: usize) {
+    let o = flocdem(threads).arg("run").arg(scene).arg("--out").arg(out).arg("--quiet").output().unwrap();
+    assert!(o.status.success(), "run with {threads} threads: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// 1200 adhesive spheres at 10 % (about 20 listed pairs each), JKR bonds with friction and
+/// rolling resistance (the welded bond solve), the surface analysed twice.
+fn scene_3d() -> String {
+    common::scenes::cells("threads_3d", 1200, 0.10, r#"boundary = "periodic""#)
+        + r#"
+[gravity]
+enabled = false
+[interactions.vdw]
+enabled = true
+hamaker_constant = 1e-20
+[interactions.jkr]
+enabled = true
+zone = "fixed"
+work_of_adhesion = 1e-3
+[analysis]
+interval = 0.01
+surface = true
+[run]
+dt = 1e-4
+duration = 0.02
+seed = 3
+output_interval = 0.01
+"#
+}
+
+/// 600 discs at area fraction 0.3 behind a 5 kT-scale barrier (the encounter model's draws).
+fn scene_planar() -> String {
+    common::scenes::cells("threads_planar", 600, 0.3, "planar = true\nboundary = \"periodic\"")
+        + r#"
+[gravity]
+enabled = false
+[chemistry]
+ionic_strength_mol_per_l = 0.01
+[chemistry.species.cells]
+zeta = -0.015
+[interactions.vdw]
+enabled = true
+hamaker_constant = 1e-20
+[interactions.edl]
+enabled = true
+[analysis]
+interval = 0.01
+surface = true
+[run]
+dt = "auto"
+duration = 0.03
+seed = 5
+output_interval = 0.01
+"#
+}
+
+fn aggregates_in(dir: &Path) -> (usize, usize) {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    (v["n_particles"].as_u64().unwrap() as usize, v["final_metrics"]["n_aggregates"].as_u64().unwrap() as usize)
+}
+
+#[test]
+fn runs_write_the_same_bytes_with_one_and_two_threads() {
+    let root = tempfile::tempdir().unwrap();
+    for (name, text) in [("3d", scene_3d()), ("planar", scene_planar())] {
+        let scene = root.path().join(format!("{name}.toml"));
+        std::fs::write(&scene, text).unwrap();
+        let (one, two) = (root.path().join(format!("{name}_1")), root.path().join(format!("{name}_2")));
+        run(&scene, &one, 1);
+        run(&scene, &two, 2);
+        let (n, aggregates) = aggregates_in(&one);
+        assert!(aggregates < n, "{name}: nothing aggregated ({n} particles, {aggregates} aggregates): the test would not see the bond solve");
+        common::assert_same_files(&one, &two, &format!("in the {name} run between 1 and 2 threads"));
+    }
+}
+
+#[test]
+fn analyze_and_surface_write_the_same_bytes_with_one_and_two_threads() {
+    let root = tempfile::tempdir().unwrap();
+    let scene = root.path().join("3d.toml");
+    std::fs::write(&scene, scene_3d()).unwrap();
+    let run_dir = root.path().join("run");
+    run(&scene, &run_dir, 2);
+    let particles = run_dir.join("particles/000002.csv");
+    for threads in [1, 2] {
+        let out = root.path().join(format!("post_{threads}"));
+        std::fs::create_dir_all(&out).unwrap();
+        let o = flocdem(threads).arg("analyze").arg(&particles).arg("-o").arg(out.join("aggregates.csv")).output().unwrap();
+        assert!(o.status.success(), "analyze: {}", String::from_utf8_lossy(&o.stderr));
+        let o = flocdem(threads)
+            .arg("surface")
+            .arg(&particles)
+            .arg("-o")
+            .arg(out.join("surface.csv"))
+            .arg("--per-particle")
+            .arg(out.join("per_particle.csv"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "surface: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let rows = std::fs::read_to_string(root.path().join("post_1/aggregates.csv")).unwrap().lines().count();
+    assert!(rows > 10, "only {rows} lines in aggregates.csv: too few aggregates to split");
+    common::assert_same_files(&root.path().join("post_1"), &root.path().join("post_2"), "after analyze and surface");
+}
+
+#[test]
+fn zero_threads_is_bad_input() {
+    let o = flocdem(0).arg("dlvo").arg("data/scenes/time_to_solution.toml").output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--threads 0") && err.lines().count() == 1, "{err}");
+}
