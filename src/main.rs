@@ -29,7 +29,7 @@ enum Command {
     Surface(cli::surface::SurfaceArgs),
     /// Closed-form validation cases: case, reference, measured, relative error, tolerance, pass (exit 1 if any fails).
     Validate(cli::validate::ValidateArgs),
-    /// Run a grid of scenes (any scene keys as dotted paths) in parallel: one folder per point, a combined CSV, resumable.
+    /// Run a grid of scenes (any scene keys as dotted paths) in parallel, or as Slurm job arrays: one folder per point, a combined CSV, resumable.
     Sweep(cli::sweep::SweepArgs),
 }
 
