@@ -9,7 +9,8 @@
 #      point's timeseries.csv) equals byte for byte what `flocdem sweep --jobs 2` writes;
 #   3. resubmitted with one point's folder removed, only that point runs (one array, offset 2),
 #      the finished points' files are left alone, and sweep.csv is the same again;
-#   4. resubmitted with every point finished, only the combine job is written and submitted.
+#   4. resubmitted with every point finished, only the combine job is written and submitted;
+#   5. when a point's task fails, Slurm cancels the combine job (its dependency can never be met).
 # Shuts the daemons down at the end, also on failure (printing the jobs' logs).
 # Usage: tools/slurm_test.sh [FLOCDEM]   (default: target/release/flocdem). Needs root.
 set -euo pipefail
@@ -121,9 +122,9 @@ sinfo -h -o %T | grep -q idle || fail "the node did not come up: $(sinfo 2>&1)"
 say "one-node cluster up in $(( $(date +%s) - started )) s (slurmctld port $ctld_port, MaxArraySize $(scontrol show config | sed -n 's/^MaxArraySize *= *//p'))"
 
 # Submits the sweep into $1 (--slurm --submit, printing flocdem's lines into $1.submitted) and waits
-# for its combine job to end; fails unless it completed.
+# for its combine job to end; fails unless it ended ${2:-COMPLETED}.
 submit_and_wait() {
-    local out=$1 combine state reason
+    local out=$1 expected=${2:-COMPLETED} combine state reason
     "$flocdem" sweep "$sweep" --out "$out" --slurm --submit --time 10 >"$out.submitted"
     cat "$out.submitted"
     combine=$(sed -n 's/^submitted .*combine\.sbatch: job \([0-9]*\)$/\1/p' "$out.submitted")
@@ -132,9 +133,9 @@ submit_and_wait() {
         state=$(scontrol -o show job "$combine" | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p')
         reason=$(scontrol -o show job "$combine" | sed -n 's/.* Reason=\([^ ]*\).*/\1/p')
         case "$state" in
-            COMPLETED) return 0 ;;
             PENDING | RUNNING | CONFIGURING | COMPLETING) ;;
-            *) fail "combine job $combine ended $state ($reason)" ;;
+            "$expected") return 0 ;;
+            *) fail "combine job $combine ended $state ($reason), expected $expected" ;;
         esac
         [ $(( $(date +%s) - started )) -lt $timeout_s ] || fail "timed out after $timeout_s s waiting for job $combine ($state, $reason)"
         sleep 1
@@ -178,5 +179,17 @@ submit_and_wait "$out_slurm"
 [ ! -e "$out_slurm/slurm/array_0.sbatch" ] || fail "an array was written with every point finished"
 cmp "$out_slurm/sweep.csv" "$out_local/sweep.csv" || fail "sweep.csv differs after the combine-only resubmission"
 say "every point finished: the combine job alone"
+
+# 5: a point whose task fails (its folder's lock held here, so the task exits 2): Slurm cancels
+# the combine job, whose dependency can never be met.
+rm -rf "$out_slurm/p003"
+mkdir -p "$out_slurm/p003"
+exec 9>"$out_slurm/p003/.flocdem.lock"
+flock -n 9 || fail "could not take point 3's lock"
+submit_and_wait "$out_slurm" CANCELLED
+grep -q 'in use by another flocdem run' "$out_slurm/slurm/array_0_0.log" || fail "point 3's log does not say why it failed"
+flock -u 9
+exec 9>&-
+say "a failed point: the combine job cancelled"
 
 say "passed in $(( $(date +%s) - started )) s"
