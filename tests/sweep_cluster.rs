@@ -101,7 +101,7 @@ fn slurm_arrays_hold_the_unfinished_points_below_array_max_with_absolute_paths()
     assert!(has_line(&a1, "#SBATCH --array=0-1") && has_line(&a1, "point=$((2 + SLURM_ARRAY_TASK_ID))"), "{a1}");
     assert!(!slurm.join("array_2.sbatch").exists());
     let exe = std::fs::canonicalize(env!("CARGO_BIN_EXE_flocdem")).unwrap();
-    let command = format!("exec '{}' sweep '{}' --out '{}'", exe.display(), sweep_file().display(), out.display());
+    let command = format!("exec '{}' --threads 1 sweep '{}' --out '{}'", exe.display(), sweep_file().display(), out.display());
     assert!(has_line(&a1, &format!("{command} --point \"$point\"")), "{a1}");
     assert!(has_line(&read("combine.sbatch"), &format!("{command} --combine")));
     for script in [&a0, &a1] {

@@ -90,6 +90,10 @@ pub struct SweepArgs {
     /// --dependency=afterok on them) and print their job ids.
     #[arg(long, requires = "slurm")]
     pub submit: bool,
+    /// With --slurm: cores per job (`#SBATCH --cpus-per-task`); each job runs that many threads
+    /// (`--threads`), with the same results as one [default: 1].
+    #[arg(long, value_name = "C", default_value_t = 1, requires = "slurm")]
+    pub cpus_per_task: usize,
 }
 
 /// `flocdem sweep`: the whole sweep here, one point, the combination, or Slurm jobs.
@@ -229,6 +233,7 @@ fn write_slurm_jobs(args: &SweepArgs) -> Result<()> {
         out: absolute(&sweep.out)?,
         partition: args.partition.clone(),
         time: args.time.clone(),
+        cpus_per_task: args.cpus_per_task,
     };
     context.check()?;
     let (max_array_size, max_source) = match explicit_max {

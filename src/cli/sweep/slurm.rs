@@ -147,6 +147,8 @@ pub struct ScriptContext {
     pub out: PathBuf,
     pub partition: Option<String>,
     pub time: Option<String>,
+    /// Cores per job; each job's flocdem runs as many threads.
+    pub cpus_per_task: usize,
 }
 
 /// A path as one word of a POSIX shell line: single-quoted, a quote inside written `'\''`.
@@ -159,6 +161,9 @@ impl ScriptContext {
     /// and the out folder also free of what Slurm's `#SBATCH --output` reads otherwise
     /// (whitespace, `%` patterns, `\` escapes, quotes).
     pub fn check(&self) -> Result<()> {
+        if self.cpus_per_task == 0 {
+            return Err(Error::Input("--cpus-per-task 0: allowed 1 or more (cores per job)".into()));
+        }
         for (path, what) in [(&self.flocdem, "the flocdem executable"), (&self.sweep, "the sweep file"), (&self.out, "the out folder")] {
             if path.to_str().is_none_or(|s| s.chars().any(crate::error::is_control_or_bidi)) {
                 return Err(Error::input(path, format!("{what}: for --slurm a path in UTF-8 without control characters (the job scripts hold it)")));
@@ -186,12 +191,12 @@ impl ScriptContext {
         format!("flocdem-{stem}")
     }
 
-    /// The `#SBATCH` lines every job shares: one task on one core, and the options given.
+    /// The `#SBATCH` lines every job shares: one task on `cpus_per_task` cores, and the options given.
     fn common_directives(&self, job_name: &str, log: &str) -> String {
         let mut lines = vec![
             format!("#SBATCH --job-name={job_name}"),
             "#SBATCH --ntasks=1".to_string(),
-            "#SBATCH --cpus-per-task=1".to_string(),
+            format!("#SBATCH --cpus-per-task={}", self.cpus_per_task),
             format!("#SBATCH --output={}", self.slurm_dir().join(log).display()),
         ];
         if let Some(p) = &self.partition {
@@ -203,9 +208,15 @@ impl ScriptContext {
         lines.join("\n")
     }
 
-    /// `'FLOCDEM' sweep 'SWEEP' --out 'OUT'`: the start of every job's command line.
+    /// `'FLOCDEM' --threads C sweep 'SWEEP' --out 'OUT'`: the start of every job's command line.
     fn sweep_command(&self) -> String {
-        format!("{} sweep {} --out {}", shell_word(&self.flocdem), shell_word(&self.sweep), shell_word(&self.out))
+        format!(
+            "{} --threads {} sweep {} --out {}",
+            shell_word(&self.flocdem),
+            self.cpus_per_task,
+            shell_word(&self.sweep),
+            shell_word(&self.out)
+        )
     }
 
     /// The script of array `number`.
@@ -394,6 +405,7 @@ mod tests {
             out: PathBuf::from("/scratch/u/out/sweep"),
             partition: Some("short".into()),
             time: Some("0-01:30:00".into()),
+            cpus_per_task: 1,
         }
     }
 
@@ -445,11 +457,16 @@ mod tests {
             "#SBATCH --time=0-01:30:00",
             "#SBATCH --job-name=flocdem-sweep",
             "point=$((1001 + SLURM_ARRAY_TASK_ID))",
-            r#"exec '/opt/flocdem/bin/flocdem' sweep '/home/u/study'\''s/sweep.toml' --out '/scratch/u/out/sweep' --point "$point""#,
+            r#"exec '/opt/flocdem/bin/flocdem' --threads 1 sweep '/home/u/study'\''s/sweep.toml' --out '/scratch/u/out/sweep' --point "$point""#,
         ] {
             assert!(script.lines().any(|l| l == line), "no line {line:?} in\n{script}");
         }
-        assert!(!script.contains("--threads") && !script.contains("--jobs"));
+        assert!(!script.contains("--jobs"));
+        // Cores asked per job are the threads each job runs.
+        let four = ScriptContext { cpus_per_task: 4, ..context() }.array_script(1, &JobArray { offset: 0, tasks: vec![0] });
+        assert!(four.lines().any(|l| l == "#SBATCH --cpus-per-task=4"), "{four}");
+        assert!(four.contains("flocdem' --threads 4 sweep"), "{four}");
+        assert!(ScriptContext { cpus_per_task: 0, ..context() }.check().unwrap_err().to_string().contains("--cpus-per-task 0"));
         // Every #SBATCH line comes before the first command (sbatch stops reading them there).
         let first_command = script.lines().position(|l| !l.starts_with('#')).unwrap();
         assert!(script.lines().skip(first_command).all(|l| !l.starts_with("#SBATCH")));
@@ -459,7 +476,7 @@ mod tests {
     fn the_combine_script_and_submit_sh_chain_the_combine_job_on_every_array() {
         let c = context();
         let combine = c.combine_script();
-        assert!(combine.lines().any(|l| l == "exec '/opt/flocdem/bin/flocdem' sweep '/home/u/study'\\''s/sweep.toml' --out '/scratch/u/out/sweep' --combine"));
+        assert!(combine.lines().any(|l| l == "exec '/opt/flocdem/bin/flocdem' --threads 1 sweep '/home/u/study'\\''s/sweep.toml' --out '/scratch/u/out/sweep' --combine"));
         assert!(combine.contains("#SBATCH --output=/scratch/u/out/sweep/slurm/combine.log\n"));
         assert!(combine.contains("#SBATCH --kill-on-invalid-dep=yes\n"));
         let submit = c.submit_script(2);
