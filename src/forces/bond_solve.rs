@@ -3,6 +3,7 @@
 //! ([`hold_tangential`]), and the rigid start of clusters of sticking bonds
 //! ([`weld_sticking_clusters`]).
 
+use super::elastic_rolling::BondRolling;
 use super::tangential::{rolling_cap, tangential_part, within};
 use crate::theory::langevin::LangevinStep;
 use crate::geom::Vec3;
@@ -44,6 +45,16 @@ pub(super) struct Bond {
     /// Whether it holds at any load this step: its deterministic load is within its caps
     /// (see [`weld_sticking_clusters`]).
     pub(super) held: bool,
+    /// Elastic-plastic rolling law ([`super::elastic_rolling`]); `None`: rigid-plastic.
+    pub(super) elastic: Option<BondRolling>,
+    /// Whether it is in its sticking cluster's spanning tree (set by [`weld_sticking_clusters`]).
+    pub(super) tree: bool,
+    /// Elastic-plastic bonds: the deterministic rolling load of the cluster's rigid step (torque
+    /// on i, N m), the relative rolling the solve holds the pair to over the step (rad) and the
+    /// elastic angle at its end (rad).
+    pub(super) rolling_load: Vec3,
+    pub(super) rolling_target: Vec3,
+    pub(super) elastic_angle: Vec3,
 }
 
 impl Bond {
@@ -52,7 +63,8 @@ impl Bond {
     pub(super) fn new(pair: (u32, u32), radii: (f64, f64), offset: Vec3, strength: f64, bond_gap: f64, lengths: (f64, f64)) -> Bond {
         let ((i, j), (ri, rj), (min_length, max_length)) = (pair, radii, lengths);
         let (friction, rolling, force) = (Vec3::zeros(), Vec3::zeros(), 0.0);
-        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false }
+        let (elastic, tree, rolling_load, rolling_target, elastic_angle) = (None, false, Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false, elastic, tree, rolling_load, rolling_target, elastic_angle }
     }
 
     /// The pair's effective radius R* = r_i r_j / (r_i + r_j), m: the lever arm of its rolling cap.
@@ -165,16 +177,26 @@ pub(super) fn hold_tangential(
         motion.turn(i, -arm, ei, qi);
         largest = delta.norm() * mobility;
     }
-    if mu_r > 0.0 {
-        let rolling = tangential(motion.rotations[i] - motion.rotations[j]);
-        let mobility = qi.displacement_per_force() + qj.displacement_per_force();
-        let r_star = b.r_star();
-        let total = within(tangential(b.rolling) - rolling / mobility, rolling_cap(mu_r, r_star, load));
+    let mobility = qi.displacement_per_force() + qj.displacement_per_force();
+    let r_star = b.r_star();
+    if mu_r > 0.0 || b.elastic.is_some() {
+        let mut rolling = tangential(motion.rotations[i] - motion.rotations[j]);
+        // An elastic-plastic bond is held to its step's target, up to M_c unless held.
+        let cap = match b.elastic {
+            Some(law) => {
+                rolling -= tangential(b.rolling_target);
+                if b.held { f64::INFINITY } else { law.critical_moment }
+            }
+            None => rolling_cap(mu_r, r_star, load),
+        };
+        let total = within(tangential(b.rolling) - rolling / mobility, cap);
         let delta = total - b.rolling;
         b.rolling = total;
         motion.turn(i, delta, 1.0, qi);
         motion.turn(j, -delta, 1.0, qj);
         largest = largest.max(delta.norm() * mobility * r_star);
+    }
+    if mu_r > 0.0 {
         // Twisting about the line of centres, with the same coefficient.
         let twist = m.dot(&(motion.rotations[i] - motion.rotations[j]));
         let cap = rolling_cap(mu_r, r_star, load);
@@ -413,6 +435,9 @@ pub(super) fn weld_sticking_clusters(
             }
         }
         let members = &order[first..];
+        for &k in &members[1..] {
+            bonds[parent_bond[k as usize] as usize].tree = true;
+        }
         let rows = |k: u32| &edges[start[k as usize] as usize..start[k as usize + 1] as usize];
         // A bond whose offset is not the tree's path between its ends closes a loop round the
         // periodic box: the cluster is joined to its own image and cannot turn.
@@ -446,10 +471,13 @@ pub(super) fn weld_sticking_clusters(
             let (normal, friction, rolling, twist) = tree_bond_loads(fs, ts, child_is_j, n, n, if child_is_j { b.rj } else { b.ri });
             let load = (b.strength - normal).max(0.0);
             let torque_cap = rolling_cap(mu_r, b.r_star(), load);
+            // An elastic-plastic bond rolls plastically beyond M_c, and twists freely without mu_r.
+            let rolling_limit = b.elastic.map_or(torque_cap, |law| law.critical_moment);
+            b.rolling_load = rolling;
             holds &= normal <= b.strength
                 && friction.norm() <= mu * load
-                && rolling.norm() <= torque_cap
-                && twist.abs() <= torque_cap;
+                && rolling.norm() <= rolling_limit
+                && (twist.abs() <= torque_cap || mu_r == 0.0);
         });
         if !holds {
             for &k in members {

@@ -57,7 +57,8 @@
 //! `bond_solve.rs`.
 
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
-use crate::theory::dlvo::{DlvoPair, fuchs_stability_ratio};
+use super::elastic_rolling::{ElasticRolling, RollingBonds};
+use crate::theory::dlvo::{Attraction, DlvoPair, fuchs_stability_ratio};
 use crate::theory::pair::PairLaw;
 use crate::theory::vdw::CONTACT_SEPARATION;
 use super::{ForceContext, ForceModel, HasPairHistory, PairHistory};
@@ -297,6 +298,8 @@ pub struct SurfaceForces {
     counts: EncounterCounts,
     /// How the step treats each present species pair's barrier (at the species' largest radii).
     judgements: Vec<SpeciesJudgement>,
+    /// Elastic-plastic rolling of the bonds, when the scene asks for it.
+    rolling_bonds: Option<RollingBonds>,
 }
 
 /// How the step treats one species pair's barrier, for the start of a run.
@@ -454,6 +457,7 @@ impl SurfaceForces {
             zone_watch: Vec::new(),
             counts: EncounterCounts::default(),
             judgements,
+            rolling_bonds: None,
         })
     }
 
@@ -490,6 +494,12 @@ impl SurfaceForces {
     /// carries (`Bond::load`). Off (0, 0) until set; not used when contact is left to forces.
     pub fn set_contact_friction(&mut self, mu: f64, mu_r: f64) {
         (self.friction, self.rolling) = (mu, mu_r);
+    }
+
+    /// Elastic-plastic rolling on the bonds of adhesive (JKR) pairs ([`super::elastic_rolling`]),
+    /// in place of the rigid-plastic cap of `mu_r`; guards keep that cap.
+    pub fn set_elastic_rolling(&mut self, model: ElasticRolling) {
+        self.rolling_bonds = Some(RollingBonds::new(model));
     }
 
     /// Whether every pair of particles present has a law with van der Waals attraction, so that
@@ -686,11 +696,19 @@ impl SurfaceForces {
         }
         self.decide_encounters(motion, dt, rng);
         let (mu, mu_r) = if self.solve_contact { (self.friction, self.rolling) } else { (0.0, 0.0) };
-        let weld = mu > 0.0 && mu_r > 0.0;
+        let mut rolling_bonds = if self.solve_contact { self.rolling_bonds.take() } else { None };
+        if let Some(r) = &mut rolling_bonds {
+            let (laws, species, n_species) = (&self.laws, &self.species, self.n_species);
+            r.assign(&mut self.bonds, |b| work_of_adhesion(laws[pair_index(species[b.i as usize] as usize, species[b.j as usize] as usize, n_species)].as_ref()?, b));
+        }
+        let weld = mu > 0.0 && (mu_r > 0.0 || rolling_bonds.is_some());
         if weld {
             let n = self.radii.len();
             let coefficients = (self.friction, self.rolling);
             weld_sticking_clusters(&mut self.bonds, n, coefficients, (steps, rotation_steps), dt, loads, motion, &mut self.weld);
+        }
+        if let Some(r) = &rolling_bonds {
+            r.set_targets(&mut self.bonds, rotation_steps, rng);
         }
         // Warm start: last step's force on each bond that persists (a welded bond has its own).
         for b in &mut self.bonds {
@@ -727,7 +745,7 @@ impl SurfaceForces {
                     largest = largest.max(delta.abs() * mobility / b.bond_gap);
                     apply(b, delta, &end, motion);
                 }
-                if b.sticks && (mu > 0.0 || mu_r > 0.0) {
+                if b.sticks && (mu > 0.0 || mu_r > 0.0 || b.elastic.is_some()) {
                     largest = largest.max(hold_tangential(b, mu, mu_r, steps, rotation_steps, dt, motion));
                 }
             }
@@ -748,6 +766,20 @@ impl SurfaceForces {
         self.capped_solves += u64::from(!converged);
         self.last_bond_forces.clear();
         self.last_bond_forces.extend(self.bonds.iter().map(|b| ((b.i, b.j), b.force.max(0.0))));
+        if let Some(r) = &mut rolling_bonds {
+            r.keep(&self.bonds);
+        }
+        if rolling_bonds.is_some() {
+            self.rolling_bonds = rolling_bonds;
+        }
+    }
+}
+
+/// The JKR work of adhesion of bond `b` under its pair's `law` (J/m^2), if the law is adhesive.
+fn work_of_adhesion(law: &SpeciesPairLaw, b: &Bond) -> Option<f64> {
+    match law.law.attraction {
+        Some(Attraction::Adhesive(a)) => Some(a.work_of_adhesion(b.ri, b.rj)),
+        _ => None,
     }
 }
 
@@ -1008,17 +1040,26 @@ impl HasPairHistory for SurfaceForces {
     }
 
     fn history_width(&self) -> usize {
-        1
+        // With elastic-plastic rolling, also each bond's elastic angle (rad, x y z).
+        if self.rolling_bonds.is_some() { 4 } else { 1 }
     }
 
     fn pair_history(&self) -> PairHistory {
-        let mut records: Vec<(u32, u32, Vec<f64>)> = self.last_bond_forces.iter().map(|(&(i, j), &f)| (i, j, vec![f])).collect();
+        let angle = |i: u32, j: u32| self.rolling_bonds.as_ref().map(|r| r.angles.get(&(i, j)).copied().unwrap_or_else(Vec3::zeros));
+        let record = |i: u32, j: u32, f: f64| match angle(i, j) {
+            Some(u) => vec![f, u.x, u.y, u.z],
+            None => vec![f],
+        };
+        let mut records: Vec<(u32, u32, Vec<f64>)> = self.last_bond_forces.iter().map(|(&(i, j), &f)| (i, j, record(i, j, f))).collect();
         records.sort_by_key(|r| (r.0, r.1));
         PairHistory { name: self.history_name().to_string(), width: self.history_width(), records }
     }
 
     fn set_pair_history(&mut self, history: &PairHistory) {
         self.last_bond_forces = history.records.iter().map(|(i, j, f)| ((*i, *j), f[0])).collect();
+        if let Some(r) = &mut self.rolling_bonds {
+            r.angles = history.records.iter().filter(|(_, _, v)| v.len() == 4).map(|(i, j, v)| ((*i, *j), Vec3::new(v[1], v[2], v[3]))).collect();
+        }
     }
 }
 

@@ -31,6 +31,30 @@ pub enum ContactModel {
     SpringDashpot,
 }
 
+/// How adhesive bonds resist rolling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RollingModel {
+    /// Rigid up to mu_r R* F_n, rolling beyond it (`rolling_friction`).
+    #[default]
+    RigidPlastic,
+    /// Elastic up to the critical rolling moment 6 pi W R* xi_c, rolling plastically beyond it,
+    /// thermally activated ([`crate::forces::elastic_rolling`]).
+    ElasticPlastic,
+}
+
+impl RollingModel {
+    fn is_rigid_plastic(&self) -> bool {
+        *self == RollingModel::RigidPlastic
+    }
+}
+
+/// Default critical rolling displacement xi_c (m): 0.8 nm, as Wada et al. (Astrophys. J. 661
+/// (2007) 320) took it, within the 0.2-1 nm of Dominik and Tielens (Astrophys. J. 480 (1997)
+/// 647) and below the 3.2 nm Heim et al. (Phys. Rev. Lett. 83 (1999) 3328) measured for silica
+/// microspheres; no measurement for cells is known to us (docs/restructuring.md).
+pub const DEFAULT_CRITICAL_ROLLING_DISPLACEMENT: f64 = 0.8e-9;
+
 /// Constraint softness that walls keep under `spring_dashpot` (the constraint model's defaults).
 pub const WALL_NATURAL_PERIOD_STEPS: f64 = 1.0;
 pub const WALL_DAMPING_RATIO: f64 = 1.0;
@@ -52,6 +76,13 @@ pub struct ContactSection {
     /// Rolling resistance coefficient mu_r: |T_r| <= mu_r R* |F_n| (default 0.1; 0 switches it off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rolling_friction: Option<f64>,
+    /// How adhesive bonds resist rolling: `"rigid_plastic"` (default, `rolling_friction`) or
+    /// `"elastic_plastic"` (constraint model with JKR adhesion and friction only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling: Option<RollingModel>,
+    /// `elastic_plastic` only: critical rolling displacement xi_c, m (default 0.8 nm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub critical_rolling_displacement: Option<f64>,
     /// Constraint only. Contact softness: the constraint's natural period in time steps (default 1).
     /// Larger is softer; the steady overlap under a load F is about F (T dt)^2 / (4 pi^2 M), M
     /// Rapier's effective mass.
@@ -85,6 +116,11 @@ pub struct Contact {
     pub restitution: f64,
     pub friction: f64,
     pub rolling_friction: f64,
+    #[serde(skip_serializing_if = "RollingModel::is_rigid_plastic")]
+    pub rolling: RollingModel,
+    /// Set under `elastic_plastic` only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub critical_rolling_displacement: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub natural_period_steps: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -106,6 +142,8 @@ impl ContactSection {
             restitution: self.restitution.unwrap_or(0.0),
             friction: self.friction.unwrap_or(0.3),
             rolling_friction: self.rolling_friction.unwrap_or(0.1),
+            rolling: self.rolling.unwrap_or_default(),
+            critical_rolling_displacement: None,
             natural_period_steps: None,
             damping_ratio: None,
             stiffness: None,
@@ -117,6 +155,7 @@ impl ContactSection {
         check_range("contact.friction", common.friction, 0.0, true, 10.0, "")?;
         check_range("contact.rolling_friction", common.rolling_friction, 0.0, true, 10.0, "")?;
         check_range("contact.max_overlap", common.max_overlap, 0.0, false, 1.0, "(fraction of R*)")?;
+        let common = self.with_rolling(common)?;
         let only = |key: &str, given: bool, other: &str| -> Result<(), KeyError> {
             if given {
                 return Err(KeyError::new(
@@ -169,6 +208,33 @@ impl ContactSection {
         }
     }
 
+    /// `common` with the rolling model's keys checked and filled in.
+    fn with_rolling(&self, common: Contact) -> Result<Contact, KeyError> {
+        if common.rolling == RollingModel::RigidPlastic {
+            if self.critical_rolling_displacement.is_some() {
+                return Err(KeyError::new(
+                    "contact.critical_rolling_displacement",
+                    "is only allowed with contact.rolling = \"elastic_plastic\"",
+                ));
+            }
+            return Ok(common);
+        }
+        if common.model != ContactModel::Constraint {
+            return Err(KeyError::new(
+                "contact.rolling",
+                "= \"elastic_plastic\" needs model = \"constraint\" (its bonds are solved in the bond solve)",
+            ));
+        }
+        if common.friction == 0.0 {
+            return Err(KeyError::new(
+                "contact.friction",
+                "is 0: rolling = \"elastic_plastic\" needs friction above 0 (its rolling angle is that of contacts without slip)",
+            ));
+        }
+        let xi = self.critical_rolling_displacement.unwrap_or(DEFAULT_CRITICAL_ROLLING_DISPLACEMENT);
+        check_range("contact.critical_rolling_displacement", xi, 0.0, false, 1e-7, "m")?;
+        Ok(Contact { critical_rolling_displacement: Some(xi), ..common })
+    }
 }
 
 impl Contact {

@@ -20,7 +20,7 @@ mod run;
 mod species;
 
 pub use analysis::Analysis;
-pub use contact::{Contact, ContactModel, ContactSection};
+pub use contact::{Contact, ContactModel, ContactSection, RollingModel};
 pub use domain::{Boundary, Domain, DomainSection};
 pub use fluid::{Brownian, BrownianSection, Fluid, FluidSection, Gravity, GravitySection};
 pub use output::{Output, OutputSection};
@@ -196,6 +196,13 @@ impl Scene {
             analysis: Analysis::default(),
         };
         interactions::fill_surface_sections(self, &mut resolved, scene_dir)?;
+        let jkr = resolved.interactions.as_ref().and_then(|i| i.jkr.as_ref()).is_some_and(|j| j.enabled == Some(true));
+        if resolved.contact.rolling == contact::RollingModel::ElasticPlastic && !jkr {
+            return Err(KeyError::new(
+                "contact.rolling",
+                "= \"elastic_plastic\" needs JKR adhesion (interactions.jkr.enabled = true): its critical rolling moment 6 pi W R* xi_c needs the work of adhesion W",
+            ));
+        }
         resolved.run = self.run.resolve(&resolved)?;
         limits::check(&resolved)?;
         resolved.output = self.output.resolve(&resolved.run)?;

@@ -15,5 +15,6 @@ pub mod kinetics;
 pub mod langevin;
 pub mod pair;
 pub mod particle;
+pub mod plastic_rolling;
 pub mod quadrature;
 pub mod vdw;

@@ -3,6 +3,7 @@
 //! who solves particle contacts, and the refusals of a step or a start the run could not resolve.
 
 use super::*;
+use crate::forces::elastic_rolling::ElasticRolling;
 
 impl World {
     /// Builds the world of a resolved scene, placing particles at random without overlap.
@@ -89,6 +90,10 @@ impl World {
                 surface.leave_contact_to_forces();
             } else {
                 surface.set_contact_friction(contact.friction, contact.rolling_friction);
+                if let Some(critical_displacement) = contact.critical_rolling_displacement {
+                    let kt = if rotational_brownian { kt } else { 0.0 };
+                    surface.set_elastic_rolling(ElasticRolling { critical_displacement, kt, planar });
+                }
                 if routing.all_pairs(ContactSolver::BondSolve) {
                     surface.take_all_contacts();
                 }

@@ -1,0 +1,247 @@
+//! Thermal restructuring of adhesive bonds with elastic-plastic rolling
+//! (`[contact] rolling = "elastic_plastic"`, `src/forces/elastic_rolling.rs`,
+//! docs/restructuring.md): a bonded trimer's bending fluctuates with the variance of its rolling
+//! stiffness at a quarter, one and four times the default step; a planar chain restructures at
+//! the same rate at the three steps, the model's; the plastic-rolling rate the model uses is the
+//! one of a finely stepped elastic-plastic bond; and the rigid limit stays reachable.
+//!
+//! Geometry: planar chains of equal spheres (radius a, R* = a/2) along x, bonded at contact,
+//! with friction (no slip). With no slip, a bond's line of centres turns at the mean of its two
+//! spheres' angular velocities, so the turning angle tau at an inner sphere (between the
+//! directions of its two bonds) changes by (theta_next - theta_previous)/2 = -(rho_1 + rho_2)/2,
+//! rho the two bonds' rolling angles (relative rotations). Each bond's elastic rolling angle has
+//! variance kT/k in equilibrium (energy k rho^2 / 2, k = 6 pi W R*^2), the two independent, so
+//! <tau^2> = kT / (2k); each bond's rest orientation diffuses at D_eff = D F(b) (D = 2 kT /
+//! gamma_r for the relative rotation of two spheres, gamma_r = 8 pi mu a^3), so tau diffuses at
+//! D_eff / 2 = kT F(b) / gamma_r.
+
+mod common;
+
+use flocdem::geom::Vec3;
+use flocdem::theory::plastic_rolling::plastic_diffusion_factor;
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use std::f64::consts::PI;
+
+const A: f64 = 0.5e-6;
+const VISCOSITY: f64 = 0.89e-3;
+const KT: f64 = 1.380649e-23 * 298.15;
+/// Work of adhesion of the scenes (J/m^2), a weak cell-cell adhesion.
+const W: f64 = 1e-3;
+/// Centre spacing of the chains' starting lattice (m): 20 radii, no two chains meet.
+const SPACING: f64 = 20.0 * A;
+
+/// Rolling stiffness of the pair, 6 pi W R*^2, N m/rad.
+fn stiffness() -> f64 {
+    6.0 * PI * W * (0.5 * A).powi(2)
+}
+
+fn scene_text(chains: usize, length: usize, dt: &str, contact: &str) -> String {
+    let per_side = (chains as f64).sqrt().ceil();
+    let (edge, count) = (per_side * SPACING, chains * length);
+    format!(
+        r#"
+        [[species]]
+        count = {count}
+        radius = {A:e}
+        density = 1050.0
+        [fluid]
+        viscosity = {VISCOSITY:e}
+        [gravity]
+        enabled = false
+        [domain]
+        planar = true
+        boundary = "periodic"
+        size = [{edge:e}, {edge:e}]
+        [interactions.vdw]
+        enabled = true
+        hamaker_constant = 1e-20
+        [interactions.edl]
+        enabled = false
+        [interactions.jkr]
+        enabled = true
+        zone = "fixed"
+        work_of_adhesion = {W:e}
+        [contact]
+        {contact}
+        [run]
+        dt = {dt}
+        steps = 1
+        seed = 5
+        "#
+    )
+}
+
+/// The default (auto) step of the chain scenes.
+fn default_dt() -> f64 {
+    common::scene(&scene_text(25, 4, "\"auto\"", "rolling = \"elastic_plastic\"")).run.dt()
+}
+
+/// Turning angles of `chains` straight chains of `length` spheres (1 nm gaps, closed in the
+/// first step) at step `dt` over `duration` s, sampled every `every_s` s: per chain, per inner
+/// sphere, the series (rad).
+fn turning_angles(chains: usize, length: usize, contact: &str, dt: f64, duration: f64, every_s: f64) -> Vec<Vec<Vec<f64>>> {
+    let s = common::scene(&scene_text(chains, length, &format!("{dt:e}"), contact));
+    let mut start = Vec::new();
+    for site in flocdem::validation::scenes::lattice(chains, SPACING, true) {
+        for k in 0..length {
+            let x = (k as f64 - 0.5 * (length - 1) as f64) * (2.0 * A + 1e-9);
+            start.push(site + Vec3::new(x, 0.0, 0.0));
+        }
+    }
+    let mut w = common::world_with(&s, start.clone(), A);
+    let every = ((every_s / dt).round() as usize).max(1);
+    let steps = (duration / dt).round() as usize;
+    let mut angles = vec![vec![Vec::new(); length - 2]; chains];
+    w.step().unwrap(); // the bonds close to contact
+    for step in 1..=steps {
+        w.step().unwrap();
+        if step % every != 0 {
+            continue;
+        }
+        let d = w.displacements();
+        let at = |k: usize| start[k] + d[k];
+        for (c, chain) in angles.iter_mut().enumerate() {
+            for (joint, series) in chain.iter_mut().enumerate() {
+                let k = c * length + joint + 1;
+                let (before, after) = (at(k) - at(k - 1), at(k + 1) - at(k));
+                series.push((before.x * after.y - before.y * after.x).atan2(before.dot(&after)));
+            }
+        }
+    }
+    angles
+}
+
+/// Variance of a series about its mean.
+fn variance(x: &[f64]) -> f64 {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (x.len() - 1) as f64
+}
+
+/// Mean and standard error of independent values.
+fn mean_and_error(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    (mean, (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt())
+}
+
+#[test]
+fn a_bonded_trimers_bending_variance_is_kt_over_twice_the_rolling_stiffness_at_three_steps() {
+    // Critical displacement 3 nm: theta_c = 0.012 rad, 6.4 standard deviations of the elastic
+    // angle (plastic rolling e^-20 rarer than at the default): the elastic fluctuation alone.
+    let contact = "rolling = \"elastic_plastic\"\ncritical_rolling_displacement = 3e-9";
+    let expected = KT / (2.0 * stiffness());
+    let dt0 = default_dt();
+    // 36 trimers for 2500 steps, sampled every step. Each trimer's variance over its run is
+    // independent of the others'; the standard error is taken from their spread (so it includes
+    // the samples' autocorrelation: the bending mode relaxes in gamma_r / (2k) = 1.2 us, a
+    // twentieth of dt/4). Measured 0.3-0.7 %, so the 5 % claim is tested with a chance failure
+    // far below 1e-6.
+    for factor in [0.25, 1.0, 4.0] {
+        let dt = factor * dt0;
+        let angles = turning_angles(36, 3, contact, dt, 2500.0 * dt, dt);
+        // About each trimer's own mean: its rest angle is set while its bonds close in the first
+        // steps, freely bent by the noise (a few hundredths of a radian).
+        let per_trimer: Vec<f64> = angles.iter().map(|c| variance(&c[0])).collect();
+        let (ms, error) = mean_and_error(&per_trimer);
+        eprintln!(
+            "dt = {:.3e} s: var tau = {ms:.4e} rad^2 +- {error:.1e}, kT/(2k) = {expected:.4e}: ratio {:.4} +- {:.4}",
+            factor * dt0,
+            ms / expected,
+            error / expected
+        );
+        assert!(error < 0.015 * expected, "standard error {error:e} too large for the 5 % claim");
+        assert!((ms / expected - 1.0).abs() < 0.05, "<tau^2> {ms:e} at dt {:e}, kT/(2k) {expected:e}", factor * dt0);
+    }
+    // The rigid limit (rigid-plastic rolling, the default) stays: no bending beyond round-off.
+    let angles = turning_angles(4, 3, "", dt0, 0.01, dt0);
+    let largest = angles.iter().flat_map(|c| c[0].iter().map(|t| t - c[0][0])).fold(0.0f64, |m, t| m.max(t.abs()));
+    assert!(largest * largest < 1e-6 * expected, "rigid trimer bent by {largest:e} rad");
+}
+
+/// Restructuring rate of the turning angles, rad^2/s: (MSD(lag2) - MSD(lag1)) / (2 (lag2 -
+/// lag1)) over all windows, which takes the elastic part (decorrelated within lag1) out; per
+/// chain (its joints pooled), mean and standard error over the chains.
+fn restructuring_rate(angles: &[Vec<Vec<f64>>], every_s: f64, (lag1, lag2): (usize, usize)) -> (f64, f64) {
+    let msd = |s: &[f64], lag: usize| (0..s.len() - lag).map(|t| (s[t + lag] - s[t]).powi(2)).sum::<f64>() / (s.len() - lag) as f64;
+    let per_chain: Vec<f64> = angles
+        .iter()
+        .map(|c| c.iter().map(|s| (msd(s, lag2) - msd(s, lag1)) / (2.0 * (lag2 - lag1) as f64 * every_s)).sum::<f64>() / c.len() as f64)
+        .collect();
+    mean_and_error(&per_chain)
+}
+
+#[test]
+fn a_planar_chain_restructures_at_the_same_rate_at_three_steps() {
+    // The default critical displacement, 0.8 nm: theta_c = 3.2e-3 rad, well depth
+    // b = k theta_c^2 / (2 kT) = 1.46 kT: cells this weakly adhesive restructure.
+    let contact = "rolling = \"elastic_plastic\"";
+    let dt0 = default_dt();
+    let theta_c = 0.8e-9 / (0.5 * A);
+    let depth = stiffness() * theta_c * theta_c / (2.0 * KT);
+    let model = KT * plastic_diffusion_factor(depth, true) / (8.0 * PI * VISCOSITY * A.powi(3));
+    // 25 chains of 4 for 0.3 s, sampled every 4 dt0 (the coarsest step); lags 5 and 25 samples.
+    // The rate's standard error comes from the spread of the 25 chains' (independent) rates.
+    let every_s = 4.0 * dt0;
+    let lags = (5, 25);
+    let mut rates = Vec::new();
+    for factor in [0.25, 1.0, 4.0] {
+        let angles = turning_angles(25, 4, contact, factor * dt0, 0.3, every_s);
+        let (rate, error) = restructuring_rate(&angles, every_s, lags);
+        eprintln!("dt = {:.3e} s: restructuring rate {rate:.4} +- {error:.4} rad^2/s (model kT F(b)/gamma_r = {model:.4}, b = {depth:.3})", factor * dt0);
+        assert!(error < 0.1 * rate, "standard error {error} of rate {rate} too large");
+        rates.push((rate, error));
+    }
+    for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+        let ((ra, ea), (rb, eb)) = (rates[a], rates[b]);
+        assert!((ra - rb).abs() < 3.0 * ea.hypot(eb), "rates {ra} +- {ea} and {rb} +- {eb} differ");
+    }
+    let (rate, error) = rates[1];
+    assert!((rate - model).abs() < 3.0 * error, "rate {rate} +- {error} at the default step, model {model}");
+}
+
+#[test]
+fn plastic_rolling_diffusion_matches_a_finely_stepped_elastic_plastic_bond() {
+    // One rolling component in units kT = k = gamma = 1 (relaxation time 1, D = 1): u steps by
+    // Euler-Maruyama at h, and where |u| passes theta_c the rest orientation takes the excess
+    // (u is put back on theta_c). The total angle's diffusion is (MSD(25) - MSD(5)) / 40 (the
+    // bounded elastic part cancels), MSDs over all origins of a 1.2e5-long run sampled every
+    // unit, in 10 segments whose spread gives the standard error; at h = 1e-3 and 2.5e-4,
+    // extrapolated to h = 0 (the projection misses crossings within a step: an O(sqrt h) error,
+    // -6 % at h = 1e-3 for b = 0.5), against F(b). Standard error of the extrapolation 2-4 %.
+    for depth in [0.5f64, 1.5] {
+        let theta_c = (2.0 * depth).sqrt();
+        let measure = |h: f64, seed: u64| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let per_unit = (1.0 / h).round() as usize;
+            let (mut u, mut rest) = (0.0f64, 0.0f64);
+            let noise = (2.0 * h).sqrt();
+            let (segments, length) = (10, 12_000);
+            let mut rates = Vec::with_capacity(segments);
+            for _ in 0..segments {
+                let mut series = Vec::with_capacity(length);
+                for _ in 0..length {
+                    for _ in 0..per_unit {
+                        let z: f64 = StandardNormal.sample(&mut rng);
+                        u += -u * h + noise * z;
+                        if u.abs() > theta_c {
+                            rest += u - theta_c.copysign(u);
+                            u = theta_c.copysign(u);
+                        }
+                    }
+                    series.push(rest + u);
+                }
+                let msd = |lag: usize| (0..length - lag).map(|t| (series[t + lag] - series[t]).powi(2)).sum::<f64>() / (length - lag) as f64;
+                rates.push((msd(25) - msd(5)) / 40.0);
+            }
+            mean_and_error(&rates)
+        };
+        let ((coarse, ce), (fine, fe)) = (measure(1e-3, 1), measure(2.5e-4, 2));
+        let extrapolated = 2.0 * fine - coarse;
+        let error = (2.0 * fe).hypot(ce);
+        let f = plastic_diffusion_factor(depth, true);
+        eprintln!("b = {depth}: D_eff {coarse:.4} +- {ce:.4} (h 1e-3), {fine:.4} +- {fe:.4} (h 2.5e-4), extrapolated {extrapolated:.4} +- {error:.4}; F(b) = {f:.4}");
+        assert!(error < 0.06 * f, "b = {depth}: standard error {error} too large");
+        assert!((extrapolated - f).abs() < 4.0 * error, "b = {depth}: D_eff {extrapolated} +- {error}, F(b) {f}");
+    }
+}
