@@ -413,3 +413,15 @@ fn a_run_behind_a_barrier_resumes_exactly_with_the_encounter_models_draws() {
     assert_eq!(summary["encounters"]["pairs"][0]["treatment"], "encounter_model", "{}", summary["encounters"]);
     assert!(summary["encounters"]["counts"]["approaches"].as_u64().unwrap() > 0, "{}", summary["encounters"]);
 }
+
+#[test]
+fn a_run_with_elastic_plastic_rolling_resumes_exactly_with_its_bonds_elastic_angles() {
+    // The bonds' elastic rolling angles are pair history (4 values per pair) in the checkpoint.
+    let tmp = tempfile::tempdir().unwrap();
+    let text = bonded_scene("elastic", "planar = true\nboundary = \"periodic\"", 150, "pH = 2.5\nionic_strength_mol_per_l = 0.1")
+        + "[contact]\nrolling = \"elastic_plastic\"\n";
+    assert_resumes_exactly_after_each_checkpoint(tmp.path(), "elastic", &text);
+    let timeseries = std::fs::read_to_string(tmp.path().join("elastic_whole/timeseries.csv")).unwrap();
+    let contacts: f64 = timeseries.lines().last().unwrap().split(',').nth(2).unwrap().parse().unwrap();
+    assert!(contacts > 0.0, "no bond formed, the test would not test elastic bonds");
+}

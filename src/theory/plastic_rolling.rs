@@ -27,7 +27,7 @@ const FROZEN_DEPTH: f64 = 300.0;
 /// F(b) = D_eff / D of a bond whose well is `depth` = k theta_c^2 / (2 kT) deep at its critical
 /// angle: one rolling component in a `planar` scene, two (the tangent plane) otherwise.
 pub fn plastic_diffusion_factor(depth: f64, planar: bool) -> f64 {
-    if !(depth < FROZEN_DEPTH) {
+    if depth.is_nan() || depth >= FROZEN_DEPTH {
         return 0.0;
     }
     if planar { one_component(depth) } else { two_components(depth) }
@@ -86,7 +86,7 @@ mod tests {
             assert!((plastic_diffusion_factor(1e-6, planar) - 1.0).abs() < 1e-5, "planar {planar}");
         }
         // Planar, b >> 1: exp(-b) / sqrt(pi b) (1 + O(1/b)).
-        let b = 40.0;
+        let b = 40.0f64;
         let asymptote = (-b).exp() / (std::f64::consts::PI * b).sqrt();
         let f = plastic_diffusion_factor(b, true);
         assert!((f / asymptote - 1.0).abs() < 0.05, "F({b}) = {f:e}, asymptote {asymptote:e}");
