@@ -66,7 +66,7 @@ fn many_aggregates() -> ParticleSet {
 
 /// Median wall time (s) of one unit of `work` in each of `BLOCKS` blocks per thread count,
 /// blocks of 1 thread and `all` threads alternating.
-fn alternate(all: usize, mut work: impl FnMut() -> f64) -> (f64, f64) {
+fn alternate(all: usize, mut work: impl FnMut() -> f64 + Send) -> (f64, f64) {
     let pools: Vec<rayon::ThreadPool> =
         [1, all].iter().map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap()).collect();
     let (mut one, mut many) = (Vec::new(), Vec::new());

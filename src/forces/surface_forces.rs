@@ -674,13 +674,11 @@ impl SurfaceForces {
         let neighbours = &mut self.neighbours;
         let search = self.max_reach + skin;
         let grid = CellGrid::new(positions, search, Some(ctx.sim_box));
-        grid.for_each_pair(positions, search, |i, j, _| {
+        *neighbours = grid.collect_pairs(positions, search, |i, j, _| {
             let (pi, pj) = (&props[i], &props[j]);
-            let Some(law) = &laws[pair_index(pi.species as usize, pj.species as usize, n_species)] else { return };
+            let law = laws[pair_index(pi.species as usize, pj.species as usize, n_species)].as_ref()?;
             let reach = pi.radius + pj.radius + law.cutoff_gap + skin;
-            if ctx.sim_box.minimum_image(&positions[i], &positions[j]).norm_squared() < reach * reach {
-                neighbours.push((i as u32, j as u32));
-            }
+            (ctx.sim_box.minimum_image(&positions[i], &positions[j]).norm_squared() < reach * reach).then_some((i as u32, j as u32))
         });
         self.built_at = positions.to_vec();
         self.rebuilds += 1;

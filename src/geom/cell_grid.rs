@@ -56,9 +56,11 @@ impl CellGrid {
             cells: HashMap::default(),
             runs: Vec::new(),
         };
-        let keys: Vec<[i64; 3]> = positions.iter().map(|p| grid.key(p)).collect();
+        use rayon::prelude::*;
+        let keys: Vec<[i64; 3]> = positions.par_iter().with_min_len(CELLS_PER_TASK).map(|p| grid.key(p)).collect();
         let mut order: Vec<u32> = (0..positions.len() as u32).collect();
-        order.sort_unstable_by_key(|&i| (keys[i as usize], i));
+        // (key, index) orders totally: any sort, on any threads, gives this order.
+        order.par_sort_unstable_by_key(|&i| (keys[i as usize], i));
         let mut cells = HashMap::with_capacity_and_hasher(positions.len() / 2 + 1, Default::default());
         let mut start = 0usize;
         while start < order.len() {
@@ -101,66 +103,94 @@ impl CellGrid {
 
     /// Calls `f(i, j, d)` once for every pair `i < j` whose centre separation `d = x_j - x_i`
     /// (minimum image) is shorter than `cutoff` (at most the cutoff the grid was built with).
-    pub fn for_each_pair(
+    pub fn for_each_pair(&self, positions: &[Vec3], cutoff: f64, mut f: impl FnMut(usize, usize, Vec3)) {
+        for run in &self.runs {
+            self.pairs_from_run(run, positions, cutoff, &mut f);
+        }
+    }
+
+    /// What `f(i, j, d)` keeps of every pair [`CellGrid::for_each_pair`] visits, in the order it
+    /// visits them, computed in parallel over blocks of cells (the result does not depend on
+    /// the threads).
+    pub fn collect_pairs<T: Send>(
         &self,
         positions: &[Vec3],
         cutoff: f64,
-        mut f: impl FnMut(usize, usize, Vec3),
-    ) {
+        f: impl Fn(usize, usize, Vec3) -> Option<T> + Sync,
+    ) -> Vec<T> {
+        use rayon::prelude::*;
+        let blocks: Vec<Vec<T>> = self
+            .runs
+            .par_chunks(CELLS_PER_TASK)
+            .map(|runs| {
+                let mut kept = Vec::new();
+                for run in runs {
+                    self.pairs_from_run(run, positions, cutoff, &mut |i, j, d| kept.extend(f(i, j, d)));
+                }
+                kept
+            })
+            .collect();
+        blocks.into_iter().flatten().collect()
+    }
+
+    /// The pairs of one occupied cell with itself and the neighbouring cells of higher key.
+    fn pairs_from_run(&self, &(key, s, e): &([i64; 3], u32, u32), positions: &[Vec3], cutoff: f64, f: &mut impl FnMut(usize, usize, Vec3)) {
         debug_assert!(cutoff <= self.cutoff * (1.0 + 1e-12));
         let cutoff2 = cutoff * cutoff;
-        let mut neighbour_keys: Vec<[i64; 3]> = Vec::with_capacity(27);
+        let mut neighbour_keys: [[i64; 3]; 27] = [[0; 3]; 27];
+        let mut count = 0;
         let short_period = self.wrap_cells.iter().any(|&n| n > 0 && n < 3);
-        for &(key, s, e) in &self.runs {
-            let key = &key;
-            neighbour_keys.clear();
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let off = [dx, dy, dz];
-                        let nk: [i64; 3] = std::array::from_fn(|k| {
-                            let c = key[k] + off[k];
-                            if self.wrap_cells[k] > 0 {
-                                c.rem_euclid(self.wrap_cells[k])
-                            } else {
-                                c
-                            }
-                        });
-                        // Fewer than three cells per period: offsets -1 and +1 name one cell.
-                        if !short_period || !neighbour_keys.contains(&nk) {
-                            neighbour_keys.push(nk);
+        let key = &key;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let off = [dx, dy, dz];
+                    let nk: [i64; 3] = std::array::from_fn(|k| {
+                        let c = key[k] + off[k];
+                        if self.wrap_cells[k] > 0 {
+                            c.rem_euclid(self.wrap_cells[k])
+                        } else {
+                            c
                         }
+                    });
+                    // Fewer than three cells per period: offsets -1 and +1 name one cell.
+                    if !short_period || !neighbour_keys[..count].contains(&nk) {
+                        neighbour_keys[count] = nk;
+                        count += 1;
                     }
                 }
             }
-            let members = &self.order[s as usize..e as usize];
-            for nk in &neighbour_keys {
-                // Each unordered pair of cells once, from the lower key (neighbourhood is
-                // symmetric, also through the periodic wrap).
-                if nk < key {
-                    continue;
-                }
-                let Some(&(ns, ne)) = self.cells.get(nk) else {
-                    continue;
-                };
-                let others = &self.order[ns as usize..ne as usize];
-                let same_cell = nk == key;
-                for &i in members {
-                    for &j in others {
-                        if same_cell && i >= j {
-                            continue;
-                        }
-                        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
-                        let d = self.separation(&positions[lo as usize], &positions[hi as usize]);
-                        if d.norm_squared() < cutoff2 {
-                            f(lo as usize, hi as usize, d);
-                        }
+        }
+        let members = &self.order[s as usize..e as usize];
+        for nk in &neighbour_keys[..count] {
+            // Each unordered pair of cells once, from the lower key (neighbourhood is
+            // symmetric, also through the periodic wrap).
+            if nk < key {
+                continue;
+            }
+            let Some(&(ns, ne)) = self.cells.get(nk) else {
+                continue;
+            };
+            let others = &self.order[ns as usize..ne as usize];
+            let same_cell = nk == key;
+            for &i in members {
+                for &j in others {
+                    if same_cell && i >= j {
+                        continue;
+                    }
+                    let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+                    let d = self.separation(&positions[lo as usize], &positions[hi as usize]);
+                    if d.norm_squared() < cutoff2 {
+                        f(lo as usize, hi as usize, d);
                     }
                 }
             }
         }
     }
 }
+
+/// Occupied cells per rayon task in [`CellGrid::collect_pairs`].
+const CELLS_PER_TASK: usize = 64;
 
 #[cfg(test)]
 mod tests {
@@ -193,6 +223,19 @@ mod tests {
         (0..n)
             .map(|_| Vec3::new(next() * scale, next() * scale, next() * scale))
             .collect()
+    }
+
+    #[test]
+    fn collected_pairs_come_in_the_order_the_serial_visit_gives() {
+        let p = lcg_points(3000, 20.0);
+        let b = SimBox { lo: Vec3::zeros(), hi: Vec3::new(20.0, 20.0, 20.0), periodic: [true, true, true] };
+        let g = CellGrid::new(&p, 1.3, Some(&b));
+        let mut serial = Vec::new();
+        g.for_each_pair(&p, 1.3, |i, j, _| serial.push((i, j)));
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let parallel = pool.install(|| g.collect_pairs(&p, 1.3, |i, j, _| Some((i, j))));
+        assert!(serial.len() > 1000, "{} pairs", serial.len());
+        assert_eq!(parallel, serial);
     }
 
     #[test]
