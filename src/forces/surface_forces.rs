@@ -797,6 +797,32 @@ impl SurfaceForces {
             }
         }
         self.capped_solves += u64::from(!converged);
+        if !converged {
+            // An unconverged solve (constraints asking more than they can give, as when a capture
+            // lands a third particle on a bonded pair) may have left pairs overlapping, by tens of
+            // nm: sweeps of non-penetration alone, which spheres can always meet, push every
+            // constrained pair back out to contact. Its bonds may stay open by what the capped
+            // solve left, and close over the next steps.
+            for _ in 0..MAX_BOND_SWEEPS {
+                let mut deepest = 0.0f64;
+                for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
+                    let (i, j) = (b.i as usize, b.j as usize);
+                    let mobility = steps[i].displacement_per_force() + steps[j].displacement_per_force();
+                    let end = b.offset + (motion.handed[j] - motion.handed[i]) * dt;
+                    let length = end.norm();
+                    if length == 0.0 || length >= b.min_length {
+                        continue;
+                    }
+                    let delta = (length - b.min_length) / mobility;
+                    b.force += delta;
+                    deepest = deepest.max((b.min_length - length) / b.bond_gap);
+                    apply(b, delta, &end, motion);
+                }
+                if deepest <= BOND_TOLERANCE {
+                    break;
+                }
+            }
+        }
         self.last_bond_forces.clear();
         self.last_bond_forces.extend(self.bonds.iter().map(|b| ((b.i, b.j), b.force.max(0.0))));
         if let Some(r) = &mut rolling_bonds {
