@@ -89,23 +89,27 @@ impl World {
     /// its thermal noise can (8 standard deviations): the step cannot resolve its forces, and
     /// contacts would be passed through. Checked on the final step, after the implicit bonds.
     pub(super) fn check_drift(&mut self) -> Result<()> {
-        for i in 0..self.bodies.len() {
-            let moved = self.handed_linvel[i].norm() * self.dt;
-            let allowed = MAX_DRIFT_FRACTION * self.radii[i] + 8.0 * self.translation_steps[i].displacement_noise();
-            if moved > allowed || !moved.is_finite() {
-                let what = if moved.is_finite() {
-                    format!(
-                        "its forces would move it by {moved:.3e} m in one step, {:.0} % of its radius (allowed {:.0} % plus its thermal step): lower dt",
-                        100.0 * moved / self.radii[i],
-                        100.0 * MAX_DRIFT_FRACTION
-                    )
-                } else {
-                    "its force became non-finite".to_string()
-                };
-                return Err(self.blow_up(i, what));
-            }
-        }
-        Ok(())
+        let (handed, radii, steps, dt) = (&self.handed_linvel, &self.radii, &self.translation_steps, self.dt);
+        let too_far = |i: usize| {
+            let moved = handed[i].norm() * dt;
+            let allowed = MAX_DRIFT_FRACTION * radii[i] + 8.0 * steps[i].displacement_noise();
+            moved > allowed || !moved.is_finite()
+        };
+        // The first such particle, as a serial scan would find it.
+        let Some(i) = (0..self.bodies.len()).into_par_iter().with_min_len(PARTICLES_PER_TASK).find_first(|&i| too_far(i)) else {
+            return Ok(());
+        };
+        let moved = self.handed_linvel[i].norm() * self.dt;
+        let what = if moved.is_finite() {
+            format!(
+                "its forces would move it by {moved:.3e} m in one step, {:.0} % of its radius (allowed {:.0} % plus its thermal step): lower dt",
+                100.0 * moved / self.radii[i],
+                100.0 * MAX_DRIFT_FRACTION
+            )
+        } else {
+            "its force became non-finite".to_string()
+        };
+        Err(self.blow_up(i, what))
     }
 
     /// The exact drag + Brownian update, then the implicit stages on the free step: adhesive
@@ -186,19 +190,33 @@ impl World {
     /// The read-back when Rapier holds the bodies only: each particle moves by its step's
     /// displacement and turns by its rotation, as a Rapier step without contacts would move it.
     pub(super) fn advance_without_rapier(&mut self) -> Result<()> {
-        for i in 0..self.bodies.len() {
-            let p = self.unwrapped[i] + self.handed_linvel[i] * self.dt;
-            let (v, w) = (self.end_velocity[i], self.end_angular_velocity[i]);
-            if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite()) && w.iter().all(|x| x.is_finite())) {
-                return Err(self.blow_up(i, "its position or velocity became non-finite".to_string()));
-            }
-            self.orientations[i] = (Rotation::from_scaled_axis(to_rapier(&self.rotations[i])) * self.orientations[i]).normalize();
-            self.displacements[i] += p - self.unwrapped[i];
-            self.unwrapped[i] = p;
-            self.positions[i] = self.sim_box.wrap(&p);
-            self.velocities[i] = v;
-            self.angular_velocities[i] = w;
+        let (handed, rotations, end_v, end_w, dt) =
+            (&self.handed_linvel, &self.rotations, &self.end_velocity, &self.end_angular_velocity, self.dt);
+        let finite = |i: usize| {
+            let p = self.unwrapped[i] + handed[i] * dt;
+            p.iter().chain(end_v[i].iter()).chain(end_w[i].iter()).all(|x| x.is_finite())
+        };
+        // The first non-finite particle, as a serial scan would find it; nothing moved then.
+        if let Some(i) = (0..self.bodies.len()).into_par_iter().with_min_len(PARTICLES_PER_TASK).find_first(|&i| !finite(i)) {
+            return Err(self.blow_up(i, "its position or velocity became non-finite".to_string()));
         }
+        let sim_box = &self.sim_box;
+        self.unwrapped
+            .par_iter_mut()
+            .zip(self.positions.par_iter_mut())
+            .zip(self.displacements.par_iter_mut())
+            .zip(self.orientations.par_iter_mut())
+            .enumerate()
+            .with_min_len(PARTICLES_PER_TASK)
+            .for_each(|(i, (((unwrapped, position), displacement), orientation))| {
+                let p = *unwrapped + handed[i] * dt;
+                *orientation = (Rotation::from_scaled_axis(to_rapier(&rotations[i])) * *orientation).normalize();
+                *displacement += p - *unwrapped;
+                *unwrapped = p;
+                *position = sim_box.wrap(&p);
+            });
+        self.velocities.copy_from_slice(&self.end_velocity);
+        self.angular_velocities.copy_from_slice(&self.end_angular_velocity);
         Ok(())
     }
 
@@ -221,6 +239,10 @@ impl World {
         });
     }
 }
+
+/// Particles per rayon task in the per-particle loops without draws: below this a loop stays
+/// on one thread (a task's overhead, about a microsecond, is then more than its work).
+const PARTICLES_PER_TASK: usize = 512;
 
 /// Particles whose Brownian draws share one stream, in particle order: the unit of parallel
 /// work of the Langevin update (a few microseconds) and of the noise's layout, fixed so that
