@@ -85,6 +85,25 @@ pub struct RowCounts {
     pub skipped_out_of_domain: usize,
 }
 
+impl std::fmt::Display for RowCounts {
+    /// `44 rows read, 0 used; left out: 40 below --min-particles, 4 with an empty cell` (only the
+    /// reasons that left rows out).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} rows read, {} used", self.read, self.used)?;
+        let reasons = [
+            (self.skipped_small, "below --min-particles"),
+            (self.skipped_empty, "with an empty cell"),
+            (self.skipped_earlier_time, "before the last t_s"),
+            (self.skipped_out_of_domain, "with D_f, C or S not positive"),
+        ];
+        let left: Vec<String> = reasons.iter().filter(|(n, _)| *n > 0).map(|(n, why)| format!("{n} {why}")).collect();
+        if !left.is_empty() {
+            write!(f, "; left out: {}", left.join(", "))?;
+        }
+        Ok(())
+    }
+}
+
 /// The rows of an aggregates table, normalized and filtered.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitInput {
@@ -239,7 +258,7 @@ pub fn fit_report(args: &FitArgs) -> Result<(FitReport, Vec<Observation>, ModelF
     let input = read_fit_input(path, args)?;
     // Rows that reach the solver are valid; a fit failure is still the input's (too few rows, collinear).
     let models = fit_all(&input.observations).map_err(|e| match e {
-        Error::Input(m) => Error::input(path, format!("{m} (rows: {:?})", input.rows)),
+        Error::Input(m) => Error::input(path, format!("{m} ({})", input.rows)),
         other => other,
     })?;
     let best = best_fit(&models).ok_or_else(|| Error::Runtime("no model was fitted".to_string()))?.clone();
@@ -330,4 +349,16 @@ pub fn plot_fit(dir: &Path, observations: &[Observation], best: &ModelFit) -> Re
         Some(FitCurve { label: label_d.as_str(), x: &d_grid, y: &s_of_d }),
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RowCounts;
+
+    #[test]
+    fn row_counts_read_as_a_sentence_naming_only_the_reasons_that_left_rows_out() {
+        let rows = RowCounts { read: 44, used: 0, skipped_small: 40, skipped_empty: 4, ..Default::default() };
+        assert_eq!(rows.to_string(), "44 rows read, 0 used; left out: 40 below --min-particles, 4 with an empty cell");
+        assert_eq!(RowCounts { read: 3, used: 3, ..Default::default() }.to_string(), "3 rows read, 3 used");
+    }
 }
