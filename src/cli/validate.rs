@@ -45,9 +45,6 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
     let results = run_all(args.quick)?;
     print!("{}", table(&results));
     let failed: Vec<&str> = results.iter().filter(|r| !r.passed()).map(|r| r.case.as_str()).collect();
-    if args.quick {
-        println!("{}", crate::validation::coagulation::SLOW_CASE_NOT_QUICK);
-    }
     println!("{} cases in {:.1} s", results.len(), start.elapsed().as_secs_f64());
     if failed.is_empty() {
         Ok(())

@@ -68,7 +68,7 @@ use crate::theory::particle::ParticleProps;
 use crate::geom::{CellGrid, SimBox, UnionFind, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
-use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, encounter, release_distance, zone_at};
+use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, capture_from_inside, encounter, release_distance, zone_at};
 
 /// Most projected Gauss-Seidel sweeps over the bonds and guards per step. One sweep is exact for
 /// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
@@ -159,12 +159,13 @@ pub struct EncounterCounts {
     /// Steps in which a pair from outside an encounter zone ended inside its edge (approaches the
     /// step did not resolve, decided by the encounter model).
     pub approaches: u64,
-    /// Of those and of pairs already inside, captured by the encounter model.
+    /// Of those and of the pairs found inside, captured by the encounter model.
     pub captures: u64,
     /// Approaches reflected at the edge (escapes).
     pub escapes: u64,
-    /// Sum of the capture probabilities drawn: the expected number of captures (an unbiased
-    /// estimate of `captures` with far less noise when captures are rare).
+    /// Sum of the capture probabilities drawn at the approaches: their expected number of
+    /// captures (an unbiased estimate with far less noise when captures are rare), the steady
+    /// two-body rate's measure.
     pub expected_captures: f64,
     /// Pair-steps in which the capture limiter reduced an attraction.
     pub capture_limited: u64,
@@ -174,11 +175,22 @@ pub struct EncounterCounts {
     pub releases: u64,
     /// Sum of the release probabilities drawn: the expected number of releases.
     pub expected_releases: f64,
+    /// Pairs found inside a zone's edge without having crossed it (a random start, a push by a
+    /// third particle), each decided once by its splitting probability.
+    #[serde(default)]
+    pub inside: u64,
+    /// Of those, captured (also counted in `captures`).
+    #[serde(default)]
+    pub inside_captures: u64,
+    /// Sum of their splitting probabilities: the start's transient and the pushes, apart from
+    /// the approaches' rate.
+    #[serde(default)]
+    pub inside_expected_captures: f64,
 }
 
 impl EncounterCounts {
     /// Names of [`Self::values`], for timeseries.csv: counts since the previous row.
-    pub const COLUMNS: [&'static str; 8] = [
+    pub const COLUMNS: [&'static str; 11] = [
         "unresolved_approaches",
         "encounter_captures",
         "encounter_escapes",
@@ -187,10 +199,13 @@ impl EncounterCounts {
         "repulsion_limited_pairs",
         "encounter_releases",
         "encounter_expected_releases",
+        "encounter_inside",
+        "encounter_inside_captures",
+        "encounter_inside_expected_captures",
     ];
 
     /// The counts as numbers, in [`Self::COLUMNS`] order.
-    pub fn values(&self) -> [f64; 8] {
+    pub fn values(&self) -> [f64; 11] {
         [
             self.approaches as f64,
             self.captures as f64,
@@ -200,6 +215,9 @@ impl EncounterCounts {
             self.repulsion_limited as f64,
             self.releases as f64,
             self.expected_releases,
+            self.inside as f64,
+            self.inside_captures as f64,
+            self.inside_expected_captures,
         ]
     }
 
@@ -215,11 +233,14 @@ impl EncounterCounts {
             self.repulsion_limited,
             self.releases,
             self.expected_releases.to_bits(),
+            self.inside,
+            self.inside_captures,
+            self.inside_expected_captures.to_bits(),
         ]
     }
 
     /// The counts of [`Self::to_words`]; words missing at the end (a checkpoint written before
-    /// the releases were counted) are zero.
+    /// the releases or the pairs found inside were counted) are zero.
     pub fn from_words(w: &[u64]) -> EncounterCounts {
         let at = |k: usize| w.get(k).copied().unwrap_or(0);
         EncounterCounts {
@@ -231,6 +252,9 @@ impl EncounterCounts {
             repulsion_limited: at(5),
             releases: at(6),
             expected_releases: f64::from_bits(at(7)),
+            inside: at(8),
+            inside_captures: at(9),
+            inside_expected_captures: f64::from_bits(at(10)),
         }
     }
 
@@ -245,6 +269,9 @@ impl EncounterCounts {
             repulsion_limited: self.repulsion_limited - earlier.repulsion_limited,
             releases: self.releases - earlier.releases,
             expected_releases: self.expected_releases - earlier.expected_releases,
+            inside: self.inside - earlier.inside,
+            inside_captures: self.inside_captures - earlier.inside_captures,
+            inside_expected_captures: self.inside_expected_captures - earlier.inside_expected_captures,
         }
     }
 }
@@ -891,7 +918,7 @@ impl SurfaceForces {
                 }
                 this.guards.push(guard);
             };
-            if end >= contact + edge {
+            if end >= contact + edge && !inside {
                 keep_clear(beyond_barrier, self);
                 continue;
             }
@@ -903,11 +930,26 @@ impl SurfaceForces {
                     continue;
                 }
             }
-            let p = zone.capture_probability;
-            self.counts.approaches += u64::from(!inside);
-            self.counts.expected_captures += p;
+            // From outside, the crossing's probability; found inside (a random start, a push by
+            // a third particle), the chance to be captured before leaving from where it is,
+            // decided once: if not captured it is put at the edge.
+            let p = if inside {
+                let start = d.norm() - contact;
+                let m = pair_motion(&law, (self.radii[iu], self.radii[ju]), (self.displacement_noise[iu], self.displacement_noise[ju]), self.encounter);
+                capture_from_inside(&law.law, &m, gaps.barrier, edge, start).unwrap_or(zone.capture_probability)
+            } else {
+                zone.capture_probability
+            };
+            if inside {
+                self.counts.inside += 1;
+                self.counts.inside_expected_captures += p;
+            } else {
+                self.counts.approaches += 1;
+                self.counts.expected_captures += p;
+            }
             if rand::RngExt::random::<f64>(rng) < p {
                 self.counts.captures += 1;
+                self.counts.inside_captures += u64::from(inside);
                 match linked.as_mut() {
                     Some((sets, _)) => _ = sets.union(iu, ju),
                     None => captured.push((iu, ju)),
@@ -917,7 +959,7 @@ impl SurfaceForces {
                 self.slot[k as usize] = slot;
                 self.guards.push(capture);
             } else if inside {
-                keep_clear(beyond_barrier, self);
+                keep_clear(contact + edge, self);
             } else {
                 // From outside: the mirror image about the edge.
                 self.counts.escapes += 1;

@@ -44,8 +44,13 @@
 //! to the edge, p_off / dt = 4 pi D / (Z_b I_in). Below [`MIN_RELEASE_PROBABILITY`] a bond is
 //! permanent (a deep primary minimum).
 //!
+//! **Found inside.** A pair found inside the edge without having crossed it (a random start, a
+//! push by a third particle) is decided once, captured with the splitting probability of its
+//! gap ([`capture_from_inside`]), else put at the edge.
+//!
 //! Which pairs: those with a barrier of at least [`MIN_BARRIER_KT`] and a primary well inside
-//! it, and those without such a barrier whose well is not resolved by the step and shallow
+//! it, narrower than [`RESOLVED_WIDTH_STEPS`] rms steps (a wider one is crossed in several
+//! explicit steps), and those without such a barrier whose well is not resolved by the step and shallow
 //! enough to release ([`Encounter::Well`]: no barrier, so P is the Robin rate's capped at 1,
 //! which gives at most the rate of an absorbing edge); a profile with a deep barrier-free well
 //! (fast aggregation) keeps the explicit step, validated for it, and one without a well
@@ -65,6 +70,16 @@ pub const EDGE_TOLERANCE_KT: f64 = 0.1;
 
 /// Barriers below this (k_B T) are left to the explicit step.
 pub const MIN_BARRIER_KT: f64 = 0.5;
+
+/// Barrier width (at 1 k_B T below its top, in rms relative steps) from which the explicit step
+/// crosses the barrier in several steps and is used, whatever the edge tolerance says. The zone
+/// of such a barrier would reach far out (0.27 um beyond contact for the slow-coagulation
+/// case's 50 nm-wide barrier, 3.5 steps), and its reflecting edge then crowds a suspension like
+/// hard spheres of that size: 1000 spheres at 2 % over 1 s gave 1.09 +- 0.04 of the two-body
+/// rate and 4000 over 4 s 1.20 +- 0.06 with the zone, 0.96 +- 0.06 and 0.96 +- 0.06 with the
+/// explicit step (17 Dec 2026; at 2x the step, 2.5 steps wide, the explicit step was within 3 %
+/// on 15 Dec, docs/benchmarks.md). Not measured for wide barriers with W far above 12.
+pub const RESOLVED_WIDTH_STEPS: f64 = 2.5;
 
 /// Capture probability per crossing above which the zone is not used (the first-order
 /// calibration is then off by more than the second-order term can mend).
@@ -242,25 +257,53 @@ pub fn barrier(law: &DlvoPair, m: &PairMotion) -> Result<Barrier, Encounter> {
 /// ln of the zone's resistance integral I_in (module doc) from h_a to `edge`, in m^-1 (3D) or
 /// dimensionless (planar).
 fn ln_resistance(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> Result<f64, String> {
+    ln_resistance_from(law, m, barrier_gap, m.capture_gap, edge)
+}
+
+/// ln of integral_{from}^{edge} exp(U) / r^2 dh (planar: / r), the part of I_in beyond `from`.
+fn ln_resistance_from(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, from: f64, edge: f64) -> Result<f64, String> {
     let sum = m.ri + m.rj;
-    let shift = energy_kt(law, m, barrier_gap);
+    let shift = energy_kt(law, m, barrier_gap.clamp(from, edge));
     let planar = m.planar;
     let mut f = |h: f64| {
         let w = if planar { 1.0 / (sum + h) } else { 1.0 / (sum + h).powi(2) };
         (energy_kt(law, m, h) - shift).exp() * w
     };
-    let mut points = vec![m.capture_gap];
+    let mut points = vec![from];
     // Log-spaced breakpoints keep the first pass from stepping over the barrier.
     for k in 1..40 {
         let h = m.capture_gap * (edge / m.capture_gap).powf(k as f64 / 40.0);
-        points.push(h);
+        if h > from {
+            points.push(h);
+        }
     }
-    points.push(barrier_gap.clamp(m.capture_gap, edge));
+    points.push(barrier_gap.clamp(from, edge));
     points.push(edge);
     points.sort_by(f64::total_cmp);
     points.dedup();
     let r = quadrature::integrate(&mut f, &points, 0.0, 1e-8, 20_000)?;
     Ok(shift + r.value.ln())
+}
+
+/// The probability that a pair found inside its zone at gap `h` (a random start, or pushed in
+/// by a third particle) is captured before it leaves through the edge: the splitting
+/// probability of the pair's radial problem with the full profile,
+///     pi(h) = integral_h^{h_o} exp(U)/r^2 dr / integral_{h_a}^{h_o} exp(U)/r^2 dr
+/// (planar: / r), 1 at the capture gap and 0 at the edge. A pair inside moves without force
+/// (the zone has no profile), so deciding it per step at the crossing probability P would give
+/// it a chance on every step it spends there: from a random start at 2 % volume, ~80 pairs per
+/// 1000 spheres sit in a 230 nm-wide zone for ~180 steps each, which made the slow-coagulation
+/// case 1.29x its two-body rate (17 Dec 2026). `None` if a quadrature fails.
+pub fn capture_from_inside(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64, h: f64) -> Option<f64> {
+    if h <= m.capture_gap {
+        return Some(1.0);
+    }
+    if h >= edge {
+        return Some(0.0);
+    }
+    let total = ln_resistance(law, m, barrier_gap, edge).ok()?;
+    let beyond = ln_resistance_from(law, m, barrier_gap, h, edge).ok()?;
+    Some((beyond - total).exp().clamp(0.0, 1.0))
 }
 
 /// The capture probability per crossing that gives the Robin rate `surface_rate` (m/s) at the
@@ -313,7 +356,7 @@ pub fn encounter(law: &DlvoPair, m: &PairMotion) -> Encounter {
         Err(e) => return e,
     };
     let (edge, resolved) = edge_gap(law, m, &b);
-    if resolved {
+    if resolved || b.width_m >= RESOLVED_WIDTH_STEPS * m.rms_step() {
         return Encounter::Resolved(b);
     }
     match zone_at(law, m, b.gap_m, edge) {
@@ -465,7 +508,7 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>) -> String {
     match e {
         Encounter::NoBarrier => format!("no barrier above {MIN_BARRIER_KT} kT: explicit step ({step})"),
         Encounter::NoWell(x) => format!("{}, rising to contact: no well to capture into, never captured ({step})", b(x)),
-        Encounter::Resolved(x) => format!("{}: resolved by the step ({step})", b(x)),
+        Encounter::Resolved(x) => format!("{}: resolved by the step ({step}; {:.1} rms steps wide)", b(x), x.width_m / m.rms_step()),
         Encounter::Weak(x, p) => format!(
             "{}: not resolved ({step}), but too weak for the encounter model (capture probability {p:.3} per crossing above {MAX_CAPTURE_PROBABILITY}): explicit step",
             b(x)
@@ -549,6 +592,37 @@ mod tests {
         let w = fuchs_stability_ratio(&e, r, T, &[1e-9, 2e-9, 4e-9], 1e-10).unwrap().w;
         let expected = 4.0 * PI * r * m.diffusivity / w;
         assert!((1.0 / inv_k / expected - 1.0).abs() < 1e-4, "k {:.5e} against {expected:.5e}", 1.0 / inv_k);
+    }
+
+    #[test]
+    fn a_pair_found_inside_is_captured_with_its_splitting_probability() {
+        // Reference: the splitting probability's two integrals by a composite Simpson rule on a
+        // uniform grid of 200 000 intervals, written here apart from the adaptive quadrature.
+        let l = law(-0.018, 0.0103);
+        let m = motion(1e-4);
+        let Encounter::Zone(b, z) = encounter(&l, &m) else { panic!("{:?}", encounter(&l, &m)) };
+        let (h_a, h_o) = (m.capture_gap, z.edge_gap_m);
+        let u = |h: f64| l.energy(h, m.ri, m.rj) / (BOLTZMANN * T);
+        let simpson = |from: f64| {
+            let n = 200_000;
+            let dh = (h_o - from) / n as f64;
+            let f = |h: f64| (u(h) - b.height_kt).exp() / (m.ri + m.rj + h).powi(2);
+            let inner: f64 = (1..n).map(|k| f(from + k as f64 * dh) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
+            (f(from) + f(h_o) + inner) * dh / 3.0
+        };
+        let total = simpson(h_a);
+        let mut last = 1.0;
+        for h in [0.5e-9, b.gap_m, 0.5 * (b.gap_m + h_o), h_o - 0.1e-9] {
+            let p = capture_from_inside(&l, &m, b.gap_m, h_o, h).unwrap();
+            let expected = simpson(h) / total;
+            assert!((p - expected).abs() < 1e-6 * expected.max(1e-3), "gap {h:e}: {p} against {expected}");
+            assert!(p <= last, "not decreasing outwards at {h:e}");
+            last = p;
+        }
+        let at_top = capture_from_inside(&l, &m, b.gap_m, h_o, b.gap_m).unwrap();
+        assert!(at_top > 0.01 && at_top < 0.99, "at the barrier's top {at_top}");
+        assert_eq!(capture_from_inside(&l, &m, b.gap_m, h_o, h_a), Some(1.0));
+        assert_eq!(capture_from_inside(&l, &m, b.gap_m, h_o, h_o), Some(0.0));
     }
 
     #[test]

@@ -197,9 +197,6 @@ fn rate_case(name: &str, chemistry: &str, phi: f64, (n, duration): (usize, f64),
     })
 }
 
-/// What `flocdem validate --quick` prints for the slow case it leaves out, and why.
-pub const SLOW_CASE_NOT_QUICK: &str = "slow_coagulation_rate: not run by --quick: the engine is biased high on this case (a known defect, found 17 Dec 2026): 1000 spheres over 1 s give 1.29 +- 0.04 of the two-body rate over 13 runs (seeds 1-10, old and new Brownian draws), 4000 over 6 s 1.18 +- 0.05 (one seed) against 1.02 in docs/benchmarks.md's earlier table; the full validation runs it and fails until it is fixed";
-
 /// Fast coagulation (no barrier, W = 0.91) within 5 %; slow coagulation behind a 5.5 kT barrier
 /// (W = 11.9) within 15 % (issue 7).
 ///
@@ -211,9 +208,8 @@ pub const SLOW_CASE_NOT_QUICK: &str = "slow_coagulation_rate: not run by --quick
 pub fn coagulation_rates(quick: bool) -> Result<Vec<CaseResult>> {
     let (fast_phi, fast) = if quick { (0.01, (1000, 0.5)) } else { (0.0025, (16000, 2.0)) };
     let slow = if quick { (1000, 1.0) } else { (4000, 6.0) };
-    let mut cases = vec![rate_case("fast_coagulation_rate", FAST_CHEMISTRY, fast_phi, fast, 0.05, quick)?];
-    if !quick {
-        cases.push(rate_case("slow_coagulation_rate", SLOW_CHEMISTRY, 0.02, slow, 0.15, quick)?);
-    }
-    Ok(cases)
+    Ok(vec![
+        rate_case("fast_coagulation_rate", FAST_CHEMISTRY, fast_phi, fast, 0.05, quick)?,
+        rate_case("slow_coagulation_rate", SLOW_CHEMISTRY, 0.02, slow, 0.15, quick)?,
+    ])
 }
