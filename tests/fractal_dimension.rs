@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use flocdem::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
+use flocdem::analysis::fractal::{JOIN_MIN_PARTS, SubclusterCuts, subcluster_dimension};
 use flocdem::analysis::structure::{AggregateStructure, measure_aggregate};
 use flocdem::io::particle_file::read_particle_file;
 
@@ -42,14 +43,14 @@ fn measured(folder: &str) -> Vec<(PathBuf, (f64, f64, usize), AggregateStructure
         .collect()
 }
 
-/// Every file's `fractal_dimension` within `tolerance` of the prescribed D_f, and the mean error
+/// Every file's estimate (`pick`) within `tolerance` of the prescribed D_f, and the mean error
 /// within `bias`.
-fn assert_within(folder: &str, tolerance: f64, bias: f64) {
+fn assert_within(folder: &str, pick: fn(&AggregateStructure) -> Option<f64>, tolerance: f64, bias: f64) {
     let all = measured(folder);
     let errors: Vec<(String, f64)> = all
         .iter()
         .map(|(path, (df, _, _), s)| {
-            let d = s.fractal_dimension.unwrap_or_else(|| panic!("{}: no D_f", path.display()));
+            let d = pick(s).unwrap_or_else(|| panic!("{}: no D_f", path.display()));
             (path.file_name().unwrap().to_string_lossy().into_owned(), d - df)
         })
         .collect();
@@ -58,25 +59,70 @@ fn assert_within(folder: &str, tolerance: f64, bias: f64) {
     assert!(mean.abs() < bias, "mean error {mean}: {errors:?}");
 }
 
-/// 3D: the issue asks for 0.05 and the sub-cluster fit does not reach it on FracVAL aggregates of
-/// N = 100-300. Measured on the bench set (docs/fractal_dimension.md: other seeds, 18 aggregates
-/// at N = 100 and 4 at N = 300): bias -0.015 / -0.053, sd 0.084 / 0.083 between aggregates,
-/// max |error| 0.20. So each file within 0.25 (bias + 3 sd) and the mean of the 9 files within 0.07
-/// (bias + 2 sd of a mean of 9). On these files today: max 0.14, mean -0.013. The tolerance
-/// pins what is measured; it is not the requirement (that is left open in the docs).
+/// 3D, the issue's requirement: each FracVAL aggregate's `fractal_dimension` within 0.05 of its
+/// D_f. The join-hierarchy fit was chosen on the bench set (seeds 11, 12; docs/fractal_dimension.md)
+/// where it reads bias 0.000, sd 0.005, max |error| 0.008 (N = 100, 18 aggregates) and 0.001
+/// (N = 300); these files (seed 1) were not used to choose it. 0.05 is the requirement and
+/// lies beyond max + 5 sd; the mean within 0.01 (about 2 sd).
 #[test]
-fn subcluster_dimension_follows_fracval_aggregates_within_their_measured_scatter() {
-    assert_within("fracval", 0.25, 0.07);
+fn fractal_dimension_is_within_five_hundredths_of_fracval_aggregates() {
+    assert_within("fracval", |s| s.fractal_dimension, 0.05, 0.01);
 }
 
-/// Planar: 0.05, the issue's requirement. Measured on the bench set (16 aggregates, other seeds):
-/// bias -0.018 / -0.003 at N = 100 / 300, sd 0.016 / 0.003, max 0.045; the mean within 0.02
-/// (bias + 1 sd). Little margin at N = 100 with k_f = 1.0 (0.047 on one file here).
+/// The FracVAL files are read through their join hierarchy, not the even-cut fallback (which
+/// would be tested below, not here), and the hierarchy's intercept is FracVAL's k_f: within 5 %
+/// (these files: at most 1.8 %, at N = 100).
 #[test]
-fn subcluster_dimension_is_within_five_hundredths_of_planar_tunable_aggregates() {
-    assert_within("planar", 0.05, 0.02);
+fn fracval_aggregates_are_read_through_their_join_hierarchy_with_their_prefactor() {
+    for folder in ["fracval", "planar"] {
+        for (path, (df, kf, _), _) in measured(folder) {
+            let set = read_particle_file(&path, None).unwrap();
+            let agg = &find_aggregates(&set, DEFAULT_CONTACT_TOLERANCE).unwrap()[0];
+            let contacts: Vec<(usize, usize)> = agg.contacts.iter().map(|c| (c.a, c.b)).collect();
+            let fit = subcluster_dimension(set.dim, &agg.positions, &agg.radii, &contacts).unwrap();
+            assert_eq!(fit.cuts, SubclusterCuts::Joins, "{}", path.display());
+            assert!(fit.n_subclusters >= JOIN_MIN_PARTS, "{}", path.display());
+            assert!((fit.fractal_dimension - df).abs() < 0.05, "{}: {fit:?}", path.display());
+            assert!((fit.prefactor / kf - 1.0).abs() < 0.05, "{}: k_f {} vs {kf}", path.display(), fit.prefactor);
+        }
+    }
 }
 
+/// The even-cut fit (`fractal_dimension_even_cuts`, the former column and the fallback) does not
+/// reach 0.05 in 3D: bench bias -0.015 / -0.053 at N = 100 / 300, sd 0.084 / 0.083, max 0.20.
+/// So each file within 0.25 (bias + 3 sd) and the mean of the 9 files within 0.07 (bias + 2 sd
+/// of a mean of 9); on these files max 0.14. This pins what is measured, not a requirement.
+#[test]
+fn even_cut_dimension_follows_fracval_aggregates_within_its_measured_scatter() {
+    assert_within("fracval", |s| s.fractal_dimension_even_cuts, 0.25, 0.07);
+}
+
+/// Planar: 0.05, the issue's requirement, for the reported column (bench: max 0.003) and for the
+/// even cuts (bench: bias -0.018 / -0.003 at N = 100 / 300, sd 0.016 / 0.003, max 0.045; 0.047 on
+/// one file here); means within 0.01 and 0.02.
+#[test]
+fn fractal_dimension_is_within_five_hundredths_of_planar_tunable_aggregates() {
+    assert_within("planar", |s| s.fractal_dimension, 0.05, 0.01);
+    assert_within("planar", |s| s.fractal_dimension_even_cuts, 0.05, 0.02);
+}
+
+/// A straight chain of touching spheres or discs has N = sqrt(3) R_g/a + O(1/N): every cut is a
+/// join of two chains, so the hierarchy reads D_f 1 and k_f close to sqrt(3) (1.002 and 1.72 at
+/// N = 60 in the prototype). Independent of any generator: the geometry is exact.
+#[test]
+fn a_straight_chain_reads_dimension_one() {
+    use flocdem::geom::{Dim, Vec3};
+    for dim in [Dim::Two, Dim::Three] {
+        let n = 60;
+        let positions: Vec<Vec3> = (0..n).map(|i| Vec3::new(2.0 * i as f64, 0.0, 0.0)).collect();
+        let radii = vec![1.0; n];
+        let contacts: Vec<(usize, usize)> = (1..n).map(|i| (i - 1, i)).collect();
+        let fit = subcluster_dimension(dim, &positions, &radii, &contacts).unwrap();
+        assert_eq!(fit.cuts, SubclusterCuts::Joins);
+        assert!((fit.fractal_dimension - 1.0).abs() < 0.01, "{dim:?}: {fit:?}");
+        assert!((fit.prefactor / 3f64.sqrt() - 1.0).abs() < 0.02, "{dim:?}: {fit:?}");
+    }
+}
 /// The N-R_g estimator with k_f = 1.3 stated is exact where the aggregate has k_f = 1.3 (FracVAL's
 /// relation holds to 4e-4 in R_g), which checks that R_g is FracVAL's (with the primaries' 3/5 a^2).
 #[test]
@@ -90,14 +136,4 @@ fn gyration_estimator_is_exact_on_fracval_aggregates_with_the_stated_prefactor()
         }
     }
     assert!(checked >= 2);
-}
-
-/// The planar fit's intercept recovers k_f within 15 % (bench: at most 13 %, at N = 100 and
-/// k_f = 1.0). In 3D it does not (FracVAL k_f off by up to 60 %), so 3D is not checked.
-#[test]
-fn planar_subcluster_prefactor_follows_the_prescribed_prefactor() {
-    for (path, (_, kf, _), s) in measured("planar") {
-        let k = s.fractal_prefactor.unwrap();
-        assert!((k / kf - 1.0).abs() < 0.15, "{}: k_f {k} vs {kf}", path.display());
-    }
 }

@@ -590,7 +590,7 @@ fn analyze_writes_interface_columns_and_a_summary_with_the_fit() {
         "aggregate,n_particles,radius_of_gyration,equivalent_diameter,longest_dimension,coordination_number,\
          fractal_dimension,total_surface,external_surface,closed_pore_surface,inaccessible_surface,n_closed_pores,\
          radius_of_gyration_with_primaries,fractal_prefactor,fractal_dimension_correlation_integral,\
-         fractal_dimension_mass_radius,fractal_dimension_gyration"
+         fractal_dimension_mass_radius,fractal_dimension_gyration,fractal_dimension_even_cuts"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 12);

@@ -26,7 +26,8 @@ import sys
 import numpy as np
 
 COLUMNS = {
-    "sub-cluster fit (fractal_dimension)": "fractal_dimension",
+    "join hierarchy (fractal_dimension)": "fractal_dimension",
+    "even cuts": "fractal_dimension_even_cuts",
     "correlation integral": "fractal_dimension_correlation_integral",
     "mass-radius about the centre": "fractal_dimension_mass_radius",
     "N-R_g, k_f = 1.3 stated": "fractal_dimension_gyration",

@@ -29,8 +29,12 @@ GRIDS = {
     "test": dict(cases=[(1.4, 1.6), (1.8, 1.0), (1.8, 1.6), (2.1, 1.3), (2.5, 1.0), (2.6, 1.3)],
                  sizes=[100, 300, 1000], seeds=[1]),
     "bench": dict(cases=[(1.4, 1.6), (1.6, 1.3), (1.8, 1.0), (1.8, 1.6), (2.1, 1.0), (2.1, 1.3),
-                         (2.3, 1.3), (2.5, 1.0), (2.6, 1.3)],
-                  sizes=[100, 300], seeds=[11, 12]),
+                         (2.3, 1.3), (2.5, 1.0)],
+                  sizes=[100, 300, 1000], seeds=[11, 12]),
+    # Held-out set (seeds never used while choosing the estimator): docs/fractal_dimension.md.
+    "heldout": dict(cases=[(1.4, 1.6), (1.6, 1.3), (1.8, 1.0), (1.8, 1.6), (2.1, 1.0), (2.1, 1.3),
+                           (2.3, 1.3), (2.5, 1.0)],
+                    sizes=[100, 300, 1000], seeds=[21]),
 }
 # A seed whose run fails is replaced by seed + 1000, up to this many times; the file name
 # holds the seed that made it.
@@ -53,9 +57,18 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grid", choices=sorted(GRIDS), required=True)
     ap.add_argument("-o", "--output", required=True, help="folder for the CSV files")
+    ap.add_argument("--sizes", help="comma-separated N, replacing the grid's")
+    ap.add_argument("--seeds", help="comma-separated first seeds, replacing the grid's")
+    ap.add_argument("--cases", help="comma-separated D_f:k_f pairs, replacing the grid's")
     args = ap.parse_args()
     os.makedirs(args.output, exist_ok=True)
-    grid = GRIDS[args.grid]
+    grid = dict(GRIDS[args.grid])
+    if args.sizes:
+        grid["sizes"] = [int(v) for v in args.sizes.split(",")]
+    if args.seeds:
+        grid["seeds"] = [int(v) for v in args.seeds.split(",")]
+    if args.cases:
+        grid["cases"] = [tuple(float(x) for x in c.split(":")) for c in args.cases.split(",")]
     for n, first_seed, (df, kf) in itertools.product(grid["sizes"], grid["seeds"], grid["cases"]):
         for seed in range(first_seed, first_seed + 1000 * RETRIES, 1000):
             path = os.path.join(args.output, f"df{df}_kf{kf}_n{n}_s{seed}.csv")
@@ -77,7 +90,7 @@ def main():
             f.write("x,y,z,r\n")
             for (x, y, z), r in zip(coords - c, radii):
                 f.write(f"{x:.10g},{y:.10g},{z:.10g},{r:.10g}\n")
-        print(f"{path}: R_g (with primaries) / law {rg / law:.6f}", file=sys.stderr)
+        print(f"{path}: R_g (with primaries) / law {rg / law:.6f}", file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 //! with a stated k_f (for comparison), and over an ensemble from the mass-radius relation
 //! N = k_f (R_g/a)^D_f. Their bias on independent aggregates: docs/fractal_dimension.md.
 
-use crate::analysis::structure::{Gyration, centre_of_mass, radius_of_gyration};
+use crate::analysis::structure::{Gyration, centre_of_mass, radius_of_gyration, solid_weight};
 use crate::geom::{Dim, Vec3};
 
 /// Smallest aggregate given a per-aggregate fractal dimension.
@@ -208,8 +208,26 @@ pub fn fit_mass_radius(
     })
 }
 
-/// Smallest sub-cluster the sub-cluster estimator fits ([`subcluster_dimension`]).
+/// Smallest sub-cluster the sub-cluster estimators fit ([`subcluster_dimension`]).
 pub const SUBCLUSTER_MIN_PARTICLES: usize = 6;
+/// A cut that [`join_hierarchy_dimension`] considers leaves at least this fraction of the part
+/// on each side (so that a lone primary or a short branch is not taken for a join).
+pub const JOIN_MIN_FRACTION: f64 = 0.1;
+/// A cut is taken for a join when the slopes from the part to both sides agree within this
+/// (see [`join_hierarchy_dimension`]).
+pub const JOIN_TOLERANCE: f64 = 0.05;
+/// The join hierarchy is used when it holds at least this many parts (the whole included);
+/// otherwise [`subcluster_dimension`] falls back to the even cuts.
+pub const JOIN_MIN_PARTS: usize = 5;
+
+/// How the parts of a [`SubclusterFit`] were found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SubclusterCuts {
+    /// Cuts that are joins consistent with one mass-radius relation ([`join_hierarchy_dimension`]).
+    Joins,
+    /// Recursive most-even cuts ([`even_cut_dimension`]).
+    EvenCuts,
+}
 
 /// A per-aggregate mass-radius fit over the aggregate's own sub-clusters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -219,6 +237,176 @@ pub struct SubclusterFit {
     pub prefactor: f64,
     /// Sub-clusters fitted, the whole aggregate included.
     pub n_subclusters: usize,
+    pub cuts: SubclusterCuts,
+}
+
+/// The reported per-aggregate fractal dimension (`fractal_dimension`): the fit over the join
+/// hierarchy ([`join_hierarchy_dimension`]) when it finds at least [`JOIN_MIN_PARTS`] parts,
+/// else the fit over recursive most-even cuts ([`even_cut_dimension`]); `cuts` says which.
+/// Measured bias and scatter on FracVAL and planar aggregates: docs/fractal_dimension.md.
+pub fn subcluster_dimension(
+    dim: Dim,
+    positions: &[Vec3],
+    radii: &[f64],
+    contacts: &[(usize, usize)],
+) -> Option<SubclusterFit> {
+    join_hierarchy_dimension(dim, positions, radii, contacts)
+        .filter(|f| f.n_subclusters >= JOIN_MIN_PARTS)
+        .or_else(|| even_cut_dimension(dim, positions, radii, contacts))
+}
+
+/// Per-aggregate fractal dimension from the parts of a recovered join hierarchy.
+///
+/// A cluster-cluster aggregate grown without loops is a tree of contacts, and cutting the contact
+/// that joined two sub-clusters gives back those sub-clusters. Where each join obeys one relation
+/// N = k_f (R_g/a)^D_f (FracVAL by construction), the parent P and its two parts A and B lie on
+/// one line in (ln R_g/a, ln N): the slopes D_A = ln(N_P/N_A) / ln(R_P/R_A) and D_B (likewise)
+/// are equal and equal to D_f. Most cuts of a tree are not joins and give unequal slopes. So: the
+/// largest part not yet cut (the whole aggregate first) is cut at the tree edge, among those
+/// leaving at least [`JOIN_MIN_FRACTION`] of it on each side, that minimises
+/// |D_A - D_B| while fewer than 3 parts are known, then max(|D_A - D|, |D_B - D|) with D the
+/// current fit; the cut is kept, and its two parts (of at least [`SUBCLUSTER_MIN_PARTICLES`])
+/// fitted and queued, when that score is at most [`JOIN_TOLERANCE`]. A part with no such cut
+/// (FracVAL's particle-cluster sub-clusters, or noise) is a leaf. D_f and k_f are the slope and
+/// intercept of ln N_s on ln(R_g,s/a) over the parts, weighted by N_s; R_g includes the
+/// primaries' own gyration (3/5 r^2, disc r^2/2, as FracVAL's relation), a is the mean radius.
+///
+/// Each part costs O(its size) (subtree sums of the weighted moments), so the whole O(N depth).
+/// `None` as [`even_cut_dimension`], or when fewer than 3 parts are found.
+pub fn join_hierarchy_dimension(
+    dim: Dim,
+    positions: &[Vec3],
+    radii: &[f64],
+    contacts: &[(usize, usize)],
+) -> Option<SubclusterFit> {
+    let n = positions.len();
+    if n < MIN_PARTICLES_FOR_DIMENSION {
+        return None;
+    }
+    let tree = spanning_tree(n, contacts)?;
+    let a = radii.iter().sum::<f64>() / n as f64;
+    let cm = centre_of_mass(dim, positions, radii);
+    let own = match dim {
+        Dim::Two => 0.5,
+        Dim::Three => 0.6,
+    };
+    // Per particle: weight, weighted position (about the centre of mass), weighted second
+    // moment with the primary's own gyration.
+    let w: Vec<f64> = radii.iter().map(|&r| solid_weight(dim, r)).collect();
+    let wx: Vec<Vec3> = positions.iter().zip(&w).map(|(p, &w)| (p - cm) * w).collect();
+    let wx2: Vec<f64> = (0..n)
+        .map(|i| w[i] * ((positions[i] - cm).norm_squared() + own * radii[i] * radii[i]))
+        .collect();
+    let gyration = |sw: f64, sx: Vec3, sx2: f64| (sx2 / sw - (sx / sw).norm_squared()).max(0.0).sqrt();
+
+    let mut part = vec![0usize; n];
+    let mut parent = vec![usize::MAX; n];
+    let mut next_part = 1;
+    // Max-heap on part size (ties: lower id first), the nodes of each queued part.
+    let mut queue = std::collections::BinaryHeap::from([(n, std::cmp::Reverse(0usize))]);
+    let mut members: std::collections::HashMap<usize, Vec<usize>> = [(0, (0..n).collect())].into();
+    let (mut xs, mut ys, mut ws) = (Vec::new(), Vec::new(), Vec::new());
+    let mut slope: Option<f64> = None;
+    while let Some((m, std::cmp::Reverse(id))) = queue.pop() {
+        let nodes = members.remove(&id).unwrap();
+        // Breadth-first order within the part from its first node, and parents.
+        let mut order = vec![nodes[0]];
+        parent[nodes[0]] = usize::MAX;
+        let mut k = 0;
+        while k < order.len() {
+            let v = order[k];
+            for &u in &tree[v] {
+                if part[u] == id && u != nodes[0] && parent[u] == usize::MAX && parent[v] != u {
+                    parent[u] = v;
+                    order.push(u);
+                }
+            }
+            k += 1;
+        }
+        debug_assert_eq!(order.len(), m);
+        // Position in `order` of each node's parent (a parent precedes its children), then
+        // subtree sums of weight, first and second moments, and counts.
+        let ppos: Vec<usize> = {
+            let index: std::collections::HashMap<usize, usize> = order.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+            order.iter().map(|&v| if parent[v] == usize::MAX { usize::MAX } else { index[&parent[v]] }).collect()
+        };
+        for &v in &order {
+            parent[v] = usize::MAX;
+        }
+        let mut sw: Vec<f64> = order.iter().map(|&v| w[v]).collect();
+        let mut sx: Vec<Vec3> = order.iter().map(|&v| wx[v]).collect();
+        let mut sx2: Vec<f64> = order.iter().map(|&v| wx2[v]).collect();
+        let mut count = vec![1usize; m];
+        for k in (1..m).rev() {
+            let p = ppos[k];
+            sw[p] += sw[k];
+            let add = sx[k];
+            sx[p] += add;
+            sx2[p] += sx2[k];
+            count[p] += count[k];
+        }
+        let rg = gyration(sw[0], sx[0], sx2[0]);
+        xs.push((rg / a).ln());
+        ys.push((m as f64).ln());
+        ws.push(m as f64);
+        if xs.len() >= 3 {
+            slope = weighted_least_squares(&xs, &ys, &ws).map(|f| f.0);
+        }
+        // The best cut: (score, position in order).
+        let (x_p, y_p) = ((rg / a).ln(), (m as f64).ln());
+        let mut best: Option<(f64, usize)> = None;
+        for k in 1..m {
+            let (n_a, n_b) = (count[k], m - count[k]);
+            if (n_a.min(n_b) as f64) < JOIN_MIN_FRACTION * m as f64 {
+                continue;
+            }
+            let x_a = (gyration(sw[k], sx[k], sx2[k]) / a).ln();
+            let x_b = (gyration(sw[0] - sw[k], sx[0] - sx[k], sx2[0] - sx2[k]) / a).ln();
+            if !(x_p - x_a > 1e-9 && x_p - x_b > 1e-9) {
+                continue;
+            }
+            let d_a = (y_p - (n_a as f64).ln()) / (x_p - x_a);
+            let d_b = (y_p - (n_b as f64).ln()) / (x_p - x_b);
+            let score = match slope {
+                None => (d_a - d_b).abs(),
+                Some(d) => (d_a - d).abs().max((d_b - d).abs()),
+            };
+            if score.is_finite() && best.is_none_or(|b| score < b.0) {
+                best = Some((score, k));
+            }
+        }
+        let Some((score, k)) = best else { continue };
+        if score > JOIN_TOLERANCE {
+            continue;
+        }
+        // The subtree below order[k]: walking `order` forward, a node is in it when its parent is.
+        let new_id = next_part;
+        next_part += 1;
+        let mut inside = vec![false; m];
+        inside[k] = true;
+        for j in k + 1..m {
+            inside[j] = inside[ppos[j]];
+        }
+        let below: Vec<usize> = (k..m).filter(|&j| inside[j]).map(|j| order[j]).collect();
+        for &v in &below {
+            part[v] = new_id;
+        }
+        let rest: Vec<usize> = order.iter().copied().filter(|&v| part[v] == id).collect();
+        for (nodes, id) in [(below, new_id), (rest, id)] {
+            if nodes.len() >= SUBCLUSTER_MIN_PARTICLES {
+                queue.push((nodes.len(), std::cmp::Reverse(id)));
+                members.insert(id, nodes);
+            }
+        }
+    }
+    let fit = weighted_least_squares(&xs, &ys, &ws)?;
+    let prefactor = fit.1.exp();
+    (fit.0.is_finite() && prefactor.is_finite() && xs.len() >= 3).then_some(SubclusterFit {
+        fractal_dimension: fit.0,
+        prefactor,
+        n_subclusters: xs.len(),
+        cuts: SubclusterCuts::Joins,
+    })
 }
 
 /// Per-aggregate fractal dimension from the mass-radius relation of its sub-clusters: the
@@ -227,17 +415,16 @@ pub struct SubclusterFit {
 /// [`SUBCLUSTER_MIN_PARTICLES`]; D_f and k_f are the slope and intercept of ln N_s on
 /// ln(R_g,s / a) over all parts s (the whole aggregate included), each weighted by N_s.
 ///
-/// Why: a cluster-cluster aggregate is made of sub-clusters that obey the relation it obeys
-/// (FracVAL by construction at every join, DLCA statistically), and a tree-like aggregate
-/// splits at the contact that joined its two largest parts; the fit then sees the relation
-/// itself, not the edge-bent counts of a correlation integral. R_g includes the primaries' own
-/// gyration (3/5 r^2, disc r^2/2, as FracVAL's relation does), a is the mean primary radius.
-/// Measured bias and scatter on FracVAL aggregates: docs/fractal_dimension.md.
+/// The former `fractal_dimension` and now the fallback of [`subcluster_dimension`]: the most
+/// even cut is a join when sub-clusters of equal size were joined, but FracVAL joins unequal
+/// ones and builds its smallest sub-clusters particle by particle, so on FracVAL aggregates the
+/// parts scatter about the relation (docs/fractal_dimension.md). R_g includes the primaries' own
+/// gyration (3/5 r^2, disc r^2/2), a is the mean primary radius.
 ///
 /// `None` below [`MIN_PARTICLES_FOR_DIMENSION`] particles, when the contacts do not connect
 /// the aggregate (aggregates labelled in a file need not touch), or when fewer than 3 parts
 /// span R_g.
-pub fn subcluster_dimension(
+pub fn even_cut_dimension(
     dim: Dim,
     positions: &[Vec3],
     radii: &[f64],
@@ -266,6 +453,7 @@ pub fn subcluster_dimension(
         fractal_dimension: fit.0,
         prefactor,
         n_subclusters: xs.len(),
+        cuts: SubclusterCuts::EvenCuts,
     })
 }
 

@@ -6,7 +6,7 @@
 //! touching particles).
 
 use crate::analysis::aggregates::Aggregate;
-use crate::analysis::fractal::{correlation_dimension, gyration_dimension, mass_radius_dimension, subcluster_dimension};
+use crate::analysis::fractal::{correlation_dimension, even_cut_dimension, gyration_dimension, mass_radius_dimension, subcluster_dimension};
 use crate::geom::{Dim, Vec3};
 
 /// Which radius of gyration.
@@ -139,7 +139,7 @@ pub struct AggregateStructure {
     pub equivalent_diameter: f64,
     pub longest_dimension: f64,
     pub coordination_number: f64,
-    /// The sub-cluster estimate ([`subcluster_dimension`]); `None` when the aggregate is too
+    /// The sub-cluster estimate ([`subcluster_dimension`]: the join hierarchy, else even cuts); `None` when the aggregate is too
     /// small for it or its contacts do not connect it.
     pub fractal_dimension: Option<f64>,
     /// k_f of the same fit.
@@ -149,6 +149,9 @@ pub struct AggregateStructure {
     pub fractal_dimension_correlation_integral: Option<f64>,
     pub fractal_dimension_mass_radius: Option<f64>,
     pub fractal_dimension_gyration: Option<f64>,
+    /// The sub-cluster fit over recursive most-even cuts ([`even_cut_dimension`]; the former
+    /// `fractal_dimension`, and its fallback).
+    pub fractal_dimension_even_cuts: Option<f64>,
 }
 
 /// Measures one (unwrapped) aggregate.
@@ -170,5 +173,6 @@ pub fn measure_aggregate(dim: Dim, aggregate: &Aggregate) -> AggregateStructure 
         fractal_dimension_correlation_integral: correlation_dimension(dim, p, r),
         fractal_dimension_mass_radius: mass_radius_dimension(dim, p, r),
         fractal_dimension_gyration: gyration_dimension(aggregate.len(), with_primaries, mean_radius),
+        fractal_dimension_even_cuts: even_cut_dimension(dim, p, r, &contacts).map(|f| f.fractal_dimension),
     }
 }

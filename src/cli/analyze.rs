@@ -11,7 +11,7 @@ use crate::analysis::surface::surface_columns;
 use std::path::{Path, PathBuf};
 
 use crate::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
-use crate::analysis::fractal::{CORE_GYRATION, ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION, MIN_PARTICLES_FOR_DIMENSION, MassRadiusFit, SUBCLUSTER_MIN_PARTICLES, fit_mass_radius};
+use crate::analysis::fractal::{CORE_GYRATION, ENSEMBLE_MIN_PARTICLES, FIT_INNER_RADII, FIT_OUTER_GYRATION, JOIN_MIN_FRACTION, JOIN_MIN_PARTS, JOIN_TOLERANCE, MIN_PARTICLES_FOR_DIMENSION, MassRadiusFit, SUBCLUSTER_MIN_PARTICLES, fit_mass_radius};
 use crate::analysis::structure::measure_aggregate;
 use crate::error::Error;
 use crate::analysis::measured::AggregateRow;
@@ -129,7 +129,7 @@ pub fn run(args: AnalyzeArgs) -> Result<(), Error> {
         mean_primary_radius: mean_radius,
         radius_of_gyration: "radius_of_gyration: solid-weighted centres (r^3 in 3D, r^2 in 2D), without the particles' own gyration; radius_of_gyration_with_primaries adds 3/5 r^2 (sphere) or 1/2 r^2 (disc)",
         fractal_dimension_estimator: format!(
-            "sub-cluster fit: slope of ln N_s on ln(R_g,s/a) over the parts of recursive most-even cuts of the contact tree (down to {SUBCLUSTER_MIN_PARTICLES} particles, weights N_s, R_g with the primaries' own gyration); empty below {MIN_PARTICLES_FOR_DIMENSION} particles or when contacts do not connect the aggregate. fractal_dimension_correlation_integral: core-referenced correlation integral, {CORE_GYRATION} R_g core, {FIT_INNER_RADII} a <= r <= {FIT_OUTER_GYRATION} R_g"
+            "sub-cluster fit: slope of ln N_s on ln(R_g,s/a) (weights N_s, R_g with the primaries' own gyration) over the join hierarchy of the contact tree (cuts leaving at least {JOIN_MIN_FRACTION} of a part on each side whose parts' slopes to it agree with the fit within {JOIN_TOLERANCE}, parts of at least {SUBCLUSTER_MIN_PARTICLES}) when it has at least {JOIN_MIN_PARTS} parts, else over recursive most-even cuts (fractal_dimension_even_cuts); empty below {MIN_PARTICLES_FOR_DIMENSION} particles or when contacts do not connect the aggregate. fractal_dimension_correlation_integral: core-referenced correlation integral, {CORE_GYRATION} R_g core, {FIT_INNER_RADII} a <= r <= {FIT_OUTER_GYRATION} R_g"
         ),
         ensemble_fit_min_particles: args.fit_min_particles.max(ENSEMBLE_MIN_PARTICLES),
         ensemble_fit_missing: fit.is_none().then(|| {

@@ -5,9 +5,9 @@
 //! longest_dimension, coordination_number, fractal_dimension, total_surface, external_surface,
 //! closed_pore_surface, inaccessible_surface, n_closed_pores, radius_of_gyration_with_primaries,
 //! fractal_prefactor, fractal_dimension_correlation_integral, fractal_dimension_mass_radius,
-//! fractal_dimension_gyration`. `fractal_dimension` and `fractal_prefactor` are the sub-cluster
-//! fit ([`crate::analysis::fractal::subcluster_dimension`]); the last three are the other
-//! per-aggregate estimators, kept for comparison.
+//! fractal_dimension_gyration, fractal_dimension_even_cuts`. `fractal_dimension` and
+//! `fractal_prefactor` are the sub-cluster fit ([`crate::analysis::fractal::subcluster_dimension`]);
+//! the last four are the other per-aggregate estimators, kept for comparison.
 //! `radius_of_gyration` is that of the solid-weighted centres (weights r^3 in 3D, r^2 in 2D,
 //! without the particles' own gyration); `radius_of_gyration_with_primaries` adds it (3/5 r^2
 //! per sphere, 1/2 r^2 per disc). Undefined values (a fractal dimension of a small aggregate,
@@ -24,7 +24,7 @@ use crate::analysis::measured::AggregateRow;
 use crate::error::Error;
 
 /// Column names, in file order.
-pub const COLUMNS: [&str; 17] = [
+pub const COLUMNS: [&str; 18] = [
     "aggregate",
     "n_particles",
     "radius_of_gyration",
@@ -42,6 +42,7 @@ pub const COLUMNS: [&str; 17] = [
     "fractal_dimension_correlation_integral",
     "fractal_dimension_mass_radius",
     "fractal_dimension_gyration",
+    "fractal_dimension_even_cuts",
 ];
 
 /// A number as a cell: shortest round-trip decimal; empty when absent or not finite.
@@ -74,6 +75,7 @@ pub fn row_cells(row: &AggregateRow) -> Vec<String> {
         real(s.fractal_dimension_correlation_integral),
         real(s.fractal_dimension_mass_radius),
         real(s.fractal_dimension_gyration),
+        real(s.fractal_dimension_even_cuts),
     ]
 }
 
