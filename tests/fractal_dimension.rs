@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use flocdem::analysis::aggregates::{DEFAULT_CONTACT_TOLERANCE, find_aggregates};
-use flocdem::analysis::fractal::{JOIN_MIN_PARTS, SubclusterCuts, subcluster_dimension};
+use flocdem::analysis::fractal::{JOIN_MIN_PARTS, SubclusterCuts, join_hierarchy_dimension, subcluster_dimension};
 use flocdem::analysis::structure::{AggregateStructure, measure_aggregate};
 use flocdem::io::particle_file::read_particle_file;
 
@@ -19,8 +19,8 @@ fn prescribed(path: &Path) -> (f64, f64, usize) {
     (field("df").parse().unwrap(), field("kf").parse().unwrap(), field("n").parse().unwrap())
 }
 
-/// Every aggregate file of a data folder with its prescribed values and measured structure.
-fn measured(folder: &str) -> Vec<(PathBuf, (f64, f64, usize), AggregateStructure)> {
+/// Every aggregate file of a data folder (at least `min_files`) with its measured structure.
+fn measured_any(folder: &str, min_files: usize) -> Vec<(PathBuf, AggregateStructure)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(folder);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
@@ -28,7 +28,7 @@ fn measured(folder: &str) -> Vec<(PathBuf, (f64, f64, usize), AggregateStructure
         .filter(|p| p.extension().is_some_and(|e| e == "csv"))
         .collect();
     files.sort();
-    assert!(files.len() >= 8, "{}: {} files", dir.display(), files.len());
+    assert!(files.len() >= min_files, "{}: {} files", dir.display(), files.len());
     files
         .into_iter()
         .map(|path| {
@@ -36,6 +36,16 @@ fn measured(folder: &str) -> Vec<(PathBuf, (f64, f64, usize), AggregateStructure
             let aggregates = find_aggregates(&set, DEFAULT_CONTACT_TOLERANCE).unwrap();
             assert_eq!(aggregates.len(), 1, "{}: one aggregate, touching", path.display());
             let s = measure_aggregate(set.dim, &aggregates[0]);
+            (path, s)
+        })
+        .collect()
+}
+
+/// Every aggregate file of a data folder with its prescribed values and measured structure.
+fn measured(folder: &str) -> Vec<(PathBuf, (f64, f64, usize), AggregateStructure)> {
+    measured_any(folder, 8)
+        .into_iter()
+        .map(|(path, s)| {
             let p = prescribed(&path);
             assert_eq!(s.n_particles, p.2, "{}", path.display());
             (path, p, s)
@@ -104,6 +114,26 @@ fn even_cut_dimension_follows_fracval_aggregates_within_its_measured_scatter() {
 fn fractal_dimension_is_within_five_hundredths_of_planar_tunable_aggregates() {
     assert_within("planar", |s| s.fractal_dimension, 0.05, 0.01);
     assert_within("planar", |s| s.fractal_dimension_even_cuts, 0.05, 0.02);
+}
+
+/// On hierarchical DLCA aggregates (tools/fractal_dlca.py, tests/data/dlca: joins obey the
+/// relation only statistically) the join search finds at most a few chance agreements (on these
+/// files 1-5 parts; on the 40-aggregate bench at most 7, slopes off the even cuts' by up to 0.6),
+/// fewer than JOIN_MIN_PARTS, so `fractal_dimension` is the even-cut fit. With JOIN_MIN_PARTS = 5
+/// the 3D files here would be read through a spurious hierarchy.
+#[test]
+fn dlca_aggregates_fall_back_to_the_even_cuts() {
+    let all = measured_any("dlca", 4);
+    for (path, s) in &all {
+        let set = read_particle_file(path, None).unwrap();
+        let agg = &find_aggregates(&set, DEFAULT_CONTACT_TOLERANCE).unwrap()[0];
+        let contacts: Vec<(usize, usize)> = agg.contacts.iter().map(|c| (c.a, c.b)).collect();
+        let parts = join_hierarchy_dimension(set.dim, &agg.positions, &agg.radii, &contacts).map_or(1, |f| f.n_subclusters);
+        assert!(parts < JOIN_MIN_PARTS, "{}: {parts} parts", path.display());
+        let fit = subcluster_dimension(set.dim, &agg.positions, &agg.radii, &contacts).unwrap();
+        assert_eq!(fit.cuts, SubclusterCuts::EvenCuts, "{}", path.display());
+        assert_eq!(s.fractal_dimension, s.fractal_dimension_even_cuts, "{}", path.display());
+    }
 }
 
 /// A straight chain of touching spheres or discs has N = sqrt(3) R_g/a + O(1/N): every cut is a

@@ -86,7 +86,17 @@ def main():
     args = ap.parse_args()
     errors = {}  # (estimator, dim, N) -> list of errors
     per_file = []
+    dlca = {}  # (estimator, dim, N) -> estimates on DLCA aggregates (no prescribed D_f)
     for d in args.dirs:
+        for path in sorted(glob.glob(os.path.join(d, "dlca*d_n*_s*.csv"))):
+            m = re.search(r"dlca(\d)d_n(\d+)_s(\d+)", path)
+            dim, n = int(m[1]), int(m[2])
+            row = analyze(args.flocdem, path)
+            for name, col in COLUMNS.items():
+                if row[col]:
+                    dlca.setdefault((name, dim, n), []).append(float(row[col]))
+            fell_back = row["fractal_dimension"] == row["fractal_dimension_even_cuts"]
+            dlca.setdefault(("fell back to even cuts", dim, n), []).append(float(fell_back))
         for path in sorted(glob.glob(os.path.join(d, "df*_kf*_n*_s*.csv"))):
             m = re.search(r"df([\d.]+)_kf([\d.]+)_n(\d+)_s(\d+)", path)
             df, n = float(m[1]), int(m[3])
@@ -112,7 +122,14 @@ def main():
             continue
         sd = e.std(ddof=1) if len(e) > 1 else float("nan")
         print(f"| {name} | {dim}D | {n} | {len(e)} | {e.mean():+.3f} | {sd:.3f} | {np.abs(e).max():.3f} |")
-    if args.plot:
+    if dlca:
+        print()
+        print("| DLCA (tools/fractal_dlca.py) | dim | N | aggregates | mean | sd |")
+        print("|---|---|---|---|---|---|")
+        for (name, dim, n), v in sorted(dlca.items(), key=lambda kv: (kv[0][1], kv[0][0], kv[0][2])):
+            v = np.array(v)
+            print(f"| {name} | {dim}D | {n} | {len(v)} | {v.mean():.3f} | {v.std(ddof=1):.3f} |")
+    if args.plot and per_file:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
