@@ -3,12 +3,14 @@
 known D_f (files named df{D_f}_kf{k_f}_n{N}_s{seed}.csv, one aggregate each: FracVAL's from
 tools/fracval_aggregates.py, planar ones from tools/tunable_cca_2d.py).
 
-Runs `flocdem analyze` on each file and reads its columns: `fractal_dimension` (sub-cluster
-fit), `fractal_dimension_correlation_integral`, `fractal_dimension_mass_radius`,
+Runs `flocdem analyze` on each file and reads its columns: `fractal_dimension` (the join
+hierarchy, else the even cuts), `fractal_dimension_even_cuts`, `fractal_dimension_correlation_integral`, `fractal_dimension_mass_radius`,
 `fractal_dimension_gyration` (k_f = 1.3 stated). Adds the pair-correlation fit with a cutoff
 function after Sorensen (`pair_cutoff_dimension` below, numpy/scipy, not in flocdem). Prints one
 row per estimator and N: mean of (estimate - prescribed), sd between aggregates, max |error|,
-count; `--plot FILE.png` draws the errors against N (needs matplotlib).
+count; the same for the relative error of `fractal_prefactor`; for DLCA files
+(tools/fractal_dlca.py, no prescribed D_f) mean and sd of each estimate and how often the column
+fell back to the even cuts. `--plot FILE.png` draws the errors against N (needs matplotlib).
 
     python3 tools/fractal_dimension_bench.py --flocdem target/release/flocdem DIR [DIR...]
 """
@@ -109,12 +111,18 @@ def main():
                 est[SORENSEN] = pair_cutoff_dimension(p, float(data["r"].mean()))
             for name, v in est.items():
                 errors.setdefault((name, dim, n), []).append(v - df)
+            kf = float(m[2])
+            if row["fractal_prefactor"]:
+                errors.setdefault(("k_f / prescribed - 1 (fractal_prefactor)", dim, n), []).append(
+                    float(row["fractal_prefactor"]) / kf - 1)
             per_file.append((os.path.basename(path), dim, n, df, est))
-            print(os.path.basename(path), " ".join(f"{v - df:+.3f}" for v in est.values()),
+            print(os.path.basename(path), " ".join(f"{v - df:+.4f}" for v in est.values()),
                   file=sys.stderr, flush=True)
-    print("| estimator | dim | N | aggregates | bias (mean error) | sd | max abs error |")
-    print("|---|---|---|---|---|---|---|")
-    for (name, dim, n), e in sorted(errors.items(), key=lambda kv: (kv[0][1], kv[0][0], kv[0][2])):
+    if errors:
+        print("| estimator | dim | N | aggregates | bias (mean error) | sd | max abs error |")
+        print("|---|---|---|---|---|---|---|")
+    names_seen = list(dict.fromkeys(k[0] for k in errors))  # estimators in first-seen order
+    for (name, dim, n), e in sorted(errors.items(), key=lambda kv: (-kv[0][1], names_seen.index(kv[0][0]), kv[0][2])):
         e = np.array(e)
         e = e[np.isfinite(e)]
         if len(e) == 0:
@@ -126,7 +134,8 @@ def main():
         print()
         print("| DLCA (tools/fractal_dlca.py) | dim | N | aggregates | mean | sd |")
         print("|---|---|---|---|---|---|")
-        for (name, dim, n), v in sorted(dlca.items(), key=lambda kv: (kv[0][1], kv[0][0], kv[0][2])):
+        seen = list(dict.fromkeys(k[0] for k in dlca))
+        for (name, dim, n), v in sorted(dlca.items(), key=lambda kv: (-kv[0][1], seen.index(kv[0][0]), kv[0][2])):
             v = np.array(v)
             print(f"| {name} | {dim}D | {n} | {len(v)} | {v.mean():.3f} | {v.std(ddof=1):.3f} |")
     if args.plot and per_file:
@@ -135,13 +144,13 @@ def main():
         import matplotlib.pyplot as plt
 
         names = list(per_file[0][4].keys())
-        fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.4), sharey=True)
+        fig, axes = plt.subplots(1, len(names), figsize=(2.9 * len(names), 3.4))
         for ax, name in zip(axes, names):
             for dim, marker in ((3, "o"), (2, "s")):
                 pts = [(n * (1 + 0.03 * (df - 2)), est[name] - df) for _, d, n, df, est in per_file if d == dim]
                 if pts:
-                    ax.scatter(*zip(*pts), s=12, marker=marker, label=f"{dim}D")
-            ax.axhspan(-0.05, 0.05, color="0.9")
+                    ax.scatter(*zip(*pts), s=12, marker=marker, label=f"{dim}D", zorder=3)
+            ax.axhspan(-0.05, 0.05, color="0.9", zorder=0)
             ax.axhline(0, color="k", lw=0.5)
             ax.set_xscale("log")
             ax.set_title(name, fontsize=8)
