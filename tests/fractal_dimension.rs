@@ -72,8 +72,9 @@ fn assert_within(folder: &str, pick: fn(&AggregateStructure) -> Option<f64>, tol
 /// 3D, the requirement: each FracVAL aggregate's `fractal_dimension` within 0.05 of its
 /// D_f. The join-hierarchy fit was chosen on the bench set (seeds 11, 12; docs/fractal_dimension.md)
 /// where it reads bias 0.000, sd 0.005, max |error| 0.008 (N = 100, 18 aggregates) and 0.001
-/// (N = 300); these files (seed 1) were not used to choose it. 0.05 is the requirement and
-/// lies beyond max + 5 sd; the mean within 0.01 (about 2 sd).
+/// (N = 300); these files (N = 100 and 300 of seed 1, and two of N = 1000 made after the choice)
+/// were not used to choose it (on them: max 0.008, both N = 1000 within 0.001). 0.05 is the
+/// requirement and lies beyond max + 5 sd; the mean within 0.01 (about 2 sd).
 #[test]
 fn fractal_dimension_is_within_five_hundredths_of_fracval_aggregates() {
     assert_within("fracval", |s| s.fractal_dimension, 0.05, 0.01);
@@ -100,8 +101,9 @@ fn fracval_aggregates_are_read_through_their_join_hierarchy_with_their_prefactor
 
 /// The even-cut fit (`fractal_dimension_even_cuts`, the former column and the fallback) does not
 /// reach 0.05 in 3D: bench bias -0.015 / -0.053 at N = 100 / 300, sd 0.084 / 0.083, max 0.20.
-/// So each file within 0.25 (bias + 3 sd) and the mean of the 9 files within 0.07 (bias + 2 sd
-/// of a mean of 9); on these files max 0.14. This pins what is measured, not a requirement.
+/// So each file within 0.25 (bias + 3 sd) and the mean of the 11 files within 0.07 (bias + 2 sd
+/// of a mean of 9); on these files max 0.14 (N = 1000: 0.04, 0.07). This pins what is measured,
+/// not a requirement.
 #[test]
 fn even_cut_dimension_follows_fracval_aggregates_within_its_measured_scatter() {
     assert_within("fracval", |s| s.fractal_dimension_even_cuts, 0.25, 0.07);
