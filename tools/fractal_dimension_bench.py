@@ -89,6 +89,7 @@ def main():
     errors = {}  # (estimator, dim, N) -> list of errors
     per_file = []
     dlca = {}  # (estimator, dim, N) -> estimates on DLCA aggregates (no prescribed D_f)
+    seen_names = set()
     for d in args.dirs:
         for path in sorted(glob.glob(os.path.join(d, "dlca*d_n*_s*.csv"))):
             m = re.search(r"dlca(\d)d_n(\d+)_s(\d+)", path)
@@ -100,6 +101,9 @@ def main():
             fell_back = row["fractal_dimension"] == row["fractal_dimension_even_cuts"]
             dlca.setdefault(("fell back to even cuts", dim, n), []).append(float(fell_back))
         for path in sorted(glob.glob(os.path.join(d, "df*_kf*_n*_s*.csv"))):
+            if os.path.basename(path) in seen_names:  # the same aggregate in two folders
+                continue
+            seen_names.add(os.path.basename(path))
             m = re.search(r"df([\d.]+)_kf([\d.]+)_n(\d+)_s(\d+)", path)
             df, n = float(m[1]), int(m[3])
             row = analyze(args.flocdem, path)

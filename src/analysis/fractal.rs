@@ -1,6 +1,7 @@
 //! Fractal dimension: per aggregate from the mass-radius relation of its sub-clusters (the
-//! reported column), a core-referenced correlation integral, the mass about the centre and N-R_g
-//! with a stated k_f (for comparison), and over an ensemble from the mass-radius relation
+//! reported column: its recovered join hierarchy, else recursive even cuts), a core-referenced
+//! correlation integral, the mass about the centre and N-R_g with a stated k_f (for comparison),
+//! and over an ensemble from the mass-radius relation
 //! N = k_f (R_g/a)^D_f. Their bias on independent aggregates: docs/fractal_dimension.md.
 
 use crate::analysis::structure::{Gyration, centre_of_mass, radius_of_gyration, solid_weight};
