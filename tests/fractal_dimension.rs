@@ -72,8 +72,8 @@ fn assert_within(folder: &str, pick: fn(&AggregateStructure) -> Option<f64>, tol
 /// 3D, the requirement: each FracVAL aggregate's `fractal_dimension` within 0.05 of its
 /// D_f. The join-hierarchy fit was chosen on the bench set (seeds 11, 12; docs/fractal_dimension.md)
 /// where it reads bias 0.000, sd 0.005, max |error| 0.008 (N = 100, 18 aggregates) and 0.001
-/// (N = 300); these files (N = 100 and 300 of seed 1, and two of N = 1000 made after the choice)
-/// were not used to choose it (on them: max 0.008, both N = 1000 within 0.001). 0.05 is the
+/// (N = 300); these files (N = 100 and 300 of seed 1, two of N = 1000 and one of N = 300 made
+/// after the choice) were not used to choose it (on them: max 0.008, N = 1000 within 0.001). 0.05 is the
 /// requirement and lies beyond max + 5 sd; the mean within 0.01 (about 2 sd).
 #[test]
 fn fractal_dimension_is_within_five_hundredths_of_fracval_aggregates() {
@@ -101,8 +101,8 @@ fn fracval_aggregates_are_read_through_their_join_hierarchy_with_their_prefactor
 
 /// The even-cut fit (`fractal_dimension_even_cuts`, the former column and the fallback) does not
 /// reach 0.05 in 3D: bench bias -0.015 / -0.053 at N = 100 / 300, sd 0.084 / 0.083, max 0.20.
-/// So each file within 0.25 (bias + 3 sd) and the mean of the 11 files within 0.07 (bias + 2 sd
-/// of a mean of 9); on these files max 0.14 (N = 1000: 0.04, 0.07). This pins what is measured,
+/// So each file within 0.25 (bias + 3 sd) and the mean of the 12 files within 0.07 (bias + 2 sd
+/// of a mean of 12); on these files max 0.18 (N = 1000: 0.04, 0.07). This pins what is measured,
 /// not a requirement.
 #[test]
 fn even_cut_dimension_follows_fracval_aggregates_within_its_measured_scatter() {
@@ -136,6 +136,27 @@ fn dlca_aggregates_fall_back_to_the_even_cuts() {
         assert_eq!(fit.cuts, SubclusterCuts::EvenCuts, "{}", path.display());
         assert_eq!(s.fractal_dimension, s.fractal_dimension_even_cuts, "{}", path.display());
     }
+}
+
+/// FracVAL 2.3/1.3, N = 300, seed 21 has two contacts beyond a tree (chance touches within the
+/// contact tolerance, gaps 4.6e-4 and 6.0e-4 a; FracVAL's joins touch to 6e-9 a). Cut along a
+/// breadth-first tree it lost a join and read +0.021 from 9 parts; along the tree of the
+/// tightest contacts it reads +0.0006 from 19 parts (measured). So within 0.005, with at least
+/// 15 parts.
+#[test]
+fn a_fracval_aggregate_with_loops_is_cut_along_its_tightest_contacts() {
+    let (path, (df, _, n), _) = measured("fracval")
+        .into_iter()
+        .find(|(p, _, _)| p.file_name().unwrap() == "df2.3_kf1.3_n300_s21.csv")
+        .unwrap();
+    let set = read_particle_file(&path, None).unwrap();
+    let agg = &find_aggregates(&set, DEFAULT_CONTACT_TOLERANCE).unwrap()[0];
+    assert!(agg.contacts.len() > n - 1, "{} contacts: no loop to test", agg.contacts.len());
+    let contacts: Vec<(usize, usize)> = agg.contacts.iter().map(|c| (c.a, c.b)).collect();
+    let fit = subcluster_dimension(set.dim, &agg.positions, &agg.radii, &contacts).unwrap();
+    assert_eq!(fit.cuts, SubclusterCuts::Joins);
+    assert!(fit.n_subclusters >= 15, "{fit:?}");
+    assert!((fit.fractal_dimension - df).abs() < 0.005, "{fit:?}");
 }
 
 /// A straight chain of touching spheres or discs has N = sqrt(3) R_g/a + O(1/N): every cut is a

@@ -262,7 +262,8 @@ pub fn subcluster_dimension(
 /// Per-aggregate fractal dimension from the parts of a recovered join hierarchy.
 ///
 /// A cluster-cluster aggregate grown without loops is a tree of contacts, and cutting the contact
-/// that joined two sub-clusters gives back those sub-clusters. Where each join obeys one relation
+/// that joined two sub-clusters gives back those sub-clusters (with loops, the spanning tree of
+/// the tightest contacts is cut, `tightest_spanning_tree`). Where each join obeys one relation
 /// N = k_f (R_g/a)^D_f (FracVAL by construction), the parent P and its two parts A and B lie on
 /// one line in (ln R_g/a, ln N): the slopes D_A = ln(N_P/N_A) / ln(R_P/R_A) and D_B (likewise)
 /// are equal and equal to D_f. Most cuts of a tree are not joins and give unequal slopes. So: the
@@ -287,7 +288,7 @@ pub fn join_hierarchy_dimension(
     if n < MIN_PARTICLES_FOR_DIMENSION {
         return None;
     }
-    let tree = spanning_tree(n, contacts)?;
+    let tree = tightest_spanning_tree(positions, radii, contacts)?;
     let a = radii.iter().sum::<f64>() / n as f64;
     let cm = centre_of_mass(dim, positions, radii);
     let own = match dim {
@@ -459,6 +460,39 @@ pub fn even_cut_dimension(
         n_subclusters: xs.len(),
         cuts: SubclusterCuts::EvenCuts,
     })
+}
+
+/// Adjacency of the spanning tree of the contact graph with the smallest surface gaps
+/// |c_i - c_j| - r_i - r_j (Kruskal; ties by contact order): a generator's joins touch exactly,
+/// contacts that close loops by chance are usually a little apart (on one FracVAL aggregate
+/// gaps of 4.6e-4 and 6.0e-4 a against 6e-9 a), so the tree keeps the joins. `None` when the
+/// contacts do not connect the particles.
+fn tightest_spanning_tree(positions: &[Vec3], radii: &[f64], contacts: &[(usize, usize)]) -> Option<Vec<Vec<usize>>> {
+    let n = positions.len();
+    let gap = |&(i, j): &(usize, usize)| (positions[i] - positions[j]).norm() - radii[i] - radii[j];
+    let mut order: Vec<usize> = (0..contacts.len()).collect();
+    order.sort_by(|&x, &y| gap(&contacts[x]).total_cmp(&gap(&contacts[y])));
+    let mut root: Vec<usize> = (0..n).collect();
+    fn find(root: &mut [usize], mut x: usize) -> usize {
+        while root[x] != x {
+            root[x] = root[root[x]];
+            x = root[x];
+        }
+        x
+    }
+    let mut tree = vec![Vec::new(); n];
+    let mut edges = 0;
+    for k in order {
+        let (i, j) = contacts[k];
+        let (ri, rj) = (find(&mut root, i), find(&mut root, j));
+        if ri != rj {
+            root[ri] = rj;
+            tree[i].push(j);
+            tree[j].push(i);
+            edges += 1;
+        }
+    }
+    (edges + 1 == n).then_some(tree)
 }
 
 /// Adjacency of a breadth-first spanning tree of the graph on `n` nodes with edges `contacts`,
