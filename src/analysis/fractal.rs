@@ -219,7 +219,7 @@ pub const JOIN_MIN_FRACTION: f64 = 0.1;
 pub const JOIN_TOLERANCE: f64 = 0.05;
 /// The join hierarchy is used when it holds at least this many parts (the whole included);
 /// otherwise [`subcluster_dimension`] falls back to the even cuts. FracVAL aggregates of
-/// N = 100-1000 give 15-50 parts; hierarchical DLCA aggregates (tools/fractal_dlca.py, whose
+/// N = 100-1000 and the planar tunable ones give 15-63 parts; hierarchical DLCA aggregates (tools/fractal_dlca.py, whose
 /// joins obey the relation only statistically) gave at most 7, spurious hierarchies whose slope
 /// strays from the even cuts' by up to 0.6 (docs/fractal_dimension.md).
 pub const JOIN_MIN_PARTS: usize = 9;
