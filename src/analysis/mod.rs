@@ -7,4 +7,5 @@ pub mod fractal;
 pub mod measured;
 pub mod population;
 pub mod structure;
+pub mod trend;
 pub mod surface;

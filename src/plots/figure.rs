@@ -43,6 +43,9 @@ pub enum Mark {
     Points,
     /// A polyline through the points in order (model curves, predictions).
     Line,
+    /// Means (larger filled circles, one `<circle>` each in SVG) with vertical interval bars
+    /// and whiskers from [`Series::intervals`].
+    MeansWithIntervals,
 }
 
 /// One set of (x, y) values with its legend label.
@@ -51,17 +54,41 @@ pub struct Series {
     pub label: String,
     pub points: Vec<(f64, f64)>,
     pub mark: Mark,
+    /// [`Mark::MeansWithIntervals`] only: (low, high) of each point's interval in y.
+    pub intervals: Vec<(f64, f64)>,
 }
 
 impl Series {
     /// A data series drawn as points, from paired slices (the shorter length wins).
     pub fn points(label: impl Into<String>, x: &[f64], y: &[f64]) -> Self {
-        Self { label: label.into(), points: x.iter().copied().zip(y.iter().copied()).collect(), mark: Mark::Points }
+        Self {
+            label: label.into(),
+            points: x.iter().copied().zip(y.iter().copied()).collect(),
+            mark: Mark::Points,
+            intervals: Vec::new(),
+        }
     }
 
     /// A curve drawn as a line, from paired slices.
     pub fn line(label: impl Into<String>, x: &[f64], y: &[f64]) -> Self {
-        Self { label: label.into(), points: x.iter().copied().zip(y.iter().copied()).collect(), mark: Mark::Line }
+        Self {
+            label: label.into(),
+            points: x.iter().copied().zip(y.iter().copied()).collect(),
+            mark: Mark::Line,
+            intervals: Vec::new(),
+        }
+    }
+
+    /// Means at (x, y) with intervals [low, high] in y (binned means with confidence intervals),
+    /// from paired slices (the shortest length wins).
+    pub fn means_with_intervals(label: impl Into<String>, x: &[f64], y: &[f64], low: &[f64], high: &[f64]) -> Self {
+        let n = x.len().min(y.len()).min(low.len()).min(high.len());
+        Self {
+            label: label.into(),
+            points: (0..n).map(|k| (x[k], y[k])).collect(),
+            mark: Mark::MeansWithIntervals,
+            intervals: (0..n).map(|k| (low[k], high[k])).collect(),
+        }
     }
 }
 
@@ -91,6 +118,9 @@ const PALETTE: [RGBColor; 8] = [
 ];
 
 const MARKER_RADIUS: i32 = 3;
+/// Radius of a mean's marker and half-width of its interval's whiskers, pixels.
+const MEAN_RADIUS: i32 = 5;
+const WHISKER: i32 = 6;
 
 impl Figure {
     /// An empty figure of the default size, 800 x 600.
@@ -110,10 +140,24 @@ impl Figure {
         self
     }
 
-    /// The points of `series` that can be drawn: finite, and positive on log axes.
+    /// The points of `series` that can be drawn: finite, and positive on log axes (for means,
+    /// their interval's ends too).
     fn drawable(&self, series: &Series) -> Vec<(f64, f64)> {
+        self.drawable_with_intervals(series).into_iter().map(|(p, _)| p).collect()
+    }
+
+    /// [`Figure::drawable`] with each point's interval ((y, y) for points without one).
+    fn drawable_with_intervals(&self, series: &Series) -> Vec<((f64, f64), (f64, f64))> {
         let fits = |v: f64, scale: Scale| v.is_finite() && (scale == Scale::Linear || v > 0.0);
-        series.points.iter().copied().filter(|&(x, y)| fits(x, self.x.scale) && fits(y, self.y.scale)).collect()
+        series
+            .points
+            .iter()
+            .enumerate()
+            .map(|(k, &(x, y))| ((x, y), series.intervals.get(k).copied().unwrap_or((y, y))))
+            .filter(|&((x, y), (lo, hi))| {
+                fits(x, self.x.scale) && [y, lo, hi].iter().all(|&v| fits(v, self.y.scale))
+            })
+            .collect()
     }
 
     /// Number of point markers the figure draws (data points plus one legend marker per labelled
@@ -121,7 +165,7 @@ impl Figure {
     pub fn marker_count(&self) -> usize {
         self.series
             .iter()
-            .filter(|s| s.mark == Mark::Points)
+            .filter(|s| s.mark != Mark::Line)
             .map(|s| self.drawable(s).len() + usize::from(!s.label.is_empty()))
             .sum()
     }
@@ -172,7 +216,10 @@ impl Figure {
         root.fill(&WHITE).map_err(|e| self.failure(e))?;
         let drawable: Vec<Vec<(f64, f64)>> = self.series.iter().map(|s| self.drawable(s)).collect();
         let (x0, x1) = self.range(self.x.scale, drawable.iter().flatten().map(|p| p.0));
-        let (y0, mut y1) = self.range(self.y.scale, drawable.iter().flatten().map(|p| p.1));
+        // The y range holds the intervals' ends as well as the points.
+        let interval_ends: Vec<f64> =
+            self.series.iter().flat_map(|s| self.drawable_with_intervals(s)).flat_map(|(_, (lo, hi))| [lo, hi]).collect();
+        let (y0, mut y1) = self.range(self.y.scale, drawable.iter().flatten().map(|p| p.1).chain(interval_ends));
         if self.legend_room > 0.0 {
             let keep = 1.0 - self.legend_room;
             y1 = match self.y.scale {
@@ -225,7 +272,11 @@ impl Figure {
         let mut any_label = false;
         // Lines first, so that curves never hide the data points drawn over them.
         let mut order: Vec<usize> = (0..self.series.len()).collect();
-        order.sort_by_key(|&k| self.series[k].mark == Mark::Points);
+        order.sort_by_key(|&k| match self.series[k].mark {
+            Mark::Line => 0,
+            Mark::Points => 1,
+            Mark::MeansWithIntervals => 2,
+        });
         for k in order {
             let (series, points) = (&self.series[k], &drawable[k]);
             let color = PALETTE[k % PALETTE.len()];
@@ -236,6 +287,22 @@ impl Figure {
                 Mark::Line => chart
                     .draw_series(std::iter::once(PathElement::new(points.clone(), color.stroke_width(2))))
                     .map_err(fail)?,
+                Mark::MeansWithIntervals => {
+                    let with = self.drawable_with_intervals(series);
+                    let style = color.stroke_width(2);
+                    chart
+                        .draw_series(with.iter().map(|&((x, _), (lo, hi))| PathElement::new(vec![(x, lo), (x, hi)], style)))
+                        .map_err(fail)?;
+                    let whisker = |at: (f64, f64)| {
+                        EmptyElement::at(at) + PathElement::new(vec![(-WHISKER, 0), (WHISKER, 0)], style)
+                    };
+                    chart
+                        .draw_series(with.iter().flat_map(|&((x, _), (lo, hi))| [whisker((x, lo)), whisker((x, hi))]))
+                        .map_err(fail)?;
+                    chart
+                        .draw_series(points.iter().map(|&p| Circle::new(p, MEAN_RADIUS, color.filled())))
+                        .map_err(fail)?
+                }
             };
             if !series.label.is_empty() {
                 any_label = true;
@@ -244,6 +311,11 @@ impl Figure {
                     Mark::Points => {
                         annotation.legend(move |(x, y)| Circle::new((x + 10, y), MARKER_RADIUS, color.filled()))
                     }
+                    Mark::MeansWithIntervals => annotation.legend(move |(x, y)| {
+                        EmptyElement::at((x + 10, y))
+                            + Circle::new((0, 0), MEAN_RADIUS, color.filled())
+                            + PathElement::new(vec![(0, -8), (0, 8)], color.stroke_width(2))
+                    }),
                     Mark::Line => annotation
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))),
                 };

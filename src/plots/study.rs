@@ -58,6 +58,16 @@ pub struct FitCurve<'a> {
     pub y: &'a [f64],
 }
 
+/// Means of the data in bins, each with its interval, drawn over a scatter plot.
+#[derive(Debug, Clone, Copy)]
+pub struct BinnedMeans<'a> {
+    pub label: &'a str,
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub low: &'a [f64],
+    pub high: &'a [f64],
+}
+
 /// Data as points with an optional fitted curve as a line, linear axes: external surface against
 /// coordination number or fractal dimension (the reference study's figures), or a fit's
 /// prediction against the data (with the identity line as the curve). Writes `dir/name.{png,svg}`.
@@ -69,6 +79,19 @@ pub fn scatter_with_fit(
     y: &[f64],
     fit_curve: Option<FitCurve<'_>>,
 ) -> Result<PlotFiles> {
+    scatter_with_fit_and_means(dir, name, labels, x, y, fit_curve, None)
+}
+
+/// [`scatter_with_fit`] with binned means and their intervals drawn over the points.
+pub fn scatter_with_fit_and_means(
+    dir: &Path,
+    name: &str,
+    labels: ScatterLabels<'_>,
+    x: &[f64],
+    y: &[f64],
+    fit_curve: Option<FitCurve<'_>>,
+    means: Option<BinnedMeans<'_>>,
+) -> Result<PlotFiles> {
     let mut figure = Figure::new(labels.title, Axis::linear(labels.x), Axis::linear(labels.y)).with(Series::points(
         labels.data,
         x,
@@ -76,6 +99,9 @@ pub fn scatter_with_fit(
     ));
     if let Some(curve) = fit_curve {
         figure = figure.with(Series::line(curve.label, curve.x, curve.y));
+    }
+    if let Some(m) = means {
+        figure = figure.with(Series::means_with_intervals(m.label, m.x, m.y, m.low, m.high));
     }
     figure.write(dir, name)
 }

@@ -17,7 +17,9 @@ use serde::Serialize;
 
 use crate::analysis::fit::{HingeFit, ModelFit, Observation, Predictor, best_fit, fit_all, fit_hinge};
 use crate::error::{Error, Result};
-use crate::plots::study::{FitCurve, ScatterLabels, scatter_with_fit};
+use crate::analysis::trend::MeanBin;
+use crate::plots::render::PlotFiles;
+use crate::plots::study::{BinnedMeans, FitCurve, ScatterLabels, scatter_with_fit, scatter_with_fit_and_means};
 
 /// Flags of `flocdem fit`.
 #[derive(Debug, Clone, clap::Args)]
@@ -292,17 +294,23 @@ pub fn fit_plot_files(dir: &Path) -> Vec<PathBuf> {
 /// [`FIT_PLOTS`] in `dir`: `fit_vs_data`, `external_vs_coordination` and `external_vs_fractal_dimension`.
 /// The one-predictor curves hold the other predictor at its mean over the rows used.
 pub fn plot_fit(dir: &Path, observations: &[Observation], best: &ModelFit) -> Result<()> {
+    plot_fit_vs_data(dir, observations, best)?;
     let s: Vec<f64> = observations.iter().map(|o| o.normalized_external_surface).collect();
     let d: Vec<f64> = observations.iter().map(|o| o.fractal_dimension).collect();
     let c: Vec<f64> = observations.iter().map(|o| o.coordination_number).collect();
+    let structure = [
+        StructurePlot { x: &c, s: &s, data: "aggregates", bins: &[] },
+        StructurePlot { x: &d, s: &s, data: "aggregates", bins: &[] },
+    ];
+    plot_against_structure(dir, &structure, Some((observations, best)))?;
+    Ok(())
+}
+
+/// `fit_vs_data`: the best form's prediction against the measured S, with the identity line.
+pub fn plot_fit_vs_data(dir: &Path, observations: &[Observation], best: &ModelFit) -> Result<PlotFiles> {
+    let s: Vec<f64> = observations.iter().map(|o| o.normalized_external_surface).collect();
     let predicted: Vec<f64> =
         observations.iter().map(|o| best.predict(o.fractal_dimension, o.coordination_number)).collect();
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let span = |v: &[f64]| {
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (0..=100).map(|k| lo + (hi - lo) * k as f64 / 100.0).collect::<Vec<f64>>()
-    };
     let all: Vec<f64> = s.iter().chain(&predicted).copied().collect();
     let identity = span(&all);
     let best_label = format!("{} fit", best.form.name());
@@ -313,42 +321,86 @@ pub fn plot_fit(dir: &Path, observations: &[Observation], best: &ModelFit) -> Re
         &s,
         &predicted,
         Some(FitCurve { label: "S predicted = S measured", x: &identity, y: &identity }),
-    )?;
-    let c_grid = span(&c);
-    let d_mean = mean(&d);
-    let s_of_c: Vec<f64> = c_grid.iter().map(|&c| best.predict(d_mean, c)).collect();
-    let label_c = format!("{} at mean D_f = {d_mean:.3}", best.form.name());
-    scatter_with_fit(
-        dir,
-        FIT_PLOTS[1],
-        ScatterLabels {
-            title: "External surface against coordination number",
-            x: "coordination number C",
-            y: "S = external / primary surface",
-            data: "aggregates",
-        },
-        &c,
-        &s,
-        Some(FitCurve { label: label_c.as_str(), x: &c_grid, y: &s_of_c }),
-    )?;
-    let d_grid = span(&d);
-    let c_mean = mean(&c);
-    let s_of_d: Vec<f64> = d_grid.iter().map(|&d| best.predict(d, c_mean)).collect();
-    let label_d = format!("{} at mean C = {c_mean:.3}", best.form.name());
-    scatter_with_fit(
-        dir,
-        FIT_PLOTS[2],
-        ScatterLabels {
-            title: "External surface against fractal dimension",
-            x: "fractal dimension D_f",
-            y: "S = external / primary surface",
-            data: "aggregates",
-        },
-        &d,
-        &s,
-        Some(FitCurve { label: label_d.as_str(), x: &d_grid, y: &s_of_d }),
-    )?;
-    Ok(())
+    )
+}
+
+/// 101 values evenly from the smallest to the largest of `v`.
+fn span(v: &[f64]) -> Vec<f64> {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (0..=100).map(|k| lo + (hi - lo) * k as f64 / 100.0).collect()
+}
+
+/// The rows of one surface-against-structure plot: predictor values `x`, their S, the name of
+/// the rows, and binned means of S with their intervals (none: no means drawn).
+#[derive(Debug, Clone, Copy)]
+pub struct StructurePlot<'a> {
+    pub x: &'a [f64],
+    pub s: &'a [f64],
+    pub data: &'a str,
+    pub bins: &'a [MeanBin],
+}
+
+/// `external_vs_coordination` (from `plots[0]`) and `external_vs_fractal_dimension` (from
+/// `plots[1]`): S against C and D_f as points, the binned means with their 95 % intervals, and
+/// with `fit` the best form over its observations with the other predictor at its mean. A plot
+/// without rows is not drawn. Returns the files written.
+pub fn plot_against_structure(
+    dir: &Path,
+    plots: &[StructurePlot<'_>; 2],
+    fit: Option<(&[Observation], &ModelFit)>,
+) -> Result<Vec<PlotFiles>> {
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let titles = [
+        ("External surface against coordination number", "coordination number C", Predictor::CoordinationNumber),
+        ("External surface against fractal dimension", "fractal dimension D_f", Predictor::FractalDimension),
+    ];
+    let mut written = Vec::new();
+    for (k, (plot, (title, x_label, predictor))) in plots.iter().zip(titles).enumerate() {
+        if plot.x.is_empty() {
+            continue;
+        }
+        let grid = span(plot.x);
+        let (curve_s, curve_label) = match fit {
+            Some((observations, best)) => {
+                let c_mean = mean(&observations.iter().map(|o| o.coordination_number).collect::<Vec<f64>>());
+                let d_mean = mean(&observations.iter().map(|o| o.fractal_dimension).collect::<Vec<f64>>());
+                match predictor {
+                    Predictor::CoordinationNumber => (
+                        grid.iter().map(|&c| best.predict(d_mean, c)).collect::<Vec<f64>>(),
+                        format!("{} fit at mean D_f = {d_mean:.3}", best.form.name()),
+                    ),
+                    Predictor::FractalDimension => (
+                        grid.iter().map(|&d| best.predict(d, c_mean)).collect(),
+                        format!("{} fit at mean C = {c_mean:.3}", best.form.name()),
+                    ),
+                }
+            }
+            None => (Vec::new(), String::new()),
+        };
+        let curve = fit.map(|_| FitCurve { label: curve_label.as_str(), x: &grid, y: &curve_s });
+        let bx: Vec<f64> = plot.bins.iter().map(|b| b.x_mean).collect();
+        let by: Vec<f64> = plot.bins.iter().map(|b| b.s_mean).collect();
+        let lo: Vec<f64> = plot.bins.iter().map(|b| b.s_ci_low).collect();
+        let hi: Vec<f64> = plot.bins.iter().map(|b| b.s_ci_high).collect();
+        let means = (!plot.bins.is_empty()).then_some(BinnedMeans {
+            label: "binned mean, 95 % CI (t)",
+            x: &bx,
+            y: &by,
+            low: &lo,
+            high: &hi,
+        });
+        written.push(scatter_with_fit_and_means(
+            dir,
+            FIT_PLOTS[k + 1],
+            ScatterLabels { title, x: x_label, y: "S = external / primary surface", data: plot.data },
+            plot.x,
+            plot.s,
+            curve,
+            means,
+        )?);
+    }
+    Ok(written)
 }
 
 #[cfg(test)]

@@ -47,6 +47,7 @@ pub mod fit;
 pub mod lock;
 pub mod progress;
 pub mod report;
+pub mod trend;
 
 /// Name of the checkpoint file in a run folder.
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
@@ -227,6 +228,8 @@ pub struct RunSummary {
     pub coagulation: Option<CoagulationReference>,
     /// "fit.json", or why no fit was written.
     pub fit: String,
+    /// S against C and D_f over the run's aggregates (absent until the run has finished).
+    pub trend: Option<crate::simulation::trend::RunTrend>,
     /// Files written into plots/.
     pub plots: Vec<String>,
     /// "report.html" (summary, plots and a 3D view in one page) once written.
@@ -270,6 +273,9 @@ impl RunSummary {
             }
         }
         rows.push(("fit", self.fit.clone()));
+        if let Some(trend) = &self.trend {
+            rows.push(("trend", trend.statement.clone()));
+        }
         rows.push(("outputs", out.display().to_string()));
         if let Some(report) = &self.report {
             rows.push(("report", out.join(report).display().to_string()));
@@ -644,6 +650,7 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
         aggregation_factor: None,
         coagulation,
         fit: "not attempted".into(),
+        trend: None,
         plots: Vec::new(),
         report: None,
         error: None,
@@ -709,6 +716,7 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
             Ok(e) => {
                 summary.fit = e.fit;
                 summary.plots = e.plots;
+                summary.trend = Some(e.trend);
             }
             Err(e) => result = Err(e),
         }

@@ -8,13 +8,13 @@ use crate::analysis::aggregates::Aggregate;
 use crate::analysis::population::{Population, PopulationTotals, primary_surface};
 use crate::plots::report_page::{ReportPage, ViewedAggregate, flatten_json};
 use crate::plots::shaded_view::{ShadedAggregate, draw_shaded};
-use crate::simulation::fit::{FitArgs, fit_report, plot_fit, read_fit_input};
+use crate::simulation::fit::{FitArgs, StructurePlot, fit_report, plot_against_structure, plot_fit_vs_data, read_fit_input};
+use crate::simulation::trend::{RunTrend, read_trend_rows};
 use crate::error::Result;
 use crate::theory::dlvo::{PairContext, dlvo_report};
 use crate::files::write_atomically;
 use crate::plots::render::PlotFiles;
 use crate::plots::run_figures::{self, CountCurve};
-use crate::plots::study::{ScatterLabels, scatter_with_fit};
 use crate::scene::ResolvedScene;
 use crate::geom::Dim;
 
@@ -120,6 +120,8 @@ pub struct Ending {
     pub fit: String,
     /// Plot files, relative to the run folder.
     pub plots: Vec<String>,
+    /// S against C and D_f over the run's aggregates.
+    pub trend: RunTrend,
 }
 
 /// Largest final aggregates drawn (and shown in the report's 3D view).
@@ -239,14 +241,24 @@ pub fn finish(
         min_particles: 1,
         final_only: false,
     };
+    let (rows, counts) = read_trend_rows(&fit_args.aggregates)?;
+    let trend = RunTrend::from_rows(&rows, counts);
+    let c_rows: Vec<f64> = rows.iter().map(|r| r.coordination_number).collect();
+    let s_rows: Vec<f64> = rows.iter().map(|r| r.normalized_external_surface).collect();
+    let (d_rows, s_d_rows): (Vec<f64>, Vec<f64>) =
+        rows.iter().filter_map(|r| r.fractal_dimension.map(|d| (d, r.normalized_external_surface))).unzip();
+    let c_data = format!("aggregates >= {} particles, every analysis time", trend.min_particles);
+    let d_data = format!("aggregates with a D_f (>= {} particles), every analysis time", trend.min_particles_fractal_dimension);
+    let structure = [
+        StructurePlot { x: &c_rows, s: &s_rows, data: &c_data, bins: &trend.coordination_number.bins },
+        StructurePlot { x: &d_rows, s: &s_d_rows, data: &d_data, bins: &trend.fractal_dimension.bins },
+    ];
     let fit = match fit_report(&fit_args) {
         Ok((report, observations, best)) => {
             let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
             write_atomically(&out.join("fit.json"), format!("{json}\n").as_bytes())?;
-            plot_fit(&dir, &observations, &best)?;
-            for name in ["fit_vs_data", "external_vs_coordination", "external_vs_fractal_dimension"] {
-                files.push(PlotFiles { png: dir.join(format!("{name}.png")), svg: dir.join(format!("{name}.svg")) });
-            }
+            files.push(plot_fit_vs_data(&dir, &observations, &best)?);
+            files.extend(plot_against_structure(&dir, &structure, Some((&observations, &best)))?);
             format!("fit.json (best form {}, {} rows)", report.best_model, report.rows.used)
         }
         Err(e) => {
@@ -262,34 +274,13 @@ pub fn finish(
                 _ => format!("not written: {e}"),
             };
             // Draw what there is, without a curve.
-            if let Some(input) = input
-                && !input.observations.is_empty()
-            {
-                let s: Vec<f64> = input.observations.iter().map(|o| o.normalized_external_surface).collect();
-                let c: Vec<f64> = input.observations.iter().map(|o| o.coordination_number).collect();
-                let d: Vec<f64> = input.observations.iter().map(|o| o.fractal_dimension).collect();
-                let labels = |title, x| ScatterLabels { title, x, y: "S = external / primary surface", data: "aggregates" };
-                files.push(scatter_with_fit(
-                    &dir,
-                    "external_vs_coordination",
-                    labels("External surface against coordination number", "coordination number C"),
-                    &c,
-                    &s,
-                    None,
-                )?);
-                files.push(scatter_with_fit(
-                    &dir,
-                    "external_vs_fractal_dimension",
-                    labels("External surface against fractal dimension", "fractal dimension D_f"),
-                    &d,
-                    &s,
-                    None,
-                )?);
+            if !c_rows.is_empty() {
+                files.extend(plot_against_structure(&dir, &structure, None)?);
             }
             reason
         }
     };
     let relative = |p: &Path| p.strip_prefix(out).unwrap_or(p).display().to_string();
     let plots = files.iter().flat_map(|f| [relative(&f.png), relative(&f.svg)]).collect();
-    Ok(Ending { fit, plots })
+    Ok(Ending { fit, plots, trend })
 }

@@ -1,0 +1,230 @@
+//! The trend of a run (summary.json `trend`, the summary table's `trend` line): the normalized
+//! external surface S = external_surface / primary_surface of the run's aggregates against their
+//! coordination number C and fractal dimension D_f ([`crate::analysis::trend`]).
+//!
+//! Rows: `aggregates.csv`, every analysis time, aggregates of at least [`MIN_PARTICLES`]
+//! particles (D_f: those with a per-aggregate D_f, i.e. at least
+//! [`MIN_PARTICLES_FOR_DIMENSION`]). An aggregate unchanged since the previous analysis (the same
+//! n_particles, C and external surface, to the last digit) is counted once. The rows of one
+//! aggregate that changed between analyses still count once per analysis, and they are not
+//! independent: the intervals and p-values are those of independent rows, narrower than the
+//! aggregates alone would give.
+
+use std::collections::HashSet;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::analysis::fractal::MIN_PARTICLES_FOR_DIMENSION;
+use crate::analysis::trend::{Predictor, TrendAgainst};
+use crate::error::{Error, Result};
+
+/// Smallest aggregate in the trend: C and S of a few particles say little about structure.
+pub const MIN_PARTICLES: usize = 10;
+
+/// Why the rows of one aggregate at several times are not independent, in summary.json.
+const INDEPENDENCE_NOTE: &str = "rows of one aggregate at several analysis times are not independent (an unchanged aggregate counts once, one that changed once per analysis): intervals and p-values are those of independent rows, narrower than for independent aggregates";
+
+/// summary.json `trend`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunTrend {
+    pub response: &'static str,
+    pub min_particles: usize,
+    pub min_particles_fractal_dimension: usize,
+    pub analysis_times: usize,
+    /// Rows of aggregates.csv read, and left out as unchanged since the previous analysis.
+    pub rows_read: usize,
+    pub rows_unchanged: usize,
+    /// Rows without a surface (`[analysis] surface = false`).
+    pub rows_without_surface: usize,
+    pub coordination_number: TrendAgainst,
+    pub fractal_dimension: TrendAgainst,
+    pub confidence_intervals: &'static str,
+    pub note: &'static str,
+    /// The one line of the summary table.
+    pub statement: String,
+}
+
+/// One usable row: C, D_f (when defined) and S.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrendRow {
+    pub coordination_number: f64,
+    pub fractal_dimension: Option<f64>,
+    pub normalized_external_surface: f64,
+}
+
+impl RunTrend {
+    /// The trend of `rows` (selected as the module says) out of `rows_read`.
+    pub fn from_rows(rows: &[TrendRow], counts: RowCounts) -> Self {
+        let c: Vec<f64> = rows.iter().map(|r| r.coordination_number).collect();
+        let s: Vec<f64> = rows.iter().map(|r| r.normalized_external_surface).collect();
+        let (d, s_d): (Vec<f64>, Vec<f64>) =
+            rows.iter().filter_map(|r| r.fractal_dimension.map(|d| (d, r.normalized_external_surface))).unzip();
+        let coordination_number = TrendAgainst::new(Predictor::CoordinationNumber, &c, &s);
+        let fractal_dimension = TrendAgainst::new(Predictor::FractalDimension, &d, &s_d);
+        let statement = if counts.read > 0 && counts.without_surface == counts.read {
+            "none: the run did not measure the surface ([analysis] surface = false)".to_string()
+        } else {
+            format!(
+                "S = external / primary surface {}; {}",
+                coordination_number.statement(&format!("aggregates >= {MIN_PARTICLES} particles")),
+                fractal_dimension.statement(&format!("with a D_f (>= {MIN_PARTICLES_FOR_DIMENSION} particles)")),
+            )
+        };
+        RunTrend {
+            response: "S = external_surface / primary_surface",
+            min_particles: MIN_PARTICLES,
+            min_particles_fractal_dimension: MIN_PARTICLES_FOR_DIMENSION,
+            analysis_times: counts.analysis_times,
+            rows_read: counts.read,
+            rows_unchanged: counts.unchanged,
+            rows_without_surface: counts.without_surface,
+            coordination_number,
+            fractal_dimension,
+            confidence_intervals: "bins: mean +- t(0.975, n - 1) s/sqrt(n); Spearman rho: tanh(atanh(rho) +- 1.96 sqrt(1.06/(n - 3))), p from t = rho sqrt((n - 2)/(1 - rho^2)) on n - 2 degrees of freedom",
+            note: INDEPENDENCE_NOTE,
+            statement,
+        }
+    }
+}
+
+/// How the rows of aggregates.csv were used.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RowCounts {
+    pub analysis_times: usize,
+    pub read: usize,
+    pub unchanged: usize,
+    pub without_surface: usize,
+}
+
+/// The rows of a run's `aggregates.csv` that go into the trend, and the counts.
+pub fn read_trend_rows(path: &Path) -> Result<(Vec<TrendRow>, RowCounts)> {
+    let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
+    let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
+    let column = |name: &str| {
+        headers.iter().position(|h| h == name).ok_or_else(|| Error::input(path, format!("missing column '{name}'")))
+    };
+    let [t, n, c, d, e, p] = [
+        column("t_s")?,
+        column("n_particles")?,
+        column("coordination_number")?,
+        column("fractal_dimension")?,
+        column("external_surface")?,
+        column("primary_surface")?,
+    ];
+    let mut counts = RowCounts::default();
+    let mut rows = Vec::new();
+    // (n_particles, C, external surface) as written, at the previous and the current time.
+    let (mut previous, mut current): (HashSet<[String; 3]>, HashSet<[String; 3]>) = Default::default();
+    let mut time: Option<String> = None;
+    for record in reader.records() {
+        let record = record.map_err(|err| Error::input(path, format!("malformed CSV: {err}")))?;
+        counts.read += 1;
+        let cell = |k: usize| record.get(k).unwrap_or("");
+        let number = |k: usize| -> Result<Option<f64>> {
+            match cell(k) {
+                "" => Ok(None),
+                text => match text.parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(Some(v)),
+                    _ => Err(Error::input(
+                        path,
+                        format!("line {}, column '{}': '{text}' is not a finite number", counts.read + 1, &headers[k]),
+                    )),
+                },
+            }
+        };
+        if time.as_deref() != Some(cell(t)) {
+            previous = std::mem::take(&mut current);
+            time = Some(cell(t).to_string());
+            counts.analysis_times += 1;
+        }
+        let key = [cell(n).to_string(), cell(c).to_string(), cell(e).to_string()];
+        let unchanged = previous.contains(&key);
+        current.insert(key);
+        let (Some(external), Some(primary)) = (number(e)?, number(p)?) else {
+            counts.without_surface += 1;
+            continue;
+        };
+        let (Some(size), Some(coordination)) = (number(n)?, number(c)?) else { continue };
+        if size < MIN_PARTICLES as f64 {
+            continue;
+        }
+        if unchanged {
+            counts.unchanged += 1;
+            continue;
+        }
+        if primary > 0.0 {
+            rows.push(TrendRow {
+                coordination_number: coordination,
+                fractal_dimension: number(d)?,
+                normalized_external_surface: external / primary,
+            });
+        }
+    }
+    Ok((rows, counts))
+}
+
+/// The trend of the run whose `aggregates.csv` is at `path`.
+pub fn run_trend(path: &Path) -> Result<RunTrend> {
+    let (rows, counts) = read_trend_rows(path)?;
+    Ok(RunTrend::from_rows(&rows, counts))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(rows: &[&str]) -> tempfile::NamedTempFile {
+        let mut text = String::from(
+            "t_s,aggregate,n_particles,coordination_number,fractal_dimension,external_surface,primary_surface\n",
+        );
+        for r in rows {
+            text.push_str(r);
+            text.push('\n');
+        }
+        let file = tempfile::NamedTempFile::new().unwrap();
+        std::fs::write(file.path(), text).unwrap();
+        file
+    }
+
+    #[test]
+    fn small_and_unchanged_aggregates_are_left_out_and_s_is_external_over_primary() {
+        let file = table(&[
+            "0,0,1,0,,3,3",
+            "1,0,12,1.9,,4,12",     // in: S = 1/3
+            "1,1,40,2.1,1.5,10,40", // in, with D_f
+            "1,2,9,1.8,,5,9",       // too small
+            "2,0,12,1.9,,4,12",     // unchanged since t = 1
+            "2,1,52,2.3,1.6,12,52", // changed
+        ]);
+        let (rows, counts) = read_trend_rows(file.path()).unwrap();
+        assert_eq!(counts, RowCounts { analysis_times: 3, read: 6, unchanged: 1, without_surface: 0 });
+        assert_eq!(rows.len(), 3);
+        assert_eq!(rows[0], TrendRow { coordination_number: 1.9, fractal_dimension: None, normalized_external_surface: 4.0 / 12.0 });
+        assert_eq!(rows[1].fractal_dimension, Some(1.5));
+        let trend = RunTrend::from_rows(&rows, counts);
+        assert!(trend.statement.contains("too few aggregates, 3 aggregates >= 10 particles"), "{}", trend.statement);
+        assert!(trend.statement.contains("2 with a D_f (>= 30 particles)"), "{}", trend.statement);
+    }
+
+    #[test]
+    fn a_row_that_returns_after_a_change_counts_again_and_a_bad_cell_is_an_input_error() {
+        // Unchanged means unchanged since the previous analysis, not since any earlier one.
+        let file = table(&["1,0,12,1.9,,4,12", "2,0,13,2,,4.2,13", "3,0,12,1.9,,4,12"]);
+        let (rows, counts) = read_trend_rows(file.path()).unwrap();
+        assert_eq!((rows.len(), counts.unchanged), (3, 0));
+        let bad = table(&["1,0,12,nan,,4,12"]);
+        let err = read_trend_rows(bad.path()).unwrap_err().to_string();
+        assert!(err.contains("line 2, column 'coordination_number': 'nan' is not a finite number"), "{err}");
+    }
+
+    #[test]
+    fn a_run_without_surfaces_says_so_rather_than_report_too_few_aggregates() {
+        let file = table(&["1,0,12,1.9,,,", "1,1,20,2.0,,,"]);
+        let (rows, counts) = read_trend_rows(file.path()).unwrap();
+        assert_eq!(counts.without_surface, 2);
+        let trend = RunTrend::from_rows(&rows, counts);
+        assert!(trend.statement.starts_with("none: the run did not measure the surface"), "{}", trend.statement);
+    }
+}
