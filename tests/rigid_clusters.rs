@@ -123,6 +123,11 @@ fn weak_bonds_that_yield_next_to_held_ones_do_not_throw_particles_at_twice_the_a
     use flocdem::scene::interactions::JkrSection;
     let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/flocculation.toml");
     let mut s = Scene::load(&file).unwrap();
+    // The example as it was then: 500 cells at 25 %, rolling resistance 0.1 (issue 16 made its
+    // bonds roll freely, 300 cells at 35 %).
+    s.species[0].count = Some(500);
+    s.species[0].volume_fraction = Some(0.25);
+    s.contact.rolling_friction = Some(0.1);
     let interactions = s.interactions.as_mut().expect("the example has [interactions]");
     assert!(interactions.jkr.is_none(), "the example's JKR is at its defaults");
     interactions.jkr = Some(JkrSection { zone: Some("fixed".into()), ..Default::default() });

@@ -58,6 +58,9 @@ pub struct FitCurve<'a> {
     pub y: &'a [f64],
 }
 
+/// Fraction of a scatter plot's height kept free of data for its legend.
+const LEGEND_ROOM: f64 = 0.2;
+
 /// Means of the data in bins, each with its interval, drawn over a scatter plot.
 #[derive(Debug, Clone, Copy)]
 pub struct BinnedMeans<'a> {
@@ -92,11 +95,10 @@ pub fn scatter_with_fit_and_means(
     fit_curve: Option<FitCurve<'_>>,
     means: Option<BinnedMeans<'_>>,
 ) -> Result<PlotFiles> {
-    let mut figure = Figure::new(labels.title, Axis::linear(labels.x), Axis::linear(labels.y)).with(Series::points(
-        labels.data,
-        x,
-        y,
-    ));
+    // The legend's three rows sit above the data, not over it.
+    let mut figure = Figure::new(labels.title, Axis::linear(labels.x), Axis::linear(labels.y))
+        .with(Series::points(labels.data, x, y))
+        .with_legend_room(LEGEND_ROOM);
     if let Some(curve) = fit_curve {
         figure = figure.with(Series::line(curve.label, curve.x, curve.y));
     }

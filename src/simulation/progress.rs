@@ -176,10 +176,14 @@ impl Drop for Progress {
     }
 }
 
+/// Widest rule drawn under the table's value column, characters.
+const MAX_RULE: usize = 60;
+
 /// Two aligned columns, a rule under a header: the end-of-run summary.
 pub fn format_summary_table(rows: &[(&str, String)]) -> String {
     let key_width = rows.iter().map(|(k, _)| k.chars().count()).max().unwrap_or(0).max("quantity".len());
-    let value_width = rows.iter().map(|(_, v)| v.chars().count()).max().unwrap_or(0).max("value".len());
+    // A long value (the trend line) runs past the rule rather than stretch it across the screen.
+    let value_width = rows.iter().map(|(_, v)| v.chars().count()).max().unwrap_or(0).clamp("value".len(), MAX_RULE);
     let mut out = format!("{:<key_width$}  {:<value_width$}\n", "quantity", "value");
     out.push_str(&format!("{}  {}\n", "-".repeat(key_width), "-".repeat(value_width)));
     for (key, value) in rows {
@@ -268,5 +272,9 @@ mod tests {
         let value_column = lines[0].find("value").unwrap();
         assert_eq!(lines[2].find("12"), Some(value_column));
         assert_eq!(lines[3].find("1.5 s"), Some(value_column));
+        let long = "x".repeat(200);
+        let table = format_summary_table(&[("trend", long.clone())]);
+        assert_eq!(table.lines().nth(1).unwrap().chars().count(), "quantity".len() + 2 + MAX_RULE);
+        assert!(table.lines().nth(2).unwrap().ends_with(&long));
     }
 }
