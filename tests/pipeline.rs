@@ -105,12 +105,14 @@ fn a_run_records_analysis_over_time_and_aggregates_csv_agrees_with_it() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "finished");
     assert!(summary["fit"].as_str().unwrap().starts_with("not written"), "{}", summary["fit"]);
-    // No aggregate of 10: the trend says so instead of claiming one, and the table shows it.
+    // Fewer than 10 rows of aggregates of 10 or more (over every analysis time): the trend says
+    // so instead of claiming one, and the table shows it.
     let trend = &summary["trend"];
     assert_eq!(trend["coordination_number"]["verdict"], "too_few_rows", "{trend}");
+    assert!(trend["coordination_number"]["n"].as_u64().unwrap() < 10, "{trend}");
     assert_eq!(trend["fractal_dimension"]["n"], 0, "{trend}");
     let statement = trend["statement"].as_str().unwrap();
-    assert!(statement.contains("no trend with C claimed: too few aggregates, 0 aggregates >= 10 particles"), "{statement}");
+    assert!(statement.starts_with("S = external / primary surface: no trend with C claimed: too few aggregates, "), "{statement}");
     let o = flocdem().arg("run").arg(&scene).arg("--out").arg(tmp.path().join("again")).output().unwrap();
     let console = String::from_utf8_lossy(&o.stdout);
     assert!(console.lines().any(|l| l.starts_with("trend ") && l.contains(statement)), "{console}");

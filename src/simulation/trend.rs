@@ -16,7 +16,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::analysis::fractal::MIN_PARTICLES_FOR_DIMENSION;
-use crate::analysis::trend::{Predictor, TrendAgainst};
+use crate::analysis::trend::{Predictor, TrendAgainst, Verdict};
 use crate::error::{Error, Result};
 
 /// Smallest aggregate in the trend: C and S of a few particles say little about structure.
@@ -65,8 +65,10 @@ impl RunTrend {
         let statement = if counts.read > 0 && counts.without_surface == counts.read {
             "none: the run did not measure the surface ([analysis] surface = false)".to_string()
         } else {
+            // "S ... falls with C: ..." or "S ...: no trend with C ...".
+            let joint = if matches!(coordination_number.verdict, Verdict::Falls | Verdict::Rises) { " " } else { ": " };
             format!(
-                "S = external / primary surface {}; {}",
+                "S = external / primary surface{joint}{}; {}",
                 coordination_number.statement(&format!("aggregates >= {MIN_PARTICLES} particles")),
                 fractal_dimension.statement(&format!("with a D_f (>= {MIN_PARTICLES_FOR_DIMENSION} particles)")),
             )
@@ -204,7 +206,11 @@ mod tests {
         assert_eq!(rows[0], TrendRow { coordination_number: 1.9, fractal_dimension: None, normalized_external_surface: 4.0 / 12.0 });
         assert_eq!(rows[1].fractal_dimension, Some(1.5));
         let trend = RunTrend::from_rows(&rows, counts);
-        assert!(trend.statement.contains("too few aggregates, 3 aggregates >= 10 particles"), "{}", trend.statement);
+        assert!(
+            trend.statement.starts_with("S = external / primary surface: no trend with C claimed: too few aggregates, 3 aggregates >= 10 particles"),
+            "{}",
+            trend.statement
+        );
         assert!(trend.statement.contains("2 with a D_f (>= 30 particles)"), "{}", trend.statement);
     }
 
