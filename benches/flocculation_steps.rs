@@ -1,5 +1,5 @@
 //! Run time against error for a whole flocculation run: the default example scene
-//! (data/scenes/flocculation.toml: 500 cells, planar, 25 %, 12 s) at dt = auto/2, auto, 2x and
+//! (data/scenes/flocculation.toml: 300 cells, planar, 35 %, 4 s, bonds rolling freely since issue 16) at dt = auto/2, auto, 2x and
 //! 4x auto, several seeds each. Per run: final aggregate count, mean coordination number,
 //! ensemble fractal dimension, external surface fraction, wall time of the steps. The fine step
 //! (auto/2) is the reference; the spread over seeds is the statistical error of each mean.
