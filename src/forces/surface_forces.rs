@@ -874,9 +874,10 @@ impl SurfaceForces {
     /// pair whose step ends inside its edge is captured with its zone's probability (a constraint
     /// lands it at half its bond gap, where it bonds next step), and otherwise, if it came from
     /// outside, reflected about the edge (a constraint sets its end distance to the mirror
-    /// image). A pair that started inside (placed there, or pushed there by its neighbours) is
-    /// not reflected, which could fight the bonds that hold it, but kept beyond its barrier's
-    /// top, as is every watched pair not captured.
+    /// image). A free pair that started inside (placed there, or pushed there by its neighbours)
+    /// is captured with the splitting probability of its gap, else put at the edge; one joined
+    /// through bonds (two members of one aggregate) is drawn at the crossing probability and kept
+    /// beyond its barrier's top, not pushed out, which would fight the bonds that hold it.
     fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) {
         let released = self.release_bonds(rng);
         let watch = std::mem::take(&mut self.zone_watch);
@@ -918,7 +919,15 @@ impl SurfaceForces {
                 }
                 this.guards.push(guard);
             };
-            if end >= contact + edge && !inside {
+            // Found inside while joined through bonds (two members of one aggregate), a pair is
+            // treated as before: drawn at the crossing probability while its step ends inside, and
+            // kept beyond its barrier, not pushed to the edge, which would fight the bonds.
+            let joined = inside && {
+                let (sets, _) = linked.get_or_insert_with(|| self.bonded_sets(&released, &captured));
+                sets.find(iu) == sets.find(ju)
+            };
+            let free_inside = inside && !joined;
+            if end >= contact + edge && !free_inside {
                 keep_clear(beyond_barrier, self);
                 continue;
             }
@@ -930,10 +939,10 @@ impl SurfaceForces {
                     continue;
                 }
             }
-            // From outside, the crossing's probability; found inside (a random start, a push by
-            // a third particle), the chance to be captured before leaving from where it is,
-            // decided once: if not captured it is put at the edge.
-            let p = if inside {
+            // From outside, the crossing's probability; found inside and free (a random start, a
+            // push by a third particle), the chance to be captured before leaving from where it
+            // is, decided once: if not captured it is put at the edge.
+            let p = if free_inside {
                 let start = d.norm() - contact;
                 let m = pair_motion(&law, (self.radii[iu], self.radii[ju]), (self.displacement_noise[iu], self.displacement_noise[ju]), self.encounter);
                 capture_from_inside(&law.law, &m, gaps.barrier, edge, start).unwrap_or(zone.capture_probability)
@@ -958,8 +967,10 @@ impl SurfaceForces {
                 capture.sticks = false;
                 self.slot[k as usize] = slot;
                 self.guards.push(capture);
-            } else if inside {
+            } else if free_inside {
                 keep_clear(contact + edge, self);
+            } else if joined {
+                keep_clear(beyond_barrier, self);
             } else {
                 // From outside: the mirror image about the edge.
                 self.counts.escapes += 1;
