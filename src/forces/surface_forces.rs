@@ -945,7 +945,7 @@ impl SurfaceForces {
             let p = if free_inside {
                 let start = d.norm() - contact;
                 let m = pair_motion(&law, (self.radii[iu], self.radii[ju]), (self.displacement_noise[iu], self.displacement_noise[ju]), self.encounter);
-                capture_from_inside(&law.law, &m, gaps.barrier, edge, start).unwrap_or(zone.capture_probability)
+                capture_from_inside(&law.law, &m, &zone, gaps.barrier, start).unwrap_or(zone.capture_probability)
             } else {
                 zone.capture_probability
             };

@@ -154,6 +154,10 @@ pub struct EncounterZone {
     pub ln_bound_weight: f64,
     /// Probability per step that a bonded pair leaves the zone (0: permanent).
     pub release_probability: f64,
+    /// ln of the resistance integral I_in from h_a to h_o (module doc; -inf for an edge at the
+    /// capture gap), the denominator of [`capture_from_inside`].
+    #[serde(skip)]
+    pub ln_resistance: f64,
 }
 
 impl EncounterZone {
@@ -294,16 +298,16 @@ fn ln_resistance_from(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, from: f6
 /// it a chance on every step it spends there: from a random start at 2 % volume, ~80 pairs per
 /// 1000 spheres sit in a 230 nm-wide zone for ~180 steps each, which made the slow-coagulation
 /// case 1.29x its two-body rate (17 Dec 2026). `None` if a quadrature fails.
-pub fn capture_from_inside(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64, h: f64) -> Option<f64> {
+pub fn capture_from_inside(law: &DlvoPair, m: &PairMotion, zone: &EncounterZone, barrier_gap: f64, h: f64) -> Option<f64> {
+    let edge = zone.edge_gap_m;
     if h <= m.capture_gap {
         return Some(1.0);
     }
     if h >= edge {
         return Some(0.0);
     }
-    let total = ln_resistance(law, m, barrier_gap, edge).ok()?;
     let beyond = ln_resistance_from(law, m, barrier_gap, h, edge).ok()?;
-    Some((beyond - total).exp().clamp(0.0, 1.0))
+    Some((beyond - zone.ln_resistance).exp().clamp(0.0, 1.0))
 }
 
 /// The capture probability per crossing that gives the Robin rate `surface_rate` (m/s) at the
@@ -436,6 +440,7 @@ pub fn zone_at(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> O
         capture_probability: capture,
         ln_bound_weight: ln_z,
         release_probability: if release >= MIN_RELEASE_PROBABILITY { release } else { 0.0 },
+        ln_resistance: ln_i,
     })
 }
 
@@ -613,16 +618,16 @@ mod tests {
         let total = simpson(h_a);
         let mut last = 1.0;
         for h in [0.5e-9, b.gap_m, 0.5 * (b.gap_m + h_o), h_o - 0.1e-9] {
-            let p = capture_from_inside(&l, &m, b.gap_m, h_o, h).unwrap();
+            let p = capture_from_inside(&l, &m, &z, b.gap_m, h).unwrap();
             let expected = simpson(h) / total;
             assert!((p - expected).abs() < 1e-6 * expected.max(1e-3), "gap {h:e}: {p} against {expected}");
             assert!(p <= last, "not decreasing outwards at {h:e}");
             last = p;
         }
-        let at_top = capture_from_inside(&l, &m, b.gap_m, h_o, b.gap_m).unwrap();
+        let at_top = capture_from_inside(&l, &m, &z, b.gap_m, b.gap_m).unwrap();
         assert!(at_top > 0.01 && at_top < 0.99, "at the barrier's top {at_top}");
-        assert_eq!(capture_from_inside(&l, &m, b.gap_m, h_o, h_a), Some(1.0));
-        assert_eq!(capture_from_inside(&l, &m, b.gap_m, h_o, h_o), Some(0.0));
+        assert_eq!(capture_from_inside(&l, &m, &z, b.gap_m, h_a), Some(1.0));
+        assert_eq!(capture_from_inside(&l, &m, &z, b.gap_m, h_o), Some(0.0));
     }
 
     #[test]
