@@ -9,6 +9,7 @@
 
 mod bond_solve;
 mod gravity;
+mod normal_projection;
 pub mod elastic_rolling;
 pub mod rolling;
 pub mod spring_dashpot;

@@ -58,6 +58,7 @@
 
 use rayon::prelude::*;
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
+use super::normal_projection::{Constraints, PROJECTION_TOLERANCE, ProjectionScratch, project_normals};
 use super::elastic_rolling::{ElasticRolling, RollingBonds};
 use crate::theory::dlvo::{Attraction, DlvoPair, fuchs_stability_ratio};
 use crate::theory::pair::PairLaw;
@@ -315,6 +316,11 @@ pub struct SurfaceForces {
     species: Vec<u32>,
     /// Buffers of the rigid start, kept between steps.
     weld: WeldScratch,
+    projection: ProjectionScratch,
+    /// Conjugate-gradient iterations of the normal projections, and projections that left a
+    /// violation above their tolerance (`normal_projection`).
+    projection_iterations: u64,
+    unresolved_projections: u64,
     /// Steps whose bond solve stopped at [`MAX_BOND_SWEEPS`] before converging.
     capped_solves: u64,
     /// Sweeps of the bond solve so far.
@@ -479,6 +485,9 @@ impl SurfaceForces {
             radii: props.iter().map(|p| p.radius).collect(),
             species: props.iter().map(|p| p.species).collect(),
             weld: WeldScratch::default(),
+            projection: ProjectionScratch::default(),
+            projection_iterations: 0,
+            unresolved_projections: 0,
             capped_solves: 0,
             sweeps: 0,
             slot: Vec::new(),
@@ -626,6 +635,13 @@ impl SurfaceForces {
         self.capped_solves
     }
 
+    /// Conjugate-gradient iterations of the normal projections of unconverged solves so far, and
+    /// the projections that left a constraint violated beyond their tolerance
+    /// (`normal_projection`).
+    pub fn projection_counts(&self) -> (u64, u64) {
+        (self.projection_iterations, self.unresolved_projections)
+    }
+
     /// Sweeps of the bond solve so far (over all steps).
     pub fn sweeps(&self) -> u64 {
         self.sweeps
@@ -724,7 +740,8 @@ impl SurfaceForces {
     /// by their displacement per force, as [`super::RollingResistance::apply`] does for rotations.
     /// With both friction and rolling resistance on, clusters of sticking bonds start the sweeps
     /// moved rigidly, and `loads` (the force models' forces and torques) decide which bonds may
-    /// yield (`bond_solve::weld_sticking_clusters`).
+    /// yield (`bond_solve::weld_sticking_clusters`). A step whose sweeps do not converge gets
+    /// its normal constraints solved together (`normal_projection`), so that no bond is left open.
     pub fn hold_bonds(
         &mut self,
         steps: &[LangevinStep],
@@ -825,11 +842,16 @@ impl SurfaceForces {
         }
         self.capped_solves += u64::from(!converged);
         if !converged {
-            // An unconverged solve (constraints asking more than they can give, as when a capture
-            // lands a third particle on a bonded pair) may have left pairs overlapping, by tens of
-            // nm: sweeps of non-penetration alone, which spheres can always meet, push every
-            // constrained pair back out to contact. Its bonds may stay open by what the capped
-            // solve left, and close over the next steps.
+            // The normal constraints solved together (`normal_projection`): the sweeps pass a
+            // correction one bond per sweep and leave the bonds of a large free-rolling
+            // aggregate open by nanometres. What it cannot meet (constraints asking more than
+            // they can give, as when a capture lands a third particle on a bonded pair) may
+            // leave pairs overlapping, by tens of nm: sweeps of non-penetration alone, which
+            // spheres can always meet, then push every constrained pair back out to contact,
+            // and its bonds close over the next steps.
+            let done = project_normals(Constraints { bonds: &self.bonds, guards: &self.guards }, steps, dt, motion, &mut self.projection);
+            self.projection_iterations += done.cg as u64;
+            self.unresolved_projections += u64::from(done.worst > PROJECTION_TOLERANCE);
             for _ in 0..MAX_BOND_SWEEPS {
                 let mut deepest = 0.0f64;
                 for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
