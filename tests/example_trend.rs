@@ -26,9 +26,10 @@ fn the_example_spreads_in_coordination_and_states_that_the_external_surface_fall
     let c = &summary["trend"]["coordination_number"];
     let (p10, p90) = (c["x_p10"].as_f64().unwrap(), c["x_p90"].as_f64().unwrap());
     eprintln!("example to 2.5 s: {}", summary["trend"]["statement"]);
-    // Seed 1, --duration 2.5: C 2.21-2.78 (10th-90th percentile) over 41 aggregates of 10 or
-    // more (the full 4 s run: 2.27-3.01 over 55).
-    assert!(p10 < 2.3 && p90 > 2.7, "C {p10}-{p90}: {c}");
+    // Seed 1, --duration 2.5: C 2.29-3.29 (10th-90th percentile) over 36 aggregates of 10 or
+    // more (the full 4 s run: 2.32-3.61 over 44; 22 Dec 2026, bonds that stay closed). Branched
+    // ones (C under 2.5) and compact ones (C over 2.9) both among the 10 % at each end.
+    assert!(p10 < 2.5 && p90 > 2.9, "C {p10}-{p90}: {c}");
     assert!(c["n"].as_u64().unwrap() >= 30, "{c}");
     assert_eq!(c["verdict"], "falls", "{c}");
     assert!(c["spearman"]["ci_high"].as_f64().unwrap() < 0.0, "{c}");

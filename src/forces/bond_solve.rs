@@ -210,10 +210,18 @@ pub(super) fn hold_tangential(
     largest / b.bond_gap
 }
 
-/// 2 tan(phi/2)/phi for the rotation vector `theta` of angle phi (1 + phi^2/12 + ... near 0).
+/// 2 tan(phi/2)/phi for the rotation vector `theta` of angle phi. Below 0.1 rad (a cell's
+/// Brownian turn per step is ~0.04 rad) its Taylor series to phi^8, whose next term is below
+/// 1e-15 there: `tan` was a tenth of a free-rolling step's CPU time (perf, the example scene).
 fn turn_factor(theta: &Vec3) -> f64 {
-    let phi = theta.norm();
-    if phi < 1e-4 { 1.0 + phi * phi / 12.0 } else { 2.0 * (0.5 * phi).tan() / phi }
+    let p2 = theta.norm_squared();
+    if p2 < 1e-2 {
+        // tan(x)/x = 1 + x^2/3 + 2x^4/15 + 17x^6/315 + 62x^8/2835 at x = phi/2.
+        1.0 + p2 * (1.0 / 12.0 + p2 * (1.0 / 120.0 + p2 * (17.0 / 20160.0 + p2 * (62.0 / 725760.0))))
+    } else {
+        let phi = p2.sqrt();
+        2.0 * (0.5 * phi).tan() / phi
+    }
 }
 
 /// A rigid step of a cluster: translation (m) and rotation vector (rad) over the step.
@@ -514,5 +522,19 @@ pub(super) fn weld_sticking_clusters(
             };
             (b.force, b.friction, b.rolling, b.twist) = tree_bond_loads(fs, ts, child_is_j, m, nhat, arm);
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_turn_factor_series_matches_tan() {
+        for phi in [1e-8, 1e-3, 0.02, 0.05, 0.0999, 0.1001, 0.3, 1.0] {
+            let exact = 2.0 * (0.5f64 * phi).tan() / phi;
+            let got = turn_factor(&Vec3::new(0.0, phi * 0.6, phi * 0.8));
+            assert!((got - exact).abs() <= 2e-15 * exact, "phi {phi}: {got} against {exact}");
+        }
     }
 }
