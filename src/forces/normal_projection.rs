@@ -98,6 +98,8 @@ pub(super) struct ProjectionScratch {
     /// Per particle: displacement of a trial force set (m), and its group's union-find parent.
     shift: Vec<Vec3>,
     parent: Vec<u32>,
+    /// The active set's rows before [`group_rows`] sorts them (kept to reuse their buffers).
+    unsorted: (Vec<u32>, Vec<Side>, Vec<Vec3>, Vec<f64>),
     /// (group root, row) of the active rows, sorted; where each group's rows start.
     order: Vec<(u32, u32)>,
     groups: Vec<u32>,
@@ -313,11 +315,16 @@ fn group_rows(constraints: &Constraints, s: &mut ProjectionScratch) {
     }
     s.order.sort_unstable();
     s.groups.clear();
-    let (mut active, mut side, mut normal, mut g) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    std::mem::swap(&mut active, &mut s.active);
-    std::mem::swap(&mut side, &mut s.side);
-    std::mem::swap(&mut normal, &mut s.normal);
-    std::mem::swap(&mut g, &mut s.g);
+    // The rows in their old order move to the spare buffers, and come back sorted.
+    let old = &mut s.unsorted;
+    std::mem::swap(&mut old.0, &mut s.active);
+    std::mem::swap(&mut old.1, &mut s.side);
+    std::mem::swap(&mut old.2, &mut s.normal);
+    std::mem::swap(&mut old.3, &mut s.g);
+    s.active.clear();
+    s.side.clear();
+    s.normal.clear();
+    s.g.clear();
     let mut last = u32::MAX;
     for (k, &(root, a)) in s.order.iter().enumerate() {
         if root != last {
@@ -325,10 +332,10 @@ fn group_rows(constraints: &Constraints, s: &mut ProjectionScratch) {
             last = root;
         }
         let a = a as usize;
-        s.active.push(active[a]);
-        s.side.push(side[a]);
-        s.normal.push(normal[a]);
-        s.g.push(g[a]);
+        s.active.push(old.0[a]);
+        s.side.push(old.1[a]);
+        s.normal.push(old.2[a]);
+        s.g.push(old.3[a]);
     }
     s.groups.push(s.order.len() as u32);
 }
