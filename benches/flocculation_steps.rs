@@ -1,10 +1,11 @@
 //! Run time against error for a whole flocculation run: the default example scene
-//! (data/scenes/flocculation.toml: 300 cells, planar, 35 %, 4 s, bonds rolling freely since issue 16) at dt = auto/2, auto, 2x and
-//! 4x auto, several seeds each. Per run: final aggregate count, mean coordination number,
+//! (data/scenes/flocculation.toml: 300 cells, planar, 35 %, 4 s, bonds rolling freely since issue 16) at dt = auto/2, auto and
+//! 2x auto (4x moves a cell 10 % of its radius per step, which the scene's 35 % refuses: a
+//! refused step is reported and skipped), several seeds each. Per run: final aggregate count, mean coordination number,
 //! ensemble fractal dimension, external surface fraction, wall time of the steps. The fine step
 //! (auto/2) is the reference; the spread over seeds is the statistical error of each mean.
 //!
-//! `cargo bench --bench flocculation_steps` (about 4 minutes); writes
+//! `cargo bench --bench flocculation_steps` (about 10 minutes at 4 seeds); writes
 //! target/bench/flocculation_steps.csv. `FLOCDEM_FLOC_SEEDS=n` sets the number of seeds (4),
 //! `FLOCDEM_FLOC_FACTORS=0.25,0.5` the steps (in units of auto; the first is the reference),
 //! `FLOCDEM_FLOC_FIRST_SEED=k` the first seed (1).
@@ -29,13 +30,14 @@ struct Outcome {
     external_fraction: f64,
 }
 
-fn run(file: &Path, factor: f64, seed: u64) -> Outcome {
+/// One run at `factor` x the auto step, or the scene's refusal of that step.
+fn run(file: &Path, factor: f64, seed: u64) -> Result<Outcome, String> {
     let mut s = Scene::load(file).unwrap();
     s.run.seed = Some(seed);
     let auto = s.clone().resolve(file).unwrap().run.dt();
     s.run.dt = Some(TimeStep::Value(factor * auto));
     s.run.output_interval = None;
-    let s = s.resolve(file).unwrap();
+    let s = s.resolve(file).map_err(|e| e.to_string())?;
     let mut w = World::new(&s, file).unwrap();
     let steps = s.run.steps;
     let t = Instant::now();
@@ -49,7 +51,7 @@ fn run(file: &Path, factor: f64, seed: u64) -> Outcome {
     let labelled = label_particles(&snap.particles, settings.contact_tolerance).unwrap();
     let p = analyse(&snap.particles, labelled, &settings);
     let totals = &p.totals;
-    Outcome {
+    Ok(Outcome {
         factor,
         seed,
         dt: s.run.dt(),
@@ -59,7 +61,12 @@ fn run(file: &Path, factor: f64, seed: u64) -> Outcome {
         coordination: totals.mean_coordination_number,
         fractal_dimension: totals.mass_radius.as_ref().map_or(f64::NAN, |f| f.fractal_dimension),
         external_fraction: totals.fraction(totals.external_surface).unwrap_or(f64::NAN),
-    }
+    })
+}
+
+/// A CSV cell: empty where the quantity is undefined (a D_f fit over fewer than 3 aggregates).
+fn cell(v: f64) -> String {
+    if v.is_finite() { v.to_string() } else { String::new() }
 }
 
 /// One measured quantity of a run.
@@ -85,11 +92,17 @@ fn main() {
     let factors: Vec<f64> = std::env::var("FLOCDEM_FLOC_FACTORS")
         .ok()
         .map(|s| s.split(',').map(|f| f.trim().parse().expect("FLOCDEM_FLOC_FACTORS: numbers")).collect())
-        .unwrap_or_else(|| vec![0.5, 1.0, 2.0, 4.0]);
+        .unwrap_or_else(|| vec![0.5, 1.0, 2.0]);
     let mut all = Vec::new();
     for &factor in &factors {
         for seed in first..first + seeds {
-            let o = run(&file, factor, seed);
+            let o = match run(&file, factor, seed) {
+                Ok(o) => o,
+                Err(refused) => {
+                    println!("dt/auto {factor:>4}: refused by the scene: {refused}");
+                    break;
+                }
+            };
             println!(
                 "dt/auto {:>4} seed {} : {:>6} steps {:>7.1} s  aggregates {:>3}  C {:.3}  D_f {:.3}  external {:.3}",
                 o.factor, o.seed, o.steps, o.wall_s, o.aggregates, o.coordination, o.fractal_dimension, o.external_fraction
@@ -97,7 +110,7 @@ fn main() {
             writeln!(
                 out,
                 "{},{},{:e},{},{:.3},{},{},{},{}",
-                o.factor, o.seed, o.dt, o.steps, o.wall_s, o.aggregates, o.coordination, o.fractal_dimension, o.external_fraction
+                o.factor, o.seed, o.dt, o.steps, o.wall_s, o.aggregates, cell(o.coordination), cell(o.fractal_dimension), cell(o.external_fraction)
             )
             .unwrap();
             all.push(o);
@@ -113,6 +126,9 @@ fn main() {
         ("external_fraction", &|o| o.external_fraction),
     ];
     for &factor in &factors {
+        if of(factor, &|o| o.wall_s).is_empty() {
+            continue;
+        }
         let mut line = format!("dt/auto {factor:>4}:");
         for (name, q) in &quantities {
             let (m, e) = mean_and_error(&of(factor, q));
