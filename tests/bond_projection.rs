@@ -34,3 +34,27 @@ fn no_bond_of_a_free_rolling_aggregate_opens() {
     assert!(lost.is_empty(), "bonds lost (step, pair): {:?}", &lost[..lost.len().min(10)]);
     assert_eq!(unresolved, 0);
 }
+
+/// summary.json says how the bond solve went: on a short free-rolling run, its sweeps stop
+/// unconverged on some steps and no projection leaves a bond open.
+#[test]
+fn summary_json_reports_the_bond_solve() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/flocculation.toml");
+    let out = tmp.path().join("run");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
+        .arg("run")
+        .arg(&scene)
+        .args(["--steps", "400", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let b = &summary["bond_solve"];
+    assert_eq!(b["steps"], 400, "{b}");
+    let unconverged = b["steps_unconverged"].as_u64().unwrap();
+    assert!(unconverged > 0 && unconverged <= 400, "{b}");
+    assert_eq!(b["projections_left_violated"], 0, "{b}");
+    assert!(b["projection_iterations"].as_u64().unwrap() > 0, "{b}");
+}

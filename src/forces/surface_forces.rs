@@ -642,6 +642,17 @@ impl SurfaceForces {
         (self.projection_iterations, self.unresolved_projections)
     }
 
+    /// The bond solve's counters (unconverged steps, sweeps, projection iterations, projections
+    /// left violated), for a checkpoint to keep.
+    pub fn bond_solve_counts(&self) -> [u64; 4] {
+        [self.capped_solves, self.sweeps, self.projection_iterations, self.unresolved_projections]
+    }
+
+    /// Restores what [`Self::bond_solve_counts`] gave.
+    pub fn set_bond_solve_counts(&mut self, [capped, sweeps, iterations, unresolved]: [u64; 4]) {
+        (self.capped_solves, self.sweeps, self.projection_iterations, self.unresolved_projections) = (capped, sweeps, iterations, unresolved);
+    }
+
     /// Sweeps of the bond solve so far (over all steps).
     pub fn sweeps(&self) -> u64 {
         self.sweeps

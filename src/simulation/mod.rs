@@ -239,6 +239,28 @@ pub struct RunSummary {
     pub provenance: Provenance,
     /// How the step treats each species pair's barrier and what the encounter model counted.
     pub encounters: EncounterReport,
+    /// How the implicit bond solve went (absent without surface forces).
+    pub bond_solve: Option<BondSolveReport>,
+}
+
+/// The bond solve's counts over the run (kept by checkpoints): steps whose Gauss-Seidel sweeps stopped before converging, and of those the ones
+/// whose normal projection (`forces::normal_projection`) still left a bond open or a contact
+/// overlapping beyond its tolerance (then the non-penetration sweeps push pairs apart and the
+/// bond closes over the next steps).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BondSolveReport {
+    pub steps: u64,
+    pub steps_unconverged: u64,
+    pub projections_left_violated: u64,
+    pub sweeps: u64,
+    pub projection_iterations: u64,
+}
+
+impl BondSolveReport {
+    fn of(sf: &crate::forces::SurfaceForces, steps: u64) -> BondSolveReport {
+        let (projection_iterations, projections_left_violated) = sf.projection_counts();
+        BondSolveReport { steps, steps_unconverged: sf.capped_solves(), projections_left_violated, sweeps: sf.sweeps(), projection_iterations }
+    }
 }
 
 impl RunSummary {
@@ -271,6 +293,15 @@ impl RunSummary {
             if let (Some(f), Some(p)) = (m.closed_pore_surface_fraction, m.n_closed_pores) {
                 rows.push(("closed pores", format!("{p} ({f:.3} of the primary surface)")));
             }
+        }
+        if let Some(b) = self.bond_solve.as_ref().filter(|b| b.steps_unconverged > 0) {
+            rows.push((
+                "bond solve",
+                format!(
+                    "sweeps unconverged on {} of {} steps, normals projected; {} left a bond or contact violated",
+                    b.steps_unconverged, b.steps, b.projections_left_violated
+                ),
+            ));
         }
         rows.push(("fit", self.fit.clone()));
         if let Some(trend) = &self.trend {
@@ -374,12 +405,16 @@ struct RecorderState {
     counts: Vec<u64>,
     #[serde(default)]
     counts_at_last_row: Vec<u64>,
+    /// The bond solve's counters ([`World::bond_solve_counts`]).
+    #[serde(default)]
+    bond_solve: [u64; 4],
 }
 
 impl Recorder {
     fn state(&self, world: &World) -> RecorderState {
         RecorderState {
             counts: world.encounter_counts().to_words(),
+            bond_solve: world.bond_solve_counts(),
             counts_at_last_row: self.counts_at_last_row.to_words(),
             snapshots: self.snapshots,
             timeseries_rows: self.timeseries.rows(),
@@ -583,6 +618,7 @@ impl Simulation {
             .map_err(|e| Error::input(&checkpoint_path, format!("recorder state unreadable: {e}")))?;
         let mut world = World::restore(&scene, &checkpoint.world, &checkpoint_path)?;
         world.set_encounter_counts(EncounterCounts::from_words(&state.counts));
+        world.set_bond_solve_counts(state.bond_solve);
         // A kill during a write leaves its temporary file; the resumed run writes that file again.
         crate::files::remove_leftover_temporaries(dir)?;
         let recorder = Recorder::resume(dir, &scene, population_settings(&scene, mean_radius(&world)), state)?;
@@ -656,6 +692,7 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
         error: None,
         provenance: Provenance::of(&scene.to_toml(), scene.run.seed),
         encounters: EncounterReport { pairs: encounter_judgements(scene, &world), counts: world.encounter_counts() },
+        bond_solve: None,
     };
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     write_atomically(&summary_path, json.as_bytes())?;
@@ -695,6 +732,7 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
     summary.analyses = recorder.history.len();
     summary.wall_time_s = wall;
     let stepped = world.step_count() - first_step;
+    summary.bond_solve = world.surface_forces().map(|sf| BondSolveReport::of(sf, world.step_count()));
     summary.us_per_particle_step = 1e6 * wall / (stepped.max(1) as f64 * world.len().max(1) as f64);
     summary.n_aggregates_initial = recorder.history.first().map(|h| h.1.n_aggregates);
     summary.final_metrics = recorder.history.last().map(|(t, totals)| FinalMetrics::new(*t, totals));

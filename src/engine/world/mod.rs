@@ -168,6 +168,19 @@ impl World {
         self.surface.as_ref().map_or_else(EncounterCounts::default, |s| s.encounter_counts())
     }
 
+    /// The bond solve's counters ([`SurfaceForces::bond_solve_counts`]; zero without surface
+    /// forces).
+    pub fn bond_solve_counts(&self) -> [u64; 4] {
+        self.surface.as_ref().map_or([0; 4], |s| s.bond_solve_counts())
+    }
+
+    /// Restores the bond solve's counters a checkpoint's recorder kept.
+    pub fn set_bond_solve_counts(&mut self, counts: [u64; 4]) {
+        if let Some(s) = &mut self.surface {
+            s.set_bond_solve_counts(counts);
+        }
+    }
+
     /// Restores the encounter counts a checkpoint's recorder kept.
     pub fn set_encounter_counts(&mut self, counts: EncounterCounts) {
         if let Some(s) = &mut self.surface {
