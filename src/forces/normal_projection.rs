@@ -469,6 +469,29 @@ mod tests {
         assert!((moved_mean - mean).abs() < 1e-12 * mean.abs().max(1e-9), "internal forces moved the chain's centre");
     }
 
+    /// Constraints that cannot all be met: three cells in a row bonded at contact (A-B, B-C)
+    /// and a guard that keeps A and C 10 nm further apart than the bonds allow. The projection
+    /// must not chase them (no cell moved by more than the 10 nm the rows disagree by, nothing
+    /// non-finite), and says it left a violation (measured: the guard is met, A and C pushed
+    /// 5 nm out each, the bonds left 5 nm open).
+    #[test]
+    fn contradicting_constraints_are_left_violated_not_chased() {
+        let centres = [Vec3::zeros(), Vec3::new(2.0 * A, 0.0, 0.0), Vec3::new(4.0 * A, 0.0, 0.0)];
+        let steps = vec![cell_step(); 3];
+        let b = bonds(&centres, &[(0, 1), (1, 2)]);
+        let guard = Bond::new((0, 2), (A, A), centres[2] - centres[0], 0.0, GAP, (4.0 * A + 10e-9, f64::INFINITY));
+        let free = [Vec3::new(1e-9, 0.0, 0.0), Vec3::zeros(), Vec3::new(-1e-9, 0.0, 0.0)];
+        let mut handed: Vec<Vec3> = free.iter().map(|u| u / DT).collect();
+        let (mut v, mut r, mut w) = (vec![Vec3::zeros(); 3], vec![Vec3::zeros(); 3], vec![Vec3::zeros(); 3]);
+        let mut motion = StepMotion { handed: &mut handed, end_velocity: &mut v, rotations: &mut r, end_angular_velocity: &mut w };
+        let done = project_normals(Constraints { bonds: &b, guards: &[guard] }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
+        assert!(done.worst > PROJECTION_TOLERANCE, "{done:?}");
+        for (k, h) in handed.iter().enumerate() {
+            let u = h * DT;
+            assert!(u.iter().all(|c| c.is_finite()) && u.norm() <= 1.01e-8, "cell {k} moved by {u:?} ({done:?})");
+        }
+    }
+
     /// A hexagonal patch of 37 touching cells in the plane has 90 contacts and 71 internal
     /// motions: its rows depend on each other, and held at contact it can only move rigidly.
     /// With equal mobilities the closed form is the least-squares rigid motion of the free
