@@ -165,7 +165,7 @@ pub(super) fn project_normals(constraints: Constraints, steps: &[LangevinStep], 
             let b = constraints.get(c as usize);
             scratch.shift[b.i as usize].norm().max(scratch.shift[b.j as usize].norm())
         }).fold(0.0, f64::max);
-        if !(moved <= MAX_AMPLIFICATION * asked) {
+        if moved.is_nan() || moved > MAX_AMPLIFICATION * asked {
             break;
         }
         scratch.applied.clear();
