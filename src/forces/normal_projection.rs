@@ -34,7 +34,7 @@
 //! unconverged on nearly every step) is most of it.
 
 use super::bond_solve::{Bond, StepMotion};
-use crate::geom::Vec3;
+use crate::geom::{UnionFind, Vec3};
 use crate::theory::langevin::LangevinStep;
 
 /// Newton iterations at most: the normals turn by a Brownian step over a centre distance
@@ -65,21 +65,11 @@ const CG_TOLERANCE: f64 = 1e-6;
 /// Re-solves after letting go of the rows beyond their bounds, at most.
 const MAX_RELEASES: usize = 4;
 
-/// Which bound an active constraint is held to.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Side {
-    /// Held at max_length by cohesion (force >= 0).
-    Max,
-    /// Held at min_length by repulsion (force <= 0).
-    Min,
-}
-
 /// Buffers kept between steps, so that a projection does not allocate.
 #[derive(Debug, Default)]
 pub(super) struct ProjectionScratch {
     active: Vec<u32>,
     pairs: rustc_hash::FxHashSet<(u32, u32)>,
-    side: Vec<Side>,
     normal: Vec<Vec3>,
     /// Per active constraint: violation g, solution x and the CG vectors.
     g: Vec<f64>,
@@ -95,11 +85,12 @@ pub(super) struct ProjectionScratch {
     added: Vec<f64>,
     /// The last Newton iteration's forces: constraint, force vector on i, its size (N).
     applied: Vec<(u32, Vec3, f64)>,
-    /// Per particle: displacement of a trial force set (m), and its group's union-find parent.
+    /// Per particle: displacement of a trial force set (m), and the groups the active rows
+    /// join (only the rows' particles are reset and used).
     shift: Vec<Vec3>,
-    parent: Vec<u32>,
+    groups_of: UnionFind,
     /// The active set's rows before [`group_rows`] sorts them (kept to reuse their buffers).
-    unsorted: (Vec<u32>, Vec<Side>, Vec<Vec3>, Vec<f64>),
+    unsorted: (Vec<u32>, Vec<Vec3>, Vec<f64>),
     /// (group root, row) of the active rows, sorted; where each group's rows start.
     order: Vec<(u32, u32)>,
     groups: Vec<u32>,
@@ -136,7 +127,7 @@ pub(super) fn project_normals(constraints: Constraints, steps: &[LangevinStep], 
     let mut outcome = Projection::default();
     if scratch.shift.len() < motion.handed.len() {
         scratch.shift.resize(motion.handed.len(), Vec3::zeros());
-        scratch.parent.resize(motion.handed.len(), 0);
+        scratch.groups_of = UnionFind::new(motion.handed.len());
     }
     scratch.added.clear();
     scratch.added.resize(constraints.len(), 0.0);
@@ -208,7 +199,6 @@ fn release_beyond_bounds(constraints: &Constraints, s: &mut ProjectionScratch) -
             continue;
         }
         s.active[kept] = s.active[a];
-        s.side[kept] = s.side[a];
         s.normal[kept] = s.normal[a];
         s.g[kept] = s.g[a];
         kept += 1;
@@ -216,7 +206,6 @@ fn release_beyond_bounds(constraints: &Constraints, s: &mut ProjectionScratch) -
     let dropped = kept < s.active.len();
     s.g.truncate(kept);
     s.active.truncate(kept);
-    s.side.truncate(kept);
     s.normal.truncate(kept);
     dropped
 }
@@ -227,11 +216,11 @@ fn push_pair(b: &Bond, f: Vec3, steps: &[LangevinStep], dt: f64, motion: &mut St
     motion.push(b.j as usize, -f, &steps[b.j as usize], dt);
 }
 
-/// Fills the active set with its sides, unit normals and violations (m) at the current motion;
+/// Fills the active set with its unit normals and violations (m, against the bound each is held
+/// to) at the current motion;
 /// returns the largest violation in units of the bond gap.
 fn collect_active(constraints: &Constraints, motion: &StepMotion, dt: f64, s: &mut ProjectionScratch) -> f64 {
     s.active.clear();
-    s.side.clear();
     s.normal.clear();
     s.g.clear();
     s.pairs.clear();
@@ -245,16 +234,17 @@ fn collect_active(constraints: &Constraints, motion: &StepMotion, dt: f64, s: &m
         }
         let near = PROJECTION_TOLERANCE * b.bond_gap;
         let can_pull = b.strength > 0.0;
-        let side = if can_pull && length > b.max_length {
+        // Held at max_length by cohesion, or at min_length by repulsion.
+        let target = if can_pull && length > b.max_length {
             worst = worst.max((length - b.max_length) / b.bond_gap);
-            Side::Max
+            b.max_length
         } else if length < b.min_length {
             worst = worst.max((b.min_length - length) / b.bond_gap);
-            Side::Min
+            b.min_length
         } else if can_pull && b.force + s.added[c] > 0.0 && length >= b.max_length - near {
-            Side::Max
+            b.max_length
         } else if b.force + s.added[c] < 0.0 && length <= b.min_length + near {
-            Side::Min
+            b.min_length
         } else {
             continue;
         };
@@ -263,9 +253,7 @@ fn collect_active(constraints: &Constraints, motion: &StepMotion, dt: f64, s: &m
         if !s.pairs.insert((b.i, b.j)) {
             continue;
         }
-        let target = if side == Side::Max { b.max_length } else { b.min_length };
         s.active.push(c as u32);
-        s.side.push(side);
         s.normal.push(end / length);
         s.g.push(length - target);
     }
@@ -300,29 +288,26 @@ fn solve(constraints: &Constraints, steps: &[LangevinStep], s: &mut ProjectionSc
 fn group_rows(constraints: &Constraints, s: &mut ProjectionScratch) {
     for &c in &s.active {
         let b = constraints.get(c as usize);
-        s.parent[b.i as usize] = b.i;
-        s.parent[b.j as usize] = b.j;
+        s.groups_of.isolate(b.i as usize);
+        s.groups_of.isolate(b.j as usize);
     }
     for &c in &s.active {
         let b = constraints.get(c as usize);
-        let (ri, rj) = (find(&mut s.parent, b.i), find(&mut s.parent, b.j));
-        s.parent[ri.max(rj) as usize] = ri.min(rj);
+        s.groups_of.union(b.i as usize, b.j as usize);
     }
     s.order.clear();
     for (a, &c) in s.active.iter().enumerate() {
-        let root = find(&mut s.parent, constraints.get(c as usize).i);
-        s.order.push((root, a as u32));
+        let root = s.groups_of.find(constraints.get(c as usize).i as usize);
+        s.order.push((root as u32, a as u32));
     }
     s.order.sort_unstable();
     s.groups.clear();
     // The rows in their old order move to the spare buffers, and come back sorted.
     let old = &mut s.unsorted;
     std::mem::swap(&mut old.0, &mut s.active);
-    std::mem::swap(&mut old.1, &mut s.side);
-    std::mem::swap(&mut old.2, &mut s.normal);
-    std::mem::swap(&mut old.3, &mut s.g);
+    std::mem::swap(&mut old.1, &mut s.normal);
+    std::mem::swap(&mut old.2, &mut s.g);
     s.active.clear();
-    s.side.clear();
     s.normal.clear();
     s.g.clear();
     let mut last = u32::MAX;
@@ -333,21 +318,10 @@ fn group_rows(constraints: &Constraints, s: &mut ProjectionScratch) {
         }
         let a = a as usize;
         s.active.push(old.0[a]);
-        s.side.push(old.1[a]);
-        s.normal.push(old.2[a]);
-        s.g.push(old.3[a]);
+        s.normal.push(old.1[a]);
+        s.g.push(old.2[a]);
     }
     s.groups.push(s.order.len() as u32);
-}
-
-/// The root of particle `k`'s group, halving the path on the way.
-fn find(parent: &mut [u32], mut k: u32) -> u32 {
-    while parent[k as usize] != k {
-        let up = parent[parent[k as usize] as usize];
-        parent[k as usize] = up;
-        k = up;
-    }
-    k
 }
 
 /// Conjugate gradients over the contiguous `rows` of one group (see [`solve`]).

@@ -3,7 +3,7 @@
 
 /// Disjoint sets over `0..n` with path halving and union by size. Only membership is defined:
 /// which element is a set's root is not (callers label sets by their own rule, e.g. lowest index).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct UnionFind {
     parent: Vec<usize>,
     size: Vec<usize>,
@@ -35,6 +35,14 @@ impl UnionFind {
         self.parent[b] = a;
         self.size[a] += self.size[b];
         true
+    }
+
+    /// Makes `x` a set of its own again. Sound only when every element whose path may lead
+    /// through `x` is isolated too (a caller reusing the structure for a subset of elements
+    /// isolates all of them before its unions).
+    pub fn isolate(&mut self, x: usize) {
+        self.parent[x] = x;
+        self.size[x] = 1;
     }
 
     /// The number of elements in `x`'s set.
