@@ -28,11 +28,11 @@ fn no_bond_of_a_free_rolling_aggregate_opens() {
         formed += now.difference(&last).count();
         last = now;
     }
-    let (iterations, unresolved) = world.surface_forces().unwrap().projection_counts();
-    println!("800 steps: {} bonds, {formed} formed, {} lost; projections: {iterations} CG iterations, {unresolved} unresolved", last.len(), lost.len());
+    let counts = world.surface_forces().unwrap().bond_solve_counts();
+    println!("800 steps: {} bonds, {formed} formed, {} lost; bond solve: {counts:?}", last.len(), lost.len());
     assert!(last.len() > 200, "the scene aggregates: {} bonds", last.len());
     assert!(lost.is_empty(), "bonds lost (step, pair): {:?}", &lost[..lost.len().min(10)]);
-    assert_eq!(unresolved, 0);
+    assert_eq!(counts.projections_left_violated, 0);
 }
 
 /// summary.json says how the bond solve went: on a short free-rolling run, its sweeps stop

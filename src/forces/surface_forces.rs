@@ -277,6 +277,21 @@ impl EncounterCounts {
     }
 }
 
+/// The implicit bond solve's counts over a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BondSolveCounts {
+    /// Steps whose Gauss-Seidel sweeps stopped (at [`MAX_BOND_SWEEPS`], or stalled) before
+    /// converging; each then gets the normal projection (`normal_projection`).
+    pub steps_unconverged: u64,
+    /// Sweeps over all steps.
+    pub sweeps: u64,
+    /// Conjugate-gradient iterations of the projections.
+    pub projection_iterations: u64,
+    /// Projections that still left a bond open or a contact overlapping beyond their tolerance
+    /// (the non-penetration sweeps then push pairs apart; the bond closes over the next steps).
+    pub projections_left_violated: u64,
+}
+
 /// The surface-force pair engine (see the module doc).
 pub struct SurfaceForces {
     n_species: usize,
@@ -317,14 +332,7 @@ pub struct SurfaceForces {
     /// Buffers of the rigid start, kept between steps.
     weld: WeldScratch,
     projection: ProjectionScratch,
-    /// Conjugate-gradient iterations of the normal projections, and projections that left a
-    /// violation above their tolerance (`normal_projection`).
-    projection_iterations: u64,
-    unresolved_projections: u64,
-    /// Steps whose bond solve stopped at [`MAX_BOND_SWEEPS`] before converging.
-    capped_solves: u64,
-    /// Sweeps of the bond solve so far.
-    sweeps: u64,
+    solve_counts: BondSolveCounts,
     rebuilds: u64,
     /// The encounter model's inputs, and each radii pair's zone (keyed by the radii's bits).
     encounter: EncounterSettings,
@@ -486,10 +494,7 @@ impl SurfaceForces {
             species: props.iter().map(|p| p.species).collect(),
             weld: WeldScratch::default(),
             projection: ProjectionScratch::default(),
-            projection_iterations: 0,
-            unresolved_projections: 0,
-            capped_solves: 0,
-            sweeps: 0,
+            solve_counts: BondSolveCounts::default(),
             slot: Vec::new(),
             watch: Vec::new(),
             last_bond_forces: rustc_hash::FxHashMap::default(),
@@ -629,33 +634,14 @@ impl SurfaceForces {
         self.counts.capture_limited
     }
 
-    /// Steps whose bond solve stopped at its sweep cap before converging (what it left is taken
-    /// back over the next steps; see [`MAX_BOND_SWEEPS`]).
-    pub fn capped_solves(&self) -> u64 {
-        self.capped_solves
-    }
-
-    /// Conjugate-gradient iterations of the normal projections of unconverged solves so far, and
-    /// the projections that left a constraint violated beyond their tolerance
-    /// (`normal_projection`).
-    pub fn projection_counts(&self) -> (u64, u64) {
-        (self.projection_iterations, self.unresolved_projections)
-    }
-
-    /// The bond solve's counters (unconverged steps, sweeps, projection iterations, projections
-    /// left violated), for a checkpoint to keep.
-    pub fn bond_solve_counts(&self) -> [u64; 4] {
-        [self.capped_solves, self.sweeps, self.projection_iterations, self.unresolved_projections]
+    /// The bond solve's counts so far (summary.json `bond_solve`; a checkpoint keeps them).
+    pub fn bond_solve_counts(&self) -> BondSolveCounts {
+        self.solve_counts
     }
 
     /// Restores what [`Self::bond_solve_counts`] gave.
-    pub fn set_bond_solve_counts(&mut self, [capped, sweeps, iterations, unresolved]: [u64; 4]) {
-        (self.capped_solves, self.sweeps, self.projection_iterations, self.unresolved_projections) = (capped, sweeps, iterations, unresolved);
-    }
-
-    /// Sweeps of the bond solve so far (over all steps).
-    pub fn sweeps(&self) -> u64 {
-        self.sweeps
+    pub fn set_bond_solve_counts(&mut self, counts: BondSolveCounts) {
+        self.solve_counts = counts;
     }
 
     /// Pair-steps in which a repulsion was reduced to one Debye length of drift.
@@ -814,7 +800,7 @@ impl SurfaceForces {
         let mut converged = self.bonds.is_empty() && self.guards.is_empty();
         let (mut best, mut stalled) = (f64::INFINITY, 0);
         for _ in 0..MAX_BOND_SWEEPS {
-            self.sweeps += 1;
+            self.solve_counts.sweeps += 1;
             let mut largest = 0.0f64;
             for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
                 let (i, j) = (b.i as usize, b.j as usize);
@@ -851,7 +837,7 @@ impl SurfaceForces {
                 }
             }
         }
-        self.capped_solves += u64::from(!converged);
+        self.solve_counts.steps_unconverged += u64::from(!converged);
         if !converged {
             // The normal constraints solved together (`normal_projection`): the sweeps pass a
             // correction one bond per sweep and leave the bonds of a large free-rolling
@@ -861,8 +847,8 @@ impl SurfaceForces {
             // spheres can always meet, then push every constrained pair back out to contact,
             // and its bonds close over the next steps.
             let done = project_normals(Constraints { bonds: &self.bonds, guards: &self.guards }, steps, dt, motion, &mut self.projection);
-            self.projection_iterations += done.cg as u64;
-            self.unresolved_projections += u64::from(done.worst > PROJECTION_TOLERANCE);
+            self.solve_counts.projection_iterations += done.cg as u64;
+            self.solve_counts.projections_left_violated += u64::from(done.worst > PROJECTION_TOLERANCE);
             for _ in 0..MAX_BOND_SWEEPS {
                 let mut deepest = 0.0f64;
                 for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {

@@ -26,7 +26,7 @@ use crate::analysis::surface::section::{Axis, parse_slices};
 use crate::simulation::progress::Progress;
 use crate::simulation::report::{self as run_report, CoagulationReference, FinalMetrics};
 use crate::engine::{Checkpoint, World};
-use crate::forces::surface_forces::EncounterCounts;
+use crate::forces::surface_forces::{BondSolveCounts, EncounterCounts};
 use crate::timestep::encounter;
 use crate::error::{Error, Result};
 use crate::io::aggregate_table::StreamedAggregateTable;
@@ -243,24 +243,12 @@ pub struct RunSummary {
     pub bond_solve: Option<BondSolveReport>,
 }
 
-/// The bond solve's counts over the run (kept by checkpoints): steps whose Gauss-Seidel sweeps stopped before converging, and of those the ones
-/// whose normal projection (`forces::normal_projection`) still left a bond open or a contact
-/// overlapping beyond its tolerance (then the non-penetration sweeps push pairs apart and the
-/// bond closes over the next steps).
+/// summary.json `bond_solve`: the run's steps and its bond solve's counts (kept by checkpoints).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BondSolveReport {
     pub steps: u64,
-    pub steps_unconverged: u64,
-    pub projections_left_violated: u64,
-    pub sweeps: u64,
-    pub projection_iterations: u64,
-}
-
-impl BondSolveReport {
-    fn of(sf: &crate::forces::SurfaceForces, steps: u64) -> BondSolveReport {
-        let (projection_iterations, projections_left_violated) = sf.projection_counts();
-        BondSolveReport { steps, steps_unconverged: sf.capped_solves(), projections_left_violated, sweeps: sf.sweeps(), projection_iterations }
-    }
+    #[serde(flatten)]
+    pub counts: BondSolveCounts,
 }
 
 impl RunSummary {
@@ -294,12 +282,12 @@ impl RunSummary {
                 rows.push(("closed pores", format!("{p} ({f:.3} of the primary surface)")));
             }
         }
-        if let Some(b) = self.bond_solve.as_ref().filter(|b| b.steps_unconverged > 0) {
+        if let Some(b) = self.bond_solve.as_ref().filter(|b| b.counts.steps_unconverged > 0) {
             rows.push((
                 "bond solve",
                 format!(
                     "sweeps unconverged on {} of {} steps, normals projected; {} left a bond or contact violated",
-                    b.steps_unconverged, b.steps, b.projections_left_violated
+                    b.counts.steps_unconverged, b.steps, b.counts.projections_left_violated
                 ),
             ));
         }
@@ -405,9 +393,9 @@ struct RecorderState {
     counts: Vec<u64>,
     #[serde(default)]
     counts_at_last_row: Vec<u64>,
-    /// The bond solve's counters ([`World::bond_solve_counts`]).
+    /// The bond solve's counts ([`World::bond_solve_counts`]).
     #[serde(default)]
-    bond_solve: [u64; 4],
+    bond_solve: BondSolveCounts,
 }
 
 impl Recorder {
@@ -732,7 +720,7 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
     summary.analyses = recorder.history.len();
     summary.wall_time_s = wall;
     let stepped = world.step_count() - first_step;
-    summary.bond_solve = world.surface_forces().map(|sf| BondSolveReport::of(sf, world.step_count()));
+    summary.bond_solve = world.surface_forces().map(|sf| BondSolveReport { steps: world.step_count(), counts: sf.bond_solve_counts() });
     summary.us_per_particle_step = 1e6 * wall / (stepped.max(1) as f64 * world.len().max(1) as f64);
     summary.n_aggregates_initial = recorder.history.first().map(|h| h.1.n_aggregates);
     summary.final_metrics = recorder.history.last().map(|(t, totals)| FinalMetrics::new(*t, totals));

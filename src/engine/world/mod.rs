@@ -24,7 +24,7 @@ use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
 use crate::forces::spring_dashpot::SpringDashpot;
 use crate::forces::{BuoyantWeight, HasPairHistory, ForceContext, ForceModel, RollingResistance, StepMotion, SurfaceForces};
-use crate::forces::surface_forces::{EncounterCounts, EncounterSettings, SpeciesJudgement};
+use crate::forces::surface_forces::{BondSolveCounts, EncounterCounts, EncounterSettings, SpeciesJudgement};
 use crate::scene::contact::{WALL_DAMPING_RATIO, WALL_NATURAL_PERIOD_STEPS};
 use crate::scene::{Boundary, ResolvedScene};
 use crate::snapshot::{Contact, ParticleSet, Snapshot};
@@ -170,12 +170,12 @@ impl World {
 
     /// The bond solve's counters ([`SurfaceForces::bond_solve_counts`]; zero without surface
     /// forces).
-    pub fn bond_solve_counts(&self) -> [u64; 4] {
-        self.surface.as_ref().map_or([0; 4], |s| s.bond_solve_counts())
+    pub fn bond_solve_counts(&self) -> BondSolveCounts {
+        self.surface.as_ref().map_or_else(BondSolveCounts::default, |s| s.bond_solve_counts())
     }
 
     /// Restores the bond solve's counters a checkpoint's recorder kept.
-    pub fn set_bond_solve_counts(&mut self, counts: [u64; 4]) {
+    pub fn set_bond_solve_counts(&mut self, counts: BondSolveCounts) {
         if let Some(s) = &mut self.surface {
             s.set_bond_solve_counts(counts);
         }
