@@ -35,9 +35,9 @@ pub struct Sweep {
     pub points: Vec<SweepPoint>,
 }
 
-/// A parsed sweep file whose points are not built yet: each key's values are checked alone on the
-/// base scene, and a point's scene is built and checked when asked for. An array task running one
-/// point of a large sweep builds that point only.
+/// A parsed sweep file whose points are not built yet: each key's values are checked on the base
+/// scene with the other keys at their first values, and a point's scene is built and checked when
+/// asked for. An array task running one point of a large sweep builds that point only.
 #[derive(Debug, Clone)]
 pub struct Grid {
     pub base_file: PathBuf,
@@ -109,7 +109,8 @@ pub fn load_sweep(path: &Path, out_override: Option<&Path>) -> Result<Sweep> {
     load_grid(path, out_override)?.into_sweep()
 }
 
-/// Reads a sweep file and checks its keys, each value alone on the base scene; no point is built.
+/// Reads a sweep file and checks its keys, each value with the other keys at their first values;
+/// no point is built.
 pub fn load_grid(path: &Path, out_override: Option<&Path>) -> Result<Grid> {
     let text = read_bounded_text(path, MAX_TEXT_INPUT_BYTES, "give a sweep file (TOML)")?;
     parse_grid(&text, path, out_override)
@@ -178,19 +179,28 @@ pub fn parse_grid(text: &str, path: &Path, out_override: Option<&Path>) -> Resul
         ));
     }
     let mut keys = Vec::new();
+    let mut paths = Vec::new();
     for (key, values) in grid {
         let values = values
             .as_array()
             .filter(|a| !a.is_empty())
             .ok_or_else(|| Error::input(path, format!("grid.\"{key}\": must be a non-empty list of values")))?;
-        let segments = parse_path(key).map_err(|e| Error::input(path, format!("grid.\"{key}\": {e}")))?;
-        // Each value alone on the base: names the key and value that a scene refuses.
-        for v in values {
-            let mut scene = base.clone();
-            set_path(&mut scene, &segments, v.clone()).map_err(|e| Error::input(path, format!("grid.\"{key}\": {e}")))?;
-            check_scene(&scene, &base_file).map_err(|e| Error::input(path, format!("grid.\"{key}\" = {v}: {e}")))?;
-        }
+        paths.push(parse_path(key).map_err(|e| Error::input(path, format!("grid.\"{key}\": {e}")))?);
         keys.push(GridKey { path: key.clone(), values: values.clone() });
+    }
+    // Each value on the base with every other key at its first value (so a key may depend on
+    // another, as `contact.critical_rolling_displacement` on `contact.rolling`): names the key
+    // and value that a scene refuses.
+    let mut first = base.clone();
+    for (segments, key) in paths.iter().zip(&keys) {
+        set_path(&mut first, segments, key.values[0].clone()).map_err(|e| Error::input(path, format!("grid.\"{}\": {e}", key.path)))?;
+    }
+    for (segments, key) in paths.iter().zip(&keys) {
+        for v in &key.values {
+            let mut scene = first.clone();
+            set_path(&mut scene, segments, v.clone()).expect("set above");
+            check_scene(&scene, &base_file).map_err(|e| Error::input(path, format!("grid.\"{}\" = {v}: {e}", key.path)))?;
+        }
     }
     if keys.is_empty() {
         return Err(Error::input(path, "grid: give at least one key"));
@@ -258,4 +268,30 @@ pub(super) fn describe(keys: &[GridKey], values: &[toml::Value]) -> String {
 /// The folder of point `index`.
 pub fn point_dir(out: &Path, index: usize) -> PathBuf {
     out.join(format!("p{index:03}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sweep file beside the shipped sweeps, so its base is the shipped reference-study scene.
+    fn parse(grid: &str) -> Result<Grid> {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sweeps/test.toml");
+        parse_grid(&format!("scene = \"../scenes/reference_study.toml\"\n[grid]\n{grid}"), &path, None)
+    }
+
+    #[test]
+    fn a_key_may_depend_on_another_keys_value() {
+        // The critical rolling displacement is allowed only with elastic-plastic rolling, which
+        // the base scene does not set: the grid sets both.
+        let grid = parse("\"contact.rolling\" = [\"elastic_plastic\"]\n\"contact.critical_rolling_displacement\" = [0.2e-9, 0.8e-9]\n").unwrap();
+        assert_eq!(grid.len(), 2);
+        assert!(grid.point(1).unwrap().scene_text.contains("critical_rolling_displacement = 0.0000000008"));
+        // Without the key it depends on, the value is refused, naming the key and the value.
+        let e = parse("\"contact.critical_rolling_displacement\" = [0.2e-9]\n").unwrap_err().to_string();
+        assert!(e.contains("grid.\"contact.critical_rolling_displacement\" = 0.0000000002") && e.contains("elastic_plastic"), "{e}");
+        // A value out of range is named though another key comes first.
+        let e = parse("\"contact.rolling\" = [\"elastic_plastic\"]\n\"contact.critical_rolling_displacement\" = [0.2e-9, -1.0]\n").unwrap_err().to_string();
+        assert!(e.contains("= -1.0") && e.contains("critical_rolling_displacement"), "{e}");
+    }
 }
