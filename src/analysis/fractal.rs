@@ -23,6 +23,34 @@ const FIT_SAMPLES: usize = 16;
 /// At most this many reference particles (every k-th core particle beyond it).
 const MAX_REFERENCES: usize = 256;
 
+/// The radii a fit about the centre of mass spans: from [`FIT_INNER_RADII`] mean primary radii
+/// (contact) to `outer_gyrations` radii of gyration (centres).
+struct FitRange {
+    inner: f64,
+    outer: f64,
+    /// Radius of gyration of the centres.
+    rg: f64,
+    cm: Vec3,
+}
+
+impl FitRange {
+    /// `None` below [`MIN_PARTICLES_FOR_DIMENSION`] particles or when the range spans less than
+    /// [`MIN_FIT_SPAN`].
+    fn of(dim: Dim, positions: &[Vec3], radii: &[f64], outer_gyrations: f64) -> Option<FitRange> {
+        let n = positions.len();
+        if n < MIN_PARTICLES_FOR_DIMENSION {
+            return None;
+        }
+        let a = radii.iter().sum::<f64>() / n as f64;
+        let rg = radius_of_gyration(dim, positions, radii, Gyration::Centres);
+        let (inner, outer) = (FIT_INNER_RADII * a, outer_gyrations * rg);
+        if outer.is_nan() || outer < MIN_FIT_SPAN * inner {
+            return None;
+        }
+        Some(FitRange { inner, outer, rg, cm: centre_of_mass(dim, positions, radii) })
+    }
+}
+
 /// Per-aggregate fractal dimension by a core-referenced correlation integral (the mass-radius
 /// relation around particles, Grassberger and Procaccia, Phys. Rev. Lett. 50, 1983, 346):
 /// C(r) = mean number of particle centres within r of a reference particle, which grows as
@@ -46,17 +74,8 @@ const MAX_REFERENCES: usize = 256;
 /// slope (2D generation 6: +0.05; 3D generation 5: +0.14). Use the ensemble fit ([`fit_mass_radius`]) for
 /// D_f itself; this estimator ranks and compares single aggregates.
 pub fn correlation_dimension(dim: Dim, positions: &[Vec3], radii: &[f64]) -> Option<f64> {
+    let FitRange { inner, outer, rg, cm } = FitRange::of(dim, positions, radii, FIT_OUTER_GYRATION)?;
     let n = positions.len();
-    if n < MIN_PARTICLES_FOR_DIMENSION {
-        return None;
-    }
-    let a = radii.iter().sum::<f64>() / n as f64;
-    let rg = radius_of_gyration(dim, positions, radii, Gyration::Centres);
-    let (inner, outer) = (FIT_INNER_RADII * a, FIT_OUTER_GYRATION * rg);
-    if outer.is_nan() || outer < MIN_FIT_SPAN * inner {
-        return None;
-    }
-    let cm = centre_of_mass(dim, positions, radii);
     let core: Vec<usize> = (0..n)
         .filter(|&i| (positions[i] - cm).norm() <= CORE_GYRATION * rg)
         .collect();
@@ -601,17 +620,7 @@ const MASS_RADIUS_SAMPLES: usize = 16;
 /// centre of an open aggregate, so M(r) is noisy at small r and bent by the edge at large r
 /// (docs/fractal_dimension.md). `None` as [`correlation_dimension`] is.
 pub fn mass_radius_dimension(dim: Dim, positions: &[Vec3], radii: &[f64]) -> Option<f64> {
-    let n = positions.len();
-    if n < MIN_PARTICLES_FOR_DIMENSION {
-        return None;
-    }
-    let a = radii.iter().sum::<f64>() / n as f64;
-    let rg = radius_of_gyration(dim, positions, radii, Gyration::Centres);
-    let (inner, outer) = (FIT_INNER_RADII * a, rg);
-    if outer.is_nan() || outer < MIN_FIT_SPAN * inner {
-        return None;
-    }
-    let cm = centre_of_mass(dim, positions, radii);
+    let FitRange { inner, outer, cm, .. } = FitRange::of(dim, positions, radii, 1.0)?;
     let mut d: Vec<f64> = positions.iter().map(|p| (p - cm).norm()).collect();
     d.sort_by(f64::total_cmp);
     let step = (outer / inner).ln() / (MASS_RADIUS_SAMPLES - 1) as f64;

@@ -91,7 +91,7 @@ pub struct SweepArgs {
     #[arg(long, requires = "slurm")]
     pub submit: bool,
     /// With --slurm: cores per job (`#SBATCH --cpus-per-task`); each job runs that many threads
-    /// (`--threads`), with the same results as one [default: 1].
+    /// (`--threads`), with the same results as one.
     #[arg(long, value_name = "C", default_value_t = 1, requires = "slurm")]
     pub cpus_per_task: usize,
 }
