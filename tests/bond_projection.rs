@@ -7,6 +7,8 @@
 //! aggregates of tens of cells open by nanometres (the bond gap is 0.19 nm): 277 bonds lost in
 //! the first 600 steps, 82 600 in the example's 6250.
 
+mod common;
+
 use flocdem::engine::world::World;
 use flocdem::scene::Scene;
 use std::collections::HashSet;
@@ -41,16 +43,7 @@ fn no_bond_of_a_free_rolling_aggregate_opens() {
 fn summary_json_reports_the_bond_solve() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/flocculation.toml");
-    let out = tmp.path().join("run");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
-        .arg("run")
-        .arg(&scene)
-        .args(["--steps", "400", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = common::run_scene(&scene, &tmp.path().join("run"), &["--steps", "400"]);
     let b = &summary["bond_solve"];
     assert_eq!(b["steps"], 400, "{b}");
     let unconverged = b["steps_unconverged"].as_u64().unwrap();

@@ -3,26 +3,15 @@
 //! (issue 16, item 4). Cut to 2.5 of its 4 s to keep the test near 15 s of CPU; the full run's
 //! numbers are in README ("The main example").
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn run(scene: &Path, out: &Path) -> serde_json::Value {
-    let o = Command::new(env!("CARGO_BIN_EXE_flocdem"))
-        .arg("run")
-        .arg(scene)
-        .args(["--duration", "2.5", "--quiet", "--out"])
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
-}
+use std::path::Path;
 
 #[test]
 fn the_example_spreads_in_coordination_and_states_that_the_external_surface_falls_with_it() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/flocculation.toml");
-    let summary = run(&scene, &tmp.path().join("free"));
+    let summary = common::run_scene(&scene, &tmp.path().join("free"), &["--duration", "2.5"]);
     let c = &summary["trend"]["coordination_number"];
     let (p10, p90) = (c["x_p10"].as_f64().unwrap(), c["x_p90"].as_f64().unwrap());
     eprintln!("example to 2.5 s: {}", summary["trend"]["statement"]);
@@ -48,7 +37,7 @@ fn the_example_spreads_in_coordination_and_states_that_the_external_surface_fall
     assert_ne!(rigid_text, text, "the example sets rolling_friction = 0.0");
     let rigid = tmp.path().join("rigid.toml");
     std::fs::write(&rigid, rigid_text).unwrap();
-    let summary = run(&rigid, &tmp.path().join("rigid"));
+    let summary = common::run_scene(&rigid, &tmp.path().join("rigid"), &["--duration", "2.5"]);
     let c = &summary["trend"]["coordination_number"];
     eprintln!("rigid to 2.5 s: {}", summary["trend"]["statement"]);
     assert_eq!(c["verdict"], "too_little_spread", "{c}");

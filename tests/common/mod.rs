@@ -106,3 +106,18 @@ pub fn assert_same_files(a: &Path, b: &Path, when: &str) {
     }
 }
 
+
+/// Runs `flocdem run SCENE --quiet --out OUT ARGS`, asserts that it succeeded and returns its
+/// summary.json.
+pub fn run_scene(scene: &Path, out: &Path, args: &[&str]) -> serde_json::Value {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
+        .arg("run")
+        .arg(scene)
+        .args(["--quiet", "--out"])
+        .arg(out)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "flocdem run {}: {}", scene.display(), String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
