@@ -45,7 +45,9 @@ const MAX_NEWTON: usize = 12;
 pub(super) const PROJECTION_TOLERANCE: f64 = 1e-3;
 
 /// Largest displacement a Newton iteration may ask of a pair, as a multiple of the largest
-/// violation it corrects: a chain moved as a whole to close one bond needs about 1.
+/// violation it corrects: a chain moved as a whole to close one bond needs about 1. With
+/// [`REGULARIZATION`] a linear solve amplifies by at most about 1 / (2 sqrt(2e-7)) = 1.1e3, so
+/// this catches mainly a non-finite solve (the bent chain in the tests reaches 476).
 const MAX_AMPLIFICATION: f64 = 1e3;
 
 /// Compliance added to each row, as a fraction of its diagonal: rows that depend on each other
@@ -463,6 +465,34 @@ mod tests {
         for (k, h) in handed.iter().enumerate() {
             let u = h * DT;
             assert!(u.iter().all(|c| c.is_finite()) && u.norm() <= 1.01e-8, "cell {k} moved by {u:?} ({done:?})");
+        }
+    }
+
+    /// Rows the geometry barely determines: three cells bonded at contact (A-B, B-C) bent by
+    /// 0.2 nm out of line, and a guard asking A-C 10 pm longer. Straightening the chain gains
+    /// A-C only 2 y0 / (2a) = 4e-4 per unit of B's sideways motion, so meeting all three rows
+    /// exactly would move B by about 25 nm, and each Newton iteration's linearisation is off by
+    /// more than it corrects. The projection must stay bounded: no cell moved by more than the
+    /// 10 nm that 1000 times the 10 pm asked allows, nothing non-finite, and no larger violation
+    /// left than it found (measured: B moved 0.12 nm, A and C 0.06 nm, and the projection stopped
+    /// at its fourth iteration with 0.026 of the bond gap left, from 0.053).
+    #[test]
+    fn rows_the_geometry_barely_determines_are_not_chased() {
+        let y0 = 0.2e-9;
+        let half = ((2.0 * A).powi(2) - y0 * y0).sqrt();
+        let centres = [Vec3::zeros(), Vec3::new(half, y0, 0.0), Vec3::new(2.0 * half, 0.0, 0.0)];
+        let steps = vec![cell_step(); 3];
+        let b = bonds(&centres, &[(0, 1), (1, 2)]);
+        let asked = 10e-12;
+        let guard = Bond::new((0, 2), (A, A), centres[2] - centres[0], 0.0, GAP, (2.0 * half + asked, f64::INFINITY));
+        let mut handed = vec![Vec3::zeros(); 3];
+        let (mut v, mut r, mut w) = (vec![Vec3::zeros(); 3], vec![Vec3::zeros(); 3], vec![Vec3::zeros(); 3]);
+        let mut motion = StepMotion { handed: &mut handed, end_velocity: &mut v, rotations: &mut r, end_angular_velocity: &mut w };
+        let done = project_normals(Constraints { bonds: &b, guards: &[guard] }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
+        assert!(done.worst <= asked / GAP + 1e-12, "{done:?}");
+        for (k, h) in handed.iter().enumerate() {
+            let u = h * DT;
+            assert!(u.iter().all(|c| c.is_finite()) && u.norm() <= MAX_AMPLIFICATION * asked, "cell {k} moved by {u:?} ({done:?})");
         }
     }
 
