@@ -384,6 +384,14 @@ fn a_sweep_gives_the_same_files_whatever_jobs_and_skips_finished_points() {
         assert!(report.contains(&format!("<a href=\"p{k:03}/report.html\">")), "point {k} not linked");
         assert!(tmp.path().join(format!("one/p{k:03}/report.html")).is_file());
     }
+    // The trend over the final aggregates, one row each: every row of final_aggregates.csv read.
+    let trend: serde_json::Value = serde_json::from_slice(&read("one/trend.json")).unwrap();
+    let (_, finals) = read_csv(&tmp.path().join("one/final_aggregates.csv"));
+    assert_eq!(trend["rows_read"].as_u64().unwrap() as usize, finals.len());
+    assert_eq!(trend["rows_unchanged"], 0);
+    assert!(trend["note"].as_str().unwrap().starts_with("one row per aggregate"), "{trend}");
+    assert!(report.contains(&trend["statement"].as_str().unwrap().replace(">", "&gt;")), "the report states the trend");
+    assert_eq!(read("one/trend.json"), read("two/trend.json"));
     let plots = std::fs::read_dir(tmp.path().join("one/plots")).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "png")).count();
     assert_eq!(report.matches("src=\"data:image/png;base64,").count(), plots);
     // Rerun: every point is already finished and is left alone.

@@ -9,7 +9,7 @@ use crate::analysis::population::{Population, PopulationTotals, primary_surface}
 use crate::plots::report_page::{ReportPage, ViewedAggregate, flatten_json};
 use crate::plots::shaded_view::{ShadedAggregate, draw_shaded};
 use crate::simulation::fit::{FitArgs, StructurePlot, fit_report, plot_against_structure, plot_fit_vs_data, read_fit_input};
-use crate::simulation::trend::{RunTrend, read_trend_rows};
+use crate::simulation::trend::{RunTrend, TrendRows, read_trend_rows};
 use crate::error::Result;
 use crate::theory::dlvo::{PairContext, dlvo_report};
 use crate::files::write_atomically;
@@ -241,8 +241,8 @@ pub fn finish(
         min_particles: 1,
         final_only: false,
     };
-    let (rows, counts) = read_trend_rows(&fit_args.aggregates)?;
-    let trend = RunTrend::from_rows(&rows, counts);
+    let (rows, counts) = read_trend_rows(&fit_args.aggregates, TrendRows::EveryAnalysis)?;
+    let trend = RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis);
     let c_rows: Vec<f64> = rows.iter().map(|r| r.coordination_number).collect();
     let s_rows: Vec<f64> = rows.iter().map(|r| r.normalized_external_surface).collect();
     let (d_rows, s_d_rows): (Vec<f64>, Vec<f64>) =

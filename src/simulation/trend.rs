@@ -25,6 +25,20 @@ pub const MIN_PARTICLES: usize = 10;
 /// Why the rows of one aggregate at several times are not independent, in summary.json.
 const INDEPENDENCE_NOTE: &str = "rows of one aggregate at several analysis times are not independent (an unchanged aggregate counts once, one that changed once per analysis): intervals and p-values are those of independent rows, narrower than for independent aggregates";
 
+/// The rows of a sweep's final aggregates, in its trend.json.
+const FINAL_NOTE: &str = "one row per aggregate, at the final analysis of each sweep point: the rows are distinct aggregates";
+
+/// Which rows of an aggregates table the trend reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrendRows {
+    /// A run's `aggregates.csv`: every analysis time, an aggregate unchanged since the previous
+    /// analysis counted once.
+    EveryAnalysis,
+    /// A sweep's `final_aggregates.csv`: every row is one aggregate (the points' final
+    /// analyses), none left out as unchanged.
+    OnePerAggregate,
+}
+
 /// summary.json `trend`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunTrend {
@@ -54,8 +68,8 @@ pub struct TrendRow {
 }
 
 impl RunTrend {
-    /// The trend of `rows` (selected as the module says) out of `rows_read`.
-    pub fn from_rows(rows: &[TrendRow], counts: RowCounts) -> Self {
+    /// The trend of `rows` (selected as the module says, by `selection`) out of `counts.read`.
+    pub fn from_rows(rows: &[TrendRow], counts: RowCounts, selection: TrendRows) -> Self {
         let c: Vec<f64> = rows.iter().map(|r| r.coordination_number).collect();
         let s: Vec<f64> = rows.iter().map(|r| r.normalized_external_surface).collect();
         let (d, s_d): (Vec<f64>, Vec<f64>) =
@@ -84,7 +98,10 @@ impl RunTrend {
             coordination_number,
             fractal_dimension,
             confidence_intervals: "bins: mean +- t(0.975, n - 1) s/sqrt(n); Spearman rho: tanh(atanh(rho) +- 1.96 sqrt(1.06/(n - 3))), p from t = rho sqrt((n - 2)/(1 - rho^2)) on n - 2 degrees of freedom",
-            note: INDEPENDENCE_NOTE,
+            note: match selection {
+                TrendRows::EveryAnalysis => INDEPENDENCE_NOTE,
+                TrendRows::OnePerAggregate => FINAL_NOTE,
+            },
             statement,
         }
     }
@@ -99,8 +116,9 @@ pub struct RowCounts {
     pub without_surface: usize,
 }
 
-/// The rows of a run's `aggregates.csv` that go into the trend, and the counts.
-pub fn read_trend_rows(path: &Path) -> Result<(Vec<TrendRow>, RowCounts)> {
+/// The rows of an aggregates table (a run's `aggregates.csv`, a sweep's `final_aggregates.csv`)
+/// that go into the trend, and the counts.
+pub fn read_trend_rows(path: &Path, selection: TrendRows) -> Result<(Vec<TrendRow>, RowCounts)> {
     let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
     let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
     let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
@@ -142,7 +160,7 @@ pub fn read_trend_rows(path: &Path) -> Result<(Vec<TrendRow>, RowCounts)> {
             counts.analysis_times += 1;
         }
         let key = [cell(n).to_string(), cell(c).to_string(), cell(e).to_string()];
-        let unchanged = previous.contains(&key);
+        let unchanged = selection == TrendRows::EveryAnalysis && previous.contains(&key);
         current.insert(key);
         let (Some(external), Some(primary)) = (number(e)?, number(p)?) else {
             counts.without_surface += 1;
@@ -169,8 +187,8 @@ pub fn read_trend_rows(path: &Path) -> Result<(Vec<TrendRow>, RowCounts)> {
 
 /// The trend of the run whose `aggregates.csv` is at `path`.
 pub fn run_trend(path: &Path) -> Result<RunTrend> {
-    let (rows, counts) = read_trend_rows(path)?;
-    Ok(RunTrend::from_rows(&rows, counts))
+    let (rows, counts) = read_trend_rows(path, TrendRows::EveryAnalysis)?;
+    Ok(RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis))
 }
 
 #[cfg(test)]
@@ -200,12 +218,12 @@ mod tests {
             "2,0,12,1.9,,4,12",     // unchanged since t = 1
             "2,1,52,2.3,1.6,12,52", // changed
         ]);
-        let (rows, counts) = read_trend_rows(file.path()).unwrap();
+        let (rows, counts) = read_trend_rows(file.path(), TrendRows::EveryAnalysis).unwrap();
         assert_eq!(counts, RowCounts { analysis_times: 3, read: 6, unchanged: 1, without_surface: 0 });
         assert_eq!(rows.len(), 3);
         assert_eq!(rows[0], TrendRow { coordination_number: 1.9, fractal_dimension: None, normalized_external_surface: 4.0 / 12.0 });
         assert_eq!(rows[1].fractal_dimension, Some(1.5));
-        let trend = RunTrend::from_rows(&rows, counts);
+        let trend = RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis);
         assert!(
             trend.statement.starts_with("S = external / primary surface: no trend with C claimed: too few aggregates, 3 aggregates >= 10 particles"),
             "{}",
@@ -218,19 +236,32 @@ mod tests {
     fn a_row_that_returns_after_a_change_counts_again_and_a_bad_cell_is_an_input_error() {
         // Unchanged means unchanged since the previous analysis, not since any earlier one.
         let file = table(&["1,0,12,1.9,,4,12", "2,0,13,2,,4.2,13", "3,0,12,1.9,,4,12"]);
-        let (rows, counts) = read_trend_rows(file.path()).unwrap();
+        let (rows, counts) = read_trend_rows(file.path(), TrendRows::EveryAnalysis).unwrap();
         assert_eq!((rows.len(), counts.unchanged), (3, 0));
         let bad = table(&["1,0,12,nan,,4,12"]);
-        let err = read_trend_rows(bad.path()).unwrap_err().to_string();
+        let err = read_trend_rows(bad.path(), TrendRows::EveryAnalysis).unwrap_err().to_string();
         assert!(err.contains("line 2, column 'coordination_number': 'nan' is not a finite number"), "{err}");
+    }
+
+    #[test]
+    fn one_row_per_aggregate_keeps_equal_rows_of_different_points() {
+        // Two sweep points' final aggregates can be equal to the last digit (small ones often
+        // are): as a run's table they would count once, as final aggregates they are two.
+        let file = table(&["10,0,12,1.9,,4,12", "10,0,12,1.9,,4,12", "10,1,40,2.1,1.5,10,40"]);
+        let (rows, counts) = read_trend_rows(file.path(), TrendRows::OnePerAggregate).unwrap();
+        assert_eq!((rows.len(), counts.unchanged, counts.read), (3, 0, 3));
+        let trend = RunTrend::from_rows(&rows, counts, TrendRows::OnePerAggregate);
+        assert!(trend.note.starts_with("one row per aggregate"), "{}", trend.note);
+        let (rows, _) = read_trend_rows(file.path(), TrendRows::EveryAnalysis).unwrap();
+        assert_eq!(rows.len(), 3, "one analysis time: nothing is unchanged since a previous one");
     }
 
     #[test]
     fn a_run_without_surfaces_says_so_rather_than_report_too_few_aggregates() {
         let file = table(&["1,0,12,1.9,,,", "1,1,20,2.0,,,"]);
-        let (rows, counts) = read_trend_rows(file.path()).unwrap();
+        let (rows, counts) = read_trend_rows(file.path(), TrendRows::EveryAnalysis).unwrap();
         assert_eq!(counts.without_surface, 2);
-        let trend = RunTrend::from_rows(&rows, counts);
+        let trend = RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis);
         assert!(trend.statement.starts_with("none: the run did not measure the surface"), "{}", trend.statement);
     }
 }

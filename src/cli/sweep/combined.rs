@@ -9,7 +9,8 @@ use crate::error::{Error, Result};
 use crate::files::{write_atomically, write_atomically_with};
 use crate::plots::report_page::{PointsTable, ReportPage};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
-use crate::simulation::fit::{FitArgs, fit_report, plot_fit};
+use crate::simulation::fit::{FitArgs, StructurePlot, fit_report, plot_against_structure, plot_fit_vs_data};
+use crate::simulation::trend::{RunTrend, TrendRows, read_trend_rows};
 
 /// Columns of `sweep.csv` after `point`, `folder` and the swept keys, each with the JSON pointer
 /// of its value in the point's summary.json.
@@ -50,10 +51,10 @@ fn value_cell(v: &toml::Value) -> String {
     }
 }
 
-/// Writes `sweep.csv`, `final_aggregates.csv`, `fit.json`, `plots/` and `report.html`; returns
-/// what became of the fit.
-pub fn write_combined(sweep: &Sweep) -> Result<String> {
-    let (fit, points) = write_tables_and_plots(sweep)?;
+/// Writes `sweep.csv`, `final_aggregates.csv`, `trend.json`, `fit.json`, `plots/` and
+/// `report.html`; returns what became of the fit and the trend.
+pub fn write_combined(sweep: &Sweep) -> Result<Combined> {
+    let (combined, points) = write_tables_and_plots(sweep)?;
     let plots_dir = sweep.out.join("plots");
     let mut plots: Vec<PathBuf> = match std::fs::read_dir(&plots_dir) {
         Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "png")).collect(),
@@ -67,7 +68,8 @@ pub fn write_combined(sweep: &Sweep) -> Result<String> {
             ("points".into(), sweep.points.len().to_string()),
             ("swept keys".into(), sweep.keys.iter().map(|k| k.path.clone()).collect::<Vec<_>>().join(", ")),
             ("combined table".into(), "sweep.csv".into()),
-            ("fit".into(), fit.clone()),
+            ("trend".into(), combined.trend.clone()),
+            ("fit".into(), combined.fit.clone()),
         ],
         details: Vec::new(),
         points: Some(points),
@@ -75,12 +77,20 @@ pub fn write_combined(sweep: &Sweep) -> Result<String> {
         aggregates: Vec::new(),
     };
     page.write(&sweep.out.join("report.html"))?;
-    Ok(fit)
+    Ok(combined)
 }
 
-/// Writes `sweep.csv`, `final_aggregates.csv`, `fit.json` and `plots/`; returns what became of
-/// the fit and the table of points.
-fn write_tables_and_plots(sweep: &Sweep) -> Result<(String, PointsTable)> {
+/// What the combined outputs say beyond their tables: what became of the fit, and the trend's
+/// one line (trend.json `statement`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Combined {
+    pub fit: String,
+    pub trend: String,
+}
+
+/// Writes `sweep.csv`, `final_aggregates.csv`, `trend.json`, `fit.json` and `plots/`; returns
+/// what they say and the table of points.
+fn write_tables_and_plots(sweep: &Sweep) -> Result<(Combined, PointsTable)> {
     let mut header: Vec<String> = vec!["point".into(), "folder".into()];
     header.extend(sweep.keys.iter().map(|k| k.path.clone()));
     header.extend(METRICS.iter().map(|(column, _)| column.to_string()));
@@ -178,7 +188,8 @@ fn write_tables_and_plots(sweep: &Sweep) -> Result<(String, PointsTable)> {
         }
     }
     let Some(agg_header) = agg_header else {
-        return Ok(("not written: no point has an aggregates.csv".into(), table));
+        let none = "not written: no point has an aggregates.csv".to_string();
+        return Ok((Combined { fit: none.clone(), trend: none }, table));
     };
     let agg_path = sweep.out.join("final_aggregates.csv");
     write_csv(&agg_path, &agg_header, &agg_rows)?;
@@ -214,6 +225,22 @@ fn write_tables_and_plots(sweep: &Sweep) -> Result<(String, PointsTable)> {
             )?;
         }
     }
+    // The trend of S with C and D_f over the final aggregates (one row each), with binned means
+    // and their intervals: trend.json, and the points of the two structure plots.
+    let (trend_rows, counts) = read_trend_rows(&agg_path, TrendRows::OnePerAggregate)?;
+    let trend = RunTrend::from_rows(&trend_rows, counts, TrendRows::OnePerAggregate);
+    let json = serde_json::to_string_pretty(&trend).expect("the trend serializes");
+    write_atomically(&sweep.out.join("trend.json"), format!("{json}\n").as_bytes())?;
+    let c_rows: Vec<f64> = trend_rows.iter().map(|r| r.coordination_number).collect();
+    let s_rows: Vec<f64> = trend_rows.iter().map(|r| r.normalized_external_surface).collect();
+    let (d_rows, s_d_rows): (Vec<f64>, Vec<f64>) =
+        trend_rows.iter().filter_map(|r| r.fractal_dimension.map(|d| (d, r.normalized_external_surface))).unzip();
+    let c_data = format!("final aggregates >= {} particles", trend.min_particles);
+    let d_data = format!("final aggregates with a D_f (>= {} particles)", trend.min_particles_fractal_dimension);
+    let structure = [
+        StructurePlot { x: &c_rows, s: &s_rows, data: &c_data, bins: &trend.coordination_number.bins },
+        StructurePlot { x: &d_rows, s: &s_d_rows, data: &d_data, bins: &trend.fractal_dimension.bins },
+    ];
     let args = FitArgs {
         aggregates: agg_path,
         output: None,
@@ -223,14 +250,19 @@ fn write_tables_and_plots(sweep: &Sweep) -> Result<(String, PointsTable)> {
         min_particles: 1,
         final_only: false,
     };
-    match fit_report(&args) {
+    let fit = match fit_report(&args) {
         Ok((report, observations, best)) => {
             let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
             write_atomically(&sweep.out.join("fit.json"), format!("{json}\n").as_bytes())?;
-            plot_fit(&plots, &observations, &best)?;
-            Ok((format!("fit.json (best form {}, {} aggregates)", report.best_model, report.rows.used), table))
+            plot_fit_vs_data(&plots, &observations, &best)?;
+            plot_against_structure(&plots, &structure, Some((&observations, &best)))?;
+            format!("fit.json (best form {}, {} aggregates)", report.best_model, report.rows.used)
         }
-        Err(e) => Ok((format!("not written: {e}"), table)),
-    }
+        Err(e) => {
+            plot_against_structure(&plots, &structure, None)?;
+            format!("not written: {e}")
+        }
+    };
+    Ok((Combined { fit, trend: trend.statement }, table))
 }
 

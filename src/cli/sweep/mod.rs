@@ -45,7 +45,7 @@ pub mod points;
 pub mod slurm;
 
 pub use grid::{Grid, GridKey, MAX_SWEEP_POINTS, Sweep, SweepPoint, load_grid, load_sweep, parse_grid, parse_sweep, point_dir};
-pub use combined::write_combined;
+pub use combined::{Combined, write_combined};
 pub use points::{PointState, SweepOutcome, already_finished, point_state, run_point, run_sweep};
 
 /// Arguments of `flocdem sweep`.
@@ -129,7 +129,8 @@ fn run_all(args: &SweepArgs) -> Result<SweepOutcome> {
             ("resumed (already finished)", outcome.resumed.to_string()),
             ("failed", if outcome.failed.is_empty() { "none".into() } else { format!("{:?}", outcome.failed) }),
             ("combined table", outcome.out.join("sweep.csv").display().to_string()),
-            ("fit", outcome.fit.clone()),
+            ("trend", outcome.combined.trend.clone()),
+            ("fit", outcome.combined.fit.clone()),
         ]);
     }
     if !outcome.failed.is_empty() {
@@ -181,12 +182,13 @@ fn combine(args: &SweepArgs) -> Result<()> {
             describe_unfinished(&unfinished)
         )));
     }
-    let fit = write_combined(&sweep)?;
+    let combined = write_combined(&sweep)?;
     if !args.quiet {
         crate::simulation::progress::print_summary_table(&[
             ("points", sweep.points.len().to_string()),
             ("combined table", sweep.out.join("sweep.csv").display().to_string()),
-            ("fit", fit),
+            ("trend", combined.trend),
+            ("fit", combined.fit),
         ]);
     }
     Ok(())

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use super::combined::write_combined;
+use super::combined::{Combined, write_combined};
 use super::grid::{Sweep, SweepPoint, describe, point_dir};
 use crate::error::{Error, Result};
 use crate::files::write_atomically;
@@ -95,7 +95,8 @@ pub struct SweepOutcome {
     pub ran: usize,
     pub resumed: usize,
     pub failed: Vec<usize>,
-    pub fit: String,
+    /// What became of the fit and the trend of the combined outputs.
+    pub combined: Combined,
 }
 
 /// Runs every point not already finished, `jobs` at a time, then writes the combined outputs.
@@ -149,7 +150,7 @@ pub fn run_sweep(sweep: &Sweep, jobs: usize, quiet: bool) -> Result<SweepOutcome
     });
     let mut failed: Vec<usize> = failures.into_inner().expect("threads joined").into_iter().map(|f| f.0).collect();
     failed.sort_unstable();
-    let fit = write_combined(sweep)?;
-    Ok(SweepOutcome { out: sweep.out.clone(), points: sweep.points.len(), ran: todo.len(), resumed, failed, fit })
+    let combined = write_combined(sweep)?;
+    Ok(SweepOutcome { out: sweep.out.clone(), points: sweep.points.len(), ran: todo.len(), resumed, failed, combined })
 }
 
