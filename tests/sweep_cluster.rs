@@ -156,3 +156,38 @@ fn bad_slurm_options_exit_2_with_one_line_before_anything_is_written() {
         assert_eq!(sweep(&out, &args).status.code(), Some(2), "{args:?}");
     }
 }
+
+/// `--slurm` without `--array-max` asks `scontrol show config` for MaxArraySize. A controller
+/// configured but unreachable makes scontrol wait (about 9 s per try): flocdem gives it 5 s,
+/// then uses Slurm's default and says so. Here a stand-in scontrol that answers after 60 s, and
+/// one that answers at once with MaxArraySize = 3 (the 4 points split into two arrays).
+#[cfg(unix)]
+#[test]
+fn scontrol_that_hangs_is_given_up_on_and_its_answer_is_used_when_it_gives_one() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |name: &str, script: &str| {
+        let bin = tmp.path().join(name);
+        std::fs::create_dir(&bin).unwrap();
+        let scontrol = bin.join("scontrol");
+        std::fs::write(&scontrol, format!("#!/bin/sh\n{script}\n")).unwrap();
+        std::fs::set_permissions(&scontrol, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let start = std::time::Instant::now();
+        let o = Command::new(env!("CARGO_BIN_EXE_flocdem"))
+            .env("PATH", &bin)
+            .arg("sweep")
+            .arg(sweep_file())
+            .arg("--slurm")
+            .arg("--out")
+            .arg(tmp.path().join(format!("out_{name}")))
+            .output()
+            .unwrap();
+        (succeeds(o), start.elapsed())
+    };
+    let (log, took) = run("hangs", "/bin/sleep 60");
+    assert!(took < std::time::Duration::from_secs(30), "waited {took:?} for scontrol");
+    assert!(log.contains("Slurm's default; scontrol did not say"), "{log}");
+    let (log, _) = run("answers", "echo 'MaxArraySize           = 3'");
+    assert!(log.contains("scontrol show config"), "{log}");
+    assert_eq!(std::fs::read_dir(tmp.path().join("out_answers/slurm")).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("array")).count(), 2, "{log}");
+}

@@ -80,13 +80,45 @@ pub fn parse_array_max(text: &str) -> Result<usize> {
         .ok_or_else(|| Error::Input(format!("--array-max {text}: allowed an integer from 1 to {LARGEST_MAX_ARRAY_SIZE} (the cluster's MaxArraySize; array indices stay below it)")))
 }
 
-/// The cluster's `MaxArraySize` as `scontrol show config` reports it, if scontrol runs and says.
+/// How long `scontrol show config` may take: with a controller configured but unreachable it
+/// waits about 9 s per try before giving up.
+const SCONTROL_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// The cluster's `MaxArraySize` as `scontrol show config` reports it, if scontrol runs, answers
+/// within [`SCONTROL_TIMEOUT`] and says.
 pub fn max_array_size_from_scontrol() -> Option<usize> {
-    let output = Command::new("scontrol").args(["show", "config"]).output().ok()?;
-    if !output.status.success() {
+    let mut child = Command::new("scontrol")
+        .args(["show", "config"])
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .ok()?;
+    // Read while waiting, so that a long configuration cannot block scontrol on a full pipe.
+    let mut stdout = child.stdout.take()?;
+    let reader = std::thread::spawn(move || {
+        let mut text = Vec::new();
+        std::io::Read::read_to_end(&mut stdout, &mut text).map(|_| text)
+    });
+    let start = std::time::Instant::now();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break Some(status),
+            Ok(None) if start.elapsed() <= SCONTROL_TIMEOUT => std::thread::sleep(std::time::Duration::from_millis(20)),
+            _ => {
+                let _ = child.kill();
+                let _ = child.wait();
+                break None;
+            }
+        }
+    };
+    // After a kill the reader is left to finish alone: a child of scontrol may still hold the
+    // pipe open.
+    if !status?.success() {
         return None;
     }
-    String::from_utf8_lossy(&output.stdout).lines().find_map(|line| {
+    let text = reader.join().ok()?.ok()?;
+    String::from_utf8_lossy(&text).lines().find_map(|line| {
         let (key, value) = line.split_once('=')?;
         (key.trim() == "MaxArraySize").then(|| value.trim().parse::<usize>().ok()).flatten().filter(|&m| m >= 1)
     })
