@@ -53,10 +53,38 @@ fn default_sigpipe() {
     }
 }
 
+/// clap's usage error in one line: its message (the lines before `Usage:`, without tips), then
+/// the usage line.
+fn one_line(rendered: &str) -> String {
+    let mut message = Vec::new();
+    let mut usage = None;
+    for line in rendered.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        if let Some(u) = line.strip_prefix("Usage:") {
+            usage = Some(u.trim().to_string());
+            break;
+        }
+        if !line.starts_with("tip:") {
+            message.push(line.strip_prefix("error:").unwrap_or(line).trim());
+        }
+    }
+    let mut text = message.join(" ");
+    if let Some(u) = usage {
+        text.push_str(&format!(" (usage: {u}; see --help)"));
+    }
+    text
+}
+
 fn main() {
     #[cfg(unix)]
     default_sigpipe();
-    let parsed = Cli::parse();
+    let parsed = Cli::try_parse().unwrap_or_else(|e| {
+        use clap::error::ErrorKind;
+        if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+            e.exit();
+        }
+        eprintln!("flocdem: {}", one_line(&e.render().to_string()));
+        std::process::exit(2);
+    });
     if let Err(e) = flocdem::threads::configure(parsed.threads) {
         eprintln!("flocdem: {e}");
         std::process::exit(e.exit_code());

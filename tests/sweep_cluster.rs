@@ -151,9 +151,11 @@ fn bad_slurm_options_exit_2_with_one_line_before_anything_is_written() {
     let err = refused(sweep(&spaced, &["--slurm"]), 2);
     assert!(err.contains("without whitespace"), "{err}");
     assert!(!out.exists() && !spaced.join("slurm").exists(), "nothing written");
-    // Slurm options without --slurm, and --jobs with --point: clap's usage error, exit 2.
+    // Slurm options without --slurm, and --jobs with --point: clap's usage error, exit 2, in
+    // one line with the usage.
     for args in [vec!["--time", "10"], vec!["--submit"], vec!["--point", "0", "--jobs", "2"], vec!["--combine", "--slurm"]] {
-        assert_eq!(sweep(&out, &args).status.code(), Some(2), "{args:?}");
+        let err = refused(sweep(&out, &args), 2);
+        assert!(err.starts_with("flocdem: ") && err.contains("(usage: flocdem sweep "), "{args:?}: {err}");
     }
 }
 
