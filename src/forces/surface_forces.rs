@@ -803,12 +803,7 @@ impl SurfaceForces {
             self.solve_counts.sweeps += 1;
             let mut largest = 0.0f64;
             for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
-                let (i, j) = (b.i as usize, b.j as usize);
-                let mobility = steps[i].displacement_per_force() + steps[j].displacement_per_force();
-                // The end-of-step offset and centre distance: exact, so tangential motion
-                // (noise, sliding) cannot open a bond at second order.
-                let end = b.offset + (motion.handed[j] - motion.handed[i]) * dt;
-                let length = end.norm();
+                let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
                 if length == 0.0 {
                     continue;
                 }
@@ -852,10 +847,7 @@ impl SurfaceForces {
             for _ in 0..MAX_BOND_SWEEPS {
                 let mut deepest = 0.0f64;
                 for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
-                    let (i, j) = (b.i as usize, b.j as usize);
-                    let mobility = steps[i].displacement_per_force() + steps[j].displacement_per_force();
-                    let end = b.offset + (motion.handed[j] - motion.handed[i]) * dt;
-                    let length = end.norm();
+                    let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
                     if length == 0.0 || length >= b.min_length {
                         continue;
                     }
@@ -1197,3 +1189,13 @@ impl HasPairHistory for SurfaceForces {
 
 /// Name of the surface forces' [`PairHistory`].
 pub const BOND_HISTORY: &str = "surface_forces.bonds";
+
+/// A constrained pair's mobility along its line (the sum of the two particles' displacement per
+/// force, m/N), its end-of-step offset and centre distance. Exact, so tangential motion (noise,
+/// sliding) cannot open a bond at second order.
+fn end_of_step(b: &Bond, steps: &[LangevinStep], handed: &[Vec3], dt: f64) -> (f64, Vec3, f64) {
+    let (i, j) = (b.i as usize, b.j as usize);
+    let mobility = steps[i].displacement_per_force() + steps[j].displacement_per_force();
+    let end = b.offset + (handed[j] - handed[i]) * dt;
+    (mobility, end, end.norm())
+}
