@@ -97,11 +97,10 @@ fn main() {
     );
     writeln!(
         out,
-        "time_to_solution_barrier,{},{steps},{:e},{},{},{},{:e}",
+        "time_to_solution_barrier,{},{steps},{:e},{},,{},{:e}",
         world.len(),
         world.dt(),
         wall / steps / world.len() as f64 * 1e6,
-        "",
         counts.approaches,
         counts.expected_captures
     )

@@ -16,7 +16,6 @@ use flocdem::analysis::surface::trace2d::surface_2d;
 use flocdem::engine::World;
 use flocdem::plots::figure::{Axis, Figure, Series};
 
-#[allow(dead_code)] // the shared aggregated start is not used here
 mod common;
 use common::ADHESIVE;
 use flocdem::scene::{ResolvedScene, Scene};

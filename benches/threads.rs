@@ -14,7 +14,6 @@ use std::time::Instant;
 
 use common::generator::{TunableFractal, tunable_aggregate};
 use flocdem::analysis::population::{PopulationSettings, analyse, label_particles};
-use flocdem::engine::World;
 use flocdem::geom::{Dim, Vec3};
 use flocdem::plots::figure::{Axis, Figure, Series};
 use flocdem::scene::{ResolvedScene, Scene};
@@ -22,7 +21,6 @@ use flocdem::snapshot::ParticleSet;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-#[allow(dead_code)] // the rest of the shared helpers is not used here
 mod common;
 use common::ADHESIVE;
 

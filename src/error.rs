@@ -58,6 +58,9 @@ impl Error {
     }
 }
 
+
+pub type Result<T> = std::result::Result<T, Error>;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -71,5 +74,3 @@ mod tests {
         assert_eq!(escape_control("plain: Ä é µm"), "plain: Ä é µm");
     }
 }
-
-pub type Result<T> = std::result::Result<T, Error>;

@@ -67,10 +67,9 @@ fn check(case: &Case, scratch: &Path) -> Option<String> {
         return Some(format!("{label}: left an output table"));
     }
     let summary = out.join("summary.json");
-    if let Ok(text) = std::fs::read_to_string(&summary) {
-        if text.contains("\"finished\"") {
-            return Some(format!("{label}: summary.json says finished"));
-        }
+    if let Ok(text) = std::fs::read_to_string(&summary)
+        && text.contains("\"finished\"") {
+        return Some(format!("{label}: summary.json says finished"));
     }
     None
 }

@@ -89,7 +89,7 @@ fn the_same_seed_gives_identical_output_files_and_another_seed_does_not() {
         }
         assert_eq!(std::fs::read(f).unwrap(), std::fs::read(b.join(rel)).unwrap(), "{} differs", rel.display());
     }
-    let last = fa.iter().filter(|p| p.extension().is_some_and(|e| e == "csv")).last().unwrap().strip_prefix(&a).unwrap().to_path_buf();
+    let last = fa.iter().rfind(|p| p.extension().is_some_and(|e| e == "csv")).unwrap().strip_prefix(&a).unwrap().to_path_buf();
     assert_ne!(std::fs::read(a.join(&last)).unwrap(), std::fs::read(c.join(&last)).unwrap());
 }
 

@@ -58,9 +58,9 @@ fn devices_folders_missing_files_and_long_names_are_bad_input_naming_the_file() 
         refused(&mut flocdem([command, long]), long, &["too long"]);
     }
     for command in ["analyze", "surface"] {
-        refused(&mut flocdem([command, "/dev/zero"]).arg("-o").arg(&out), "/dev/zero", &["NUL byte"]);
-        refused(&mut flocdem([command, &dir]).arg("-o").arg(&out), &dir, &["is a folder"]);
-        refused(&mut flocdem([command, long]).arg("-o").arg(&out), long, &["too long"]);
+        refused(flocdem([command, "/dev/zero"]).arg("-o").arg(&out), "/dev/zero", &["NUL byte"]);
+        refused(flocdem([command, &dir]).arg("-o").arg(&out), &dir, &["is a folder"]);
+        refused(flocdem([command, long]).arg("-o").arg(&out), long, &["too long"]);
     }
     // The aggregates table `fit` reads row by row: the same checks as it is read.
     refused(&mut flocdem(["fit", "/dev/zero"]), "/dev/zero", &["NUL byte"]);
@@ -78,13 +78,13 @@ fn zeta_tables_and_sweep_base_scenes_are_read_with_the_same_checks() {
     for (table, problem) in [("/dev/zero", "NUL byte"), (".", "is a folder"), ("missing.csv", "no such file")] {
         let scene = write(tmp.path(), "bad.toml", &with_table(table));
         for command in ["run", "dlvo"] {
-            refused(&mut flocdem([command]).arg(&scene), "bad.toml", &["chemistry.species.cell.zeta_table", problem]);
+            refused(flocdem([command]).arg(&scene), "bad.toml", &["chemistry.species.cell.zeta_table", problem]);
         }
     }
     for (base, problem) in [("/dev/zero", "NUL byte"), (".", "is a folder"), ("missing.toml", "no such file")] {
         let sweep = write(tmp.path(), "sweep.toml", &format!("scene = \"{base}\"\n[grid]\n\"run.seed\" = [1, 2]\n"));
         let out = tmp.path().join("sweep_out");
-        refused(&mut flocdem(["sweep"]).arg(&sweep).arg("--out").arg(&out), base, &[problem]);
+        refused(flocdem(["sweep"]).arg(&sweep).arg("--out").arg(&out), base, &[problem]);
         assert!(!out.exists());
     }
 }
@@ -95,12 +95,12 @@ fn files_and_streams_beyond_the_bound_are_refused_without_being_read_whole() {
     // A sparse particle file one byte beyond the bound: refused by its length, nothing read.
     let huge = tmp.path().join("huge.csv");
     std::fs::File::create(&huge).unwrap().set_len(MAX_PARTICLE_FILE_BYTES + 1).unwrap();
-    refused(&mut flocdem(["analyze"]).arg(&huge).arg("-o").arg(tmp.path().join("a.csv")), "huge.csv", &["4 GiB"]);
+    refused(flocdem(["analyze"]).arg(&huge).arg("-o").arg(tmp.path().join("a.csv")), "huge.csv", &["4 GiB"]);
     // A scene of comment lines beyond the bound (text, no NUL byte).
     let line = "# a comment line that makes the scene far longer than any scene needs to be\n";
     let long = SCENE.to_string() + &line.repeat((MAX_TEXT_INPUT_BYTES as usize) / line.len() + 1);
     let scene = write(tmp.path(), "long.toml", &long);
-    refused(&mut flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "long.toml", &["16 MiB"]);
+    refused(flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "long.toml", &["16 MiB"]);
     // A stream with no length and no end: a FIFO fed text until the reader goes away.
     let fifo = tmp.path().join("endless.toml");
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
@@ -116,7 +116,7 @@ fn files_and_streams_beyond_the_bound_are_refused_without_being_read_whole() {
             written
         })
     };
-    refused(&mut flocdem(["dlvo"]).arg(&fifo), "endless.toml", &["more than the 16 MiB allowed"]);
+    refused(flocdem(["dlvo"]).arg(&fifo), "endless.toml", &["more than the 16 MiB allowed"]);
     let written = writer.join().unwrap();
     assert!(written <= 2 * MAX_TEXT_INPUT_BYTES, "the reader stopped at the bound ({written} bytes written)");
 }
@@ -137,7 +137,7 @@ fn checkpoints_and_a_sweep_points_files_are_read_with_a_bound() {
     let run = tmp.path().join("run");
     std::fs::create_dir(&run).unwrap();
     sparse(&run.join("checkpoint.bin"), flocdem::engine::world::checkpoint::MAX_CHECKPOINT_BYTES + 1);
-    refused(&mut flocdem(["run", "--resume"]).arg(&run), "checkpoint.bin", &["16 GiB"]);
+    refused(flocdem(["run", "--resume"]).arg(&run), "checkpoint.bin", &["16 GiB"]);
     // A sweep rerun reads each point's point.toml and summary.json: a huge file or a device in
     // their place is refused naming it (a huge file read whole, or /dev/zero read forever, before).
     let base = write(tmp.path(), "base.toml", SCENE);
@@ -148,12 +148,12 @@ fn checkpoints_and_a_sweep_points_files_are_read_with_a_bound() {
     let point = out.join("p000/point.toml");
     let kept = std::fs::read(&point).unwrap();
     sparse(&point, MAX_TEXT_INPUT_BYTES + 1);
-    refused(&mut flocdem(["sweep", "--quiet"]).arg(&sweep).arg("--out").arg(&out), "p000/point.toml", &["16 MiB"]);
+    refused(flocdem(["sweep", "--quiet"]).arg(&sweep).arg("--out").arg(&out), "p000/point.toml", &["16 MiB"]);
     std::fs::write(&point, kept).unwrap();
     let summary = out.join("p001/summary.json");
     std::fs::remove_file(&summary).unwrap();
     std::os::unix::fs::symlink("/dev/zero", &summary).unwrap();
-    refused(&mut flocdem(["sweep", "--quiet"]).arg(&sweep).arg("--out").arg(&out), "p001/summary.json", &["NUL byte"]);
+    refused(flocdem(["sweep", "--quiet"]).arg(&sweep).arg("--out").arg(&out), "p001/summary.json", &["NUL byte"]);
 }
 
 #[test]
@@ -187,7 +187,7 @@ fn a_sweep_beyond_the_point_limit_is_refused_before_any_file_is_written() {
     ] {
         let out = tmp.path().join(file);
         let started = std::time::Instant::now();
-        refused(&mut flocdem(["sweep"]).arg(corpus.join(file)).arg("--out").arg(&out), file, &[expected, "at most 10000"]);
+        refused(flocdem(["sweep"]).arg(corpus.join(file)).arg("--out").arg(&out), file, &[expected, "at most 10000"]);
         assert!(started.elapsed().as_secs() < 20, "refused before any point was checked");
         assert!(!out.exists(), "{file}: the out folder was created");
     }
@@ -200,7 +200,7 @@ fn a_sweep_beyond_the_point_limit_is_refused_before_any_file_is_written() {
         "at_limit.toml",
         &format!("scene = {:?}\n[grid]\n\"chemistry.pH\" = [{}]\n\"run.seed\" = [{}]\n", base.to_str().unwrap(), values(-1), values(1)),
     );
-    refused(&mut flocdem(["sweep"]).arg(&sweep).arg("--out").arg(tmp.path().join("at")), "at_limit.toml", &["chemistry.pH"]);
+    refused(flocdem(["sweep"]).arg(&sweep).arg("--out").arg(tmp.path().join("at")), "at_limit.toml", &["chemistry.pH"]);
 }
 
 /// Runs the command with its stdout closed before it writes: it must end quietly, with exit code 0
@@ -218,11 +218,11 @@ fn quiet_on_closed_stdout(cmd: &mut Command) {
 fn a_reader_that_closes_the_pipe_ends_the_command_quietly() {
     let tmp = tempfile::tempdir().unwrap();
     let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
-    quiet_on_closed_stdout(&mut flocdem(["dlvo"]).arg(scenes.join("dlvo_cells.toml")));
-    quiet_on_closed_stdout(&mut flocdem(["dlvo"]).arg(scenes.join("flocculation.toml")));
+    quiet_on_closed_stdout(flocdem(["dlvo"]).arg(scenes.join("dlvo_cells.toml")));
+    quiet_on_closed_stdout(flocdem(["dlvo"]).arg(scenes.join("flocculation.toml")));
     let particles = write(tmp.path(), "p.csv", PARTICLES_3D);
-    quiet_on_closed_stdout(&mut flocdem(["analyze"]).arg(&particles));
-    quiet_on_closed_stdout(&mut flocdem(["surface"]).arg(&particles));
+    quiet_on_closed_stdout(flocdem(["analyze"]).arg(&particles));
+    quiet_on_closed_stdout(flocdem(["surface"]).arg(&particles));
 }
 
 #[test]
@@ -231,13 +231,13 @@ fn slices_that_are_not_finite_are_refused() {
     let particles = write(tmp.path(), "p.csv", PARTICLES_3D);
     let out = tmp.path().join("s.csv");
     for spec in ["z=nan", "y=inf", "x=-inf", "z=-1e308:1e308:3", "z=1.5e308:-1.5e308:2", "z=NaN:1:2"] {
-        refused(&mut flocdem(["surface"]).arg(&particles).arg("--slice").arg(spec).arg("-o").arg(&out), spec, &["--slice", "finite"]);
+        refused(flocdem(["surface"]).arg(&particles).arg("--slice").arg(spec).arg("-o").arg(&out), spec, &["--slice", "finite"]);
     }
     assert!(!out.exists());
     // The same spec in a scene names the key.
     let scene3d = SCENE.replace("planar = true", "planar = false").replace("0.1\n", "0.02\n");
     let scene = write(tmp.path(), "slice.toml", &format!("{scene3d}[analysis]\nslice = \"z=-1e308:1e308:5\"\n"));
-    refused(&mut flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "slice.toml", &["analysis.slice", "finite"]);
+    refused(flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "slice.toml", &["analysis.slice", "finite"]);
 }
 
 #[test]
@@ -246,7 +246,7 @@ fn an_analysis_interval_that_is_not_finite_in_steps_is_refused_naming_the_key() 
     for (dt, interval) in [("1e-4", "1.7e308"), ("1e-9", "1e300")] {
         let text = SCENE.replace("steps = 20\n", &format!("steps = 20\ndt = {dt}\n")) + &format!("[analysis]\ninterval = {interval}\n");
         let scene = write(tmp.path(), "interval.toml", &text);
-        refused(&mut flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "interval.toml", &["analysis.interval", "allowed"]);
+        refused(flocdem(["run"]).arg(&scene).arg("--out").arg(tmp.path().join("o")), "interval.toml", &["analysis.interval", "allowed"]);
     }
     // A large interval that stays finite in steps is still valid (one analysis, at the end).
     let text = SCENE.replace("steps = 20\n", "steps = 20\ndt = 1e-4\n") + "[analysis]\ninterval = 1e300\n";

@@ -92,8 +92,8 @@ fn barrier(v: &dyn Fn(f64) -> f64, extra: &[f64]) -> Option<(f64, f64)> {
 /// and the tail is 2a/(2a + 1 m)), `kinks` added as panel ends. Returns ln W (the exponent is
 /// shifted by the largest V/kT met, so large barriers do not overflow).
 fn ln_fuchs(v: &dyn Fn(f64) -> f64, h0: f64, kinks: &[f64]) -> f64 {
-    const X: [f64; 4] = [0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363];
-    const WT: [f64; 4] = [0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763];
+    const X: [f64; 4] = [0.1834346424956498, 0.525_532_409_916_329, 0.7966664774136267, 0.9602898564975363];
+    const WT: [f64; 4] = [0.362_683_783_378_362, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763];
     let (n, h_max) = (6000, 1.0);
     let mut ends: Vec<f64> = (0..=n).map(|k| h0 * (h_max / h0).powf(k as f64 / n as f64)).collect();
     ends.extend(kinks.iter().copied().filter(|&h| h > h0 && h < h_max));

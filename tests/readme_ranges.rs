@@ -111,10 +111,9 @@ fn readme_ranges_are_the_loaders_limits() {
                 Some(m) if m.contains(&format!("{named}: ")) && m.contains("allowed") => {}
                 other => failures.push(format!("{} = {outside:e} (outside README's range) gave {other:?}", row.key)),
             }
-            if let Some(m) = refusal(&row.key, inside) {
-                if m.contains(&format!("{named}: ")) {
-                    failures.push(format!("{} = {inside:e} (inside README's range) refused: {m}", row.key));
-                }
+            if let Some(m) = refusal(&row.key, inside)
+                && m.contains(&format!("{named}: ")) {
+                failures.push(format!("{} = {inside:e} (inside README's range) refused: {m}", row.key));
             }
         }
     }

@@ -84,7 +84,7 @@ fn a_weak_well_holds_its_mass_action_pair_count_and_releases_as_often_as_it_capt
     let expected = 0.5 * 1000.0 * 999.0 * z_b / volume;
     let steps = scene.run.steps;
     let settle = steps / 10;
-    let mut blocks = vec![(0u64, 0u64); 10];
+    let mut blocks = [(0u64, 0u64); 10];
     for step in 0..steps {
         world.step().unwrap();
         if step >= settle && step % 5 == 0 {

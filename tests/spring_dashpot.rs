@@ -78,10 +78,9 @@ fn impact(scene: &ResolvedScene, a: Vec3, b: Vec3) -> (f64, f64) {
         }
         last = now;
         // Two steps after the exit nothing acts but the drag of the vacuum-like fluid.
-        if let (Some(t_in), Some(t_out)) = (t_in, t_out) {
-            if now < -2.0 * v0 * dt {
-                return (-relative(&world) / before, t_out - t_in);
-            }
+        if let (Some(t_in), Some(t_out)) = (t_in, t_out)
+            && now < -2.0 * v0 * dt {
+            return (-relative(&world) / before, t_out - t_in);
         }
     }
     panic!("no complete impact within 20000 steps (entry {t_in:?}, exit {t_out:?})");

@@ -109,7 +109,7 @@ fn forty_percent_in_3d_is_refused_because_random_placement_jams_near_thirty_eigh
     // Refused up front, when the scene is resolved, before any placement is tried.
     let text = crowded(200, 0.4, false, "\"auto\"", 10);
     let parsed = flocdem::scene::Scene::parse(&text, Path::new("stress.toml")).unwrap();
-    let err = parsed.resolve(Path::new("stress.toml")).err().expect("refused");
+    let err = parsed.resolve(Path::new("stress.toml")).expect_err("refused");
     let msg = err.to_string();
     assert!(matches!(err, Error::Input(_)) && msg.contains("jams") && !msg.contains('\n'), "{msg}");
 }

@@ -381,7 +381,7 @@ mod tests {
         assert_eq!((r.rho, r.p_value), (1.0, 0.0));
         let down: Vec<f64> = y.iter().map(|v| -v).collect();
         assert_eq!(spearman(&x, &down).unwrap().rho, -1.0);
-        assert!(spearman(&x, &vec![1.0; 20]).is_none(), "a constant has no rank correlation");
+        assert!(spearman(&x, &[1.0; 20]).is_none(), "a constant has no rank correlation");
     }
 
     #[test]

@@ -99,10 +99,9 @@ const COLUMNS: [&str; 13] = [
 /// Runs `flocdem surface`.
 pub fn run(args: SurfaceArgs) -> Result<(), Error> {
     let dim = args.dim.map(|d| if d == 2 { Dim::Two } else { Dim::Three });
-    if let Some(r) = args.probe_radius {
-        if !(r.is_finite() && r >= 0.0) {
-            return Err(Error::Input(format!("--probe-radius {r}: must be a finite length >= 0")));
-        }
+    if let Some(r) = args.probe_radius
+        && !(r.is_finite() && r >= 0.0) {
+        return Err(Error::Input(format!("--probe-radius {r}: must be a finite length >= 0")));
     }
     if !(args.contact_tolerance.is_finite() && args.contact_tolerance >= 0.0) {
         return Err(Error::Input(format!(

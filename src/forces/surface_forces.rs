@@ -468,10 +468,9 @@ impl SurfaceForces {
         let mut max_cut: f64 = 0.0;
         for a in 0..n_species {
             for b in a..n_species {
-                if present[a] && present[b] {
-                    if let Some(l) = &laws[pair_index(a, b, n_species)] {
-                        max_cut = max_cut.max(l.cutoff_gap);
-                    }
+                if present[a] && present[b]
+                    && let Some(l) = &laws[pair_index(a, b, n_species)] {
+                    max_cut = max_cut.max(l.cutoff_gap);
                 }
             }
         }
@@ -1077,10 +1076,9 @@ impl ForceModel for SurfaceForces {
             }
             // A zone pair that may end the step inside its edge is decided after the free step.
             let zone_edge = law.zone.map(|z| z.edge);
-            if let Some(edge) = zone_edge {
-                if h < edge + noise && s > 0.0 {
-                    self.zone_watch.push((k as u32, d, h < edge));
-                }
+            if let Some(edge) = zone_edge
+                && h < edge + noise && s > 0.0 {
+                self.zone_watch.push((k as u32, d, h < edge));
             }
             if h > law.cutoff_gap || s == 0.0 {
                 continue;

@@ -175,10 +175,9 @@ fn parse_unsigned(
         return Ok(v);
     }
     // Some writers print integers as floats (`3.0`).
-    if let Ok(f) = t.parse::<f64>() {
-        if f.is_finite() && f >= 0.0 && f.fract() == 0.0 && f < 9.0e15 {
-            return Ok(f as u64);
-        }
+    if let Ok(f) = t.parse::<f64>()
+        && f.is_finite() && f >= 0.0 && f.fract() == 0.0 && f < 9.0e15 {
+        return Ok(f as u64);
     }
     Err(Error::input(
         path,
@@ -593,16 +592,15 @@ fn finish(path: &Path, raw: RawSet, dim: Option<Dim>) -> Result<ParticleSet, Err
     }
     let mut seen: HashMap<u64, u64> = HashMap::with_capacity(particles.len());
     for p in &particles {
-        if let Some(id) = p.id {
-            if let Some(first) = seen.insert(id, p.line) {
-                return Err(Error::input(
-                    path,
-                    format!(
-                        "line {}: id {id} already used on line {first}; ids must be unique",
-                        p.line
-                    ),
-                ));
-            }
+        if let Some(id) = p.id
+            && let Some(first) = seen.insert(id, p.line) {
+            return Err(Error::input(
+                path,
+                format!(
+                    "line {}: id {id} already used on line {first}; ids must be unique",
+                    p.line
+                ),
+            ));
         }
     }
     let positions: Vec<Vec3> = particles

@@ -148,7 +148,7 @@ impl ReportPage {
                 "three": module_url(THREE),
                 "three/addons/controls/OrbitControls.js": module_url(ORBIT_CONTROLS),
             }});
-            let _ = write!(h, "<script type=\"importmap\">{map}</script>\n");
+            let _ = writeln!(h, "<script type=\"importmap\">{map}</script>");
         }
         let _ = write!(h, "</head>\n<body>\n<h1>{title}</h1>\n");
         let table = |h: &mut String, id: &str, rows: &[(String, String)]| {
@@ -215,12 +215,12 @@ impl ReportPage {
         }
         h.push_str("</div>\n<canvas id=\"aggregate-view\" width=\"800\" height=\"560\"></canvas>\n<div class=\"scale\">external fraction 0");
         let gradient: Vec<String> = STOPS.iter().map(|(f, c)| format!("{} {}%", colour_scale::hex(*c), 100.0 * f)).collect();
-        let _ = write!(h, "<span class=\"bar\" style=\"background:linear-gradient(to right,{})\"></span>1</div>\n", gradient.join(","));
+        let _ = writeln!(h, "<span class=\"bar\" style=\"background:linear-gradient(to right,{})\"></span>1</div>", gradient.join(","));
         h.push_str("<p id=\"view-caption\"></p>\n");
         let data = serde_json::json!({ "aggregates": self.aggregates, "scale": STOPS });
         // `</` cannot close the script element in JSON text: `<\/` is the same JSON string.
         let json = serde_json::to_string(&data).map_err(|e| Error::Runtime(format!("report: {e}")))?.replace("</", "<\\/");
-        let _ = write!(h, "<script type=\"application/json\" id=\"aggregate-data\">{json}</script>\n");
+        let _ = writeln!(h, "<script type=\"application/json\" id=\"aggregate-data\">{json}</script>");
         let _ = write!(h, "<script type=\"module\">\n{VIEW_SCRIPT}</script>\n");
         Ok(())
     }

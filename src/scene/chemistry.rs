@@ -107,10 +107,9 @@ impl ChemistrySection {
         if let Some(ph) = self.ph {
             check_range("chemistry.pH", ph, 0.0, true, 14.0, "")?;
         }
-        if let Some(z) = self.valence {
-            if !(1..=4).contains(&z) {
-                return Err(KeyError::new("chemistry.valence", format!("is {z}, allowed an integer from 1 to 4")));
-            }
+        if let Some(z) = self.valence
+            && !(1..=4).contains(&z) {
+            return Err(KeyError::new("chemistry.valence", format!("is {z}, allowed an integer from 1 to 4")));
         }
         if let Some(e) = self.relative_permittivity {
             check_range("chemistry.relative_permittivity", e, 1.0, true, 200.0, "")?;

@@ -117,10 +117,9 @@ impl RunSection {
             let smallest: Vec<(f64, f64)> = smallest.iter().map(|p| (p.mass, p.radius)).collect();
             timestep::shortest_contact_time(&stiffness, &smallest)
         });
-        if let Some(t) = contact_time {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(KeyError::new("contact.stiffness", format!("gives a contact time of {t:e} s: allowed a positive finite time")));
-            }
+        if let Some(t) = contact_time
+            && !(t.is_finite() && t > 0.0) {
+            return Err(KeyError::new("contact.stiffness", format!("gives a contact time of {t:e} s: allowed a positive finite time")));
         }
         let contact_dt = contact_time.map(|t| timestep::AUTO_DT_FRACTION * t);
         let interaction_dt = match &scene.interactions {
@@ -148,12 +147,11 @@ impl RunSection {
             }
             Some(TimeStep::Value(dt)) => {
                 check_range("run.dt", *dt, 0.0, false, MAX_DT, "s")?;
-                if let Some(t_c0) = contact_time {
-                    if *dt > timestep::MAX_DT_FRACTION * t_c0 {
-                        let message = timestep::step_refusal(*dt, t_c0);
-                        let message = message.strip_prefix("run.dt: ").unwrap_or(&message).to_string();
-                        return Err(KeyError::new("run.dt", message));
-                    }
+                if let Some(t_c0) = contact_time
+                    && *dt > timestep::MAX_DT_FRACTION * t_c0 {
+                    let message = timestep::step_refusal(*dt, t_c0);
+                    let message = message.strip_prefix("run.dt: ").unwrap_or(&message).to_string();
+                    return Err(KeyError::new("run.dt", message));
                 }
                 (*dt, "given")
             }

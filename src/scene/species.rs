@@ -154,10 +154,9 @@ impl SpeciesSection {
         let key = |k: &str| format!("species[{index}].{k}");
         self.radius.check(&key("radius"))?;
         check_range(&key("density"), self.density, DENSITY_RANGE.0, true, DENSITY_RANGE.1, "kg/m^3")?;
-        if let Some(n) = self.count {
-            if n == 0 || n > MAX_PARTICLES {
-                return Err(KeyError::new(key("count"), format!("is {n}, allowed 1 to {MAX_PARTICLES:e}")));
-            }
+        if let Some(n) = self.count
+            && (n == 0 || n > MAX_PARTICLES) {
+            return Err(KeyError::new(key("count"), format!("is {n}, allowed 1 to {MAX_PARTICLES:e}")));
         }
         if let Some(f) = self.volume_fraction {
             check_range(&key("volume_fraction"), f, 0.0, false, 1.0, "")?;

@@ -703,11 +703,11 @@ fn drive(scene: &ResolvedScene, mut world: World, mut recorder: Recorder, quiet:
         result = world.step();
         let k = world.step_count();
         progress.set(k, world.time());
-        let (output, analysis) = (k % output_every == 0 || k == steps, k % analysis_every == 0 || k == steps);
+        let (output, analysis) = (k.is_multiple_of(output_every) || k == steps, k.is_multiple_of(analysis_every) || k == steps);
         if result.is_ok() && (output || analysis) {
             result = recorder.record(&world, output, analysis);
         }
-        if result.is_ok() && k % checkpoint_every == 0 && k < steps {
+        if result.is_ok() && k.is_multiple_of(checkpoint_every) && k < steps {
             result = checkpoint(&world, &recorder);
             world.rebuild_physics();
         }

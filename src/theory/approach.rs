@@ -177,10 +177,9 @@ pub fn integrate_line_pair(
     let mut y = start.as_array();
     let mut dt = (0.1 * tau).min(t_end - t);
     let mut steps = 0;
-    if let Some(g) = stop_gap {
-        if h_start <= g {
-            return Ok(LineOutcome { state: start, reached_stop_gap: true, steps });
-        }
+    if let Some(g) = stop_gap
+        && h_start <= g {
+        return Ok(LineOutcome { state: start, reached_stop_gap: true, steps });
     }
     while t < t_end {
         if steps >= max_steps {
@@ -189,7 +188,7 @@ pub fn integrate_line_pair(
         dt = dt.min(t_end - t);
         let (y_new, err) = dopri_step(pair, force, &y, dt);
         let scale = |c: usize| {
-            if c % 2 == 0 { rel_tol * length_scale } else { rel_tol * speed_scale.max(y[c].abs()).max(y_new[c].abs()) }
+            if c.is_multiple_of(2) { rel_tol * length_scale } else { rel_tol * speed_scale.max(y[c].abs()).max(y_new[c].abs()) }
         };
         let norm = (0..4).map(|c| (err[c] / scale(c)).powi(2)).sum::<f64>().sqrt() / 2.0;
         if !norm.is_finite() || y_new.iter().any(|v| !v.is_finite()) {

@@ -170,7 +170,7 @@ mod tests {
         let n = constant_kernel_count(500.0, 0.37, &t);
         let tau = fit_constant_kernel_tau(&t, &n).unwrap();
         assert!((tau / 0.37 - 1.0).abs() < 1e-12, "tau = {tau}");
-        assert_eq!(fit_constant_kernel_tau(&t, &vec![500.0; 20]), None);
+        assert_eq!(fit_constant_kernel_tau(&t, &[500.0; 20]), None);
     }
 
     #[test]

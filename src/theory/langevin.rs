@@ -119,8 +119,8 @@ mod tests {
 
     #[test]
     fn series_match_direct_formulas_where_both_are_accurate() {
-        for &x in &[0.03, 0.049, 0.05, 0.09, 0.1, 0.2] {
-            let e = (-x as f64).exp();
+        for &x in &[0.03f64, 0.049, 0.05, 0.09, 0.1, 0.2] {
+            let e = (-x).exp();
             let direct = 2.0 * x - 3.0 + 4.0 * e - e * e;
             assert!((position_variance_factor(x) - direct).abs() < 1e-9 * direct, "x = {x}");
             let direct = x - (1.0 - e);

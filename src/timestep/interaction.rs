@@ -39,10 +39,9 @@ pub fn interaction_length(pair: &DlvoPair, h: f64, ri: f64, rj: f64) -> Option<f
         if let Some(hc) = jkr_gap {
             length = length.min(hc);
         }
-        if let Some(vdw) = attraction.vdw() {
-            if jkr_gap.is_none_or(|hc| h >= hc) {
-                length = length.min(vdw.force_decay_length(h, ri, rj));
-            }
+        if let Some(vdw) = attraction.vdw()
+            && jkr_gap.is_none_or(|hc| h >= hc) {
+            length = length.min(vdw.force_decay_length(h, ri, rj));
         }
     }
     length.is_finite().then_some(length)
