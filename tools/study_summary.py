@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Markdown tables of a combined sweep (docs/reference_study.md "The study at scale").
+
+    python3 tools/study_summary.py out/study_at_scale
+
+Reads what `flocdem sweep` wrote into the folder: sweep.csv (one row per point), each point's
+summary.json (wall time), final_aggregates.csv, trend.json and fit.json. Prints the points, the
+spread of the final aggregates of 30+ particles, the binned means of S = external / primary
+surface against C and D_f with their 95 % intervals (trend.json), the fitted forms with 95 %
+intervals (estimate +- 1.96 standard errors) and the hinge scans (fit.json threshold_scans).
+Standard library only.
+"""
+import csv
+import json
+import statistics
+import sys
+from pathlib import Path
+
+MIN_FRACTAL = 30  # particles: the per-aggregate D_f is defined from here (fractal.rs)
+
+
+def number(text):
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return None
+
+
+def percentile(values, q):
+    v = sorted(values)
+    k = (len(v) - 1) * q
+    lo, hi = int(k), min(int(k) + 1, len(v) - 1)
+    return v[lo] + (v[hi] - v[lo]) * (k - lo)
+
+
+def points_table(out):
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    fixed = {"point", "folder", "status", "n_particles", "t_end_s", "stability_ratio", "n_aggregates_initial",
+             "n_aggregates", "aggregation_factor", "mean_aggregate_size", "largest_aggregate_size",
+             "mean_coordination_number", "fractal_dimension", "fractal_dimension_se", "total_surface_fraction",
+             "external_surface_fraction", "closed_pore_surface_fraction", "n_closed_pores", "fit"}
+    swept = [k for k in rows[0] if k not in fixed]
+    print("| " + " | ".join(swept) + " | aggregates | largest | mean C | ensemble D_f | external / primary | wall (s) |")
+    print("|" + "---|" * (len(swept) + 6))
+    walls = []
+    for r in rows:
+        summary = json.load(open(out / r["folder"] / "summary.json"))
+        wall = summary.get("wall_time_s") or 0.0
+        walls.append(wall)
+        d = number(r["fractal_dimension"])
+        df = "-" if d is None else f"{d:.2f} +- {float(r['fractal_dimension_se']):.2f}"
+        print("| " + " | ".join(r[k] for k in swept)
+              + f" | {r['n_aggregates']} | {r['largest_aggregate_size']} | {float(r['mean_coordination_number']):.2f}"
+              + f" | {df} | {float(r['external_surface_fraction']):.3f} | {wall:.0f} |")
+    print(f"\n{len(rows)} points, {sum(walls):.0f} s of point wall time in all (longest {max(walls):.0f} s).\n")
+
+
+def spread(out):
+    rows = list(csv.DictReader(open(out / "final_aggregates.csv")))
+    big = [r for r in rows if number(r["n_particles"]) is not None and float(r["n_particles"]) >= MIN_FRACTAL]
+    with_d = [r for r in big if number(r["fractal_dimension"]) is not None]
+    c = [float(r["coordination_number"]) for r in big]
+    d = [float(r["fractal_dimension"]) for r in with_d]
+    print(f"Final aggregates: {len(rows)}; of {MIN_FRACTAL}+ particles: {len(big)}, {len(with_d)} with a D_f.\n")
+    print("| quantity | min | 10th pct | median | 90th pct | max |")
+    print("|---|---|---|---|---|---|")
+    for name, v in (("C (30+ particles)", c), ("D_f", d)):
+        if v:
+            print(f"| {name} | {min(v):.2f} | {percentile(v, 0.1):.2f} | {statistics.median(v):.2f} | "
+                  f"{percentile(v, 0.9):.2f} | {max(v):.2f} |")
+    print()
+
+
+def trend(out):
+    t = json.load(open(out / "trend.json"))
+    print(f"trend.json: {t['statement']}\n")
+    for key, symbol in (("coordination_number", "C"), ("fractal_dimension", "D_f")):
+        a = t[key]
+        s = a.get("spearman")
+        rho = "-" if s is None else f"{s['rho']:.2f} (95 % CI {s['ci_low']:.2f} to {s['ci_high']:.2f})"
+        print(f"S against {symbol}: {a['n']} aggregates, verdict {a['verdict']}, Spearman rho {rho}\n")
+        print(f"| {symbol} range | n | mean {symbol} | mean S | 95 % CI |")
+        print("|---|---|---|---|---|")
+        for b in a["bins"]:
+            print(f"| {b['x_min']:.2f}-{b['x_max']:.2f} | {b['n']} | {b['x_mean']:.2f} | {b['s_mean']:.3f} | "
+                  f"{b['s_ci_low']:.3f}-{b['s_ci_high']:.3f} |")
+        print()
+
+
+def fit(out):
+    path = out / "fit.json"
+    if not path.exists():
+        print("fit.json: not written\n")
+        return
+    f = json.load(open(path))
+    print(f"fit.json: {f['rows']['used']} aggregates, best form {f['best_model']}\n")
+    print("| form | formula | AIC | R^2 (of S) | coefficients (95 % CI: +- 1.96 SE) |")
+    print("|---|---|---|---|---|")
+    for m in f["models"]:
+        coeffs = "; ".join(f"{c['name']} {c['value']:.4g} +- {1.96 * c['standard_error']:.2g}" for c in m["coefficients"])
+        print(f"| {m['form']} | {m['formula']} | {m['aic']:.1f} | {m['r_squared_of_s']:.2f} | {coeffs} |")
+    print()
+    scans = f.get("threshold_scans") or []
+    if scans:
+        print("| hinge in | X* | 95 % profile interval | scanned | AIC against the linear form |")
+        print("|---|---|---|---|---|")
+        for s in scans:
+            lo, hi = s["threshold_interval_95"]
+            a, b = s["scanned"]
+            print(f"| {s['predictor']} | {s['threshold']:.2f} | {lo:.2f}-{hi:.2f} | {a:.2f}-{b:.2f} | "
+                  f"{s['delta_aic_vs_linear']:+.1f} |")
+        print()
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit("usage: study_summary.py SWEEP_OUT_FOLDER")
+    out = Path(sys.argv[1])
+    points_table(out)
+    spread(out)
+    trend(out)
+    fit(out)
+
+
+if __name__ == "__main__":
+    main()
