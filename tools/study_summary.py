@@ -6,12 +6,14 @@
 Reads what `flocdem sweep` wrote into the folder: sweep.csv (one row per point), each point's
 summary.json (wall time), final_aggregates.csv, trend.json and fit.json. Prints the points, the
 spread of the final aggregates of 30+ particles, the binned means of S = external / primary
-surface against C and D_f with their 95 % intervals (trend.json), the fitted forms with 95 %
+surface against C and D_f with their 95 % intervals (trend.json), Spearman's rho of S with C,
+with each D_f estimator and with the size, the fitted forms with 95 %
 intervals (estimate +- 1.96 standard errors) and the hinge scans (fit.json threshold_scans).
 Standard library only.
 """
 import csv
 import json
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -71,6 +73,50 @@ def spread(out):
     print()
 
 
+def ranks(v):
+    order = sorted(range(len(v)), key=lambda i: v[i])
+    r = [0.0] * len(v)
+    i = 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and v[order[j + 1]] == v[order[i]]:
+            j += 1
+        for k in range(i, j + 1):
+            r[order[k]] = (i + j) / 2  # ties at their mean rank
+        i = j + 1
+    return r
+
+
+def spearman(x, y):
+    """Spearman's rho with the 95 % interval tanh(atanh(rho) +- 1.96 sqrt(1.06 / (n - 3)))."""
+    rx, ry = ranks(x), ranks(y)
+    n = len(x)
+    mx, my = sum(rx) / n, sum(ry) / n
+    sxy = sum((a - mx) * (b - my) for a, b in zip(rx, ry))
+    rho = sxy / (sum((a - mx) ** 2 for a in rx) * sum((b - my) ** 2 for b in ry)) ** 0.5
+    half = 1.96 * (1.06 / (n - 3)) ** 0.5
+    z = math.atanh(max(min(rho, 0.999999), -0.999999))
+    return rho, math.tanh(z - half), math.tanh(z + half)
+
+
+def estimators(out):
+    """S of the aggregates with a D_f against each structure column (the D_f estimators side by
+    side: docs/fractal_dimension.md), and C against the reported D_f."""
+    rows = [r for r in csv.DictReader(open(out / "final_aggregates.csv")) if number(r["fractal_dimension"]) is not None]
+    s = [float(r["external_surface"]) / float(r["primary_surface"]) for r in rows]
+    print(f"Rank correlations over the {len(rows)} final aggregates with a D_f:\n")
+    print("| S against | n | Spearman rho (95 % CI) |")
+    print("|---|---|---|")
+    for column in ("coordination_number", "fractal_dimension", "fractal_dimension_gyration",
+                   "fractal_dimension_correlation_integral", "fractal_dimension_mass_radius", "n_particles"):
+        pairs = [(number(r[column]), v) for r, v in zip(rows, s) if number(r[column]) is not None]
+        if len(pairs) >= 10:
+            rho, lo, hi = spearman([p[0] for p in pairs], [p[1] for p in pairs])
+            print(f"| {column} | {len(pairs)} | {rho:.2f} ({lo:.2f} to {hi:.2f}) |")
+    rho, lo, hi = spearman([float(r["coordination_number"]) for r in rows], [float(r["fractal_dimension"]) for r in rows])
+    print(f"\nC against the reported D_f: Spearman rho {rho:.2f} ({lo:.2f} to {hi:.2f}).\n")
+
+
 def trend(out):
     t = json.load(open(out / "trend.json"))
     print(f"trend.json: {t['statement']}\n")
@@ -119,6 +165,7 @@ def main():
     points_table(out)
     spread(out)
     trend(out)
+    estimators(out)
     fit(out)
 
 
