@@ -72,8 +72,8 @@ fn assert_within(folder: &str, pick: fn(&AggregateStructure) -> Option<f64>, tol
 /// 3D, the requirement: each FracVAL aggregate's `fractal_dimension` within 0.05 of its
 /// D_f. The join-hierarchy fit was chosen on the bench set (seeds 11, 12; docs/fractal_dimension.md)
 /// where it reads bias 0.000, sd 0.005, max |error| 0.008 (N = 100, 18 aggregates) and 0.001
-/// (N = 300); these files (N = 100 and 300 of seed 1, two of N = 1000 and one of N = 300 made
-/// after the choice) were not used to choose it (on them: max 0.008, N = 1000 within 0.001). 0.05 is the
+/// (N = 300); these files (N = 100 and 300 of seed 1, two of N = 1000, one of N = 300 and two of
+/// D_f 2.6 made after the choice) were not used to choose it (on them: max 0.008, N = 1000 within 0.001). 0.05 is the
 /// requirement and lies beyond max + 5 sd; the mean within 0.01 (about 2 sd).
 #[test]
 fn fractal_dimension_is_within_five_hundredths_of_fracval_aggregates() {
