@@ -341,6 +341,19 @@ pub struct StructurePlot<'a> {
     pub bins: &'a [MeanBin],
 }
 
+/// The two structure plots of `columns` (S against C, S against D_f) with `trend`'s binned
+/// means; `data` names their rows.
+pub fn structure_plots<'a>(
+    columns: &'a crate::simulation::trend::TrendColumns,
+    trend: &'a crate::simulation::trend::RunTrend,
+    data: [&'a str; 2],
+) -> [StructurePlot<'a>; 2] {
+    [
+        StructurePlot { x: &columns.c, s: &columns.s, data: data[0], bins: &trend.coordination_number.bins },
+        StructurePlot { x: &columns.d, s: &columns.s_d, data: data[1], bins: &trend.fractal_dimension.bins },
+    ]
+}
+
 /// `external_vs_coordination` (from `plots[0]`) and `external_vs_fractal_dimension` (from
 /// `plots[1]`): S against C and D_f as points, the binned means with their 95 % intervals, and
 /// with `fit` the best form over its observations with the other predictor at its mean. A plot

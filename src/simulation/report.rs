@@ -8,8 +8,8 @@ use crate::analysis::aggregates::Aggregate;
 use crate::analysis::population::{Population, PopulationTotals, primary_surface};
 use crate::plots::report_page::{ReportPage, ViewedAggregate, flatten_json};
 use crate::plots::shaded_view::{ShadedAggregate, draw_shaded};
-use crate::simulation::fit::{FitArgs, StructurePlot, fit_report, plot_against_structure, plot_fit_vs_data, read_fit_input};
-use crate::simulation::trend::{RunTrend, TrendRows, read_trend_rows};
+use crate::simulation::fit::{FitArgs, fit_report, plot_against_structure, plot_fit_vs_data, read_fit_input, structure_plots};
+use crate::simulation::trend::{RunTrend, TrendColumns, TrendRows, read_trend_rows};
 use crate::error::Result;
 use crate::theory::dlvo::{PairContext, dlvo_report};
 use crate::files::write_atomically;
@@ -243,16 +243,10 @@ pub fn finish(
     };
     let (rows, counts) = read_trend_rows(&fit_args.aggregates, TrendRows::EveryAnalysis)?;
     let trend = RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis);
-    let c_rows: Vec<f64> = rows.iter().map(|r| r.coordination_number).collect();
-    let s_rows: Vec<f64> = rows.iter().map(|r| r.normalized_external_surface).collect();
-    let (d_rows, s_d_rows): (Vec<f64>, Vec<f64>) =
-        rows.iter().filter_map(|r| r.fractal_dimension.map(|d| (d, r.normalized_external_surface))).unzip();
+    let columns = TrendColumns::of(&rows);
     let c_data = format!("aggregates >= {} particles, every analysis time", trend.min_particles);
     let d_data = format!("aggregates with a D_f (>= {} particles), every analysis time", trend.min_particles_fractal_dimension);
-    let structure = [
-        StructurePlot { x: &c_rows, s: &s_rows, data: &c_data, bins: &trend.coordination_number.bins },
-        StructurePlot { x: &d_rows, s: &s_d_rows, data: &d_data, bins: &trend.fractal_dimension.bins },
-    ];
+    let structure = structure_plots(&columns, &trend, [&c_data, &d_data]);
     let fit = match fit_report(&fit_args) {
         Ok((report, observations, best)) => {
             let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
@@ -274,7 +268,7 @@ pub fn finish(
                 _ => format!("not written: {e}"),
             };
             // Draw what there is, without a curve.
-            if !c_rows.is_empty() {
+            if !columns.c.is_empty() {
                 files.extend(plot_against_structure(&dir, &structure, None)?);
             }
             reason

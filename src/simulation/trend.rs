@@ -70,12 +70,9 @@ pub struct TrendRow {
 impl RunTrend {
     /// The trend of `rows` (selected as the module says, by `selection`) out of `counts.read`.
     pub fn from_rows(rows: &[TrendRow], counts: RowCounts, selection: TrendRows) -> Self {
-        let c: Vec<f64> = rows.iter().map(|r| r.coordination_number).collect();
-        let s: Vec<f64> = rows.iter().map(|r| r.normalized_external_surface).collect();
-        let (d, s_d): (Vec<f64>, Vec<f64>) =
-            rows.iter().filter_map(|r| r.fractal_dimension.map(|d| (d, r.normalized_external_surface))).unzip();
-        let coordination_number = TrendAgainst::new(Predictor::CoordinationNumber, &c, &s);
-        let fractal_dimension = TrendAgainst::new(Predictor::FractalDimension, &d, &s_d);
+        let columns = TrendColumns::of(rows);
+        let coordination_number = TrendAgainst::new(Predictor::CoordinationNumber, &columns.c, &columns.s);
+        let fractal_dimension = TrendAgainst::new(Predictor::FractalDimension, &columns.d, &columns.s_d);
         let statement = if counts.read > 0 && counts.without_surface == counts.read {
             "none: the run did not measure the surface ([analysis] surface = false)".to_string()
         } else {
@@ -104,6 +101,24 @@ impl RunTrend {
             },
             statement,
         }
+    }
+}
+
+/// The rows as columns: C with S for every row, D_f with S for the rows that have a D_f.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TrendColumns {
+    pub c: Vec<f64>,
+    pub s: Vec<f64>,
+    pub d: Vec<f64>,
+    pub s_d: Vec<f64>,
+}
+
+impl TrendColumns {
+    pub fn of(rows: &[TrendRow]) -> Self {
+        let c = rows.iter().map(|r| r.coordination_number).collect();
+        let s = rows.iter().map(|r| r.normalized_external_surface).collect();
+        let (d, s_d) = rows.iter().filter_map(|r| r.fractal_dimension.map(|d| (d, r.normalized_external_surface))).unzip();
+        TrendColumns { c, s, d, s_d }
     }
 }
 

@@ -9,8 +9,8 @@ use crate::error::{Error, Result};
 use crate::files::{write_atomically, write_atomically_with};
 use crate::plots::report_page::{PointsTable, ReportPage};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
-use crate::simulation::fit::{FitArgs, StructurePlot, fit_report, plot_against_structure, plot_fit_vs_data};
-use crate::simulation::trend::{RunTrend, TrendRows, read_trend_rows};
+use crate::simulation::fit::{FitArgs, fit_report, plot_against_structure, plot_fit_vs_data, structure_plots};
+use crate::simulation::trend::{RunTrend, TrendColumns, TrendRows, read_trend_rows};
 
 /// Columns of `sweep.csv` after `point`, `folder` and the swept keys, each with the JSON pointer
 /// of its value in the point's summary.json.
@@ -231,16 +231,10 @@ fn write_tables_and_plots(sweep: &Sweep) -> Result<(Combined, PointsTable)> {
     let trend = RunTrend::from_rows(&trend_rows, counts, TrendRows::OnePerAggregate);
     let json = serde_json::to_string_pretty(&trend).expect("the trend serializes");
     write_atomically(&sweep.out.join("trend.json"), format!("{json}\n").as_bytes())?;
-    let c_rows: Vec<f64> = trend_rows.iter().map(|r| r.coordination_number).collect();
-    let s_rows: Vec<f64> = trend_rows.iter().map(|r| r.normalized_external_surface).collect();
-    let (d_rows, s_d_rows): (Vec<f64>, Vec<f64>) =
-        trend_rows.iter().filter_map(|r| r.fractal_dimension.map(|d| (d, r.normalized_external_surface))).unzip();
+    let columns = TrendColumns::of(&trend_rows);
     let c_data = format!("final aggregates >= {} particles", trend.min_particles);
     let d_data = format!("final aggregates with a D_f (>= {} particles)", trend.min_particles_fractal_dimension);
-    let structure = [
-        StructurePlot { x: &c_rows, s: &s_rows, data: &c_data, bins: &trend.coordination_number.bins },
-        StructurePlot { x: &d_rows, s: &s_d_rows, data: &d_data, bins: &trend.fractal_dimension.bins },
-    ];
+    let structure = structure_plots(&columns, &trend, [&c_data, &d_data]);
     let args = FitArgs {
         aggregates: agg_path,
         output: None,
