@@ -409,17 +409,22 @@ mod tests {
         pairs.iter().map(|&(i, j)| Bond::new((i as u32, j as u32), (A, A), centres[j] - centres[i], 1e-8, GAP, (2.0 * A, 2.0 * A))).collect()
     }
 
-    /// Runs the projection on free displacements `free` (m); returns the projected ones and what
-    /// it reported.
-    fn project(centres: &[Vec3], pairs: &[(usize, usize)], free: &[Vec3]) -> (Vec<Vec3>, Projection) {
+    /// Runs the projection on free displacements `free` (m) of cells bonded at contact along
+    /// `pairs`, with `guards`; returns the projected displacements and what it reported.
+    fn project_guarded(centres: &[Vec3], pairs: &[(usize, usize)], guards: &[Bond], free: &[Vec3]) -> (Vec<Vec3>, Projection) {
         let n = centres.len();
         let steps = vec![cell_step(); n];
         let b = bonds(centres, pairs);
         let mut handed: Vec<Vec3> = free.iter().map(|u| u / DT).collect();
         let (mut v, mut r, mut w) = (vec![Vec3::zeros(); n], vec![Vec3::zeros(); n], vec![Vec3::zeros(); n]);
         let mut motion = StepMotion { handed: &mut handed, end_velocity: &mut v, rotations: &mut r, end_angular_velocity: &mut w };
-        let done = project_normals(Constraints { bonds: &b, guards: &[] }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
+        let done = project_normals(Constraints { bonds: &b, guards }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
         (handed.iter().map(|h| h * DT).collect(), done)
+    }
+
+    /// [`project_guarded`] without guards.
+    fn project(centres: &[Vec3], pairs: &[(usize, usize)], free: &[Vec3]) -> (Vec<Vec3>, Projection) {
+        project_guarded(centres, pairs, &[], free)
     }
 
     /// A straight chain of 200 touching cells pulled along its axis by random steps of up to
@@ -453,17 +458,11 @@ mod tests {
     #[test]
     fn contradicting_constraints_are_left_violated_not_chased() {
         let centres = [Vec3::zeros(), Vec3::new(2.0 * A, 0.0, 0.0), Vec3::new(4.0 * A, 0.0, 0.0)];
-        let steps = vec![cell_step(); 3];
-        let b = bonds(&centres, &[(0, 1), (1, 2)]);
         let guard = Bond::new((0, 2), (A, A), centres[2] - centres[0], 0.0, GAP, (4.0 * A + 10e-9, f64::INFINITY));
         let free = [Vec3::new(1e-9, 0.0, 0.0), Vec3::zeros(), Vec3::new(-1e-9, 0.0, 0.0)];
-        let mut handed: Vec<Vec3> = free.iter().map(|u| u / DT).collect();
-        let (mut v, mut r, mut w) = (vec![Vec3::zeros(); 3], vec![Vec3::zeros(); 3], vec![Vec3::zeros(); 3]);
-        let mut motion = StepMotion { handed: &mut handed, end_velocity: &mut v, rotations: &mut r, end_angular_velocity: &mut w };
-        let done = project_normals(Constraints { bonds: &b, guards: &[guard] }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
+        let (moved, done) = project_guarded(&centres, &[(0, 1), (1, 2)], &[guard], &free);
         assert!(done.worst > PROJECTION_TOLERANCE, "{done:?}");
-        for (k, h) in handed.iter().enumerate() {
-            let u = h * DT;
+        for (k, u) in moved.iter().enumerate() {
             assert!(u.iter().all(|c| c.is_finite()) && u.norm() <= 1.01e-8, "cell {k} moved by {u:?} ({done:?})");
         }
     }
@@ -481,17 +480,11 @@ mod tests {
         let y0 = 0.2e-9;
         let half = ((2.0 * A).powi(2) - y0 * y0).sqrt();
         let centres = [Vec3::zeros(), Vec3::new(half, y0, 0.0), Vec3::new(2.0 * half, 0.0, 0.0)];
-        let steps = vec![cell_step(); 3];
-        let b = bonds(&centres, &[(0, 1), (1, 2)]);
         let asked = 10e-12;
         let guard = Bond::new((0, 2), (A, A), centres[2] - centres[0], 0.0, GAP, (2.0 * half + asked, f64::INFINITY));
-        let mut handed = vec![Vec3::zeros(); 3];
-        let (mut v, mut r, mut w) = (vec![Vec3::zeros(); 3], vec![Vec3::zeros(); 3], vec![Vec3::zeros(); 3]);
-        let mut motion = StepMotion { handed: &mut handed, end_velocity: &mut v, rotations: &mut r, end_angular_velocity: &mut w };
-        let done = project_normals(Constraints { bonds: &b, guards: &[guard] }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
+        let (moved, done) = project_guarded(&centres, &[(0, 1), (1, 2)], &[guard], &[Vec3::zeros(); 3]);
         assert!(done.worst <= asked / GAP + 1e-12, "{done:?}");
-        for (k, h) in handed.iter().enumerate() {
-            let u = h * DT;
+        for (k, u) in moved.iter().enumerate() {
             assert!(u.iter().all(|c| c.is_finite()) && u.norm() <= MAX_AMPLIFICATION * asked, "cell {k} moved by {u:?} ({done:?})");
         }
     }
