@@ -242,8 +242,8 @@ pub fn finish(
         final_only: false,
     };
     let (rows, counts) = read_trend_rows(&fit_args.aggregates, TrendRows::EveryAnalysis)?;
-    let trend = RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis);
     let columns = TrendColumns::of(&rows);
+    let trend = RunTrend::from_columns(&columns, counts);
     let c_data = format!("aggregates >= {} particles, every analysis time", trend.min_particles);
     let d_data = format!("aggregates with a D_f (>= {} particles), every analysis time", trend.min_particles_fractal_dimension);
     let structure = structure_plots(&columns, &trend, [&c_data, &d_data]);

@@ -29,10 +29,11 @@ const INDEPENDENCE_NOTE: &str = "rows of one aggregate at several analysis times
 const FINAL_NOTE: &str = "one row per aggregate, at the final analysis of each sweep point: the rows are distinct aggregates";
 
 /// Which rows of an aggregates table the trend reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum TrendRows {
     /// A run's `aggregates.csv`: every analysis time, an aggregate unchanged since the previous
     /// analysis counted once.
+    #[default]
     EveryAnalysis,
     /// A sweep's `final_aggregates.csv`: every row is one aggregate (the points' final
     /// analyses), none left out as unchanged.
@@ -68,9 +69,14 @@ pub struct TrendRow {
 }
 
 impl RunTrend {
-    /// The trend of `rows` (selected as the module says, by `selection`) out of `counts.read`.
-    pub fn from_rows(rows: &[TrendRow], counts: RowCounts, selection: TrendRows) -> Self {
-        let columns = TrendColumns::of(rows);
+    /// The trend of `rows` (read by [`read_trend_rows`], whose `counts` say how) out of
+    /// `counts.read`.
+    pub fn from_rows(rows: &[TrendRow], counts: RowCounts) -> Self {
+        Self::from_columns(&TrendColumns::of(rows), counts)
+    }
+
+    /// [`Self::from_rows`] on the rows as columns (for a caller that also draws them).
+    pub fn from_columns(columns: &TrendColumns, counts: RowCounts) -> Self {
         let coordination_number = TrendAgainst::new(Predictor::CoordinationNumber, &columns.c, &columns.s);
         let fractal_dimension = TrendAgainst::new(Predictor::FractalDimension, &columns.d, &columns.s_d);
         let statement = if counts.read > 0 && counts.without_surface == counts.read {
@@ -95,7 +101,7 @@ impl RunTrend {
             coordination_number,
             fractal_dimension,
             confidence_intervals: "bins: mean +- t(0.975, n - 1) s/sqrt(n); Spearman rho: tanh(atanh(rho) +- 1.96 sqrt(1.06/(n - 3))), p from t = rho sqrt((n - 2)/(1 - rho^2)) on n - 2 degrees of freedom",
-            note: match selection {
+            note: match counts.selection {
                 TrendRows::EveryAnalysis => INDEPENDENCE_NOTE,
                 TrendRows::OnePerAggregate => FINAL_NOTE,
             },
@@ -125,6 +131,8 @@ impl TrendColumns {
 /// How the rows of aggregates.csv were used.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RowCounts {
+    /// Which rows were read (the note of the trend says what that means for its intervals).
+    pub selection: TrendRows,
     pub analysis_times: usize,
     pub read: usize,
     pub unchanged: usize,
@@ -148,7 +156,7 @@ pub fn read_trend_rows(path: &Path, selection: TrendRows) -> Result<(Vec<TrendRo
         column("external_surface")?,
         column("primary_surface")?,
     ];
-    let mut counts = RowCounts::default();
+    let mut counts = RowCounts { selection, ..RowCounts::default() };
     let mut rows = Vec::new();
     // (n_particles, C, external surface) as written, at the previous and the current time.
     let (mut previous, mut current): (HashSet<[String; 3]>, HashSet<[String; 3]>) = Default::default();
@@ -203,7 +211,7 @@ pub fn read_trend_rows(path: &Path, selection: TrendRows) -> Result<(Vec<TrendRo
 /// The trend of the run whose `aggregates.csv` is at `path`.
 pub fn run_trend(path: &Path) -> Result<RunTrend> {
     let (rows, counts) = read_trend_rows(path, TrendRows::EveryAnalysis)?;
-    Ok(RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis))
+    Ok(RunTrend::from_rows(&rows, counts))
 }
 
 #[cfg(test)]
@@ -234,11 +242,11 @@ mod tests {
             "2,1,52,2.3,1.6,12,52", // changed
         ]);
         let (rows, counts) = read_trend_rows(file.path(), TrendRows::EveryAnalysis).unwrap();
-        assert_eq!(counts, RowCounts { analysis_times: 3, read: 6, unchanged: 1, without_surface: 0 });
+        assert_eq!(counts, RowCounts { selection: TrendRows::EveryAnalysis, analysis_times: 3, read: 6, unchanged: 1, without_surface: 0 });
         assert_eq!(rows.len(), 3);
         assert_eq!(rows[0], TrendRow { coordination_number: 1.9, fractal_dimension: None, normalized_external_surface: 4.0 / 12.0 });
         assert_eq!(rows[1].fractal_dimension, Some(1.5));
-        let trend = RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis);
+        let trend = RunTrend::from_rows(&rows, counts);
         assert!(
             trend.statement.starts_with("S = external / primary surface: no trend with C claimed: too few aggregates, 3 aggregates >= 10 particles"),
             "{}",
@@ -265,7 +273,7 @@ mod tests {
         let file = table(&["10,0,12,1.9,,4,12", "10,0,12,1.9,,4,12", "10,1,40,2.1,1.5,10,40"]);
         let (rows, counts) = read_trend_rows(file.path(), TrendRows::OnePerAggregate).unwrap();
         assert_eq!((rows.len(), counts.unchanged, counts.read), (3, 0, 3));
-        let trend = RunTrend::from_rows(&rows, counts, TrendRows::OnePerAggregate);
+        let trend = RunTrend::from_rows(&rows, counts);
         assert!(trend.note.starts_with("one row per aggregate"), "{}", trend.note);
         let (rows, _) = read_trend_rows(file.path(), TrendRows::EveryAnalysis).unwrap();
         assert_eq!(rows.len(), 3, "one analysis time: nothing is unchanged since a previous one");
@@ -276,7 +284,7 @@ mod tests {
         let file = table(&["1,0,12,1.9,,,", "1,1,20,2.0,,,"]);
         let (rows, counts) = read_trend_rows(file.path(), TrendRows::EveryAnalysis).unwrap();
         assert_eq!(counts.without_surface, 2);
-        let trend = RunTrend::from_rows(&rows, counts, TrendRows::EveryAnalysis);
+        let trend = RunTrend::from_rows(&rows, counts);
         assert!(trend.statement.starts_with("none: the run did not measure the surface"), "{}", trend.statement);
     }
 }

@@ -228,10 +228,10 @@ fn write_tables_and_plots(sweep: &Sweep) -> Result<(Combined, PointsTable)> {
     // The trend of S with C and D_f over the final aggregates (one row each), with binned means
     // and their intervals: trend.json, and the points of the two structure plots.
     let (trend_rows, counts) = read_trend_rows(&agg_path, TrendRows::OnePerAggregate)?;
-    let trend = RunTrend::from_rows(&trend_rows, counts, TrendRows::OnePerAggregate);
+    let columns = TrendColumns::of(&trend_rows);
+    let trend = RunTrend::from_columns(&columns, counts);
     let json = serde_json::to_string_pretty(&trend).expect("the trend serializes");
     write_atomically(&sweep.out.join("trend.json"), format!("{json}\n").as_bytes())?;
-    let columns = TrendColumns::of(&trend_rows);
     let c_data = format!("final aggregates >= {} particles", trend.min_particles);
     let d_data = format!("final aggregates with a D_f (>= {} particles)", trend.min_particles_fractal_dimension);
     let structure = structure_plots(&columns, &trend, [&c_data, &d_data]);
