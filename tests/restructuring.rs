@@ -171,24 +171,60 @@ fn restructuring_rate(angles: &[Vec<Vec<f64>>], every_s: f64, (lag1, lag2): (usi
     mean_and_error(&per_chain)
 }
 
+/// Relative rolling mobility (rad/s per N m, free-draining Stokes drag) of the bond between
+/// spheres `k` and `k + 1` of a straight planar chain of `length`, the two sides rigid and joined
+/// at their contact point P. Written out for this geometry, apart from the code's subtree sums:
+/// with P's velocity V (along y, the only one the rolling about z couples to) and the sides'
+/// angular velocities, a sphere at x (from P) moves at V + Omega x, so the resistance is
+/// [[Z, S_a, S_b], [S_a, J_a, 0], [S_b, 0, J_b]] (Z = sum zeta, S = sum zeta x,
+/// J = sum zeta x^2 + zeta_r per sphere); equal and opposite torques give
+/// omega_b - omega_a = (R^-1_aa + R^-1_bb - 2 R^-1_ab) tau.
+fn straight_chain_bond_mobility(length: usize, k: usize) -> f64 {
+    let (zeta, zeta_r) = (6.0 * PI * VISCOSITY * A, 8.0 * PI * VISCOSITY * A.powi(3));
+    let side = |range: std::ops::Range<usize>| {
+        let x = range.clone().map(|m| 2.0 * A * m as f64 - (2.0 * A * k as f64 + A));
+        (zeta * x.clone().sum::<f64>(), zeta * x.map(|v| v * v).sum::<f64>() + zeta_r * range.len() as f64)
+    };
+    let ((sa, ja), (sb, jb)) = (side(0..k + 1), side(k + 1..length));
+    let r = nalgebra::Matrix3::new(zeta * length as f64, sa, sb, sa, ja, 0.0, sb, 0.0, jb);
+    let m = r.try_inverse().unwrap();
+    m[(1, 1)] + m[(2, 2)] - 2.0 * m[(1, 2)]
+}
+
 #[test]
-fn a_planar_chain_restructures_at_the_same_rate_at_three_steps() {
+fn a_dimers_bond_rolls_at_the_pairs_counter_rotation() {
+    // The straight-chain formula above at length 2 is the pure counter-rotation 2/gamma_r.
+    let exact = 2.0 / (8.0 * PI * VISCOSITY * A.powi(3));
+    assert!((straight_chain_bond_mobility(2, 0) / exact - 1.0).abs() < 1e-12);
+}
+
+/// Restructuring rate of planar chains of `length` (`chains` of them for 0.3 s, sampled every
+/// 4 dt0, the coarsest step; lags 5 and 25 samples) at dt0/4, dt0 and 4 dt0, against the model:
+/// a bond's rest orientation diffuses at kT F(b) m (m its branches' mobility), and a turning
+/// angle is half the sum of its two bonds' rolling, so it restructures at kT F(b) (m_1 + m_2) / 4;
+/// pooled over the joints as the measured rate is. The rate's standard error comes from the
+/// spread of the chains' (independent) rates.
+fn check_chain_restructuring(length: usize, chains: usize) {
     // The default critical displacement, 0.8 nm: theta_c = 3.2e-3 rad, well depth
     // b = k theta_c^2 / (2 kT) = 1.46 kT: cells this weakly adhesive restructure.
     let contact = "rolling = \"elastic_plastic\"";
     let dt0 = default_dt();
     let theta_c = 0.8e-9 / (0.5 * A);
     let depth = stiffness() * theta_c * theta_c / (2.0 * KT);
-    let model = KT * plastic_diffusion_factor(depth, true) / (8.0 * PI * VISCOSITY * A.powi(3));
-    // 25 chains of 4 for 0.3 s, sampled every 4 dt0 (the coarsest step); lags 5 and 25 samples.
-    // The rate's standard error comes from the spread of the 25 chains' (independent) rates.
+    let joints = length - 2;
+    let pooled = (1..=joints).map(|j| straight_chain_bond_mobility(length, j - 1) + straight_chain_bond_mobility(length, j)).sum::<f64>() / joints as f64;
+    let model = KT * plastic_diffusion_factor(depth, true) * pooled / 4.0;
+    let pair = KT * plastic_diffusion_factor(depth, true) / (8.0 * PI * VISCOSITY * A.powi(3));
     let every_s = 4.0 * dt0;
     let lags = (5, 25);
     let mut rates = Vec::new();
     for factor in [0.25, 1.0, 4.0] {
-        let angles = turning_angles(25, 4, contact, factor * dt0, 0.3, every_s);
+        let angles = turning_angles(chains, length, contact, factor * dt0, 0.3, every_s);
         let (rate, error) = restructuring_rate(&angles, every_s, lags);
-        eprintln!("dt = {:.3e} s: restructuring rate {rate:.4} +- {error:.4} rad^2/s (model kT F(b)/gamma_r = {model:.4}, b = {depth:.3})", factor * dt0);
+        eprintln!(
+            "chains of {length}, dt = {:.3e} s: restructuring rate {rate:.4} +- {error:.4} rad^2/s (model {model:.4}; with the pair's mobility {pair:.4}; b = {depth:.3})",
+            factor * dt0
+        );
         assert!(error < 0.1 * rate, "standard error {error} of rate {rate} too large");
         rates.push((rate, error));
     }
@@ -201,47 +237,79 @@ fn a_planar_chain_restructures_at_the_same_rate_at_three_steps() {
 }
 
 #[test]
-fn plastic_rolling_diffusion_matches_a_finely_stepped_elastic_plastic_bond() {
-    // One rolling component in units kT = k = gamma = 1 (relaxation time 1, D = 1): u steps by
-    // Euler-Maruyama at h, and where |u| passes theta_c the rest orientation takes the excess
-    // (u is put back on theta_c). The total angle's diffusion is (MSD(25) - MSD(5)) / 40 (the
-    // bounded elastic part cancels), MSDs over all origins of a 1.2e5-long run sampled every
-    // unit, in 10 segments whose spread gives the standard error; at h = 1e-3 and 2.5e-4,
-    // extrapolated to h = 0 (the projection misses crossings within a step: an O(sqrt h) error,
-    // -6 % at h = 1e-3 for b = 0.5), against F(b). Standard error of the extrapolation 2-4 %.
-    for depth in [0.5f64, 1.5] {
-        let theta_c = (2.0 * depth).sqrt();
-        let measure = |h: f64, seed: u64| {
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let per_unit = (1.0 / h).round() as usize;
-            let (mut u, mut rest) = (0.0f64, 0.0f64);
-            let noise = (2.0 * h).sqrt();
-            let (segments, length) = (10, 12_000);
-            let mut rates = Vec::with_capacity(segments);
-            for _ in 0..segments {
-                let mut series = Vec::with_capacity(length);
-                for _ in 0..length {
-                    for _ in 0..per_unit {
-                        let z: f64 = StandardNormal.sample(&mut rng);
-                        u += -u * h + noise * z;
-                        if u.abs() > theta_c {
-                            rest += u - theta_c.copysign(u);
-                            u = theta_c.copysign(u);
-                        }
-                    }
-                    series.push(rest + u);
+fn a_planar_chain_restructures_at_the_same_rate_at_three_steps() {
+    // Chains of 4: each bond's branches are 1 and 3, or 2 and 2, spheres: 0.39 times the rate
+    // the pairs' own mobility (2/gamma_r per bond) would give.
+    check_chain_restructuring(4, 25);
+}
+
+#[test]
+fn a_long_chain_restructures_at_its_branches_rate_at_three_steps() {
+    // Chains of 8: the inner bonds swing branches of 3 to 4 spheres, whose drag slows their
+    // rolling to 0.05-0.24 of the pair's rate (pooled 0.13).
+    check_chain_restructuring(8, 16);
+}
+
+/// Long-time diffusion of a finely stepped elastic-plastic bond with `components` rolling
+/// components, in units kT = k = gamma = 1 (relaxation time 1, D = 1): u steps by
+/// Euler-Maruyama at `h`, and where |u| passes theta_c the rest orientation takes the excess
+/// (u is put back on the circle of radius theta_c, radially). The total angle's diffusion per
+/// component is (MSD(25) - MSD(5)) / 40 (the bounded elastic part cancels), MSDs over all origins
+/// of a 1.2e5-long run sampled every unit, in 10 segments whose spread gives the standard error.
+fn finely_stepped_plastic_diffusion(depth: f64, components: usize, h: f64, seed: u64) -> (f64, f64) {
+    let theta_c = (2.0 * depth).sqrt();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let per_unit = (1.0 / h).round() as usize;
+    let (mut u, mut rest) = ([0.0f64; 2], [0.0f64; 2]);
+    let noise = (2.0 * h).sqrt();
+    let (segments, length) = (10, 12_000);
+    let mut rates = Vec::with_capacity(segments);
+    for _ in 0..segments {
+        let mut series = Vec::with_capacity(length);
+        for _ in 0..length {
+            for _ in 0..per_unit {
+                for c in &mut u[..components] {
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    *c += -*c * h + noise * z;
                 }
-                let msd = |lag: usize| (0..length - lag).map(|t| (series[t + lag] - series[t]).powi(2)).sum::<f64>() / (length - lag) as f64;
-                rates.push((msd(25) - msd(5)) / 40.0);
+                let size = u[..components].iter().map(|c| c * c).sum::<f64>().sqrt();
+                if size > theta_c {
+                    let keep = theta_c / size;
+                    for c in 0..components {
+                        rest[c] += u[c] * (1.0 - keep);
+                        u[c] *= keep;
+                    }
+                }
             }
-            mean_and_error(&rates)
+            series.push([rest[0] + u[0], rest[1] + u[1]]);
+        }
+        let msd = |lag: usize| {
+            let sum: f64 = (0..length - lag).map(|t| (0..components).map(|c| (series[t + lag][c] - series[t][c]).powi(2)).sum::<f64>()).sum();
+            sum / ((length - lag) * components) as f64
         };
-        let ((coarse, ce), (fine, fe)) = (measure(1e-3, 1), measure(2.5e-4, 2));
-        let extrapolated = 2.0 * fine - coarse;
-        let error = (2.0 * fe).hypot(ce);
-        let f = plastic_diffusion_factor(depth, true);
-        eprintln!("b = {depth}: D_eff {coarse:.4} +- {ce:.4} (h 1e-3), {fine:.4} +- {fe:.4} (h 2.5e-4), extrapolated {extrapolated:.4} +- {error:.4}; F(b) = {f:.4}");
-        assert!(error < 0.06 * f, "b = {depth}: standard error {error} too large");
-        assert!((extrapolated - f).abs() < 4.0 * error, "b = {depth}: D_eff {extrapolated} +- {error}, F(b) {f}");
+        rates.push((msd(25) - msd(5)) / 40.0);
+    }
+    mean_and_error(&rates)
+}
+
+#[test]
+fn plastic_rolling_diffusion_matches_a_finely_stepped_elastic_plastic_bond() {
+    // At h = 1e-3 and 2.5e-4 relaxation times, extrapolated to h = 0 (the projection misses
+    // crossings within a step: an O(sqrt h) error, -6 % at h = 1e-3 for b = 0.5), against F(b):
+    // one component (planar) and two (the tangent plane in 3D, whose F comes from an ODE).
+    // Standard error of the extrapolation 2-4 %.
+    for (components, planar) in [(1, true), (2, false)] {
+        for depth in [0.5f64, 1.5] {
+            let (coarse, ce) = finely_stepped_plastic_diffusion(depth, components, 1e-3, 1);
+            let (fine, fe) = finely_stepped_plastic_diffusion(depth, components, 2.5e-4, 2);
+            let extrapolated = 2.0 * fine - coarse;
+            let error = (2.0 * fe).hypot(ce);
+            let f = plastic_diffusion_factor(depth, planar);
+            eprintln!(
+                "{components} component(s), b = {depth}: D_eff {coarse:.4} +- {ce:.4} (h 1e-3), {fine:.4} +- {fe:.4} (h 2.5e-4), extrapolated {extrapolated:.4} +- {error:.4}; F(b) = {f:.4}"
+            );
+            assert!(error < 0.06 * f, "b = {depth}: standard error {error} too large");
+            assert!((extrapolated - f).abs() < 4.0 * error, "{components} components, b = {depth}: D_eff {extrapolated} +- {error}, F(b) {f}");
+        }
     }
 }

@@ -3,6 +3,7 @@
 //! ([`hold_tangential`]), and the rigid start of clusters of sticking bonds
 //! ([`weld_sticking_clusters`]).
 
+use super::branch_mobility::{relative_rotation_mobility, DragSums};
 use super::elastic_rolling::BondRolling;
 use super::tangential::{rolling_cap, tangential_part, within};
 use crate::theory::langevin::LangevinStep;
@@ -55,6 +56,9 @@ pub(super) struct Bond {
     pub(super) rolling_load: Vec3,
     pub(super) rolling_target: Vec3,
     pub(super) elastic_angle: Vec3,
+    /// Elastic-plastic tree bonds: the relative rotation per torque over the step of the two
+    /// branches it joins, rad/(N m) ([`super::branch_mobility`]; set by [`weld_sticking_clusters`]).
+    pub(super) branch_mobility: Option<nalgebra::Matrix3<f64>>,
 }
 
 impl Bond {
@@ -64,7 +68,8 @@ impl Bond {
         let ((i, j), (ri, rj), (min_length, max_length)) = (pair, radii, lengths);
         let (friction, rolling, force) = (Vec3::zeros(), Vec3::zeros(), 0.0);
         let (elastic, tree, rolling_load, rolling_target, elastic_angle) = (None, false, Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
-        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false, elastic, tree, rolling_load, rolling_target, elastic_angle }
+        let branch_mobility = None;
+        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false, elastic, tree, rolling_load, rolling_target, elastic_angle, branch_mobility }
     }
 
     /// The pair's effective radius R* = r_i r_j / (r_i + r_j), m: the lever arm of its rolling cap.
@@ -318,6 +323,47 @@ fn for_tree_bonds(
     }
 }
 
+/// Gives each elastic-plastic bond of the spanning tree of `members` (breadth-first order, each
+/// particle's bond to its parent in `parent_bond`, positions `relative`) the relative rotation
+/// mobility of the two branches it joins, from subtree drag sums accumulated from the leaves up
+/// in `sums`.
+fn set_branch_mobilities(
+    members: &[u32],
+    parent_bond: &[u32],
+    bonds: &mut [Bond],
+    relative: &[Vec3],
+    (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
+    sums: &mut Vec<DragSums>,
+) {
+    sums.resize(relative.len(), DragSums::zero());
+    for &k in members {
+        let k = k as usize;
+        sums[k] = DragSums::particle(relative[k], 1.0 / steps[k].displacement_per_force(), 1.0 / rotation_steps[k].displacement_per_force());
+    }
+    // Breadth-first order reversed: a member's children are summed into it before it is read.
+    for &k in members.iter().rev() {
+        let e = parent_bond[k as usize];
+        if e == NONE {
+            continue;
+        }
+        let b = &bonds[e as usize];
+        let p = if b.j == k { b.i } else { b.j } as usize;
+        let child = sums[k as usize];
+        sums[p].add(&child);
+    }
+    let total = sums[members[0] as usize];
+    for &k in &members[1..] {
+        let b = &mut bonds[parent_bond[k as usize] as usize];
+        let Some(n) = b.offset.try_normalize(0.0) else { continue };
+        if b.elastic.is_none() {
+            continue;
+        }
+        let child = sums[k as usize];
+        let contact = relative[b.i as usize] + n * b.ri;
+        b.branch_mobility = relative_rotation_mobility(&child, &total.without(&child), &contact);
+    }
+}
+
 /// No parent: a tree's root.
 const NONE: u32 = u32::MAX;
 
@@ -336,6 +382,8 @@ pub(super) struct WeldScratch {
     order: Vec<u32>,
     force: Vec<Vec3>,
     torque: Vec<Vec3>,
+    /// Each member's subtree drag sums ([`set_branch_mobilities`]).
+    sums: Vec<DragSums>,
 }
 
 /// What a bond of a spanning tree carries when its child's subtree needs the constraint force
@@ -382,7 +430,7 @@ pub(super) fn weld_sticking_clusters(
     scratch: &mut WeldScratch,
 ) {
     let (steps, rotation_steps) = mobilities;
-    let WeldScratch { start, fill, edges, parent_bond, seen, relative, order, force, torque } = scratch;
+    let WeldScratch { start, fill, edges, parent_bond, seen, relative, order, force, torque, sums } = scratch;
     // Adjacency of the sticking bonds (compressed rows).
     start.clear();
     start.resize(n + 1, 0);
@@ -445,6 +493,9 @@ pub(super) fn weld_sticking_clusters(
         let members = &order[first..];
         for &k in &members[1..] {
             bonds[parent_bond[k as usize] as usize].tree = true;
+        }
+        if members[1..].iter().any(|&k| bonds[parent_bond[k as usize] as usize].elastic.is_some()) {
+            set_branch_mobilities(members, parent_bond, bonds, relative, mobilities, sums);
         }
         let rows = |k: u32| &edges[start[k as usize] as usize..start[k as usize + 1] as usize];
         // A bond whose offset is not the tree's path between its ends closes a loop round the

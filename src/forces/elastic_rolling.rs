@@ -16,8 +16,10 @@
 //! solve holds the pair to it (at any torque while its deterministic load is within its caps, as
 //! for rigid bonds; else capped at M_c, rolling plastically by the excess). The target is
 //! * the elastic part: u's exact Ornstein-Uhlenbeck step, u' = E u + (1 - E) u_load +
-//!   sqrt(kT/k (1 - E^2)) z, E = exp(-k m), m the pair's relative rotation per torque over the
-//!   step (1/gamma_ri + 1/gamma_rj times dt, overdamped) and u_load = -T/k for the
+//!   sqrt(kT/k (1 - E^2)) z, E = exp(-k m), m the relative rotation per torque over the step of
+//!   the two branches the bond joins, the rest of the cluster held
+//!   ([`super::branch_mobility`]: 2 dt/gamma_r for an equal dimer, far less for a bond that
+//!   swings a large branch), and u_load = -T/k for the
 //!   deterministic rolling load T of the cluster's rigid step; drawn again while |u'| > theta_c.
 //!   Its stationary variance is kT/k per component at every dt;
 //! * the plastic part: a step of the rest orientation of variance 2 kT m F(b) per component,
@@ -32,6 +34,7 @@
 //! law of `rolling_friction`.
 
 use super::bond_solve::Bond;
+use super::branch_mobility::rolling_mobility;
 use super::tangential::tangential_part;
 use crate::geom::Vec3;
 use crate::theory::langevin::LangevinStep;
@@ -143,8 +146,11 @@ impl RollingBonds {
 
     /// Each elastic-plastic bond's target relative rolling over the step and elastic angle at
     /// its end (module doc): spanning-tree bonds take their exact elastic step and their plastic
-    /// step; loop bonds keep their angle. `rotation_steps` are the particles' rotational steps.
-    pub(super) fn set_targets(&self, bonds: &mut [Bond], rotation_steps: &[LangevinStep], rng: &mut dyn rand::Rng) {
+    /// step with their branches' mobility (the pair's, `rotation_steps` being the particles'
+    /// rotational steps, if it is not set); loop bonds keep their angle. `twist_held`: twisting
+    /// is resisted (rigid-plastic, `rolling_friction` > 0), so the branches' mobility is taken
+    /// with the twist held.
+    pub(super) fn set_targets(&self, bonds: &mut [Bond], rotation_steps: &[LangevinStep], twist_held: bool, rng: &mut dyn rand::Rng) {
         for b in bonds.iter_mut() {
             let Some(law) = b.elastic else { continue };
             let Some(n) = b.offset.try_normalize(0.0) else { continue };
@@ -153,7 +159,9 @@ impl RollingBonds {
                 (b.elastic_angle, b.rolling_target) = (u, Vec3::zeros());
                 continue;
             }
-            let mobility = rotation_steps[b.i as usize].displacement_per_force() + rotation_steps[b.j as usize].displacement_per_force();
+            let pair = || rotation_steps[b.i as usize].displacement_per_force() + rotation_steps[b.j as usize].displacement_per_force();
+            let branches = b.branch_mobility.map(|m| rolling_mobility(&m, &n, self.model.planar, twist_held));
+            let mobility = branches.filter(|m| m.is_finite() && *m > 0.0).unwrap_or_else(pair);
             (b.elastic_angle, b.rolling_target) = self.model.step(&law, u, b.rolling_load, &n, mobility, rng);
         }
     }

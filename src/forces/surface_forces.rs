@@ -781,7 +781,7 @@ impl SurfaceForces {
             weld_sticking_clusters(&mut self.bonds, n, coefficients, (steps, rotation_steps), dt, loads, motion, &mut self.weld);
         }
         if let Some(r) = &rolling_bonds {
-            r.set_targets(&mut self.bonds, rotation_steps, rng);
+            r.set_targets(&mut self.bonds, rotation_steps, mu_r > 0.0, rng);
         }
         // Warm start: last step's force on each bond that persists (a welded bond has its own).
         for b in &mut self.bonds {
