@@ -11,9 +11,14 @@
 //! directions of its two bonds) changes by (theta_next - theta_previous)/2 = -(rho_1 + rho_2)/2,
 //! rho the two bonds' rolling angles (relative rotations). Each bond's elastic rolling angle has
 //! variance kT/k in equilibrium (energy k rho^2 / 2, k = 6 pi W R*^2), the two independent, so
-//! <tau^2> = kT / (2k); each bond's rest orientation diffuses at D_eff = D F(b) (D = 2 kT /
-//! gamma_r for the relative rotation of two spheres, gamma_r = 8 pi mu a^3), so tau diffuses at
-//! D_eff / 2 = kT F(b) / gamma_r.
+//! <tau^2> = kT / (2k); each bond's rest orientation diffuses at D_eff = kT m F(b), m its two
+//! branches' relative rotation mobility (2 / gamma_r for two spheres alone, gamma_r =
+//! 8 pi mu a^3; less for a bond between branches), so tau diffuses at kT F(b) (m_1 + m_2) / 4.
+//!
+//! In 3D a chain's bend turns with the whole chain, so there each bond's direction is followed in
+//! the body frame of one of its spheres: with no slip it turns there at half the bond's relative
+//! rotation (the line of centres at the mean of the two spheres' rotations, the sphere at its
+//! own), whatever the chain as a whole does; its mean square displacement grows at kT m F(b).
 
 mod common;
 
@@ -37,8 +42,14 @@ fn stiffness() -> f64 {
 }
 
 fn scene_text(chains: usize, length: usize, dt: &str, contact: &str) -> String {
-    let per_side = (chains as f64).sqrt().ceil();
+    scene_text_in(chains, length, dt, contact, true)
+}
+
+/// The chains' scene, `planar` or in a 3D periodic box.
+fn scene_text_in(chains: usize, length: usize, dt: &str, contact: &str, planar: bool) -> String {
+    let per_side = if planar { (chains as f64).sqrt().ceil() } else { (chains as f64).cbrt().ceil() };
     let (edge, count) = (per_side * SPACING, chains * length);
+    let size = if planar { format!("[{edge:e}, {edge:e}]") } else { format!("[{edge:e}, {edge:e}, {edge:e}]") };
     format!(
         r#"
         [[species]]
@@ -50,9 +61,9 @@ fn scene_text(chains: usize, length: usize, dt: &str, contact: &str) -> String {
         [gravity]
         enabled = false
         [domain]
-        planar = true
+        planar = {planar}
         boundary = "periodic"
-        size = [{edge:e}, {edge:e}]
+        size = {size}
         [interactions.vdw]
         enabled = true
         hamaker_constant = 1e-20
@@ -248,6 +259,79 @@ fn a_long_chain_restructures_at_its_branches_rate_at_three_steps() {
     // Chains of 8: the inner bonds swing branches of 3 to 4 spheres, whose drag slows their
     // rolling to 0.05-0.24 of the pair's rate (pooled 0.13).
     check_chain_restructuring(8, 16);
+}
+
+/// Directions of the bonds of `chains` straight 3D chains of `length` spheres at step `dt` over
+/// `duration` s, sampled every `every_s` s, each in the body frame of its first sphere: per
+/// chain, per bond, the series of unit vectors.
+fn body_frame_bond_directions(chains: usize, length: usize, contact: &str, dt: f64, duration: f64, every_s: f64) -> Vec<Vec<Vec<Vec3>>> {
+    let s = common::scene(&scene_text_in(chains, length, &format!("{dt:e}"), contact, false));
+    let mut start = Vec::new();
+    for site in flocdem::validation::scenes::lattice(chains, SPACING, false) {
+        for k in 0..length {
+            let x = (k as f64 - 0.5 * (length - 1) as f64) * (2.0 * A + 1e-9);
+            start.push(site + Vec3::new(x, 0.0, 0.0));
+        }
+    }
+    let mut w = common::world_with(&s, start.clone(), A);
+    let every = ((every_s / dt).round() as usize).max(1);
+    let steps = (duration / dt).round() as usize;
+    let mut directions = vec![vec![Vec::new(); length - 1]; chains];
+    w.step().unwrap(); // the bonds close to contact
+    for step in 1..=steps {
+        w.step().unwrap();
+        if step % every != 0 {
+            continue;
+        }
+        let d = w.displacements();
+        for (c, chain) in directions.iter_mut().enumerate() {
+            for (bond, series) in chain.iter_mut().enumerate() {
+                let k = c * length + bond;
+                let [qw, qx, qy, qz] = w.orientation(k);
+                let frame = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz));
+                let line = (start[k + 1] + d[k + 1] - start[k] - d[k]).normalize();
+                series.push(frame.inverse_transform_vector(&line));
+            }
+        }
+    }
+    directions
+}
+
+#[test]
+fn a_3d_chain_restructures_at_its_branches_rate_at_three_steps() {
+    // Chains of 4 in 3D, the default critical displacement (b = 1.46): each bond's direction in
+    // its first sphere's body frame diffuses at kT F(b) m (two components; the module doc), F
+    // the two-component factor and m the straight chain's branch mobility (the axial twist,
+    // held, does not couple to rolling on the chain's axis). 27 chains for 0.3 s sampled every
+    // 4 dt0, lags 5 and 25 samples; standard error from the spread of the chains' rates.
+    let (length, chains) = (4, 27);
+    let contact = "rolling = \"elastic_plastic\"";
+    let dt0 = default_dt();
+    let theta_c = 0.8e-9 / (0.5 * A);
+    let depth = stiffness() * theta_c * theta_c / (2.0 * KT);
+    let mean_m = (0..length - 1).map(|k| straight_chain_bond_mobility(length, k)).sum::<f64>() / (length - 1) as f64;
+    let model = KT * plastic_diffusion_factor(depth, false) * mean_m;
+    let every_s = 4.0 * dt0;
+    let (lag1, lag2) = (5, 25);
+    let mut rates = Vec::new();
+    for factor in [0.25, 1.0, 4.0] {
+        let directions = body_frame_bond_directions(chains, length, contact, factor * dt0, 0.3, every_s);
+        let msd = |s: &[Vec3], lag: usize| (0..s.len() - lag).map(|t| (s[t + lag] - s[t]).norm_squared()).sum::<f64>() / (s.len() - lag) as f64;
+        let per_chain: Vec<f64> = directions
+            .iter()
+            .map(|c| c.iter().map(|s| (msd(s, lag2) - msd(s, lag1)) / ((lag2 - lag1) as f64 * every_s)).sum::<f64>() / c.len() as f64)
+            .collect();
+        let (rate, error) = mean_and_error(&per_chain);
+        eprintln!("3D chains of {length}, dt = {:.3e} s: bond direction diffusion {rate:.4} +- {error:.4} rad^2/s (model kT F(b) m = {model:.4}, b = {depth:.3})", factor * dt0);
+        assert!(error < 0.1 * rate, "standard error {error} of rate {rate} too large");
+        rates.push((rate, error));
+    }
+    for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+        let ((ra, ea), (rb, eb)) = (rates[a], rates[b]);
+        assert!((ra - rb).abs() < 3.0 * ea.hypot(eb), "rates {ra} +- {ea} and {rb} +- {eb} differ");
+    }
+    let (rate, error) = rates[1];
+    assert!((rate - model).abs() < 3.0 * error, "rate {rate} +- {error} at the default step, model {model}");
 }
 
 /// Long-time diffusion of a finely stepped elastic-plastic bond with `components` rolling
