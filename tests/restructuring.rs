@@ -41,12 +41,8 @@ fn stiffness() -> f64 {
     6.0 * PI * W * (0.5 * A).powi(2)
 }
 
-fn scene_text(chains: usize, length: usize, dt: &str, contact: &str) -> String {
-    scene_text_in(chains, length, dt, contact, true)
-}
-
 /// The chains' scene, `planar` or in a 3D periodic box.
-fn scene_text_in(chains: usize, length: usize, dt: &str, contact: &str, planar: bool) -> String {
+fn scene_text(chains: usize, length: usize, dt: &str, contact: &str, planar: bool) -> String {
     let per_side = if planar { (chains as f64).sqrt().ceil() } else { (chains as f64).cbrt().ceil() };
     let (edge, count) = (per_side * SPACING, chains * length);
     let size = if planar { format!("[{edge:e}, {edge:e}]") } else { format!("[{edge:e}, {edge:e}, {edge:e}]") };
@@ -85,16 +81,17 @@ fn scene_text_in(chains: usize, length: usize, dt: &str, contact: &str, planar: 
 
 /// The default (auto) step of the chain scenes.
 fn default_dt() -> f64 {
-    common::scene(&scene_text(25, 4, "\"auto\"", "rolling = \"elastic_plastic\"")).run.dt()
+    common::scene(&scene_text(25, 4, "\"auto\"", "rolling = \"elastic_plastic\"", true)).run.dt()
 }
 
-/// Turning angles of `chains` straight chains of `length` spheres (1 nm gaps, closed in the
-/// first step) at step `dt` over `duration` s, sampled every `every_s` s: per chain, per inner
-/// sphere, the series (rad).
-fn turning_angles(chains: usize, length: usize, contact: &str, dt: f64, duration: f64, every_s: f64) -> Vec<Vec<Vec<f64>>> {
-    let s = common::scene(&scene_text(chains, length, &format!("{dt:e}"), contact));
+/// Runs `chains` straight chains of `length` spheres along x (1 nm gaps, closed in the first
+/// step; `planar` or in 3D) at step `dt` over `duration` s, and hands `sample` the world and the
+/// start positions every `every_s` s.
+#[allow(clippy::too_many_arguments)]
+fn run_chains(chains: usize, length: usize, contact: &str, dt: f64, duration: f64, every_s: f64, planar: bool, mut sample: impl FnMut(&flocdem::engine::World, &[Vec3])) {
+    let s = common::scene(&scene_text(chains, length, &format!("{dt:e}"), contact, planar));
     let mut start = Vec::new();
-    for site in flocdem::validation::scenes::lattice(chains, SPACING, true) {
+    for site in flocdem::validation::scenes::lattice(chains, SPACING, planar) {
         for k in 0..length {
             let x = (k as f64 - 0.5 * (length - 1) as f64) * (2.0 * A + 1e-9);
             start.push(site + Vec3::new(x, 0.0, 0.0));
@@ -103,13 +100,20 @@ fn turning_angles(chains: usize, length: usize, contact: &str, dt: f64, duration
     let mut w = common::world_with(&s, start.clone(), A);
     let every = ((every_s / dt).round() as usize).max(1);
     let steps = (duration / dt).round() as usize;
-    let mut angles = vec![vec![Vec::new(); length - 2]; chains];
     w.step().unwrap(); // the bonds close to contact
     for step in 1..=steps {
         w.step().unwrap();
-        if step % every != 0 {
-            continue;
+        if step % every == 0 {
+            sample(&w, &start);
         }
+    }
+}
+
+/// Turning angles of `chains` straight planar chains of `length` spheres ([`run_chains`]): per
+/// chain, per inner sphere, the series (rad).
+fn turning_angles(chains: usize, length: usize, contact: &str, dt: f64, duration: f64, every_s: f64) -> Vec<Vec<Vec<f64>>> {
+    let mut angles = vec![vec![Vec::new(); length - 2]; chains];
+    run_chains(chains, length, contact, dt, duration, every_s, true, |w, start| {
         let d = w.displacements();
         let at = |k: usize| start[k] + d[k];
         for (c, chain) in angles.iter_mut().enumerate() {
@@ -119,7 +123,7 @@ fn turning_angles(chains: usize, length: usize, contact: &str, dt: f64, duration
                 series.push((before.x * after.y - before.y * after.x).atan2(before.dot(&after)));
             }
         }
-    }
+    });
     angles
 }
 
@@ -261,28 +265,11 @@ fn a_long_chain_restructures_at_its_branches_rate_at_three_steps() {
     check_chain_restructuring(8, 16);
 }
 
-/// Directions of the bonds of `chains` straight 3D chains of `length` spheres at step `dt` over
-/// `duration` s, sampled every `every_s` s, each in the body frame of its first sphere: per
-/// chain, per bond, the series of unit vectors.
+/// Directions of the bonds of `chains` straight 3D chains of `length` spheres ([`run_chains`]),
+/// each in the body frame of its first sphere: per chain, per bond, the series of unit vectors.
 fn body_frame_bond_directions(chains: usize, length: usize, contact: &str, dt: f64, duration: f64, every_s: f64) -> Vec<Vec<Vec<Vec3>>> {
-    let s = common::scene(&scene_text_in(chains, length, &format!("{dt:e}"), contact, false));
-    let mut start = Vec::new();
-    for site in flocdem::validation::scenes::lattice(chains, SPACING, false) {
-        for k in 0..length {
-            let x = (k as f64 - 0.5 * (length - 1) as f64) * (2.0 * A + 1e-9);
-            start.push(site + Vec3::new(x, 0.0, 0.0));
-        }
-    }
-    let mut w = common::world_with(&s, start.clone(), A);
-    let every = ((every_s / dt).round() as usize).max(1);
-    let steps = (duration / dt).round() as usize;
     let mut directions = vec![vec![Vec::new(); length - 1]; chains];
-    w.step().unwrap(); // the bonds close to contact
-    for step in 1..=steps {
-        w.step().unwrap();
-        if step % every != 0 {
-            continue;
-        }
+    run_chains(chains, length, contact, dt, duration, every_s, false, |w, start| {
         let d = w.displacements();
         for (c, chain) in directions.iter_mut().enumerate() {
             for (bond, series) in chain.iter_mut().enumerate() {
@@ -293,7 +280,7 @@ fn body_frame_bond_directions(chains: usize, length: usize, contact: &str, dt: f
                 series.push(frame.inverse_transform_vector(&line));
             }
         }
-    }
+    });
     directions
 }
 
