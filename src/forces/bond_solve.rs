@@ -59,6 +59,9 @@ pub(super) struct Bond {
     /// Elastic-plastic tree bonds: the relative rotation per torque over the step of the two
     /// branches it joins, rad/(N m) ([`super::branch_mobility`]; set by [`weld_sticking_clusters`]).
     pub(super) branch_mobility: Option<nalgebra::Matrix3<f64>>,
+    /// The pair's bond force at the end of the last step (N, >= 0), for the warm start;
+    /// negative if the pair was not bonded then.
+    pub(super) last_force: f64,
 }
 
 impl Bond {
@@ -69,7 +72,7 @@ impl Bond {
         let (friction, rolling, force) = (Vec3::zeros(), Vec3::zeros(), 0.0);
         let (elastic, tree, rolling_load, rolling_target, elastic_angle) = (None, false, Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
         let branch_mobility = None;
-        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false, elastic, tree, rolling_load, rolling_target, elastic_angle, branch_mobility }
+        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false, elastic, tree, rolling_load, rolling_target, elastic_angle, branch_mobility, last_force: -1.0 }
     }
 
     /// The pair's effective radius R* = r_i r_j / (r_i + r_j), m: the lever arm of its rolling cap.

@@ -111,6 +111,8 @@ const WATCH_DRIFT_FRACTION: f64 = 0.5;
 /// How far beyond its barrier's top (or bond gap) a pair inside an encounter zone is kept, as a
 /// fraction of that gap.
 const INSIDE_MARGIN: f64 = 0.05;
+/// No bond on a listed pair last step ([`SurfaceForces::neighbour_bond_forces`]).
+const NO_BOND: f64 = -1.0;
 
 /// The law of one species pair as the engine uses it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -326,8 +328,11 @@ pub struct SurfaceForces {
     /// Listed pairs without a constraint that could still overlap by the end of the step
     /// (own contacts only): neighbour index and start offset.
     watch: Vec<(u32, Vec3)>,
-    /// Each bond's force at the end of the last step (N), for the warm start.
-    last_bond_forces: rustc_hash::FxHashMap<(u32, u32), f64>,
+    /// Each listed pair's bond force at the end of the last step (N, >= 0), or NO_BOND: whether
+    /// a bond sticks, and its warm start. Carried through a list rebuild by pair.
+    neighbour_bond_forces: Vec<f64>,
+    /// Bond forces by pair from a checkpoint, taken by the next list rebuild.
+    restored_bond_forces: Option<rustc_hash::FxHashMap<(u32, u32), f64>>,
     species: Vec<u32>,
     /// Buffers of the rigid start, kept between steps.
     weld: WeldScratch,
@@ -496,7 +501,8 @@ impl SurfaceForces {
             solve_counts: BondSolveCounts::default(),
             slot: Vec::new(),
             watch: Vec::new(),
-            last_bond_forces: rustc_hash::FxHashMap::default(),
+            neighbour_bond_forces: Vec::new(),
+            restored_bond_forces: None,
             rebuilds: 0,
             encounter: settings,
             zones: rustc_hash::FxHashMap::default(),
@@ -707,6 +713,7 @@ impl SurfaceForces {
     }
 
     fn rebuild(&mut self, ctx: &ForceContext) {
+        let last_forces = self.restored_bond_forces.take().unwrap_or_else(|| self.bond_forces_by_pair());
         self.neighbours.clear();
         let (props, positions, skin) = (ctx.props, ctx.positions, self.skin);
         let (laws, n_species) = (&self.laws, self.n_species);
@@ -719,8 +726,18 @@ impl SurfaceForces {
             let reach = pi.radius + pj.radius + law.cutoff_gap + skin;
             (ctx.sim_box.minimum_image(&positions[i], &positions[j]).norm_squared() < reach * reach).then_some((i as u32, j as u32))
         });
+        self.neighbour_bond_forces.clear();
+        self.neighbour_bond_forces.extend(self.neighbours.iter().map(|p| last_forces.get(p).copied().unwrap_or(NO_BOND)));
         self.built_at = positions.to_vec();
         self.rebuilds += 1;
+    }
+
+    /// The last step's bond forces by pair (N).
+    fn bond_forces_by_pair(&self) -> rustc_hash::FxHashMap<(u32, u32), f64> {
+        if let Some(restored) = &self.restored_bond_forces {
+            return restored.clone();
+        }
+        self.neighbours.iter().zip(&self.neighbour_bond_forces).filter(|(_, f)| **f >= 0.0).map(|(&p, &f)| (p, f)).collect()
     }
 
     /// Implicit bond stage, after the free step is known: `steps` and `rotation_steps` are the
@@ -788,7 +805,10 @@ impl SurfaceForces {
             if weld && b.sticks {
                 continue;
             }
-            let Some(&last) = self.last_bond_forces.get(&(b.i, b.j)) else { continue };
+            if b.last_force < 0.0 {
+                continue;
+            }
+            let last = b.last_force;
             let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
             if end.norm() == 0.0 {
                 continue;
@@ -860,8 +880,13 @@ impl SurfaceForces {
                 }
             }
         }
-        self.last_bond_forces.clear();
-        self.last_bond_forces.extend(self.bonds.iter().map(|b| ((b.i, b.j), b.force.max(0.0))));
+        self.neighbour_bond_forces.clear();
+        self.neighbour_bond_forces.resize(self.neighbours.len(), NO_BOND);
+        for (last, &s) in self.neighbour_bond_forces.iter_mut().zip(&self.slot) {
+            if let Some(b) = self.bonds.get(s as usize) {
+                *last = b.force.max(0.0);
+            }
+        }
         if let Some(r) = &mut rolling_bonds {
             r.keep(&self.bonds);
         }
@@ -1099,7 +1124,7 @@ impl ForceModel for SurfaceForces {
                 let sticks = self.solve_contact
                     && (self.friction > 0.0 || self.rolling > 0.0)
                     && h <= STICKING_GAP
-                    && self.last_bond_forces.contains_key(&(i, j));
+                    && self.neighbour_bond_forces[k] >= 0.0;
                 let lengths = if !self.solve_contact {
                     (0.0, s)
                 } else if sticks {
@@ -1116,6 +1141,7 @@ impl ForceModel for SurfaceForces {
                 let strength = if reversible { f64::INFINITY } else { -f };
                 let mut bond = Bond::new((i, j), (ri, rj), d, strength, law.bond_gap, lengths);
                 bond.sticks = sticks;
+                bond.last_force = self.neighbour_bond_forces[k];
                 self.bonds.push(bond);
                 continue;
             }
@@ -1172,13 +1198,14 @@ impl HasPairHistory for SurfaceForces {
             Some(u) => vec![f, u.x, u.y, u.z],
             None => vec![f],
         };
-        let mut records: Vec<(u32, u32, Vec<f64>)> = self.last_bond_forces.iter().map(|(&(i, j), &f)| (i, j, record(i, j, f))).collect();
+        let mut records: Vec<(u32, u32, Vec<f64>)> = self.bond_forces_by_pair().into_iter().map(|((i, j), f)| (i, j, record(i, j, f))).collect();
         records.sort_by_key(|r| (r.0, r.1));
         PairHistory { name: self.history_name().to_string(), width: self.history_width(), records }
     }
 
     fn set_pair_history(&mut self, history: &PairHistory) {
-        self.last_bond_forces = history.records.iter().map(|(i, j, f)| ((*i, *j), f[0])).collect();
+        self.restored_bond_forces = Some(history.records.iter().map(|(i, j, f)| ((*i, *j), f[0])).collect());
+        self.forget_neighbours();
         if let Some(r) = &mut self.rolling_bonds {
             r.angles = history.records.iter().filter(|(_, _, v)| v.len() == 4).map(|(i, j, v)| ((*i, *j), Vec3::new(v[1], v[2], v[3]))).collect();
         }
