@@ -331,6 +331,8 @@ pub struct SurfaceForces {
     /// Each listed pair's bond force at the end of the last step (N, >= 0), or NO_BOND: whether
     /// a bond sticks, and its warm start. Carried through a list rebuild by pair.
     neighbour_bond_forces: Vec<f64>,
+    /// The listed pairs in increasing (smaller, larger) index: the order of [`Self::contacts`].
+    contact_order: Vec<u32>,
     /// Bond forces by pair from a checkpoint, taken by the next list rebuild.
     restored_bond_forces: Option<rustc_hash::FxHashMap<(u32, u32), f64>>,
     species: Vec<u32>,
@@ -503,6 +505,7 @@ impl SurfaceForces {
             watch: Vec::new(),
             neighbour_bond_forces: Vec::new(),
             restored_bond_forces: None,
+            contact_order: Vec::new(),
             rebuilds: 0,
             encounter: settings,
             zones: rustc_hash::FxHashMap::default(),
@@ -582,20 +585,23 @@ impl SurfaceForces {
         self.owns_contacts
     }
 
-    /// Appends the listed pairs touching at `positions` (gap at most the pair's bond gap), each
-    /// with the load its constraint carried in the last step (0 for a pair without one).
+    /// Appends the listed pairs touching at `positions` (gap at most the pair's bond gap), in
+    /// increasing (i, j), each with the load its constraint carried in the last step (0 for a
+    /// pair without one).
     pub fn contacts(&self, positions: &[Vec3], sim_box: &SimBox, out: &mut Vec<Contact>) {
-        for (k, &(i, j)) in self.neighbours.iter().enumerate() {
+        out.par_extend(self.contact_order.par_iter().with_min_len(PAIRS_PER_TASK).filter_map(|&k| {
+            let k = k as usize;
+            let (i, j) = self.neighbours[k];
             let (iu, ju) = (i as usize, j as usize);
             let gap = sim_box.minimum_image(&positions[iu], &positions[ju]).norm() - self.radii[iu] - self.radii[ju];
             let bond_gap = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)]
                 .map_or(0.0, |l| l.bond_gap);
             if gap > bond_gap {
-                continue;
+                return None;
             }
             let normal_force = self.constraint(k).map_or(0.0, Bond::load);
-            out.push(Contact { i: i.min(j), j: i.max(j), gap, normal_force });
-        }
+            Some(Contact { i: i.min(j), j: i.max(j), gap, normal_force })
+        }));
     }
 
     /// The constraint of neighbour `k` this step, if it has one.
@@ -728,6 +734,12 @@ impl SurfaceForces {
         });
         self.neighbour_bond_forces.clear();
         self.neighbour_bond_forces.extend(self.neighbours.iter().map(|p| last_forces.get(p).copied().unwrap_or(NO_BOND)));
+        // A pair is listed once: the order by (smaller, larger) index is unique.
+        let key = |&(i, j): &(u32, u32)| (u64::from(i.min(j)) << 32) | u64::from(i.max(j));
+        self.contact_order.clear();
+        self.contact_order.extend(0..self.neighbours.len() as u32);
+        let neighbours = &self.neighbours;
+        self.contact_order.par_sort_unstable_by_key(|&k| key(&neighbours[k as usize]));
         self.built_at = positions.to_vec();
         self.rebuilds += 1;
     }

@@ -96,8 +96,7 @@ impl World {
         if let Some(surface) = &self.surface {
             surface.contacts(&self.positions, &self.sim_box, &mut self.contacts);
             if surface.owns_contacts() {
-                self.contacts.sort_by_key(|c| (c.i, c.j));
-                return;
+                return; // listed in (i, j) order
             }
         }
         for pair in self.physics.narrow_phase.contact_pairs() {

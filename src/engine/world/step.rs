@@ -14,7 +14,7 @@ impl World {
         self.owned_pairs.clear();
         if let Some(surface) = &self.surface {
             surface.constrained_pairs(&mut self.owned_pairs);
-            self.owned_pairs.sort_unstable();
+            self.owned_pairs.par_sort_unstable();
         }
         self.advance_langevin();
         self.check_drift()?;
