@@ -19,8 +19,8 @@ pub struct RollingResistance {
 
 impl RollingResistance {
     /// Corrects the step's rotation `dtheta` (rad) and end angular velocity `omega` (rad/s) of each
-    /// particle for the rolling torques of `contacts` but those in `skip` (sorted pairs, i < j,
-    /// whose rolling is solved elsewhere); `steps` are the particles' rotational
+    /// particle for the rolling torques of `contacts` (in increasing (i, j), as the world lists
+    /// them) but those in `skip` (sorted pairs, i < j, whose rolling is solved elsewhere); `steps` are the particles' rotational
     /// Langevin steps, `radii` their radii.
     #[allow(clippy::too_many_arguments)]
     pub fn apply(
@@ -34,9 +34,13 @@ impl RollingResistance {
         dtheta: &mut [Vec3],
         omega: &mut [Vec3],
     ) {
+        debug_assert!(contacts.windows(2).all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j)), "contacts not in (i, j) order");
+        // Both lists sorted: skip is walked alongside (it was a binary search per contact).
+        let mut skipped = skip.iter().peekable();
         for c in contacts {
             let (i, j) = (c.i as usize, c.j as usize);
-            if c.normal_force <= 0.0 || skip.binary_search(&(c.i, c.j)).is_ok() {
+            while skipped.next_if(|&&p| p < (c.i, c.j)).is_some() {}
+            if c.normal_force <= 0.0 || skipped.peek() == Some(&&(c.i, c.j)) {
                 continue;
             }
             let Some(n) = sim_box.minimum_image(&positions[i], &positions[j]).try_normalize(0.0) else {
