@@ -232,14 +232,23 @@ fn check_chain_restructuring(length: usize, chains: usize) {
     let pair = KT * plastic_diffusion_factor(depth, true) / (8.0 * PI * VISCOSITY * A.powi(3));
     let every_s = 4.0 * dt0;
     let lags = (5, 25);
-    let mut rates = Vec::new();
-    for factor in [0.25, 1.0, 4.0] {
-        let angles = turning_angles(chains, length, contact, factor * dt0, 0.3, every_s);
+    check_rates_at_three_steps(dt0, model, |dt| {
+        let angles = turning_angles(chains, length, contact, dt, 0.3, every_s);
         let (rate, error) = restructuring_rate(&angles, every_s, lags);
         eprintln!(
-            "chains of {length}, dt = {:.3e} s: restructuring rate {rate:.4} +- {error:.4} rad^2/s (model {model:.4}; with the pair's mobility {pair:.4}; b = {depth:.3})",
-            factor * dt0
+            "chains of {length}, dt = {dt:.3e} s: restructuring rate {rate:.4} +- {error:.4} rad^2/s (model {model:.4}; with the pair's mobility {pair:.4}; b = {depth:.3})"
         );
+        (rate, error)
+    });
+}
+
+/// A rate and its standard error measured by `measure(dt)` at 0.25, 1 and 4 times the default
+/// step `dt0`: each error below a tenth of its rate, the three rates within 3 combined standard
+/// errors of each other, and the default step's within 3 standard errors of `model`.
+fn check_rates_at_three_steps(dt0: f64, model: f64, mut measure: impl FnMut(f64) -> (f64, f64)) {
+    let mut rates = Vec::new();
+    for factor in [0.25, 1.0, 4.0] {
+        let (rate, error) = measure(factor * dt0);
         assert!(error < 0.1 * rate, "standard error {error} of rate {rate} too large");
         rates.push((rate, error));
     }
@@ -300,25 +309,17 @@ fn a_3d_chain_restructures_at_its_branches_rate_at_three_steps() {
     let model = KT * plastic_diffusion_factor(depth, false) * mean_m;
     let every_s = 4.0 * dt0;
     let (lag1, lag2) = (5, 25);
-    let mut rates = Vec::new();
-    for factor in [0.25, 1.0, 4.0] {
-        let directions = body_frame_bond_directions(chains, length, contact, factor * dt0, 0.3, every_s);
+    check_rates_at_three_steps(dt0, model, |dt| {
+        let directions = body_frame_bond_directions(chains, length, contact, dt, 0.3, every_s);
         let msd = |s: &[Vec3], lag: usize| (0..s.len() - lag).map(|t| (s[t + lag] - s[t]).norm_squared()).sum::<f64>() / (s.len() - lag) as f64;
         let per_chain: Vec<f64> = directions
             .iter()
             .map(|c| c.iter().map(|s| (msd(s, lag2) - msd(s, lag1)) / ((lag2 - lag1) as f64 * every_s)).sum::<f64>() / c.len() as f64)
             .collect();
         let (rate, error) = mean_and_error(&per_chain);
-        eprintln!("3D chains of {length}, dt = {:.3e} s: bond direction diffusion {rate:.4} +- {error:.4} rad^2/s (model kT F(b) m = {model:.4}, b = {depth:.3})", factor * dt0);
-        assert!(error < 0.1 * rate, "standard error {error} of rate {rate} too large");
-        rates.push((rate, error));
-    }
-    for (a, b) in [(0, 1), (1, 2), (0, 2)] {
-        let ((ra, ea), (rb, eb)) = (rates[a], rates[b]);
-        assert!((ra - rb).abs() < 3.0 * ea.hypot(eb), "rates {ra} +- {ea} and {rb} +- {eb} differ");
-    }
-    let (rate, error) = rates[1];
-    assert!((rate - model).abs() < 3.0 * error, "rate {rate} +- {error} at the default step, model {model}");
+        eprintln!("3D chains of {length}, dt = {dt:.3e} s: bond direction diffusion {rate:.4} +- {error:.4} rad^2/s (model kT F(b) m = {model:.4}, b = {depth:.3})");
+        (rate, error)
+    });
 }
 
 /// Long-time diffusion of a finely stepped elastic-plastic bond with `components` rolling
