@@ -20,8 +20,8 @@ pub struct RollingResistance {
 impl RollingResistance {
     /// Corrects the step's rotation `dtheta` (rad) and end angular velocity `omega` (rad/s) of each
     /// particle for the rolling torques of `contacts` (in increasing (i, j), as the world lists
-    /// them) but those in `skip` (sorted pairs, i < j, whose rolling is solved elsewhere); `steps` are the particles' rotational
-    /// Langevin steps, `radii` their radii.
+    /// them) but those in `skip` (sorted pairs, i < j, whose rolling is solved elsewhere);
+    /// `steps` are the particles' rotational Langevin steps, `radii` their radii.
     #[allow(clippy::too_many_arguments)]
     pub fn apply(
         &self,

@@ -814,10 +814,7 @@ impl SurfaceForces {
         }
         // Warm start: last step's force on each bond that persists (a welded bond has its own).
         for b in &mut self.bonds {
-            if weld && b.sticks {
-                continue;
-            }
-            if b.last_force < 0.0 {
+            if (weld && b.sticks) || b.last_force < 0.0 {
                 continue;
             }
             let last = b.last_force;
