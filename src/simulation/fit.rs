@@ -256,8 +256,12 @@ pub struct FitReport {
 /// The fit of `args.aggregates` as FIT.json holds it, with the observations used and the
 /// best form (for plots). Errors: bad input, or too few usable rows ([`Error::Input`]).
 pub fn fit_report(args: &FitArgs) -> Result<(FitReport, Vec<Observation>, ModelFit)> {
+    fit_input_report(args, read_fit_input(&args.aggregates, args)?)
+}
+
+/// [`fit_report`] of `input`, already read from `args.aggregates` by [`read_fit_input`].
+pub fn fit_input_report(args: &FitArgs, input: FitInput) -> Result<(FitReport, Vec<Observation>, ModelFit)> {
     let path = args.aggregates.as_path();
-    let input = read_fit_input(path, args)?;
     // Rows that reach the solver are valid; a fit failure is still the input's (too few rows, collinear).
     let models = fit_all(&input.observations).map_err(|e| match e {
         Error::Input(m) => Error::input(path, format!("{m} ({})", input.rows)),

@@ -8,7 +8,7 @@ use crate::analysis::aggregates::Aggregate;
 use crate::analysis::population::{Population, PopulationTotals, primary_surface};
 use crate::plots::report_page::{ReportPage, ViewedAggregate, flatten_json};
 use crate::plots::shaded_view::{ShadedAggregate, draw_shaded};
-use crate::simulation::fit::{FitArgs, fit_report, plot_against_structure, plot_fit_vs_data, read_fit_input, structure_plots};
+use crate::simulation::fit::{FitArgs, fit_input_report, plot_against_structure, plot_fit_vs_data, read_fit_input, structure_plots};
 use crate::simulation::trend::{RunTrend, TrendColumns, TrendRows, read_trend_rows};
 use crate::error::Result;
 use crate::theory::dlvo::{PairContext, dlvo_report};
@@ -247,34 +247,75 @@ pub fn finish(
     let c_data = format!("aggregates >= {} particles, every analysis time", trend.min_particles);
     let d_data = format!("aggregates with a D_f (>= {} particles), every analysis time", trend.min_particles_fractal_dimension);
     let structure = structure_plots(&columns, &trend, [&c_data, &d_data]);
-    let fit = match fit_report(&fit_args) {
-        Ok((report, observations, best)) => {
-            let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
-            write_atomically(&out.join("fit.json"), format!("{json}\n").as_bytes())?;
-            files.push(plot_fit_vs_data(&dir, &observations, &best)?);
-            files.extend(plot_against_structure(&dir, &structure, Some((&observations, &best)))?);
-            format!("fit.json (best form {}, {} rows)", report.best_model, report.rows.used)
+    // Without a fit, the structure plots are drawn without a curve.
+    let unfitted = |files: &mut Vec<PlotFiles>| -> Result<()> {
+        if !columns.c.is_empty() {
+            files.extend(plot_against_structure(&dir, &structure, None)?);
         }
-        Err(e) => {
-            let input = read_fit_input(&fit_args.aggregates, &fit_args).ok();
-            let reason = match &input {
-                Some(i) if i.rows.used < 4 => format!(
-                    "not written: {} of {} aggregate rows usable ({} without a fractal dimension: fewer than {} particles or too compact a span); the fit needs at least 4",
-                    i.rows.used,
-                    i.rows.read,
-                    i.rows.skipped_empty,
-                    crate::analysis::fractal::MIN_PARTICLES_FOR_DIMENSION
-                ),
-                _ => format!("not written: {e}"),
-            };
-            // Draw what there is, without a curve.
-            if !columns.c.is_empty() {
-                files.extend(plot_against_structure(&dir, &structure, None)?);
-            }
+        Ok(())
+    };
+    // The fit's rows read once: their counts explain a fit that cannot be made.
+    let fit = match read_fit_input(&fit_args.aggregates, &fit_args) {
+        Ok(input) if input.rows.used < 4 => {
+            let reason = format!(
+                "not written: {} of {} aggregate rows usable ({} without a fractal dimension: fewer than {} particles or too compact a span); the fit needs at least 4",
+                input.rows.used,
+                input.rows.read,
+                input.rows.skipped_empty,
+                crate::analysis::fractal::MIN_PARTICLES_FOR_DIMENSION
+            );
+            unfitted(&mut files)?;
             reason
+        }
+        Ok(input) => match fit_input_report(&fit_args, input) {
+            Ok((report, observations, best)) => {
+                let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
+                write_atomically(&out.join("fit.json"), format!("{json}\n").as_bytes())?;
+                files.push(plot_fit_vs_data(&dir, &observations, &best)?);
+                files.extend(plot_against_structure(&dir, &structure, Some((&observations, &best)))?);
+                format!("fit.json (best form {}, {} rows)", report.best_model, report.rows.used)
+            }
+            Err(e) => {
+                unfitted(&mut files)?;
+                format!("not written: {e}")
+            }
+        },
+        Err(e) => {
+            unfitted(&mut files)?;
+            format!("not written: {e}")
         }
     };
     let relative = |p: &Path| p.strip_prefix(out).unwrap_or(p).display().to_string();
     let plots = files.iter().flat_map(|f| [relative(&f.png), relative(&f.svg)]).collect();
     Ok(Ending { fit, plots, trend })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run folder whose aggregates.csv holds `rows` (t_s, label, n_particles, C, D_f, external, primary).
+    fn run_folder(rows: &[&str]) -> tempfile::TempDir {
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = String::from("t_s,label,n_particles,coordination_number,fractal_dimension,external_surface,primary_surface\n");
+        for r in rows {
+            text.push_str(r);
+            text.push('\n');
+        }
+        std::fs::write(dir.path().join("aggregates.csv"), text).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_fit_with_too_few_rows_says_how_many_it_had_and_writes_no_fit_json() {
+        let dir = run_folder(&["1,0,40,2.1,1.5,10,40", "1,1,45,2.2,1.6,11,45", "1,2,12,1.9,,4,12", "1,3,3,1.3,,3,3"]);
+        let ending = finish(dir.path(), Dim::Two, &[], None, 0.5e-6, None).unwrap();
+        assert_eq!(
+            ending.fit,
+            "not written: 2 of 4 aggregate rows usable (2 without a fractal dimension: fewer than 30 particles or too compact a span); the fit needs at least 4"
+        );
+        assert!(!dir.path().join("fit.json").exists());
+        // The structure plots are drawn without a curve.
+        assert!(ending.plots.iter().any(|p| p == "plots/external_vs_coordination.png"), "{:?}", ending.plots);
+    }
 }
