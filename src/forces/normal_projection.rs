@@ -111,6 +111,9 @@ pub(super) struct Projection {
 pub(super) struct Constraints<'a> {
     pub(super) bonds: &'a [Bond],
     pub(super) guards: &'a [Bond],
+    /// Per constraint, whether the projection takes it (`None`: all). Those left out must share
+    /// no particle with those taken (whole islands of the sweeps, `super::sweep_islands`).
+    pub(super) taken: Option<&'a [bool]>,
 }
 
 impl Constraints<'_> {
@@ -228,6 +231,9 @@ fn collect_active(constraints: &Constraints, motion: &StepMotion, dt: f64, s: &m
     s.pairs.clear();
     let mut worst = 0.0f64;
     for c in 0..constraints.len() {
+        if constraints.taken.is_some_and(|taken| !taken[c]) {
+            continue;
+        }
         let b = constraints.get(c);
         let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
         let length = end.norm();
@@ -418,7 +424,7 @@ mod tests {
         let mut handed: Vec<Vec3> = free.iter().map(|u| u / DT).collect();
         let (mut v, mut r, mut w) = (vec![Vec3::zeros(); n], vec![Vec3::zeros(); n], vec![Vec3::zeros(); n]);
         let mut motion = StepMotion { handed: &mut handed, end_velocity: &mut v, rotations: &mut r, end_angular_velocity: &mut w };
-        let done = project_normals(Constraints { bonds: &b, guards }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
+        let done = project_normals(Constraints { bonds: &b, guards, taken: None }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
         (handed.iter().map(|h| h * DT).collect(), done)
     }
 

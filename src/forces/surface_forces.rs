@@ -58,6 +58,7 @@
 
 use rayon::prelude::*;
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
+use super::sweep_islands::SweepIslands;
 use super::normal_projection::{Constraints, PROJECTION_TOLERANCE, ProjectionScratch, project_normals};
 use super::elastic_rolling::{ElasticRolling, RollingBonds};
 use crate::theory::dlvo::{Attraction, DlvoPair, fuchs_stability_ratio};
@@ -71,13 +72,13 @@ use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
 use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, capture_from_inside, encounter, release_distance, zone_at};
 
-/// Most projected Gauss-Seidel sweeps over the bonds and guards per step. One sweep is exact for
-/// an isolated pair; a particle with several constraints needs them solved together. Sweeps stop
-/// when no correction in a sweep moves its pair by more than [`BOND_TOLERANCE`] x its bond gap,
-/// or when they stall ([`STALLED_SWEEPS`]). Sticking clusters start at their rigid step, so a
-/// sweep or two usually does (the flocculation example: 2.9 sweeps a step on average, 2.8 % of
-/// steps stopped here); without that start compact planar clusters took the full 60 every step.
-/// What a capped solve leaves is taken back next step (overlap pushed out).
+/// Most projected Gauss-Seidel sweeps over an island of bonds and guards per step (`sweep_islands`:
+/// constraints joined through shared particles). One sweep is exact for an isolated pair; a
+/// particle with several constraints needs them solved together. An island's sweeps stop when
+/// no correction in a sweep moves its pair by more than [`BOND_TOLERANCE`] x its bond gap, or
+/// when they stall ([`STALLED_SWEEPS`]). Sticking clusters start at their rigid step, so a sweep
+/// or two usually does; without that start compact planar clusters took the full 60 every step.
+/// An island stopped here gets the normal projection.
 const MAX_BOND_SWEEPS: usize = 60;
 
 /// Listed pairs per rayon task in the pair evaluation (a few microseconds of work each).
@@ -285,7 +286,8 @@ pub struct BondSolveCounts {
     /// Steps whose Gauss-Seidel sweeps stopped (at [`MAX_BOND_SWEEPS`], or stalled) before
     /// converging; each then gets the normal projection (`normal_projection`).
     pub steps_unconverged: u64,
-    /// Sweeps over all steps.
+    /// Sweeps over all steps, counting each step's slowest island (its constraints joined
+    /// through shared particles, swept to their own convergence: `sweep_islands`).
     pub sweeps: u64,
     /// Conjugate-gradient iterations of the projections.
     pub projection_iterations: u64,
@@ -339,6 +341,9 @@ pub struct SurfaceForces {
     /// Buffers of the rigid start, kept between steps.
     weld: WeldScratch,
     projection: ProjectionScratch,
+    islands: SweepIslands,
+    /// Per constraint, whether its island's sweeps stopped unconverged (it is projected).
+    projected: Vec<bool>,
     solve_counts: BondSolveCounts,
     rebuilds: u64,
     /// The encounter model's inputs, and each radii pair's zone (keyed by the radii's bits).
@@ -500,6 +505,8 @@ impl SurfaceForces {
             species: props.iter().map(|p| p.species).collect(),
             weld: WeldScratch::default(),
             projection: ProjectionScratch::default(),
+            islands: SweepIslands::default(),
+            projected: Vec::new(),
             solve_counts: BondSolveCounts::default(),
             slot: Vec::new(),
             watch: Vec::new(),
@@ -761,12 +768,13 @@ impl SurfaceForces {
     /// at the contact point that stops its slip, capped at mu x load, and the rolling torque that
     /// stops its relative rolling, capped at mu_r R* x load (projected Gauss-Seidel: each
     /// constraint's accumulated forces kept in their bounds, the normal force warm-started from
-    /// the last step, swept until converged to [`BOND_TOLERANCE`]). The forces move the particles
-    /// by their displacement per force, as [`super::RollingResistance::apply`] does for rotations.
-    /// With both friction and rolling resistance on, clusters of sticking bonds start the sweeps
-    /// moved rigidly, and `loads` (the force models' forces and torques) decide which bonds may
-    /// yield (`bond_solve::weld_sticking_clusters`). A step whose sweeps do not converge gets
-    /// its normal constraints solved together (`normal_projection`), so that no bond is left open.
+    /// the last step, each island of constraints swept until it converges to [`BOND_TOLERANCE`]).
+    /// The forces move the particles by their displacement per force, as
+    /// [`super::RollingResistance::apply`] does for rotations. With both friction and rolling
+    /// resistance on, clusters of sticking bonds start the sweeps moved rigidly, and `loads` (the
+    /// force models' forces and torques) decide which bonds may yield
+    /// (`bond_solve::weld_sticking_clusters`). An island whose sweeps do not converge gets its
+    /// normal constraints solved together (`normal_projection`), so that no bond is left open.
     pub fn hold_bonds(
         &mut self,
         steps: &[LangevinStep],
@@ -825,41 +833,61 @@ impl SurfaceForces {
             b.force = last.min(b.strength);
             apply(b, b.force, &end, motion);
         }
-        let mut converged = self.bonds.is_empty() && self.guards.is_empty();
-        let (mut best, mut stalled) = (f64::INFINITY, 0);
-        for _ in 0..MAX_BOND_SWEEPS {
-            self.solve_counts.sweeps += 1;
-            let mut largest = 0.0f64;
-            for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
-                let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
-                if length == 0.0 {
-                    continue;
+        // Each island of constraints (joined through shared particles) swept to its own
+        // convergence (`sweep_islands`).
+        let n_bonds = self.bonds.len();
+        self.islands.group(self.radii.len(), self.bonds.iter().chain(&self.guards).map(|b| (b.i, b.j)));
+        let (mut converged, mut most_sweeps) = (true, 0);
+        self.projected.clear();
+        self.projected.resize(self.bonds.len() + self.guards.len(), false);
+        for island in 0..self.islands.len() {
+            let members = self.islands.members(island);
+            let (mut best, mut stalled, mut done) = (f64::INFINITY, 0, false);
+            let mut sweeps = 0;
+            while sweeps < MAX_BOND_SWEEPS {
+                sweeps += 1;
+                let mut largest = 0.0f64;
+                for &c in members {
+                    let c = c as usize;
+                    let b = if c < n_bonds { &mut self.bonds[c] } else { &mut self.guards[c - n_bonds] };
+                    let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
+                    if length == 0.0 {
+                        continue;
+                    }
+                    let total = b.force_for(length + b.force * mobility, mobility);
+                    let delta = total - b.force;
+                    if delta != 0.0 {
+                        b.force = total;
+                        largest = largest.max(delta.abs() * mobility / b.bond_gap);
+                        apply(b, delta, &end, motion);
+                    }
+                    if b.sticks && (mu > 0.0 || mu_r > 0.0 || b.elastic.is_some()) {
+                        largest = largest.max(hold_tangential(b, mu, mu_r, steps, rotation_steps, dt, motion));
+                    }
                 }
-                let total = b.force_for(length + b.force * mobility, mobility);
-                let delta = total - b.force;
-                if delta != 0.0 {
-                    b.force = total;
-                    largest = largest.max(delta.abs() * mobility / b.bond_gap);
-                    apply(b, delta, &end, motion);
-                }
-                if b.sticks && (mu > 0.0 || mu_r > 0.0 || b.elastic.is_some()) {
-                    largest = largest.max(hold_tangential(b, mu, mu_r, steps, rotation_steps, dt, motion));
-                }
-            }
-            if largest <= BOND_TOLERANCE {
-                converged = true;
-                break;
-            }
-            // A solve that stopped improving will not converge: stop it (see STALLED_SWEEPS).
-            if largest < STALL_RATIO * best {
-                (best, stalled) = (largest, 0);
-            } else {
-                stalled += 1;
-                if stalled == STALLED_SWEEPS {
+                if largest <= BOND_TOLERANCE {
+                    done = true;
                     break;
+                }
+                // A solve that stopped improving will not converge: stop it (see STALLED_SWEEPS).
+                if largest < STALL_RATIO * best {
+                    (best, stalled) = (largest, 0);
+                } else {
+                    stalled += 1;
+                    if stalled == STALLED_SWEEPS {
+                        break;
+                    }
+                }
+            }
+            converged &= done;
+            most_sweeps = most_sweeps.max(sweeps);
+            if !done {
+                for &c in members {
+                    self.projected[c as usize] = true;
                 }
             }
         }
+        self.solve_counts.sweeps += most_sweeps as u64;
         self.solve_counts.steps_unconverged += u64::from(!converged);
         if !converged {
             // The normal constraints solved together (`normal_projection`): the sweeps pass a
@@ -869,7 +897,7 @@ impl SurfaceForces {
             // leave pairs overlapping, by tens of nm: sweeps of non-penetration alone, which
             // spheres can always meet, then push every constrained pair back out to contact,
             // and its bonds close over the next steps.
-            let done = project_normals(Constraints { bonds: &self.bonds, guards: &self.guards }, steps, dt, motion, &mut self.projection);
+            let done = project_normals(Constraints { bonds: &self.bonds, guards: &self.guards, taken: Some(&self.projected) }, steps, dt, motion, &mut self.projection);
             self.solve_counts.projection_iterations += done.cg as u64;
             self.solve_counts.projections_left_violated += u64::from(done.worst > PROJECTION_TOLERANCE);
             for _ in 0..MAX_BOND_SWEEPS {
