@@ -8,7 +8,7 @@
 //! - fast (no barrier, W = 0.91), 4000 spheres at 1 %, 2 s, dt from auto/2 to 8x auto;
 //! - slow (5.5 kT barrier, W = 11.9), 4000 spheres at 2 %, 4 s, dt = auto and auto/2;
 //! - time to solution: the fast case to 8.5 s (`data/scenes/time_to_solution.toml`) at auto
-//!   and at 2x auto.
+//!   and at the scene's own step, 6.25x auto.
 //!
 //! `FLOCDEM_COAG=kind,n,phi,duration_s,dt[,seed]` runs one case instead (kind: fast or slow;
 //! dt: "auto" or seconds). Writes `target/bench/coagulation.csv` and
@@ -45,7 +45,8 @@ fn default_cases() -> Vec<Case> {
     cases.push(slow(format!("{:e}", 0.5 * FAST_AUTO_DT)));
     let tts = |dt: String| Case { label: "time_to_solution", slow: false, n: 4000, phi: 0.01, duration: 8.5, dt, seed: 1 };
     cases.push(tts(AUTO.into()));
-    cases.push(tts(format!("{:e}", 2.0 * FAST_AUTO_DT)));
+    // The shipped scene's own step (its displacement_fraction 0.05: 6.25x the 2 % of auto).
+    cases.push(tts(format!("{:e}", 6.25 * FAST_AUTO_DT)));
     cases
 }
 

@@ -8,7 +8,7 @@
 //!    - `barrier`: data/scenes/time_to_solution_barrier.toml (1 mM, -11 mV, a 19.4 kT barrier:
 //!      every approach decided by the encounter model);
 //!    - `barrier_free`: data/scenes/time_to_solution.toml (10.3 mM, -10 mV, no barrier: the
-//!      explicit step and the bond solve);
+//!      explicit step and the bond solve), at the auto step here (the scene itself takes 6.25x it);
 //!    - `repulsion_only`: the barrier scene without van der Waals and JKR (the same double layer,
 //!      no well, so no encounter model: Rapier takes the rare contacts).
 //! 2. The barrier scene run to its end (8.5 s, 83 427 steps): the expected captures (the sum of
@@ -50,7 +50,9 @@ fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
     std::fs::create_dir_all(&dir).unwrap();
     let barrier = scene_file("time_to_solution_barrier.toml");
-    let barrier_free = scene_file("time_to_solution.toml");
+    // At the barrier scene's step: the shipped scene takes a longer one (its `displacement_fraction`).
+    let barrier_free: String =
+        scene_file("time_to_solution.toml").lines().filter(|l| !l.starts_with("displacement_fraction")).map(|l| format!("{l}\n")).collect();
     let repulsion_only = format!("{barrier}\n[interactions.vdw]\nenabled = false\n[interactions.jkr]\nenabled = false\n");
     let mut cases: Vec<(&str, World, Vec<f64>)> = [("barrier", &barrier), ("barrier_free", &barrier_free), ("repulsion_only", &repulsion_only)]
         .into_iter()
