@@ -119,6 +119,26 @@ def main():
     slope, intercept = np.polyfit(pts[:, 0], pts[:, 1], 1)
     print(f"ensemble fit over {len(pts)} clusters of 16-{2 ** args.levels}: D_f {slope:.4f}, "
           f"k_f {math.exp(intercept):.4f}")
+    # The same relation level by level: every cluster of one level has the same N, so the slope
+    # between the mean ln R_g of consecutive levels is the local D_f at that size, free of the
+    # unweighted fit's pull towards the many small clusters; the fit over the levels from 64 up
+    # weights each size once.
+    by_size = {}
+    for n, g in history:
+        by_size.setdefault(n, []).append(math.log(g))
+    sizes = sorted(by_size)
+    print("N, clusters, mean R_g/a, local D_f (from N/2)")
+    for k, n in enumerate(sizes):
+        mean = sum(by_size[n]) / len(by_size[n])
+        local = ""
+        if k > 0:
+            previous = sum(by_size[sizes[k - 1]]) / len(by_size[sizes[k - 1]])
+            local = f"{math.log(n / sizes[k - 1]) / (mean - previous):.4f}"
+        print(f"{n}, {len(by_size[n])}, {math.exp(mean):.4f}, {local}")
+    levels = np.array([(sum(by_size[n]) / len(by_size[n]), math.log(n)) for n in sizes if n >= 64])
+    if len(levels) >= 2:
+        slope, intercept = np.polyfit(levels[:, 0], levels[:, 1], 1)
+        print(f"fit over the level means of 64-{sizes[-1]}: D_f {slope:.4f}, k_f {math.exp(intercept):.4f}")
 
 
 if __name__ == "__main__":
