@@ -120,12 +120,14 @@ fn fractal_dimension_is_within_five_hundredths_of_planar_tunable_aggregates() {
 
 /// On hierarchical DLCA aggregates (tools/fractal_dlca.py, tests/data/dlca: joins obey the
 /// relation only statistically) the join search finds at most a few chance agreements (on these
-/// files 1-5 parts; on the 40-aggregate bench at most 7, slopes off the even cuts' by up to 0.6),
-/// fewer than JOIN_MIN_PARTS, so `fractal_dimension` is the even-cut fit. With JOIN_MIN_PARTS = 5
-/// the 3D files here would be read through a spurious hierarchy.
+/// files 1-9 parts; on the benches at most 7 at N = 128-512 and 9 at N = 1024-16384, slopes off
+/// the even cuts' by up to 0.6), fewer than JOIN_MIN_PARTS, so `fractal_dimension` is the
+/// even-cut fit. With JOIN_MIN_PARTS = 9 (its value until 22 Dec 2026) dlca2d_n1024_s3 (bench
+/// seed 3, 9 parts, D_f 1.25 with k_f 2.9 against 1.36 by the even cuts) would be read through
+/// a spurious hierarchy, and with 5 the 3D files of N = 256.
 #[test]
 fn dlca_aggregates_fall_back_to_the_even_cuts() {
-    let all = measured_any("dlca", 4);
+    let all = measured_any("dlca", 13);
     for (path, s) in &all {
         let set = read_particle_file(path, None).unwrap();
         let agg = &find_aggregates(&set, DEFAULT_CONTACT_TOLERANCE).unwrap()[0];
@@ -189,4 +191,27 @@ fn gyration_estimator_is_exact_on_fracval_aggregates_with_the_stated_prefactor()
         }
     }
     assert!(checked >= 2);
+}
+
+/// Planar DLCA "about 1.44" (issue 16; Meakin 1983, Kolb, Botet and Jullien 1983 for 2D
+/// cluster-cluster aggregation; tools/fractal_dlca.py's own fit over its level means gives 1.46
+/// for N = 64-16384 and 1.48 for 64-1024 on these seeds): the mean of `fractal_dimension` over
+/// the eight N = 1024 aggregates of tests/data/dlca (seeds 201-208, made after the estimator and
+/// JOIN_MIN_PARTS were fixed) within 0.08 of 1.44. The tolerance is 2.5 standard errors of that
+/// mean: one aggregate's estimate scatters by sd 0.09 (bench seeds 1-8, N = 1024). At N = 128-512
+/// the same estimate reads 1.36-1.39 (the local slope of the generator's aggregates is below
+/// 1.44 there: docs/fractal_dimension.md).
+#[test]
+fn planar_dlca_aggregates_of_a_thousand_discs_read_about_1_44() {
+    let all: Vec<f64> = measured_any("dlca", 13)
+        .into_iter()
+        .filter(|(p, _)| {
+            let name = p.file_stem().unwrap().to_str().unwrap();
+            name.strip_prefix("dlca2d_n1024_s").is_some_and(|seed| (201..=208).contains(&seed.parse::<u32>().unwrap()))
+        })
+        .map(|(p, s)| s.fractal_dimension.unwrap_or_else(|| panic!("{}: no D_f", p.display())))
+        .collect();
+    assert_eq!(all.len(), 8);
+    let mean = all.iter().sum::<f64>() / all.len() as f64;
+    assert!((mean - 1.44).abs() < 0.08, "mean {mean:.3} of {all:?}");
 }

@@ -236,12 +236,14 @@ pub const JOIN_MIN_FRACTION: f64 = 0.1;
 /// A cut is taken for a join when the slopes from the part to both sides agree within this
 /// (see [`join_hierarchy_dimension`]).
 pub const JOIN_TOLERANCE: f64 = 0.05;
-/// The join hierarchy is used when it holds at least this many parts (the whole included);
-/// otherwise [`subcluster_dimension`] falls back to the even cuts. FracVAL aggregates of
-/// N = 100-1000 and the planar tunable ones give 15-63 parts; hierarchical DLCA aggregates (tools/fractal_dlca.py, whose
-/// joins obey the relation only statistically) gave at most 7, spurious hierarchies whose slope
-/// strays from the even cuts' by up to 0.6 (docs/fractal_dimension.md).
-pub const JOIN_MIN_PARTS: usize = 9;
+/// The join hierarchy is used when it holds at least this many parts (the whole included; a
+/// hierarchy of k cuts has 2k + 1); otherwise [`subcluster_dimension`] falls back to the even
+/// cuts. FracVAL aggregates of N = 100-1000 and the planar tunable ones give 15-63 parts;
+/// hierarchical DLCA aggregates (tools/fractal_dlca.py, whose joins obey the relation only
+/// statistically) give spurious hierarchies of up to 7 parts at N = 128-512 and up to 9 at
+/// N = 1024-16384 (2 of 60), whose slope strays from the even cuts' by 0.1-0.6 and whose k_f
+/// reads 0.05-14 (docs/fractal_dimension.md). It was 9, which let those two through.
+pub const JOIN_MIN_PARTS: usize = 13;
 
 /// How the parts of a [`SubclusterFit`] were found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
