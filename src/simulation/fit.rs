@@ -129,48 +129,70 @@ pub fn read_fit_input(path: &Path, args: &FitArgs) -> Result<FitInput> {
     let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
     let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
     let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
-    let find = |name: &str| headers.iter().position(|h| h == name);
-    let require = |name: &str| {
-        find(name).ok_or_else(|| {
-            Error::input(
-                path,
-                format!(
-                    "missing column '{name}' (need n_particles, coordination_number, fractal_dimension, \
-                     external_surface and total_surface or primary_surface or --primary-radius)"
-                ),
-            )
-        })
-    };
-    let normalization = if find("primary_surface").is_some() {
-        Normalization::PrimarySurfaceColumn
-    } else if let Some(radius) = args.primary_radius {
-        if !(radius.is_finite() && radius > 0.0) {
-            return Err(Error::input(path, format!("--primary-radius {radius}: must be a positive length")));
-        }
-        Normalization::PrimaryRadius { radius, dim: args.dim }
-    } else {
-        Normalization::TotalSurface
-    };
-    let columns = Columns {
-        n_particles: require("n_particles")?,
-        coordination_number: require("coordination_number")?,
-        fractal_dimension: require("fractal_dimension")?,
-        external_surface: require("external_surface")?,
-        denominator: match normalization {
-            Normalization::PrimarySurfaceColumn => Some(require("primary_surface")?),
-            Normalization::TotalSurface => Some(require("total_surface")?),
-            Normalization::PrimaryRadius { .. } => None,
-        },
-        t_s: find("t_s"),
-    };
-
-    // (t_s, n_particles, observation) per complete row, filtered after the last time is known.
-    let mut complete: Vec<(Option<f64>, f64, Observation)> = Vec::new();
-    let mut rows = RowCounts::default();
+    let mut rows = FitRowReader::new(path, args, &headers)?;
     for record in reader.records() {
-        let record = record.map_err(|e| Error::input(path, format!("malformed CSV: {e}")))?;
-        rows.read += 1;
-        let line = record.position().map_or(rows.read + 1, |p| p.line() as usize);
+        rows.push(&record.map_err(|e| Error::input(path, format!("malformed CSV: {e}")))?)?;
+    }
+    Ok(rows.finish())
+}
+
+/// [`read_fit_input`] record by record, for a caller that reads the table once for several
+/// purposes (`crate::simulation::report::read_trend_and_fit`).
+pub struct FitRowReader<'a> {
+    path: &'a Path,
+    args: &'a FitArgs,
+    normalization: Normalization,
+    columns: Columns,
+    /// (t_s, n_particles, observation) per complete row, filtered after the last time is known.
+    complete: Vec<(Option<f64>, f64, Observation)>,
+    rows: RowCounts,
+}
+
+impl<'a> FitRowReader<'a> {
+    /// Errors: a missing column or a bad `--primary-radius`.
+    pub fn new(path: &'a Path, args: &'a FitArgs, headers: &csv::StringRecord) -> Result<Self> {
+        let find = |name: &str| headers.iter().position(|h| h == name);
+        let require = |name: &str| {
+            find(name).ok_or_else(|| {
+                Error::input(
+                    path,
+                    format!(
+                        "missing column '{name}' (need n_particles, coordination_number, fractal_dimension, \
+                         external_surface and total_surface or primary_surface or --primary-radius)"
+                    ),
+                )
+            })
+        };
+        let normalization = if find("primary_surface").is_some() {
+            Normalization::PrimarySurfaceColumn
+        } else if let Some(radius) = args.primary_radius {
+            if !(radius.is_finite() && radius > 0.0) {
+                return Err(Error::input(path, format!("--primary-radius {radius}: must be a positive length")));
+            }
+            Normalization::PrimaryRadius { radius, dim: args.dim }
+        } else {
+            Normalization::TotalSurface
+        };
+        let columns = Columns {
+            n_particles: require("n_particles")?,
+            coordination_number: require("coordination_number")?,
+            fractal_dimension: require("fractal_dimension")?,
+            external_surface: require("external_surface")?,
+            denominator: match normalization {
+                Normalization::PrimarySurfaceColumn => Some(require("primary_surface")?),
+                Normalization::TotalSurface => Some(require("total_surface")?),
+                Normalization::PrimaryRadius { .. } => None,
+            },
+            t_s: find("t_s"),
+        };
+        Ok(FitRowReader { path, args, normalization, columns, complete: Vec::new(), rows: RowCounts::default() })
+    }
+
+    /// Takes the next record. Errors: a present cell that is not a finite number.
+    pub fn push(&mut self, record: &csv::StringRecord) -> Result<()> {
+        let (path, columns, normalization) = (self.path, &self.columns, self.normalization);
+        self.rows.read += 1;
+        let line = record.position().map_or(self.rows.read + 1, |p| p.line() as usize);
         // None: empty cell. A present cell must be a finite number.
         let cell = |index: usize, name: &str| -> Result<Option<f64>> {
             let text = record.get(index).unwrap_or("");
@@ -203,36 +225,41 @@ pub fn read_fit_input(path: &Path, args: &FitArgs) -> Result<FitInput> {
             None => None,
         };
         let (Some(n), Some(c), Some(d), Some(external), Some(denominator)) = (n, c, d, external, denominator) else {
-            rows.skipped_empty += 1;
-            continue;
+            self.rows.skipped_empty += 1;
+            return Ok(());
         };
         if columns.t_s.is_some() && t.is_none() {
-            rows.skipped_empty += 1;
-            continue;
+            self.rows.skipped_empty += 1;
+            return Ok(());
         }
         let s = if denominator > 0.0 { external / denominator } else { f64::NAN };
-        complete.push((
+        self.complete.push((
             t,
             n,
             Observation { fractal_dimension: d, coordination_number: c, normalized_external_surface: s },
         ));
+        Ok(())
     }
 
-    let last_time = complete.iter().filter_map(|r| r.0).fold(f64::NEG_INFINITY, f64::max);
-    let mut observations = Vec::with_capacity(complete.len());
-    for (t, n, observation) in complete {
-        if args.final_only && t.is_some_and(|t| t < last_time) {
-            rows.skipped_earlier_time += 1;
-        } else if n < args.min_particles as f64 {
-            rows.skipped_small += 1;
-        } else if !observation.in_every_domain() {
-            rows.skipped_out_of_domain += 1;
-        } else {
-            observations.push(observation);
+    /// The rows normalized and filtered (`--final-only` needs the last time, known only here).
+    pub fn finish(self) -> FitInput {
+        let FitRowReader { args, normalization, complete, mut rows, .. } = self;
+        let last_time = complete.iter().filter_map(|r| r.0).fold(f64::NEG_INFINITY, f64::max);
+        let mut observations = Vec::with_capacity(complete.len());
+        for (t, n, observation) in complete {
+            if args.final_only && t.is_some_and(|t| t < last_time) {
+                rows.skipped_earlier_time += 1;
+            } else if n < args.min_particles as f64 {
+                rows.skipped_small += 1;
+            } else if !observation.in_every_domain() {
+                rows.skipped_out_of_domain += 1;
+            } else {
+                observations.push(observation);
+            }
         }
+        rows.used = observations.len();
+        FitInput { observations, normalization, rows }
     }
-    rows.used = observations.len();
-    Ok(FitInput { observations, normalization, rows })
 }
 
 /// FIT.json.

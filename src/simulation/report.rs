@@ -8,8 +8,8 @@ use crate::analysis::aggregates::Aggregate;
 use crate::analysis::population::{Population, PopulationTotals, primary_surface};
 use crate::plots::report_page::{ReportPage, ViewedAggregate, flatten_json};
 use crate::plots::shaded_view::{ShadedAggregate, draw_shaded};
-use crate::simulation::fit::{FitArgs, fit_input_report, plot_against_structure, plot_fit_vs_data, read_fit_input, structure_plots};
-use crate::simulation::trend::{RunTrend, TrendColumns, TrendRows, read_trend_rows};
+use crate::simulation::fit::{FitArgs, FitInput, FitRowReader, fit_input_report, plot_against_structure, plot_fit_vs_data, structure_plots};
+use crate::simulation::trend::{RowCounts, RunTrend, TrendColumns, TrendRow, TrendRowReader, TrendRows};
 use crate::error::Result;
 use crate::theory::dlvo::{PairContext, dlvo_report};
 use crate::files::write_atomically;
@@ -179,6 +179,28 @@ pub fn write_report(
     page.write(&out.join("report.html"))
 }
 
+/// An aggregates table read once for both its trend and its fit: the trend's rows and counts
+/// (its errors are the table's: a missing column, a bad cell), and the fit's rows or why they
+/// could not be read (a column only the fit needs; a cell only the fit reads), which a run
+/// reports instead of a fit.
+pub fn read_trend_and_fit(path: &Path, selection: TrendRows, args: &FitArgs) -> Result<((Vec<TrendRow>, RowCounts), Result<FitInput>)> {
+    let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
+    let headers = reader.headers().map_err(|e| crate::error::Error::input(path, format!("cannot read the header: {e}")))?.clone();
+    let mut trend = TrendRowReader::new(path, selection, &headers)?;
+    let mut fit = FitRowReader::new(path, args, &headers);
+    for record in reader.records() {
+        let record = record.map_err(|e| crate::error::Error::input(path, format!("malformed CSV: {e}")))?;
+        trend.push(&record)?;
+        if let Ok(rows) = &mut fit
+            && let Err(e) = rows.push(&record)
+        {
+            fit = Err(e);
+        }
+    }
+    Ok((trend.finish(), fit.map(FitRowReader::finish)))
+}
+
 /// Draws the plots and writes `fit.json` into `out`.
 pub fn finish(
     out: &Path,
@@ -241,7 +263,7 @@ pub fn finish(
         min_particles: 1,
         final_only: false,
     };
-    let (rows, counts) = read_trend_rows(&fit_args.aggregates, TrendRows::EveryAnalysis)?;
+    let ((rows, counts), fit_input) = read_trend_and_fit(&fit_args.aggregates, TrendRows::EveryAnalysis, &fit_args)?;
     let columns = TrendColumns::of(&rows);
     let trend = RunTrend::from_columns(&columns, counts);
     let c_data = format!("aggregates >= {} particles, every analysis time", trend.min_particles);
@@ -255,7 +277,7 @@ pub fn finish(
         Ok(())
     };
     // The fit's rows read once: their counts explain a fit that cannot be made.
-    let fit = match read_fit_input(&fit_args.aggregates, &fit_args) {
+    let fit = match fit_input {
         Ok(input) if input.rows.used < 4 => {
             let reason = format!(
                 "not written: {} of {} aggregate rows usable ({} without a fractal dimension: fewer than {} particles or too compact a span); the fit needs at least 4",
@@ -317,5 +339,22 @@ mod tests {
         assert!(!dir.path().join("fit.json").exists());
         // The structure plots are drawn without a curve.
         assert!(ending.plots.iter().any(|p| p == "plots/external_vs_coordination.png"), "{:?}", ending.plots);
+    }
+
+    #[test]
+    fn one_read_gives_what_the_trend_and_the_fit_read_alone_and_keeps_the_trend_when_the_fit_fails() {
+        let dir = run_folder(&["1,0,40,2.1,1.5,10,40", "1,1,12,1.9,,4,12", "2,0,45,2.2,1.6,11,45", "2,1,12,1.9,,4,12"]);
+        let path = dir.path().join("aggregates.csv");
+        let args = FitArgs { aggregates: path.clone(), output: None, plot: None, primary_radius: None, dim: 2, min_particles: 1, final_only: false };
+        let (trend, fit) = read_trend_and_fit(&path, TrendRows::EveryAnalysis, &args).unwrap();
+        assert_eq!(trend, crate::simulation::trend::read_trend_rows(&path, TrendRows::EveryAnalysis).unwrap());
+        assert_eq!(fit.unwrap(), crate::simulation::fit::read_fit_input(&path, &args).unwrap());
+        // A time the trend only compares as text but the fit must read as a number.
+        let bad = run_folder(&["1,0,40,2.1,1.5,10,40", "late,1,45,2.2,1.6,11,45"]);
+        let path = bad.path().join("aggregates.csv");
+        let (trend, fit) = read_trend_and_fit(&path, TrendRows::EveryAnalysis, &FitArgs { aggregates: path.clone(), ..args }).unwrap();
+        assert_eq!((trend.0.len(), trend.1.analysis_times), (2, 2));
+        let err = fit.unwrap_err().to_string();
+        assert!(err.contains("line 3, column 't_s': 'late' is not a finite number"), "{err}");
     }
 }

@@ -145,67 +145,107 @@ pub fn read_trend_rows(path: &Path, selection: TrendRows) -> Result<(Vec<TrendRo
     let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
     let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
     let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
-    let column = |name: &str| {
-        headers.iter().position(|h| h == name).ok_or_else(|| Error::input(path, format!("missing column '{name}'")))
-    };
-    let [t, n, c, d, e, p] = [
-        column("t_s")?,
-        column("n_particles")?,
-        column("coordination_number")?,
-        column("fractal_dimension")?,
-        column("external_surface")?,
-        column("primary_surface")?,
-    ];
-    let mut counts = RowCounts { selection, ..RowCounts::default() };
-    let mut rows = Vec::new();
-    // (n_particles, C, external surface) as written, at the previous and the current time.
-    let (mut previous, mut current): (HashSet<[String; 3]>, HashSet<[String; 3]>) = Default::default();
-    let mut time: Option<String> = None;
+    let mut rows = TrendRowReader::new(path, selection, &headers)?;
     for record in reader.records() {
-        let record = record.map_err(|err| Error::input(path, format!("malformed CSV: {err}")))?;
-        counts.read += 1;
+        rows.push(&record.map_err(|err| Error::input(path, format!("malformed CSV: {err}")))?)?;
+    }
+    Ok(rows.finish())
+}
+
+/// [`read_trend_rows`] record by record, for a caller that reads the table once for several
+/// purposes (`crate::simulation::report::read_trend_and_fit`).
+pub struct TrendRowReader<'a> {
+    path: &'a Path,
+    headers: csv::StringRecord,
+    /// Columns t_s, n_particles, coordination_number, fractal_dimension, external_surface,
+    /// primary_surface.
+    columns: [usize; 6],
+    selection: TrendRows,
+    counts: RowCounts,
+    rows: Vec<TrendRow>,
+    /// (n_particles, C, external surface) as written, at the previous and the current time.
+    previous: HashSet<[String; 3]>,
+    current: HashSet<[String; 3]>,
+    time: Option<String>,
+}
+
+impl<'a> TrendRowReader<'a> {
+    /// Errors: a missing column, naming it.
+    pub fn new(path: &'a Path, selection: TrendRows, headers: &csv::StringRecord) -> Result<Self> {
+        let column = |name: &str| {
+            headers.iter().position(|h| h == name).ok_or_else(|| Error::input(path, format!("missing column '{name}'")))
+        };
+        let columns = [
+            column("t_s")?,
+            column("n_particles")?,
+            column("coordination_number")?,
+            column("fractal_dimension")?,
+            column("external_surface")?,
+            column("primary_surface")?,
+        ];
+        Ok(TrendRowReader {
+            path,
+            headers: headers.clone(),
+            columns,
+            selection,
+            counts: RowCounts { selection, ..RowCounts::default() },
+            rows: Vec::new(),
+            previous: HashSet::new(),
+            current: HashSet::new(),
+            time: None,
+        })
+    }
+
+    /// Takes the next record. Errors: a present cell that is not a finite number.
+    pub fn push(&mut self, record: &csv::StringRecord) -> Result<()> {
+        let [t, n, c, d, e, p] = self.columns;
+        self.counts.read += 1;
+        let line = self.counts.read + 1;
         let cell = |k: usize| record.get(k).unwrap_or("");
+        let (path, headers) = (self.path, &self.headers);
         let number = |k: usize| -> Result<Option<f64>> {
             match cell(k) {
                 "" => Ok(None),
                 text => match text.parse::<f64>() {
                     Ok(v) if v.is_finite() => Ok(Some(v)),
-                    _ => Err(Error::input(
-                        path,
-                        format!("line {}, column '{}': '{text}' is not a finite number", counts.read + 1, &headers[k]),
-                    )),
+                    _ => Err(Error::input(path, format!("line {line}, column '{}': '{text}' is not a finite number", &headers[k]))),
                 },
             }
         };
-        if time.as_deref() != Some(cell(t)) {
-            previous = std::mem::take(&mut current);
-            time = Some(cell(t).to_string());
-            counts.analysis_times += 1;
+        if self.time.as_deref() != Some(cell(t)) {
+            self.previous = std::mem::take(&mut self.current);
+            self.time = Some(cell(t).to_string());
+            self.counts.analysis_times += 1;
         }
         let key = [cell(n).to_string(), cell(c).to_string(), cell(e).to_string()];
-        let unchanged = selection == TrendRows::EveryAnalysis && previous.contains(&key);
-        current.insert(key);
+        let unchanged = self.selection == TrendRows::EveryAnalysis && self.previous.contains(&key);
+        self.current.insert(key);
         let (Some(external), Some(primary)) = (number(e)?, number(p)?) else {
-            counts.without_surface += 1;
-            continue;
+            self.counts.without_surface += 1;
+            return Ok(());
         };
-        let (Some(size), Some(coordination)) = (number(n)?, number(c)?) else { continue };
+        let (Some(size), Some(coordination)) = (number(n)?, number(c)?) else { return Ok(()) };
         if size < MIN_PARTICLES as f64 {
-            continue;
+            return Ok(());
         }
         if unchanged {
-            counts.unchanged += 1;
-            continue;
+            self.counts.unchanged += 1;
+            return Ok(());
         }
         if primary > 0.0 {
-            rows.push(TrendRow {
+            self.rows.push(TrendRow {
                 coordination_number: coordination,
                 fractal_dimension: number(d)?,
                 normalized_external_surface: external / primary,
             });
         }
+        Ok(())
     }
-    Ok((rows, counts))
+
+    /// The rows that go into the trend, and the counts.
+    pub fn finish(self) -> (Vec<TrendRow>, RowCounts) {
+        (self.rows, self.counts)
+    }
 }
 
 /// The trend of the run whose `aggregates.csv` is at `path`.

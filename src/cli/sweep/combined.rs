@@ -9,8 +9,9 @@ use crate::error::{Error, Result};
 use crate::files::{write_atomically, write_atomically_with};
 use crate::plots::report_page::{PointsTable, ReportPage};
 use crate::plots::study::{ScatterLabels, scatter_with_fit};
-use crate::simulation::fit::{FitArgs, fit_report, plot_against_structure, plot_fit_vs_data, structure_plots};
-use crate::simulation::trend::{RunTrend, TrendColumns, TrendRows, read_trend_rows};
+use crate::simulation::fit::{FitArgs, fit_input_report, plot_against_structure, plot_fit_vs_data, structure_plots};
+use crate::simulation::report::read_trend_and_fit;
+use crate::simulation::trend::{RunTrend, TrendColumns, TrendRows};
 
 /// Columns of `sweep.csv` after `point`, `folder` and the swept keys, each with the JSON pointer
 /// of its value in the point's summary.json.
@@ -227,14 +228,6 @@ fn write_tables_and_plots(sweep: &Sweep) -> Result<(Combined, PointsTable)> {
     }
     // The trend of S with C and D_f over the final aggregates (one row each), with binned means
     // and their intervals: trend.json, and the points of the two structure plots.
-    let (trend_rows, counts) = read_trend_rows(&agg_path, TrendRows::OnePerAggregate)?;
-    let columns = TrendColumns::of(&trend_rows);
-    let trend = RunTrend::from_columns(&columns, counts);
-    let json = serde_json::to_string_pretty(&trend).expect("the trend serializes");
-    write_atomically(&sweep.out.join("trend.json"), format!("{json}\n").as_bytes())?;
-    let c_data = format!("final aggregates >= {} particles", trend.min_particles);
-    let d_data = format!("final aggregates with a D_f (>= {} particles)", trend.min_particles_fractal_dimension);
-    let structure = structure_plots(&columns, &trend, [&c_data, &d_data]);
     let args = FitArgs {
         aggregates: agg_path,
         output: None,
@@ -244,7 +237,16 @@ fn write_tables_and_plots(sweep: &Sweep) -> Result<(Combined, PointsTable)> {
         min_particles: 1,
         final_only: false,
     };
-    let fit = match fit_report(&args) {
+    // One read of the table for both the trend and the fit.
+    let ((trend_rows, counts), fit_input) = read_trend_and_fit(&args.aggregates, TrendRows::OnePerAggregate, &args)?;
+    let columns = TrendColumns::of(&trend_rows);
+    let trend = RunTrend::from_columns(&columns, counts);
+    let json = serde_json::to_string_pretty(&trend).expect("the trend serializes");
+    write_atomically(&sweep.out.join("trend.json"), format!("{json}\n").as_bytes())?;
+    let c_data = format!("final aggregates >= {} particles", trend.min_particles);
+    let d_data = format!("final aggregates with a D_f (>= {} particles)", trend.min_particles_fractal_dimension);
+    let structure = structure_plots(&columns, &trend, [&c_data, &d_data]);
+    let fit = match fit_input.and_then(|input| fit_input_report(&args, input)) {
         Ok((report, observations, best)) => {
             let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
             write_atomically(&sweep.out.join("fit.json"), format!("{json}\n").as_bytes())?;
