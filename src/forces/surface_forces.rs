@@ -283,8 +283,9 @@ impl EncounterCounts {
 /// The implicit bond solve's counts over a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BondSolveCounts {
-    /// Steps whose Gauss-Seidel sweeps stopped (at [`MAX_BOND_SWEEPS`], or stalled) before
-    /// converging; each then gets the normal projection (`normal_projection`).
+    /// Steps on which the Gauss-Seidel sweeps of some island stopped (at [`MAX_BOND_SWEEPS`], or
+    /// stalled) before converging; those islands then get the normal projection
+    /// (`normal_projection`).
     pub steps_unconverged: u64,
     /// Sweeps over all steps, counting each step's slowest island (its constraints joined
     /// through shared particles, swept to their own convergence: `sweep_islands`).
@@ -835,50 +836,13 @@ impl SurfaceForces {
         }
         // Each island of constraints (joined through shared particles) swept to its own
         // convergence (`sweep_islands`).
-        let n_bonds = self.bonds.len();
         self.islands.group(self.radii.len(), self.bonds.iter().chain(&self.guards).map(|b| (b.i, b.j)));
         let (mut converged, mut most_sweeps) = (true, 0);
         self.projected.clear();
         self.projected.resize(self.bonds.len() + self.guards.len(), false);
         for island in 0..self.islands.len() {
             let members = self.islands.members(island);
-            let (mut best, mut stalled, mut done) = (f64::INFINITY, 0, false);
-            let mut sweeps = 0;
-            while sweeps < MAX_BOND_SWEEPS {
-                sweeps += 1;
-                let mut largest = 0.0f64;
-                for &c in members {
-                    let c = c as usize;
-                    let b = if c < n_bonds { &mut self.bonds[c] } else { &mut self.guards[c - n_bonds] };
-                    let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
-                    if length == 0.0 {
-                        continue;
-                    }
-                    let total = b.force_for(length + b.force * mobility, mobility);
-                    let delta = total - b.force;
-                    if delta != 0.0 {
-                        b.force = total;
-                        largest = largest.max(delta.abs() * mobility / b.bond_gap);
-                        apply(b, delta, &end, motion);
-                    }
-                    if b.sticks && (mu > 0.0 || mu_r > 0.0 || b.elastic.is_some()) {
-                        largest = largest.max(hold_tangential(b, mu, mu_r, steps, rotation_steps, dt, motion));
-                    }
-                }
-                if largest <= BOND_TOLERANCE {
-                    done = true;
-                    break;
-                }
-                // A solve that stopped improving will not converge: stop it (see STALLED_SWEEPS).
-                if largest < STALL_RATIO * best {
-                    (best, stalled) = (largest, 0);
-                } else {
-                    stalled += 1;
-                    if stalled == STALLED_SWEEPS {
-                        break;
-                    }
-                }
-            }
+            let (sweeps, done) = sweep_island((&mut self.bonds, &mut self.guards), members, (mu, mu_r), (steps, rotation_steps), dt, motion);
             converged &= done;
             most_sweeps = most_sweeps.max(sweeps);
             if !done {
@@ -1251,6 +1215,61 @@ impl HasPairHistory for SurfaceForces {
 
 /// Name of the surface forces' [`PairHistory`].
 pub const BOND_HISTORY: &str = "surface_forces.bonds";
+
+/// Projected Gauss-Seidel sweeps over one island's constraints (`members`: indices into the
+/// bonds, then the guards), each correcting its normal force and, on a sticking bond with
+/// friction or rolling resistance, its tangential ones, until no correction moves its pair by
+/// more than [`BOND_TOLERANCE`] x its bond gap, the sweeps stall ([`STALLED_SWEEPS`]) or
+/// [`MAX_BOND_SWEEPS`] are done. Returns the sweeps made and whether they converged.
+fn sweep_island(
+    (bonds, guards): (&mut [Bond], &mut [Bond]),
+    members: &[u32],
+    (mu, mu_r): (f64, f64),
+    (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
+    dt: f64,
+    motion: &mut StepMotion,
+) -> (usize, bool) {
+    let n_bonds = bonds.len();
+    let (mut best, mut stalled) = (f64::INFINITY, 0);
+    for sweep in 1..=MAX_BOND_SWEEPS {
+        let mut largest = 0.0f64;
+        for &c in members {
+            let c = c as usize;
+            let b = if c < n_bonds { &mut bonds[c] } else { &mut guards[c - n_bonds] };
+            let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
+            if length == 0.0 {
+                continue;
+            }
+            let total = b.force_for(length + b.force * mobility, mobility);
+            let delta = total - b.force;
+            if delta != 0.0 {
+                b.force = total;
+                largest = largest.max(delta.abs() * mobility / b.bond_gap);
+                // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
+                let f = end * (delta / length);
+                let (i, j) = (b.i as usize, b.j as usize);
+                motion.push(i, f, &steps[i], dt);
+                motion.push(j, -f, &steps[j], dt);
+            }
+            if b.sticks && (mu > 0.0 || mu_r > 0.0 || b.elastic.is_some()) {
+                largest = largest.max(hold_tangential(b, mu, mu_r, steps, rotation_steps, dt, motion));
+            }
+        }
+        if largest <= BOND_TOLERANCE {
+            return (sweep, true);
+        }
+        // A solve that stopped improving will not converge: stop it (see STALLED_SWEEPS).
+        if largest < STALL_RATIO * best {
+            (best, stalled) = (largest, 0);
+        } else {
+            stalled += 1;
+            if stalled == STALLED_SWEEPS {
+                return (sweep, false);
+            }
+        }
+    }
+    (MAX_BOND_SWEEPS, false)
+}
 
 /// A constrained pair's mobility along its line (the sum of the two particles' displacement per
 /// force, m/N), its end-of-step offset and centre distance. Exact, so tangential motion (noise,
