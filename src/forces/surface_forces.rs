@@ -785,13 +785,6 @@ impl SurfaceForces {
         motion: &mut StepMotion,
         rng: &mut dyn rand::Rng,
     ) {
-        let apply = |b: &Bond, delta: f64, end: &Vec3, motion: &mut StepMotion| {
-            let (i, j) = (b.i as usize, b.j as usize);
-            // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
-            let f = end * (delta / end.norm());
-            motion.push(i, f, &steps[i], dt);
-            motion.push(j, -f, &steps[j], dt);
-        };
         // Watched pairs (all contacts taken here) that the free step would overlap get a guard.
         for &(k, d) in &self.watch {
             let (i, j) = self.neighbours[k as usize];
@@ -832,7 +825,7 @@ impl SurfaceForces {
                 continue;
             }
             b.force = last.min(b.strength);
-            apply(b, b.force, &end, motion);
+            pull(b, b.force, &end, steps, dt, motion);
         }
         // Each island of constraints (joined through shared particles) swept to its own
         // convergence (`sweep_islands`).
@@ -874,7 +867,7 @@ impl SurfaceForces {
                     let delta = (length - b.min_length) / mobility;
                     b.force += delta;
                     deepest = deepest.max((b.min_length - length) / b.bond_gap);
-                    apply(b, delta, &end, motion);
+                    pull(b, delta, &end, steps, dt, motion);
                 }
                 if deepest <= BOND_TOLERANCE {
                     break;
@@ -1245,11 +1238,7 @@ fn sweep_island(
             if delta != 0.0 {
                 b.force = total;
                 largest = largest.max(delta.abs() * mobility / b.bond_gap);
-                // Cohesion along the end-of-step line of centres: shortens it by delta (ai + aj).
-                let f = end * (delta / length);
-                let (i, j) = (b.i as usize, b.j as usize);
-                motion.push(i, f, &steps[i], dt);
-                motion.push(j, -f, &steps[j], dt);
+                pull(b, delta, &end, steps, dt, motion);
             }
             if b.sticks && (mu > 0.0 || mu_r > 0.0 || b.elastic.is_some()) {
                 largest = largest.max(hold_tangential(b, mu, mu_r, steps, rotation_steps, dt, motion));
@@ -1269,6 +1258,15 @@ fn sweep_island(
         }
     }
     (MAX_BOND_SWEEPS, false)
+}
+
+/// Adds the cohesive force `delta` (N; negative pushes) of bond `b` along its end-of-step line of
+/// centres `end`, on i and its opposite on j: it shortens the centre distance by delta (ai + aj).
+fn pull(b: &Bond, delta: f64, end: &Vec3, steps: &[LangevinStep], dt: f64, motion: &mut StepMotion) {
+    let (i, j) = (b.i as usize, b.j as usize);
+    let f = end * (delta / end.norm());
+    motion.push(i, f, &steps[i], dt);
+    motion.push(j, -f, &steps[j], dt);
 }
 
 /// A constrained pair's mobility along its line (the sum of the two particles' displacement per
