@@ -17,6 +17,7 @@ use serde::Serialize;
 
 use crate::analysis::fit::{HingeFit, ModelFit, Observation, Predictor, best_fit, fit_all, fit_hinge};
 use crate::error::{Error, Result};
+use crate::simulation::trend::AggregatesTable;
 use crate::analysis::trend::MeanBin;
 use crate::plots::render::PlotFiles;
 use crate::plots::study::{BinnedMeans, FitCurve, ScatterLabels, scatter_with_fit, scatter_with_fit_and_means};
@@ -126,13 +127,9 @@ struct Columns {
 /// Reads and normalizes `path`. Bad input (missing column, non-numeric or non-finite cell, bad
 /// flag) is an [`Error::Input`] naming the file, line and column.
 pub fn read_fit_input(path: &Path, args: &FitArgs) -> Result<FitInput> {
-    let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
-    let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
-    let mut rows = FitRowReader::new(path, args, &headers)?;
-    for record in reader.records() {
-        rows.push(&record.map_err(|e| Error::input(path, format!("malformed CSV: {e}")))?)?;
-    }
+    let table = AggregatesTable::open(path)?;
+    let mut rows = FitRowReader::new(path, args, &table.headers)?;
+    table.for_each(|record| rows.push(record))?;
     Ok(rows.finish())
 }
 

@@ -9,7 +9,7 @@ use crate::analysis::population::{Population, PopulationTotals, primary_surface}
 use crate::plots::report_page::{ReportPage, ViewedAggregate, flatten_json};
 use crate::plots::shaded_view::{ShadedAggregate, draw_shaded};
 use crate::simulation::fit::{FitArgs, FitInput, FitRowReader, fit_input_report, plot_against_structure, plot_fit_vs_data, structure_plots};
-use crate::simulation::trend::{RowCounts, RunTrend, TrendColumns, TrendRow, TrendRowReader, TrendRows};
+use crate::simulation::trend::{AggregatesTable, RowCounts, RunTrend, TrendColumns, TrendRow, TrendRowReader, TrendRows};
 use crate::error::Result;
 use crate::theory::dlvo::{PairContext, dlvo_report};
 use crate::files::write_atomically;
@@ -184,20 +184,18 @@ pub fn write_report(
 /// could not be read (a column only the fit needs; a cell only the fit reads), which a run
 /// reports instead of a fit.
 pub fn read_trend_and_fit(path: &Path, selection: TrendRows, args: &FitArgs) -> Result<((Vec<TrendRow>, RowCounts), Result<FitInput>)> {
-    let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
-    let headers = reader.headers().map_err(|e| crate::error::Error::input(path, format!("cannot read the header: {e}")))?.clone();
-    let mut trend = TrendRowReader::new(path, selection, &headers)?;
-    let mut fit = FitRowReader::new(path, args, &headers);
-    for record in reader.records() {
-        let record = record.map_err(|e| crate::error::Error::input(path, format!("malformed CSV: {e}")))?;
-        trend.push(&record)?;
+    let table = AggregatesTable::open(path)?;
+    let mut trend = TrendRowReader::new(path, selection, &table.headers)?;
+    let mut fit = FitRowReader::new(path, args, &table.headers);
+    table.for_each(|record| {
+        trend.push(record)?;
         if let Ok(rows) = &mut fit
-            && let Err(e) = rows.push(&record)
+            && let Err(e) = rows.push(record)
         {
             fit = Err(e);
         }
-    }
+        Ok(())
+    })?;
     Ok((trend.finish(), fit.map(FitRowReader::finish)))
 }
 
@@ -269,42 +267,32 @@ pub fn finish(
     let c_data = format!("aggregates >= {} particles, every analysis time", trend.min_particles);
     let d_data = format!("aggregates with a D_f (>= {} particles), every analysis time", trend.min_particles_fractal_dimension);
     let structure = structure_plots(&columns, &trend, [&c_data, &d_data]);
-    // Without a fit, the structure plots are drawn without a curve.
-    let unfitted = |files: &mut Vec<PlotFiles>| -> Result<()> {
-        if !columns.c.is_empty() {
-            files.extend(plot_against_structure(&dir, &structure, None)?);
-        }
-        Ok(())
-    };
     // The fit's rows read once: their counts explain a fit that cannot be made.
-    let fit = match fit_input {
-        Ok(input) if input.rows.used < 4 => {
-            let reason = format!(
-                "not written: {} of {} aggregate rows usable ({} without a fractal dimension: fewer than {} particles or too compact a span); the fit needs at least 4",
-                input.rows.used,
-                input.rows.read,
-                input.rows.skipped_empty,
-                crate::analysis::fractal::MIN_PARTICLES_FOR_DIMENSION
-            );
-            unfitted(&mut files)?;
-            reason
+    let fitted = match fit_input {
+        Ok(input) if input.rows.used < 4 => Err(format!(
+            "not written: {} of {} aggregate rows usable ({} without a fractal dimension: fewer than {} particles or too compact a span); the fit needs at least 4",
+            input.rows.used,
+            input.rows.read,
+            input.rows.skipped_empty,
+            crate::analysis::fractal::MIN_PARTICLES_FOR_DIMENSION
+        )),
+        Ok(input) => fit_input_report(&fit_args, input).map_err(|e| format!("not written: {e}")),
+        Err(e) => Err(format!("not written: {e}")),
+    };
+    let fit = match fitted {
+        Ok((report, observations, best)) => {
+            let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
+            write_atomically(&out.join("fit.json"), format!("{json}\n").as_bytes())?;
+            files.push(plot_fit_vs_data(&dir, &observations, &best)?);
+            files.extend(plot_against_structure(&dir, &structure, Some((&observations, &best)))?);
+            format!("fit.json (best form {}, {} rows)", report.best_model, report.rows.used)
         }
-        Ok(input) => match fit_input_report(&fit_args, input) {
-            Ok((report, observations, best)) => {
-                let json = serde_json::to_string_pretty(&report).expect("the fit serializes");
-                write_atomically(&out.join("fit.json"), format!("{json}\n").as_bytes())?;
-                files.push(plot_fit_vs_data(&dir, &observations, &best)?);
-                files.extend(plot_against_structure(&dir, &structure, Some((&observations, &best)))?);
-                format!("fit.json (best form {}, {} rows)", report.best_model, report.rows.used)
+        Err(reason) => {
+            // Draw what there is, without a curve.
+            if !columns.c.is_empty() {
+                files.extend(plot_against_structure(&dir, &structure, None)?);
             }
-            Err(e) => {
-                unfitted(&mut files)?;
-                format!("not written: {e}")
-            }
-        },
-        Err(e) => {
-            unfitted(&mut files)?;
-            format!("not written: {e}")
+            reason
         }
     };
     let relative = |p: &Path| p.strip_prefix(out).unwrap_or(p).display().to_string();

@@ -142,14 +142,35 @@ pub struct RowCounts {
 /// The rows of an aggregates table (a run's `aggregates.csv`, a sweep's `final_aggregates.csv`)
 /// that go into the trend, and the counts.
 pub fn read_trend_rows(path: &Path, selection: TrendRows) -> Result<(Vec<TrendRow>, RowCounts)> {
-    let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
-    let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
-    let mut rows = TrendRowReader::new(path, selection, &headers)?;
-    for record in reader.records() {
-        rows.push(&record.map_err(|err| Error::input(path, format!("malformed CSV: {err}")))?)?;
-    }
+    let table = AggregatesTable::open(path)?;
+    let mut rows = TrendRowReader::new(path, selection, &table.headers)?;
+    table.for_each(|record| rows.push(record))?;
     Ok(rows.finish())
+}
+
+/// An aggregates table (CSV, cells trimmed) opened within the table bound, its header read;
+/// errors name the file.
+pub struct AggregatesTable<'a> {
+    path: &'a Path,
+    reader: csv::Reader<crate::files::BoundedReader>,
+    pub headers: csv::StringRecord,
+}
+
+impl<'a> AggregatesTable<'a> {
+    pub fn open(path: &'a Path) -> Result<Self> {
+        let file = crate::files::open_bounded(path, crate::files::MAX_TABLE_BYTES, "give an aggregates table (CSV)")?;
+        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(file);
+        let headers = reader.headers().map_err(|e| Error::input(path, format!("cannot read the header: {e}")))?.clone();
+        Ok(AggregatesTable { path, reader, headers })
+    }
+
+    /// Hands every record to `take`, stopping at its first error or a malformed record.
+    pub fn for_each(mut self, mut take: impl FnMut(&csv::StringRecord) -> Result<()>) -> Result<()> {
+        for record in self.reader.records() {
+            take(&record.map_err(|e| Error::input(self.path, format!("malformed CSV: {e}")))?)?;
+        }
+        Ok(())
+    }
 }
 
 /// [`read_trend_rows`] record by record, for a caller that reads the table once for several
