@@ -127,19 +127,17 @@ def main():
     for n, g in history:
         by_size.setdefault(n, []).append(math.log(g))
     sizes = sorted(by_size)
+    mean_log_rg = {n: sum(v) / len(v) for n, v in by_size.items()}
     print("N, clusters, mean R_g/a, local D_f (from N/2)")
     for k, n in enumerate(sizes):
-        mean = sum(by_size[n]) / len(by_size[n])
         local = ""
         if k > 0:
-            previous = sum(by_size[sizes[k - 1]]) / len(by_size[sizes[k - 1]])
-            local = f"{math.log(n / sizes[k - 1]) / (mean - previous):.4f}"
-        print(f"{n}, {len(by_size[n])}, {math.exp(mean):.4f}, {local}")
-    levels = np.array([(sum(by_size[n]) / len(by_size[n]), math.log(n)) for n in sizes if n >= 64])
+            local = f"{math.log(n / sizes[k - 1]) / (mean_log_rg[n] - mean_log_rg[sizes[k - 1]]):.4f}"
+        print(f"{n}, {len(by_size[n])}, {math.exp(mean_log_rg[n]):.4f}, {local}")
+    levels = np.array([(mean_log_rg[n], math.log(n)) for n in sizes if n >= 64])
     if len(levels) >= 2:
         slope, intercept = np.polyfit(levels[:, 0], levels[:, 1], 1)
         print(f"fit over the level means of 64-{sizes[-1]}: D_f {slope:.4f}, k_f {math.exp(intercept):.4f}")
-
 
 if __name__ == "__main__":
     main()
