@@ -10,9 +10,11 @@
 //!   friction, rolling and twisting resistance;
 //! - else Rapier's constraint takes every pair.
 //!
-//! Walls are always Rapier's. Today the rule gives one solver to every pair of a scene; the
-//! routing is per species pair so that a scene can mix them once the step can (a pair's solver
-//! then follows its species, with no other change to the callers).
+//! Walls (the box faces of a walled scene) are the bond solve's when it takes every particle
+//! pair, as constraints of the same solve ([`crate::forces::plane_walls`]): particles then need
+//! no Rapier collider at all. Otherwise they are Rapier's. Today the rule gives one solver to
+//! every pair of a scene; the routing is per species pair so that a scene can mix them once the
+//! step can (a pair's solver then follows its species, with no other change to the callers).
 
 use crate::scene::interactions::pair_index;
 
@@ -60,7 +62,8 @@ impl ContactRouting {
             ContactSolver::Rapier
         };
         let n_pairs = n_species * (n_species + 1) / 2;
-        ContactRouting { n_species, pairs: vec![solver; n_pairs], walls: walls.then_some(ContactSolver::Rapier) }
+        let wall_solver = if solver == ContactSolver::BondSolve { ContactSolver::BondSolve } else { ContactSolver::Rapier };
+        ContactRouting { n_species, pairs: vec![solver; n_pairs], walls: walls.then_some(wall_solver) }
     }
 
     /// The solver of contacts between species `a` and `b`.
@@ -83,9 +86,9 @@ impl ContactRouting {
         self.pairs.iter().all(|&s| s == solver)
     }
 
-    /// Whether particles need Rapier colliders: for Rapier's particle pairs or for walls.
+    /// Whether particles need Rapier colliders: for Rapier's particle pairs or for Rapier's walls.
     pub fn colliders(&self) -> bool {
-        self.rapier_pairs() || self.walls.is_some()
+        self.rapier_pairs() || self.walls == Some(ContactSolver::Rapier)
     }
 
     /// One line for people: `a-b: solver, ...; walls: solver`, species named by `names`.
@@ -115,12 +118,16 @@ mod tests {
         let bonds = ContactRouting::decide(3, false, true, false);
         assert_eq!(bonds.pair(2, 0), ContactSolver::BondSolve);
         assert!(!bonds.colliders(), "no Rapier pair and no wall: no collider");
-        let rapier = ContactRouting::decide(1, false, false, false);
+        let walled_bonds = ContactRouting::decide(2, false, true, true);
+        assert_eq!(walled_bonds.walls(), Some(ContactSolver::BondSolve));
+        assert!(!walled_bonds.colliders(), "walls in the bond solve: no collider");
+        let rapier = ContactRouting::decide(1, false, false, true);
         assert!(rapier.rapier_pairs() && rapier.colliders());
+        assert_eq!(rapier.walls(), Some(ContactSolver::Rapier), "Rapier's pairs keep Rapier's walls");
         let names = vec!["cells".to_string(), "clay".to_string()];
         assert_eq!(
-            ContactRouting::decide(2, false, true, true).describe(&names),
-            "cells-cells: bond_solve, cells-clay: bond_solve, clay-clay: bond_solve; walls: rapier"
+            walled_bonds.describe(&names),
+            "cells-cells: bond_solve, cells-clay: bond_solve, clay-clay: bond_solve; walls: bond_solve"
         );
     }
 }

@@ -11,6 +11,7 @@ mod bond_solve;
 mod branch_mobility;
 mod gravity;
 mod normal_projection;
+pub mod plane_walls;
 mod sweep_islands;
 pub mod elastic_rolling;
 pub mod rolling;

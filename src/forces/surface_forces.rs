@@ -59,6 +59,7 @@
 use rayon::prelude::*;
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
 use super::sweep_islands::SweepIslands;
+use super::plane_walls::{PlaneWalls, WALL_GAP, WallGuard};
 use super::normal_projection::{Constraints, PROJECTION_TOLERANCE, ProjectionScratch, project_normals};
 use super::elastic_rolling::{ElasticRolling, RollingBonds};
 use crate::theory::dlvo::{Attraction, DlvoPair, fuchs_stability_ratio};
@@ -360,6 +361,9 @@ pub struct SurfaceForces {
     judgements: Vec<SpeciesJudgement>,
     /// Elastic-plastic rolling of the bonds, when the scene asks for it.
     rolling_bonds: Option<RollingBonds>,
+    /// Plane walls solved here ([`Self::set_walls`]), and this step's wall guards.
+    walls: Option<PlaneWalls>,
+    wall_guards: Vec<WallGuard>,
 }
 
 /// How the step treats one species pair's barrier, for the start of a run.
@@ -522,6 +526,8 @@ impl SurfaceForces {
             counts: EncounterCounts::default(),
             judgements,
             rolling_bonds: None,
+            walls: None,
+            wall_guards: Vec::new(),
         })
     }
 
@@ -586,6 +592,17 @@ impl SurfaceForces {
     /// world then leaves particle pairs out of Rapier (no narrow phase, no periodic ghosts).
     pub fn take_all_contacts(&mut self) {
         self.owns_contacts = true;
+    }
+
+    /// Solves the particle-wall contacts of `walls` with the bonds ([`super::plane_walls`]):
+    /// for an engine that takes every particle contact, so that Rapier has nothing to solve.
+    pub fn set_walls(&mut self, walls: PlaneWalls) {
+        self.walls = Some(walls);
+    }
+
+    /// Whether the walls' contacts are solved here.
+    pub fn owns_walls(&self) -> bool {
+        self.walls.is_some()
     }
 
     /// Whether this engine takes every particle contact.
@@ -829,13 +846,16 @@ impl SurfaceForces {
         }
         // Each island of constraints (joined through shared particles) swept to its own
         // convergence (`sweep_islands`).
-        self.islands.group(self.radii.len(), self.bonds.iter().chain(&self.guards).map(|b| (b.i, b.j)));
+        // A wall guard joins its particle's island.
+        let pairs = self.bonds.iter().chain(&self.guards).map(|b| (b.i, b.j));
+        self.islands.group(self.radii.len(), pairs.chain(self.wall_guards.iter().map(|w| (w.i, w.i))));
         let (mut converged, mut most_sweeps) = (true, 0);
         self.projected.clear();
-        self.projected.resize(self.bonds.len() + self.guards.len(), false);
+        self.projected.resize(self.bonds.len() + self.guards.len() + self.wall_guards.len(), false);
         for island in 0..self.islands.len() {
             let members = self.islands.members(island);
-            let (sweeps, done) = sweep_island((&mut self.bonds, &mut self.guards), members, (mu, mu_r), (steps, rotation_steps), dt, motion);
+            let constraints = (&mut self.bonds[..], &mut self.guards[..], &mut self.wall_guards[..]);
+            let (sweeps, done) = sweep_island(constraints, members, (mu, mu_r), (steps, rotation_steps), dt, motion);
             converged &= done;
             most_sweeps = most_sweeps.max(sweeps);
             if !done {
@@ -854,7 +874,8 @@ impl SurfaceForces {
             // leave pairs overlapping, by tens of nm: sweeps of non-penetration alone, which
             // spheres can always meet, then push every constrained pair back out to contact,
             // and its bonds close over the next steps.
-            let done = project_normals(Constraints { bonds: &self.bonds, guards: &self.guards, taken: Some(&self.projected) }, steps, dt, motion, &mut self.projection);
+            let taken = &self.projected[..self.bonds.len() + self.guards.len()];
+            let done = project_normals(Constraints { bonds: &self.bonds, guards: &self.guards, taken: Some(taken) }, steps, dt, motion, &mut self.projection);
             self.solve_counts.projection_iterations += done.cg as u64;
             self.solve_counts.projections_left_violated += u64::from(done.worst > PROJECTION_TOLERANCE);
             for _ in 0..MAX_BOND_SWEEPS {
@@ -868,6 +889,13 @@ impl SurfaceForces {
                     b.force += delta;
                     deepest = deepest.max((b.min_length - length) / b.bond_gap);
                     pull(b, delta, &end, steps, dt, motion);
+                }
+                for w in &mut self.wall_guards {
+                    let depth = w.radius - w.end_distance(motion.handed, dt);
+                    if depth > 0.0 {
+                        deepest = deepest.max(depth / WALL_GAP);
+                        w.hold_normal(steps, dt, motion);
+                    }
                 }
                 if deepest <= BOND_TOLERANCE {
                     break;
@@ -1071,6 +1099,12 @@ impl ForceModel for SurfaceForces {
         }
         self.bonds.clear();
         self.guards.clear();
+        self.wall_guards.clear();
+        if let Some(walls) = &self.walls {
+            // Every wall a particle's step may reach: the most the drift check lets it move.
+            let (radii, noise) = (&self.radii, &self.displacement_noise);
+            walls.guards(ctx.positions, radii, |k| WATCH_DRIFT_FRACTION * radii[k] + 8.0 * noise[k], &mut self.wall_guards);
+        }
         self.watch.clear();
         self.zone_watch.clear();
         self.slot.clear();
@@ -1210,24 +1244,29 @@ impl HasPairHistory for SurfaceForces {
 pub const BOND_HISTORY: &str = "surface_forces.bonds";
 
 /// Projected Gauss-Seidel sweeps over one island's constraints (`members`: indices into the
-/// bonds, then the guards), each correcting its normal force and, on a sticking bond with
+/// bonds, then the guards, then the wall guards), each correcting its normal force and, on a sticking bond with
 /// friction or rolling resistance, its tangential ones, until no correction moves its pair by
 /// more than [`BOND_TOLERANCE`] x its bond gap, the sweeps stall ([`STALLED_SWEEPS`]) or
 /// [`MAX_BOND_SWEEPS`] are done. Returns the sweeps made and whether they converged.
 fn sweep_island(
-    (bonds, guards): (&mut [Bond], &mut [Bond]),
+    (bonds, guards, walls): (&mut [Bond], &mut [Bond], &mut [WallGuard]),
     members: &[u32],
     (mu, mu_r): (f64, f64),
     (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
     dt: f64,
     motion: &mut StepMotion,
 ) -> (usize, bool) {
-    let n_bonds = bonds.len();
+    let (n_bonds, n_pairs) = (bonds.len(), bonds.len() + guards.len());
     let (mut best, mut stalled) = (f64::INFINITY, 0);
     for sweep in 1..=MAX_BOND_SWEEPS {
         let mut largest = 0.0f64;
         for &c in members {
             let c = c as usize;
+            if c >= n_pairs {
+                let w = &mut walls[c - n_pairs];
+                largest = largest.max(w.hold_normal(steps, dt, motion)).max(w.hold_friction(mu, steps, rotation_steps, dt, motion));
+                continue;
+            }
             let b = if c < n_bonds { &mut bonds[c] } else { &mut guards[c - n_bonds] };
             let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
             if length == 0.0 {

@@ -4,6 +4,7 @@
 
 use super::*;
 use crate::forces::elastic_rolling::ElasticRolling;
+use crate::forces::plane_walls::PlaneWalls;
 
 impl World {
     /// Builds the world of a resolved scene, placing particles at random without overlap.
@@ -97,6 +98,10 @@ impl World {
                 if routing.all_pairs(ContactSolver::BondSolve) {
                     surface.take_all_contacts();
                 }
+                if routing.walls() == Some(ContactSolver::BondSolve)
+                    && let Some(walls) = PlaneWalls::of_box(&sim_box, planar) {
+                    surface.set_walls(walls);
+                }
             }
         }
         // Without Rapier's particle pairs and without walls a particle needs no collider (Rapier
@@ -118,7 +123,7 @@ impl World {
             );
             bodies.push(insert_particle(&mut physics, body.linvel(to_rapier(&v0)), collider, colliders));
         }
-        if scene.domain.boundary == Boundary::Walls {
+        if routing.walls() == Some(ContactSolver::Rapier) {
             add_walls(&mut physics, &sim_box, planar, r_max, scene);
         }
 

@@ -178,7 +178,7 @@ impl World {
             physics.bodies[h].set_rotation(self.orientations[i], false);
             bodies.push(h);
         }
-        if self.scene.domain.boundary == crate::scene::Boundary::Walls {
+        if self.routing.walls() == Some(crate::engine::contacts::ContactSolver::Rapier) {
             let r_max = self.radii.iter().copied().fold(0.0, f64::max);
             super::add_walls(&mut physics, &self.sim_box, self.planar, r_max, &self.scene);
         }
@@ -532,12 +532,14 @@ mod tests {
     #[test]
     fn a_rebuild_keeps_who_solves_the_contacts() {
         // Every pair attracts: the surface forces take all contacts, and in a periodic box the
-        // particles have no Rapier collider, before and after a rebuild. With walls they have
-        // one (for the walls), and still no particle pair reaches Rapier's solver.
-        for (boundary, colliders) in [("periodic", 0), ("walls", 30)] {
+        // particles have no Rapier collider, before and after a rebuild; with walls too (the
+        // walls are constraints of the bond solve, and Rapier has no wall collider either).
+        for (boundary, colliders) in [("periodic", 0), ("walls", 0)] {
             let scene = attracting_scene(30, 0.2, &format!("[domain]\nplanar = true\nboundary = \"{boundary}\""));
             let mut world = World::new(&scene, Path::new("s.toml")).unwrap();
             assert!(world.surface.as_ref().unwrap().owns_contacts());
+            assert_eq!(world.surface.as_ref().unwrap().owns_walls(), boundary == "walls");
+            assert_eq!(world.physics.colliders.len(), 0, "{boundary}: no collider at all");
             let particle_colliders = |w: &World| w.physics.colliders.iter().filter(|(_, c)| c.user_data != u128::MAX).count();
             let groups = |w: &World| {
                 w.physics.colliders.iter().filter(|(_, c)| c.user_data != u128::MAX).map(|(_, c)| c.collision_groups()).collect::<Vec<_>>()
@@ -550,9 +552,14 @@ mod tests {
             assert!(before.iter().all(|g| *g == super::super::particle_groups(true)), "{boundary}: particles pair in Rapier");
         }
         // The guards are inelastic: with a restitution, Rapier keeps the particle pairs.
-        let scene = attracting_scene(30, 0.2, "[domain]\nplanar = true\n[contact]\nrestitution = 0.5");
-        let world = World::new(&scene, Path::new("s.toml")).unwrap();
-        assert!(!world.surface.as_ref().unwrap().owns_contacts());
+        // With walls, Rapier then keeps the walls too: 30 particle colliders and 4 walls.
+        let scene = attracting_scene(30, 0.2, "[domain]\nplanar = true\nboundary = \"walls\"\n[contact]\nrestitution = 0.5");
+        let mut world = World::new(&scene, Path::new("s.toml")).unwrap();
+        assert!(!world.surface.as_ref().unwrap().owns_contacts() && !world.surface.as_ref().unwrap().owns_walls());
         assert!(world.rapier_pairs());
+        for _ in 0..2 {
+            assert_eq!(world.physics.colliders.len(), 34);
+            world.rebuild_physics();
+        }
     }
 }
