@@ -1,9 +1,10 @@
 //! The step of surface-force scenes by who solves their contacts (issue 17 item 1): 1e4 spheres
 //! at 1 %, `dt = "auto"`, in a periodic box and between walls, with every pair attracting and
 //! with mixed charge (a lognormal population of cells at -18 mV with larger clay particles at
-//! +20 mV, 50 mM, gravity on), each from a dilute start.
+//! +20 mV, 50 mM, gravity on) between walls and in a cylindrical vessel (Rapier's colliders),
+//! each from a dilute start.
 //!
-//! The cases' blocks alternate (a, b, c, a, b, c, ...) so that a load that comes and goes on a
+//! The cases' blocks alternate (a, b, c, d, a, b, ...) so that a load that comes and goes on a
 //! shared machine falls on all of them; each line quotes the median over blocks of the cost per
 //! particle-step and its split (forces and bond solve / Langevin / Rapier / read-back / images).
 //!
@@ -48,14 +49,14 @@ fn adhesive(n: usize, boundary: &str) -> ResolvedScene {
 
 /// The mixture of issue 17: lognormal cells (median 0.5 um) at -18 mV, 4 % of the particles clay
 /// of 1 um at +20 mV, 50 mM, walls, gravity. Cells repel cells and clay clay; cells and clay attract.
-fn mixture(n: usize) -> ResolvedScene {
+fn mixture(n: usize, boundary: &str) -> ResolvedScene {
     let l = edge(n) * 1.1;
     let clay = n / 25;
     let cells = n - clay;
     resolve(&format!(
         "[[species]]\nname = \"cells\"\ncount = {cells}\nradius = {{ distribution = \"lognormal\", median = 0.5e-6, sigma = 0.2 }}\ndensity = 1050.0\n\
          [[species]]\nname = \"clay\"\ncount = {clay}\nradius = 1e-6\ndensity = 2650.0\n\
-         [domain]\nboundary = \"walls\"\nsize = [{l:e}, {l:e}, {l:e}]\n\
+         [domain]\nboundary = \"{boundary}\"\nsize = [{l:e}, {l:e}, {l:e}]\n\
          [chemistry]\nionic_strength_mol_per_l = 0.05\n[chemistry.species.cells]\nzeta = -0.018\n[chemistry.species.clay]\nzeta = 0.020\n\
          [interactions]\n[run]\ndt = \"auto\"\nduration = 1.0\nseed = 1\n"
     ))
@@ -75,7 +76,8 @@ fn main() {
     let scenes = [
         ("periodic_adhesive", adhesive(n, "periodic")),
         ("walled_adhesive", adhesive(n, "walls")),
-        ("walled_mixed_charge", mixture(n)),
+        ("walled_mixed_charge", mixture(n, "walls")),
+        ("vessel_mixed_charge", mixture(n, "cylinder")),
     ];
     let mut cases: Vec<Case> = scenes
         .iter()

@@ -12,11 +12,22 @@
 //!
 //! Walls (the box faces of a walled scene) are the bond solve's when it takes every particle
 //! pair, as constraints of the same solve ([`crate::forces::plane_walls`]): particles then need
-//! no Rapier collider at all. Otherwise they are Rapier's. Today the rule gives one solver to
+//! no Rapier collider at all. Otherwise they are Rapier's, and so are the walls of a vessel
+//! (a cylinder), whatever solves the particle pairs. Today the rule gives one solver to
 //! every pair of a scene; the routing is per species pair so that a scene can mix them once the
 //! step can (a pair's solver then follows its species, with no other change to the callers).
 
 use crate::scene::interactions::pair_index;
+
+/// What bounds a scene's particles besides periodic faces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Walls {
+    None,
+    /// The box faces (`boundary = "walls"`): planes the bond solve can take.
+    Planes,
+    /// A vessel of another shape (`boundary = "cylinder"`): Rapier's colliders.
+    Vessel,
+}
 
 /// A contact solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,8 +63,8 @@ pub struct ContactRouting {
 impl ContactRouting {
     /// The routing of a scene with `n_species` species: `spring_dashpot` when that model is on;
     /// `bonds_take_all` when the surface forces can take every pair and the restitution is 0;
-    /// `walls` when the domain has walls (see the module doc for the rule).
-    pub fn decide(n_species: usize, spring_dashpot: bool, bonds_take_all: bool, walls: bool) -> ContactRouting {
+    /// `walls` what bounds the domain (see the module doc for the rule).
+    pub fn decide(n_species: usize, spring_dashpot: bool, bonds_take_all: bool, walls: Walls) -> ContactRouting {
         let solver = if spring_dashpot {
             ContactSolver::SpringDashpot
         } else if bonds_take_all {
@@ -62,8 +73,12 @@ impl ContactRouting {
             ContactSolver::Rapier
         };
         let n_pairs = n_species * (n_species + 1) / 2;
-        let wall_solver = if solver == ContactSolver::BondSolve { ContactSolver::BondSolve } else { ContactSolver::Rapier };
-        ContactRouting { n_species, pairs: vec![solver; n_pairs], walls: walls.then_some(wall_solver) }
+        let walls = match walls {
+            Walls::None => None,
+            Walls::Planes if solver == ContactSolver::BondSolve => Some(ContactSolver::BondSolve),
+            Walls::Planes | Walls::Vessel => Some(ContactSolver::Rapier),
+        };
+        ContactRouting { n_species, pairs: vec![solver; n_pairs], walls }
     }
 
     /// The solver of contacts between species `a` and `b`.
@@ -111,19 +126,22 @@ mod tests {
 
     #[test]
     fn the_rule_gives_each_pair_and_the_walls_their_solver() {
-        let spring = ContactRouting::decide(2, true, true, true);
+        let spring = ContactRouting::decide(2, true, true, Walls::Planes);
         assert!(spring.all_pairs(ContactSolver::SpringDashpot) && !spring.rapier_pairs());
         assert_eq!(spring.walls(), Some(ContactSolver::Rapier));
         assert!(spring.colliders(), "walls need colliders");
-        let bonds = ContactRouting::decide(3, false, true, false);
+        let bonds = ContactRouting::decide(3, false, true, Walls::None);
         assert_eq!(bonds.pair(2, 0), ContactSolver::BondSolve);
         assert!(!bonds.colliders(), "no Rapier pair and no wall: no collider");
-        let walled_bonds = ContactRouting::decide(2, false, true, true);
+        let walled_bonds = ContactRouting::decide(2, false, true, Walls::Planes);
         assert_eq!(walled_bonds.walls(), Some(ContactSolver::BondSolve));
         assert!(!walled_bonds.colliders(), "walls in the bond solve: no collider");
-        let rapier = ContactRouting::decide(1, false, false, true);
+        let rapier = ContactRouting::decide(1, false, false, Walls::Planes);
         assert!(rapier.rapier_pairs() && rapier.colliders());
         assert_eq!(rapier.walls(), Some(ContactSolver::Rapier), "Rapier's pairs keep Rapier's walls");
+        let vessel = ContactRouting::decide(1, false, true, Walls::Vessel);
+        assert_eq!(vessel.walls(), Some(ContactSolver::Rapier), "a vessel is Rapier's");
+        assert!(vessel.all_pairs(ContactSolver::BondSolve) && vessel.colliders());
         let names = vec!["cells".to_string(), "clay".to_string()];
         assert_eq!(
             walled_bonds.describe(&names),

@@ -111,7 +111,8 @@ pub fn place<R: Rng>(scene: &ResolvedScene, sim_box: &SimBox, rng: &mut R, file:
     let r_max = drawn.first().map_or(0.0, |d| d.1);
     let mut grid = Grid::new(sim_box, 2.0 * r_max);
     let lengths = sim_box.lengths();
-    let walls = scene.domain.boundary == Boundary::Walls;
+    let walls = scene.domain.boundary != Boundary::Periodic;
+    let vessel = scene.domain.vessel();
     let mut positions: Vec<Vec3> = Vec::with_capacity(drawn.len());
     let reach = 1i64;
     for (k, &(species, r)) in drawn.iter().enumerate() {
@@ -122,6 +123,10 @@ pub fn place<R: Rng>(scene: &ResolvedScene, sim_box: &SimBox, rng: &mut R, file:
                 // Against walls the whole sphere stays inside the box.
                 let (lo, hi) = if walls { (r, lengths[a] - r) } else { (0.0, lengths[a]) };
                 p[a] = sim_box.lo[a] + rng.random_range(lo..hi);
+            }
+            // In a vessel, a try outside its side is a try lost (pi/4 of the box is inside).
+            if vessel.is_some_and(|v| !v.holds(&p, r)) {
+                continue;
             }
             let key = grid.key(&p);
             let mut free = true;

@@ -8,8 +8,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Boundary {
-    /// Fixed walls: static colliders at the faces.
+    /// Fixed walls at the box faces.
     Walls,
+    /// A closed cylindrical vessel (3D only): axis along z through the box's centre, diameter
+    /// the box's x and y edges (equal), height its z edge; its wall, floor and lid are Rapier
+    /// colliders ([`CYLINDER_SEGMENTS`] flat staves round the side).
+    Cylinder,
     /// Periodic along every axis of motion (x, y; and z in 3D).
     Periodic,
 }
@@ -21,7 +25,7 @@ pub struct DomainSection {
     /// Motion in the z = 0 plane only (default false). Particles stay spheres; fractions are area fractions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub planar: Option<bool>,
-    /// `walls` or `periodic` (default `periodic`).
+    /// `walls`, `periodic` or `cylinder` (default `periodic`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub boundary: Option<Boundary>,
     /// Box edge lengths, m: `[x, y]` in planar scenes, `[x, y, z]` in 3D. Default: a square or cube
@@ -43,10 +47,44 @@ pub struct Domain {
     pub size: Vec<f64>,
 }
 
+/// Flat staves round a cylindrical vessel's side: the polygon's inscribed circle is the vessel's
+/// wall, so a particle touching a stave's middle touches the cylinder, and one at a joint is
+/// R (1/cos(pi/M) - 1) = 3e-4 R further out.
+pub const CYLINDER_SEGMENTS: usize = 128;
+
+/// A cylindrical vessel: axis through `centre` (x, y; m) along z, `radius` and `height` (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vessel {
+    pub centre: [f64; 2],
+    pub radius: f64,
+    pub height: f64,
+}
+
+impl Vessel {
+    /// Whether a sphere of radius `r` at `p` is inside the vessel's side (the polygon's
+    /// inscribed circle; its floor and lid are the box's z faces).
+    pub fn holds(&self, p: &Vec3, r: f64) -> bool {
+        let (dx, dy) = (p.x - self.centre[0], p.y - self.centre[1]);
+        (dx * dx + dy * dy).sqrt() <= self.radius - r
+    }
+}
+
 impl Domain {
-    /// Box volume (3D, m^3) or area (planar, m^2).
+    /// Volume (3D, m^3: the box's, or a vessel's) or area (planar, m^2).
     pub fn measure(&self) -> f64 {
-        self.size.iter().product()
+        match self.vessel() {
+            Some(v) => std::f64::consts::PI * v.radius * v.radius * v.height,
+            None => self.size.iter().product(),
+        }
+    }
+
+    /// The cylindrical vessel of a `cylinder` boundary.
+    pub fn vessel(&self) -> Option<Vessel> {
+        (self.boundary == Boundary::Cylinder).then(|| Vessel {
+            centre: [self.size[0] / 2.0, self.size[1] / 2.0],
+            radius: self.size[0] / 2.0,
+            height: self.size[2],
+        })
     }
 
     /// The box as `[0, L)` along each axis, with periodic flags; planar boxes have zero z extent.
@@ -62,6 +100,10 @@ impl DomainSection {
     pub(super) fn resolve(&self, species: &[SpeciesSection]) -> Result<Domain, KeyError> {
         let planar = self.planar.unwrap_or(false);
         let dims = if planar { 2 } else { 3 };
+        let cylinder = self.boundary == Some(Boundary::Cylinder);
+        if cylinder && planar {
+            return Err(KeyError::new("domain.boundary", "is \"cylinder\", which is 3D only: allowed in planar scenes \"walls\" or \"periodic\""));
+        }
         let largest_diameter = species.iter().map(|s| 2.0 * s.radius.upper_bound()).fold(0.0, f64::max);
         let size = match &self.size {
             Some(size) => {
@@ -74,7 +116,13 @@ impl DomainSection {
                 for (k, &l) in size.iter().enumerate() {
                     check_range(&format!("domain.size[{k}]"), l, 0.0, false, 1.0, "m")?;
                 }
-                let measure: f64 = size.iter().product();
+                if cylinder && (size[0] - size[1]).abs() > 1e-12 * size[0] {
+                    return Err(KeyError::new(
+                        "domain.size",
+                        format!("is [{:e}, {:e}, {:e}]: a cylinder's x and y edges are its diameter, allowed only equal", size[0], size[1], size[2]),
+                    ));
+                }
+                let measure: f64 = if cylinder { std::f64::consts::PI * size[0] * size[0] / 4.0 * size[2] } else { size.iter().product() };
                 for (i, s) in species.iter().enumerate() {
                     // Both may be given (a resolved scene holds both) only if they agree.
                     if let (Some(n), Some(f)) = (s.count, s.volume_fraction) {
@@ -110,7 +158,9 @@ impl DomainSection {
                         measure = Some(m);
                     }
                 }
-                let edge = measure.expect("at least one species").powf(1.0 / dims as f64);
+                // A cylinder as tall as it is wide: pi D^3 / 4 = V.
+                let measure = measure.expect("at least one species");
+                let edge = if cylinder { (4.0 * measure / std::f64::consts::PI).cbrt() } else { measure.powf(1.0 / dims as f64) };
                 // The same bound as a given size, or scene.resolved.toml (which records the size)
                 // would not resolve again (found by fuzzing).
                 if !(edge.is_finite() && edge > 0.0 && edge <= 1.0) {

@@ -21,7 +21,7 @@ mod species;
 
 pub use analysis::Analysis;
 pub use contact::{Contact, ContactModel, ContactSection, RollingModel};
-pub use domain::{Boundary, Domain, DomainSection};
+pub use domain::{Boundary, CYLINDER_SEGMENTS, Domain, DomainSection, Vessel};
 pub use fluid::{Brownian, BrownianSection, Fluid, FluidSection, Gravity, GravitySection};
 pub use output::{Output, OutputSection};
 pub use run::{MAX_DT, Run, RunSection, TimeStep};

@@ -5,6 +5,7 @@
 use super::*;
 use crate::forces::elastic_rolling::ElasticRolling;
 use crate::forces::plane_walls::PlaneWalls;
+use crate::scene::CYLINDER_SEGMENTS;
 
 impl World {
     /// Builds the world of a resolved scene, placing particles at random without overlap.
@@ -83,7 +84,11 @@ impl World {
         let mut surface = surface_forces(scene, &props, &translation_steps, &sim_box, rms_step, file)?;
         // Our guards are inelastic: a restitution above 0 keeps particle pairs in Rapier.
         let bonds_take_all = surface.as_ref().is_some_and(|s| s.can_take_all_contacts(&props)) && contact.restitution == 0.0;
-        let walls = scene.domain.boundary == Boundary::Walls;
+        let walls = match scene.domain.boundary {
+            Boundary::Periodic => Walls::None,
+            Boundary::Walls => Walls::Planes,
+            Boundary::Cylinder => Walls::Vessel,
+        };
         let routing = ContactRouting::decide(scene.species.len(), spring_dashpot, bonds_take_all, walls);
         if let Some(surface) = surface.as_mut() {
             if routing.all_pairs(ContactSolver::SpringDashpot) {
@@ -371,11 +376,39 @@ pub(super) fn insert_particle(
     if with_collider { physics.insert(body, collider).0 } else { physics.insert_body(body) }
 }
 
-/// Static walls at the box faces (x and y in planar scenes), thick enough that no step crosses them.
+/// Static walls at the box faces (x and y in planar scenes), thick enough that no step crosses
+/// them; for a cylindrical vessel, its floor and lid at the z faces and
+/// [`CYLINDER_SEGMENTS`] flat staves whose inner faces are tangent to its side.
 pub(super) fn add_walls(physics: &mut PhysicsWorld, sim_box: &SimBox, planar: bool, r_max: f64, scene: &ResolvedScene) {
+    let wall = |c: ColliderBuilder| {
+        c.friction(scene.contact.friction)
+            .restitution(scene.contact.restitution)
+            .collision_groups(InteractionGroups::new(WALL, REAL, InteractionTestMode::And))
+            .user_data(u128::MAX)
+    };
+    let t = 2.0 * r_max;
+    if let Some(v) = scene.domain.vessel() {
+        let (r, h) = (v.radius, v.height);
+        let half_height = h / 2.0 + 2.0 * t;
+        let half_width = (r + t) * (std::f64::consts::PI / CYLINDER_SEGMENTS as f64).tan();
+        for k in 0..CYLINDER_SEGMENTS {
+            let angle = 2.0 * std::f64::consts::PI * k as f64 / CYLINDER_SEGMENTS as f64;
+            let (sin, cos) = angle.sin_cos();
+            let c = Vec3::new(v.centre[0] + (r + t / 2.0) * cos, v.centre[1] + (r + t / 2.0) * sin, h / 2.0);
+            let stave = ColliderBuilder::cuboid(t / 2.0, half_width, half_height)
+                .translation(to_rapier(&c))
+                .rotation(to_rapier(&Vec3::new(0.0, 0.0, angle)));
+            physics.colliders.insert(wall(stave));
+        }
+        for z in [-t / 2.0, h + t / 2.0] {
+            let c = Vec3::new(v.centre[0], v.centre[1], z);
+            let plate = ColliderBuilder::cuboid(r + 2.0 * t, r + 2.0 * t, t / 2.0).translation(to_rapier(&c));
+            physics.colliders.insert(wall(plate));
+        }
+        return;
+    }
     let l = sim_box.lengths();
     let centre = (sim_box.lo + sim_box.hi) / 2.0;
-    let t = 2.0 * r_max;
     let thick = Vec3::new(l.x / 2.0 + 2.0 * t, l.y / 2.0 + 2.0 * t, if planar { 2.0 * t } else { l.z / 2.0 + 2.0 * t });
     let axes = if planar { 2 } else { 3 };
     for a in 0..axes {
@@ -384,13 +417,7 @@ pub(super) fn add_walls(physics: &mut PhysicsWorld, sim_box: &SimBox, planar: bo
             half[a] = t / 2.0;
             let mut c = centre;
             c[a] += side * (l[a] / 2.0 + t / 2.0);
-            let collider = ColliderBuilder::cuboid(half.x, half.y, half.z)
-                .translation(to_rapier(&c))
-                .friction(scene.contact.friction)
-                .restitution(scene.contact.restitution)
-                .collision_groups(InteractionGroups::new(WALL, REAL, InteractionTestMode::And))
-                .user_data(u128::MAX);
-            physics.colliders.insert(collider);
+            physics.colliders.insert(wall(ColliderBuilder::cuboid(half.x, half.y, half.z).translation(to_rapier(&c))));
         }
     }
 }

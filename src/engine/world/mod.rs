@@ -40,7 +40,7 @@ mod diagnostics;
 mod rapier_bridge;
 mod step;
 
-use super::contacts::{ContactRouting, ContactSolver};
+use super::contacts::{ContactRouting, ContactSolver, Walls};
 use build::{add_walls, all_models, insert_particle, particle_body, particle_groups};
 use rapier_bridge::{PairFilter, to_rapier};
 
