@@ -69,22 +69,28 @@ impl Vessel {
     }
 }
 
+/// The vessel of a `cylinder` boundary with box edges `size`.
+fn vessel_of(boundary: Boundary, size: &[f64]) -> Option<Vessel> {
+    (boundary == Boundary::Cylinder).then(|| Vessel { centre: [size[0] / 2.0, size[1] / 2.0], radius: size[0] / 2.0, height: size[2] })
+}
+
+/// The volume (area) particles fill for `boundary` and box edges `size`: a vessel's, or the box's.
+fn measure_of(boundary: Boundary, size: &[f64]) -> f64 {
+    match vessel_of(boundary, size) {
+        Some(v) => std::f64::consts::PI * v.radius * v.radius * v.height,
+        None => size.iter().product(),
+    }
+}
+
 impl Domain {
     /// Volume (3D, m^3: the box's, or a vessel's) or area (planar, m^2).
     pub fn measure(&self) -> f64 {
-        match self.vessel() {
-            Some(v) => std::f64::consts::PI * v.radius * v.radius * v.height,
-            None => self.size.iter().product(),
-        }
+        measure_of(self.boundary, &self.size)
     }
 
     /// The cylindrical vessel of a `cylinder` boundary.
     pub fn vessel(&self) -> Option<Vessel> {
-        (self.boundary == Boundary::Cylinder).then(|| Vessel {
-            centre: [self.size[0] / 2.0, self.size[1] / 2.0],
-            radius: self.size[0] / 2.0,
-            height: self.size[2],
-        })
+        vessel_of(self.boundary, &self.size)
     }
 
     /// The box as `[0, L)` along each axis, with periodic flags; planar boxes have zero z extent.
@@ -100,7 +106,8 @@ impl DomainSection {
     pub(super) fn resolve(&self, species: &[SpeciesSection]) -> Result<Domain, KeyError> {
         let planar = self.planar.unwrap_or(false);
         let dims = if planar { 2 } else { 3 };
-        let cylinder = self.boundary == Some(Boundary::Cylinder);
+        let boundary = self.boundary.unwrap_or(Boundary::Periodic);
+        let cylinder = boundary == Boundary::Cylinder;
         if cylinder && planar {
             return Err(KeyError::new("domain.boundary", "is \"cylinder\", which is 3D only: allowed in planar scenes \"walls\" or \"periodic\""));
         }
@@ -122,7 +129,7 @@ impl DomainSection {
                         format!("is [{:e}, {:e}, {:e}]: a cylinder's x and y edges are its diameter, allowed only equal", size[0], size[1], size[2]),
                     ));
                 }
-                let measure: f64 = if cylinder { std::f64::consts::PI * size[0] * size[0] / 4.0 * size[2] } else { size.iter().product() };
+                let measure = measure_of(boundary, size);
                 for (i, s) in species.iter().enumerate() {
                     // Both may be given (a resolved scene holds both) only if they agree.
                     if let (Some(n), Some(f)) = (s.count, s.volume_fraction) {
@@ -174,7 +181,6 @@ impl DomainSection {
         };
         // A box must hold a particle comfortably; a periodic box must also keep a particle from meeting
         // its own image (minimum image needs L > 2 (2 r_max + interaction range)).
-        let boundary = self.boundary.unwrap_or(Boundary::Periodic);
         let min_edge = if boundary == Boundary::Periodic { 4.0 * largest_diameter } else { 2.0 * largest_diameter };
         for (k, &l) in size.iter().enumerate() {
             if l < min_edge {
