@@ -88,27 +88,7 @@ fn aggregates_settling_on_the_floor_keep_out_of_the_walls_and_each_other() {
     // Adhesive heavy spheres (every pair attracts: 0.1 M, -5 mV) settling 3 um onto the floor
     // of a shallow walled box and aggregating on it: the floor carries aggregates whose bonds
     // the same solve holds.
-    let resolved = scene(
-        r#"
-        [[species]]
-        count = 300
-        radius = 0.5e-6
-        density = 4000.0
-        [domain]
-        boundary = "walls"
-        size = [2.4e-5, 2.4e-5, 4e-6]
-        [chemistry]
-        ionic_strength_mol_per_l = 0.1
-        [chemistry.species.species0]
-        zeta = -0.005
-        [interactions.jkr]
-        work_of_adhesion = 1e-3
-        [run]
-        dt = "auto"
-        duration = 1.0
-        seed = 3
-        "#,
-    );
+    let resolved = scene(&common::scenes::settling_adhesive(300, "walls", "[2.4e-5, 2.4e-5, 4e-6]", 3));
     let mut world = World::new(&resolved, Path::new("settling.toml")).unwrap();
     assert_eq!(world.contact_routing().walls(), Some(ContactSolver::BondSolve));
     let (r, hi) = (0.5e-6, world.sim_box().hi);

@@ -12,27 +12,7 @@ use std::path::Path;
 fn particles_settling_in_a_cylindrical_vessel_stay_inside_it() {
     // Heavy adhesive spheres (every pair attracts: the bond solve takes the pairs, Rapier the
     // vessel) in a vessel 12 um across and 6 um tall.
-    let resolved = scene(
-        r#"
-        [[species]]
-        count = 150
-        radius = 0.5e-6
-        density = 4000.0
-        [domain]
-        boundary = "cylinder"
-        size = [1.2e-5, 1.2e-5, 6e-6]
-        [chemistry]
-        ionic_strength_mol_per_l = 0.1
-        [chemistry.species.species0]
-        zeta = -0.005
-        [interactions.jkr]
-        work_of_adhesion = 1e-3
-        [run]
-        dt = "auto"
-        duration = 1.0
-        seed = 5
-        "#,
-    );
+    let resolved = scene(&common::scenes::settling_adhesive(150, "cylinder", "[1.2e-5, 1.2e-5, 6e-6]", 5));
     let (r, vessel) = (0.5e-6f64, resolved.domain.vessel().unwrap());
     assert_eq!((vessel.radius, vessel.height), (6e-6, 6e-6));
     // The fraction counts the vessel's volume, pi R^2 H, not the box's.
@@ -73,15 +53,8 @@ fn the_shipped_vessel_scene_runs() {
     // data/scenes/cylindrical_vessel.toml, cut to 20 steps: it resolves, places its 1900
     // particles inside the vessel and finishes.
     let tmp = tempfile::tempdir().unwrap();
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/cylindrical_vessel.toml");
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
-        .args(["run", "--quiet", "--steps", "20", "--out"])
-        .arg(tmp.path())
-        .arg(&scene)
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(tmp.path().join("summary.json")).unwrap()).unwrap();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/cylindrical_vessel.toml");
+    let summary = common::run_scene(&file, tmp.path(), &["--steps", "20"]);
     assert_eq!(summary["status"], "finished");
     assert_eq!(summary["n_particles"], 1900);
 }

@@ -50,7 +50,9 @@
 //! sticks: it holds its length, and clusters of sticking bonds start the solve moved rigidly
 //! (`bond_solve::weld_sticking_clusters`); a bond yields (breaks, slides, rolls) only to the
 //! deterministic part of its load. When every pair of the scene attracts, this engine takes all
-//! particle contacts ([`SurfaceForces::take_all_contacts`]) and Rapier sees no particle pair.
+//! particle contacts ([`SurfaceForces::take_all_contacts`]) and Rapier sees no particle pair;
+//! in a walled box it then takes the walls too, as one-body guards in the same sweeps
+//! ([`super::plane_walls`], [`SurfaceForces::set_walls`]).
 //!
 //! Length: over 500 lines because the pair engine keeps its neighbour list, capture limiter, watch
 //! list and bond bookkeeping together (they share the pair arrays); the bond solve itself is in

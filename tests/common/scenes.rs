@@ -1,4 +1,5 @@
-//! Scene text the run tests (tests/pipeline.rs, tests/resume.rs) build their scenes from.
+//! Scene text the run tests (tests/pipeline.rs, tests/resume.rs, tests/plane_walls.rs,
+//! tests/vessel.rs) build their scenes from.
 
 /// The opening of a scene named `name`: `count` cells (species `cells`, radius 0.5 um, density
 /// 1080 kg/m^3) at volume (area) fraction `fraction`, then a `[domain]` table holding `domain`
@@ -15,6 +16,33 @@ radius = 0.5e-6
 density = 1080.0
 [domain]
 {domain}
+"#
+    )
+}
+
+/// `count` heavy adhesive spheres (0.5 um, 4000 kg/m^3: they settle at 2.4 um/s; 0.1 M and
+/// -5 mV, so every pair attracts and the bond solve takes the pairs) in a domain of `boundary`
+/// and edges `size` (TOML array, m), run seed `seed`: tests/plane_walls.rs and tests/vessel.rs.
+pub fn settling_adhesive(count: usize, boundary: &str, size: &str, seed: u64) -> String {
+    format!(
+        r#"
+[[species]]
+count = {count}
+radius = 0.5e-6
+density = 4000.0
+[domain]
+boundary = "{boundary}"
+size = {size}
+[chemistry]
+ionic_strength_mol_per_l = 0.1
+[chemistry.species.species0]
+zeta = -0.005
+[interactions.jkr]
+work_of_adhesion = 1e-3
+[run]
+dt = "auto"
+duration = 1.0
+seed = {seed}
 "#
     )
 }
