@@ -25,16 +25,10 @@ fn run(scene: &Path, out: &Path, threads: usize) {
 /// rolling resistance (the welded bond solve), the surface analysed twice.
 fn scene_3d() -> String {
     common::scenes::cells("threads_3d", 1200, 0.10, r#"boundary = "periodic""#)
+        + ADHESIVE
         + r#"
 [gravity]
 enabled = false
-[interactions.vdw]
-enabled = true
-hamaker_constant = 1e-20
-[interactions.jkr]
-enabled = true
-zone = "fixed"
-work_of_adhesion = 1e-3
 [analysis]
 interval = 0.01
 surface = true
@@ -72,22 +66,60 @@ output_interval = 0.01
 "#
 }
 
-fn aggregates_in(dir: &Path) -> (usize, usize) {
+/// 1200 adhesive spheres at 10 % between walls (0.1 M, -5 mV: no barrier), bonds rolling
+/// elastically and plastically: the bond solve's wall guards, elastic bonds and branch
+/// mobilities, swept and welded by island in parallel (1200 -> about 650 aggregates).
+fn scene_walled_elastic() -> String {
+    common::scenes::cells("threads_walled", 1200, 0.10, r#"boundary = "walls""#) + ADHESIVE
+        + r#"
+[contact]
+rolling = "elastic_plastic"
+critical_rolling_displacement = 0.3e-9
+[run]
+dt = 1e-4
+duration = 0.05
+seed = 4
+output_interval = 0.025
+"#
+}
+
+/// Every pair of the cells attracts (0.1 M, -5 mV: no barrier), with JKR bonds.
+const ADHESIVE: &str = r#"
+[chemistry]
+ionic_strength_mol_per_l = 0.1
+[chemistry.species.cells]
+zeta = -0.005
+[interactions.vdw]
+enabled = true
+hamaker_constant = 1e-20
+[interactions.edl]
+enabled = true
+[interactions.jkr]
+enabled = true
+work_of_adhesion = 1e-3
+"#;
+
+/// Particles, aggregates and the largest aggregate's size at the end of the run in `dir`.
+fn aggregates_in(dir: &Path) -> (u64, u64, u64) {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    (v["n_particles"].as_u64().unwrap() as usize, v["final_metrics"]["n_aggregates"].as_u64().unwrap() as usize)
+    let metric = |key: &str| v["final_metrics"][key].as_u64().unwrap();
+    (v["n_particles"].as_u64().unwrap(), metric("n_aggregates"), metric("largest_aggregate_size"))
 }
 
 #[test]
 fn runs_write_the_same_bytes_with_one_and_two_threads() {
     let root = tempfile::tempdir().unwrap();
-    for (name, text) in [("3d", scene_3d()), ("planar", scene_planar())] {
+    for (name, text) in [("3d", scene_3d()), ("planar", scene_planar()), ("walled_elastic", scene_walled_elastic())] {
         let scene = root.path().join(format!("{name}.toml"));
         std::fs::write(&scene, text).unwrap();
         let (one, two) = (root.path().join(format!("{name}_1")), root.path().join(format!("{name}_2")));
         run(&scene, &one, 1);
         run(&scene, &two, 2);
-        let (n, aggregates) = aggregates_in(&one);
-        assert!(aggregates < n, "{name}: nothing aggregated ({n} particles, {aggregates} aggregates): the test would not see the bond solve");
+        let (n, aggregates, largest) = aggregates_in(&one);
+        eprintln!("{name}: {n} particles -> {aggregates} aggregates, the largest {largest}");
+        // Clusters of several particles, so that welding and the islands' sweeps have trees.
+        let least = if name == "planar" { 2 } else { 5 };
+        assert!(aggregates < n && largest >= least, "{name}: {n} particles, {aggregates} aggregates, the largest {largest}: the test would not see the bond solve");
         common::assert_same_files(&one, &two, &format!("in the {name} run between 1 and 2 threads"));
     }
 }

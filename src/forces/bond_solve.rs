@@ -4,6 +4,8 @@
 //! ([`weld_sticking_clusters`]).
 
 use super::branch_mobility::{relative_rotation_mobility, DragSums};
+use super::disjoint::Disjoint;
+use rayon::prelude::*;
 use super::elastic_rolling::BondRolling;
 use super::tangential::{rolling_cap, tangential_part, within};
 use crate::theory::langevin::LangevinStep;
@@ -14,7 +16,7 @@ use crate::geom::Vec3;
 /// stay in. A bond keeps the distance from growing (`max_length` = the start distance) with a
 /// cohesive force up to `strength`; every constraint keeps it from falling below `min_length`
 /// (contact) with whatever repulsion that takes.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(super) struct Bond {
     pub(super) i: u32,
     pub(super) j: u32,
@@ -46,22 +48,35 @@ pub(super) struct Bond {
     /// Whether it holds at any load this step: its deterministic load is within its caps
     /// (see [`weld_sticking_clusters`]).
     pub(super) held: bool,
-    /// Elastic-plastic rolling law ([`super::elastic_rolling`]); `None`: rigid-plastic.
-    pub(super) elastic: Option<BondRolling>,
     /// Whether it is in its sticking cluster's spanning tree (set by [`weld_sticking_clusters`]).
     pub(super) tree: bool,
-    /// Elastic-plastic bonds: the deterministic rolling load of the cluster's rigid step (torque
-    /// on i, N m), the relative rolling the solve holds the pair to over the step (rad) and the
-    /// elastic angle at its end (rad).
-    pub(super) rolling_load: Vec3,
-    pub(super) rolling_target: Vec3,
-    pub(super) elastic_angle: Vec3,
-    /// Elastic-plastic tree bonds: the relative rotation per torque over the step of the two
-    /// branches it joins, rad/(N m) ([`super::branch_mobility`]; set by [`weld_sticking_clusters`]).
-    pub(super) branch_mobility: Option<nalgebra::Matrix3<f64>>,
+    /// Elastic-plastic rolling ([`super::elastic_rolling`]); `None`: rigid-plastic. Boxed: the
+    /// bond solve walks the bonds many times a step, and most scenes have none.
+    pub(super) elastic: Option<Box<ElasticBond>>,
     /// The pair's bond force at the end of the last step (N, >= 0), for the warm start;
     /// negative if the pair was not bonded then.
     pub(super) last_force: f64,
+}
+
+/// An elastic-plastic bond's rolling: its law, the deterministic rolling load of its cluster's
+/// rigid step (torque on i, N m), the relative rolling the solve holds the pair to over the step
+/// (rad), the elastic angle at its end (rad) and, for a spanning-tree bond, the relative
+/// rotation per torque over the step of the two branches it joins, rad/(N m)
+/// ([`super::branch_mobility`]; set by [`weld_sticking_clusters`]).
+#[derive(Debug, Clone)]
+pub(super) struct ElasticBond {
+    pub(super) law: BondRolling,
+    pub(super) rolling_load: Vec3,
+    pub(super) rolling_target: Vec3,
+    pub(super) elastic_angle: Vec3,
+    pub(super) branch_mobility: Option<nalgebra::Matrix3<f64>>,
+}
+
+impl ElasticBond {
+    /// A bond of rolling law `law`, at rest.
+    pub(super) fn new(law: BondRolling) -> Self {
+        ElasticBond { law, rolling_load: Vec3::zeros(), rolling_target: Vec3::zeros(), elastic_angle: Vec3::zeros(), branch_mobility: None }
+    }
 }
 
 impl Bond {
@@ -70,9 +85,7 @@ impl Bond {
     pub(super) fn new(pair: (u32, u32), radii: (f64, f64), offset: Vec3, strength: f64, bond_gap: f64, lengths: (f64, f64)) -> Bond {
         let ((i, j), (ri, rj), (min_length, max_length)) = (pair, radii, lengths);
         let (friction, rolling, force) = (Vec3::zeros(), Vec3::zeros(), 0.0);
-        let (elastic, tree, rolling_load, rolling_target, elastic_angle) = (None, false, Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
-        let branch_mobility = None;
-        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false, elastic, tree, rolling_load, rolling_target, elastic_angle, branch_mobility, last_force: -1.0 }
+        Bond { i, j, ri, rj, offset, strength, force, bond_gap, min_length, max_length, friction, rolling, twist: 0.0, sticks: true, held: false, tree: false, elastic: None, last_force: -1.0 }
     }
 
     /// The pair's effective radius R* = r_i r_j / (r_i + r_j), m: the lever arm of its rolling cap.
@@ -106,31 +119,111 @@ impl Bond {
     }
 }
 
-/// The step's motion the implicit stages correct, per particle.
+/// The step's motion the implicit stages correct, per particle: displacement over the step
+/// divided by dt (the velocity handed to Rapier, m/s), velocity at the end of the step (m/s),
+/// rotation over the step (rad) and angular velocity at its end (rad/s).
+///
+/// Views of the four arrays it was made from: [`StepMotion::part`] gives threads copies, each
+/// moving its own particles (the bond solve's islands).
 pub struct StepMotion<'a> {
-    /// Displacement over the step divided by dt (the velocity handed to Rapier), m/s.
-    pub handed: &'a mut [Vec3],
-    /// Velocity at the end of the step, m/s.
-    pub end_velocity: &'a mut [Vec3],
-    /// Rotation over the step, rad.
-    pub rotations: &'a mut [Vec3],
-    /// Angular velocity at the end of the step, rad/s.
-    pub end_angular_velocity: &'a mut [Vec3],
+    handed: Disjoint<'a, Vec3>,
+    end_velocity: Disjoint<'a, Vec3>,
+    rotations: Disjoint<'a, Vec3>,
+    end_angular_velocity: Disjoint<'a, Vec3>,
 }
 
-impl StepMotion<'_> {
+impl<'a> StepMotion<'a> {
+    /// The motion held in `handed`, `end_velocity`, `rotations` and `end_angular_velocity`
+    /// (equal lengths).
+    pub fn new(handed: &'a mut [Vec3], end_velocity: &'a mut [Vec3], rotations: &'a mut [Vec3], end_angular_velocity: &'a mut [Vec3]) -> Self {
+        let n = handed.len();
+        assert!(end_velocity.len() == n && rotations.len() == n && end_angular_velocity.len() == n, "motion arrays of unequal lengths");
+        StepMotion {
+            handed: Disjoint::new(handed),
+            end_velocity: Disjoint::new(end_velocity),
+            rotations: Disjoint::new(rotations),
+            end_angular_velocity: Disjoint::new(end_angular_velocity),
+        }
+    }
+
+    /// The number of particles.
+    pub fn len(&self) -> usize {
+        self.handed.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// A copy for a thread that moves its own particles.
+    ///
+    /// # Safety
+    /// While copies live, each particle is read and written through one of them only (this
+    /// one included): the threads partition the particles.
+    pub(super) unsafe fn part(&self) -> StepMotion<'_> {
+        StepMotion {
+            handed: self.handed.clone(),
+            end_velocity: self.end_velocity.clone(),
+            rotations: self.rotations.clone(),
+            end_angular_velocity: self.end_angular_velocity.clone(),
+        }
+    }
+
+    /// Particle `k`'s displacement over the step divided by dt, m/s.
+    pub fn handed(&self, k: usize) -> Vec3 {
+        // SAFETY: copies share no particle (`part`), so nothing else reaches k now.
+        unsafe { *self.handed.get(k) }
+    }
+
+    /// Particle `k`'s rotation over the step, rad.
+    pub fn rotation(&self, k: usize) -> Vec3 {
+        // SAFETY: as in `handed`.
+        unsafe { *self.rotations.get(k) }
+    }
+
+    /// Particle `k`'s velocity at the end of the step, m/s.
+    pub fn end_velocity(&self, k: usize) -> Vec3 {
+        // SAFETY: as in `handed`.
+        unsafe { *self.end_velocity.get(k) }
+    }
+
+    /// Particle `k`'s angular velocity at the end of the step, rad/s.
+    pub fn end_angular_velocity(&self, k: usize) -> Vec3 {
+        // SAFETY: as in `handed`.
+        unsafe { *self.end_angular_velocity.get(k) }
+    }
+
+    /// Moves particle `k` rigidly: displacement `handed` x dt and rotation `rotation` over the
+    /// step, with `end_velocity` and `end_angular_velocity` added to its end velocities.
+    pub(super) fn set_rigid(&mut self, k: usize, handed: Vec3, rotation: Vec3, end_velocity: Vec3, end_angular_velocity: Vec3) {
+        // SAFETY: as in `handed`, and `&mut self` keeps this copy's own uses apart.
+        unsafe {
+            *self.handed.get(k) = handed;
+            *self.rotations.get(k) = rotation;
+            *self.end_velocity.get(k) += end_velocity;
+            *self.end_angular_velocity.get(k) += end_angular_velocity;
+        }
+    }
+
     /// Adds the force `f` (N) on particle `k` over the step of `step`: its displacement and end
     /// velocity.
     pub(super) fn push(&mut self, k: usize, f: Vec3, step: &LangevinStep, dt: f64) {
-        self.handed[k] += f * (step.displacement_per_force() / dt);
-        self.end_velocity[k] += f * step.velocity_per_force();
+        // SAFETY: as in `set_rigid`.
+        unsafe {
+            *self.handed.get(k) += f * (step.displacement_per_force() / dt);
+            *self.end_velocity.get(k) += f * step.velocity_per_force();
+        }
     }
 
     /// Adds the torque `t` x `lever` (N m) on particle `k` over the step of its rotational
     /// `step`: its rotation and end angular velocity.
     pub(super) fn turn(&mut self, k: usize, t: Vec3, lever: f64, step: &LangevinStep) {
-        self.rotations[k] += t * (lever * step.displacement_per_force());
-        self.end_angular_velocity[k] += t * (lever * step.velocity_per_force());
+        // SAFETY: as in `set_rigid`.
+        unsafe {
+            *self.rotations.get(k) += t * (lever * step.displacement_per_force());
+            *self.end_angular_velocity.get(k) += t * (lever * step.velocity_per_force());
+        }
     }
 }
 
@@ -158,7 +251,7 @@ pub(super) fn hold_tangential(
 ) -> f64 {
     let load = if b.held { f64::INFINITY } else { b.load() };
     let (i, j) = (b.i as usize, b.j as usize);
-    let moved = (motion.handed[j] - motion.handed[i]) * dt;
+    let moved = (motion.handed(j) - motion.handed(i)) * dt;
     let mid = b.offset + moved * 0.5;
     // Tangential: across the step's mid line of centres, about which a twist then leaves no slip.
     let Some(m) = mid.try_normalize(0.0) else { return 0.0 };
@@ -168,8 +261,8 @@ pub(super) fn hold_tangential(
     if mu > 0.0 {
         // Lever arms: each radius, scaled so a rigid finite turn has no slip (see above).
         let scale = mid.norm() / (b.ri + b.rj);
-        let (ei, ej) = (b.ri * scale * turn_factor(&motion.rotations[i]), b.rj * scale * turn_factor(&motion.rotations[j]));
-        let slip = tangential(moved - (motion.rotations[i] * ei + motion.rotations[j] * ej).cross(&m));
+        let (ei, ej) = (b.ri * scale * turn_factor(&motion.rotation(i)), b.rj * scale * turn_factor(&motion.rotation(j)));
+        let slip = tangential(moved - (motion.rotation(i) * ei + motion.rotation(j) * ej).cross(&m));
         let mobility = ti.displacement_per_force()
             + tj.displacement_per_force()
             + ei * ei * qi.displacement_per_force()
@@ -188,12 +281,12 @@ pub(super) fn hold_tangential(
     let mobility = qi.displacement_per_force() + qj.displacement_per_force();
     let r_star = b.r_star();
     if mu_r > 0.0 || b.elastic.is_some() {
-        let mut rolling = tangential(motion.rotations[i] - motion.rotations[j]);
+        let mut rolling = tangential(motion.rotation(i) - motion.rotation(j));
         // An elastic-plastic bond is held to its step's target, up to M_c unless held.
-        let cap = match b.elastic {
-            Some(law) => {
-                rolling -= tangential(b.rolling_target);
-                if b.held { f64::INFINITY } else { law.critical_moment }
+        let cap = match &b.elastic {
+            Some(e) => {
+                rolling -= tangential(e.rolling_target);
+                if b.held { f64::INFINITY } else { e.law.critical_moment }
             }
             None => rolling_cap(mu_r, r_star, load),
         };
@@ -206,7 +299,7 @@ pub(super) fn hold_tangential(
     }
     if mu_r > 0.0 {
         // Twisting about the line of centres, with the same coefficient.
-        let twist = m.dot(&(motion.rotations[i] - motion.rotations[j]));
+        let twist = m.dot(&(motion.rotation(i) - motion.rotation(j)));
         let cap = rolling_cap(mu_r, r_star, load);
         let total = (b.twist - twist / mobility).clamp(-cap, cap);
         let delta = m * (total - b.twist);
@@ -302,12 +395,15 @@ impl ClusterMobility {
 /// and torque (about its centre) on entry and are summed into the parents' in place; `visit`
 /// gets each tree bond with whether its child is its `j`, and the child subtree's force and
 /// torque about the child's centre.
-fn for_tree_bonds(
+///
+/// # Safety
+/// Nothing else reaches the tree's bonds or its members' `force` and `torque` while it runs.
+unsafe fn for_tree_bonds(
     members: &[u32],
     parent_bond: &[u32],
-    bonds: &mut [Bond],
+    bonds: &Disjoint<Bond>,
     relative: &[Vec3],
-    (force, torque): (&mut [Vec3], &mut [Vec3]),
+    (force, torque): (&Disjoint<Vec3>, &Disjoint<Vec3>),
     mut visit: impl FnMut(&mut Bond, bool, Vec3, Vec3),
 ) {
     for &k in members.iter().rev() {
@@ -316,12 +412,15 @@ fn for_tree_bonds(
         if e == NONE {
             continue;
         }
-        let b = &mut bonds[e as usize];
+        // SAFETY (here and below): the caller's; b, k and its parent p are the tree's.
+        let b = unsafe { bonds.get(e as usize) };
         let child_is_j = b.j as usize == k;
         let p = if child_is_j { b.i as usize } else { b.j as usize };
-        let (fs, ts) = (force[k], torque[k]);
-        force[p] += fs;
-        torque[p] += ts + (relative[k] - relative[p]).cross(&fs);
+        let (fs, ts) = unsafe { (*force.get(k), *torque.get(k)) };
+        unsafe {
+            *force.get(p) += fs;
+            *torque.get(p) += ts + (relative[k] - relative[p]).cross(&fs);
+        }
         visit(b, child_is_j, fs, ts);
     }
 }
@@ -330,18 +429,21 @@ fn for_tree_bonds(
 /// particle's bond to its parent in `parent_bond`, positions `relative`) the relative rotation
 /// mobility of the two branches it joins, from subtree drag sums accumulated from the leaves up
 /// in `sums`.
-fn set_branch_mobilities(
+///
+/// # Safety
+/// Nothing else reaches the tree's bonds or its members' `sums` while it runs.
+unsafe fn set_branch_mobilities(
     members: &[u32],
     parent_bond: &[u32],
-    bonds: &mut [Bond],
+    bonds: &Disjoint<Bond>,
     relative: &[Vec3],
     (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
-    sums: &mut Vec<DragSums>,
+    sums: &Disjoint<DragSums>,
 ) {
-    sums.resize(relative.len(), DragSums::zero());
+    // SAFETY (every `get` below): the caller's; the indices are the tree's members and bonds.
     for &k in members {
         let k = k as usize;
-        sums[k] = DragSums::particle(relative[k], 1.0 / steps[k].displacement_per_force(), 1.0 / rotation_steps[k].displacement_per_force());
+        *unsafe { sums.get(k) } = DragSums::particle(relative[k], 1.0 / steps[k].displacement_per_force(), 1.0 / rotation_steps[k].displacement_per_force());
     }
     // Breadth-first order reversed: a member's children are summed into it before it is read.
     for &k in members.iter().rev() {
@@ -349,22 +451,30 @@ fn set_branch_mobilities(
         if e == NONE {
             continue;
         }
-        let b = &bonds[e as usize];
+        let b = unsafe { bonds.get(e as usize) };
         let p = if b.j == k { b.i } else { b.j } as usize;
-        let child = sums[k as usize];
-        sums[p].add(&child);
+        let child = *unsafe { sums.get(k as usize) };
+        unsafe { sums.get(p) }.add(&child);
     }
-    let total = sums[members[0] as usize];
+    let total = *unsafe { sums.get(members[0] as usize) };
     for &k in &members[1..] {
-        let b = &mut bonds[parent_bond[k as usize] as usize];
+        let b = unsafe { bonds.get(parent_bond[k as usize] as usize) };
         let Some(n) = b.offset.try_normalize(0.0) else { continue };
-        if b.elastic.is_none() {
-            continue;
-        }
-        let child = sums[k as usize];
         let contact = relative[b.i as usize] + n * b.ri;
-        b.branch_mobility = relative_rotation_mobility(&child, &total.without(&child), &contact);
+        let Some(e) = &mut b.elastic else { continue };
+        let child = *unsafe { sums.get(k as usize) };
+        e.branch_mobility = relative_rotation_mobility(&child, &total.without(&child), &contact);
     }
+}
+
+/// A sticking bond seen from one of its particles: the bond, the particle at its other end and
+/// the centre offset to it (m). The rows hold what the trees are walked by, so that the walk does
+/// not read the bonds themselves (a few hundred bytes each, far apart).
+#[derive(Debug, Clone, Copy)]
+struct Edge {
+    bond: u32,
+    other: u32,
+    offset: Vec3,
 }
 
 /// No parent: a tree's root.
@@ -374,15 +484,17 @@ const NONE: u32 = u32::MAX;
 /// not allocate them: each entry is written for a cluster's members before it is read.
 #[derive(Debug, Default)]
 pub(super) struct WeldScratch {
-    /// Compressed rows of the sticking bonds: particle k's bonds are edges[start[k]..start[k + 1]].
+    /// Compressed rows of the sticking bonds: particle k's are edges[start[k]..start[k + 1]].
     start: Vec<u32>,
     /// Each row's next free slot while the rows are filled.
     fill: Vec<u32>,
-    edges: Vec<u32>,
+    edges: Vec<Edge>,
     parent_bond: Vec<u32>,
     seen: Vec<bool>,
     relative: Vec<Vec3>,
     order: Vec<u32>,
+    /// Cluster c's members (breadth-first): order[clusters[c]..clusters[c + 1]].
+    clusters: Vec<usize>,
     force: Vec<Vec3>,
     torque: Vec<Vec3>,
     /// Each member's subtree drag sums ([`set_branch_mobilities`]).
@@ -432,12 +544,13 @@ pub(super) fn weld_sticking_clusters(
     motion: &mut StepMotion,
     scratch: &mut WeldScratch,
 ) {
-    let (steps, rotation_steps) = mobilities;
-    let WeldScratch { start, fill, edges, parent_bond, seen, relative, order, force, torque, sums } = scratch;
+    let WeldScratch { start, fill, edges, parent_bond, seen, relative, order, clusters, force, torque, sums } = scratch;
     // Adjacency of the sticking bonds (compressed rows).
+    // Bonds in a loop carry nothing of the rigid step: held.
     start.clear();
     start.resize(n + 1, 0);
-    for b in bonds.iter().filter(|b| b.sticks) {
+    for b in bonds.iter_mut().filter(|b| b.sticks) {
+        b.held = true;
         start[b.i as usize + 1] += 1;
         start[b.j as usize + 1] += 1;
     }
@@ -449,24 +562,22 @@ pub(super) fn weld_sticking_clusters(
     }
     fill.clone_from(start);
     edges.clear();
-    edges.resize(start[n] as usize, 0);
+    edges.resize(start[n] as usize, Edge { bond: 0, other: 0, offset: Vec3::zeros() });
     for (index, b) in bonds.iter().enumerate().filter(|(_, b)| b.sticks) {
-        for end in [b.i, b.j] {
-            edges[fill[end as usize] as usize] = index as u32;
+        for (end, other, offset) in [(b.i, b.j, b.offset), (b.j, b.i, -b.offset)] {
+            edges[fill[end as usize] as usize] = Edge { bond: index as u32, other, offset };
             fill[end as usize] += 1;
         }
-    }
-    // Bonds in a loop carry nothing of the rigid step: held.
-    for b in bonds.iter_mut().filter(|b| b.sticks) {
-        b.held = true;
     }
     for buffer in [&mut *relative, &mut *force, &mut *torque] {
         buffer.resize(n, Vec3::zeros());
     }
+    sums.resize(n, DragSums::zero());
     parent_bond.resize(n, NONE);
     seen.clear();
     seen.resize(n, false);
     order.clear();
+    clusters.clear();
     for root in 0..n {
         if seen[root] || start[root] == start[root + 1] {
             continue;
@@ -474,6 +585,7 @@ pub(super) fn weld_sticking_clusters(
         // Breadth-first tree: order, each particle's bond to its parent, positions relative
         // to the root through the bonds' minimum-image offsets (so unwrapped).
         let first = order.len();
+        clusters.push(first);
         seen[root] = true;
         parent_bond[root] = NONE;
         relative[root] = Vec3::zeros();
@@ -482,34 +594,80 @@ pub(super) fn weld_sticking_clusters(
         while head < order.len() {
             let k = order[head] as usize;
             head += 1;
-            for &e in &edges[start[k] as usize..start[k + 1] as usize] {
-                let b = &bonds[e as usize];
-                let (other, offset) = if b.i as usize == k { (b.j as usize, b.offset) } else { (b.i as usize, -b.offset) };
+            for e in &edges[start[k] as usize..start[k + 1] as usize] {
+                let (other, offset) = (e.other as usize, e.offset);
                 if !seen[other] {
                     seen[other] = true;
-                    parent_bond[other] = e;
+                    parent_bond[other] = e.bond;
                     relative[other] = relative[k] + offset;
                     order.push(other as u32);
                 }
             }
         }
-        let members = &order[first..];
-        for &k in &members[1..] {
+        for &k in &order[first + 1..] {
             bonds[parent_bond[k as usize] as usize].tree = true;
         }
-        if members[1..].iter().any(|&k| bonds[parent_bond[k as usize] as usize].elastic.is_some()) {
-            set_branch_mobilities(members, parent_bond, bonds, relative, mobilities, sums);
+    }
+    clusters.push(order.len());
+    // The clusters share no particle and no bond (a sticking bond joins two particles of one
+    // cluster): each is welded on its own, in parallel, the same for any thread count.
+    let cluster = WeldedCluster {
+        mobilities,
+        dt,
+        coefficients: (mu, mu_r),
+        loads: (forces, torques),
+        tree: (&start[..], &edges[..], &parent_bond[..], &relative[..]),
+    };
+    let (bonds, force, torque, sums) = (Disjoint::new(bonds), Disjoint::new(force), Disjoint::new(torque), Disjoint::new(sums));
+    let shared = &*motion;
+    (0..clusters.len() - 1).into_par_iter().for_each(|c| {
+        let members = &order[clusters[c]..clusters[c + 1]];
+        // SAFETY: a cluster's particles and sticking bonds are its own (above).
+        let mut own = unsafe { shared.part() };
+        // SAFETY: as above.
+        unsafe { cluster.weld(members, &bonds, (&force, &torque), &sums, &mut own) };
+    });
+}
+
+/// What welding one cluster reads besides its members: the particles' mobilities, the step,
+/// the friction and rolling-resistance coefficients, the force models' forces and torques, and
+/// the spanning trees (rows of the sticking bonds, each particle's bond to its parent, positions
+/// relative to its root).
+struct WeldedCluster<'a> {
+    mobilities: (&'a [LangevinStep], &'a [LangevinStep]),
+    dt: f64,
+    coefficients: (f64, f64),
+    loads: (&'a [Vec3], &'a [Vec3]),
+    tree: (&'a [u32], &'a [Edge], &'a [u32], &'a [Vec3]),
+}
+
+impl WeldedCluster<'_> {
+    /// Welds the cluster `members` (its tree's breadth-first order) if every tree bond holds
+    /// its deterministic load, else leaves its bonds to the sweeps (`weld_sticking_clusters`).
+    ///
+    /// # Safety
+    /// Nothing else reaches the members' particles (in `motion`, `force`, `torque`, `sums`) or
+    /// their sticking bonds while it runs.
+    unsafe fn weld(&self, members: &[u32], bonds: &Disjoint<Bond>, (force, torque): (&Disjoint<Vec3>, &Disjoint<Vec3>), sums: &Disjoint<DragSums>, motion: &mut StepMotion) {
+        let (mobilities, dt, (mu, mu_r), (forces, torques)) = (self.mobilities, self.dt, self.coefficients, self.loads);
+        let (steps, rotation_steps) = mobilities;
+        let (start, edges, parent_bond, relative) = self.tree;
+        // SAFETY (every `get` below): the caller's; the indices are the members and their bonds.
+        let bond = |e: u32| unsafe { bonds.get(e as usize) };
+        if members[1..].iter().any(|&k| bond(parent_bond[k as usize]).elastic.is_some()) {
+            // SAFETY: as above.
+            unsafe { set_branch_mobilities(members, parent_bond, bonds, relative, mobilities, sums) };
         }
         let rows = |k: u32| &edges[start[k as usize] as usize..start[k as usize + 1] as usize];
         // A bond whose offset is not the tree's path between its ends closes a loop round the
         // periodic box: the cluster is joined to its own image and cannot turn.
         let rotates = members.iter().all(|&k| {
-            rows(k).iter().all(|&e| {
-                let b = &bonds[e as usize];
+            rows(k).iter().all(|e| {
+                let b = bond(e.bond);
                 (relative[b.j as usize] - relative[b.i as usize] - b.offset).norm() < 0.5 * (b.ri + b.rj)
             })
         });
-        let Some(mobility) = ClusterMobility::of(members, relative, mobilities, rotates) else { continue };
+        let Some(mobility) = ClusterMobility::of(members, relative, mobilities, rotates) else { return };
         // First the deterministic loads: a cluster is welded only if every tree bond holds
         // them (loop bonds carry none). One that does not is left to the sweeps, bond by
         // bond with their caps: held bonds next to yielding ones (unbounded against bounded
@@ -524,58 +682,67 @@ pub(super) fn weld_sticking_clusters(
         for &k in members {
             let k = k as usize;
             let det_moved = det.shift + det.turn.cross(&(relative[k] - mobility.centre));
-            force[k] = (det_moved - forces[k] * steps[k].displacement_per_force()) / steps[k].displacement_per_force();
-            torque[k] = (det.turn - torques[k] * rotation_steps[k].displacement_per_force()) / rotation_steps[k].displacement_per_force();
+            // SAFETY: as above.
+            unsafe {
+                *force.get(k) = (det_moved - forces[k] * steps[k].displacement_per_force()) / steps[k].displacement_per_force();
+                *torque.get(k) = (det.turn - torques[k] * rotation_steps[k].displacement_per_force()) / rotation_steps[k].displacement_per_force();
+            }
         }
         let mut holds = true;
-        for_tree_bonds(members, parent_bond, bonds, relative, (force, torque), |b, child_is_j, fs, ts| {
-            let Some(n) = b.offset.try_normalize(0.0) else { return };
-            let (normal, friction, rolling, twist) = tree_bond_loads(fs, ts, child_is_j, n, n, if child_is_j { b.rj } else { b.ri });
-            let load = (b.strength - normal).max(0.0);
-            let torque_cap = rolling_cap(mu_r, b.r_star(), load);
-            // An elastic-plastic bond rolls plastically beyond M_c, and twists freely without mu_r.
-            let rolling_limit = b.elastic.map_or(torque_cap, |law| law.critical_moment);
-            b.rolling_load = rolling;
-            holds &= normal <= b.strength
-                && friction.norm() <= mu * load
-                && rolling.norm() <= rolling_limit
-                && (twist.abs() <= torque_cap || mu_r == 0.0);
-        });
+        // SAFETY: as above.
+        unsafe {
+            for_tree_bonds(members, parent_bond, bonds, relative, (force, torque), |b, child_is_j, fs, ts| {
+                let Some(n) = b.offset.try_normalize(0.0) else { return };
+                let (normal, friction, rolling, twist) = tree_bond_loads(fs, ts, child_is_j, n, n, if child_is_j { b.rj } else { b.ri });
+                let load = (b.strength - normal).max(0.0);
+                let torque_cap = rolling_cap(mu_r, b.r_star(), load);
+                // An elastic-plastic bond rolls plastically beyond M_c, and twists freely without mu_r.
+                let rolling_limit = b.elastic.as_ref().map_or(torque_cap, |e| e.law.critical_moment);
+                if let Some(e) = &mut b.elastic {
+                    e.rolling_load = rolling;
+                }
+                holds &= normal <= b.strength
+                    && friction.norm() <= mu * load
+                    && rolling.norm() <= rolling_limit
+                    && (twist.abs() <= torque_cap || mu_r == 0.0);
+            });
+        }
         if !holds {
             for &k in members {
-                for &e in rows(k) {
-                    bonds[e as usize].held = false;
+                for e in rows(k) {
+                    bond(e.bond).held = false;
                 }
             }
-            continue;
+            return;
         }
-        let full = mobility.step(members, relative, mobilities, |k| motion.handed[k] * dt, |k| motion.rotations[k]);
+        let full = mobility.step(members, relative, mobilities, |k| motion.handed(k) * dt, |k| motion.rotation(k));
         for &k in members {
             let k = k as usize;
             let r = relative[k] - mobility.centre;
             let moved = full.shift + full.rotation * r - r;
-            let f = (moved - motion.handed[k] * dt) / steps[k].displacement_per_force();
-            let t = (full.turn - motion.rotations[k]) / rotation_steps[k].displacement_per_force();
-            motion.handed[k] = moved / dt;
-            motion.rotations[k] = full.turn;
-            motion.end_velocity[k] += f * steps[k].velocity_per_force();
-            motion.end_angular_velocity[k] += t * rotation_steps[k].velocity_per_force();
-            (force[k], torque[k]) = (f, t);
+            let f = (moved - motion.handed(k) * dt) / steps[k].displacement_per_force();
+            let t = (full.turn - motion.rotation(k)) / rotation_steps[k].displacement_per_force();
+            motion.set_rigid(k, moved / dt, full.turn, f * steps[k].velocity_per_force(), t * rotation_steps[k].velocity_per_force());
+            // SAFETY: as above.
+            unsafe { (*force.get(k), *torque.get(k)) = (f, t) };
         }
         // What each tree bond carries: its subtree's constraint force, and torque about the
         // child's centre.
-        for_tree_bonds(members, parent_bond, bonds, relative, (force, torque), |b, child_is_j, fs, ts| {
-            let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
-            let mid = (b.offset + end) * 0.5;
-            let (Some(nhat), Some(m)) = (end.try_normalize(0.0), mid.try_normalize(0.0)) else { return };
-            let scale = mid.norm() / (b.ri + b.rj);
-            let arm = if child_is_j {
-                b.rj * scale * turn_factor(&motion.rotations[b.j as usize])
-            } else {
-                b.ri * scale * turn_factor(&motion.rotations[b.i as usize])
-            };
-            (b.force, b.friction, b.rolling, b.twist) = tree_bond_loads(fs, ts, child_is_j, m, nhat, arm);
-        });
+        // SAFETY: as above.
+        unsafe {
+            for_tree_bonds(members, parent_bond, bonds, relative, (force, torque), |b, child_is_j, fs, ts| {
+                let end = b.offset + (motion.handed(b.j as usize) - motion.handed(b.i as usize)) * dt;
+                let mid = (b.offset + end) * 0.5;
+                let (Some(nhat), Some(m)) = (end.try_normalize(0.0), mid.try_normalize(0.0)) else { return };
+                let scale = mid.norm() / (b.ri + b.rj);
+                let arm = if child_is_j {
+                    b.rj * scale * turn_factor(&motion.rotation(b.j as usize))
+                } else {
+                    b.ri * scale * turn_factor(&motion.rotation(b.i as usize))
+                };
+                (b.force, b.friction, b.rolling, b.twist) = tree_bond_loads(fs, ts, child_is_j, m, nhat, arm);
+            });
+        }
     }
 }
 

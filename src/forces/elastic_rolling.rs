@@ -33,7 +33,7 @@
 //! of bonds is not free (a planar triangle cannot roll at all). Twisting keeps the rigid-plastic
 //! law of `rolling_friction`.
 
-use super::bond_solve::Bond;
+use super::bond_solve::{Bond, ElasticBond};
 use super::branch_mobility::rolling_mobility;
 use super::tangential::tangential_part;
 use crate::geom::Vec3;
@@ -140,7 +140,7 @@ impl RollingBonds {
             let Some(w) = work(b) else { continue };
             let (model, r_star) = (self.model, b.r_star());
             let key = (b.ri.to_bits(), b.rj.to_bits(), w.to_bits());
-            b.elastic = Some(*self.laws.entry(key).or_insert_with(|| model.bond(w, r_star)));
+            b.elastic = Some(Box::new(ElasticBond::new(*self.laws.entry(key).or_insert_with(|| model.bond(w, r_star)))));
         }
     }
 
@@ -152,17 +152,17 @@ impl RollingBonds {
     /// with the twist held.
     pub(super) fn set_targets(&self, bonds: &mut [Bond], rotation_steps: &[LangevinStep], twist_held: bool, rng: &mut dyn rand::Rng) {
         for b in bonds.iter_mut() {
-            let Some(law) = b.elastic else { continue };
+            let Some(e) = &mut b.elastic else { continue };
             let Some(n) = b.offset.try_normalize(0.0) else { continue };
             let u = self.angles.get(&(b.i, b.j)).map_or_else(Vec3::zeros, |&u| carried(u, &n));
             if !b.tree {
-                (b.elastic_angle, b.rolling_target) = (u, Vec3::zeros());
+                (e.elastic_angle, e.rolling_target) = (u, Vec3::zeros());
                 continue;
             }
             let pair = || rotation_steps[b.i as usize].displacement_per_force() + rotation_steps[b.j as usize].displacement_per_force();
-            let branches = b.branch_mobility.map(|m| rolling_mobility(&m, &n, self.model.planar, twist_held));
+            let branches = e.branch_mobility.map(|m| rolling_mobility(&m, &n, self.model.planar, twist_held));
             let mobility = branches.filter(|m| m.is_finite() && *m > 0.0).unwrap_or_else(pair);
-            (b.elastic_angle, b.rolling_target) = self.model.step(&law, u, b.rolling_load, &n, mobility, rng);
+            (e.elastic_angle, e.rolling_target) = self.model.step(&e.law, u, e.rolling_load, &n, mobility, rng);
         }
     }
 
@@ -172,9 +172,9 @@ impl RollingBonds {
     pub(super) fn keep(&mut self, bonds: &[Bond]) {
         self.angles.clear();
         for b in bonds {
-            let Some(law) = b.elastic else { continue };
-            let at_cap = !b.held && b.rolling.norm() >= (1.0 - 1e-9) * law.critical_moment;
-            let u = if at_cap { -b.rolling / law.stiffness } else { b.elastic_angle };
+            let Some(e) = &b.elastic else { continue };
+            let at_cap = !b.held && b.rolling.norm() >= (1.0 - 1e-9) * e.law.critical_moment;
+            let u = if at_cap { -b.rolling / e.law.stiffness } else { e.elastic_angle };
             self.angles.insert((b.i, b.j), u);
         }
     }

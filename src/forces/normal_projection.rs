@@ -130,9 +130,9 @@ impl Constraints<'_> {
 /// forces to `motion` (module doc). `steps` are the particles' translational Langevin steps.
 pub(super) fn project_normals(constraints: Constraints, steps: &[LangevinStep], dt: f64, motion: &mut StepMotion, scratch: &mut ProjectionScratch) -> Projection {
     let mut outcome = Projection::default();
-    if scratch.shift.len() < motion.handed.len() {
-        scratch.shift.resize(motion.handed.len(), Vec3::zeros());
-        scratch.groups_of = UnionFind::new(motion.handed.len());
+    if scratch.shift.len() < motion.len() {
+        scratch.shift.resize(motion.len(), Vec3::zeros());
+        scratch.groups_of = UnionFind::new(motion.len());
     }
     scratch.added.clear();
     scratch.added.resize(constraints.len(), 0.0);
@@ -235,7 +235,7 @@ fn collect_active(constraints: &Constraints, motion: &StepMotion, dt: f64, s: &m
             continue;
         }
         let b = constraints.get(c);
-        let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
+        let end = b.offset + (motion.handed(b.j as usize) - motion.handed(b.i as usize)) * dt;
         let length = end.norm();
         if length == 0.0 {
             continue;
@@ -423,9 +423,9 @@ mod tests {
         let b = bonds(centres, pairs);
         let mut handed: Vec<Vec3> = free.iter().map(|u| u / DT).collect();
         let (mut v, mut r, mut w) = (vec![Vec3::zeros(); n], vec![Vec3::zeros(); n], vec![Vec3::zeros(); n]);
-        let mut motion = StepMotion { handed: &mut handed, end_velocity: &mut v, rotations: &mut r, end_angular_velocity: &mut w };
+        let mut motion = StepMotion::new(&mut handed, &mut v, &mut r, &mut w);
         let done = project_normals(Constraints { bonds: &b, guards, taken: None }, &steps, DT, &mut motion, &mut ProjectionScratch::default());
-        (handed.iter().map(|h| h * DT).collect(), done)
+        ((0..n).map(|k| motion.handed(k) * DT).collect(), done)
     }
 
     /// [`project_guarded`] without guards.

@@ -84,8 +84,8 @@ impl PlaneWalls {
 
 impl WallGuard {
     /// The centre's distance from the plane at the end of the step, m.
-    pub(super) fn end_distance(&self, handed: &[Vec3], dt: f64) -> f64 {
-        self.start + self.normal.dot(&handed[self.i as usize]) * dt
+    pub(super) fn end_distance(&self, motion: &StepMotion, dt: f64) -> f64 {
+        self.start + self.normal.dot(&motion.handed(self.i as usize)) * dt
     }
 
     /// Pushes the particle out to contact if the step ends it inside the wall, accumulating the
@@ -94,7 +94,7 @@ impl WallGuard {
     pub(super) fn hold_normal(&mut self, steps: &[LangevinStep], dt: f64, motion: &mut StepMotion) -> f64 {
         let i = self.i as usize;
         let mobility = steps[i].displacement_per_force();
-        let free = self.end_distance(motion.handed, dt) - self.push * mobility;
+        let free = self.end_distance(motion, dt) - self.push * mobility;
         let total = ((self.radius - free) / mobility).max(0.0);
         let delta = total - self.push;
         if delta == 0.0 {
@@ -116,7 +116,7 @@ impl WallGuard {
         let (t, q) = (&steps[i], &rotation_steps[i]);
         let n = self.normal;
         // The contact point sits at -r n from the centre: it moves by u + theta x (-r n).
-        let slip = tangential_part(motion.handed[i] * dt - motion.rotations[i].cross(&n) * self.radius, &n);
+        let slip = tangential_part(motion.handed(i) * dt - motion.rotation(i).cross(&n) * self.radius, &n);
         let mobility = t.displacement_per_force() + self.radius * self.radius * q.displacement_per_force();
         let total = within(tangential_part(self.friction, &n) - slip / mobility, mu * self.push);
         let delta = total - self.friction;
@@ -180,19 +180,19 @@ mod tests {
             let down = 1e-8;
             let mut handed = vec![Vec3::new(down * tangential, 0.0, -down) / dt];
             let (mut end_v, mut rot, mut end_w) = (vec![Vec3::zeros()], vec![Vec3::zeros()], vec![Vec3::zeros()]);
-            let mut motion = StepMotion { handed: &mut handed, end_velocity: &mut end_v, rotations: &mut rot, end_angular_velocity: &mut end_w };
+            let mut motion = StepMotion::new(&mut handed, &mut end_v, &mut rot, &mut end_w);
             let mut guards = Vec::new();
             walls.guards(&[start], &[r], |_| 2e-8, &mut guards);
             assert_eq!(guards.len(), 1, "only the floor is within reach");
             let mut w = guards[0];
             solve(&mut w, 0.3, (&steps, &rotation_steps), dt, &mut motion);
-            let end = start + motion.handed[0] * dt;
+            let end = start + motion.handed(0) * dt;
             assert!((end.z - r).abs() < 1e-15, "ends at contact: gap {:e}", end.z - r);
             // The push is the force that stops the normal motion beyond contact.
             let expected_push = (down - 1e-9) / s.displacement_per_force();
             assert!((w.push - expected_push).abs() < 1e-9 * expected_push);
             // The contact point's slip: zero while the tangential drive is within mu x push
-            let slip = (motion.handed[0] * dt - motion.rotations[0].cross(&Vec3::z()) * r).x;
+            let slip = (motion.handed(0) * dt - motion.rotation(0).cross(&Vec3::z()) * r).x;
             if sticks {
                 assert!(slip.abs() < 1e-18, "sticks: slip {slip:e}");
                 assert!(w.friction.norm() < 0.3 * w.push);

@@ -60,6 +60,7 @@
 
 use rayon::prelude::*;
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
+use super::disjoint::Disjoint;
 use super::sweep_islands::SweepIslands;
 use super::plane_walls::{PlaneWalls, WALL_GAP, WallGuard};
 use super::normal_projection::{Constraints, PROJECTION_TOLERANCE, ProjectionScratch, project_normals};
@@ -809,7 +810,7 @@ impl SurfaceForces {
             let (i, j) = self.neighbours[k as usize];
             let (iu, ju) = (i as usize, j as usize);
             let contact = self.radii[iu] + self.radii[ju];
-            if (d + (motion.handed[ju] - motion.handed[iu]) * dt).norm() >= contact {
+            if (d + (motion.handed(ju) - motion.handed(iu)) * dt).norm() >= contact {
                 continue;
             }
             let bond_gap = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)]
@@ -839,7 +840,7 @@ impl SurfaceForces {
                 continue;
             }
             let last = b.last_force;
-            let end = b.offset + (motion.handed[b.j as usize] - motion.handed[b.i as usize]) * dt;
+            let end = b.offset + (motion.handed(b.j as usize) - motion.handed(b.i as usize)) * dt;
             if end.norm() == 0.0 {
                 continue;
             }
@@ -851,17 +852,30 @@ impl SurfaceForces {
         // A wall guard joins its particle's island.
         let pairs = self.bonds.iter().chain(&self.guards).map(|b| (b.i, b.j));
         self.islands.group(self.radii.len(), pairs.chain(self.wall_guards.iter().map(|w| (w.i, w.i))));
+        // Islands share no constraint and no particle, so they are swept in parallel, each on
+        // its own (the same result for any thread count).
+        let outcomes: Vec<(usize, bool)> = {
+            let islands = &self.islands;
+            let constraints = (Disjoint::new(&mut self.bonds), Disjoint::new(&mut self.guards), Disjoint::new(&mut self.wall_guards));
+            let shared = &*motion;
+            (0..islands.len())
+                .into_par_iter()
+                .map(|island| {
+                    // SAFETY: an island's constraints and particles are its own (`sweep_islands`).
+                    let mut own = unsafe { shared.part() };
+                    // SAFETY: as above.
+                    unsafe { sweep_island(&constraints, islands.members(island), (mu, mu_r), (steps, rotation_steps), dt, &mut own) }
+                })
+                .collect()
+        };
         let (mut converged, mut most_sweeps) = (true, 0);
         self.projected.clear();
         self.projected.resize(self.bonds.len() + self.guards.len() + self.wall_guards.len(), false);
-        for island in 0..self.islands.len() {
-            let members = self.islands.members(island);
-            let constraints = (&mut self.bonds[..], &mut self.guards[..], &mut self.wall_guards[..]);
-            let (sweeps, done) = sweep_island(constraints, members, (mu, mu_r), (steps, rotation_steps), dt, motion);
+        for (island, &(sweeps, done)) in outcomes.iter().enumerate() {
             converged &= done;
             most_sweeps = most_sweeps.max(sweeps);
             if !done {
-                for &c in members {
+                for &c in self.islands.members(island) {
                     self.projected[c as usize] = true;
                 }
             }
@@ -883,7 +897,7 @@ impl SurfaceForces {
             for _ in 0..MAX_BOND_SWEEPS {
                 let mut deepest = 0.0f64;
                 for b in self.bonds.iter_mut().chain(self.guards.iter_mut()) {
-                    let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
+                    let (mobility, end, length) = end_of_step(b, steps, motion, dt);
                     if length == 0.0 || length >= b.min_length {
                         continue;
                     }
@@ -893,7 +907,7 @@ impl SurfaceForces {
                     pull(b, delta, &end, steps, dt, motion);
                 }
                 for w in &mut self.wall_guards {
-                    let depth = w.radius - w.end_distance(motion.handed, dt);
+                    let depth = w.radius - w.end_distance(motion, dt);
                     if depth > 0.0 {
                         deepest = deepest.max(depth / WALL_GAP);
                         w.hold_normal(steps, dt, motion);
@@ -964,7 +978,7 @@ impl SurfaceForces {
             let Some(gaps) = law.zone else { continue };
             let edge = gaps.edge;
             let contact = self.radii[iu] + self.radii[ju];
-            let end = (d + (motion.handed[ju] - motion.handed[iu]) * dt).norm();
+            let end = (d + (motion.handed(ju) - motion.handed(iu)) * dt).norm();
             // Every watched pair keeps clear of its barrier unless captured: a capture elsewhere
             // in the solve can drag a particle onto it. A bond forms inside the bond gap: only a
             // capture may make one.
@@ -1250,8 +1264,12 @@ pub const BOND_HISTORY: &str = "surface_forces.bonds";
 /// friction or rolling resistance, its tangential ones, until no correction moves its pair by
 /// more than [`BOND_TOLERANCE`] x its bond gap, the sweeps stall ([`STALLED_SWEEPS`]) or
 /// [`MAX_BOND_SWEEPS`] are done. Returns the sweeps made and whether they converged.
-fn sweep_island(
-    (bonds, guards, walls): (&mut [Bond], &mut [Bond], &mut [WallGuard]),
+///
+/// # Safety
+/// Nothing else reaches the constraints `members` (indices into bonds, guards and walls in
+/// turn) or their particles while it runs.
+unsafe fn sweep_island(
+    (bonds, guards, walls): &(Disjoint<Bond>, Disjoint<Bond>, Disjoint<WallGuard>),
     members: &[u32],
     (mu, mu_r): (f64, f64),
     (steps, rotation_steps): (&[LangevinStep], &[LangevinStep]),
@@ -1265,12 +1283,14 @@ fn sweep_island(
         for &c in members {
             let c = c as usize;
             if c >= n_pairs {
-                let w = &mut walls[c - n_pairs];
+                // SAFETY: the caller's.
+                let w = unsafe { walls.get(c - n_pairs) };
                 largest = largest.max(w.hold_normal(steps, dt, motion)).max(w.hold_friction(mu, steps, rotation_steps, dt, motion));
                 continue;
             }
-            let b = if c < n_bonds { &mut bonds[c] } else { &mut guards[c - n_bonds] };
-            let (mobility, end, length) = end_of_step(b, steps, motion.handed, dt);
+            // SAFETY: the caller's.
+            let b = unsafe { if c < n_bonds { bonds.get(c) } else { guards.get(c - n_bonds) } };
+            let (mobility, end, length) = end_of_step(b, steps, motion, dt);
             if length == 0.0 {
                 continue;
             }
@@ -1313,9 +1333,9 @@ fn pull(b: &Bond, delta: f64, end: &Vec3, steps: &[LangevinStep], dt: f64, motio
 /// A constrained pair's mobility along its line (the sum of the two particles' displacement per
 /// force, m/N), its end-of-step offset and centre distance. Exact, so tangential motion (noise,
 /// sliding) cannot open a bond at second order.
-fn end_of_step(b: &Bond, steps: &[LangevinStep], handed: &[Vec3], dt: f64) -> (f64, Vec3, f64) {
+fn end_of_step(b: &Bond, steps: &[LangevinStep], motion: &StepMotion, dt: f64) -> (f64, Vec3, f64) {
     let (i, j) = (b.i as usize, b.j as usize);
     let mobility = steps[i].displacement_per_force() + steps[j].displacement_per_force();
-    let end = b.offset + (handed[j] - handed[i]) * dt;
+    let end = b.offset + (motion.handed(j) - motion.handed(i)) * dt;
     (mobility, end, end.norm())
 }

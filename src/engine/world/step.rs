@@ -155,12 +155,8 @@ impl World {
                 }
             });
         if let Some(surface) = &mut self.surface {
-            let mut motion = StepMotion {
-                handed: &mut self.handed_linvel,
-                end_velocity: &mut self.end_velocity,
-                rotations: &mut self.rotations,
-                end_angular_velocity: &mut self.end_angular_velocity,
-            };
+            let mut motion =
+                StepMotion::new(&mut self.handed_linvel, &mut self.end_velocity, &mut self.rotations, &mut self.end_angular_velocity);
             surface.hold_bonds(&self.translation_steps, &self.rotation_steps, self.dt, (&self.forces, &self.torques), &mut motion, &mut self.rng);
         }
         // Pairs the surface forces constrained this step had their rolling resistance there.
