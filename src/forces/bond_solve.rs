@@ -484,6 +484,8 @@ const NONE: u32 = u32::MAX;
 /// not allocate them: each entry is written for a cluster's members before it is read.
 #[derive(Debug, Default)]
 pub(super) struct WeldScratch {
+    /// The sticking bonds: (bond, i, j, offset).
+    sticking: Vec<(u32, u32, u32, Vec3)>,
     /// Compressed rows of the sticking bonds: particle k's are edges[start[k]..start[k + 1]].
     start: Vec<u32>,
     /// Each row's next free slot while the rows are filled.
@@ -544,18 +546,23 @@ pub(super) fn weld_sticking_clusters(
     motion: &mut StepMotion,
     scratch: &mut WeldScratch,
 ) {
-    let WeldScratch { start, fill, edges, parent_bond, seen, relative, order, clusters, force, torque, sums } = scratch;
+    let WeldScratch { sticking, start, fill, edges, parent_bond, seen, relative, order, clusters, force, torque, sums } = scratch;
     // Adjacency of the sticking bonds (compressed rows).
-    // Bonds in a loop carry nothing of the rigid step: held.
+    // The sticking bonds, read from the bonds in parallel (in order) into compact records;
+    // bonds in a loop carry nothing of the rigid step: held.
+    sticking.clear();
+    sticking.par_extend(bonds.par_iter_mut().enumerate().filter(|(_, b)| b.sticks).map(|(index, b)| {
+        b.held = true;
+        (index as u32, b.i, b.j, b.offset)
+    }));
+    if sticking.is_empty() {
+        return;
+    }
     start.clear();
     start.resize(n + 1, 0);
-    for b in bonds.iter_mut().filter(|b| b.sticks) {
-        b.held = true;
-        start[b.i as usize + 1] += 1;
-        start[b.j as usize + 1] += 1;
-    }
-    if start.iter().all(|&c| c == 0) {
-        return;
+    for &(_, i, j, _) in sticking.iter() {
+        start[i as usize + 1] += 1;
+        start[j as usize + 1] += 1;
     }
     for k in 0..n {
         start[k + 1] += start[k];
@@ -563,9 +570,9 @@ pub(super) fn weld_sticking_clusters(
     fill.clone_from(start);
     edges.clear();
     edges.resize(start[n] as usize, Edge { bond: 0, other: 0, offset: Vec3::zeros() });
-    for (index, b) in bonds.iter().enumerate().filter(|(_, b)| b.sticks) {
-        for (end, other, offset) in [(b.i, b.j, b.offset), (b.j, b.i, -b.offset)] {
-            edges[fill[end as usize] as usize] = Edge { bond: index as u32, other, offset };
+    for &(bond, i, j, offset) in sticking.iter() {
+        for (end, other, offset) in [(i, j, offset), (j, i, -offset)] {
+            edges[fill[end as usize] as usize] = Edge { bond, other, offset };
             fill[end as usize] += 1;
         }
     }

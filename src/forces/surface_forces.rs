@@ -347,6 +347,8 @@ pub struct SurfaceForces {
     weld: WeldScratch,
     projection: ProjectionScratch,
     islands: SweepIslands,
+    /// The particle pairs of the step's constraints (bonds, guards, wall guards as (i, i)).
+    pairs: Vec<(u32, u32)>,
     /// Per constraint, whether its island's sweeps stopped unconverged (it is projected).
     projected: Vec<bool>,
     solve_counts: BondSolveCounts,
@@ -514,6 +516,7 @@ impl SurfaceForces {
             weld: WeldScratch::default(),
             projection: ProjectionScratch::default(),
             islands: SweepIslands::default(),
+            pairs: Vec::new(),
             projected: Vec::new(),
             solve_counts: BondSolveCounts::default(),
             slot: Vec::new(),
@@ -746,6 +749,87 @@ impl SurfaceForces {
             .collect_into_vec(&mut self.evaluations);
     }
 
+    /// What the step's pair loop does with listed pair `k` (its evaluation done), from the
+    /// start of the step: `None` if nothing.
+    fn decide_pair(&self, k: usize, props: &[ParticleProps]) -> Option<PairDecision> {
+        let (i, j) = self.neighbours[k];
+        let (iu, ju) = (i as usize, j as usize);
+        let (pi, pj) = (&props[iu], &props[ju]);
+        let law = self.laws[pair_index(pi.species as usize, pj.species as usize, self.n_species)].as_ref()?;
+        let (ri, rj) = (pi.radius, pj.radius);
+        let (d, law_force) = self.evaluations[k];
+        let s = d.norm();
+        let h = s - ri - rj;
+        let noise = 8.0 * (self.displacement_noise[iu] + self.displacement_noise[ju]);
+        let mut decision = PairDecision { watch: false, zone_watch: None, action: PairAction::Nothing };
+        // No guard from the rule below, but a step's drift could still close it.
+        decision.watch = self.owns_contacts && h >= law.bond_gap + noise && h < WATCH_DRIFT_FRACTION * (ri + rj) + noise;
+        // A zone pair that may end the step inside its edge is decided after the free step.
+        let zone_edge = law.zone.map(|z| z.edge);
+        if let Some(edge) = zone_edge
+            && h < edge + noise && s > 0.0 {
+            decision.zone_watch = Some(h < edge);
+        }
+        let done = |d: PairDecision| (d.watch || d.zone_watch.is_some() || !matches!(d.action, PairAction::Nothing)).then_some(d);
+        if h > law.cutoff_gap || s == 0.0 {
+            return done(decision);
+        }
+        let normal = d / s;
+        let mut f = law_force;
+        let contact = ri + rj;
+        if h < law.bond_gap && f < 0.0 {
+            // The bond keeps its pair from overlapping and lets it open by at most half its
+            // gap: the adhesion closes a gap of h_c in ~1e-8 s, far below a step, and an
+            // opening a capped solve leaves is taken back over the next steps, not added up.
+            // With friction or rolling resistance a bond of the last step holds its length
+            // instead (it may not open, nor be pulled in): pulling in the bonds of a closed
+            // loop would need them to slip or roll, which their friction forbids, and the
+            // sweeps would chase the two. So a bond closes to contact in the step it forms
+            // (free of friction until it touches: a pull near pull-off, or inertia, can take
+            // several steps), then sticks.
+            let sticks = self.solve_contact
+                && (self.friction > 0.0 || self.rolling > 0.0)
+                && h <= STICKING_GAP
+                && self.neighbour_bond_forces[k] >= 0.0;
+            let lengths = if !self.solve_contact {
+                (0.0, s)
+            } else if sticks {
+                (contact, s.max(contact))
+            } else if self.friction > 0.0 || self.rolling > 0.0 {
+                (contact, contact)
+            } else {
+                (contact, contact.max(contact + 0.5 * h))
+            };
+            decision.action = PairAction::Bond { lengths, sticks };
+            return done(decision);
+        }
+        // A pair that may touch by the end of the step (8 rms steps each) is kept from
+        // overlapping here, with the bonds, rather than by Rapier's contact solver afterwards:
+        // Rapier knows no bonds, and its push-out would open them (a third particle pressing
+        // on a bonded pair pulled bonds apart by nanometres per step).
+        let guard = self.solve_contact && (law.law.attraction.is_some() || self.owns_contacts) && h < law.bond_gap + noise;
+        // Inside an encounter zone the profile is the encounter model's, not a force.
+        if zone_edge.is_some_and(|edge| h < edge) {
+            decision.action = PairAction::Force { guard, on_j: None, limited: Limited::No };
+            return done(decision);
+        }
+        // Relative displacement per unit pair force over the step, m/N.
+        let mobility = self.displacement_per_force[iu] + self.displacement_per_force[ju];
+        let mut limited = Limited::No;
+        if f < 0.0 {
+            let room = (h - 0.5 * law.bond_gap).max(0.0);
+            if -f * mobility > room {
+                f = -room / mobility;
+                limited = Limited::Capture;
+            }
+        } else if f * mobility > law.repulsion_range {
+            f = law.repulsion_range / mobility;
+            limited = Limited::Repulsion;
+        }
+        decision.action = PairAction::Force { guard, on_j: Some(normal * f), limited };
+        done(decision)
+    }
+
     fn rebuild(&mut self, ctx: &ForceContext) {
         let last_forces = self.restored_bond_forces.take().unwrap_or_else(|| self.bond_forces_by_pair());
         self.neighbours.clear();
@@ -834,26 +918,16 @@ impl SurfaceForces {
         if let Some(r) = &rolling_bonds {
             r.set_targets(&mut self.bonds, rotation_steps, mu_r > 0.0, rng);
         }
-        // Warm start: last step's force on each bond that persists (a welded bond has its own).
-        for b in &mut self.bonds {
-            if (weld && b.sticks) || b.last_force < 0.0 {
-                continue;
-            }
-            let last = b.last_force;
-            let end = b.offset + (motion.handed(b.j as usize) - motion.handed(b.i as usize)) * dt;
-            if end.norm() == 0.0 {
-                continue;
-            }
-            b.force = last.min(b.strength);
-            pull(b, b.force, &end, steps, dt, motion);
-        }
-        // Each island of constraints (joined through shared particles) swept to its own
-        // convergence (`sweep_islands`).
+        // Each island of constraints (joined through shared particles) warm-started and swept to
+        // its own convergence (`sweep_islands`).
         // A wall guard joins its particle's island.
-        let pairs = self.bonds.iter().chain(&self.guards).map(|b| (b.i, b.j));
-        self.islands.group(self.radii.len(), pairs.chain(self.wall_guards.iter().map(|w| (w.i, w.i))));
-        // Islands share no constraint and no particle, so they are swept in parallel, each on
-        // its own (the same result for any thread count).
+        self.pairs.clear();
+        self.pairs.par_extend(self.bonds.par_iter().chain(&self.guards).with_min_len(PAIRS_PER_TASK).map(|b| (b.i, b.j)));
+        self.pairs.extend(self.wall_guards.iter().map(|w| (w.i, w.i)));
+        self.islands.group(self.radii.len(), &self.pairs);
+        // Islands share no constraint and no particle, so they are solved in parallel, each on
+        // its own (the same result for any thread count): a bond's warm start moves only its
+        // pair, so warm-starting island by island is warm-starting every bond in order.
         let outcomes: Vec<(usize, bool)> = {
             let islands = &self.islands;
             let constraints = (Disjoint::new(&mut self.bonds), Disjoint::new(&mut self.guards), Disjoint::new(&mut self.wall_guards));
@@ -863,8 +937,13 @@ impl SurfaceForces {
                 .map(|island| {
                     // SAFETY: an island's constraints and particles are its own (`sweep_islands`).
                     let mut own = unsafe { shared.part() };
+                    let members = islands.members(island);
+                    for &c in members.iter().take_while(|&&c| (c as usize) < constraints.0.len()) {
+                        // SAFETY: as above.
+                        warm_start(unsafe { constraints.0.get(c as usize) }, weld, steps, dt, &mut own);
+                    }
                     // SAFETY: as above.
-                    unsafe { sweep_island(&constraints, islands.members(island), (mu, mu_r), (steps, rotation_steps), dt, &mut own) }
+                    unsafe { sweep_island(&constraints, members, (mu, mu_r), (steps, rotation_steps), dt, &mut own) }
                 })
                 .collect()
         };
@@ -918,13 +997,11 @@ impl SurfaceForces {
                 }
             }
         }
+        let bonds = &self.bonds;
         self.neighbour_bond_forces.clear();
-        self.neighbour_bond_forces.resize(self.neighbours.len(), NO_BOND);
-        for (last, &s) in self.neighbour_bond_forces.iter_mut().zip(&self.slot) {
-            if let Some(b) = self.bonds.get(s as usize) {
-                *last = b.force.max(0.0);
-            }
-        }
+        self.neighbour_bond_forces.par_extend(
+            self.slot.par_iter().with_min_len(PAIRS_PER_TASK).map(|&s| bonds.get(s as usize).map_or(NO_BOND, |b| b.force.max(0.0))),
+        );
         if let Some(r) = &mut rolling_bonds {
             r.keep(&self.bonds);
         }
@@ -932,6 +1009,34 @@ impl SurfaceForces {
             self.rolling_bonds = rolling_bonds;
         }
     }
+}
+
+/// What the step's pair loop does with one listed pair ([`SurfaceForces::decide_pair`]).
+#[derive(Debug, Clone, Copy)]
+struct PairDecision {
+    /// Watched: no guard, but the step's drift could close it (checked after the free step).
+    watch: bool,
+    /// In reach of its encounter zone's edge: `Some(whether inside it at the start)`.
+    zone_watch: Option<bool>,
+    action: PairAction,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum PairAction {
+    Nothing,
+    /// A bond of (min, max) end lengths, sticking or not; strength minus the law's force.
+    Bond { lengths: (f64, f64), sticks: bool },
+    /// A non-penetration guard if `guard`, and the law's force on j (N; none inside an
+    /// encounter zone), after the step's limiter.
+    Force { guard: bool, on_j: Option<Vec3>, limited: Limited },
+}
+
+/// Whether the step's limiter reduced a pair's force.
+#[derive(Debug, Clone, Copy)]
+enum Limited {
+    No,
+    Capture,
+    Repulsion,
 }
 
 /// The JKR work of adhesion of bond `b` under its pair's `law` (J/m^2), if the law is adhesive.
@@ -1127,95 +1232,60 @@ impl ForceModel for SurfaceForces {
         self.slot.resize(self.neighbours.len(), u32::MAX);
         let mut guard_slots: Vec<usize> = Vec::new();
         self.evaluate_pairs(ctx);
-        for k in 0..self.neighbours.len() {
+        // Each pair's decision from the start of the step, in parallel and in list order; then
+        // applied pair by pair (bonds, guards and forces in list order, as a serial loop).
+        let decisions: Vec<(u32, PairDecision)> = {
+            let this = &*self;
+            (0..this.neighbours.len())
+                .into_par_iter()
+                .with_min_len(PAIRS_PER_TASK)
+                .filter_map(|k| this.decide_pair(k, ctx.props).map(|d| (k as u32, d)))
+                .collect()
+        };
+        for (k, decision) in decisions {
+            let k = k as usize;
             let (i, j) = self.neighbours[k];
             let (iu, ju) = (i as usize, j as usize);
-            let (pi, pj) = (&ctx.props[iu], &ctx.props[ju]);
-            let Some(law) = self.laws[pair_index(pi.species as usize, pj.species as usize, self.n_species)] else {
-                continue;
-            };
-            let (ri, rj) = (pi.radius, pj.radius);
-            let (d, law_force) = self.evaluations[k];
-            let s = d.norm();
-            let h = s - ri - rj;
-            let noise = 8.0 * (self.displacement_noise[iu] + self.displacement_noise[ju]);
-            if self.owns_contacts && h >= law.bond_gap + noise && h < WATCH_DRIFT_FRACTION * (ri + rj) + noise {
-                // No guard from the rule below, but a step's drift could still close it.
+            let d = self.evaluations[k].0;
+            if decision.watch {
                 self.watch.push((k as u32, d));
             }
-            // A zone pair that may end the step inside its edge is decided after the free step.
-            let zone_edge = law.zone.map(|z| z.edge);
-            if let Some(edge) = zone_edge
-                && h < edge + noise && s > 0.0 {
-                self.zone_watch.push((k as u32, d, h < edge));
+            if let Some(inside) = decision.zone_watch {
+                self.zone_watch.push((k as u32, d, inside));
             }
-            if h > law.cutoff_gap || s == 0.0 {
-                continue;
-            }
-            let normal = d / s;
-            let mut f = law_force;
+            let (ri, rj) = (ctx.props[iu].radius, ctx.props[ju].radius);
             let contact = ri + rj;
-            if h < law.bond_gap && f < 0.0 {
-                // The bond keeps its pair from overlapping and lets it open by at most half its
-                // gap: the adhesion closes a gap of h_c in ~1e-8 s, far below a step, and an
-                // opening a capped solve leaves is taken back over the next steps, not added up.
-                // With friction or rolling resistance a bond of the last step holds its length
-                // instead (it may not open, nor be pulled in): pulling in the bonds of a closed
-                // loop would need them to slip or roll, which their friction forbids, and the
-                // sweeps would chase the two. So a bond closes to contact in the step it forms
-                // (free of friction until it touches: a pull near pull-off, or inertia, can take
-                // several steps), then sticks.
-                let sticks = self.solve_contact
-                    && (self.friction > 0.0 || self.rolling > 0.0)
-                    && h <= STICKING_GAP
-                    && self.neighbour_bond_forces[k] >= 0.0;
-                let lengths = if !self.solve_contact {
-                    (0.0, s)
-                } else if sticks {
-                    (contact, s.max(contact))
-                } else if self.friction > 0.0 || self.rolling > 0.0 {
-                    (contact, contact)
-                } else {
-                    (contact, contact.max(contact + 0.5 * h))
-                };
-                self.slot[k] = self.bonds.len() as u32;
-                // A reversible well's bond leaves only when the encounter model releases it
-                // (`release_bonds`): a strength would let the noise break it at a rate set by dt.
-                let reversible = self.zone_of(&law, iu, ju).is_some_and(|z| z.release_probability > 0.0);
-                let strength = if reversible { f64::INFINITY } else { -f };
-                let mut bond = Bond::new((i, j), (ri, rj), d, strength, law.bond_gap, lengths);
-                bond.sticks = sticks;
-                bond.last_force = self.neighbour_bond_forces[k];
-                self.bonds.push(bond);
-                continue;
-            }
-            // A pair that may touch by the end of the step (8 rms steps each) is kept from
-            // overlapping here, with the bonds, rather than by Rapier's contact solver afterwards:
-            // Rapier knows no bonds, and its push-out would open them (a third particle pressing
-            // on a bonded pair pulled bonds apart by nanometres per step).
-            if self.solve_contact && (law.law.attraction.is_some() || self.owns_contacts) && h < law.bond_gap + noise {
-                guard_slots.push(k);
-                self.guards.push(Bond::new((i, j), (ri, rj), d, 0.0, law.bond_gap, (contact, f64::INFINITY)));
-            }
-            // Inside an encounter zone the profile is the encounter model's, not a force.
-            if zone_edge.is_some_and(|edge| h < edge) {
-                continue;
-            }
-            // Relative displacement per unit pair force over the step, m/N.
-            let mobility = self.displacement_per_force[iu] + self.displacement_per_force[ju];
-            if f < 0.0 {
-                let room = (h - 0.5 * law.bond_gap).max(0.0);
-                if -f * mobility > room {
-                    f = -room / mobility;
-                    self.counts.capture_limited += 1;
+            let law = || self.laws[pair_index(ctx.props[iu].species as usize, ctx.props[ju].species as usize, self.n_species)].expect("a decided pair has a law");
+            match decision.action {
+                PairAction::Nothing => {}
+                PairAction::Bond { lengths, sticks } => {
+                    let law = law();
+                    self.slot[k] = self.bonds.len() as u32;
+                    // A reversible well's bond leaves only when the encounter model releases it
+                    // (`release_bonds`): a strength would let the noise break it at a rate set by dt.
+                    let reversible = self.zone_of(&law, iu, ju).is_some_and(|z| z.release_probability > 0.0);
+                    let strength = if reversible { f64::INFINITY } else { -self.evaluations[k].1 };
+                    let mut bond = Bond::new((i, j), (ri, rj), d, strength, law.bond_gap, lengths);
+                    bond.sticks = sticks;
+                    bond.last_force = self.neighbour_bond_forces[k];
+                    self.bonds.push(bond);
                 }
-            } else if f * mobility > law.repulsion_range {
-                f = law.repulsion_range / mobility;
-                self.counts.repulsion_limited += 1;
+                PairAction::Force { guard, on_j, limited } => {
+                    if guard {
+                        guard_slots.push(k);
+                        self.guards.push(Bond::new((i, j), (ri, rj), d, 0.0, law().bond_gap, (contact, f64::INFINITY)));
+                    }
+                    match limited {
+                        Limited::No => {}
+                        Limited::Capture => self.counts.capture_limited += 1,
+                        Limited::Repulsion => self.counts.repulsion_limited += 1,
+                    }
+                    if let Some(on_j) = on_j {
+                        forces[ju] += on_j;
+                        forces[iu] -= on_j;
+                    }
+                }
             }
-            let on_j = normal * f;
-            forces[ju] += on_j;
-            forces[iu] -= on_j;
         }
         let first_guard = self.bonds.len();
         for (g, k) in guard_slots.into_iter().enumerate() {
@@ -1319,6 +1389,21 @@ unsafe fn sweep_island(
         }
     }
     (MAX_BOND_SWEEPS, false)
+}
+
+/// Warm start of bond `b`: last step's force, if it persists (a welded bond, `weld` and sticking,
+/// has its own), pulled along its end-of-step line of centres.
+fn warm_start(b: &mut Bond, weld: bool, steps: &[LangevinStep], dt: f64, motion: &mut StepMotion) {
+    if (weld && b.sticks) || b.last_force < 0.0 {
+        return;
+    }
+    let last = b.last_force;
+    let end = b.offset + (motion.handed(b.j as usize) - motion.handed(b.i as usize)) * dt;
+    if end.norm() == 0.0 {
+        return;
+    }
+    b.force = last.min(b.strength);
+    pull(b, b.force, &end, steps, dt, motion);
 }
 
 /// Adds the cohesive force `delta` (N; negative pushes) of bond `b` along its end-of-step line of

@@ -28,7 +28,7 @@ pub struct SweepIslands {
 impl SweepIslands {
     /// Groups the constraints, given as the particle pairs they join in their sweep order, over
     /// `n` particles. Islands are numbered by their first constraint.
-    pub fn group(&mut self, n: usize, pairs: impl Iterator<Item = (u32, u32)> + Clone) {
+    pub fn group(&mut self, n: usize, pairs: &[(u32, u32)]) {
         if self.particles != n {
             self.sets = UnionFind::new(n);
             self.island_of_root = vec![u32::MAX; n];
@@ -39,13 +39,13 @@ impl SweepIslands {
             self.sets.isolate(x as usize);
         }
         self.touched.clear();
-        for (i, j) in pairs.clone() {
+        for &(i, j) in pairs {
             self.touched.extend([i, j]);
             self.sets.union(i as usize, j as usize);
         }
         self.island.clear();
         self.starts.clear();
-        for (i, _) in pairs {
+        for &(i, _) in pairs {
             let root = self.sets.find(i as usize);
             if self.island_of_root[root] == u32::MAX {
                 self.island_of_root[root] = self.starts.len() as u32;
@@ -123,11 +123,11 @@ mod tests {
             &[],
         ];
         for pairs in steps {
-            islands.group(10, pairs.iter().copied());
+            islands.group(10, pairs);
             let got: Vec<Vec<u32>> = (0..islands.len()).map(|k| islands.members(k).to_vec()).collect();
             assert_eq!(got, reference(pairs), "{pairs:?}");
         }
-        islands.group(10, [(4u32, 3u32)].into_iter());
+        islands.group(10, &[(4, 3)]);
         assert_eq!((islands.len(), islands.members(0)), (1, &[0u32][..]));
     }
 }
