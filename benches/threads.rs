@@ -3,7 +3,10 @@
 //! aggregates of 100 spheres, each with 1 thread and with every core, in one process.
 //!
 //! Blocks of the two thread counts alternate (1, N, 1, N, ...) so that a load that comes and goes
-//! on a shared machine falls on both; each line quotes the medians and their ratio.
+//! on a shared machine falls on both; each line quotes the medians of each thread count and the
+//! speed-up as the median over the pairs of adjacent blocks of their ratio (a load that lasts a
+//! pair's second or so cancels in its ratio; over whole runs the ratio of the medians moved by
+//! 0.3 between runs of one build).
 //!
 //! Run: `cargo bench --bench threads` (about two minutes). Writes `target/bench/threads.csv` and
 //! the plot `target/bench/threads.{png,svg}` (copied by hand into docs/).
@@ -24,7 +27,7 @@ use rand_chacha::ChaCha8Rng;
 mod common;
 use common::ADHESIVE;
 
-const BLOCKS: usize = 7;
+const BLOCKS: usize = 11;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -62,9 +65,9 @@ fn many_aggregates() -> ParticleSet {
     }
 }
 
-/// Median wall time (s) of one unit of `work` in each of `BLOCKS` blocks per thread count,
-/// blocks of 1 thread and `all` threads alternating.
-fn alternate(all: usize, mut work: impl FnMut() -> f64 + Send) -> (f64, f64) {
+/// Median time of one unit of `work` in each of `BLOCKS` blocks per thread count, blocks of 1
+/// thread and `all` threads alternating, and the median of each adjacent pair's ratio.
+fn alternate(all: usize, mut work: impl FnMut() -> f64 + Send) -> (f64, f64, f64) {
     let pools: Vec<rayon::ThreadPool> =
         [1, all].iter().map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap()).collect();
     let (mut one, mut many) = (Vec::new(), Vec::new());
@@ -72,7 +75,8 @@ fn alternate(all: usize, mut work: impl FnMut() -> f64 + Send) -> (f64, f64) {
         one.push(pools[0].install(&mut work));
         many.push(pools[1].install(&mut work));
     }
-    (median(one), median(many))
+    let ratios = one.iter().zip(&many).map(|(a, b)| a / b).collect();
+    (median(one), median(many), median(ratios))
 }
 
 fn main() {
@@ -89,7 +93,7 @@ fn main() {
             world.step().unwrap();
         }
         let steps = 40;
-        let (one, many) = alternate(all, || {
+        let (one, many, speedup) = alternate(all, || {
             let t = Instant::now();
             for _ in 0..steps {
                 world.step().unwrap();
@@ -97,7 +101,7 @@ fn main() {
             t.elapsed().as_secs_f64() * 1e6 / (steps * n) as f64
         });
         let case = if aggregated { "step_aggregated_1e4" } else { "step_dilute_1e4" };
-        rows.push((case, one, many, "us per particle-step"));
+        rows.push((case, one, many, speedup, "us per particle-step"));
     }
 
     let set = many_aggregates();
@@ -109,25 +113,24 @@ fn main() {
         fit_min_particles: 10,
         sections: Vec::new(),
     };
-    let (one, many) = alternate(all, || {
+    let (one, many, speedup) = alternate(all, || {
         let t = Instant::now();
         let population = analyse(&set, labelled.clone(), &settings);
         assert_eq!(population.rows.len(), 200);
         t.elapsed().as_secs_f64()
     });
-    rows.push(("analysis_200x100_3d", one, many, "s per analysis"));
+    rows.push(("analysis_200x100_3d", one, many, speedup, "s per analysis"));
 
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for (k, (case, one, many, unit)) in rows.iter().enumerate() {
-        let speedup = one / many;
-        println!("{case:>22}: {one:.4} ({unit}) with 1 thread, {many:.4} with {all}: {speedup:.2}x");
+    for (k, &(case, one, many, speedup, unit)) in rows.iter().enumerate() {
+        println!("{case:>22}: {one:.4} ({unit}) with 1 thread, {many:.4} with {all}: {speedup:.2}x (median of the pairs' ratios)");
         writeln!(csv, "{case},1,{one},{unit},1").unwrap();
         writeln!(csv, "{case},{all},{many},{unit},{speedup}").unwrap();
         xs.push(k as f64);
         ys.push(speedup);
     }
     let figure = Figure::new(
-        format!("Speed-up with {all} threads over 1 (medians of {BLOCKS} alternating blocks)"),
+        format!("Speed-up with {all} threads over 1 (median ratio of {BLOCKS} pairs of alternating blocks)"),
         Axis::linear("case: 0 dilute step, 1 aggregated step, 2 analysis (1e4 spheres; 200 aggregates)"),
         Axis::linear("speed-up"),
     )
