@@ -22,6 +22,22 @@
 //! per unit edge area kappa_s = kappa / (4 pi r_o^2). In a planar scene the relative motion is in
 //! the plane: I_in = integral exp(U)/r dr and kappa_s = D exp(U(r_o)) / (r_o I_in).
 //!
+//! **The cutoff.** The step applies a pair's force only within its cutoff gap h_cut (where |F|
+//! falls below the force tolerance), so the profile it applies outside the edge is
+//! U'(h) = U(h) - U(h_cut) within h_cut and 0 beyond: van der Waals' algebraic tail is cut at
+//! U_c = U(h_cut), which at 100 mM (a 1 nm Debye length, so a 212 nm cutoff for 0.5 um cells)
+//! is -0.11 k_B T, and the density at the edge is exp(-U'_o), exp(U_c) = 0.90 of the whole
+//! profile's. The Robin rate is therefore set for the profile the step applies: in series with
+//! the outside resistance I'_out of U', the steady rate must be the whole profile's,
+//! 1 / I = 1 / (I_in + I_out), so
+//!     kappa = 4 pi D exp(U'_o) / (I_in + Delta I),   Delta I = I_out - I'_out
+//!           = (1 - exp(-U_c)) integral_{h_o}^{h_cut} exp(U) / r^2 dr,
+//! which is the formula above when nothing is cut (U_c = 0). Measured before this (22 Dec 2026,
+//! 12 runs each of `src/validation/encounters.rs`'s cases): the 100 mM, -25 mV case (W 7.4e2)
+//! gave 0.907 +- 0.018 of the two-body rate, the 1 mM, -10 mV case (W 1.4e3, cutoff 457 nm,
+//! U_c = -0.018) 0.986 +- 0.020; with the force tolerance lowered to 1e-16 N (cutoff 690 nm)
+//! the 100 mM case gave 1.020 +- 0.032 (six runs).
+//!
 //! **Per-step probability.** A walk reflected at the edge keeps a uniform density there, and the
 //! fraction of it that ends a step beyond the edge gives the flux c sqrt(D/(pi dt)); a capture
 //! probability P per crossing therefore gives kappa_s = P sqrt(D/(pi dt)) to first order
@@ -144,7 +160,8 @@ pub struct EncounterZone {
     pub edge_gap_m: f64,
     /// Capture gap h_a (m).
     pub capture_gap_m: f64,
-    /// U(h_o) (k_B T).
+    /// U(h_o) as the step applies it outside the edge (k_B T): the law's energy less its value
+    /// at the cutoff gap, where the step's force stops (module doc, "The cutoff").
     pub edge_energy_kt: f64,
     /// Robin rate per unit edge area kappa_s (m/s).
     pub surface_rate_m_per_s: f64,
@@ -417,6 +434,20 @@ fn ln_bound_weight(law: &DlvoPair, m: &PairMotion, edge: f64) -> Result<f64, Str
     Ok(shift + r.value.ln())
 }
 
+/// How the cutoff gap h_cut (beyond which the step applies no force) changes the outside of an
+/// edge at `edge` (m): U_c = U(h_cut) in k_B T (U(h_o) if h_cut <= h_o: the step applies nothing
+/// outside), and Delta I = (1 - exp(-U_c)) integral_{h_o}^{h_cut} exp(U)/r^2 dh (planar: / r),
+/// the outside resistance of the whole profile less that of the profile the step applies
+/// (module doc, "The cutoff").
+fn cutoff_truncation(law: &DlvoPair, m: &PairMotion, edge: f64) -> Result<(f64, f64), String> {
+    if m.cutoff_gap <= edge {
+        return Ok((energy_kt(law, m, edge), 0.0));
+    }
+    let u_c = energy_kt(law, m, m.cutoff_gap);
+    let outside = ln_resistance_from(law, m, edge, edge, m.cutoff_gap)?.exp();
+    Ok((u_c, -(-u_c).exp_m1() * outside))
+}
+
 /// The zone of `law` for `m` with its edge at `edge` (m), the barrier top at `barrier_gap` (the
 /// capture gap for a barrier-free well): the edge energy, Robin rate, capture probability (at
 /// most 1), Boltzmann weight and release probability. `None` if a quadrature fails.
@@ -425,9 +456,21 @@ pub fn zone_at(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> O
     let ln_i = if edge > m.capture_gap { ln_resistance(law, m, barrier_gap, edge).ok()? } else { f64::NEG_INFINITY };
     let ln_z = ln_bound_weight(law, m, edge).ok()?;
     let r_o = m.ri + m.rj + edge;
-    let u_o = energy_kt(law, m, edge);
+    // The outside as the step applies it: U - U(h_cut) within the cutoff gap (module doc).
+    let (u_cut, delta) = cutoff_truncation(law, m, edge).ok()?;
+    let u_o = energy_kt(law, m, edge) - u_cut;
+    // ln (I_in + Delta I); a truncation that takes away more resistance than the inside holds
+    // leaves no finite Robin rate (an absorbing edge, P = 1).
+    let ln_denominator = if delta == 0.0 {
+        ln_i
+    } else if ln_i == f64::NEG_INFINITY {
+        f64::NAN
+    } else {
+        let x = delta * (-ln_i).exp();
+        if x > -1.0 { ln_i + x.ln_1p() } else { f64::NAN }
+    };
     let geometric = if m.planar { r_o } else { r_o * r_o };
-    let surface_rate = m.diffusivity * (u_o - ln_i).exp() / geometric;
+    let surface_rate = if ln_denominator.is_nan() { f64::INFINITY } else { m.diffusivity * (u_o - ln_denominator).exp() / geometric };
     let capture = if surface_rate.is_finite() { capture_probability(surface_rate, m.diffusivity, m.dt).min(1.0) } else { 1.0 };
     // p_off = P exp(-U_o) M / Z_b, in logs (Z_b may pass f64's range).
     let ln_release = capture.ln() - u_o + leak(r_o, m.rms_step(), m.planar).ln() - ln_z;
@@ -583,20 +626,31 @@ mod tests {
 
     #[test]
     fn the_robin_rate_reproduces_the_fuchs_rate_of_the_whole_profile() {
-        // Steady flux through the Robin edge in series with the free outside: 1/k = 1/(4 pi r_o^2
-        // kappa_s exp(-U_o)) + integral_{r_o}^inf exp(U)/r^2 dr / (4 pi D); it must equal
-        // W / (4 pi R D), W from the independent Fuchs quadrature.
-        let l = law(-0.018, 0.0103);
-        let m = motion(1e-4);
-        let Encounter::Zone(_, z) = encounter(&l, &m) else { panic!("{:?}", encounter(&l, &m)) };
-        let r = m.ri + m.rj;
-        let r_o = r + z.edge_gap_m;
-        let e = |h: f64| l.energy(h, m.ri, m.rj);
-        let outside = fuchs_stability_ratio(&|h: f64| e(h + z.edge_gap_m), r_o, T, &[], 1e-10).unwrap().w / r_o;
-        let inv_k = 1.0 / (4.0 * PI * r_o * r_o * z.surface_rate_m_per_s * (-z.edge_energy_kt).exp()) + outside / (4.0 * PI * m.diffusivity);
-        let w = fuchs_stability_ratio(&e, r, T, &[1e-9, 2e-9, 4e-9], 1e-10).unwrap().w;
-        let expected = 4.0 * PI * r * m.diffusivity / w;
-        assert!((1.0 / inv_k / expected - 1.0).abs() < 1e-4, "k {:.5e} against {expected:.5e}", 1.0 / inv_k);
+        // Steady flux through the Robin edge in series with the outside the step applies (the
+        // law's energy less its value at the cutoff gap, 0 beyond): 1/k = 1/(4 pi r_o^2 kappa_s
+        // exp(-U'_o)) + integral_{r_o}^inf exp(U')/r^2 dr / (4 pi D); it must equal W / (4 pi R D),
+        // W of the whole profile from the independent Fuchs quadrature. Cutoffs far out (U_c
+        // -0.004 kT) and close in (200 nm: -0.11 kT at 10 mM, -18 mV; 100 mM, -25 mV, where the
+        // default force tolerance puts it).
+        for (zeta, ionic_strength, cutoff) in [(-0.018, 0.0103, 1e-6), (-0.018, 0.0103, 2e-7), (-0.025, 0.1, 2.116e-7)] {
+            let l = law(zeta, ionic_strength);
+            let m = PairMotion { cutoff_gap: cutoff, ..motion(1e-4) };
+            let Encounter::Zone(_, z) = encounter(&l, &m) else { panic!("{:?}", encounter(&l, &m)) };
+            let r = m.ri + m.rj;
+            let r_o = r + z.edge_gap_m;
+            let e = |h: f64| l.energy(h, m.ri, m.rj);
+            let applied = |h: f64| if h + z.edge_gap_m < cutoff { e(h + z.edge_gap_m) - e(cutoff) } else { 0.0 };
+            let outside = fuchs_stability_ratio(&applied, r_o, T, &[cutoff - z.edge_gap_m], 1e-10).unwrap().w / r_o;
+            let inv_k = 1.0 / (4.0 * PI * r_o * r_o * z.surface_rate_m_per_s * (-z.edge_energy_kt).exp()) + outside / (4.0 * PI * m.diffusivity);
+            let w = fuchs_stability_ratio(&e, r, T, &[1e-9, 2e-9, 4e-9], 1e-10).unwrap().w;
+            let expected = 4.0 * PI * r * m.diffusivity / w;
+            assert!((1.0 / inv_k / expected - 1.0).abs() < 1e-4, "cutoff {cutoff:e}: k {:.5e} against {expected:.5e}", 1.0 / inv_k);
+            let u_c = e(cutoff) / (BOLTZMANN * T);
+            assert!((z.edge_energy_kt - (e(z.edge_gap_m) / (BOLTZMANN * T) - u_c)).abs() < 1e-12, "edge energy as applied");
+            if cutoff < 3e-7 {
+                assert!(u_c < -0.05, "the case cuts a tail worth testing: U_c {u_c}");
+            }
+        }
     }
 
     #[test]
