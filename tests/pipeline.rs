@@ -439,3 +439,30 @@ fn analysis_keys_are_checked_naming_the_key() {
         assert!(err.contains(expected), "{extra}: {err}");
     }
 }
+
+#[test]
+fn a_run_into_a_used_folder_removes_what_the_earlier_run_wrote_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    // An earlier run's outputs that this one (3 snapshots, no sections) does not write again,
+    // and a user's own file.
+    let out = dir.path().join("out");
+    for folder in ["particles", "plots"] {
+        std::fs::create_dir_all(out.join(folder)).unwrap();
+    }
+    let earlier = ["fit.json", "sections.csv", "summary.json", "particles/000099.csv", "particles/000099.vtp", "plots/external_vs_coordination.png"];
+    for name in earlier {
+        std::fs::write(out.join(name), "an earlier run's\n").unwrap();
+    }
+    std::fs::write(out.join("notes.txt"), "mine\n").unwrap();
+    run_into(dir.path(), &sticky());
+    // Gone, or written again by this run.
+    for name in earlier {
+        let left = std::fs::read(out.join(name)).ok();
+        assert!(left.is_none_or(|bytes| bytes != b"an earlier run's\n"), "{name} of the earlier run is still there");
+    }
+    assert!(!out.join("fit.json").exists() || out.join("plots/fit_vs_data.png").exists(), "a fit.json without this run's fit");
+    assert!(!out.join("particles/000099.csv").exists() && !out.join("sections.csv").exists());
+    assert!(std::fs::read_to_string(out.join("summary.json")).unwrap().contains("\"status\": \"finished\""));
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine\n");
+    assert!(out.join("particles/000000.csv").exists() && out.join("timeseries.csv").exists());
+}

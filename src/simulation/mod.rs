@@ -67,6 +67,33 @@ const RUN_OUTPUT_FILES: [&str; 9] = [
 ];
 const RUN_OUTPUT_FOLDERS: [&str; 2] = ["particles", "plots"];
 
+/// Removes what an earlier run wrote into `out`: its summary or checkpoint would make this run
+/// look complete or resumable, and a fit, sections table, plot or snapshot this run does not
+/// write again (fewer outputs, too few aggregates for a fit) would be taken for its own. Only
+/// the run's own file names, and the files of its own folders (none of which a run reads).
+fn remove_earlier_outputs(out: &Path) -> Result<()> {
+    let remove = |path: &Path| std::fs::remove_file(path).map_err(|e| Error::io(path, e));
+    for name in RUN_OUTPUT_FILES.iter().filter(|&&name| name != lock::LOCK_FILE) {
+        let path = out.join(name);
+        if path.is_file() {
+            remove(&path)?;
+        }
+    }
+    for folder in RUN_OUTPUT_FOLDERS {
+        let dir = out.join(folder);
+        if !dir.is_dir() {
+            continue;
+        }
+        for entry in std::fs::read_dir(&dir).map_err(|e| Error::io(&dir, e))? {
+            let path = entry.map_err(|e| Error::io(&dir, e))?.path();
+            if path.is_file() {
+                remove(&path)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Refuses (bad input, before anything is written) a run into `out` that would write over or
 /// remove its own scene file: `--out DIR` with the scene at `DIR/summary.json`, `DIR/plots/...`.
 /// A scene elsewhere in the folder (a sweep's `point.toml`) is no output.
@@ -574,14 +601,7 @@ impl Simulation {
         let world = World::new(&scene, scene_file)?;
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
         let lock = lock::OutFolderLock::acquire(out)?;
-        // A summary or checkpoint from an earlier run in this folder would make this run look
-        // complete or resumable.
-        for name in ["summary.json", CHECKPOINT_FILE] {
-            let path = out.join(name);
-            if path.exists() {
-                std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
-            }
-        }
+        remove_earlier_outputs(out)?;
         write_atomically(&out.join("scene.resolved.toml"), resolved_text.as_bytes())?;
         let recorder = Recorder::create(out, &scene, population_settings(&scene, mean_radius(&world)))?;
         Ok(Simulation { scene, world, recorder, _lock: lock })
