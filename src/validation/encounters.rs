@@ -104,10 +104,11 @@ fn case(name: &str, zeta: f64, ionic_strength: f64, seeds: u64, claim: f64) -> R
 /// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: six runs (standard error about
 /// 7 % / sqrt 6 = 2.9 %), tolerance 10 % (3.4 standard errors; a false alarm about 1 run in 1500).
 /// Full: also a W ~ 6e5 case at 1 mM, a W ~ 7e2 case at 100 mM (a barrier at 0.86 nm) and a
-/// W ~ 11 case at 1 mM (7.8 kT), six runs each, tolerance 12 %. Measured (22 Dec 2026, 12 runs
-/// each, `tools/encounter_rates.py`, the same scenes through `flocdem run`; mean +- standard
-/// error): W 1.41e3: 1.003 +- 0.020; W 7.43e2 (100 mM): 1.010 +- 0.020; W 10.7: 1.027 +- 0.022;
-/// six runs of W 6.06e5: 1.026 +- 0.031. So 12 % is over 4 standard errors of six runs for each.
+/// W ~ 11 case at 1 mM (7.8 kT), six runs each, tolerance 12 %. Measured (22 Dec 2026,
+/// `tools/encounter_rates.py`, the same scenes through `flocdem run`; mean +- standard error):
+/// 24 runs each of W 1.41e3: 1.008 +- 0.015, W 10.7: 1.031 +- 0.016, W 6.06e5: 1.008 +- 0.015;
+/// 12 runs of W 7.43e2 (100 mM): 1.010 +- 0.020. So 12 % is over 3.5 standard errors of six
+/// runs (about 3 %) for each.
 pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(vec![case("encounter_model_w1e3_1mM", -0.010, 0.001, 6, 0.10)?]);
