@@ -182,18 +182,6 @@ impl<'a> StepMotion<'a> {
         unsafe { *self.rotations.get(k) }
     }
 
-    /// Particle `k`'s velocity at the end of the step, m/s.
-    pub fn end_velocity(&self, k: usize) -> Vec3 {
-        // SAFETY: as in `handed`.
-        unsafe { *self.end_velocity.get(k) }
-    }
-
-    /// Particle `k`'s angular velocity at the end of the step, rad/s.
-    pub fn end_angular_velocity(&self, k: usize) -> Vec3 {
-        // SAFETY: as in `handed`.
-        unsafe { *self.end_angular_velocity.get(k) }
-    }
-
     /// Moves particle `k` rigidly: displacement `handed` x dt and rotation `rotation` over the
     /// step, with `end_velocity` and `end_angular_velocity` added to its end velocities.
     pub(super) fn set_rigid(&mut self, k: usize, handed: Vec3, rotation: Vec3, end_velocity: Vec3, end_angular_velocity: Vec3) {

@@ -26,7 +26,9 @@ const FRACTION: f64 = 0.005;
 
 /// A dilute 3D periodic suspension of `count` cells (a = 0.5 um) at volume fraction `fraction`
 /// in `ionic_strength` (mol/L) at zeta `zeta` (V), default interactions, no gravity, for
-/// `duration` s at `dt` (s; the auto step if `None`), seed `seed`.
+/// `duration` s at `dt` (s; the auto step if `None`), seed `seed`. `tools/encounter_rates.py`
+/// writes the same scene (without `dt`, with one output at the end) to run many seeds: change
+/// both together.
 pub fn scene_text(count: usize, fraction: f64, zeta: f64, ionic_strength: f64, duration: f64, dt: Option<f64>, seed: u64) -> String {
     let dt = dt.map_or(String::new(), |dt| format!("dt = {dt:e}\n"));
     format!(
