@@ -150,3 +150,18 @@ fn a_box_from_counts_and_fractions_beyond_the_size_limit_is_refused_not_resolved
     let e = Scene::load(&file).unwrap().resolve(&file).unwrap_err().to_string();
     assert!(e.contains("domain.size: from count and volume_fraction is") && e.contains("allowed (0, 1] m"), "{e}");
 }
+
+#[test]
+fn a_sized_box_filled_by_fraction_resolves_again_from_its_resolved_form() {
+    // Found on 24 Dec 2026 with a container mesh: a fraction alone in a box of given size
+    // rounds to a count, and the resolved scene kept the fraction asked for beside that count,
+    // which the two-keys check then refused (183 spheres fill 1.1977e-2 of this box, not 1.2e-2).
+    let text = "[[species]]\nradius = 0.5e-6\ndensity = 1080.0\nvolume_fraction = 0.012\n[domain]\nboundary = \"walls\"\nsize = [2e-5, 2e-5, 2e-5]\n[run]\nsteps = 20\n";
+    let file = Path::new("sized.toml");
+    let resolved = Scene::parse(text, file).unwrap().resolve(file).unwrap();
+    assert_eq!(resolved.species[0].count, Some(183));
+    let filled = 183.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.125e-18 / 8e-15;
+    assert!((resolved.species[0].volume_fraction.unwrap() - filled).abs() < 1e-12 * filled);
+    let again = Scene::parse(&resolved.to_toml(), file).unwrap().resolve(file).unwrap();
+    assert_eq!(again.to_toml(), resolved.to_toml());
+}

@@ -177,7 +177,8 @@ impl SpeciesSection {
         Ok(s)
     }
 
-    /// Fills `count` from `volume_fraction` once the domain is known, and `volume_fraction` from `count`.
+    /// Fills `count` from `volume_fraction` once the domain is known, and `volume_fraction` from
+    /// `count` (the fraction the rounded count fills, when the count came from a fraction).
     pub(super) fn with_count(&self, index: usize, domain: &Domain) -> Result<SpeciesSection, KeyError> {
         let planar = domain.planar;
         let measure = domain.measure();
@@ -192,6 +193,9 @@ impl SpeciesSection {
                     ));
                 }
                 s.count = Some(n as u64);
+                // The fraction the rounded count fills, so that scene.resolved.toml (count and
+                // fraction both) resolves again in a box or container of given size.
+                s.volume_fraction = Some(n * self.mean_solid_measure(planar) / measure);
             }
             (Some(n), _) => {
                 s.volume_fraction = Some(n as f64 * self.mean_solid_measure(planar) / measure);
