@@ -87,8 +87,10 @@ fn every_bad_input_is_refused_with_one_line_naming_file_and_problem() {
 fn every_corpus_file_is_in_the_manifest() {
     let listed: std::collections::HashSet<String> = cases().into_iter().map(|c| c.file).collect();
     for entry in std::fs::read_dir(corpus()).unwrap() {
-        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
-        if name != "manifest.tsv" {
+        let entry = entry.unwrap();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        // Folders hold what the cases read (meshes/: the container-mesh cases' files).
+        if name != "manifest.tsv" && !entry.file_type().unwrap().is_dir() {
             assert!(listed.contains(&name), "{name} is not in manifest.tsv");
         }
     }

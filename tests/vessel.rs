@@ -58,3 +58,186 @@ fn the_shipped_vessel_scene_runs() {
     assert_eq!(summary["status"], "finished");
     assert_eq!(summary["n_particles"], 1900);
 }
+
+/// The shipped settling tank's geometry, as tools/settling_tank_mesh.py builds it, written here
+/// apart from the mesh: a regular 96-gon prism (circumradius 15 um, z 10-40 um) on a frustum
+/// narrowing to a 3 um floor at z = 0, moved so that its bounding box starts at the origin.
+mod tank {
+    use flocdem::geom::Vec3;
+    pub const SEGMENTS: usize = 96;
+    pub const RADIUS: f64 = 15e-6;
+    pub const FLOOR_RADIUS: f64 = 3e-6;
+    pub const HOPPER: f64 = 10e-6;
+    pub const HEIGHT: f64 = 40e-6;
+
+    fn polygon_area(r: f64) -> f64 {
+        0.5 * SEGMENTS as f64 * r * r * (2.0 * std::f64::consts::PI / SEGMENTS as f64).sin()
+    }
+
+    /// A prism on a frustum of regular polygons.
+    pub fn volume() -> f64 {
+        let (lid, floor) = (polygon_area(RADIUS), polygon_area(FLOOR_RADIUS));
+        lid * (HEIGHT - HOPPER) + HOPPER / 3.0 * (lid + floor + (lid * floor).sqrt())
+    }
+
+    /// The faces' outward unit normals and offsets (inside: n . p <= d), the hopper's second.
+    pub fn planes() -> (Vec<(Vec3, f64)>, Vec<(Vec3, f64)>) {
+        let centre = Vec3::new(RADIUS, RADIUS, 0.0);
+        let inscribed = (std::f64::consts::PI / SEGMENTS as f64).cos();
+        let slope = inscribed * (RADIUS - FLOOR_RADIUS) / HOPPER;
+        let mut walls = vec![(Vec3::new(0.0, 0.0, -1.0), 0.0), (Vec3::new(0.0, 0.0, 1.0), HEIGHT)];
+        let mut hopper = Vec::new();
+        for k in 0..SEGMENTS {
+            let phi = (k as f64 + 0.5) * 2.0 * std::f64::consts::PI / SEGMENTS as f64;
+            let n = Vec3::new(phi.cos(), phi.sin(), 0.0);
+            walls.push((n, RADIUS * inscribed + n.dot(&centre)));
+            // rho . n_xy = inscribed (R_f + (R - R_f) z / H_hopper)
+            let raw = Vec3::new(phi.cos(), phi.sin(), -slope);
+            let norm = raw.norm();
+            hopper.push((raw / norm, (FLOOR_RADIUS * inscribed + raw.dot(&centre)) / norm));
+        }
+        (walls, hopper)
+    }
+
+    /// How far a sphere of radius `r` at `p` reaches beyond the tank's faces (negative: clear).
+    pub fn beyond(p: &Vec3, r: f64) -> f64 {
+        let (walls, hopper) = planes();
+        walls.iter().chain(&hopper).map(|(n, d)| n.dot(p) - d + r).fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// How far a sphere of radius `r` at `p` is from the nearest hopper face.
+    pub fn gap_to_hopper(p: &Vec3, r: f64) -> f64 {
+        planes().1.iter().map(|(n, d)| d - n.dot(p) - r).fold(f64::INFINITY, f64::min)
+    }
+}
+
+fn tank_scene(text: &str) -> flocdem::scene::ResolvedScene {
+    // Resolved as if it lay in data/scenes/, beside meshes/settling_tank.stl.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/test_tank.toml");
+    flocdem::scene::Scene::parse(text, &file).unwrap().resolve(&file).unwrap()
+}
+
+#[test]
+fn particles_settling_in_a_mesh_tank_stay_inside_it_and_gather_on_its_hopper() {
+    // Heavy adhesive spheres (the bond solve takes the pairs, Rapier the tank's triangles).
+    let resolved = tank_scene(
+        r#"
+[[species]]
+count = 150
+radius = 0.5e-6
+density = 4000.0
+[domain]
+boundary = "mesh"
+mesh = "meshes/settling_tank.stl"
+mesh_unit_m = 1e-6
+[chemistry]
+ionic_strength_mol_per_l = 0.1
+[chemistry.species.species0]
+zeta = -0.005
+[interactions.jkr]
+work_of_adhesion = 1e-3
+[run]
+dt = "auto"
+duration = 1.0
+seed = 3
+"#,
+    );
+    let r = 0.5e-6f64;
+    let box_edges = [2.0 * tank::RADIUS, 2.0 * tank::RADIUS, tank::HEIGHT];
+    assert!((0..3).all(|a| (resolved.domain.size[a] - box_edges[a]).abs() < 1e-12), "box {:?}", resolved.domain.size);
+    // The fraction counts the tank's volume by the prism and frustum formulas (the mesh's
+    // corners are single precision: 1e-7 relative).
+    let fraction = 150.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) / tank::volume();
+    let resolved_fraction = resolved.species[0].volume_fraction.unwrap();
+    assert!((resolved_fraction - fraction).abs() < 1e-6 * fraction, "{resolved_fraction} against {fraction}");
+    let mut world = World::new(&resolved, Path::new("tank.toml")).unwrap();
+    assert_eq!(world.contact_routing().walls(), Some(ContactSolver::Rapier));
+    assert!(world.contact_routing().all_pairs(ContactSolver::BondSolve));
+    let placed = world.positions().iter().map(|p| tank::beyond(p, r)).fold(f64::NEG_INFINITY, f64::max);
+    assert!(placed <= 1e-12, "placed {placed:e} m beyond the tank's faces");
+    let mean_height = |w: &World| w.positions().iter().map(|p| p.z).sum::<f64>() / w.len() as f64;
+    // Within two gravitational lengths (kT / (m_b g cos 50 deg) = 0.15 um) of a hopper face.
+    let near_hopper = |w: &World| w.positions().iter().filter(|p| tank::gap_to_hopper(p, r) < 0.3e-6).count();
+    let (start_z, near_at_start) = (mean_height(&world), near_hopper(&world));
+    let mut beyond = f64::NEG_INFINITY;
+    for _ in 0..10000 {
+        world.step().unwrap();
+        for p in world.positions() {
+            beyond = beyond.max(tank::beyond(p, r));
+        }
+    }
+    // Settling at 1.8 um/s for 1 s: the mean height falls by up to 1.8 um (less for those the
+    // hopper stops), and the spheres that started within about that of the hopper (some 6 % of
+    // the volume) gather in its sedimentation layer.
+    let (fall, near) = (start_z - mean_height(&world), near_hopper(&world));
+    assert!(fall > 1.0e-6, "mean height down by {fall:e} m: the scene did not settle");
+    assert!(near >= 6 && near >= 3 * near_at_start, "{near_at_start} -> {near} spheres near the hopper: they did not gather on it");
+    // Rapier's soft contact against a triangle lets a sphere in by up to about 2 nm for a step
+    // after a Brownian kick toward it (seed 3: 18 steps over 1 nm, the most 2.1 nm, on the floor,
+    // side and hopper alike; the cylinder's cuboid floor, under 1 nm): bounded at 3 nm, 0.6 % of
+    // the radius and a fifth of the rms step, far from a sphere leaving the tank.
+    assert!(beyond < 3e-9, "a sphere went {beyond:e} m beyond the tank's faces");
+}
+
+#[test]
+fn a_container_mesh_reads_alike_from_binary_stl_ascii_stl_and_obj() {
+    // A cube of 10 file units (10 um), written three ways here by hand; OBJ with quads.
+    let dir = tempfile::tempdir().unwrap();
+    let corners: Vec<[f32; 3]> = (0..8).map(|k| [(k & 1) as f32 * 10.0, ((k >> 1) & 1) as f32 * 10.0, ((k >> 2) & 1) as f32 * 10.0]).collect();
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let triangles: Vec<[usize; 3]> = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let mut ascii = String::from("solid cube\n");
+    let mut binary = vec![0u8; 80];
+    binary.extend((triangles.len() as u32).to_le_bytes());
+    for t in &triangles {
+        ascii.push_str("facet normal 0 0 0\nouter loop\n");
+        binary.extend([0u8; 12]);
+        for &k in t {
+            let c = corners[k];
+            ascii.push_str(&format!("vertex {} {} {}\n", c[0], c[1], c[2]));
+            binary.extend(c.iter().flat_map(|x| x.to_le_bytes()));
+        }
+        ascii.push_str("endloop\nendfacet\n");
+        binary.extend([0u8; 2]);
+    }
+    ascii.push_str("endsolid cube\n");
+    let mut obj: String = corners.iter().map(|c| format!("v {} {} {}\n", c[0], c[1], c[2])).collect();
+    obj.extend(quads.iter().map(|q| format!("f {} {} {} {}\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1)));
+    std::fs::write(dir.path().join("ascii.stl"), ascii).unwrap();
+    std::fs::write(dir.path().join("binary.stl"), binary).unwrap();
+    std::fs::write(dir.path().join("cube.obj"), obj).unwrap();
+    for name in ["ascii.stl", "binary.stl", "cube.obj"] {
+        let text = format!("[[species]]\ncount = 10\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nboundary = \"mesh\"\nmesh = \"{name}\"\nmesh_unit_m = 1e-6\n[run]\nsteps = 2\n");
+        let file = dir.path().join("scene.toml");
+        let resolved = flocdem::scene::Scene::parse(&text, &file).unwrap().resolve(&file).unwrap();
+        let mesh = resolved.domain.mesh.as_ref().unwrap();
+        assert_eq!((mesh.vertices.len(), mesh.triangles.len()), (8, 12), "{name}");
+        assert!((resolved.domain.measure() - 1e-15).abs() < 1e-12 * 1e-15, "{name}: volume {:e}", resolved.domain.measure());
+        assert!(resolved.domain.size.iter().all(|l| (l - 1e-5).abs() < 1e-15), "{name}: box {:?}", resolved.domain.size);
+    }
+}
+
+#[test]
+fn a_mesh_scene_resolves_again_from_its_resolved_form() {
+    // scene.resolved.toml writes the mesh inline (a resumed run reads no mesh file).
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/settling_tank.toml");
+    let scene = flocdem::scene::Scene::load(&file).unwrap();
+    let resolved = scene.resolve(&file).unwrap();
+    let text = resolved.to_toml();
+    assert!(text.contains("mesh_vertices_m") && text.contains("mesh_triangles") && !text.contains("settling_tank.stl"));
+    let elsewhere = Path::new("/nonexistent/folder/scene.resolved.toml");
+    let again = flocdem::scene::Scene::parse(&text, elsewhere).unwrap().resolve(elsewhere).unwrap();
+    assert_eq!(again, resolved);
+    assert_eq!(again.to_toml(), text);
+}
+
+#[test]
+fn the_shipped_settling_tank_scene_runs() {
+    // data/scenes/settling_tank.toml, cut to 20 steps: it resolves, places its cells and clay
+    // inside the tank and finishes.
+    let tmp = tempfile::tempdir().unwrap();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/settling_tank.toml");
+    let summary = common::run_scene(&file, tmp.path(), &["--steps", "20"]);
+    assert_eq!(summary["status"], "finished");
+    assert_eq!(summary["n_particles"], 577);
+}

@@ -13,7 +13,7 @@
 //! Walls (the box faces of a walled scene) are the bond solve's when it takes every particle
 //! pair, as constraints of the same solve ([`crate::forces::plane_walls`]): particles then need
 //! no Rapier collider at all. Otherwise they are Rapier's, and so are the walls of a vessel
-//! (a cylinder), whatever solves the particle pairs. Today the rule gives one solver to
+//! (a cylinder or a triangle mesh), whatever solves the particle pairs. Today the rule gives one solver to
 //! every pair of a scene; the routing is per species pair so that a scene can mix them once the
 //! step can (a pair's solver then follows its species, with no other change to the callers).
 
@@ -25,7 +25,7 @@ pub enum Walls {
     None,
     /// The box faces (`boundary = "walls"`): planes the bond solve can take.
     Planes,
-    /// A vessel of another shape (`boundary = "cylinder"`): Rapier's colliders.
+    /// A vessel of another shape (`boundary = "cylinder"` or `"mesh"`): Rapier's colliders.
     Vessel,
 }
 

@@ -113,6 +113,7 @@ pub fn place<R: Rng>(scene: &ResolvedScene, sim_box: &SimBox, rng: &mut R, file:
     let lengths = sim_box.lengths();
     let walls = scene.domain.boundary != Boundary::Periodic;
     let vessel = scene.domain.vessel();
+    let container = scene.domain.mesh.as_ref().map(|m| m.inside());
     let mut positions: Vec<Vec3> = Vec::with_capacity(drawn.len());
     let reach = 1i64;
     for (k, &(species, r)) in drawn.iter().enumerate() {
@@ -124,8 +125,9 @@ pub fn place<R: Rng>(scene: &ResolvedScene, sim_box: &SimBox, rng: &mut R, file:
                 let (lo, hi) = if walls { (r, lengths[a] - r) } else { (0.0, lengths[a]) };
                 p[a] = sim_box.lo[a] + rng.random_range(lo..hi);
             }
-            // In a vessel, a try outside its side is a try lost (pi/4 of the box is inside).
-            if vessel.is_some_and(|v| !v.holds(&p, r)) {
+            // In a vessel, a try outside its side is a try lost (pi/4 of the box is inside); in a
+            // container mesh, a try outside it or closer to its wall than the radius.
+            if vessel.is_some_and(|v| !v.holds(&p, r)) || container.as_ref().is_some_and(|c| !c.holds(&p, r)) {
                 continue;
             }
             let key = grid.key(&p);

@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod chemistry;
 pub mod contact;
+mod container_mesh;
 mod domain;
 mod fluid;
 pub mod interactions;
@@ -21,6 +22,7 @@ mod species;
 
 pub use analysis::Analysis;
 pub use contact::{Contact, ContactModel, ContactSection, RollingModel};
+pub use container_mesh::{ContainerInside, ContainerMesh};
 pub use domain::{Boundary, CYLINDER_SEGMENTS, Domain, DomainSection, Vessel};
 pub use fluid::{Brownian, BrownianSection, Fluid, FluidSection, Gravity, GravitySection};
 pub use output::{Output, OutputSection};
@@ -173,7 +175,7 @@ impl Scene {
             .map(|(i, s)| s.resolve(i))
             .collect::<std::result::Result<Vec<_>, _>>()?;
         species::check_unique_names(&species)?;
-        let domain = self.domain.resolve(&species)?;
+        let domain = self.domain.resolve(&species, scene_dir)?;
         let species = species
             .iter()
             .enumerate()

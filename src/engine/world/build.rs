@@ -87,7 +87,7 @@ impl World {
         let walls = match scene.domain.boundary {
             Boundary::Periodic => Walls::None,
             Boundary::Walls => Walls::Planes,
-            Boundary::Cylinder => Walls::Vessel,
+            Boundary::Cylinder | Boundary::Mesh => Walls::Vessel,
         };
         let routing = ContactRouting::decide(scene.species.len(), spring_dashpot, bonds_take_all, walls);
         if let Some(surface) = surface.as_mut() {
@@ -378,7 +378,9 @@ pub(super) fn insert_particle(
 
 /// Static walls at the box faces (x and y in planar scenes), thick enough that no step crosses
 /// them; for a cylindrical vessel, its floor and lid at the z faces and
-/// [`CYLINDER_SEGMENTS`] flat staves whose inner faces are tangent to its side.
+/// [`CYLINDER_SEGMENTS`] flat staves whose inner faces are tangent to its side; for a container
+/// mesh, one triangle-mesh collider (its contacts with a ball are two-sided, by the closest
+/// point of a triangle: a particle a step cannot carry through the surface stays inside).
 pub(super) fn add_walls(physics: &mut PhysicsWorld, sim_box: &SimBox, planar: bool, r_max: f64, scene: &ResolvedScene) {
     let wall = |c: ColliderBuilder| {
         c.friction(scene.contact.friction)
@@ -387,6 +389,12 @@ pub(super) fn add_walls(physics: &mut PhysicsWorld, sim_box: &SimBox, planar: bo
             .user_data(u128::MAX)
     };
     let t = 2.0 * r_max;
+    if let Some(mesh) = &scene.domain.mesh {
+        let vertices = mesh.vertices.iter().map(|v| to_rapier(&Vec3::from(*v))).collect();
+        let container = ColliderBuilder::trimesh(vertices, mesh.triangles.clone()).expect("a checked container mesh");
+        physics.colliders.insert(wall(container));
+        return;
+    }
     if let Some(v) = scene.domain.vessel() {
         let (r, h) = (v.radius, v.height);
         let half_height = h / 2.0 + 2.0 * t;
