@@ -57,6 +57,39 @@ fn the_shipped_vessel_scene_runs() {
     let summary = common::run_scene(&file, tmp.path(), &["--steps", "20"]);
     assert_eq!(summary["status"], "finished");
     assert_eq!(summary["n_particles"], 1900);
+    // container.vtp: the stave polygon's prism, pi-free: M R^2 tan(pi / M) H, outward-wound.
+    let (points, triangles) = container_vtp(&tmp.path().join("container.vtp"));
+    assert_eq!((points.len(), triangles.len()), (2 * 128 + 2, 4 * 128));
+    let prism = 128.0 * 1.5e-5f64.powi(2) * (std::f64::consts::PI / 128.0).tan() * 3e-5;
+    let enclosed = enclosed_volume(&points, &triangles);
+    assert!((enclosed - prism).abs() < 1e-9 * prism, "container.vtp encloses {enclosed:e} m^3, the vessel {prism:e}");
+}
+
+/// The points and triangles of a container.vtp (XML PolyData of triangles).
+fn container_vtp(path: &Path) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let array = |name: &str| -> Vec<f64> {
+        let node = doc.descendants().find(|n| n.attribute("Name") == Some(name)).unwrap();
+        node.text().unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect()
+    };
+    let piece = doc.descendants().find(|n| n.has_tag_name("Piece")).unwrap();
+    let points: Vec<[f64; 3]> = array("Points").chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let triangles: Vec<[usize; 3]> = array("connectivity").chunks(3).map(|c| [c[0] as usize, c[1] as usize, c[2] as usize]).collect();
+    assert_eq!(piece.attribute("NumberOfPolys").unwrap().parse::<usize>().unwrap(), triangles.len());
+    assert_eq!(array("offsets").last().copied(), Some(3.0 * triangles.len() as f64));
+    (points, triangles)
+}
+
+/// The volume a closed, outward-wound triangle surface encloses (tetrahedra from the origin).
+fn enclosed_volume(points: &[[f64; 3]], triangles: &[[usize; 3]]) -> f64 {
+    triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|k| flocdem::geom::Vec3::from(points[k]));
+            a.dot(&b.cross(&c)) / 6.0
+        })
+        .sum()
 }
 
 /// The shipped settling tank's geometry, as tools/settling_tank_mesh.py builds it, written here
@@ -240,4 +273,10 @@ fn the_shipped_settling_tank_scene_runs() {
     let summary = common::run_scene(&file, tmp.path(), &["--steps", "20"]);
     assert_eq!(summary["status"], "finished");
     assert_eq!(summary["n_particles"], 577);
+    // container.vtp: the tank's 576 triangles, enclosing its volume by the prism and frustum
+    // formulas (single-precision corners: 1e-6).
+    let (points, triangles) = container_vtp(&tmp.path().join("container.vtp"));
+    assert_eq!(triangles.len(), 576);
+    let enclosed = enclosed_volume(&points, &triangles);
+    assert!((enclosed - tank::volume()).abs() < 1e-6 * tank::volume(), "container.vtp encloses {enclosed:e} m^3");
 }

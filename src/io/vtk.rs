@@ -242,3 +242,26 @@ pub fn write_vtp(path: &Path, snapshot: &Snapshot, analysis: ParticleAnalysis<'_
     text.push_str("  </PolyData>\n</VTKFile>\n");
     write_atomically_with(path, |w| w.write_all(text.as_bytes()))
 }
+
+/// Writes a container's surface (a closed vessel's or mesh's triangles, m) as an XML `.vtp`
+/// PolyData of triangles at `path`, atomically: ParaView shows it with the particle snapshots,
+/// in the same coordinates.
+pub fn write_container_vtp(path: &Path, vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<()> {
+    let (n, m) = (vertices.len(), triangles.len());
+    let mut text = String::with_capacity(80 * n + 40 * m + 512);
+    let _ = write!(
+        text,
+        "<?xml version=\"1.0\"?>\n\
+         <VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  \
+         <PolyData>\n    \
+         <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{m}\">\n      \
+         <Points>\n"
+    );
+    data_array(&mut text, "Float64", "Points", 3, vertices.iter().map(|v| format!("{:e} {:e} {:e}", v[0], v[1], v[2])));
+    text.push_str("      </Points>\n      <Polys>\n");
+    data_array(&mut text, "Int64", "connectivity", 1, triangles.iter().flat_map(|t| t.map(|k| k.to_string())));
+    data_array(&mut text, "Int64", "offsets", 1, (1..=m).map(|k| (3 * k).to_string()));
+    text.push_str("      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n");
+    write_atomically_with(path, |w| w.write_all(text.as_bytes()))
+}
+

@@ -130,6 +130,36 @@ impl Domain {
         vessel_of(self.boundary, &self.size)
     }
 
+    /// The surface of a closed container (a `mesh`, or a `cylinder`'s stave polygon with its
+    /// floor and lid) as corners (m) and outward-wound triangles; `None` for a box.
+    pub fn container_surface(&self) -> Option<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
+        if let Some(mesh) = &self.mesh {
+            return Some((mesh.vertices.clone(), mesh.triangles.clone()));
+        }
+        let v = self.vessel()?;
+        // Stave k is tangent to the circle at angle 2 pi k / M: the polygon's corners lie between
+        // staves, at the circumradius.
+        let m = CYLINDER_SEGMENTS;
+        let corner = v.radius / (std::f64::consts::PI / m as f64).cos();
+        let mut vertices = Vec::with_capacity(2 * m + 2);
+        for z in [0.0, v.height] {
+            for k in 0..m {
+                let angle = (2.0 * k as f64 + 1.0) * std::f64::consts::PI / m as f64;
+                vertices.push([v.centre[0] + corner * angle.cos(), v.centre[1] + corner * angle.sin(), z]);
+            }
+        }
+        vertices.push([v.centre[0], v.centre[1], 0.0]);
+        vertices.push([v.centre[0], v.centre[1], v.height]);
+        let (floor, lid) = ((2 * m) as u32, (2 * m + 1) as u32);
+        let mut triangles = Vec::with_capacity(4 * m);
+        for k in 0..m as u32 {
+            let next = (k + 1) % m as u32;
+            let (a, b, c, d) = (k, next, k + m as u32, next + m as u32);
+            triangles.extend([[a, b, d], [a, d, c], [floor, b, a], [lid, c, d]]);
+        }
+        Some((vertices, triangles))
+    }
+
     /// The box as `[0, L)` along each axis, with periodic flags; planar boxes have zero z extent.
     pub fn sim_box(&self) -> SimBox {
         let (size, planar) = (&self.size, self.planar);

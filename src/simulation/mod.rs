@@ -13,7 +13,8 @@
 //! `aggregates.csv` (one row per aggregate per analysis time), `particles/NNNNNN.{csv,vtp,vtk}`
 //! (per output time, with aggregate labels and coordination numbers), `sections.csv` (3D runs
 //! with `analysis.slice` or `analysis.projection`), `scene.resolved.toml`, `summary.json`,
-//! `fit.json` (when the aggregates allow a fit) and `plots/`. Analysis runs only at analysis
+//! `fit.json` (when the aggregates allow a fit), `container.vtp` (a closed vessel's or mesh's
+//! surface) and `plots/`. Analysis runs only at analysis
 //! times (`[analysis] interval`), never inside the step loop otherwise.
 //!
 //! Length: over 500 lines because the recorder (the streamed files and what a checkpoint keeps of
@@ -54,8 +55,9 @@ pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
 /// The files a run may write at the top of its out folder (or remove there: a summary or
 /// checkpoint of an earlier run), and the folders all of whose files it writes.
-const RUN_OUTPUT_FILES: [&str; 9] = [
+const RUN_OUTPUT_FILES: [&str; 10] = [
     "scene.resolved.toml",
+    CONTAINER_FILE,
     "summary.json",
     "report.html",
     CHECKPOINT_FILE,
@@ -66,6 +68,9 @@ const RUN_OUTPUT_FILES: [&str; 9] = [
     lock::LOCK_FILE,
 ];
 const RUN_OUTPUT_FOLDERS: [&str; 2] = ["particles", "plots"];
+/// A closed container's surface (a `mesh` or `cylinder` boundary), for ParaView beside the
+/// particle snapshots.
+const CONTAINER_FILE: &str = "container.vtp";
 
 /// Removes what an earlier run wrote into `out`: its summary or checkpoint would make this run
 /// look complete or resumable, and a fit, sections table, plot or snapshot this run does not
@@ -603,6 +608,9 @@ impl Simulation {
         let lock = lock::OutFolderLock::acquire(out)?;
         remove_earlier_outputs(out)?;
         write_atomically(&out.join("scene.resolved.toml"), resolved_text.as_bytes())?;
+        if let Some((vertices, triangles)) = scene.domain.container_surface() {
+            crate::io::vtk::write_container_vtp(&out.join(CONTAINER_FILE), &vertices, &triangles)?;
+        }
         let recorder = Recorder::create(out, &scene, population_settings(&scene, mean_radius(&world)))?;
         Ok(Simulation { scene, world, recorder, _lock: lock })
     }
