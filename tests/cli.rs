@@ -349,3 +349,22 @@ fn version_and_provenance_name_the_build_and_hash_the_resolved_scene() {
     let sum = String::from_utf8_lossy(&sum.stdout).split_whitespace().next().unwrap_or("").to_string();
     assert_eq!(p["resolved_scene_sha256"].as_str().unwrap(), sum);
 }
+
+#[test]
+fn validate_case_refuses_an_unknown_case_and_bad_seeds_in_one_line() {
+    let validate = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_flocdem")).arg("validate").args(args).output().unwrap();
+    for (args, expected) in [
+        (&["--case", "nope"][..], &["--case nope", "allowed", "encounter_model_w7e2_100mM"][..]),
+        (&["--case", "encounter_model_w7e2_100mM", "--seeds", "5-3"], &["--seeds", "FIRST-LAST"]),
+        (&["--case", "encounter_model_w7e2_100mM", "--seeds", "1-5000"], &["--seeds", "at most 1000"]),
+        (&["--seeds", "1-3"], &["--case"]),
+        (&["--quick", "--case", "encounter_model_w1e3_1mM"], &["--quick", "--case"]),
+    ] {
+        let o = validate(args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(lines.len(), 1, "{args:?}: {stderr}");
+        assert!(expected.iter().all(|e| stderr.contains(e)), "{args:?}: {stderr}");
+    }
+}

@@ -26,9 +26,7 @@ const FRACTION: f64 = 0.005;
 
 /// A dilute 3D periodic suspension of `count` cells (a = 0.5 um) at volume fraction `fraction`
 /// in `ionic_strength` (mol/L) at zeta `zeta` (V), default interactions, no gravity, for
-/// `duration` s at `dt` (s; the auto step if `None`), seed `seed`. `tools/encounter_rates.py`
-/// writes the same scene (without `dt`, with one output at the end) to run many seeds: change
-/// both together.
+/// `duration` s at `dt` (s; the auto step if `None`), seed `seed`.
 pub fn scene_text(count: usize, fraction: f64, zeta: f64, ionic_strength: f64, duration: f64, dt: Option<f64>, seed: u64) -> String {
     let dt = dt.map_or(String::new(), |dt| format!("dt = {dt:e}\n"));
     format!(
@@ -79,46 +77,73 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
     Ok((world.encounter_counts().expected_captures / expected, w, world))
 }
 
-fn case(name: &str, zeta: f64, ionic_strength: f64, seeds: u64, claim: f64) -> Result<CaseResult> {
-    let mut ratios = Vec::new();
-    let mut w = 0.0;
-    for seed in 1..=seeds {
-        let (r, pair_w, _) = rate_ratio(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, None, seed), COUNT, FRACTION)?;
-        ratios.push(r);
-        w = pair_w;
-    }
-    let (mean, se) = if ratios.len() > 1 { mean_and_error(&ratios) } else { (ratios[0], 0.07) };
-    Ok(CaseResult {
+/// The encounter cases: name, zeta (V), ionic strength (mol/L), and the full validation's
+/// tolerance.
+pub const CASES: [(&str, f64, f64, f64); 4] = [
+    ("encounter_model_w1e3_1mM", -0.010, 0.001, 0.12),
+    ("encounter_model_w1e5_1mM", -0.011, 0.001, 0.12),
+    ("encounter_model_w7e2_100mM", -0.025, 0.1, 0.12),
+    ("encounter_model_w1e1_1mM", -0.009, 0.001, 0.12),
+];
+
+/// A case over `seeds` (one 4 s run of 1000 cells each, the runs in parallel): its result and
+/// each seed's ratio, in seed order.
+pub fn case_over_seeds(name: &str, zeta: f64, ionic_strength: f64, seeds: std::ops::RangeInclusive<u64>, claim: f64) -> Result<(CaseResult, Vec<f64>)> {
+    use rayon::prelude::*;
+    let runs: Vec<(f64, f64)> = seeds
+        .clone()
+        .into_par_iter()
+        .map(|seed| {
+            let (r, w, _) = rate_ratio(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, None, seed), COUNT, FRACTION)?;
+            Ok((r, w))
+        })
+        .collect::<Result<_>>()?;
+    let ratios: Vec<f64> = runs.iter().map(|r| r.0).collect();
+    let w = runs.first().map_or(f64::NAN, |r| r.1);
+    let n = ratios.len();
+    let (mean, se) = if n > 1 { mean_and_error(&ratios) } else { (ratios[0], 0.07) };
+    let result = CaseResult {
         case: name.to_string(),
         reference: 1.0,
         measured: mean,
         tolerance: claim,
         reason: format!(
-            "expected captures / (k_fast/W) two-body rate, W = {w:.4e} ({} mM, {:.1} mV), {seeds} run(s) of {COUNT} cells at 0.5 % for 4 s: standard error {:.1} %{}",
+            "expected captures / (k_fast/W) two-body rate, W = {w:.4e} ({} mM, {:.1} mV), {n} run(s) of {COUNT} cells at 0.5 % for 4 s (seeds {}-{}): standard error {:.1} %{}",
             1e3 * ionic_strength,
             1e3 * zeta,
+            seeds.start(),
+            seeds.end(),
             100.0 * se,
-            if ratios.len() > 1 { "" } else { " (one run: the 7 % measured per run)" }
+            if n > 1 { "" } else { " (one run: the 7 % measured per run)" }
         ),
-    })
+    };
+    Ok((result, ratios))
+}
+
+/// The named encounter case over `seeds`, or `None` if no case has the name.
+pub fn named_case(name: &str, seeds: std::ops::RangeInclusive<u64>) -> Result<Option<(CaseResult, Vec<f64>)>> {
+    match CASES.iter().find(|c| c.0 == name) {
+        Some(&(name, zeta, ionic, claim)) => Ok(Some(case_over_seeds(name, zeta, ionic, seeds, claim)?)),
+        None => Ok(None),
+    }
+}
+
+fn case(name: &str, seeds: u64, claim: f64) -> Result<CaseResult> {
+    let &(_, zeta, ionic, _) = CASES.iter().find(|c| c.0 == name).expect("a listed case");
+    Ok(case_over_seeds(name, zeta, ionic, 1..=seeds, claim)?.0)
 }
 
 /// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: six runs (standard error about
 /// 7 % / sqrt 6 = 2.9 %), tolerance 10 % (3.4 standard errors; a false alarm about 1 run in 1500).
 /// Full: also a W ~ 6e5 case at 1 mM, a W ~ 7e2 case at 100 mM (a barrier at 0.86 nm) and a
-/// W ~ 11 case at 1 mM (7.8 kT), six runs each, tolerance 12 %. Measured (22 Dec 2026,
-/// `tools/encounter_rates.py`, the same scenes through `flocdem run`; mean +- standard error):
-/// 24 runs each of W 1.41e3: 1.008 +- 0.015, W 10.7: 1.031 +- 0.016, W 6.06e5: 1.008 +- 0.015;
-/// 12 runs of W 7.43e2 (100 mM): 1.010 +- 0.020. So 12 % is over 3.5 standard errors of six
-/// runs (about 3 %) for each.
+/// W ~ 11 case at 1 mM (7.8 kT), six runs each, tolerance 12 %. Measured (22 and 24 Dec 2026,
+/// the same scenes through `flocdem run`; mean +- standard error): 24 runs each of W 1.41e3:
+/// 1.008 +- 0.015, W 10.7: 1.031 +- 0.016, W 6.06e5: 1.008 +- 0.015; 30 runs of W 7.43e2
+/// (100 mM): 1.017 +- 0.013. So 12 % is over 3.5 standard errors of six runs (about 3 %) for
+/// each. `flocdem validate --case NAME --seeds A-B` runs one case over more seeds.
 pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
-        return Ok(vec![case("encounter_model_w1e3_1mM", -0.010, 0.001, 6, 0.10)?]);
+        return Ok(vec![case("encounter_model_w1e3_1mM", 6, 0.10)?]);
     }
-    Ok(vec![
-        case("encounter_model_w1e3_1mM", -0.010, 0.001, 6, 0.12)?,
-        case("encounter_model_w1e5_1mM", -0.011, 0.001, 6, 0.12)?,
-        case("encounter_model_w7e2_100mM", -0.025, 0.1, 6, 0.12)?,
-        case("encounter_model_w1e1_1mM", -0.009, 0.001, 6, 0.12)?,
-    ])
+    CASES.iter().map(|&(name, _, _, claim)| case(name, 6, claim)).collect()
 }
