@@ -368,3 +368,27 @@ fn validate_case_refuses_an_unknown_case_and_bad_seeds_in_one_line() {
         assert!(expected.iter().all(|e| stderr.contains(e)), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn a_run_with_the_encounter_model_off_says_so_and_records_it() {
+    // 10 uM, -6 mV: a 11.7 kT barrier 28 nm wide, 2 rms steps at the default step, which the
+    // encounter model takes; `run.encounter_model = false` leaves it to the explicit step.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |model: &str| {
+        format!("[[species]]\nname = \"cells\"\ncount = 20\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nsize = [2e-5, 2e-5, 2e-5]\n[chemistry]\nionic_strength_mol_per_l = 1e-5\n[chemistry.species.cells]\nzeta = -0.006\n[interactions]\n[gravity]\nenabled = false\n[run]\nsteps = 3\n{model}")
+    };
+    for (model, treatment, said) in [("", "encounter_model", "the encounter model captures"), ("encounter_model = false\n", "encounter_model_off", "the encounter model is off")] {
+        let file = write(dir.path(), "wide.toml", &scene(model));
+        let out = dir.path().join(format!("out_{treatment}"));
+        let o = flocdem().arg("run").arg(&file).arg("--out").arg(&out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let start = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+        assert!(start.contains(said), "{start}");
+        let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        assert!(summary.contains(&format!("\"treatment\": \"{treatment}\"")), "{summary}");
+        let resolved = std::fs::read_to_string(out.join("scene.resolved.toml")).unwrap();
+        assert_eq!(resolved.contains("encounter_model = false"), !model.is_empty());
+        let dlvo = flocdem().arg("dlvo").arg(&file).output().unwrap();
+        assert!(String::from_utf8_lossy(&dlvo.stdout).contains(said));
+    }
+}

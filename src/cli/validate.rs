@@ -3,7 +3,7 @@
 //! result (the encounter cases, whose standard error falls with the seeds).
 
 use crate::error::{Error, Result};
-use crate::validation::{CaseResult, encounters, run_all};
+use crate::validation::{CaseResult, encounters, run_all, wide_barriers};
 use std::ops::RangeInclusive;
 use std::time::Instant;
 
@@ -68,8 +68,14 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         None => run_all(args.quick)?,
         Some(name) => {
             let seeds = args.seeds.clone().unwrap_or(1..=6);
+            if let Some(&(name, zeta, dt_factor)) = wide_barriers::CASES.iter().find(|c| c.0 == name) {
+                // Forward-flux sampling: one sampling per seed.
+                let results = seeds.map(|seed| wide_barriers::case(name, zeta, dt_factor, 4000, seed)).collect::<Result<Vec<_>>>()?;
+                print!("{}", table(&results));
+                return Ok(());
+            }
             let Some((result, ratios)) = encounters::named_case(name, seeds.clone())? else {
-                let names: Vec<&str> = encounters::CASES.iter().map(|c| c.0).collect();
+                let names: Vec<&str> = encounters::CASES.iter().map(|c| c.0).chain(wide_barriers::CASES.iter().map(|c| c.0)).collect();
                 return Err(Error::Input(format!("--case {name}: no such case, allowed: {}", names.join(", "))));
             };
             let listed: Vec<String> = seeds.zip(&ratios).map(|(seed, r)| format!("{seed}: {r:.4}")).collect();

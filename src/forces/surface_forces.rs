@@ -159,6 +159,9 @@ pub struct EncounterSettings {
     pub planar: bool,
     /// Brownian motion on: without it there is no diffusive encounter and no zone.
     pub brownian: bool,
+    /// The encounter model on (`run.encounter_model`, default true): off, its pairs are left to
+    /// the explicit step ([`Encounter::Off`]).
+    pub model: bool,
 }
 
 /// Counts of the encounter model and the limiters so far (pair-steps).
@@ -418,7 +421,7 @@ fn set_zones(
             let (Some((ra, na)), Some((rb, nb))) = (largest[a], largest[b]) else { continue };
             let Some(law) = laws[pair_index(a, b, n_species)].as_mut() else { continue };
             let motion = pair_motion(law, (ra, rb), (na, nb), settings);
-            let e = encounter(&law.law, &motion);
+            let e = if settings.model { encounter(&law.law, &motion) } else { encounter(&law.law, &motion).without_model() };
             law.zone = match e {
                 Encounter::Zone(barrier, zone) => Some(ZoneGaps {
                     edge: zone.edge_gap_m,

@@ -54,6 +54,11 @@ pub struct RunSection {
     /// escape) is still open; default false. `resolve_interactions = true` takes precedence.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resolve_encounters: Option<bool>,
+    /// The encounter model for barriers and wells the step does not resolve (default true).
+    /// `false` leaves them to the explicit step, for comparison: the capture rate is then the
+    /// step's, not the pair's k_fast / W, and the run's start line says so.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub encounter_model: Option<bool>,
     /// Physical time to simulate, s (give this or `steps`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
@@ -77,6 +82,9 @@ pub struct Run {
     pub displacement_fraction: f64,
     pub resolve_interactions: bool,
     pub resolve_encounters: bool,
+    /// Written only when off, so that scenes without the key resolve to the same text.
+    #[serde(skip_serializing_if = "is_true")]
+    pub encounter_model: bool,
     /// s.
     pub duration: f64,
     pub steps: u64,
@@ -193,12 +201,17 @@ impl RunSection {
             displacement_fraction: fraction,
             resolve_interactions: choice.resolve_interactions,
             resolve_encounters: choice.resolve_encounters,
+            encounter_model: self.encounter_model.unwrap_or(true),
             duration,
             steps,
             seed: self.seed.unwrap_or(1),
             output_interval: every as f64 * dt,
         })
     }
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 /// One particle per species at its smallest radius: the particles the step rules are set by.

@@ -66,7 +66,7 @@
 //!
 //! Which pairs: those with a barrier of at least [`MIN_BARRIER_KT`] and a primary well inside
 //! it, narrower than [`RESOLVED_WIDTH_STEPS`] rms steps (a wider one is crossed in several
-//! explicit steps), and those without such a barrier whose well is not resolved by the step and shallow
+//! explicit steps; above [`EXPLICIT_BIAS_KT`] too rarely, measured), and those without such a barrier whose well is not resolved by the step and shallow
 //! enough to release ([`Encounter::Well`]: no barrier, so P is the Robin rate's capped at 1,
 //! which gives at most the rate of an absorbing edge); a profile with a deep barrier-free well
 //! (fast aggregation) keeps the explicit step, validated for it, and one without a well
@@ -94,8 +94,17 @@ pub const MIN_BARRIER_KT: f64 = 0.5;
 /// hard spheres of that size: 1000 spheres at 2 % over 1 s gave 1.09 +- 0.04 of the two-body
 /// rate and 4000 over 4 s 1.20 +- 0.06 with the zone, 0.96 +- 0.06 and 0.96 +- 0.06 with the
 /// explicit step (17 Dec 2026; at 2x the step, 2.5 steps wide, the explicit step was within 3 %
-/// on 15 Dec, docs/benchmarks.md). Not measured for wide barriers with W far above 12.
+/// on 15 Dec, docs/benchmarks.md). Higher barriers: [`EXPLICIT_BIAS_KT`].
 pub const RESOLVED_WIDTH_STEPS: f64 = 2.5;
+
+/// Barriers at least this high (kT) that the explicit step crosses get a warning in the run's
+/// judgement: forward-flux sampling of the explicit step (`validation::wide_barriers`) gives 0.89
+/// +- 0.015 of the radial problem's crossing probability for 11.7 kT at 4.0 rms steps wide (0.93
+/// +- 0.03 at 8.0) and 0.81 +- 0.02 for 17.2 kT at 3.0, where barriers of 7.3-7.8 kT 3.5 rms
+/// steps wide were within 3 % of their rate on it (docs/benchmarks.md, "Barriers the step
+/// resolves"). The encounter model is no remedy there: on the 11.7 kT barrier at the default
+/// step (where it takes it, edge 326 nm out) it gave 1.108 +- 0.021 of k_fast / W.
+pub const EXPLICIT_BIAS_KT: f64 = 8.0;
 
 /// Capture probability per crossing above which the zone is not used (the first-order
 /// calibration is then off by more than the second-order term can mend).
@@ -200,6 +209,9 @@ pub enum Encounter {
     /// No barrier, but a well the step does not resolve and shallow enough to release: the
     /// encounter model decides captures and releases.
     Well(Well, EncounterZone),
+    /// What the encounter model would decide (a barrier, or a well if `None`), left to the explicit
+    /// step because the scene switched the model off (`run.encounter_model = false`).
+    Off(Option<Barrier>),
 }
 
 impl Encounter {
@@ -214,8 +226,8 @@ impl Encounter {
     /// The barrier, if the pair has one.
     pub fn barrier(&self) -> Option<Barrier> {
         match *self {
-            Encounter::NoBarrier | Encounter::Well(..) => None,
-            Encounter::NoWell(b) | Encounter::Resolved(b) | Encounter::Weak(b, _) | Encounter::Zone(b, _) => Some(b),
+            Encounter::NoBarrier | Encounter::Well(..) | Encounter::Off(None) => None,
+            Encounter::NoWell(b) | Encounter::Resolved(b) | Encounter::Weak(b, _) | Encounter::Zone(b, _) | Encounter::Off(Some(b)) => Some(b),
         }
     }
 
@@ -229,6 +241,17 @@ impl Encounter {
             Encounter::Weak(..) => "too_weak",
             Encounter::Zone(..) => "encounter_model",
             Encounter::Well(..) => "reversible_well",
+            Encounter::Off(_) => "encounter_model_off",
+        }
+    }
+
+    /// This judgement with the encounter model switched off: what it would decide is left to
+    /// the explicit step.
+    pub fn without_model(self) -> Encounter {
+        match self {
+            Encounter::Zone(b, _) => Encounter::Off(Some(b)),
+            Encounter::Well(..) => Encounter::Off(None),
+            other => other,
         }
     }
 }
@@ -556,7 +579,20 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>) -> String {
     match e {
         Encounter::NoBarrier => format!("no barrier above {MIN_BARRIER_KT} kT: explicit step ({step})"),
         Encounter::NoWell(x) => format!("{}, rising to contact: no well to capture into, never captured ({step})", b(x)),
+        Encounter::Resolved(x) if x.height_kt >= EXPLICIT_BIAS_KT => format!(
+            "{}: crossed by the explicit step ({step}; {:.1} rms steps wide), which crosses barriers this high too rarely: measured 0.89 of the radial problem's rate at 11.7 kT and 4.0 rms steps wide, 0.81 at 17.2 kT and 3.0 (docs/benchmarks.md, \"Barriers the step resolves\"): expect captures 10-20 % too rare",
+            b(x),
+            x.width_m / m.rms_step()
+        ),
         Encounter::Resolved(x) => format!("{}: resolved by the step ({step}; {:.1} rms steps wide)", b(x), x.width_m / m.rms_step()),
+        Encounter::Off(Some(x)) => format!(
+            "{}: not resolved ({step}; {:.1} rms steps wide), left to the explicit step: the encounter model is off (run.encounter_model = false), so the capture rate is the step's, not k_fast/W",
+            b(x),
+            x.width_m / m.rms_step()
+        ),
+        Encounter::Off(None) => format!(
+            "a well the step does not resolve ({step}), left to the explicit step: the encounter model is off (run.encounter_model = false), so bonds are not released at the well's rate"
+        ),
         Encounter::Weak(x, p) => format!(
             "{}: not resolved ({step}), but too weak for the encounter model (capture probability {p:.3} per crossing above {MAX_CAPTURE_PROBABILITY}): explicit step",
             b(x)
@@ -608,6 +644,28 @@ mod tests {
             attraction: Some(Attraction::Vdw(VanDerWaals::new(1e-20))),
             double_layer: Some(DoubleLayer::new(zeta, zeta, 1, 1.0 / debye, 78.5, T)),
         }
+    }
+
+    #[test]
+    fn a_wide_high_barrier_is_crossed_explicitly_with_a_warning_and_left_so_with_the_model_off() {
+        // 10 uM (Debye length 96 nm) at a quarter of the default step (7.1 nm rms): barriers
+        // tens of nm wide, more than 2.5 rms steps. The explicit step takes both; the 12 kT one's
+        // judgement says its crossing is measured too rare. At the default step the 12 kT one is
+        // the encounter model's, and with the model off the explicit step's, saying so.
+        let m = motion(2.547e-5);
+        for (zeta, warned) in [(-0.005, false), (-0.006, true)] {
+            let e = encounter(&law(zeta, 1e-5), &m);
+            let Encounter::Resolved(b) = e else { panic!("{e:?}") };
+            assert!(b.width_m >= RESOLVED_WIDTH_STEPS * m.rms_step(), "{b:?}");
+            assert_eq!(b.height_kt >= EXPLICIT_BIAS_KT, warned, "{b:?}");
+            assert_eq!(describe(&e, &m, None).contains("too rarely"), warned);
+            assert_eq!(e.without_model(), e);
+        }
+        let default_step = motion(1.019e-4);
+        let zone = encounter(&law(-0.006, 1e-5), &default_step);
+        let Encounter::Zone(b, _) = zone else { panic!("{zone:?}") };
+        assert_eq!(zone.without_model(), Encounter::Off(Some(b)));
+        assert!(describe(&zone.without_model(), &default_step, None).contains("encounter model is off"));
     }
 
     fn motion(dt: f64) -> PairMotion {

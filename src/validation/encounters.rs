@@ -77,24 +77,41 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
     Ok((world.encounter_counts().expected_captures / expected, w, world))
 }
 
-/// The encounter cases: name, zeta (V), ionic strength (mol/L), and the full validation's
-/// tolerance.
-pub const CASES: [(&str, f64, f64, f64); 4] = [
-    ("encounter_model_w1e3_1mM", -0.010, 0.001, 0.12),
-    ("encounter_model_w1e5_1mM", -0.011, 0.001, 0.12),
-    ("encounter_model_w7e2_100mM", -0.025, 0.1, 0.12),
-    ("encounter_model_w1e1_1mM", -0.009, 0.001, 0.12),
+/// The encounter cases: name, zeta (V), ionic strength (mol/L), the step over the auto step,
+/// and the full validation's tolerance. The last is a wide barrier (28 nm, 11.7 kT at 10 uM,
+/// 2 rms steps wide at the default step), not in the full validation: measured 1.108 +- 0.021 of
+/// k_fast / W over seeds 1-12, 11 % high (docs/benchmarks.md, "Barriers the step resolves").
+pub const CASES: [(&str, f64, f64, f64, f64); 5] = [
+    ("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.12),
+    ("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.12),
+    ("encounter_model_w7e2_100mM", -0.025, 0.1, 1.0, 0.12),
+    ("encounter_model_w1e1_1mM", -0.009, 0.001, 1.0, 0.12),
+    ("encounter_model_w3e3_10uM_wide", -0.006, 1e-5, 1.0, 0.12),
 ];
 
 /// A case over `seeds` (one 4 s run of 1000 cells each, the runs in parallel): its result and
 /// each seed's ratio, in seed order.
-pub fn case_over_seeds(name: &str, zeta: f64, ionic_strength: f64, seeds: std::ops::RangeInclusive<u64>, claim: f64) -> Result<(CaseResult, Vec<f64>)> {
+pub fn case_over_seeds(
+    name: &str,
+    zeta: f64,
+    ionic_strength: f64,
+    dt_factor: f64,
+    seeds: std::ops::RangeInclusive<u64>,
+    claim: f64,
+) -> Result<(CaseResult, Vec<f64>)> {
     use rayon::prelude::*;
+    let dt = if dt_factor == 1.0 {
+        None
+    } else {
+        let file = Path::new("validation.toml");
+        let auto = Scene::parse(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, None, 1), file)?.resolve(file)?;
+        Some(auto.run.dt() * dt_factor)
+    };
     let runs: Vec<(f64, f64)> = seeds
         .clone()
         .into_par_iter()
         .map(|seed| {
-            let (r, w, _) = rate_ratio(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, None, seed), COUNT, FRACTION)?;
+            let (r, w, _) = rate_ratio(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, dt, seed), COUNT, FRACTION)?;
             Ok((r, w))
         })
         .collect::<Result<_>>()?;
@@ -108,9 +125,10 @@ pub fn case_over_seeds(name: &str, zeta: f64, ionic_strength: f64, seeds: std::o
         measured: mean,
         tolerance: claim,
         reason: format!(
-            "expected captures / (k_fast/W) two-body rate, W = {w:.4e} ({} mM, {:.1} mV), {n} run(s) of {COUNT} cells at 0.5 % for 4 s (seeds {}-{}): standard error {:.1} %{}",
+            "expected captures / (k_fast/W) two-body rate, W = {w:.4e} ({} mM, {:.1} mV{}), {n} run(s) of {COUNT} cells at 0.5 % for 4 s (seeds {}-{}): standard error {:.1} %{}",
             1e3 * ionic_strength,
             1e3 * zeta,
+            if dt_factor == 1.0 { String::new() } else { format!(", {dt_factor} x the auto step") },
             seeds.start(),
             seeds.end(),
             100.0 * se,
@@ -123,14 +141,14 @@ pub fn case_over_seeds(name: &str, zeta: f64, ionic_strength: f64, seeds: std::o
 /// The named encounter case over `seeds`, or `None` if no case has the name.
 pub fn named_case(name: &str, seeds: std::ops::RangeInclusive<u64>) -> Result<Option<(CaseResult, Vec<f64>)>> {
     match CASES.iter().find(|c| c.0 == name) {
-        Some(&(name, zeta, ionic, claim)) => Ok(Some(case_over_seeds(name, zeta, ionic, seeds, claim)?)),
+        Some(&(name, zeta, ionic, dt_factor, claim)) => Ok(Some(case_over_seeds(name, zeta, ionic, dt_factor, seeds, claim)?)),
         None => Ok(None),
     }
 }
 
 fn case(name: &str, seeds: u64, claim: f64) -> Result<CaseResult> {
-    let &(_, zeta, ionic, _) = CASES.iter().find(|c| c.0 == name).expect("a listed case");
-    Ok(case_over_seeds(name, zeta, ionic, 1..=seeds, claim)?.0)
+    let &(_, zeta, ionic, dt_factor, _) = CASES.iter().find(|c| c.0 == name).expect("a listed case");
+    Ok(case_over_seeds(name, zeta, ionic, dt_factor, 1..=seeds, claim)?.0)
 }
 
 /// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: six runs (standard error about
@@ -145,5 +163,5 @@ pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(vec![case("encounter_model_w1e3_1mM", 6, 0.10)?]);
     }
-    CASES.iter().map(|&(name, _, _, claim)| case(name, 6, claim)).collect()
+    CASES.iter().take(4).map(|&(name, _, _, _, claim)| case(name, 6, claim)).collect()
 }

@@ -11,6 +11,7 @@ pub mod scenes;
 pub mod sedimentation;
 pub mod surface;
 pub mod wells;
+pub mod wide_barriers;
 
 use crate::error::Result;
 

@@ -263,6 +263,7 @@ pub(super) fn surface_forces(
         temperature: scene.fluid.temperature,
         planar: scene.is_planar(),
         brownian: scene.brownian.enabled,
+        model: scene.run.encounter_model,
     };
     let Some(surface) = SurfaceForces::new(&interactions, scene.species.len(), props, steps, skin, settings) else {
         return Ok(None);
