@@ -67,6 +67,7 @@ fn model_alone(s: &ResolvedScene, world: &World, steps: usize) -> (f64, f64, f64
         temperature: s.fluid.temperature,
         planar: s.is_planar(),
         brownian: s.brownian.enabled,
+        model: s.run.encounter_model,
     };
     let mut rebuilds_per_step = 0.0;
     for _ in 0..REPEATS {

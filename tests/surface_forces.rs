@@ -58,7 +58,7 @@ fn surface_forces_are_in_the_loop_only_when_a_model_is_on() {
 
 /// The encounter model off: these engines step without Brownian motion (zero-temperature steps).
 fn no_encounters(dt: f64) -> EncounterSettings {
-    EncounterSettings { dt, temperature: 298.15, planar: false, brownian: false }
+    EncounterSettings { dt, temperature: 298.15, planar: false, brownian: false, model: true }
 }
 
 /// The engine for `s` over `positions`, with its particles' properties and Langevin steps at `dt`.

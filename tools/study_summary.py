@@ -2,6 +2,14 @@
 """Markdown tables of a combined sweep (docs/reference_study.md "The study at scale").
 
     python3 tools/study_summary.py out/study_at_scale
+    python3 tools/study_summary.py --union UNION_DIR out/study_at_scale out/study_at_scale_free
+
+The second form pools the final aggregates of several sweeps (a `sweep` column names each
+one's folder; grid columns one sweep lacks are left empty) into UNION_DIR/final_aggregates.csv,
+for `flocdem fit UNION_DIR/final_aggregates.csv -o UNION_DIR/fit.json --plot UNION_DIR/plots`;
+run on UNION_DIR afterwards (it has no sweep.csv or trend.json), the script prints the spread,
+the binned means of S against C and D_f (six equal-count bins, mean +- 1.96 sd / sqrt n,
+computed here), the rank correlations and the fit.
 
 Reads what `flocdem sweep` wrote into the folder: sweep.csv (one row per point), each point's
 summary.json (wall time), final_aggregates.csv, trend.json and fit.json. Prints the points, the
@@ -158,13 +166,58 @@ def fit(out):
         print()
 
 
+def union(target, sweeps):
+    """Pools the sweeps' final_aggregates.csv into target/final_aggregates.csv."""
+    tables = [(Path(w), list(csv.DictReader(open(Path(w) / "final_aggregates.csv")))) for w in sweeps]
+    columns = ["sweep"]
+    for _, rows in tables:
+        for c in rows[0].keys() if rows else []:
+            if c not in columns:
+                columns.append(c)
+    target.mkdir(parents=True, exist_ok=True)
+    with open(target / "final_aggregates.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns, restval="")
+        writer.writeheader()
+        for folder, rows in tables:
+            for r in rows:
+                writer.writerow({"sweep": folder.name, **r})
+    print(f"{target / 'final_aggregates.csv'}: {sum(len(r) for _, r in tables)} aggregates from {len(tables)} sweeps")
+
+
+def binned(out, bins=6):
+    """Six equal-count bins of S against C (aggregates of 10+) and D_f (those with a D_f)."""
+    rows = list(csv.DictReader(open(out / "final_aggregates.csv")))
+    for column, symbol, keep in (("coordination_number", "C", lambda r: float(r["n_particles"]) >= 10),
+                                 ("fractal_dimension", "D_f", lambda r: number(r["fractal_dimension"]) is not None)):
+        pairs = sorted((float(r[column]), float(r["external_surface"]) / float(r["primary_surface"])) for r in rows if keep(r))
+        rho, lo, hi = spearman([p[0] for p in pairs], [p[1] for p in pairs])
+        print(f"S against {symbol}: {len(pairs)} aggregates, Spearman rho {rho:.2f} (95 % CI {lo:.2f} to {hi:.2f})\n")
+        print(f"| {symbol} range | n | mean {symbol} | mean S | 95 % CI |")
+        print("|---|---|---|---|---|")
+        for k in range(bins):
+            part = pairs[k * len(pairs) // bins:(k + 1) * len(pairs) // bins]
+            x = [p[0] for p in part]
+            y = [p[1] for p in part]
+            half = 1.96 * statistics.stdev(y) / math.sqrt(len(y))
+            m = statistics.mean(y)
+            print(f"| {x[0]:.2f}-{x[-1]:.2f} | {len(part)} | {statistics.mean(x):.2f} | {m:.3f} | {m - half:.3f}-{m + half:.3f} |")
+        print()
+
+
 def main():
+    if len(sys.argv) >= 4 and sys.argv[1] == "--union":
+        union(Path(sys.argv[2]), sys.argv[3:])
+        return
     if len(sys.argv) != 2:
-        sys.exit("usage: study_summary.py SWEEP_OUT_FOLDER")
+        sys.exit("usage: study_summary.py SWEEP_OUT_FOLDER | --union UNION_DIR SWEEP_OUT_FOLDER...")
     out = Path(sys.argv[1])
-    points_table(out)
+    if (out / "sweep.csv").exists():
+        points_table(out)
     spread(out)
-    trend(out)
+    if (out / "trend.json").exists():
+        trend(out)
+    else:
+        binned(out)
     estimators(out)
     fit(out)
 
