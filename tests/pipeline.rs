@@ -466,3 +466,20 @@ fn a_run_into_a_used_folder_removes_what_the_earlier_run_wrote_and_nothing_else(
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine\n");
     assert!(out.join("particles/000000.csv").exists() && out.join("timeseries.csv").exists());
 }
+
+#[test]
+fn every_shipped_sweep_file_resolves_every_point() {
+    // data/sweeps/*.toml: each point's scene parses and resolves (a renamed key or a value out
+    // of range in a shipped study would otherwise surface only when a user runs it).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sweeps");
+    let mut read = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let sweep = flocdem::cli::sweep::grid::load_sweep(&path, None).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(!sweep.points.is_empty(), "{}", path.display());
+            read += 1;
+        }
+    }
+    assert!(read >= 5, "{read} sweep files");
+}
