@@ -98,13 +98,14 @@ pub const MIN_BARRIER_KT: f64 = 0.5;
 pub const RESOLVED_WIDTH_STEPS: f64 = 2.5;
 
 /// Barriers at least this high (kT) that the explicit step crosses get a warning in the run's
-/// judgement: forward-flux sampling of the explicit step (`validation::wide_barriers`) gives 0.89
-/// +- 0.015 of the radial problem's crossing probability for 11.7 kT at 4.0 rms steps wide (0.93
-/// +- 0.03 at 8.0) and 0.81 +- 0.02 for 17.2 kT at 3.0, where barriers of 7.3-7.8 kT 3.5 rms
-/// steps wide were within 3 % of their rate on it (docs/benchmarks.md, "Barriers the step
-/// resolves"). The encounter model is no remedy there: on the 11.7 kT barrier at the default
-/// step (where it takes it, edge 326 nm out) it gave 1.108 +- 0.021 of k_fast / W.
-pub const EXPLICIT_BIAS_KT: f64 = 8.0;
+/// judgement: forward-flux sampling of the explicit step (`validation::wide_barriers`, 10 uM)
+/// gives, of the radial problem's crossing probability, 0.94 +- 0.025 for 5.5 kT at 3.5 rms
+/// steps wide, 0.85 +- 0.03 for 7.3 kT at 2.8, 0.89 +- 0.015 for 11.7 kT at 4.0 (0.93 +- 0.02 at
+/// 8.0) and 0.81 +- 0.02 for 17.2 kT at 3.0 (docs/benchmarks.md, "Barriers the step resolves");
+/// lower barriers are not measured. The encounter model is no remedy there: on the 11.7 kT
+/// barrier at the default step (where it takes it, edge 326 nm out) it gave 1.108 +- 0.021 of
+/// k_fast / W.
+pub const EXPLICIT_BIAS_KT: f64 = 5.0;
 
 /// Capture probability per crossing above which the zone is not used (the first-order
 /// calibration is then off by more than the second-order term can mend).
@@ -580,7 +581,7 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>) -> String {
         Encounter::NoBarrier => format!("no barrier above {MIN_BARRIER_KT} kT: explicit step ({step})"),
         Encounter::NoWell(x) => format!("{}, rising to contact: no well to capture into, never captured ({step})", b(x)),
         Encounter::Resolved(x) if x.height_kt >= EXPLICIT_BIAS_KT => format!(
-            "{}: crossed by the explicit step ({step}; {:.1} rms steps wide), which crosses barriers this high too rarely: measured 0.89 of the radial problem's rate at 11.7 kT and 4.0 rms steps wide, 0.81 at 17.2 kT and 3.0 (docs/benchmarks.md, \"Barriers the step resolves\"): expect captures 10-20 % too rare",
+            "{}: crossed by the explicit step ({step}; {:.1} rms steps wide), which crosses barriers this high too rarely: measured 0.94-0.81 of the radial problem's rate for 5.5-17.2 kT at 2.8-4.0 rms steps wide (docs/benchmarks.md, \"Barriers the step resolves\"): expect captures 5-20 % too rare",
             b(x),
             x.width_m / m.rms_step()
         ),
@@ -650,10 +651,11 @@ mod tests {
     fn a_wide_high_barrier_is_crossed_explicitly_with_a_warning_and_left_so_with_the_model_off() {
         // 10 uM (Debye length 96 nm) at a quarter of the default step (7.1 nm rms): barriers
         // tens of nm wide, more than 2.5 rms steps. The explicit step takes both; the 12 kT one's
-        // judgement says its crossing is measured too rare. At the default step the 12 kT one is
-        // the encounter model's, and with the model off the explicit step's, saying so.
+        // judgement says its crossing is measured too rare, the 4 kT one's not. At the default
+        // step the 12 kT one is the encounter model's, and with the model off the explicit
+        // step's, saying so.
         let m = motion(2.547e-5);
-        for (zeta, warned) in [(-0.005, false), (-0.006, true)] {
+        for (zeta, warned) in [(-0.004, false), (-0.006, true)] {
             let e = encounter(&law(zeta, 1e-5), &m);
             let Encounter::Resolved(b) = e else { panic!("{e:?}") };
             assert!(b.width_m >= RESOLVED_WIDTH_STEPS * m.rms_step(), "{b:?}");

@@ -122,8 +122,8 @@ pub fn explicit_crossing(zeta: f64, ionic_strength: f64, dt_factor: f64, pairs: 
     let grid: Vec<f64> = (0..=4000).map(|k| 0.5e-9 * (2000.0f64).powf(k as f64 / 4000.0)).collect();
     let top = grid.iter().copied().max_by(|a, b| u(*a).total_cmp(&u(*b))).unwrap();
     let u_top = u(top);
-    if u_top < 8.0 {
-        return Err(Error::Runtime(format!("the profile's barrier is {u_top:.2} kT: the sampling needs at least 8")));
+    if u_top < 5.0 {
+        return Err(Error::Runtime(format!("the profile's barrier is {u_top:.2} kT: the sampling needs at least 5")));
     }
     let outer_end = 2e-6;
     let lambda0 = gap_at(&u, u_top - 4.0, top, outer_end);
@@ -216,12 +216,16 @@ pub fn explicit_crossing(zeta: f64, ionic_strength: f64, dt_factor: f64, pairs: 
 }
 
 /// The cases: name, zeta (V) and the step over the auto step, at 10 uM: W 3e3 and 5e5 at a
-/// quarter of the auto step, and W 3e3 at a sixteenth (the same barrier 8 rms steps wide: the
-/// sampling's check that the deficit is the step's and shrinks with it).
-pub const CASES: [(&str, f64, f64); 3] = [
+/// quarter of the auto step, W 3e3 at a sixteenth (the same barrier 8 rms steps wide: the
+/// sampling's check that the deficit is the step's and shrinks with it), and W 5e1 (7.3 kT, 40
+/// nm wide) and W 1e1 (the slow-coagulation validation's pair) at the auto step, where the
+/// explicit step takes them by default.
+pub const CASES: [(&str, f64, f64); 5] = [
     ("explicit_barrier_w3e3_10uM", -0.006, 0.25),
     ("explicit_barrier_w5e5_10uM", -0.007, 0.25),
     ("explicit_barrier_w3e3_10uM_fine_step", -0.006, 0.0625),
+    ("explicit_barrier_w5e1_10uM", -0.005, 1.0),
+    ("explicit_barrier_w1e1_10uM", -0.0045, 1.0),
 ];
 
 /// One case with `pairs` trials per stage and `seed`.
