@@ -52,17 +52,23 @@ fn particles_settling_in_a_cylindrical_vessel_stay_inside_it() {
 fn the_shipped_vessel_scene_runs() {
     // data/scenes/cylindrical_vessel.toml, cut to 20 steps: it resolves, places its 1900
     // particles inside the vessel and finishes.
-    let tmp = tempfile::tempdir().unwrap();
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/cylindrical_vessel.toml");
-    let summary = common::run_scene(&file, tmp.path(), &["--steps", "20"]);
-    assert_eq!(summary["status"], "finished");
-    assert_eq!(summary["n_particles"], 1900);
     // container.vtp: the stave polygon's prism, pi-free: M R^2 tan(pi / M) H, outward-wound.
-    let (points, triangles) = container_vtp(&tmp.path().join("container.vtp"));
+    let (points, triangles) = shipped_scene_container("cylindrical_vessel.toml", 1900);
     assert_eq!((points.len(), triangles.len()), (2 * 128 + 2, 4 * 128));
     let prism = 128.0 * 1.5e-5f64.powi(2) * (std::f64::consts::PI / 128.0).tan() * 3e-5;
     let enclosed = enclosed_volume(&points, &triangles);
     assert!((enclosed - prism).abs() < 1e-9 * prism, "container.vtp encloses {enclosed:e} m^3, the vessel {prism:e}");
+}
+
+/// Runs the shipped scene `name` (data/scenes/) for 20 steps: it must finish with `particles`
+/// particles; returns its container.vtp.
+fn shipped_scene_container(name: &str, particles: u64) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes").join(name);
+    let summary = common::run_scene(&file, tmp.path(), &["--steps", "20"]);
+    assert_eq!(summary["status"], "finished", "{name}");
+    assert_eq!(summary["n_particles"], particles, "{name}");
+    container_vtp(&tmp.path().join("container.vtp"))
 }
 
 /// The points and triangles of a container.vtp (XML PolyData of triangles).
@@ -153,28 +159,11 @@ fn tank_scene(text: &str) -> flocdem::scene::ResolvedScene {
 #[test]
 fn particles_settling_in_a_mesh_tank_stay_inside_it_and_gather_on_its_hopper() {
     // Heavy adhesive spheres (the bond solve takes the pairs, Rapier the tank's triangles).
-    let resolved = tank_scene(
-        r#"
-[[species]]
-count = 150
-radius = 0.5e-6
-density = 4000.0
-[domain]
-boundary = "mesh"
-mesh = "meshes/settling_tank.stl"
-mesh_unit_m = 1e-6
-[chemistry]
-ionic_strength_mol_per_l = 0.1
-[chemistry.species.species0]
-zeta = -0.005
-[interactions.jkr]
-work_of_adhesion = 1e-3
-[run]
-dt = "auto"
-duration = 1.0
-seed = 3
-"#,
-    );
+    let resolved = tank_scene(&common::scenes::settling_adhesive_in(
+        150,
+        "boundary = \"mesh\"\nmesh = \"meshes/settling_tank.stl\"\nmesh_unit_m = 1e-6",
+        3,
+    ));
     let r = 0.5e-6f64;
     let box_edges = [2.0 * tank::RADIUS, 2.0 * tank::RADIUS, tank::HEIGHT];
     assert!((0..3).all(|a| (resolved.domain.size[a] - box_edges[a]).abs() < 1e-12), "box {:?}", resolved.domain.size);
@@ -268,14 +257,9 @@ fn a_mesh_scene_resolves_again_from_its_resolved_form() {
 fn the_shipped_settling_tank_scene_runs() {
     // data/scenes/settling_tank.toml, cut to 20 steps: it resolves, places its cells and clay
     // inside the tank and finishes.
-    let tmp = tempfile::tempdir().unwrap();
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/settling_tank.toml");
-    let summary = common::run_scene(&file, tmp.path(), &["--steps", "20"]);
-    assert_eq!(summary["status"], "finished");
-    assert_eq!(summary["n_particles"], 577);
     // container.vtp: the tank's 576 triangles, enclosing its volume by the prism and frustum
     // formulas (single-precision corners: 1e-6).
-    let (points, triangles) = container_vtp(&tmp.path().join("container.vtp"));
+    let (points, triangles) = shipped_scene_container("settling_tank.toml", 577);
     assert_eq!(triangles.len(), 576);
     let enclosed = enclosed_volume(&points, &triangles);
     assert!((enclosed - tank::volume()).abs() < 1e-6 * tank::volume(), "container.vtp encloses {enclosed:e} m^3");

@@ -140,8 +140,7 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
             capture_gap: pair.law.bond_gap(),
             cutoff_gap: pair.cutoff_gap_m.unwrap_or(report.cutoff_gap_m),
         };
-        let judged = encounter::encounter(&pair.law, &motion);
-        let judged = if scene.run.encounter_model { judged } else { judged.without_model() };
+        let judged = encounter::judge(&pair.law, &motion, scene.run.encounter_model);
         let w = judged.barrier().map(|_| report.stability_ratio.w).filter(|w| w.is_finite());
         encounter::describe(&judged, &motion, w)
     });

@@ -74,7 +74,7 @@ use crate::theory::particle::ParticleProps;
 use crate::geom::{CellGrid, SimBox, UnionFind, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
-use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, capture_from_inside, encounter, release_distance, zone_at};
+use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, capture_from_inside, judge, release_distance, zone_at};
 
 /// Most projected Gauss-Seidel sweeps over an island of bonds and guards per step (`sweep_islands`:
 /// constraints joined through shared particles). One sweep is exact for an isolated pair; a
@@ -421,7 +421,7 @@ fn set_zones(
             let (Some((ra, na)), Some((rb, nb))) = (largest[a], largest[b]) else { continue };
             let Some(law) = laws[pair_index(a, b, n_species)].as_mut() else { continue };
             let motion = pair_motion(law, (ra, rb), (na, nb), settings);
-            let e = if settings.model { encounter(&law.law, &motion) } else { encounter(&law.law, &motion).without_model() };
+            let e = judge(&law.law, &motion, settings.model);
             law.zone = match e {
                 Encounter::Zone(barrier, zone) => Some(ZoneGaps {
                     edge: zone.edge_gap_m,

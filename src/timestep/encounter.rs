@@ -411,6 +411,13 @@ pub fn encounter(law: &DlvoPair, m: &PairMotion) -> Encounter {
     }
 }
 
+/// [`encounter`] as a run judges the pair: with the encounter model off (`model` false, the
+/// scene's `run.encounter_model`), what the model would decide is left to the explicit step.
+pub fn judge(law: &DlvoPair, m: &PairMotion, model: bool) -> Encounter {
+    let e = encounter(law, m);
+    if model { e } else { e.without_model() }
+}
+
 /// The reversible well of a barrier-free `law` for `m`, if its release probability is at least
 /// [`MIN_RELEASE_PROBABILITY`]: the edge is the smallest gap beyond which every gap's
 /// [`step_variation`] is within [`EDGE_TOLERANCE_KT`] (scanned out from the capture gap to two

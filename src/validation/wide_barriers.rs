@@ -56,9 +56,6 @@ pub struct Crossing {
     pub rms_step: f64,
     /// Each stage's successes and trials.
     pub stages: Vec<(usize, usize)>,
-    /// The interfaces lambda_0, ..., h_B, and h_A (m).
-    pub interfaces: Vec<f64>,
-    pub outer: f64,
 }
 
 /// The scene: `pairs` pairs in a periodic box, `ionic_strength`, zeta `zeta`, default
@@ -210,8 +207,6 @@ pub fn explicit_crossing(zeta: f64, ionic_strength: f64, dt_factor: f64, pairs: 
         step: dt,
         rms_step: (2.0 * d_rel * dt).sqrt(),
         stages,
-        interfaces,
-        outer,
     })
 }
 

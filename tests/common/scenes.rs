@@ -24,6 +24,11 @@ density = 1080.0
 /// -5 mV, so every pair attracts and the bond solve takes the pairs) in a domain of `boundary`
 /// and edges `size` (TOML array, m), run seed `seed`: tests/plane_walls.rs and tests/vessel.rs.
 pub fn settling_adhesive(count: usize, boundary: &str, size: &str, seed: u64) -> String {
+    settling_adhesive_in(count, &format!("boundary = \"{boundary}\"\nsize = {size}"), seed)
+}
+
+/// [`settling_adhesive`] with the `[domain]` section's lines given (a container mesh, say).
+pub fn settling_adhesive_in(count: usize, domain: &str, seed: u64) -> String {
     format!(
         r#"
 [[species]]
@@ -31,8 +36,7 @@ count = {count}
 radius = 0.5e-6
 density = 4000.0
 [domain]
-boundary = "{boundary}"
-size = {size}
+{domain}
 [chemistry]
 ionic_strength_mol_per_l = 0.1
 [chemistry.species.species0]
