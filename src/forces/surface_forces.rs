@@ -35,6 +35,11 @@
 //!   resolve those approaches (their rate then rests on the limiter, not on the force law;
 //!   `[run] resolve_interactions = true` picks a step that does).
 //!
+//! * *Substepped* (species pairs with a barrier several rms steps wide, which the explicit step
+//!   crosses): a pair within the barrier's range walks its relative step again in substeps after
+//!   the free step (`flank_substeps`, [`crate::timestep::substeps`]), so that it crosses at the
+//!   radial problem's rate; the force above is its first substep's.
+//!
 //! * *Encounter zone* (species pairs whose barrier the step does not resolve,
 //!   [`crate::timestep::encounter`]): inside the zone's edge gap no force is applied; after the
 //!   free step, a pair that ends inside the edge is captured with the zone's probability (a
@@ -59,6 +64,9 @@
 //! `bond_solve.rs`.
 
 use rayon::prelude::*;
+
+mod flank_substeps;
+use crate::timestep::substeps::{self, FlankSubsteps};
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
 use super::disjoint::Disjoint;
 use super::sweep_islands::SweepIslands;
@@ -132,6 +140,8 @@ pub struct SpeciesPairLaw {
     /// The encounter zone's gaps, when the encounter model decides this species pair
     /// ([`crate::timestep::encounter`]; found at the species' largest radii).
     pub zone: Option<ZoneGaps>,
+    /// The substeps of pairs on a barrier the explicit step crosses ([`crate::timestep::substeps`]).
+    pub substeps: Option<FlankSubsteps>,
 }
 
 /// The gaps (m) of a species pair's encounter zone.
@@ -364,6 +374,9 @@ pub struct SurfaceForces {
     /// Listed pairs of zone laws that may end a step inside their edge: neighbour index, start
     /// offset, and whether they started inside.
     zone_watch: Vec<(u32, Vec3, bool)>,
+    /// Listed pairs of laws with flank substeps and an unlimited law force this step: neighbour
+    /// index and the force on j (N) ([`flank_substeps`]).
+    flank: Vec<(u32, Vec3)>,
     counts: EncounterCounts,
     /// How the step treats each present species pair's barrier (at the species' largest radii).
     judgements: Vec<SpeciesJudgement>,
@@ -382,6 +395,8 @@ pub struct SpeciesJudgement {
     pub motion: PairMotion,
     /// Fuchs stability ratio of the pair (from contact), when it has a barrier.
     pub stability_ratio: Option<f64>,
+    /// The substeps of its pairs on a barrier the explicit step crosses.
+    pub substeps: Option<FlankSubsteps>,
 }
 
 /// The pair motion of radii `radii` with per-axis rms steps `noise` (m) for `law`'s zone.
@@ -431,11 +446,12 @@ fn set_zones(
                 Encounter::Well(_, zone) => Some(ZoneGaps { edge: zone.edge_gap_m, barrier: law.bond_gap, keep_clear: zone.edge_gap_m }),
                 _ => None,
             };
+            law.substeps = substeps::for_encounter(&law.law, &motion, &e);
             let stability_ratio = e.barrier().and_then(|b| {
                 let energy = |h: f64| law.law.energy(h, ra, rb);
                 fuchs_stability_ratio(&energy, ra + rb, settings.temperature, &[b.gap_m], 1e-8).ok().map(|w| w.w)
             }).filter(|w| w.is_finite());
-            out.push(SpeciesJudgement { species: (a as u32, b as u32), encounter: e, motion, stability_ratio });
+            out.push(SpeciesJudgement { species: (a as u32, b as u32), encounter: e, motion, stability_ratio, substeps: law.substeps });
         }
     }
     out
@@ -481,6 +497,7 @@ impl SurfaceForces {
                     bond_gap: p.law.bond_gap(),
                     repulsion_range: p.law.double_layer.map_or(f64::INFINITY, |e| e.debye_length()),
                     zone: None,
+                    substeps: None,
                 })
             })
             .collect();
@@ -532,6 +549,7 @@ impl SurfaceForces {
             zones: rustc_hash::FxHashMap::default(),
             evaluations: Vec::new(),
             zone_watch: Vec::new(),
+            flank: Vec::new(),
             counts: EncounterCounts::default(),
             judgements,
             rolling_bonds: None,
@@ -892,6 +910,7 @@ impl SurfaceForces {
         motion: &mut StepMotion,
         rng: &mut dyn rand::Rng,
     ) {
+        self.substep_flank_pairs(steps, dt, motion, rng);
         // Watched pairs (all contacts taken here) that the free step would overlap get a guard.
         for &(k, d) in &self.watch {
             let (i, j) = self.neighbours[k as usize];
@@ -1231,6 +1250,7 @@ impl ForceModel for SurfaceForces {
         }
         self.watch.clear();
         self.zone_watch.clear();
+        self.flank.clear();
         self.slot.clear();
         self.slot.resize(self.neighbours.len(), u32::MAX);
         let mut guard_slots: Vec<usize> = Vec::new();
@@ -1286,6 +1306,9 @@ impl ForceModel for SurfaceForces {
                     if let Some(on_j) = on_j {
                         forces[ju] += on_j;
                         forces[iu] -= on_j;
+                        if matches!(limited, Limited::No) && law().substeps.is_some() {
+                            self.flank.push((k as u32, on_j));
+                        }
                     }
                 }
             }

@@ -180,6 +180,10 @@ pub struct EncounterJudgement {
     pub release_probability: Option<f64>,
     /// Mean time a bonded pair stays (s), for a reversible zone.
     pub mean_residence_s: Option<f64>,
+    /// Substeps per step of its pairs on a barrier the explicit step crosses, and the gap (m)
+    /// within which a pair is substepped (`timestep::substeps`).
+    pub substeps_per_step: Option<u32>,
+    pub substep_window_gap_m: Option<f64>,
 }
 
 /// What the encounter model judged and counted (summary.json `encounters`).
@@ -202,7 +206,7 @@ pub fn encounter_judgements(scene: &ResolvedScene, world: &World) -> Vec<Encount
                 species_i: name(j.species.0),
                 species_j: name(j.species.1),
                 treatment: j.encounter.treatment().to_string(),
-                description: encounter::describe(&j.encounter, &j.motion, j.stability_ratio),
+                description: encounter::describe(&j.encounter, &j.motion, j.stability_ratio, j.substeps.as_ref()),
                 barrier_kt: barrier.map(|b| b.height_kt),
                 barrier_gap_m: barrier.map(|b| b.gap_m),
                 barrier_width_m: barrier.map(|b| b.width_m),
@@ -217,6 +221,8 @@ pub fn encounter_judgements(scene: &ResolvedScene, world: &World) -> Vec<Encount
                 },
                 release_probability: zone.map(|z| z.release_probability),
                 mean_residence_s: zone.map(|z| z.mean_residence_s(j.motion.dt)).filter(|t| t.is_finite()),
+                substeps_per_step: j.substeps.map(|s| s.count),
+                substep_window_gap_m: j.substeps.map(|s| s.window_gap),
             }
         })
         .collect()

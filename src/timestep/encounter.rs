@@ -66,7 +66,7 @@
 //!
 //! Which pairs: those with a barrier of at least [`MIN_BARRIER_KT`] and a primary well inside
 //! it, narrower than [`RESOLVED_WIDTH_STEPS`] rms steps (a wider one is crossed in several
-//! explicit steps; above [`EXPLICIT_BIAS_KT`] too rarely, measured), and those without such a barrier whose well is not resolved by the step and shallow
+//! explicit steps, its pairs substepped there, [`super::substeps`]), and those without such a barrier whose well is not resolved by the step and shallow
 //! enough to release ([`Encounter::Well`]: no barrier, so P is the Robin rate's capped at 1,
 //! which gives at most the rate of an absorbing edge); a profile with a deep barrier-free well
 //! (fast aggregation) keeps the explicit step, validated for it, and one without a well
@@ -79,6 +79,7 @@ use crate::theory::dlvo::{DlvoPair, profile_features};
 use crate::theory::pair::PairLaw;
 use crate::theory::quadrature;
 use crate::theory::vdw::CONTACT_SEPARATION;
+use super::substeps::FlankSubsteps;
 
 /// Largest energy change (k_B T) over one rms relative step at which the step resolves the
 /// profile: the explicit drift is then at most a twentieth of the noise.
@@ -94,18 +95,8 @@ pub const MIN_BARRIER_KT: f64 = 0.5;
 /// hard spheres of that size: 1000 spheres at 2 % over 1 s gave 1.09 +- 0.04 of the two-body
 /// rate and 4000 over 4 s 1.20 +- 0.06 with the zone, 0.96 +- 0.06 and 0.96 +- 0.06 with the
 /// explicit step (17 Dec 2026; at 2x the step, 2.5 steps wide, the explicit step was within 3 %
-/// on 15 Dec, docs/benchmarks.md). Higher barriers: [`EXPLICIT_BIAS_KT`].
+/// on 15 Dec, docs/benchmarks.md). How the step crosses them: [`super::substeps`].
 pub const RESOLVED_WIDTH_STEPS: f64 = 2.5;
-
-/// Barriers at least this high (kT) that the explicit step crosses get a warning in the run's
-/// judgement: forward-flux sampling of the explicit step (`validation::wide_barriers`, 10 uM)
-/// gives, of the radial problem's crossing probability, 0.94 +- 0.025 for 5.5 kT at 3.5 rms
-/// steps wide, 0.85 +- 0.03 for 7.3 kT at 2.8, 0.89 +- 0.015 for 11.7 kT at 4.0 (0.93 +- 0.02 at
-/// 8.0) and 0.81 +- 0.02 for 17.2 kT at 3.0 (docs/benchmarks.md, "Barriers the step resolves");
-/// lower barriers are not measured. The encounter model is no remedy there: on the 11.7 kT
-/// barrier at the default step (where it takes it, edge 326 nm out) it gave 1.108 +- 0.021 of
-/// k_fast / W.
-pub const EXPLICIT_BIAS_KT: f64 = 5.0;
 
 /// Capture probability per crossing above which the zone is not used (the first-order
 /// calibration is then off by more than the second-order term can mend).
@@ -579,22 +570,25 @@ pub fn release_distance(radius: f64, sigma: f64, planar: bool, rng: &mut dyn ran
 }
 
 /// The judgement in words, for the start of a run and `flocdem dlvo`: barrier height and width,
-/// the step's rms relative move, and what the step does with the barrier.
-pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>) -> String {
+/// the step's rms relative move, and what the step does with the barrier (`substeps`: those of
+/// its pairs on a barrier the explicit step crosses, [`super::substeps`]).
+pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<&FlankSubsteps>) -> String {
     let step = format!("dt {:.3e} s moves a pair {:.3} nm rms", m.dt, 1e9 * m.rms_step());
     let w = w.map_or(String::new(), |w| format!(", W {w:.3e}"));
     let b = |b: &Barrier| format!("barrier {:.2} kT at {:.3} nm, {:.3} nm wide{w}", b.height_kt, 1e9 * b.gap_m, 1e9 * b.width_m);
+    let sub = substeps.map_or(String::new(), |s| {
+        format!(
+            "; pairs within {:.1} nm move in {} substeps per step there, which cross wide barriers at the radial problem's rate (measured within 5 %, docs/benchmarks.md, \"Barriers the step resolves\")",
+            1e9 * s.window_gap,
+            s.count
+        )
+    });
     match e {
         Encounter::NoBarrier => format!("no barrier above {MIN_BARRIER_KT} kT: explicit step ({step})"),
         Encounter::NoWell(x) => format!("{}, rising to contact: no well to capture into, never captured ({step})", b(x)),
-        Encounter::Resolved(x) if x.height_kt >= EXPLICIT_BIAS_KT => format!(
-            "{}: crossed by the explicit step ({step}; {:.1} rms steps wide), which crosses barriers this high too rarely: measured 0.94-0.81 of the radial problem's rate for 5.5-17.2 kT at 2.8-4.0 rms steps wide (docs/benchmarks.md, \"Barriers the step resolves\"): expect captures 5-20 % too rare",
-            b(x),
-            x.width_m / m.rms_step()
-        ),
-        Encounter::Resolved(x) => format!("{}: resolved by the step ({step}; {:.1} rms steps wide)", b(x), x.width_m / m.rms_step()),
+        Encounter::Resolved(x) => format!("{}: crossed by the explicit step ({step}; {:.1} rms steps wide){sub}", b(x), x.width_m / m.rms_step()),
         Encounter::Off(Some(x)) => format!(
-            "{}: not resolved ({step}; {:.1} rms steps wide), left to the explicit step: the encounter model is off (run.encounter_model = false), so the capture rate is the step's, not k_fast/W",
+            "{}: not resolved ({step}; {:.1} rms steps wide), left to the explicit step: the encounter model is off (run.encounter_model = false), so the capture rate is the step's, not k_fast/W{sub}",
             b(x),
             x.width_m / m.rms_step()
         ),
@@ -602,7 +596,7 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>) -> String {
             "a well the step does not resolve ({step}), left to the explicit step: the encounter model is off (run.encounter_model = false), so bonds are not released at the well's rate"
         ),
         Encounter::Weak(x, p) => format!(
-            "{}: not resolved ({step}), but too weak for the encounter model (capture probability {p:.3} per crossing above {MAX_CAPTURE_PROBABILITY}): explicit step",
+            "{}: not resolved ({step}), but too weak for the encounter model (capture probability {p:.3} per crossing above {MAX_CAPTURE_PROBABILITY}): explicit step{sub}",
             b(x)
         ),
         Encounter::Zone(x, z) => format!(
@@ -655,26 +649,33 @@ mod tests {
     }
 
     #[test]
-    fn a_wide_high_barrier_is_crossed_explicitly_with_a_warning_and_left_so_with_the_model_off() {
+    fn a_wide_barrier_is_crossed_explicitly_in_substeps_and_left_so_with_the_model_off() {
         // 10 uM (Debye length 96 nm) at a quarter of the default step (7.1 nm rms): barriers
-        // tens of nm wide, more than 2.5 rms steps. The explicit step takes both; the 12 kT one's
-        // judgement says its crossing is measured too rare, the 4 kT one's not. At the default
-        // step the 12 kT one is the encounter model's, and with the model off the explicit
-        // step's, saying so.
+        // tens of nm wide, more than 2.5 rms steps. The explicit step takes both, in substeps
+        // making a substep's rms move a twentieth of the barrier's width, out to where the
+        // energy is 4 kT below the top (0.5 kT for the 4 mV one, 3.8 kT high); the judgement
+        // says so. At the default step the 12 kT one is
+        // the encounter model's, and with the model off the explicit step's, saying so.
         let m = motion(2.547e-5);
-        for (zeta, warned) in [(-0.004, false), (-0.006, true)] {
-            let e = encounter(&law(zeta, 1e-5), &m);
+        for zeta in [-0.004, -0.006] {
+            let l = law(zeta, 1e-5);
+            let e = encounter(&l, &m);
             let Encounter::Resolved(b) = e else { panic!("{e:?}") };
             assert!(b.width_m >= RESOLVED_WIDTH_STEPS * m.rms_step(), "{b:?}");
-            assert_eq!(b.height_kt >= EXPLICIT_BIAS_KT, warned, "{b:?}");
-            assert_eq!(describe(&e, &m, None).contains("too rarely"), warned);
+            let s = super::super::substeps::for_encounter(&l, &m, &e).expect("a wide barrier is substepped");
+            let ratio = super::super::substeps::SUBSTEP_RESOLUTION * m.rms_step() / b.width_m;
+            assert_eq!(s.count, (ratio * ratio).ceil() as u32, "{s:?} {b:?}");
+            let u = |h: f64| l.energy(h, m.ri, m.rj) / (BOLTZMANN * T);
+            let level = (b.height_kt - 4.0).max(0.5);
+            assert!(s.window_gap > b.gap_m && (u(s.window_gap) - level).abs() < 1e-3, "{s:?}: U {} against {level}", u(s.window_gap));
+            assert!(describe(&e, &m, None, Some(&s)).contains(&format!("in {} substeps per step", s.count)));
             assert_eq!(e.without_model(), e);
         }
         let default_step = motion(1.019e-4);
         let zone = encounter(&law(-0.006, 1e-5), &default_step);
         let Encounter::Zone(b, _) = zone else { panic!("{zone:?}") };
         assert_eq!(zone.without_model(), Encounter::Off(Some(b)));
-        assert!(describe(&zone.without_model(), &default_step, None).contains("encounter model is off"));
+        assert!(describe(&zone.without_model(), &default_step, None, None).contains("encounter model is off"));
     }
 
     fn motion(dt: f64) -> PairMotion {

@@ -10,12 +10,14 @@
 //! - [`choice`]: which rule chose a scene's step, as scene.resolved.toml records it.
 //! - [`encounter`]: whether the step resolves a pair's barrier, and the encounter model's zone and
 //!   capture probability where it does not.
+//! - [`substeps`]: the substeps of pairs on a barrier the explicit step crosses.
 
 pub mod brownian;
 pub mod choice;
 pub mod contact;
 pub mod encounter;
 pub mod interaction;
+pub mod substeps;
 
 pub use brownian::{
     MAX_DRIFT_FRACTION, MAX_RMS_STEP_FRACTION, MAX_RMS_STEP_PER_GAP, brownian_dt, check_step_size, mean_gap_in_radii,

@@ -1,8 +1,8 @@
 //! Barriers wide in rms steps (issue 14 item 1: "barriers 0.5-100 nm wide", W up to 1e6): the
 //! explicit step crosses a barrier several rms steps wide by itself, and its rate rests on how
-//! well the Euler-Maruyama step follows the pair's drift up the barrier's flanks. This measured
-//! it too low for high barriers (docs/benchmarks.md, "Barriers the step resolves"): a run's
-//! judgement warns above `EXPLICIT_BIAS_KT`. The sampling runs with the encounter model off
+//! well the step follows the pair's drift over the barrier. This measured the plain step too low
+//! for high barriers (docs/benchmarks.md, "Barriers the step resolves"); its pairs there now move
+//! in substeps (`timestep::substeps`), which this measures within 5 %. The sampling runs with the encounter model off
 //! (`run.encounter_model = false`), so that it measures the explicit step at any step. Counting captures does not reach W of 1e3 and beyond
 //! (a dilute suspension makes one in hours), so this measures the step where the rate is
 //! decided: the probability that a pair started on the barrier's outer flank crosses it before it
@@ -211,12 +211,14 @@ pub fn explicit_crossing(zeta: f64, ionic_strength: f64, dt_factor: f64, pairs: 
 }
 
 /// The cases: name, zeta (V) and the step over the auto step, at 10 uM: W 3e3 and 5e5 at a
-/// quarter of the auto step, W 3e3 at a sixteenth (the same barrier 8 rms steps wide: the
+/// quarter of the auto step, W 3e3 at the auto step (2.0 rms steps wide: the encounter model's
+/// there, measured here with the model off, in substeps), W 3e3 at a sixteenth (the same barrier 8 rms steps wide: the
 /// sampling's check that the deficit is the step's and shrinks with it), and W 5e1 (7.3 kT, 40
 /// nm wide) and W 1e1 (the slow-coagulation validation's pair) at the auto step, where the
 /// explicit step takes them by default.
-pub const CASES: [(&str, f64, f64); 5] = [
+pub const CASES: [(&str, f64, f64); 6] = [
     ("explicit_barrier_w3e3_10uM", -0.006, 0.25),
+    ("explicit_barrier_w3e3_10uM_default_step", -0.006, 1.0),
     ("explicit_barrier_w5e5_10uM", -0.007, 0.25),
     ("explicit_barrier_w3e3_10uM_fine_step", -0.006, 0.0625),
     ("explicit_barrier_w5e1_10uM", -0.005, 1.0),
@@ -231,8 +233,9 @@ pub fn case(name: &str, zeta: f64, dt_factor: f64, pairs: usize, seed: u64) -> R
         case: name.to_string(),
         reference: c.reference,
         measured: c.measured,
-        // The issue's 5 %: the explicit step misses it at these barriers (not in the full
-        // validation; `flocdem validate --case NAME` runs it).
+        // The issue's 5 %, against a sampling error of about 4 % per seed: these run over seeds
+        // (`flocdem validate --case NAME --seeds A-B`, 20-80 s per seed), not in the full
+        // validation; `tests/wide_barriers.rs` runs one of them over two seeds.
         tolerance: 0.05,
         reason: format!(
             "splitting probability from 4 kT below a {:.1} kT barrier at {:.1} nm, by forward-flux sampling of the explicit step at dt {:.3e} s ({:.1} nm rms), stages {}: standard error {:.1} %",
