@@ -371,11 +371,11 @@ fn validate_case_refuses_an_unknown_case_and_bad_seeds_in_one_line() {
 
 #[test]
 fn a_run_with_the_encounter_model_off_says_so_and_records_it() {
-    // 10 uM, -6 mV: a 11.7 kT barrier 28 nm wide, 2 rms steps at the default step, which the
+    // 0.1 mM, -8 mV: a 15.8 kT barrier 8.7 nm wide, 0.6 rms steps at the default step, which the
     // encounter model takes; `run.encounter_model = false` leaves it to the explicit step.
     let dir = tempfile::tempdir().unwrap();
     let scene = |model: &str| {
-        format!("[[species]]\nname = \"cells\"\ncount = 20\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nsize = [2e-5, 2e-5, 2e-5]\n[chemistry]\nionic_strength_mol_per_l = 1e-5\n[chemistry.species.cells]\nzeta = -0.006\n[interactions]\n[gravity]\nenabled = false\n[run]\nsteps = 3\n{model}")
+        format!("[[species]]\nname = \"cells\"\ncount = 20\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nsize = [2e-5, 2e-5, 2e-5]\n[chemistry]\nionic_strength_mol_per_l = 1e-4\n[chemistry.species.cells]\nzeta = -0.008\n[interactions]\n[gravity]\nenabled = false\n[run]\nsteps = 3\n{model}")
     };
     for (model, treatment, said) in [("", "encounter_model", "the encounter model captures"), ("encounter_model = false\n", "encounter_model_off", "the encounter model is off")] {
         let file = write(dir.path(), "wide.toml", &scene(model));
@@ -391,4 +391,30 @@ fn a_run_with_the_encounter_model_off_says_so_and_records_it() {
         let dlvo = flocdem().arg("dlvo").arg(&file).output().unwrap();
         assert!(String::from_utf8_lossy(&dlvo.stdout).contains(said));
     }
+}
+
+#[test]
+fn a_run_on_a_wide_barrier_says_its_substeps_and_records_them() {
+    // 10 uM, -6 mV: an 11.7 kT barrier 28 nm wide, 2.0 rms steps at the default step: the
+    // explicit step crosses it, its pairs within the barrier's range in substeps.
+    let dir = tempfile::tempdir().unwrap();
+    let text = "[[species]]\nname = \"cells\"\ncount = 20\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nsize = [2e-5, 2e-5, 2e-5]\n[chemistry]\nionic_strength_mol_per_l = 1e-5\n[chemistry.species.cells]\nzeta = -0.006\n[interactions]\n[gravity]\nenabled = false\n[run]\nsteps = 3\n";
+    let file = write(dir.path(), "wide.toml", text);
+    let out = dir.path().join("out");
+    let o = flocdem().arg("run").arg(&file).arg("--out").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let start = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+    assert!(start.contains("substeps per step"), "{start}");
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let pair = &summary["encounters"]["pairs"][0];
+    assert_eq!(pair["treatment"], "resolved", "{pair}");
+    let count = pair["substeps_per_step"].as_u64().expect("substeps recorded");
+    assert!((50..=256).contains(&count), "{pair}");
+    let window = pair["substep_window_gap_m"].as_f64().unwrap();
+    assert!(window > pair["barrier_gap_m"].as_f64().unwrap() && window < 1e-6, "{pair}");
+    assert!(summary["encounters"]["counts"]["substepped"].is_u64(), "{summary}");
+    let header = std::fs::read_to_string(out.join("timeseries.csv")).unwrap().lines().next().unwrap().to_string();
+    assert!(header.ends_with(",substepped_pairs,substep_captures"), "{header}");
+    let dlvo = flocdem().arg("dlvo").arg(&file).output().unwrap();
+    assert!(String::from_utf8_lossy(&dlvo.stdout).contains(&format!("in {count} substeps per step")));
 }

@@ -160,3 +160,36 @@ fn zero_threads_is_bad_input() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--threads 0") && err.lines().count() == 1, "{err}");
 }
+
+/// 1200 cells at 10 % behind a wide barrier (10 uM, -6 mV: 11.7 kT, 2 rms steps wide): their
+/// pairs within its range walk their steps in substeps, from the run's own stream.
+#[test]
+fn substepped_pairs_write_the_same_bytes_with_one_and_two_threads() {
+    let root = tempfile::tempdir().unwrap();
+    let text = common::scenes::cells("threads_substeps", 1200, 0.10, r#"boundary = "periodic""#)
+        + r#"
+[chemistry]
+ionic_strength_mol_per_l = 1e-5
+[chemistry.species.cells]
+zeta = -0.006
+[interactions]
+[gravity]
+enabled = false
+[run]
+steps = 60
+seed = 5
+output_interval = 3e-3
+"#;
+    let scene = root.path().join("substeps.toml");
+    std::fs::write(&scene, text).unwrap();
+    let (one, two) = (root.path().join("substeps_1"), root.path().join("substeps_2"));
+    run(&scene, &one, 1);
+    run(&scene, &two, 2);
+    let timeseries = std::fs::read_to_string(one.join("timeseries.csv")).unwrap();
+    let mut lines = timeseries.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = header.iter().position(|c| *c == "substepped_pairs").expect("the substeps' column");
+    let substepped: f64 = lines.filter_map(|l| l.split(',').nth(column)?.parse::<f64>().ok()).sum();
+    assert!(substepped > 100.0, "{substepped} pair-steps substepped: the test would not see the substeps");
+    common::assert_same_files(&one, &two, "in the substepped run between 1 and 2 threads");
+}

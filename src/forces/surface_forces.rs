@@ -207,11 +207,18 @@ pub struct EncounterCounts {
     /// the approaches' rate.
     #[serde(default)]
     pub inside_expected_captures: f64,
+    /// Pair-steps walked in substeps on a barrier the explicit step crosses
+    /// ([`crate::timestep::substeps`]).
+    #[serde(default)]
+    pub substepped: u64,
+    /// Of those, steps that ended captured (a substep reached the bond gap).
+    #[serde(default)]
+    pub substep_captures: u64,
 }
 
 impl EncounterCounts {
     /// Names of [`Self::values`], for timeseries.csv: counts since the previous row.
-    pub const COLUMNS: [&'static str; 11] = [
+    pub const COLUMNS: [&'static str; 13] = [
         "unresolved_approaches",
         "encounter_captures",
         "encounter_escapes",
@@ -223,10 +230,12 @@ impl EncounterCounts {
         "encounter_inside",
         "encounter_inside_captures",
         "encounter_inside_expected_captures",
+        "substepped_pairs",
+        "substep_captures",
     ];
 
     /// The counts as numbers, in [`Self::COLUMNS`] order.
-    pub fn values(&self) -> [f64; 11] {
+    pub fn values(&self) -> [f64; 13] {
         [
             self.approaches as f64,
             self.captures as f64,
@@ -239,6 +248,8 @@ impl EncounterCounts {
             self.inside as f64,
             self.inside_captures as f64,
             self.inside_expected_captures,
+            self.substepped as f64,
+            self.substep_captures as f64,
         ]
     }
 
@@ -257,11 +268,13 @@ impl EncounterCounts {
             self.inside,
             self.inside_captures,
             self.inside_expected_captures.to_bits(),
+            self.substepped,
+            self.substep_captures,
         ]
     }
 
     /// The counts of [`Self::to_words`]; words missing at the end (a checkpoint written before
-    /// the releases or the pairs found inside were counted) are zero.
+    /// the releases, the pairs found inside or the substeps were counted) are zero.
     pub fn from_words(w: &[u64]) -> EncounterCounts {
         let at = |k: usize| w.get(k).copied().unwrap_or(0);
         EncounterCounts {
@@ -276,6 +289,8 @@ impl EncounterCounts {
             inside: at(8),
             inside_captures: at(9),
             inside_expected_captures: f64::from_bits(at(10)),
+            substepped: at(11),
+            substep_captures: at(12),
         }
     }
 
@@ -293,6 +308,8 @@ impl EncounterCounts {
             inside: self.inside - earlier.inside,
             inside_captures: self.inside_captures - earlier.inside_captures,
             inside_expected_captures: self.inside_expected_captures - earlier.inside_expected_captures,
+            substepped: self.substepped - earlier.substepped,
+            substep_captures: self.substep_captures - earlier.substep_captures,
         }
     }
 }
@@ -910,7 +927,9 @@ impl SurfaceForces {
         motion: &mut StepMotion,
         rng: &mut dyn rand::Rng,
     ) {
-        self.substep_flank_pairs(steps, dt, motion, rng);
+        let (substepped, captured) = self.substep_flank_pairs(steps, dt, motion, rng);
+        self.counts.substepped += substepped;
+        self.counts.substep_captures += captured;
         // Watched pairs (all contacts taken here) that the free step would overlap get a guard.
         for &(k, d) in &self.watch {
             let (i, j) = self.neighbours[k as usize];

@@ -94,9 +94,14 @@ pub const MIN_BARRIER_KT: f64 = 0.5;
 /// case's 50 nm-wide barrier, 3.5 steps), and its reflecting edge then crowds a suspension like
 /// hard spheres of that size: 1000 spheres at 2 % over 1 s gave 1.09 +- 0.04 of the two-body
 /// rate and 4000 over 4 s 1.20 +- 0.06 with the zone, 0.96 +- 0.06 and 0.96 +- 0.06 with the
-/// explicit step (17 Dec 2026; at 2x the step, 2.5 steps wide, the explicit step was within 3 %
-/// on 15 Dec, docs/benchmarks.md). How the step crosses them: [`super::substeps`].
-pub const RESOLVED_WIDTH_STEPS: f64 = 2.5;
+/// explicit step (17 Dec 2026). How the step crosses them: in substeps ([`super::substeps`]).
+/// It was 2.5 while the explicit step crossed alone: with substeps, forward-flux sampling at the
+/// default step gives 0.981 +- 0.014 of the radial problem for an 11.7 kT barrier 2.0 rms steps
+/// wide (the zone gave 1.108 +- 0.021 of k_fast / W there) and 0.985 +- 0.025 for 17.2 kT at 1.5
+/// (`flocdem validate --case explicit_barrier_w3e3_10uM_default_step`, `_w5e5_10uM_default_step`,
+/// seeds 1-8; docs/benchmarks.md, "Barriers the step resolves"). Narrower barriers would need
+/// more than 178 substeps; the zone takes them.
+pub const RESOLVED_WIDTH_STEPS: f64 = 1.5;
 
 /// Capture probability per crossing above which the zone is not used (the first-order
 /// calibration is then off by more than the second-order term can mend).
@@ -650,14 +655,15 @@ mod tests {
 
     #[test]
     fn a_wide_barrier_is_crossed_explicitly_in_substeps_and_left_so_with_the_model_off() {
-        // 10 uM (Debye length 96 nm) at a quarter of the default step (7.1 nm rms): barriers
-        // tens of nm wide, more than 2.5 rms steps. The explicit step takes both, in substeps
-        // making a substep's rms move a twentieth of the barrier's width, out to where the
-        // energy is 4 kT below the top (0.5 kT for the 4 mV one, 3.8 kT high); the judgement
-        // says so. At the default step the 12 kT one is
-        // the encounter model's, and with the model off the explicit step's, saying so.
-        let m = motion(2.547e-5);
-        for zeta in [-0.004, -0.006] {
+        // 10 uM (Debye length 96 nm): barriers tens of nm wide, more than 1.5 rms steps at a
+        // quarter of the default step (7.1 nm rms; -4 and -6 mV) and at the default step (-6
+        // mV, 2.0 steps). The explicit step takes them, in substeps making a substep's rms move
+        // a twentieth of the barrier's width, out to where the energy is 4 kT below the top (0.5
+        // kT for the 4 mV one, 3.8 kT high); the judgement says so. At four times the default
+        // step the 12 kT one is the encounter model's, and with the model off the explicit
+        // step's, saying so.
+        for (dt, zeta) in [(2.547e-5, -0.004), (2.547e-5, -0.006), (1.019e-4, -0.006)] {
+            let m = motion(dt);
             let l = law(zeta, 1e-5);
             let e = encounter(&l, &m);
             let Encounter::Resolved(b) = e else { panic!("{e:?}") };
@@ -671,11 +677,11 @@ mod tests {
             assert!(describe(&e, &m, None, Some(&s)).contains(&format!("in {} substeps per step", s.count)));
             assert_eq!(e.without_model(), e);
         }
-        let default_step = motion(1.019e-4);
-        let zone = encounter(&law(-0.006, 1e-5), &default_step);
+        let long_step = motion(4.076e-4);
+        let zone = encounter(&law(-0.006, 1e-5), &long_step);
         let Encounter::Zone(b, _) = zone else { panic!("{zone:?}") };
         assert_eq!(zone.without_model(), Encounter::Off(Some(b)));
-        assert!(describe(&zone.without_model(), &default_step, None, None).contains("encounter model is off"));
+        assert!(describe(&zone.without_model(), &long_step, None, None).contains("encounter model is off"));
     }
 
     fn motion(dt: f64) -> PairMotion {

@@ -79,14 +79,18 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
 
 /// The encounter cases: name, zeta (V), ionic strength (mol/L), the step over the auto step,
 /// and the full validation's tolerance. The last is a wide barrier (28 nm, 11.7 kT at 10 uM,
-/// 2 rms steps wide at the default step), not in the full validation: measured 1.108 +- 0.021 of
-/// k_fast / W over seeds 1-12, 11 % high (docs/benchmarks.md, "Barriers the step resolves").
+/// 2 rms steps wide at the default step), not in the full validation. At the default step it
+/// was the encounter model's until 24 Dec (1.108 +- 0.021 of k_fast / W over seeds 1-12, 11 %
+/// high) and is now the explicit step's, in substeps (`timestep::substeps`, measured by
+/// `validation::wide_barriers`: the expected captures here count the model's only); so the case
+/// runs at four times the auto step, where the model still takes it (1 rms step wide):
+/// 1.136 +- 0.022 over seeds 1-12 (docs/benchmarks.md, "Barriers the step resolves").
 pub const CASES: [(&str, f64, f64, f64, f64); 5] = [
     ("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.12),
     ("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.12),
     ("encounter_model_w7e2_100mM", -0.025, 0.1, 1.0, 0.12),
     ("encounter_model_w1e1_1mM", -0.009, 0.001, 1.0, 0.12),
-    ("encounter_model_w3e3_10uM_wide", -0.006, 1e-5, 1.0, 0.12),
+    ("encounter_model_w3e3_10uM_wide_long_step", -0.006, 1e-5, 4.0, 0.12),
 ];
 
 /// A case over `seeds` (one 4 s run of 1000 cells each, the runs in parallel): its result and

@@ -211,15 +211,15 @@ pub fn explicit_crossing(zeta: f64, ionic_strength: f64, dt_factor: f64, pairs: 
 }
 
 /// The cases: name, zeta (V) and the step over the auto step, at 10 uM: W 3e3 and 5e5 at a
-/// quarter of the auto step, W 3e3 at the auto step (2.0 rms steps wide: the encounter model's
-/// there, measured here with the model off, in substeps), W 3e3 at a sixteenth (the same barrier 8 rms steps wide: the
+/// quarter of the auto step, W 3e3 and 5e5 at the auto step (2.0 and 1.5 rms steps wide), W 3e3 at a sixteenth (the same barrier 8 rms steps wide: the
 /// sampling's check that the deficit is the step's and shrinks with it), and W 5e1 (7.3 kT, 40
 /// nm wide) and W 1e1 (the slow-coagulation validation's pair) at the auto step, where the
 /// explicit step takes them by default.
-pub const CASES: [(&str, f64, f64); 6] = [
+pub const CASES: [(&str, f64, f64); 7] = [
     ("explicit_barrier_w3e3_10uM", -0.006, 0.25),
     ("explicit_barrier_w3e3_10uM_default_step", -0.006, 1.0),
     ("explicit_barrier_w5e5_10uM", -0.007, 0.25),
+    ("explicit_barrier_w5e5_10uM_default_step", -0.007, 1.0),
     ("explicit_barrier_w3e3_10uM_fine_step", -0.006, 0.0625),
     ("explicit_barrier_w5e1_10uM", -0.005, 1.0),
     ("explicit_barrier_w1e1_10uM", -0.0045, 1.0),

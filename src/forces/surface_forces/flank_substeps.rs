@@ -12,8 +12,9 @@ use rand_distr::{Distribution, StandardNormal};
 
 impl SurfaceForces {
     /// Substeps the step's pairs on an explicitly crossed barrier (`timestep::substeps`), after the free
-    /// step and before the bond solve.
-    pub(super) fn substep_flank_pairs(&self, steps: &[LangevinStep], dt: f64, motion: &mut StepMotion, rng: &mut dyn rand::Rng) {
+    /// step and before the bond solve: the pairs substepped, and of those captured.
+    pub(super) fn substep_flank_pairs(&self, steps: &[LangevinStep], dt: f64, motion: &mut StepMotion, rng: &mut dyn rand::Rng) -> (u64, u64) {
+        let (mut substepped, mut captures) = (0, 0);
         let axes = if self.encounter.planar { 2 } else { 3 };
         let mut increments: Vec<Vec3> = Vec::new();
         for &(k, on_j) in &self.flank {
@@ -32,6 +33,7 @@ impl SurfaceForces {
             }
             let mobility = self.displacement_per_force[iu] + self.displacement_per_force[ju];
             let n = sub.count as usize;
+            substepped += 1;
             // The free step without the pair's own force, as a bridge of n increments.
             let rest = free - on_j * mobility;
             let noise_i = self.displacement_noise[iu];
@@ -70,9 +72,11 @@ impl SurfaceForces {
             if captured && x.norm() > 0.0 {
                 x *= (contact + 0.5 * law.bond_gap) / x.norm();
             }
+            captures += u64::from(captured);
             let force = (x - end) / mobility;
             motion.push(ju, force, &steps[ju], dt);
             motion.push(iu, -force, &steps[iu], dt);
         }
+        (substepped, captures)
     }
 }
