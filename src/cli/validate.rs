@@ -68,9 +68,10 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         None => run_all(args.quick)?,
         Some(name) => {
             let seeds = args.seeds.clone().unwrap_or(1..=6);
-            if let Some(&(name, zeta, dt_factor)) = wide_barriers::CASES.iter().find(|c| c.0 == name) {
+            if let Some(&(name, zeta, ionic_strength, dt_factor)) = wide_barriers::CASES.iter().find(|c| c.0 == name) {
                 // Forward-flux sampling: one sampling per seed.
-                let results = seeds.map(|seed| wide_barriers::case(name, zeta, dt_factor, 4000, seed)).collect::<Result<Vec<_>>>()?;
+                let results =
+                    seeds.map(|seed| wide_barriers::case(name, zeta, ionic_strength, dt_factor, 4000, seed)).collect::<Result<Vec<_>>>()?;
                 print!("{}", table(&results));
                 return Ok(());
             }

@@ -38,8 +38,9 @@ use crate::theory::pair::PairLaw;
 /// 0.013. The engine with 20: docs/benchmarks.md.
 pub const SUBSTEP_RESOLUTION: f64 = 20.0;
 
-/// Most substeps per step.
-pub const MAX_SUBSTEPS: u32 = 256;
+/// Most substeps per step: 400 for a barrier one rms step wide (the 11.7 kT barrier at four
+/// times the default step, sampled with the encounter model off: 0.972 +- 0.020).
+pub const MAX_SUBSTEPS: u32 = 400;
 
 /// A pair is substepped within the gap on the barrier's outer flank where its energy is this
 /// far (kT) below the top, or falls to [`WINDOW_FLOOR_KT`] if that is higher. In the pair walk

@@ -84,13 +84,16 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
 /// high) and is now the explicit step's, in substeps (`timestep::substeps`, measured by
 /// `validation::wide_barriers`: the expected captures here count the model's only); so the case
 /// runs at four times the auto step, where the model still takes it (1 rms step wide):
-/// 1.136 +- 0.022 over seeds 1-12 (docs/benchmarks.md, "Barriers the step resolves").
-pub const CASES: [(&str, f64, f64, f64, f64); 5] = [
+/// 1.136 +- 0.022 over seeds 1-12 (docs/benchmarks.md, "Barriers the step resolves"). The
+/// 0.1 mM one (-6 mV, W 8.2, 16 nm wide: 1.16 rms steps at the default step) gave 1.066 +-
+/// 0.024 over seeds 1-12, as the substeps do there (`validation::wide_barriers`).
+pub const CASES: [(&str, f64, f64, f64, f64); 6] = [
     ("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.12),
     ("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.12),
     ("encounter_model_w7e2_100mM", -0.025, 0.1, 1.0, 0.12),
     ("encounter_model_w1e1_1mM", -0.009, 0.001, 1.0, 0.12),
     ("encounter_model_w3e3_10uM_wide_long_step", -0.006, 1e-5, 4.0, 0.12),
+    ("encounter_model_w8_100uM", -0.006, 1e-4, 1.0, 0.12),
 ];
 
 /// A case over `seeds` (one 4 s run of 1000 cells each, the runs in parallel): its result and

@@ -210,24 +210,30 @@ pub fn explicit_crossing(zeta: f64, ionic_strength: f64, dt_factor: f64, pairs: 
     })
 }
 
-/// The cases: name, zeta (V) and the step over the auto step, at 10 uM: W 3e3 and 5e5 at a
-/// quarter of the auto step, W 3e3 and 5e5 at the auto step (2.0 and 1.5 rms steps wide), W 3e3 at a sixteenth (the same barrier 8 rms steps wide: the
+/// The cases, at 10 uM unless said: W 3e3 and 5e5 at a
+/// quarter of the auto step, W 3e3 and 5e5 at the auto step (2.0 and 1.5 rms steps wide), W 3e3
+/// at four times it (1.0 rms step; the encounter model's there, sampled here with it off), W 3e3
+/// at a sixteenth (the same barrier 8 rms steps wide: the
 /// sampling's check that the deficit is the step's and shrinks with it), and W 5e1 (7.3 kT, 40
 /// nm wide) and W 1e1 (the slow-coagulation validation's pair) at the auto step, where the
-/// explicit step takes them by default.
-pub const CASES: [(&str, f64, f64); 7] = [
-    ("explicit_barrier_w3e3_10uM", -0.006, 0.25),
-    ("explicit_barrier_w3e3_10uM_default_step", -0.006, 1.0),
-    ("explicit_barrier_w5e5_10uM", -0.007, 0.25),
-    ("explicit_barrier_w5e5_10uM_default_step", -0.007, 1.0),
-    ("explicit_barrier_w3e3_10uM_fine_step", -0.006, 0.0625),
-    ("explicit_barrier_w5e1_10uM", -0.005, 1.0),
-    ("explicit_barrier_w1e1_10uM", -0.0045, 1.0),
+/// explicit step takes them by default; and 0.1 mM, -6 mV (W 8.2, 1.16 rms steps at the auto
+/// step, the encounter model's there): case name, zeta (V), ionic strength (mol/L), the step
+/// over the auto step.
+pub const CASES: [(&str, f64, f64, f64); 9] = [
+    ("explicit_barrier_w3e3_10uM", -0.006, 1e-5, 0.25),
+    ("explicit_barrier_w3e3_10uM_default_step", -0.006, 1e-5, 1.0),
+    ("explicit_barrier_w3e3_10uM_long_step", -0.006, 1e-5, 4.0),
+    ("explicit_barrier_w5e5_10uM", -0.007, 1e-5, 0.25),
+    ("explicit_barrier_w5e5_10uM_default_step", -0.007, 1e-5, 1.0),
+    ("explicit_barrier_w3e3_10uM_fine_step", -0.006, 1e-5, 0.0625),
+    ("explicit_barrier_w5e1_10uM", -0.005, 1e-5, 1.0),
+    ("explicit_barrier_w1e1_10uM", -0.0045, 1e-5, 1.0),
+    ("explicit_barrier_w8_100uM_default_step", -0.006, 1e-4, 1.0),
 ];
 
 /// One case with `pairs` trials per stage and `seed`.
-pub fn case(name: &str, zeta: f64, dt_factor: f64, pairs: usize, seed: u64) -> Result<CaseResult> {
-    let c = explicit_crossing(zeta, 1e-5, dt_factor, pairs, seed)?;
+pub fn case(name: &str, zeta: f64, ionic_strength: f64, dt_factor: f64, pairs: usize, seed: u64) -> Result<CaseResult> {
+    let c = explicit_crossing(zeta, ionic_strength, dt_factor, pairs, seed)?;
     let stages: Vec<String> = c.stages.iter().map(|(s, m)| format!("{s}/{m}")).collect();
     Ok(CaseResult {
         case: name.to_string(),
