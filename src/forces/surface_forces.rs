@@ -848,7 +848,7 @@ impl SurfaceForces {
         let guard = self.solve_contact && (law.law.attraction.is_some() || self.owns_contacts) && h < law.bond_gap + noise;
         // Inside an encounter zone the profile is the encounter model's, not a force.
         if zone_edge.is_some_and(|edge| h < edge) {
-            decision.action = PairAction::Force { guard, on_j: None, limited: Limited::No };
+            decision.action = PairAction::Force { guard, on_j: None, limited: Limited::No, substepped: false };
             return done(decision);
         }
         // Relative displacement per unit pair force over the step, m/N.
@@ -864,7 +864,8 @@ impl SurfaceForces {
             f = law.repulsion_range / mobility;
             limited = Limited::Repulsion;
         }
-        decision.action = PairAction::Force { guard, on_j: Some(normal * f), limited };
+        let substepped = matches!(limited, Limited::No) && law.substeps.is_some();
+        decision.action = PairAction::Force { guard, on_j: Some(normal * f), limited, substepped };
         done(decision)
     }
 
@@ -1068,8 +1069,9 @@ enum PairAction {
     /// A bond of (min, max) end lengths, sticking or not; strength minus the law's force.
     Bond { lengths: (f64, f64), sticks: bool },
     /// A non-penetration guard if `guard`, and the law's force on j (N; none inside an
-    /// encounter zone), after the step's limiter.
-    Force { guard: bool, on_j: Option<Vec3>, limited: Limited },
+    /// encounter zone), after the step's limiter; `substepped` if the pair's step is walked again
+    /// in substeps (`flank_substeps`: an unlimited force of a law with substeps).
+    Force { guard: bool, on_j: Option<Vec3>, limited: Limited, substepped: bool },
 }
 
 /// Whether the step's limiter reduced a pair's force.
@@ -1312,7 +1314,7 @@ impl ForceModel for SurfaceForces {
                     bond.last_force = self.neighbour_bond_forces[k];
                     self.bonds.push(bond);
                 }
-                PairAction::Force { guard, on_j, limited } => {
+                PairAction::Force { guard, on_j, limited, substepped } => {
                     if guard {
                         guard_slots.push(k);
                         self.guards.push(Bond::new((i, j), (ri, rj), d, 0.0, law().bond_gap, (contact, f64::INFINITY)));
@@ -1325,7 +1327,7 @@ impl ForceModel for SurfaceForces {
                     if let Some(on_j) = on_j {
                         forces[ju] += on_j;
                         forces[iu] -= on_j;
-                        if matches!(limited, Limited::No) && law().substeps.is_some() {
+                        if substepped {
                             self.flank.push((k as u32, on_j));
                         }
                     }

@@ -253,8 +253,19 @@ impl Encounter {
     }
 }
 
-fn energy_kt(law: &DlvoPair, m: &PairMotion, h: f64) -> f64 {
+/// The pair's energy at gap `h` in k_B T.
+pub(super) fn energy_kt(law: &DlvoPair, m: &PairMotion, h: f64) -> f64 {
     law.energy(h, m.ri, m.rj) / (BOLTZMANN * m.temperature)
+}
+
+/// The gap between `inside` (where the energy is at least `level` kT) and `outside` (where it
+/// is below) at which it falls to `level`, by bisection: the last gap found at or above it.
+pub(super) fn gap_at_level(law: &DlvoPair, m: &PairMotion, level: f64, mut inside: f64, mut outside: f64) -> f64 {
+    for _ in 0..100 {
+        let mid = 0.5 * (inside + outside);
+        if energy_kt(law, m, mid) >= level { inside = mid } else { outside = mid }
+    }
+    inside
 }
 
 /// Largest energy change (k_B T) within one rms step either side of `h` (never below h_a).
@@ -275,13 +286,7 @@ pub fn barrier(law: &DlvoPair, m: &PairMotion) -> Result<Barrier, Encounter> {
         return Err(Encounter::NoBarrier);
     };
     // Width: where U >= U_top - 1, found by bisection on each side.
-    let edge = |mut inside: f64, mut outside: f64| {
-        for _ in 0..100 {
-            let mid = 0.5 * (inside + outside);
-            if energy_kt(law, m, mid) >= top.energy_kt - 1.0 { inside = mid } else { outside = mid }
-        }
-        inside
-    };
+    let edge = |inside: f64, outside: f64| gap_at_level(law, m, top.energy_kt - 1.0, inside, outside);
     let inner = if energy_kt(law, m, m.capture_gap) >= top.energy_kt - 1.0 { m.capture_gap } else { edge(top.gap_m, m.capture_gap) };
     let mut far = 2.0 * top.gap_m.max(m.capture_gap);
     while energy_kt(law, m, far) >= top.energy_kt - 1.0 && far < 1.0 {

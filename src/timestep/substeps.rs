@@ -6,12 +6,12 @@
 //! engine (`validation::wide_barriers`) gave 0.85 of the radial problem's crossing probability for
 //! a 7.3 kT barrier 2.8 rms steps wide, 0.81 for 17.2 kT at 3.0. A walk of the pair's relative
 //! coordinate alone (`tools/pair_walk.py`, numpy, the same profile, 4e5 pairs; the numbers are
-//! in docs/benchmarks.md, "Barriers the step resolves") gives the same 0.87-0.90 +- 0.013, converging
-//! as the step shrinks (0.93 at a quarter, 0.98 at a sixteenth), and places the loss: with the
+//! in docs/benchmarks.md, "Barriers the step resolves") gives the same 0.90 +- 0.013 (a scratch
+//! version: converging as the step shrinks, 0.93 at a quarter, 0.98 at a sixteenth), and places the loss: with the
 //! crossings of the top between the steps' ends counted (a Brownian bridge), the outer flank is
-//! climbed at the right rate (1.01); what is lost is on the inner side, where the van der Waals
+//! climbed at the right rate (1.035 +- 0.010); what is lost is on the inner side, where the van der Waals
 //! attraction steepens within one rms step of the top and a step's start force holds pairs near
-//! the top, to be carried back out. A Heun (predictor-corrector) drift barely changed it (0.93),
+//! the top, to be carried back out. In the scratch version a Heun (predictor-corrector) drift barely changed it (0.93),
 //! and a Metropolis-adjusted step made it worse (the reverse move out of the steep well is
 //! refused, so inward moves are too).
 //!
@@ -28,14 +28,13 @@
 //!
 //! A scene without such a barrier computes nothing for it.
 
-use super::encounter::{Barrier, Encounter, PairMotion};
+use super::encounter::{Barrier, Encounter, PairMotion, energy_kt, gap_at_level};
 use crate::theory::dlvo::DlvoPair;
-use crate::theory::pair::PairLaw;
 
 /// A substep's rms relative move is the barrier's width (within 1 kT of its top) over this.
-/// The pair walk above on the 7.3 kT barrier (substepped out to 0.5 kT): 64 substeps (a
-/// resolution of 23) 0.997 +- 0.014 of the radial problem; 51, within 4 kT of the top, 0.97 +-
-/// 0.013. The engine with 20: docs/benchmarks.md.
+/// The pair walk above on the 7.3 kT barrier within 4 kT of the top: 64 substeps (a resolution
+/// of 23) 0.955 +- 0.013 of the radial problem, 51 0.97 +- 0.013. The engine with 20:
+/// docs/benchmarks.md.
 pub const SUBSTEP_RESOLUTION: f64 = 20.0;
 
 /// Most substeps per step: 400 for a barrier one rms step wide (the 11.7 kT barrier at four
@@ -44,14 +43,14 @@ pub const MAX_SUBSTEPS: u32 = 400;
 
 /// A pair is substepped within the gap on the barrier's outer flank where its energy is this
 /// far (kT) below the top, or falls to [`WINDOW_FLOOR_KT`] if that is higher. In the pair walk
-/// (7.3 kT barrier, 64 substeps): substepped out to 4 kT below the top 0.999 +- 0.014, to 1.5 kT
-/// 1.002, to 0.5 kT 0.997; only within three rms steps of the top (1.8 kT below it) 1.05 +-
-/// 0.014: the outer flank's curvature is stepped too coarsely there as well.
+/// (7.3 kT barrier, 64 substeps): out to 4 kT below the top 0.955 +- 0.013, to 1.5 kT 0.966 +-
+/// 0.013 (its scratch version: 0.999, 1.002, to 0.5 kT 0.997, and only within three rms steps
+/// of the top 1.05: the outer flank's curvature is stepped too coarsely there as well).
 pub const WINDOW_BELOW_TOP_KT: f64 = 4.0;
 pub const WINDOW_FLOOR_KT: f64 = 0.5;
 
 /// How a law's pairs on its barrier are substepped.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlankSubsteps {
     /// Substeps per step.
     pub count: u32,
@@ -68,18 +67,11 @@ impl FlankSubsteps {
         if count < 2 {
             return None;
         }
-        let kt = crate::constants::BOLTZMANN * m.temperature;
-        let u = |h: f64| law.energy(h, m.ri, m.rj) / kt;
         let level = (b.height_kt - WINDOW_BELOW_TOP_KT).max(WINDOW_FLOOR_KT);
-        let window_gap = if u(m.cutoff_gap) > level {
+        let window_gap = if energy_kt(law, m, m.cutoff_gap) >= level {
             m.cutoff_gap
         } else {
-            let (mut near, mut far) = (b.gap_m, m.cutoff_gap);
-            for _ in 0..100 {
-                let mid = 0.5 * (near + far);
-                if u(mid) > level { near = mid } else { far = mid }
-            }
-            far
+            gap_at_level(law, m, level, b.gap_m, m.cutoff_gap)
         };
         Some(FlankSubsteps { count, window_gap })
     }
