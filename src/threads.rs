@@ -24,3 +24,57 @@ pub fn configure(threads: Option<usize>) -> Result<()> {
 pub fn count() -> usize {
     rayon::current_num_threads()
 }
+
+/// Items per task of [`par_filter_map_into`].
+const FILTER_CHUNK: usize = 1024;
+
+/// Sets `out` to `make(item)` for each item of `items` that `keep` selects, in item order, made
+/// in parallel into `out`'s own storage (no list of pieces to join, no allocation once `out` has
+/// grown to the size it needs: a step's bonds are several megabytes, and allocating them afresh
+/// each step cost page faults). `make` gives `Some` exactly for the items `keep` selects; `fill`
+/// is a placeholder value written first and overwritten.
+pub fn par_filter_map_into<T: Sync, U: Send + Sync + Clone>(
+    items: &[T],
+    out: &mut Vec<U>,
+    fill: U,
+    keep: impl Fn(&T) -> bool + Sync,
+    make: impl Fn(&T) -> Option<U> + Sync,
+) {
+    use rayon::prelude::*;
+    let counts: Vec<usize> = items.par_chunks(FILTER_CHUNK).map(|c| c.iter().filter(|x| keep(x)).count()).collect();
+    out.clear();
+    out.resize(counts.iter().sum(), fill);
+    let mut pieces = Vec::with_capacity(counts.len());
+    let mut rest = &mut out[..];
+    for &n in &counts {
+        let (piece, tail) = rest.split_at_mut(n);
+        pieces.push(piece);
+        rest = tail;
+    }
+    items.par_chunks(FILTER_CHUNK).zip(pieces).for_each(|(chunk, piece)| {
+        let mut made = chunk.iter().filter_map(&make);
+        for slot in piece.iter_mut() {
+            *slot = made.next().expect("make gives Some for every item keep selects");
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::par_filter_map_into;
+
+    #[test]
+    fn filtered_items_come_out_in_order_whatever_the_threads_and_the_old_contents() {
+        let items: Vec<u32> = (0..5000).collect();
+        let expected: Vec<u64> = items.iter().filter(|&&x| x % 3 == 1).map(|&x| u64::from(x) * 7).collect();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut out = vec![99u64; 12_000];
+            pool.install(|| par_filter_map_into(&items, &mut out, 0, |&x| x % 3 == 1, |&x| (x % 3 == 1).then_some(u64::from(x) * 7)));
+            assert_eq!(out, expected, "{threads} threads");
+        }
+        let mut out = vec![1u64; 3];
+        par_filter_map_into(&items[..0], &mut out, 0, |_| true, |&x| Some(u64::from(x)));
+        assert!(out.is_empty());
+    }
+}

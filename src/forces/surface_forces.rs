@@ -67,6 +67,7 @@ use rayon::prelude::*;
 
 mod flank_substeps;
 use crate::timestep::substeps::{self, FlankSubsteps};
+use crate::threads::par_filter_map_into;
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
 use super::disjoint::Disjoint;
 use super::sweep_islands::SweepIslands;
@@ -869,6 +870,71 @@ impl SurfaceForces {
         done(decision)
     }
 
+    /// The bond that `decision` (listed pair `k`'s) makes, if any.
+    fn new_bond(&self, k: usize, decision: &PairDecision, props: &[ParticleProps]) -> Option<Bond> {
+        let PairAction::Bond { lengths, sticks } = decision.action else { return None };
+        let (i, j) = self.neighbours[k];
+        let (pi, pj) = (&props[i as usize], &props[j as usize]);
+        let law = self.laws[pair_index(pi.species as usize, pj.species as usize, self.n_species)].as_ref().expect("a decided pair has a law");
+        let (d, law_force) = self.evaluations[k];
+        let mut bond = Bond::new((i, j), (pi.radius, pj.radius), d, -law_force, law.bond_gap, lengths);
+        bond.sticks = sticks;
+        bond.last_force = self.neighbour_bond_forces[k];
+        Some(bond)
+    }
+
+    /// The non-penetration guard that `decision` (listed pair `k`'s) sets, if any.
+    fn new_guard(&self, k: usize, decision: &PairDecision, props: &[ParticleProps]) -> Option<Bond> {
+        let PairAction::Force { guard: true, .. } = decision.action else { return None };
+        let (i, j) = self.neighbours[k];
+        let (pi, pj) = (&props[i as usize], &props[j as usize]);
+        let law = self.laws[pair_index(pi.species as usize, pj.species as usize, self.n_species)].as_ref().expect("a decided pair has a law");
+        let contact = pi.radius + pj.radius;
+        Some(Bond::new((i, j), (pi.radius, pj.radius), self.evaluations[k].0, 0.0, law.bond_gap, (contact, f64::INFINITY)))
+    }
+
+    /// What of the step's `decisions` is applied in list order: each particle's forces (added
+    /// in list order, so the same sums for any thread count), the watch lists, the limiter's
+    /// counts and the bonds' and guards' slots.
+    fn apply_decisions(&self, decisions: &[(u32, PairDecision)], forces: &mut [Vec3], lists: &mut AppliedLists) {
+        let mut next_bond = 0u32;
+        for &(k, decision) in decisions {
+            let (i, j) = self.neighbours[k as usize];
+            let (iu, ju) = (i as usize, j as usize);
+            let d = self.evaluations[k as usize].0;
+            if decision.watch {
+                lists.watch.push((k, d));
+            }
+            if let Some(inside) = decision.zone_watch {
+                lists.zone_watch.push((k, d, inside));
+            }
+            match decision.action {
+                PairAction::Nothing => {}
+                PairAction::Bond { .. } => {
+                    lists.slot[k as usize] = next_bond;
+                    next_bond += 1;
+                }
+                PairAction::Force { guard, on_j, limited, substepped } => {
+                    if guard {
+                        lists.guard_pairs.push(k);
+                    }
+                    match limited {
+                        Limited::No => {}
+                        Limited::Capture => lists.counts.0 += 1,
+                        Limited::Repulsion => lists.counts.1 += 1,
+                    }
+                    if let Some(on_j) = on_j {
+                        forces[ju] += on_j;
+                        forces[iu] -= on_j;
+                        if substepped {
+                            lists.flank.push((k, on_j));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     fn rebuild(&mut self, ctx: &ForceContext) {
         let last_forces = self.restored_bond_forces.take().unwrap_or_else(|| self.bond_forces_by_pair());
         self.neighbours.clear();
@@ -952,21 +1018,29 @@ impl SurfaceForces {
             r.assign(&mut self.bonds, |b| work_of_adhesion(laws[pair_index(species[b.i as usize] as usize, species[b.j as usize] as usize, n_species)].as_ref()?, b));
         }
         let weld = mu > 0.0 && (mu_r > 0.0 || rolling_bonds.is_some());
-        if weld {
-            let n = self.radii.len();
-            let coefficients = (self.friction, self.rolling);
-            weld_sticking_clusters(&mut self.bonds, n, coefficients, (steps, rotation_steps), dt, loads, motion, &mut self.weld);
-        }
-        if let Some(r) = &rolling_bonds {
-            r.set_targets(&mut self.bonds, rotation_steps, mu_r > 0.0, rng);
-        }
         // Each island of constraints (joined through shared particles) warm-started and swept to
         // its own convergence (`sweep_islands`).
         // A wall guard joins its particle's island.
         self.pairs.clear();
         self.pairs.par_extend(self.bonds.par_iter().chain(&self.guards).with_min_len(PAIRS_PER_TASK).map(|b| (b.i, b.j)));
         self.pairs.extend(self.wall_guards.iter().map(|w| (w.i, w.i)));
-        self.islands.group(self.radii.len(), &self.pairs);
+        // The islands (a serial union-find of the pairs) are found while the sticking clusters
+        // are welded: the weld changes no constraint's pair.
+        let n = self.radii.len();
+        let (islands, pairs) = (&mut self.islands, &self.pairs);
+        let (bonds, scratch) = (&mut self.bonds, &mut self.weld);
+        let coefficients = (self.friction, self.rolling);
+        rayon::join(
+            || islands.group(n, pairs),
+            || {
+                if weld {
+                    weld_sticking_clusters(bonds, n, coefficients, (steps, rotation_steps), dt, loads, motion, scratch);
+                }
+            },
+        );
+        if let Some(r) = &rolling_bonds {
+            r.set_targets(&mut self.bonds, rotation_steps, mu_r > 0.0, rng);
+        }
         // Islands share no constraint and no particle, so they are solved in parallel, each on
         // its own (the same result for any thread count): a bond's warm start moves only its
         // pair, so warm-starting island by island is warm-starting every bond in order.
@@ -1072,6 +1146,18 @@ enum PairAction {
     /// encounter zone), after the step's limiter; `substepped` if the pair's step is walked again
     /// in substeps (`flank_substeps`: an unlimited force of a law with substeps).
     Force { guard: bool, on_j: Option<Vec3>, limited: Limited, substepped: bool },
+}
+
+/// The step's lists that [`SurfaceForces::apply_decisions`] fills in list order.
+struct AppliedLists {
+    slot: Vec<u32>,
+    watch: Vec<(u32, Vec3)>,
+    zone_watch: Vec<(u32, Vec3, bool)>,
+    flank: Vec<(u32, Vec3)>,
+    /// The listed pairs that get a guard, in list order.
+    guard_pairs: Vec<u32>,
+    /// Forces reduced by the capture limiter and by the repulsion limiter.
+    counts: (u64, u64),
 }
 
 /// Whether the step's limiter reduced a pair's force.
@@ -1274,10 +1360,8 @@ impl ForceModel for SurfaceForces {
         self.flank.clear();
         self.slot.clear();
         self.slot.resize(self.neighbours.len(), u32::MAX);
-        let mut guard_slots: Vec<usize> = Vec::new();
         self.evaluate_pairs(ctx);
-        // Each pair's decision from the start of the step, in parallel and in list order; then
-        // applied pair by pair (bonds, guards and forces in list order, as a serial loop).
+        // Each pair's decision from the start of the step, in parallel and in list order.
         let decisions: Vec<(u32, PairDecision)> = {
             let this = &*self;
             (0..this.neighbours.len())
@@ -1286,58 +1370,52 @@ impl ForceModel for SurfaceForces {
                 .filter_map(|k| this.decide_pair(k, ctx.props).map(|d| (k as u32, d)))
                 .collect()
         };
-        for (k, decision) in decisions {
-            let k = k as usize;
-            let (i, j) = self.neighbours[k];
-            let (iu, ju) = (i as usize, j as usize);
-            let d = self.evaluations[k].0;
-            if decision.watch {
-                self.watch.push((k as u32, d));
-            }
-            if let Some(inside) = decision.zone_watch {
-                self.zone_watch.push((k as u32, d, inside));
-            }
-            let (ri, rj) = (ctx.props[iu].radius, ctx.props[ju].radius);
-            let contact = ri + rj;
-            let law = || self.laws[pair_index(ctx.props[iu].species as usize, ctx.props[ju].species as usize, self.n_species)].expect("a decided pair has a law");
-            match decision.action {
-                PairAction::Nothing => {}
-                PairAction::Bond { lengths, sticks } => {
-                    let law = law();
-                    self.slot[k] = self.bonds.len() as u32;
-                    // A reversible well's bond leaves only when the encounter model releases it
-                    // (`release_bonds`): a strength would let the noise break it at a rate set by dt.
-                    let reversible = self.zone_of(&law, iu, ju).is_some_and(|z| z.release_probability > 0.0);
-                    let strength = if reversible { f64::INFINITY } else { -self.evaluations[k].1 };
-                    let mut bond = Bond::new((i, j), (ri, rj), d, strength, law.bond_gap, lengths);
-                    bond.sticks = sticks;
-                    bond.last_force = self.neighbour_bond_forces[k];
-                    self.bonds.push(bond);
-                }
-                PairAction::Force { guard, on_j, limited, substepped } => {
-                    if guard {
-                        guard_slots.push(k);
-                        self.guards.push(Bond::new((i, j), (ri, rj), d, 0.0, law().bond_gap, (contact, f64::INFINITY)));
-                    }
-                    match limited {
-                        Limited::No => {}
-                        Limited::Capture => self.counts.capture_limited += 1,
-                        Limited::Repulsion => self.counts.repulsion_limited += 1,
-                    }
-                    if let Some(on_j) = on_j {
-                        forces[ju] += on_j;
-                        forces[iu] -= on_j;
-                        if substepped {
-                            self.flank.push((k as u32, on_j));
-                        }
-                    }
+        // Then applied: the bonds and guards built in parallel (in list order), while one
+        // thread walks the decisions in list order for what must be serial (each particle's
+        // forces added in list order, the watch lists, the counts, the slots).
+        let (mut bonds, mut guards) = (std::mem::take(&mut self.bonds), std::mem::take(&mut self.guards));
+        let mut lists = AppliedLists {
+            slot: std::mem::take(&mut self.slot),
+            watch: std::mem::take(&mut self.watch),
+            zone_watch: std::mem::take(&mut self.zone_watch),
+            flank: std::mem::take(&mut self.flank),
+            guard_pairs: Vec::new(),
+            counts: (0, 0),
+        };
+        {
+            let this = &*self;
+            let props = ctx.props;
+            rayon::join(
+                || {
+                    let placeholder = Bond::new((0, 0), (0.0, 0.0), Vec3::zeros(), 0.0, 0.0, (0.0, 0.0));
+                    let is_bond = |(_, d): &(u32, PairDecision)| matches!(d.action, PairAction::Bond { .. });
+                    let is_guard = |(_, d): &(u32, PairDecision)| matches!(d.action, PairAction::Force { guard: true, .. });
+                    par_filter_map_into(&decisions, &mut bonds, placeholder.clone(), is_bond, |&(k, d)| this.new_bond(k as usize, &d, props));
+                    par_filter_map_into(&decisions, &mut guards, placeholder, is_guard, |&(k, d)| this.new_guard(k as usize, &d, props));
+                },
+                || this.apply_decisions(&decisions, forces, &mut lists),
+            );
+        }
+        let AppliedLists { slot, watch, zone_watch, flank, guard_pairs, counts } = lists;
+        (self.slot, self.watch, self.zone_watch, self.flank) = (slot, watch, zone_watch, flank);
+        self.counts.capture_limited += counts.0;
+        self.counts.repulsion_limited += counts.1;
+        let first_guard = bonds.len() as u32;
+        for (g, k) in guard_pairs.into_iter().enumerate() {
+            self.slot[k as usize] = first_guard + g as u32;
+        }
+        // A reversible well's bond leaves only when the encounter model releases it
+        // (`release_bonds`): a strength would let the noise break it at a rate set by dt.
+        if self.laws.iter().flatten().any(|l| l.zone.is_some()) {
+            for b in &mut bonds {
+                let (iu, ju) = (b.i as usize, b.j as usize);
+                let law = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)].expect("a bond has a law");
+                if self.zone_of(&law, iu, ju).is_some_and(|z| z.release_probability > 0.0) {
+                    b.strength = f64::INFINITY;
                 }
             }
         }
-        let first_guard = self.bonds.len();
-        for (g, k) in guard_slots.into_iter().enumerate() {
-            self.slot[k] = (first_guard + g) as u32;
-        }
+        (self.bonds, self.guards) = (bonds, guards);
     }
 }
 
