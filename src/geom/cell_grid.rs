@@ -16,9 +16,9 @@ pub struct CellGrid {
     /// Number of cells along each periodic axis (cells wrap there); unused on open axes.
     wrap_cells: [i64; 3],
     sim_box: Option<SimBox>,
-    /// Particle indices sorted by cell; `cells[key] = (start, end)` into `order`.
+    /// Particle indices sorted by cell; a cell's are `order[start..end]` of its run.
     order: Vec<u32>,
-    cells: HashMap<[i64; 3], (u32, u32)>,
+    cells: CellIndex,
     /// The occupied cells in key order, `(key, start, end)`: pairs are visited in this order, the
     /// same in every process (a HashMap's iteration order is not), so sums over pairs are too.
     runs: Vec<([i64; 3], u32, u32)>,
@@ -53,15 +53,26 @@ impl CellGrid {
             wrap_cells,
             sim_box,
             order: Vec::new(),
-            cells: HashMap::default(),
+            cells: CellIndex::Hashed(HashMap::default()),
             runs: Vec::new(),
         };
         use rayon::prelude::*;
         let keys: Vec<[i64; 3]> = positions.par_iter().with_min_len(CELLS_PER_TASK).map(|p| grid.key(p)).collect();
-        let mut order: Vec<u32> = (0..positions.len() as u32).collect();
-        // (key, index) orders totally: any sort, on any threads, gives this order.
-        order.par_sort_unstable_by_key(|&i| (keys[i as usize], i));
-        let mut cells = HashMap::with_capacity_and_hasher(positions.len() / 2 + 1, Default::default());
+        let dense = Dense::spanning(&keys);
+        let order: Vec<u32> = match &dense {
+            // Cell codes in key order: sorting (code, index) sorts by (key, index).
+            Some(d) => {
+                let mut coded: Vec<(u64, u32)> = keys.par_iter().enumerate().with_min_len(CELLS_PER_TASK).map(|(i, k)| (d.code(k), i as u32)).collect();
+                coded.par_sort_unstable();
+                coded.into_iter().map(|(_, i)| i).collect()
+            }
+            None => {
+                let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+                // (key, index) orders totally: any sort, on any threads, gives this order.
+                order.par_sort_unstable_by_key(|&i| (keys[i as usize], i));
+                order
+            }
+        };
         let mut start = 0usize;
         while start < order.len() {
             let key = keys[order[start] as usize];
@@ -69,13 +80,31 @@ impl CellGrid {
             while end < order.len() && keys[order[end] as usize] == key {
                 end += 1;
             }
-            cells.insert(key, (start as u32, end as u32));
             grid.runs.push((key, start as u32, end as u32));
             start = end;
         }
+        grid.cells = match dense {
+            Some(d) => {
+                let mut run_of = vec![u32::MAX; d.cells];
+                for (r, (key, _, _)) in grid.runs.iter().enumerate() {
+                    run_of[d.code(key) as usize] = r as u32;
+                }
+                CellIndex::Dense(d, run_of)
+            }
+            None => CellIndex::Hashed(grid.runs.iter().enumerate().map(|(r, &(key, _, _))| (key, r as u32)).collect()),
+        };
         grid.order = order;
-        grid.cells = cells;
         grid
+    }
+
+    /// The run (start, end into `order`) of cell `key`, if occupied.
+    fn cell(&self, key: &[i64; 3]) -> Option<(u32, u32)> {
+        let r = match &self.cells {
+            CellIndex::Dense(d, run_of) => *run_of.get(d.index(key)?)?,
+            CellIndex::Hashed(map) => *map.get(key)?,
+        };
+        let &(_, s, e) = self.runs.get(r as usize)?;
+        Some((s, e))
     }
 
     fn key(&self, p: &Vec3) -> [i64; 3] {
@@ -141,18 +170,26 @@ impl CellGrid {
         let mut count = 0;
         let short_period = self.wrap_cells.iter().any(|&n| n > 0 && n < 3);
         let key = &key;
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let off = [dx, dy, dz];
-                    let nk: [i64; 3] = std::array::from_fn(|k| {
-                        let c = key[k] + off[k];
-                        if self.wrap_cells[k] > 0 {
-                            c.rem_euclid(self.wrap_cells[k])
-                        } else {
-                            c
-                        }
-                    });
+        // Each axis's three neighbouring cells, wrapped on periodic axes (the key is in 0..n).
+        let along = |a: usize| -> [i64; 3] {
+            std::array::from_fn(|o| {
+                let (c, n) = (key[a] + o as i64 - 1, self.wrap_cells[a]);
+                if n == 0 {
+                    c
+                } else if c < 0 {
+                    c + n
+                } else if c >= n {
+                    c - n
+                } else {
+                    c
+                }
+            })
+        };
+        let (xs, ys, zs) = (along(0), along(1), along(2));
+        for x in xs {
+            for y in ys {
+                for z in zs {
+                    let nk = [x, y, z];
                     // Fewer than three cells per period: offsets -1 and +1 name one cell.
                     if !short_period || !neighbour_keys[..count].contains(&nk) {
                         neighbour_keys[count] = nk;
@@ -168,7 +205,7 @@ impl CellGrid {
             if nk < key {
                 continue;
             }
-            let Some(&(ns, ne)) = self.cells.get(nk) else {
+            let Some((ns, ne)) = self.cell(nk) else {
                 continue;
             };
             let others = &self.order[ns as usize..ne as usize];
@@ -186,6 +223,69 @@ impl CellGrid {
                 }
             }
         }
+    }
+}
+
+/// How a cell's key finds its run: a table over the box of occupied keys when it has at most
+/// [`DENSE_CELLS_PER_PARTICLE`] cells per particle (a lookup and no hashing; the table's build
+/// was half of a neighbour-list rebuild's serial time with a hash map), else a hash map (an
+/// ensemble spread sparsely over a large open domain).
+#[derive(Debug, Clone)]
+enum CellIndex {
+    /// The run of each cell of the box, `u32::MAX` if empty.
+    Dense(Dense, Vec<u32>),
+    Hashed(HashMap<[i64; 3], u32>),
+}
+
+/// Most cells per particle (plus [`DENSE_MIN_CELLS`]) for a dense table: 1e4 cells of 0.5 um at 1 %
+/// volume in a periodic box are 1 cell in 30 occupied (4 bytes per cell).
+const DENSE_CELLS_PER_PARTICLE: u128 = 64;
+const DENSE_MIN_CELLS: u128 = 4096;
+
+/// The box of occupied cell keys, `lo` to `lo + dims - 1` per axis, numbered in key order.
+#[derive(Debug, Clone, Copy)]
+struct Dense {
+    lo: [i64; 3],
+    dims: [i64; 3],
+    cells: usize,
+}
+
+impl Dense {
+    /// The box of `keys`, if small enough for a table.
+    fn spanning(keys: &[[i64; 3]]) -> Option<Dense> {
+        use rayon::prelude::*;
+        let (lo, hi) = keys.par_iter().with_min_len(CELLS_PER_TASK).fold(
+            || ([i64::MAX; 3], [i64::MIN; 3]),
+            |(lo, hi), k| (std::array::from_fn(|a| lo[a].min(k[a])), std::array::from_fn(|a| hi[a].max(k[a]))),
+        ).reduce(
+            || ([i64::MAX; 3], [i64::MIN; 3]),
+            |(l1, h1), (l2, h2)| (std::array::from_fn(|a| l1[a].min(l2[a])), std::array::from_fn(|a| h1[a].max(h2[a]))),
+        );
+        if keys.is_empty() {
+            return None;
+        }
+        let span = |a: usize| (hi[a] as i128 - lo[a] as i128 + 1) as u128;
+        let cells = span(0).checked_mul(span(1))?.checked_mul(span(2))?;
+        (cells <= DENSE_CELLS_PER_PARTICLE * keys.len() as u128 + DENSE_MIN_CELLS)
+            .then(|| Dense { lo, dims: std::array::from_fn(|a| span(a) as i64), cells: cells as usize })
+    }
+
+    /// The table index of `key`, if inside the box.
+    fn index(&self, key: &[i64; 3]) -> Option<usize> {
+        let mut code = 0usize;
+        for a in 0..3 {
+            let c = key[a].checked_sub(self.lo[a])?;
+            if c < 0 || c >= self.dims[a] {
+                return None;
+            }
+            code = code * self.dims[a] as usize + c as usize;
+        }
+        Some(code)
+    }
+
+    /// The index of a key inside the box (increasing with the key's lexicographic order).
+    fn code(&self, key: &[i64; 3]) -> u64 {
+        self.index(key).expect("a key of the box") as u64
     }
 }
 
@@ -246,6 +346,21 @@ mod tests {
         g.for_each_pair(&p, 1.3, |i, j, _| got.push((i, j)));
         got.sort();
         assert_eq!(got, brute_pairs(&p, 1.3, None));
+    }
+
+    #[test]
+    fn cells_spread_sparsely_are_hashed_and_give_the_same_pairs_as_a_table() {
+        let p = lcg_points(400, 10.0);
+        let far: Vec<Vec3> = p.iter().enumerate().map(|(k, q)| if k % 2 == 0 { *q } else { q + Vec3::new(1e6, -3e5, 0.0) }).collect();
+        for (points, hashed) in [(&p, false), (&far, true)] {
+            let g = CellGrid::new(points, 1.3, None);
+            assert_eq!(matches!(g.cells, CellIndex::Hashed(_)), hashed);
+            let mut got = Vec::new();
+            g.for_each_pair(points, 1.3, |i, j, _| got.push((i, j)));
+            got.sort();
+            assert_eq!(got, brute_pairs(points, 1.3, None), "hashed {hashed}");
+            assert!(got.len() > 100, "{} pairs", got.len());
+        }
     }
 
     #[test]
