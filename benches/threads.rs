@@ -4,9 +4,12 @@
 //!
 //! Blocks of the two thread counts alternate (1, N, 1, N, ...) so that a load that comes and goes
 //! on a shared machine falls on both; each line quotes the medians of each thread count and the
-//! speed-up as the median over the pairs of adjacent blocks of their ratio (a load that lasts a
-//! pair's second or so cancels in its ratio; over whole runs the ratio of the medians moved by
-//! 0.3 between runs of one build).
+//! speed-up as the median over the pairs of adjacent blocks of their ratio, with the quartiles of
+//! those ratios (a load that lasts a pair's second or so cancels in its ratio; over whole runs
+//! the ratio of the medians moved by 0.3 between runs of one build, and single pairs' ratios of
+//! one run span 1.2-2.3 for the dilute step on this shared 2-core machine). Shorter blocks
+//! (a step or a few) do not help: a pool that sat idle while the other ran must first wake its
+//! threads, which then dominates.
 //!
 //! Run: `cargo bench --bench threads` (about two minutes). Writes `target/bench/threads.csv` and
 //! the plot `target/bench/threads.{png,svg}` (copied by hand into docs/).
@@ -27,7 +30,7 @@ use rand_chacha::ChaCha8Rng;
 mod common;
 use common::ADHESIVE;
 
-const BLOCKS: usize = 11;
+const BLOCKS: usize = 21;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -65,9 +68,17 @@ fn many_aggregates() -> ParticleSet {
     }
 }
 
+/// The value at fraction `q` of the sorted `v`.
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
 /// Median time of one unit of `work` in each of `BLOCKS` blocks per thread count, blocks of 1
-/// thread and `all` threads alternating, and the median of each adjacent pair's ratio.
-fn alternate(all: usize, mut work: impl FnMut() -> f64 + Send) -> (f64, f64, f64) {
+/// thread and `all` threads alternating, and the median and quartiles of each adjacent pair's
+/// ratio.
+fn alternate(all: usize, mut work: impl FnMut() -> f64 + Send) -> (f64, f64, [f64; 3]) {
     let pools: Vec<rayon::ThreadPool> =
         [1, all].iter().map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap()).collect();
     let (mut one, mut many) = (Vec::new(), Vec::new());
@@ -75,15 +86,15 @@ fn alternate(all: usize, mut work: impl FnMut() -> f64 + Send) -> (f64, f64, f64
         one.push(pools[0].install(&mut work));
         many.push(pools[1].install(&mut work));
     }
-    let ratios = one.iter().zip(&many).map(|(a, b)| a / b).collect();
-    (median(one), median(many), median(ratios))
+    let ratios: Vec<f64> = one.iter().zip(&many).map(|(a, b)| a / b).collect();
+    (median(one), median(many), [quantile(&ratios, 0.25), quantile(&ratios, 0.5), quantile(&ratios, 0.75)])
 }
 
 fn main() {
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     std::fs::create_dir_all("target/bench").unwrap();
     let mut csv = std::fs::File::create("target/bench/threads.csv").unwrap();
-    writeln!(csv, "case,threads,median_s_per_unit,unit,speedup").unwrap();
+    writeln!(csv, "case,threads,median_s_per_unit,unit,speedup,speedup_q25,speedup_q75").unwrap();
     let mut rows = Vec::new();
 
     for aggregated in [false, true] {
@@ -92,7 +103,7 @@ fn main() {
         for _ in 0..5 {
             world.step().unwrap();
         }
-        let steps = 40;
+        let steps = 20;
         let (one, many, speedup) = alternate(all, || {
             let t = Instant::now();
             for _ in 0..steps {
@@ -121,20 +132,23 @@ fn main() {
     });
     rows.push(("analysis_200x100_3d", one, many, speedup, "s per analysis"));
 
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for (k, &(case, one, many, speedup, unit)) in rows.iter().enumerate() {
-        println!("{case:>22}: {one:.4} ({unit}) with 1 thread, {many:.4} with {all}: {speedup:.2}x (median of the pairs' ratios)");
-        writeln!(csv, "{case},1,{one},{unit},1").unwrap();
-        writeln!(csv, "{case},{all},{many},{unit},{speedup}").unwrap();
+    let (mut xs, mut ys, mut quartiles) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, &(case, one, many, [q25, speedup, q75], unit)) in rows.iter().enumerate() {
+        println!("{case:>22}: {one:.4} ({unit}) with 1 thread, {many:.4} with {all}: {speedup:.2}x (median of the pairs' ratios; quartiles {q25:.2}-{q75:.2})");
+        writeln!(csv, "{case},1,{one},{unit},1,1,1").unwrap();
+        writeln!(csv, "{case},{all},{many},{unit},{speedup},{q25},{q75}").unwrap();
         xs.push(k as f64);
         ys.push(speedup);
+        quartiles.extend([q25, q75]);
     }
+    let quartile_xs: Vec<f64> = xs.iter().flat_map(|&x| [x, x]).collect();
     let figure = Figure::new(
         format!("Speed-up with {all} threads over 1 (median ratio of {BLOCKS} pairs of alternating blocks)"),
         Axis::linear("case: 0 dilute step, 1 aggregated step, 2 analysis (1e4 spheres; 200 aggregates)"),
         Axis::linear("speed-up"),
     )
     .with(Series::points(format!("{all} threads"), &xs, &ys))
+    .with(Series::points("quartiles of the pairs' ratios", &quartile_xs, &quartiles))
     .with(Series::line("ideal", &[0.0, 2.0], &[all as f64, all as f64]));
     figure.write(Path::new("target/bench"), "threads").unwrap();
 }
