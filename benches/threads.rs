@@ -1,6 +1,7 @@
 //! Thread scaling: the engine step of 1e4 adhesive spheres at 1 % (periodic, `dt = "auto"`,
-//! dilute and aggregated starts) and the analysis (structure and Go-chess surface) of 200 3D
-//! aggregates of 100 spheres, each with 1 thread and with every core, in one process.
+//! dilute and aggregated starts), a loop of pure arithmetic (the machine's ceiling) and the
+//! analysis (structure and Go-chess surface) of 200 3D aggregates of 100 spheres, each with 1
+//! thread and with every core, in one process.
 //!
 //! Blocks of the two thread counts alternate (1, N, 1, N, ...) so that a load that comes and goes
 //! on a shared machine falls on both; each line quotes the medians of each thread count and the
@@ -115,6 +116,20 @@ fn main() {
         rows.push((case, one, many, speedup, "us per particle-step"));
     }
 
+    // The machine's own ceiling: a loop of pure arithmetic, split as finely as rayon likes, in
+    // blocks as long as the steps' (what two threads give when nothing is serial or shared).
+    let (one, many, speedup) = alternate(all, || {
+        use rayon::prelude::*;
+        let t = Instant::now();
+        let sum: f64 = (0..20_000u32)
+            .into_par_iter()
+            .map(|i| (0..200).fold(f64::from(i), |x, _| (x * 1.000_000_1).sin() + 1.0))
+            .sum();
+        std::hint::black_box(sum);
+        t.elapsed().as_secs_f64()
+    });
+    rows.push(("arithmetic_loop", one, many, speedup, "s per loop"));
+
     let set = many_aggregates();
     let labelled = label_particles(&set, 1e-3).unwrap();
     let settings = PopulationSettings {
@@ -144,11 +159,11 @@ fn main() {
     let quartile_xs: Vec<f64> = xs.iter().flat_map(|&x| [x, x]).collect();
     let figure = Figure::new(
         format!("Speed-up with {all} threads over 1 (median ratio of {BLOCKS} pairs of alternating blocks)"),
-        Axis::linear("case: 0 dilute step, 1 aggregated step, 2 analysis (1e4 spheres; 200 aggregates)"),
+        Axis::linear("case: 0 dilute step, 1 aggregated step, 2 arithmetic loop, 3 analysis (1e4 spheres; 200 aggregates)"),
         Axis::linear("speed-up"),
     )
     .with(Series::points(format!("{all} threads"), &xs, &ys))
     .with(Series::points("quartiles of the pairs' ratios", &quartile_xs, &quartiles))
-    .with(Series::line("ideal", &[0.0, 2.0], &[all as f64, all as f64]));
+    .with(Series::line("ideal", &[0.0, 3.0], &[all as f64, all as f64]));
     figure.write(Path::new("target/bench"), "threads").unwrap();
 }

@@ -30,22 +30,22 @@ const FILTER_CHUNK: usize = 1024;
 
 /// Sets `out` to `make(item)` for each item of `items` that `keep` selects, in item order, made
 /// in parallel into `out`'s own storage (no list of pieces to join, no allocation once `out` has
-/// grown to the size it needs: a step's bonds are several megabytes, and allocating them afresh
-/// each step cost page faults). `make` gives `Some` exactly for the items `keep` selects; `fill`
-/// is a placeholder value written first and overwritten.
-pub fn par_filter_map_into<T: Sync, U: Send + Sync + Clone>(
+/// grown to the size it needs, no placeholder written first: a step's bonds are several
+/// megabytes, and allocating them afresh each step cost page faults). `make` gives `Some`
+/// exactly for the items `keep` selects (it panics otherwise, leaving `out` empty).
+pub fn par_filter_map_into<T: Sync, U: Send>(
     items: &[T],
     out: &mut Vec<U>,
-    fill: U,
     keep: impl Fn(&T) -> bool + Sync,
     make: impl Fn(&T) -> Option<U> + Sync,
 ) {
     use rayon::prelude::*;
     let counts: Vec<usize> = items.par_chunks(FILTER_CHUNK).map(|c| c.iter().filter(|x| keep(x)).count()).collect();
+    let total: usize = counts.iter().sum();
     out.clear();
-    out.resize(counts.iter().sum(), fill);
+    out.reserve(total);
     let mut pieces = Vec::with_capacity(counts.len());
-    let mut rest = &mut out[..];
+    let mut rest = &mut out.spare_capacity_mut()[..total];
     for &n in &counts {
         let (piece, tail) = rest.split_at_mut(n);
         pieces.push(piece);
@@ -54,9 +54,12 @@ pub fn par_filter_map_into<T: Sync, U: Send + Sync + Clone>(
     items.par_chunks(FILTER_CHUNK).zip(pieces).for_each(|(chunk, piece)| {
         let mut made = chunk.iter().filter_map(&make);
         for slot in piece.iter_mut() {
-            *slot = made.next().expect("make gives Some for every item keep selects");
+            slot.write(made.next().expect("make gives Some for every item keep selects"));
         }
     });
+    // SAFETY: every one of the first `total` slots was written just above (each piece's slots
+    // in turn, or the loop panicked before this line).
+    unsafe { out.set_len(total) };
 }
 
 #[cfg(test)]
@@ -70,11 +73,11 @@ mod tests {
         for threads in [1, 2, 3] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             let mut out = vec![99u64; 12_000];
-            pool.install(|| par_filter_map_into(&items, &mut out, 0, |&x| x % 3 == 1, |&x| (x % 3 == 1).then_some(u64::from(x) * 7)));
+            pool.install(|| par_filter_map_into(&items, &mut out, |&x| x % 3 == 1, |&x| (x % 3 == 1).then_some(u64::from(x) * 7)));
             assert_eq!(out, expected, "{threads} threads");
         }
         let mut out = vec![1u64; 3];
-        par_filter_map_into(&items[..0], &mut out, 0, |_| true, |&x| Some(u64::from(x)));
+        par_filter_map_into(&items[..0], &mut out, |_| true, |&x| Some(u64::from(x)));
         assert!(out.is_empty());
     }
 }

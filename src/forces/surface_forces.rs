@@ -363,6 +363,8 @@ pub struct SurfaceForces {
     radii: Vec<f64>,
     /// Each neighbour's constraint this step (index into bonds, then guards), or `u32::MAX`.
     slot: Vec<u32>,
+    /// Each listed pair's decision this step (`decide_pair`), kept to reuse its storage.
+    decisions: Vec<Option<(u32, PairDecision)>>,
     /// Listed pairs without a constraint that could still overlap by the end of the step
     /// (own contacts only): neighbour index and start offset.
     watch: Vec<(u32, Vec3)>,
@@ -558,6 +560,7 @@ impl SurfaceForces {
             projected: Vec::new(),
             solve_counts: BondSolveCounts::default(),
             slot: Vec::new(),
+            decisions: Vec::new(),
             watch: Vec::new(),
             neighbour_bond_forces: Vec::new(),
             restored_bond_forces: None,
@@ -896,9 +899,9 @@ impl SurfaceForces {
     /// What of the step's `decisions` is applied in list order: each particle's forces (added
     /// in list order, so the same sums for any thread count), the watch lists, the limiter's
     /// counts and the bonds' and guards' slots.
-    fn apply_decisions(&self, decisions: &[(u32, PairDecision)], forces: &mut [Vec3], lists: &mut AppliedLists) {
+    fn apply_decisions(&self, decisions: &[Option<(u32, PairDecision)>], forces: &mut [Vec3], lists: &mut AppliedLists) {
         let mut next_bond = 0u32;
-        for &(k, decision) in decisions {
+        for &(k, decision) in decisions.iter().flatten() {
             let (i, j) = self.neighbours[k as usize];
             let (iu, ju) = (i as usize, j as usize);
             let d = self.evaluations[k as usize].0;
@@ -1362,14 +1365,16 @@ impl ForceModel for SurfaceForces {
         self.slot.resize(self.neighbours.len(), u32::MAX);
         self.evaluate_pairs(ctx);
         // Each pair's decision from the start of the step, in parallel and in list order.
-        let decisions: Vec<(u32, PairDecision)> = {
+        // (Into the reused slot per listed pair: no list of pieces to join.)
+        let mut decisions = std::mem::take(&mut self.decisions);
+        {
             let this = &*self;
             (0..this.neighbours.len())
                 .into_par_iter()
                 .with_min_len(PAIRS_PER_TASK)
-                .filter_map(|k| this.decide_pair(k, ctx.props).map(|d| (k as u32, d)))
-                .collect()
-        };
+                .map(|k| this.decide_pair(k, ctx.props).map(|d| (k as u32, d)))
+                .collect_into_vec(&mut decisions);
+        }
         // Then applied: the bonds and guards built in parallel (in list order), while one
         // thread walks the decisions in list order for what must be serial (each particle's
         // forces added in list order, the watch lists, the counts, the slots).
@@ -1387,11 +1392,10 @@ impl ForceModel for SurfaceForces {
             let props = ctx.props;
             rayon::join(
                 || {
-                    let placeholder = Bond::new((0, 0), (0.0, 0.0), Vec3::zeros(), 0.0, 0.0, (0.0, 0.0));
-                    let is_bond = |(_, d): &(u32, PairDecision)| matches!(d.action, PairAction::Bond { .. });
-                    let is_guard = |(_, d): &(u32, PairDecision)| matches!(d.action, PairAction::Force { guard: true, .. });
-                    par_filter_map_into(&decisions, &mut bonds, placeholder.clone(), is_bond, |&(k, d)| this.new_bond(k as usize, &d, props));
-                    par_filter_map_into(&decisions, &mut guards, placeholder, is_guard, |&(k, d)| this.new_guard(k as usize, &d, props));
+                    let is_bond = |d: &Option<(u32, PairDecision)>| d.is_some_and(|(_, d)| matches!(d.action, PairAction::Bond { .. }));
+                    let is_guard = |d: &Option<(u32, PairDecision)>| d.is_some_and(|(_, d)| matches!(d.action, PairAction::Force { guard: true, .. }));
+                    par_filter_map_into(&decisions, &mut bonds, is_bond, |d| d.and_then(|(k, d)| this.new_bond(k as usize, &d, props)));
+                    par_filter_map_into(&decisions, &mut guards, is_guard, |d| d.and_then(|(k, d)| this.new_guard(k as usize, &d, props)));
                 },
                 || this.apply_decisions(&decisions, forces, &mut lists),
             );
@@ -1415,7 +1419,7 @@ impl ForceModel for SurfaceForces {
                 }
             }
         }
-        (self.bonds, self.guards) = (bonds, guards);
+        (self.bonds, self.guards, self.decisions) = (bonds, guards, decisions);
     }
 }
 
