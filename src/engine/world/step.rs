@@ -72,8 +72,7 @@ impl World {
         let mut models = std::mem::take(&mut self.models);
         let mut surface = self.surface.take();
         let mut spring = self.spring.take();
-        forces.iter_mut().for_each(|f| *f = Vec3::zeros());
-        torques.iter_mut().for_each(|t| *t = Vec3::zeros());
+        forces.par_iter_mut().zip(torques.par_iter_mut()).with_min_len(PARTICLES_PER_TASK).for_each(|(f, t)| (*f, *t) = (Vec3::zeros(), Vec3::zeros()));
         let ctx = self.force_context();
         for model in all_models(&mut models, &mut surface) {
             model.accumulate(&ctx, &mut forces, &mut torques);
@@ -173,9 +172,10 @@ impl World {
                 &mut self.end_angular_velocity,
             );
         }
-        for i in 0..self.bodies.len() {
-            self.handed_angvel[i] = self.rotations[i] / self.dt;
-            if self.colliders() {
+        let dt = self.dt;
+        self.handed_angvel.par_iter_mut().zip(&self.rotations).with_min_len(PARTICLES_PER_TASK).for_each(|(w, r)| *w = r / dt);
+        if self.colliders() {
+            for i in 0..self.bodies.len() {
                 let body = &mut self.physics.bodies[self.bodies[i]];
                 body.set_linvel(to_rapier(&self.handed_linvel[i]), true);
                 body.set_angvel(to_rapier(&self.handed_angvel[i]), true);
