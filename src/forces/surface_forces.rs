@@ -95,7 +95,7 @@ use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, capture_f
 const MAX_BOND_SWEEPS: usize = 60;
 
 /// Listed pairs per rayon task in the pair evaluation (a few microseconds of work each).
-const PAIRS_PER_TASK: usize = 256;
+const PAIRS_PER_TASK: usize = 1024;
 
 /// A bond sticks (friction and rolling resistance act on it) once its gap is below this (m):
 /// 40 pm, a hundred times what a converged solve leaves of a 4 nm bond gap and a fifth of the
