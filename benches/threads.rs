@@ -1,5 +1,6 @@
 //! Thread scaling: the engine step of 1e4 adhesive spheres at 1 % (periodic, `dt = "auto"`,
-//! dilute and aggregated starts), a loop of pure arithmetic (the machine's ceiling) and the
+//! dilute and aggregated starts), the neighbour list's cell grid alone, a loop of pure arithmetic
+//! (the machine's ceiling) and the
 //! analysis (structure and Go-chess surface) of 200 3D aggregates of 100 spheres, each with 1
 //! thread and with every core, in one process.
 //!
@@ -116,6 +117,25 @@ fn main() {
         rows.push((case, one, many, speedup, "us per particle-step"));
     }
 
+    // The neighbour list's cell grid alone: built over 1e4 random centres at 1 % volume (0.5 um
+    // spheres) in a periodic box, and its pairs within the list's reach visited.
+    let centres: Vec<Vec3> = {
+        use rand::RngExt;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        (0..10_000).map(|_| Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * 80.6e-6).collect()
+    };
+    let periodic = flocdem::geom::SimBox { lo: Vec3::zeros(), hi: Vec3::new(80.6e-6, 80.6e-6, 80.6e-6), periodic: [true; 3] };
+    let (one, many, speedup) = alternate(all, || {
+        let t = Instant::now();
+        for _ in 0..20 {
+            let grid = flocdem::geom::CellGrid::new(&centres, 1.2e-6, Some(&periodic));
+            let pairs = grid.collect_pairs(&centres, 1.2e-6, |i, j, d| (d.norm() < 1.2e-6).then_some((i as u32, j as u32)));
+            std::hint::black_box(pairs);
+        }
+        t.elapsed().as_secs_f64() / 20.0
+    });
+    rows.push(("cell_grid_1e4", one, many, speedup, "s per grid and pair visit"));
+
     // The machine's own ceiling: a loop of pure arithmetic, split as finely as rayon likes, in
     // blocks as long as the steps' (what two threads give when nothing is serial or shared).
     let (one, many, speedup) = alternate(all, || {
@@ -159,11 +179,11 @@ fn main() {
     let quartile_xs: Vec<f64> = xs.iter().flat_map(|&x| [x, x]).collect();
     let figure = Figure::new(
         format!("Speed-up with {all} threads over 1 (median ratio of {BLOCKS} pairs of alternating blocks)"),
-        Axis::linear("case: 0 dilute step, 1 aggregated step, 2 arithmetic loop, 3 analysis (1e4 spheres; 200 aggregates)"),
+        Axis::linear("case: 0 dilute step, 1 aggregated step, 2 cell grid, 3 arithmetic loop, 4 analysis (1e4 spheres; 200 aggregates)"),
         Axis::linear("speed-up"),
     )
     .with(Series::points(format!("{all} threads"), &xs, &ys))
     .with(Series::points("quartiles of the pairs' ratios", &quartile_xs, &quartiles))
-    .with(Series::line("ideal", &[0.0, 3.0], &[all as f64, all as f64]));
+    .with(Series::line("ideal", &[0.0, 4.0], &[all as f64, all as f64]));
     figure.write(Path::new("target/bench"), "threads").unwrap();
 }

@@ -227,9 +227,9 @@ impl CellGrid {
 }
 
 /// How a cell's key finds its run: a table over the box of occupied keys when it has at most
-/// [`DENSE_CELLS_PER_PARTICLE`] cells per particle (a lookup and no hashing; the table's build
-/// was half of a neighbour-list rebuild's serial time with a hash map), else a hash map (an
-/// ensemble spread sparsely over a large open domain).
+/// [`DENSE_CELLS_PER_PARTICLE`] cells per particle (a lookup and no hashing: the hash map's
+/// inserts, serial, had been half of the grid's build time), else a hash map (an ensemble spread
+/// sparsely over a large open domain).
 #[derive(Debug, Clone)]
 enum CellIndex {
     /// The run of each cell of the box, `u32::MAX` if empty.
@@ -237,8 +237,8 @@ enum CellIndex {
     Hashed(HashMap<[i64; 3], u32>),
 }
 
-/// Most cells per particle (plus [`DENSE_MIN_CELLS`]) for a dense table: 1e4 cells of 0.5 um at 1 %
-/// volume in a periodic box are 1 cell in 30 occupied (4 bytes per cell).
+/// Most cells per particle (plus [`DENSE_MIN_CELLS`]) for a dense table (4 bytes per cell): 1e4
+/// spheres of 0.5 um at 1 % volume in a periodic box occupy about 1 cell in 30.
 const DENSE_CELLS_PER_PARTICLE: u128 = 64;
 const DENSE_MIN_CELLS: u128 = 4096;
 
