@@ -1,6 +1,8 @@
-//! A hashed cell grid for finding every pair of particle centres closer than a cutoff, with the
-//! minimum image along periodic box axes. Cost O(N) for bounded density instead of all pairs;
-//! hashed cells keep memory O(N) however sparse the particles are (an ensemble spread over a box).
+//! A cell grid for finding every pair of particle centres closer than a cutoff, with the minimum
+//! image along periodic box axes. Cost O(N) for bounded density instead of all pairs. Occupied
+//! cells are found through a table over the box of cell keys when that box is small (a packed or
+//! periodic scene), else through a hash map, which keeps memory O(N) however sparse the particles
+//! are (an ensemble spread over a large open domain).
 
 use rustc_hash::FxHashMap as HashMap;
 
