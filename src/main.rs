@@ -89,7 +89,7 @@ fn main() {
         eprintln!("flocdem: {e}");
         std::process::exit(e.exit_code());
     }
-    let result = match parsed.command {
+    let result = flocdem::threads::on_pool(|| match parsed.command {
         Command::Run(args) => cli::run::run(args).map(|_| ()),
         Command::Dlvo(args) => cli::dlvo::run(&args).map(|report| println!("{report}")),
         Command::Analyze(args) => cli::analyze::run(args),
@@ -97,7 +97,7 @@ fn main() {
         Command::Surface(args) => cli::surface::run(args),
         Command::Validate(args) => cli::validate::run(&args),
         Command::Sweep(args) => cli::sweep::run(&args).map(|_| ()),
-    };
+    });
     if let Err(e) = result {
         eprintln!("flocdem: {e}");
         std::process::exit(e.exit_code());

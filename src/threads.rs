@@ -8,21 +8,50 @@
 use crate::error::{Error, Result};
 
 /// Sizes the global pool: `Some(n)` threads (n >= 1), or all cores when `None`. Call once,
-/// before any parallel work.
+/// before any parallel work. Its threads get the main thread's 8 MiB of stack: a command runs on
+/// one of them ([`on_pool`]).
 pub fn configure(threads: Option<usize>) -> Result<()> {
-    let Some(n) = threads else { return Ok(()) };
-    if n == 0 {
+    if threads == Some(0) {
         return Err(Error::Input("--threads 0: allowed 1 or more".into()));
     }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build_global()
-        .map_err(|e| Error::Input(format!("--threads {n}: the thread pool could not start ({e})")))
+    let builder = rayon::ThreadPoolBuilder::new().stack_size(WORKER_STACK_BYTES);
+    let builder = match threads {
+        Some(n) => builder.num_threads(n),
+        None => builder,
+    };
+    builder.build_global().map_err(|e| match threads {
+        Some(n) => Error::Input(format!("--threads {n}: the thread pool could not start ({e})")),
+        None => Error::Input(format!("the thread pool could not start ({e})")),
+    })
+}
+
+/// Stack of each worker thread (bytes): the main thread's on Linux.
+const WORKER_STACK_BYTES: usize = 8 << 20;
+
+/// Runs `command` on a worker thread of the global pool and waits for it. Its parallel loops then
+/// start from inside the pool: called from the main thread instead, each loop that splits puts
+/// the caller to sleep and wakes a worker, and back (two futex calls a loop; about 1 s of system
+/// time in 4.5 s of a 4000-sphere run of 1500 steps on one thread).
+pub fn on_pool<R: Send>(command: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| command())
 }
 
 /// Threads the parallel loops use (the global pool's size).
 pub fn count() -> usize {
     rayon::current_num_threads()
+}
+
+/// `a` and `b`, beside each other on two threads when `parallel`, else one after the other (the
+/// same results either way when they share nothing). A join called from outside the pool, as the
+/// run's step loop is, wakes a worker and puts the caller to sleep until it is done: tens of
+/// microseconds, more than small work gains (a two-particle scene's step took 40 us instead of
+/// 3 us with two joins a step).
+pub fn join_if<RA: Send, RB: Send>(parallel: bool, a: impl FnOnce() -> RA + Send, b: impl FnOnce() -> RB + Send) -> (RA, RB) {
+    if parallel {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
 }
 
 /// Items per task of [`par_filter_map_into`].

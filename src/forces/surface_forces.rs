@@ -67,7 +67,7 @@ use rayon::prelude::*;
 
 mod flank_substeps;
 use crate::timestep::substeps::{self, FlankSubsteps};
-use crate::threads::par_filter_map_into;
+use crate::threads::{join_if, par_filter_map_into};
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
 use super::disjoint::Disjoint;
 use super::sweep_islands::SweepIslands;
@@ -1033,7 +1033,8 @@ impl SurfaceForces {
         let (islands, pairs) = (&mut self.islands, &self.pairs);
         let (bonds, scratch) = (&mut self.bonds, &mut self.weld);
         let coefficients = (self.friction, self.rolling);
-        rayon::join(
+        join_if(
+            weld && pairs.len() >= 2 * PAIRS_PER_TASK,
             || islands.group(n, pairs),
             || {
                 if weld {
@@ -1390,7 +1391,8 @@ impl ForceModel for SurfaceForces {
         {
             let this = &*self;
             let props = ctx.props;
-            rayon::join(
+            join_if(
+                decisions.len() >= 2 * PAIRS_PER_TASK,
                 || {
                     let is_bond = |d: &Option<(u32, PairDecision)>| d.is_some_and(|(_, d)| matches!(d.action, PairAction::Bond { .. }));
                     let is_guard = |d: &Option<(u32, PairDecision)>| d.is_some_and(|(_, d)| matches!(d.action, PairAction::Force { guard: true, .. }));
