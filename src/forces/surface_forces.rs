@@ -878,7 +878,7 @@ impl SurfaceForces {
         let PairAction::Bond { lengths, sticks } = decision.action else { return None };
         let (i, j) = self.neighbours[k];
         let (pi, pj) = (&props[i as usize], &props[j as usize]);
-        let law = self.laws[pair_index(pi.species as usize, pj.species as usize, self.n_species)].as_ref().expect("a decided pair has a law");
+        let law = self.law(pi.species, pj.species).expect("a decided pair has a law");
         let (d, law_force) = self.evaluations[k];
         let mut bond = Bond::new((i, j), (pi.radius, pj.radius), d, -law_force, law.bond_gap, lengths);
         bond.sticks = sticks;
@@ -891,16 +891,17 @@ impl SurfaceForces {
         let PairAction::Force { guard: true, .. } = decision.action else { return None };
         let (i, j) = self.neighbours[k];
         let (pi, pj) = (&props[i as usize], &props[j as usize]);
-        let law = self.laws[pair_index(pi.species as usize, pj.species as usize, self.n_species)].as_ref().expect("a decided pair has a law");
+        let law = self.law(pi.species, pj.species).expect("a decided pair has a law");
         let contact = pi.radius + pj.radius;
         Some(Bond::new((i, j), (pi.radius, pj.radius), self.evaluations[k].0, 0.0, law.bond_gap, (contact, f64::INFINITY)))
     }
 
     /// What of the step's `decisions` is applied in list order: each particle's forces (added
     /// in list order, so the same sums for any thread count), the watch lists, the limiter's
-    /// counts and the bonds' and guards' slots.
+    /// counts and the bonds' and guards' slots (the guards after all the bonds).
     fn apply_decisions(&self, decisions: &[Option<(u32, PairDecision)>], forces: &mut [Vec3], lists: &mut AppliedLists) {
         let mut next_bond = 0u32;
+        let mut guard_pairs = Vec::new();
         for &(k, decision) in decisions.iter().flatten() {
             let (i, j) = self.neighbours[k as usize];
             let (iu, ju) = (i as usize, j as usize);
@@ -919,7 +920,7 @@ impl SurfaceForces {
                 }
                 PairAction::Force { guard, on_j, limited, substepped } => {
                     if guard {
-                        lists.guard_pairs.push(k);
+                        guard_pairs.push(k);
                     }
                     match limited {
                         Limited::No => {}
@@ -935,6 +936,9 @@ impl SurfaceForces {
                     }
                 }
             }
+        }
+        for (g, k) in guard_pairs.into_iter().enumerate() {
+            lists.slot[k as usize] = next_bond + g as u32;
         }
     }
 
@@ -1158,8 +1162,6 @@ struct AppliedLists {
     watch: Vec<(u32, Vec3)>,
     zone_watch: Vec<(u32, Vec3, bool)>,
     flank: Vec<(u32, Vec3)>,
-    /// The listed pairs that get a guard, in list order.
-    guard_pairs: Vec<u32>,
     /// Forces reduced by the capture limiter and by the repulsion limiter.
     counts: (u64, u64),
 }
@@ -1385,7 +1387,6 @@ impl ForceModel for SurfaceForces {
             watch: std::mem::take(&mut self.watch),
             zone_watch: std::mem::take(&mut self.zone_watch),
             flank: std::mem::take(&mut self.flank),
-            guard_pairs: Vec::new(),
             counts: (0, 0),
         };
         {
@@ -1402,20 +1403,16 @@ impl ForceModel for SurfaceForces {
                 || this.apply_decisions(&decisions, forces, &mut lists),
             );
         }
-        let AppliedLists { slot, watch, zone_watch, flank, guard_pairs, counts } = lists;
+        let AppliedLists { slot, watch, zone_watch, flank, counts } = lists;
         (self.slot, self.watch, self.zone_watch, self.flank) = (slot, watch, zone_watch, flank);
         self.counts.capture_limited += counts.0;
         self.counts.repulsion_limited += counts.1;
-        let first_guard = bonds.len() as u32;
-        for (g, k) in guard_pairs.into_iter().enumerate() {
-            self.slot[k as usize] = first_guard + g as u32;
-        }
         // A reversible well's bond leaves only when the encounter model releases it
         // (`release_bonds`): a strength would let the noise break it at a rate set by dt.
         if self.laws.iter().flatten().any(|l| l.zone.is_some()) {
             for b in &mut bonds {
                 let (iu, ju) = (b.i as usize, b.j as usize);
-                let law = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)].expect("a bond has a law");
+                let law = *self.law(self.species[iu], self.species[ju]).expect("a bond has a law");
                 if self.zone_of(&law, iu, ju).is_some_and(|z| z.release_probability > 0.0) {
                     b.strength = f64::INFINITY;
                 }

@@ -256,16 +256,14 @@ impl Dense {
     /// The box of `keys`, if small enough for a table.
     fn spanning(keys: &[[i64; 3]]) -> Option<Dense> {
         use rayon::prelude::*;
-        let (lo, hi) = keys.par_iter().with_min_len(CELLS_PER_TASK).fold(
-            || ([i64::MAX; 3], [i64::MIN; 3]),
-            |(lo, hi), k| (std::array::from_fn(|a| lo[a].min(k[a])), std::array::from_fn(|a| hi[a].max(k[a]))),
-        ).reduce(
-            || ([i64::MAX; 3], [i64::MIN; 3]),
-            |(l1, h1), (l2, h2)| (std::array::from_fn(|a| l1[a].min(l2[a])), std::array::from_fn(|a| h1[a].max(h2[a]))),
-        );
         if keys.is_empty() {
             return None;
         }
+        type Bounds = ([i64; 3], [i64; 3]);
+        let widen = |(l1, h1): Bounds, (l2, h2): Bounds| -> Bounds {
+            (std::array::from_fn(|a| l1[a].min(l2[a])), std::array::from_fn(|a| h1[a].max(h2[a])))
+        };
+        let (lo, hi) = keys.par_iter().with_min_len(CELLS_PER_TASK).map(|&k| (k, k)).reduce(|| ([i64::MAX; 3], [i64::MIN; 3]), widen);
         let span = |a: usize| (hi[a] as i128 - lo[a] as i128 + 1) as u128;
         let cells = span(0).checked_mul(span(1))?.checked_mul(span(2))?;
         (cells <= DENSE_CELLS_PER_PARTICLE * keys.len() as u128 + DENSE_MIN_CELLS)
