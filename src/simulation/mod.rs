@@ -663,10 +663,12 @@ impl Simulation {
     }
 
     /// Steps to the end of the scene, recording outputs, checkpoints and the summary into the
-    /// out folder (a resumed run starts past step 0); a progress bar unless `quiet`.
+    /// out folder (a resumed run starts past step 0); a progress bar unless `quiet`. On a worker
+    /// of the thread pool ([`crate::threads::on_pool`]), whoever calls it (the example, a sweep,
+    /// the `run` command, which is there already).
     pub fn run(self, quiet: bool) -> Result<RunSummary> {
         let Simulation { scene, world, recorder, _lock } = self;
-        drive(&scene, world, recorder, quiet)
+        crate::threads::on_pool(move || drive(&scene, world, recorder, quiet))
     }
 }
 
