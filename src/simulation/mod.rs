@@ -184,6 +184,10 @@ pub struct EncounterJudgement {
     /// within which a pair is substepped (`timestep::substeps`).
     pub substeps_per_step: Option<u32>,
     pub substep_window_gap_m: Option<f64>,
+    /// A secondary minimum inside the encounter model's edge, which the model holds no pair in
+    /// (the start line says so, "NOT MODELLED"): depth (k_B T), gap (m), the stability ratio of
+    /// reaching it (3D) and a pair's mean stay in it (s).
+    pub unmodelled_secondary_minimum: Option<encounter::SecondaryMinimum>,
 }
 
 /// What the encounter model judged and counted (summary.json `encounters`).
@@ -223,6 +227,7 @@ pub fn encounter_judgements(scene: &ResolvedScene, world: &World) -> Vec<Encount
                 mean_residence_s: zone.map(|z| z.mean_residence_s(j.motion.dt)).filter(|t| t.is_finite()),
                 substeps_per_step: j.substeps.map(|s| s.count),
                 substep_window_gap_m: j.substeps.map(|s| s.window_gap),
+                unmodelled_secondary_minimum: zone.and_then(|z| z.secondary),
             }
         })
         .collect()

@@ -181,7 +181,34 @@ pub struct EncounterZone {
     /// capture gap), the denominator of [`capture_from_inside`].
     #[serde(skip)]
     pub ln_resistance: f64,
+    /// A secondary minimum inside the edge, which the zone holds no pair in (for reports; set
+    /// by [`encounter`]).
+    #[serde(skip)]
+    pub secondary: Option<SecondaryMinimum>,
 }
+
+/// A secondary minimum beyond the barrier and inside the zone's edge. The zone captures into the
+/// primary minimum at the steady rate and reflects every other pair, so no pair is ever held in
+/// it: where it is deep, pairs would gather there (secondary-minimum aggregation) long before the
+/// steady state the capture rate assumes. For reports.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SecondaryMinimum {
+    /// Depth at its bottom (k_B T, positive).
+    pub depth_kt: f64,
+    /// Gap of its bottom (m).
+    pub gap_m: f64,
+    /// The stability ratio of reaching it from far away (3D; `None` in a plane): Fuchs' integral
+    /// from its bottom out, (r_i + r_j) integral_{h_s}^inf exp(U) / r^2 dh. Near 1: pairs
+    /// reach it about as fast as uncharged ones reach contact.
+    pub stability_ratio: Option<f64>,
+    /// Mean time (s) a pair at its bottom takes to diffuse out to the cutoff gap, reflected at
+    /// the barrier's top ([`mean_first_passage`]).
+    pub mean_stay_s: f64,
+}
+
+/// Shallower secondary minima than this (k_B T) are not reported: a pair spends little more time
+/// in one than in as much free volume.
+pub const SECONDARY_REPORT_KT: f64 = 2.0;
 
 impl EncounterZone {
     /// Mean time (s) a captured pair stays, at step `dt`; infinite for a permanent bond.
@@ -406,7 +433,9 @@ pub fn encounter(law: &DlvoPair, m: &PairMotion) -> Encounter {
         return Encounter::Resolved(b);
     }
     match zone_at(law, m, b.gap_m, edge) {
-        Some(z) if z.capture_probability <= MAX_CAPTURE_PROBABILITY => Encounter::Zone(b, z),
+        Some(z) if z.capture_probability <= MAX_CAPTURE_PROBABILITY => {
+            Encounter::Zone(b, EncounterZone { secondary: secondary_minimum(law, m, &b, edge), ..z })
+        }
         Some(z) => Encounter::Weak(b, z.capture_probability),
         None => Encounter::NoBarrier,
     }
@@ -417,6 +446,63 @@ pub fn encounter(law: &DlvoPair, m: &PairMotion) -> Encounter {
 pub fn judge(law: &DlvoPair, m: &PairMotion, model: bool) -> Encounter {
     let e = encounter(law, m);
     if model { e } else { e.without_model() }
+}
+
+/// The secondary minimum of `law` for `m` beyond the barrier `b` and inside the edge gap `edge`
+/// (m), if one is at least [`SECONDARY_REPORT_KT`] deep: its depth, gap, the stability ratio of
+/// reaching it and the mean time a pair stays in it ([`SecondaryMinimum`]).
+pub fn secondary_minimum(law: &DlvoPair, m: &PairMotion, b: &Barrier, edge: f64) -> Option<SecondaryMinimum> {
+    let far = m.cutoff_gap.max(2.0 * b.gap_m);
+    let bottom = profile_features(law, m.ri, m.rj, m.temperature, CONTACT_SEPARATION.min(m.capture_gap), far).secondary_minimum?;
+    if bottom.gap_m >= edge || -bottom.energy_kt < SECONDARY_REPORT_KT {
+        return None;
+    }
+    let sum = m.ri + m.rj;
+    let u = |h: f64| energy_kt(law, m, h);
+    let stability_ratio = (!m.planar)
+        .then(|| {
+            let shift = bottom.energy_kt;
+            let mut f = |h: f64| (u(h) - shift).exp() / (sum + h).powi(2);
+            let points: Vec<f64> = (0..=40).map(|k| bottom.gap_m * (far / bottom.gap_m).powf(k as f64 / 40.0)).collect();
+            let inside = quadrature::integrate(&mut f, &points, 0.0, 1e-8, 20_000).ok()?.value * shift.exp();
+            Some(sum * (inside + 1.0 / (sum + far)))
+        })
+        .flatten();
+    let mean_stay_s = mean_first_passage(&u, sum, m.planar, m.diffusivity, (b.gap_m, bottom.gap_m, far));
+    Some(SecondaryMinimum { depth_kt: -bottom.energy_kt, gap_m: bottom.gap_m, stability_ratio, mean_stay_s })
+}
+
+/// Mean first-passage time (s) of the radial problem with energy `u` (k_B T, of the gap) and
+/// relative diffusivity `d` (m^2/s) for centre distance `sum` + gap: from the gap `start` out to
+/// `exit`, reflected at `reflect` (gaps in m, reflect <= start < exit),
+///     tau = integral_{start}^{exit} exp(U(h)) / (D g(h)) integral_{reflect}^{h} g exp(-U) dh' dh,
+/// g = 4 pi r^2 (planar 2 pi r). Trapezoids on 4000 log-spaced gaps (a few parts in 1e5 on a
+/// smooth profile), energies shifted by their least value so that no exponential overflows for
+/// wells up to about 700 k_B T.
+pub fn mean_first_passage(u: &dyn Fn(f64) -> f64, sum: f64, planar: bool, d: f64, (reflect, start, exit): (f64, f64, f64)) -> f64 {
+    const N: usize = 4000;
+    let g = |h: f64| if planar { 2.0 * PI * (sum + h) } else { 4.0 * PI * (sum + h).powi(2) };
+    let gaps: Vec<f64> = (0..=N).map(|k| reflect * (exit / reflect).powf(k as f64 / N as f64)).collect();
+    let energies: Vec<f64> = gaps.iter().map(|&h| u(h)).collect();
+    let least = energies.iter().copied().fold(f64::INFINITY, f64::min);
+    // inner(h) = integral_{reflect}^{h} g exp(-(U - least)), then the outer sum from `start`.
+    let mut inner = 0.0;
+    let mut tau = 0.0;
+    let mut previous: Option<(f64, f64, f64)> = None; // (gap, inner weight, outer integrand)
+    for (&h, &e) in gaps.iter().zip(&energies) {
+        let weight = g(h) * (least - e).exp();
+        if let Some((h0, w0, _)) = previous {
+            inner += 0.5 * (weight + w0) * (h - h0);
+        }
+        let outer = (e - least).exp() / (d * g(h)) * inner;
+        if let Some((h0, _, o0)) = previous
+            && h0 >= start
+        {
+            tau += 0.5 * (outer + o0) * (h - h0);
+        }
+        previous = Some((h, weight, outer));
+    }
+    tau
 }
 
 /// The reversible well of a barrier-free `law` for `m`, if its release probability is at least
@@ -516,6 +602,7 @@ pub fn zone_at(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> O
         ln_bound_weight: ln_z,
         release_probability: if release >= MIN_RELEASE_PROBABILITY { release } else { 0.0 },
         ln_resistance: ln_i,
+        secondary: None,
     })
 }
 
@@ -610,12 +697,13 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<
             b(x)
         ),
         Encounter::Zone(x, z) => format!(
-            "{}: not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing (Robin rate {:.3e} m/s from the radial problem) and reflects it otherwise{}",
+            "{}: not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing (Robin rate {:.3e} m/s from the radial problem) and reflects it otherwise{}{}",
             b(x),
             1e9 * z.edge_gap_m,
             z.capture_probability,
             z.surface_rate_m_per_s,
-            release_words(z, m.dt)
+            release_words(z, m.dt),
+            z.secondary.map_or(String::new(), |s| secondary_words(&s))
         ),
         Encounter::Well(x, z) => format!(
             "no barrier, a well {:.3} kT deep at {:.3} nm not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing and reflects it otherwise{}",
@@ -626,6 +714,17 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<
             release_words(z, m.dt)
         ),
     }
+}
+
+/// What a zone does not do with its secondary minimum, in words.
+fn secondary_words(s: &SecondaryMinimum) -> String {
+    let reached = s.stability_ratio.map_or(String::new(), |w| format!(" at W {w:.3}"));
+    format!(
+        "; NOT MODELLED: a secondary minimum {:.2} kT deep at {:.3} nm lies inside the edge, where the model holds no pair (it reflects every pair it does not capture), while pairs would reach it{reached} and stay {:.3e} s on average (mean first passage out to the cutoff gap): this run leaves out the aggregation in that minimum",
+        s.depth_kt,
+        1e9 * s.gap_m,
+        s.mean_stay_s
+    )
 }
 
 /// What a zone's release does, in words (empty for a permanent bond).
@@ -687,6 +786,58 @@ mod tests {
         let Encounter::Zone(b, _) = zone else { panic!("{zone:?}") };
         assert_eq!(zone.without_model(), Encounter::Off(Some(b)));
         assert!(describe(&zone.without_model(), &long_step, None, None).contains("encounter model is off"));
+    }
+
+    #[test]
+    fn the_mean_first_passage_of_a_flat_profile_is_the_closed_form() {
+        // U = 0: tau = (1/D) int_{r_s}^{r_c} (1/g) int_{r_b}^{r} g, in closed form.
+        let (sum, d) = (1e-6, 1e-12);
+        let (rb, rs, rc) = (sum + 1e-9, sum + 5e-9, sum + 600e-9);
+        let flat = |_: f64| 0.0;
+        let three = mean_first_passage(&flat, sum, false, d, (1e-9, 5e-9, 600e-9));
+        let three_ref = ((rc * rc - rs * rs) / 2.0 + rb.powi(3) * (1.0 / rc - 1.0 / rs)) / (3.0 * d);
+        assert!((three / three_ref - 1.0).abs() < 1e-4, "{three} against {three_ref}");
+        let plane = mean_first_passage(&flat, sum, true, d, (1e-9, 5e-9, 600e-9));
+        let plane_ref = ((rc * rc - rs * rs) / 2.0 - rb * rb * (rc / rs).ln()) / (2.0 * d);
+        assert!((plane / plane_ref - 1.0).abs() < 1e-4, "{plane} against {plane_ref}");
+    }
+
+    #[test]
+    fn a_deep_secondary_minimum_inside_the_zone_is_reported_with_its_rate_and_stay() {
+        // 100 mM, -25 mV (A = 1e-20 J, 0.5 um): a 15 kT barrier at 0.86 nm and, beyond it, a
+        // secondary minimum about 19 kT deep at 3.6 nm, inside the zone's ~107 nm edge. Pairs
+        // reach it about as fast as uncharged ones reach contact, and a pair in it stays for
+        // days; the model holds none there, and says so.
+        let (l, m) = (law(-0.025, 0.1), motion(1.019e-4));
+        let e = encounter(&l, &m);
+        let Encounter::Zone(b, z) = e else { panic!("{e:?}") };
+        let s = z.secondary.expect("a deep secondary minimum inside the edge");
+        assert!(s.gap_m > b.gap_m && s.gap_m < z.edge_gap_m && s.depth_kt > 10.0, "{s:?}");
+        // W of reaching it, against the Fuchs quadrature of theory::dlvo on the profile moved
+        // to start at the minimum: W' = (sum + h_s) int_0^inf exp(U(h_s + x)) / (sum + h_s + x)^2.
+        let sum = m.ri + m.rj;
+        let moved = |x: f64| l.energy(s.gap_m + x, m.ri, m.rj);
+        let w_moved = fuchs_stability_ratio(&moved, sum + s.gap_m, T, &[1e-9], 1e-10).unwrap().w;
+        let w_ref = w_moved * sum / (sum + s.gap_m);
+        let w = s.stability_ratio.unwrap();
+        assert!((w / w_ref - 1.0).abs() < 1e-3, "W {w} against {w_ref}");
+        assert!(w < 1.5, "reached nearly at the fast rate: {w}");
+        // Its stay, against the deep-well form Z_s * int_{h_s}^{h_cut} exp(U) / (D 4 pi r^2) by
+        // the adaptive quadrature (Z_s over the well from the barrier's top to the cutoff).
+        let u = |h: f64| l.energy(h, m.ri, m.rj) / (BOLTZMANN * T);
+        let shell = |h: f64| 4.0 * PI * (sum + h).powi(2);
+        let breaks = |a: f64, c: f64| -> Vec<f64> { (0..=60).map(|k| a * (c / a).powf(k as f64 / 60.0)).collect() };
+        let mut well = |h: f64| shell(h) * (-(u(h) + s.depth_kt)).exp();
+        let z_s = quadrature::integrate(&mut well, &breaks(b.gap_m, m.cutoff_gap), 0.0, 1e-10, 50_000).unwrap().value;
+        let mut out = |h: f64| (u(h) + s.depth_kt).exp() / (m.diffusivity * shell(h));
+        let i_out = quadrature::integrate(&mut out, &breaks(s.gap_m, m.cutoff_gap), 0.0, 1e-10, 50_000).unwrap().value;
+        let kramers = z_s * i_out;
+        assert!((s.mean_stay_s / kramers - 1.0).abs() < 0.02, "stay {} s against {kramers} s", s.mean_stay_s);
+        assert!(s.mean_stay_s > 3600.0, "{s:?}");
+        assert!(describe(&e, &m, None, None).contains("NOT MODELLED: a secondary minimum"));
+        // 1 mM, -10 mV: the secondary minimum (under 1 kT at 48 nm) is not reported.
+        let Encounter::Zone(_, z) = encounter(&law(-0.010, 1e-3), &m) else { panic!() };
+        assert_eq!(z.secondary, None);
     }
 
     fn motion(dt: f64) -> PairMotion {
