@@ -12,7 +12,8 @@
 //!    - `repulsion_only`: the barrier scene without van der Waals and JKR (the same double layer,
 //!      no well, so no encounter model: Rapier takes the rare contacts).
 //! 2. The barrier scene run to its end (8.5 s, 83 427 steps): the expected captures (the sum of
-//!    the capture probabilities drawn) over the two-body rate (1/2) N (N - 1) / V x k_fast / W x t
+//!    the capture probabilities drawn) over the two-body rate (1/2) N (N - 1) / V x K(t), K the
+//!    radial problem's cumulative rate from the model's start, k_fast / W x t at long times
 //!    (`validation::encounters::rate_ratio`, W by the Fuchs quadrature of the scene's own law),
 //!    its wall time and cost per particle-step. Skipped with `FLOCDEM_ENCOUNTER_COST=cost`.
 //!
@@ -86,7 +87,7 @@ fn main() {
         return;
     }
     let started = Instant::now();
-    let (ratio, w, world) = rate_ratio(&barrier, 4000, 0.01).unwrap();
+    let (ratio, w, _, world) = rate_ratio(&barrier, 4000, 0.01).unwrap();
     let wall = started.elapsed().as_secs_f64();
     let steps = (world.time() / world.dt()).round();
     let counts = world.encounter_counts();

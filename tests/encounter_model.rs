@@ -1,12 +1,13 @@
 //! The encounter model (`flocdem::timestep::encounter`) against the two-body slow-coagulation
-//! rate k_fast / W, W from the Fuchs quadrature of the scene's own pair law
+//! rate: k_fast / W at long times, W from the Fuchs quadrature of the scene's own pair law
 //! (`theory::dlvo::fuchs_stability_ratio`, a quadrature in u = 2a/r written apart from the
-//! model's resistance integral and its per-step calibration).
+//! model's resistance integral and its per-step calibration), with the start's transient from
+//! the time-dependent radial problem (`theory::encounter`; here -1.8 % over 4 s).
 //!
 //! Measured quantity: the expected number of captures (the sum of the capture probabilities
 //! drawn at every unresolved approach). Its expectation is that of the captures themselves, with
 //! far less noise when captures are rare (W ~ 1e3: a few per run), so a run of a dilute
-//! suspension measures the two-body rate (1/2) N (N - 1) / V x k_fast / W directly.
+//! suspension measures the two-body rate (1/2) N (N - 1) / V x K(t) directly.
 //!
 //! The scenes and the measurement are `flocdem validate`'s (`validation::encounters::scene_text`,
 //! default interactions, and `rate_ratio`).
@@ -40,7 +41,7 @@ fn the_capture_rate_behind_an_unresolved_barrier_is_k_fast_over_w_at_three_steps
     for (k, (factor, duration)) in [(0.25, 2.0), (1.0, 4.0), (4.0, 4.0)].into_iter().enumerate() {
         let dt = default_dt * factor;
         let text = scene_text(count, fraction, -0.010, 0.001, duration, Some(dt), 11 + k as u64);
-        let (ratio, _, world) = rate_ratio(&text, count, fraction).unwrap();
+        let (ratio, _, _, world) = rate_ratio(&text, count, fraction).unwrap();
         let judged = world.encounter_judgements();
         assert!(judged[0].encounter.zone().is_some(), "dt {dt:e}: the model must decide this barrier: {:?}", judged[0].encounter);
         let counts = world.encounter_counts();
@@ -93,4 +94,33 @@ fn a_run_behind_a_barrier_says_so_at_start_and_in_summary_json_and_timeseries() 
     let per_interval: f64 = timeseries.lines().skip(1).map(|l| l.split(',').nth(column).unwrap().parse::<f64>().unwrap()).sum();
     assert!(per_interval > 0.0);
     assert_eq!(per_interval, counts["approaches"].as_f64().unwrap(), "rows add up to the run's total");
+}
+
+#[test]
+fn a_run_whose_zone_holds_a_deep_secondary_minimum_says_it_is_not_modelled() {
+    // 100 mM, -25 mV: an 18.7 kT secondary minimum at 3.6 nm beyond the 15 kT barrier, inside
+    // the zone's edge. 1 mM, -10 mV (0.9 kT at 48 nm) says nothing of it.
+    let dir = tempfile::tempdir().unwrap();
+    for (zeta, ionic, said) in [(-0.025, 0.1, true), (-0.010, 0.001, false)] {
+        let scene = dir.path().join("secondary.toml");
+        std::fs::write(&scene, scene_text(100, 0.005, zeta, ionic, 0.001, None, 5)).unwrap();
+        let out = dir.path().join(format!("out{ionic}"));
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
+            .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--steps", "3"])
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        let line = stderr.lines().find(|l| l.starts_with("encounters cells-cells: ")).expect("a start line on the barrier");
+        assert_eq!(line.contains("NOT MODELLED: a secondary minimum"), said, "{line}");
+        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        let secondary = &summary["encounters"]["pairs"][0]["unmodelled_secondary_minimum"];
+        if said {
+            assert!(line.contains("18.71 kT deep at 3.642 nm"), "{line}");
+            assert!((secondary["depth_kt"].as_f64().unwrap() - 18.71).abs() < 0.01, "{secondary}");
+            assert!(secondary["stability_ratio"].as_f64().unwrap() < 1.0 && secondary["mean_stay_s"].as_f64().unwrap() > 1e4, "{secondary}");
+        } else {
+            assert!(secondary.is_null(), "{secondary}");
+        }
+    }
 }

@@ -38,6 +38,20 @@ pub struct EncounterProblem<'a> {
     pub kt: f64,
     /// Gap (m) at which a pair counts as captured (absorbing boundary), >= 0.
     pub capture_gap: f64,
+    /// The pairs at t = 0.
+    pub start: EncounterStart,
+}
+
+/// The pair density at t = 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EncounterStart {
+    /// g = 1 everywhere beyond capture (random placement).
+    Uniform,
+    /// Random placement as the encounter model counts it from outside an edge at this gap (m):
+    /// a pair placed inside is decided once, captured with its splitting probability (not
+    /// counted in K) or else put at the edge. So g = 0 inside, the mass of the uncaptured ones
+    /// at the first node beyond the edge, g = 1 farther out.
+    OutsideEdge(f64),
 }
 
 /// K(t_j) = integral_0^t_j k(t) dt (m^3) at each of the increasing `times` (s), and k at each (m^3/s).
@@ -95,6 +109,13 @@ fn march(problem: &EncounterProblem, r: &[f64], times: &[f64], split: u32) -> Re
         })
         .collect();
     let mut g = vec![1.0; m];
+    if let EncounterStart::OutsideEdge(edge) = problem.start {
+        let k = r.iter().position(|&x| x >= problem.sum_radii + edge).filter(|&k| k > 0 && k < m - 1).ok_or("the edge must lie inside the grid")?;
+        let split = splitting(&r[..=k], &u[..=k]);
+        let left_over: f64 = (0..k).map(|i| vol[i] * (1.0 - split[i])).sum();
+        g[..k].fill(0.0);
+        g[k] += left_over / vol[k];
+    }
     g[0] = 0.0;
     let t_end = *times.last().unwrap_or(&0.0);
     let tau = problem.sum_radii * problem.sum_radii / d;
@@ -134,6 +155,19 @@ fn march(problem: &EncounterProblem, r: &[f64], times: &[f64], split: u32) -> Re
         rates.push(rate);
     }
     Ok((cumulative, rates))
+}
+
+/// The probability of reaching the first node before the last from each node of `r` (energies
+/// `u` in k_B T): integral_{r_i}^{r_end} exp(U)/r^2 dr over the whole, by trapezoids on the nodes
+/// (energies shifted by their largest, so no exponential overflows).
+fn splitting(r: &[f64], u: &[f64]) -> Vec<f64> {
+    let top = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let f: Vec<f64> = r.iter().zip(u).map(|(&x, &v)| (v - top).exp() / (x * x)).collect();
+    let mut beyond = vec![0.0; r.len()];
+    for i in (0..r.len() - 1).rev() {
+        beyond[i] = beyond[i + 1] + 0.5 * (f[i] + f[i + 1]) * (r[i + 1] - r[i]);
+    }
+    beyond.iter().map(|b| b / beyond[0]).collect()
 }
 
 /// Thomas algorithm in place; the solution is left in `rhs`. The matrix is diagonally dominant.
@@ -194,13 +228,33 @@ mod tests {
     #[test]
     fn without_interactions_the_cumulative_rate_is_smoluchowskis_closed_form() {
         let zero = |_h: f64| 0.0;
-        let p = EncounterProblem { energy: &zero, sum_radii: R, diffusivity: d_rel(), kt: KT, capture_gap: 0.0 };
+        let p = EncounterProblem { energy: &zero, sum_radii: R, diffusivity: d_rel(), kt: KT, capture_gap: 0.0, start: EncounterStart::Uniform };
         let tau = R * R / d_rel();
         let times: Vec<f64> = [1e-4, 1e-2, 0.1, 1.0, 10.0].iter().map(|x| x * tau).collect();
         let h = encounter_history(&p, &times).unwrap();
         for (t, k) in times.iter().zip(&h.cumulative_m3) {
             let exact = free_cumulative_rate(R, d_rel(), *t);
             assert!((k / exact - 1.0).abs() < 2e-3, "t = {t:.3e}: K = {k:.5e}, closed form {exact:.5e}");
+        }
+    }
+
+    #[test]
+    fn from_outside_an_edge_the_pairs_placed_inside_are_taken_out_by_their_splitting() {
+        // V = 0, an edge 100 nm out: the pairs placed inside (uniform) are captured with the
+        // splitting probability (1/r - 1/r_o) / (1/R - 1/r_o), or put at the edge, in a time
+        // (100 nm)^2 / D, a hundredth of R^2 / D. Long after, K from outside the edge is the
+        // uniform start's closed form less those captures, 4 pi int_R^{r_o} r^2 P dr.
+        let zero = |_h: f64| 0.0;
+        let edge = 100e-9;
+        let p = EncounterProblem { energy: &zero, sum_radii: R, diffusivity: d_rel(), kt: KT, capture_gap: 0.0, start: EncounterStart::OutsideEdge(edge) };
+        let tau = R * R / d_rel();
+        let r_o = R + edge;
+        let primitive = |r: f64| r * r / 2.0 - r.powi(3) / (3.0 * r_o);
+        let inside = 4.0 * PI * (primitive(r_o) - primitive(R)) / (1.0 / R - 1.0 / r_o);
+        for t in [3.0 * tau, 10.0 * tau] {
+            let k = encounter_history(&p, &[t]).unwrap().cumulative_m3[0];
+            let expected = free_cumulative_rate(R, d_rel(), t) - inside;
+            assert!((k / expected - 1.0).abs() < 2e-3, "t = {t:.3e}: K = {k:.5e} against {expected:.5e} (inside {inside:.3e})");
         }
     }
 
@@ -212,7 +266,7 @@ mod tests {
         let v = |h: f64| KT * (6.0 * (-((h - 30e-9) / 20e-9).powi(2)).exp() - 3.0 * (-h / 2e-9).exp());
         let w = fuchs_stability_ratio(&v, R, 298.15, &[30e-9], 1e-10).unwrap().w;
         assert!(w > 5.0, "W = {w}");
-        let p = EncounterProblem { energy: &v, sum_radii: R, diffusivity: d_rel(), kt: KT, capture_gap: 0.0 };
+        let p = EncounterProblem { energy: &v, sum_radii: R, diffusivity: d_rel(), kt: KT, capture_gap: 0.0, start: EncounterStart::Uniform };
         let tau = R * R / d_rel();
         let t = 1e3 * tau;
         let h = encounter_history(&p, &[t]).unwrap();

@@ -17,7 +17,7 @@
 use super::CaseResult;
 use super::scenes::{file, first_pair_law, scene};
 use crate::analysis::aggregates::component_labels;
-use crate::theory::encounter::{EncounterProblem, encounter_history};
+use crate::theory::encounter::{EncounterProblem, EncounterStart, encounter_history};
 use crate::theory::kinetics::MonomerCaptures;
 use crate::constants::BOLTZMANN;
 use crate::engine::World;
@@ -102,6 +102,7 @@ pub fn measure(scene: &ResolvedScene, sample_interval_s: f64, mut progress: impl
         diffusivity: kt * 2.0 / p.gamma,
         kt,
         capture_gap,
+        start: EncounterStart::Uniform,
     };
     let history = encounter_history(&problem, &times[1..]).map_err(|e| Error::Runtime(format!("encounter rate: {e}")))?;
     let mut cumulative = vec![0.0];

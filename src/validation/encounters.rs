@@ -6,9 +6,20 @@
 //! Measured: the expected captures (the sum of the capture probabilities drawn), whose
 //! expectation is that of the captures and whose noise is far lower when captures are rare; in a
 //! dilute suspension (0.5 %: the reflected shells' crowding adds under 1 %) of N = 1000 cells over
-//! a time t they should be (1/2) N (N - 1) / V x k_fast / W x t. The statistical error of one
-//! 4 s run is about 7 % (measured over six seeds, tests/encounter_model.rs); the error quoted per
-//! case is the standard error over its seeds.
+//! a time t they should be (1/2) N (N - 1) / V x K(t). K is the two-body cumulative rate of the
+//! pair's time-dependent radial problem (`theory::encounter`, written apart from the model) from
+//! the start the model counts: random placement, the pairs placed inside the zone's edge decided
+//! once by their splitting probability (counted apart, `inside_expected_captures`) and the rest
+//! put at the edge. At long times K = k_fast / W x t plus a constant: the start's transient,
+//! +5.3 % over 4 s for W 8.2 at 0.1 mM, +1.6 % for W 11 at 1 mM, and -1.6 to -1.8 % for the
+//! 1 mM cases of W 1e3 and more, whose 0.9 kT secondary minimum at 48 nm fills from a uniform
+//! start (25 Dec 2026; until then the reference was k_fast / W x t). Where the zone holds a
+//! secondary minimum it does not model (`timestep::encounter::SecondaryMinimum`: 100 mM, -25
+//! mV, 18.7 kT at 3.6 nm) the radial problem's pairs gather there and hardly any reach the
+//! primary minimum in 4 s; such a case is compared with the steady rate the model is built to
+//! give, k_fast / W x t, and its reason says so. The statistical error of one 4 s run is about
+//! 7 % (measured over six seeds, tests/encounter_model.rs); the error quoted per case is the
+//! standard error over its seeds.
 
 use super::{CaseResult, mean_and_error};
 use crate::constants::BOLTZMANN;
@@ -16,6 +27,7 @@ use crate::engine::World;
 use crate::error::Result;
 use crate::scene::Scene;
 use crate::theory::dlvo::fuchs_stability_ratio;
+use crate::theory::encounter::{EncounterProblem, EncounterStart, encounter_history};
 use crate::theory::pair::PairLaw;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -54,9 +66,19 @@ seed = {seed}
     )
 }
 
+/// What a case's expected captures are compared with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reference {
+    /// The time-dependent radial problem from the start the model counts (module doc).
+    Transient,
+    /// k_fast / W x t: the zone holds a secondary minimum it does not model (module doc).
+    Steady,
+}
+
 /// A run of `text` (a [`scene_text`] of `count` cells at `fraction`) to its end: its expected
-/// captures over the two-body prediction, the pair's W, and the world at the end.
-pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, World)> {
+/// captures over the two-body prediction, the pair's W, the reference used and the world at
+/// the end.
+pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, Reference, World)> {
     let file = Path::new("validation.toml");
     let scene = Scene::parse(text, file)?.resolve(file)?;
     let (_, interactions) = scene.surface_interactions().map_err(|e| crate::error::Error::Runtime(e.message))?;
@@ -71,10 +93,27 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
     for _ in 0..scene.run.steps {
         world.step()?;
     }
+    let t = world.time();
+    let zone = world.encounter_judgements().first().and_then(|j| j.encounter.zone().copied());
+    let (cumulative, reference) = match zone {
+        Some(z) if z.secondary.is_none() => {
+            let kt = BOLTZMANN * temperature;
+            let problem = EncounterProblem {
+                energy: &energy,
+                sum_radii: 2.0 * RADIUS,
+                diffusivity: 2.0 * kt / world.props()[0].gamma,
+                kt,
+                capture_gap: law.bond_gap(),
+                start: EncounterStart::OutsideEdge(z.edge_gap_m),
+            };
+            let history = encounter_history(&problem, &[t]).map_err(|e| crate::error::Error::Runtime(format!("encounter rate: {e}")))?;
+            (history.cumulative_m3[0], Reference::Transient)
+        }
+        _ => (8.0 * BOLTZMANN * temperature / (3.0 * viscosity) / w * t, Reference::Steady),
+    };
     let volume = count as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / fraction;
-    let k_fast = 8.0 * BOLTZMANN * temperature / (3.0 * viscosity);
-    let expected = 0.5 * (count * (count - 1)) as f64 / volume * k_fast / w * world.time();
-    Ok((world.encounter_counts().expected_captures / expected, w, world))
+    let expected = 0.5 * (count * (count - 1)) as f64 / volume * cumulative;
+    Ok((world.encounter_counts().expected_captures / expected, w, reference, world))
 }
 
 /// The encounter cases: name, zeta (V), ionic strength (mol/L), the step over the auto step,
@@ -84,9 +123,10 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
 /// high) and is now the explicit step's, in substeps (`timestep::substeps`, measured by
 /// `validation::wide_barriers`: the expected captures here count the model's only); so the case
 /// runs at four times the auto step, where the model still takes it (1 rms step wide):
-/// 1.136 +- 0.022 over seeds 1-12 (docs/benchmarks.md, "Barriers the step resolves"). The
-/// 0.1 mM one (-6 mV, W 8.2, 16 nm wide: 1.16 rms steps at the default step) gave 1.066 +-
-/// 0.024 over seeds 1-12, as the substeps do there (`validation::wide_barriers`).
+/// 1.083 +- 0.021 over seeds 1-12 of the transient reference (1.136 +- 0.022 of k_fast / W x t;
+/// docs/benchmarks.md, "The start's transient"). The 0.1 mM one (-6 mV, W 8.2, 16 nm wide: 1.16
+/// rms steps at the default step) gives 1.012 +- 0.023 over seeds 1-12 (1.066 +- 0.024 of k_fast
+/// / W x t: the transient was that excess).
 pub const CASES: [(&str, f64, f64, f64, f64); 6] = [
     ("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.12),
     ("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.12),
@@ -114,16 +154,20 @@ pub fn case_over_seeds(
         let auto = Scene::parse(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, None, 1), file)?.resolve(file)?;
         Some(auto.run.dt() * dt_factor)
     };
-    let runs: Vec<(f64, f64)> = seeds
+    let runs: Vec<(f64, f64, Reference)> = seeds
         .clone()
         .into_par_iter()
         .map(|seed| {
-            let (r, w, _) = rate_ratio(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, dt, seed), COUNT, FRACTION)?;
-            Ok((r, w))
+            let (r, w, reference, _) = rate_ratio(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, dt, seed), COUNT, FRACTION)?;
+            Ok((r, w, reference))
         })
         .collect::<Result<_>>()?;
     let ratios: Vec<f64> = runs.iter().map(|r| r.0).collect();
     let w = runs.first().map_or(f64::NAN, |r| r.1);
+    let reference = match runs.first().map(|r| r.2) {
+        Some(Reference::Steady) => "k_fast/W x t, the steady rate (the zone holds a secondary minimum the model leaves out, which the radial problem's pairs would fill first: the start line's NOT MODELLED)",
+        _ => "the two-body cumulative rate K(t) of the radial problem from the model's start (theory::encounter)",
+    };
     let n = ratios.len();
     let (mean, se) = if n > 1 { mean_and_error(&ratios) } else { (ratios[0], 0.07) };
     let result = CaseResult {
@@ -132,7 +176,7 @@ pub fn case_over_seeds(
         measured: mean,
         tolerance: claim,
         reason: format!(
-            "expected captures / (k_fast/W) two-body rate, W = {w:.4e} ({} mM, {:.1} mV{}), {n} run(s) of {COUNT} cells at 0.5 % for 4 s (seeds {}-{}): standard error {:.1} %{}",
+            "expected captures / {reference}, W = {w:.4e} ({} mM, {:.1} mV{}), {n} run(s) of {COUNT} cells at 0.5 % for 4 s (seeds {}-{}): standard error {:.1} %{}",
             1e3 * ionic_strength,
             1e3 * zeta,
             if dt_factor == 1.0 { String::new() } else { format!(", {dt_factor} x the auto step") },
@@ -161,11 +205,11 @@ fn case(name: &str, seeds: u64, claim: f64) -> Result<CaseResult> {
 /// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: six runs (standard error about
 /// 7 % / sqrt 6 = 2.9 %), tolerance 10 % (3.4 standard errors; a false alarm about 1 run in 1500).
 /// Full: also a W ~ 6e5 case at 1 mM, a W ~ 7e2 case at 100 mM (a barrier at 0.86 nm) and a
-/// W ~ 11 case at 1 mM (7.8 kT), six runs each, tolerance 12 %. Measured (22 and 24 Dec 2026,
-/// the same scenes through `flocdem run`; mean +- standard error): 24 runs each of W 1.41e3:
-/// 1.008 +- 0.015, W 10.7: 1.031 +- 0.016, W 6.06e5: 1.008 +- 0.015; 30 runs of W 7.43e2
-/// (100 mM): 1.017 +- 0.013. So 12 % is over 3.5 standard errors of six runs (about 3 %) for
-/// each. `flocdem validate --case NAME --seeds A-B` runs one case over more seeds.
+/// W ~ 11 case at 1 mM (7.8 kT), six runs each, tolerance 12 %. Measured (25 Dec 2026, seeds
+/// 1-12, `flocdem validate --case NAME --seeds 1-12`; mean +- standard error) against the
+/// transient reference: W 1.41e3 1.022 +- 0.021, W 10.7 1.011 +- 0.021, W 6.06e5 1.020 +- 0.021;
+/// W 7.43e2 (100 mM, the steady reference) 1.010 +- 0.020. So 12 % is over 3.5 standard errors
+/// of six runs (about 3 %) for each.
 pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(vec![case("encounter_model_w1e3_1mM", 6, 0.10)?]);
