@@ -720,7 +720,7 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<
 fn secondary_words(s: &SecondaryMinimum) -> String {
     let reached = s.stability_ratio.map_or(String::new(), |w| format!(" at W {w:.3}"));
     format!(
-        "; NOT MODELLED: a secondary minimum {:.2} kT deep at {:.3} nm lies inside the edge, where the model holds no pair (it reflects every pair it does not capture), while pairs would reach it{reached} and stay {:.3e} s on average (mean first passage out to the cutoff gap): this run leaves out the aggregation in that minimum",
+        "; NOT MODELLED: a secondary minimum {:.2} kT deep at {:.3} nm lies inside the edge; pairs would reach it{reached} and stay {:.3e} s on average (mean first passage out to the cutoff gap), but the model holds none there (it reflects every pair it does not capture into the primary minimum)",
         s.depth_kt,
         1e9 * s.gap_m,
         s.mean_stay_s

@@ -204,15 +204,16 @@ fn case(name: &str, seeds: u64, claim: f64) -> Result<CaseResult> {
 
 /// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: six runs (standard error about
 /// 7 % / sqrt 6 = 2.9 %), tolerance 10 % (3.4 standard errors; a false alarm about 1 run in 1500).
-/// Full: also a W ~ 6e5 case at 1 mM, a W ~ 7e2 case at 100 mM (a barrier at 0.86 nm) and a
-/// W ~ 11 case at 1 mM (7.8 kT), six runs each, tolerance 12 %. Measured (25 Dec 2026, seeds
+/// Full: also a W ~ 6e5 case at 1 mM, a W ~ 7e2 case at 100 mM (a barrier at 0.86 nm), a
+/// W ~ 11 case at 1 mM (7.8 kT) and a W ~ 8 case at 0.1 mM (6.2 kT, 16 nm wide), six runs each,
+/// tolerance 12 % (every case at the auto step: not the 10 uM one at four times it). Measured (25 Dec 2026, seeds
 /// 1-12, `flocdem validate --case NAME --seeds 1-12`; mean +- standard error) against the
 /// transient reference: W 1.41e3 1.022 +- 0.021, W 10.7 1.011 +- 0.021, W 6.06e5 1.020 +- 0.021;
-/// W 7.43e2 (100 mM, the steady reference) 1.010 +- 0.020. So 12 % is over 3.5 standard errors
-/// of six runs (about 3 %) for each.
+/// W 7.43e2 (100 mM, the steady reference) 1.010 +- 0.020, W 8.2 (0.1 mM) 1.012 +- 0.023. So
+/// 12 % is over 3.5 standard errors of six runs (about 3 %) for each.
 pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(vec![case("encounter_model_w1e3_1mM", 6, 0.10)?]);
     }
-    CASES.iter().take(4).map(|&(name, _, _, _, claim)| case(name, 6, claim)).collect()
+    CASES.iter().filter(|c| c.3 == 1.0).map(|&(name, _, _, _, claim)| case(name, 6, claim)).collect()
 }
