@@ -97,6 +97,11 @@ const MAX_BOND_SWEEPS: usize = 60;
 /// Listed pairs per rayon task in the pair evaluation (a few microseconds of work each).
 const PAIRS_PER_TASK: usize = 1024;
 
+/// Pairs (or constraints) from which two serial jobs of the step are run beside each other
+/// (`threads::join_if`): enough for two tasks, below which waking a second thread costs more
+/// than it gains.
+const JOIN_PAIRS: usize = 2 * PAIRS_PER_TASK;
+
 /// A bond sticks (friction and rolling resistance act on it) once its gap is below this (m):
 /// 40 pm, a hundred times what a converged solve leaves of a 4 nm bond gap and a fifth of the
 /// continuous JKR zone's 0.19 nm. It was 1 % of the bond gap; with the 0.19 nm zone that is 1.9
@@ -1038,7 +1043,7 @@ impl SurfaceForces {
         let (bonds, scratch) = (&mut self.bonds, &mut self.weld);
         let coefficients = (self.friction, self.rolling);
         join_if(
-            weld && pairs.len() >= 2 * PAIRS_PER_TASK,
+            weld && pairs.len() >= JOIN_PAIRS,
             || islands.group(n, pairs),
             || {
                 if weld {
@@ -1393,7 +1398,7 @@ impl ForceModel for SurfaceForces {
             let this = &*self;
             let props = ctx.props;
             join_if(
-                decisions.len() >= 2 * PAIRS_PER_TASK,
+                decisions.len() >= JOIN_PAIRS,
                 || {
                     let is_bond = |d: &Option<(u32, PairDecision)>| d.is_some_and(|(_, d)| matches!(d.action, PairAction::Bond { .. }));
                     let is_guard = |d: &Option<(u32, PairDecision)>| d.is_some_and(|(_, d)| matches!(d.action, PairAction::Force { guard: true, .. }));
