@@ -113,6 +113,10 @@ fn a_run_whose_zone_holds_a_deep_secondary_minimum_says_it_is_not_modelled() {
         let stderr = String::from_utf8_lossy(&run.stderr);
         let line = stderr.lines().find(|l| l.starts_with("encounters cells-cells: ")).expect("a start line on the barrier");
         assert_eq!(line.contains("NOT MODELLED: a secondary minimum"), said, "{line}");
+        // The summary table at the end says it again.
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        let table = stdout.lines().find(|l| l.starts_with("NOT MODELLED "));
+        assert_eq!(table.is_some_and(|l| l.contains("cells-cells: secondary minimum")), said, "{stdout}");
         let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         let secondary = &summary["encounters"]["pairs"][0]["unmodelled_secondary_minimum"];
         if said {

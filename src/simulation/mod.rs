@@ -310,6 +310,21 @@ impl RunSummary {
             let basis = if self.planar { "3D formula at n = n_A/2a: a rough guide in 2D" } else { "3D, n0 = N/V" };
             rows.push(("Smoluchowski tau", format!("{:.4e} s ({basis})", c.coagulation_time_s)));
         }
+        for pair in &self.encounters.pairs {
+            let Some(s) = &pair.unmodelled_secondary_minimum else { continue };
+            let reached = s.stability_ratio.map_or(String::new(), |w| format!(", reached at W {w:.3}"));
+            rows.push((
+                "NOT MODELLED",
+                format!(
+                    "{}-{}: secondary minimum {:.2} kT deep at {:.3} nm{reached}, mean stay {:.3e} s; no pair held in it (start line)",
+                    pair.species_i,
+                    pair.species_j,
+                    s.depth_kt,
+                    1e9 * s.gap_m,
+                    s.mean_stay_s
+                ),
+            ));
+        }
         if let (Some(n0), Some(m)) = (self.n_aggregates_initial, &self.final_metrics) {
             rows.push(("aggregates", format!("{n0} -> {} ({:.1}x fewer)", m.n_aggregates, self.aggregation_factor.unwrap_or(1.0))));
             rows.push(("mean / largest size", format!("{:.2} / {}", m.mean_aggregate_size, m.largest_aggregate_size)));
