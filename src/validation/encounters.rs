@@ -5,7 +5,8 @@
 //!
 //! Measured: the expected captures (the sum of the capture probabilities drawn), whose
 //! expectation is that of the captures and whose noise is far lower when captures are rare; in a
-//! dilute suspension (0.5 %: the reflected shells' crowding adds under 1 %) of N = 1000 cells over
+//! dilute suspension (0.5 %: the reflected shells' crowding adds about 2 %, estimated in
+//! docs/benchmarks.md, "The start's transient in the reference") of N = 1000 cells over
 //! a time t they should be (1/2) N (N - 1) / V x K(t). K is the two-body cumulative rate of the
 //! pair's time-dependent radial problem (`theory::encounter`, written apart from the model) from
 //! the start the model counts: random placement, the pairs placed inside the zone's edge decided
@@ -73,6 +74,9 @@ pub enum Reference {
     Transient,
     /// k_fast / W x t: the zone holds a secondary minimum it does not model (module doc).
     Steady,
+    /// k_fast / W x t, but the model decides nothing here (no zone: the step resolves the
+    /// barrier), so the expected captures it counts are none.
+    NoZone,
 }
 
 /// A run of `text` (a [`scene_text`] of `count` cells at `fraction`) to its end: its expected
@@ -109,7 +113,7 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
             let history = encounter_history(&problem, &[t]).map_err(|e| crate::error::Error::Runtime(format!("encounter rate: {e}")))?;
             (history.cumulative_m3[0], Reference::Transient)
         }
-        _ => (8.0 * BOLTZMANN * temperature / (3.0 * viscosity) / w * t, Reference::Steady),
+        z => (8.0 * BOLTZMANN * temperature / (3.0 * viscosity) / w * t, if z.is_some() { Reference::Steady } else { Reference::NoZone }),
     };
     let volume = count as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / fraction;
     let expected = 0.5 * (count * (count - 1)) as f64 / volume * cumulative;
@@ -166,6 +170,7 @@ pub fn case_over_seeds(
     let w = runs.first().map_or(f64::NAN, |r| r.1);
     let reference = match runs.first().map(|r| r.2) {
         Some(Reference::Steady) => "k_fast/W x t, the steady rate (the zone holds a secondary minimum the model leaves out, which the radial problem's pairs would fill first: the start line's NOT MODELLED)",
+        Some(Reference::NoZone) => "k_fast/W x t (no zone at this step: the model counts nothing)",
         _ => "the two-body cumulative rate K(t) of the radial problem from the model's start (theory::encounter)",
     };
     let n = ratios.len();
