@@ -98,8 +98,7 @@ def solve(gaps, u, radius, temperature, viscosity, times, sink_kt, nodes, steps,
         # The engine's start: pairs placed inside the edge are decided once (captured with their
         # splitting probability, counted apart) and the rest put at the edge.
         k = int((r < contact + edge).sum())  # nodes 0..k-1 inside
-        to_edge = np.concatenate([np.cumsum(g[: k - 1][::-1])[::-1], [0.0]])
-        p = to_edge / g[: k - 1].sum()
+        p = splitting(g, k)
         left_over = volume[:k] @ (1.0 - p)
         c0[:k] = 0.0
         c0[k] += left_over / volume[k]
@@ -127,16 +126,20 @@ def solve(gaps, u, radius, temperature, viscosity, times, sink_kt, nodes, steps,
     return out, k_ss, w_fast / k_ss, contact, r, g, (placed - left_in, captured)
 
 
+def splitting(g, k):
+    """At nodes 0..k-1, the chance to reach node 0 before node k-1: the face integrals G from
+    each node out to k-1 over all of them."""
+    to_edge = np.concatenate([np.cumsum(g[: k - 1][::-1])[::-1], [0.0]])
+    return to_edge / g[: k - 1].sum()
+
+
 def inside_share(r, g, contact, edge):
     """Pairs placed inside the edge, per unit density, times their chance to reach the sink
     before the edge (the splitting probability of the same quadrature)."""
     r_edge = contact + edge
     inside = r < r_edge
     k = int(inside.sum())  # nodes 0..k-1 inside
-    gi = g[: k - 1]
-    to_edge = np.concatenate([np.cumsum(gi[::-1])[::-1], [0.0]])  # integral from r_i to r_{k-1}
-    total = gi.sum()
-    p = to_edge / total
+    p = splitting(g, k)
     faces = np.concatenate([[r[0]], 0.5 * (r[1:k] + r[: k - 1]), [r[k - 1]]])
     volume = 4 * math.pi / 3 * (faces[1:] ** 3 - faces[:-1] ** 3)
     return float(volume @ p)

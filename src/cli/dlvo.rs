@@ -143,7 +143,8 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
         let judged = encounter::judge(&pair.law, &motion, scene.run.encounter_model);
         let w = judged.barrier().map(|_| report.stability_ratio.w).filter(|w| w.is_finite());
         let substeps = crate::timestep::substeps::for_encounter(&pair.law, &motion, &judged);
-        encounter::describe(&judged, &motion, w, substeps.as_ref())
+        let secondary = encounter::unmodelled_secondary(&pair.law, &motion, &judged);
+        encounter::describe(&judged, &motion, w, substeps.as_ref(), secondary.as_ref())
     });
     Ok(DlvoOutcome { surface_forces, report, interaction_time_step_s, encounter_time_step_s, encounter })
 }

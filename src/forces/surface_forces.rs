@@ -83,7 +83,7 @@ use crate::theory::particle::ParticleProps;
 use crate::geom::{CellGrid, SimBox, UnionFind, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
-use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, capture_from_inside, judge, release_distance, zone_at};
+use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, SecondaryMinimum, capture_from_inside, judge, release_distance, unmodelled_secondary, zone_at};
 
 /// Most projected Gauss-Seidel sweeps over an island of bonds and guards per step (`sweep_islands`:
 /// constraints joined through shared particles). One sweep is exact for an isolated pair; a
@@ -422,6 +422,8 @@ pub struct SpeciesJudgement {
     pub stability_ratio: Option<f64>,
     /// The substeps of its pairs on a barrier the explicit step crosses.
     pub substeps: Option<FlankSubsteps>,
+    /// A secondary minimum its zone holds and does not model (`encounter::unmodelled_secondary`).
+    pub secondary: Option<SecondaryMinimum>,
 }
 
 /// The pair motion of radii `radii` with per-axis rms steps `noise` (m) for `law`'s zone.
@@ -476,7 +478,8 @@ fn set_zones(
                 let energy = |h: f64| law.law.energy(h, ra, rb);
                 fuchs_stability_ratio(&energy, ra + rb, settings.temperature, &[b.gap_m], 1e-8).ok().map(|w| w.w)
             }).filter(|w| w.is_finite());
-            out.push(SpeciesJudgement { species: (a as u32, b as u32), encounter: e, motion, stability_ratio, substeps: law.substeps });
+            let secondary = unmodelled_secondary(&law.law, &motion, &e);
+            out.push(SpeciesJudgement { species: (a as u32, b as u32), encounter: e, motion, stability_ratio, substeps: law.substeps, secondary });
         }
     }
     out

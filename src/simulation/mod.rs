@@ -210,7 +210,7 @@ pub fn encounter_judgements(scene: &ResolvedScene, world: &World) -> Vec<Encount
                 species_i: name(j.species.0),
                 species_j: name(j.species.1),
                 treatment: j.encounter.treatment().to_string(),
-                description: encounter::describe(&j.encounter, &j.motion, j.stability_ratio, j.substeps.as_ref()),
+                description: encounter::describe(&j.encounter, &j.motion, j.stability_ratio, j.substeps.as_ref(), j.secondary.as_ref()),
                 barrier_kt: barrier.map(|b| b.height_kt),
                 barrier_gap_m: barrier.map(|b| b.gap_m),
                 barrier_width_m: barrier.map(|b| b.width_m),
@@ -227,7 +227,7 @@ pub fn encounter_judgements(scene: &ResolvedScene, world: &World) -> Vec<Encount
                 mean_residence_s: zone.map(|z| z.mean_residence_s(j.motion.dt)).filter(|t| t.is_finite()),
                 substeps_per_step: j.substeps.map(|s| s.count),
                 substep_window_gap_m: j.substeps.map(|s| s.window_gap),
-                unmodelled_secondary_minimum: zone.and_then(|z| z.secondary),
+                unmodelled_secondary_minimum: j.secondary,
             }
         })
         .collect()

@@ -75,7 +75,7 @@
 use std::f64::consts::PI;
 
 use crate::constants::BOLTZMANN;
-use crate::theory::dlvo::{DlvoPair, profile_features};
+use crate::theory::dlvo::{DlvoPair, fuchs_stability_ratio, profile_features};
 use crate::theory::pair::PairLaw;
 use crate::theory::quadrature;
 use crate::theory::vdw::CONTACT_SEPARATION;
@@ -181,10 +181,6 @@ pub struct EncounterZone {
     /// capture gap), the denominator of [`capture_from_inside`].
     #[serde(skip)]
     pub ln_resistance: f64,
-    /// A secondary minimum inside the edge, which the zone holds no pair in (for reports; set
-    /// by [`encounter`]).
-    #[serde(skip)]
-    pub secondary: Option<SecondaryMinimum>,
 }
 
 /// A secondary minimum beyond the barrier and inside the zone's edge. The zone captures into the
@@ -433,9 +429,7 @@ pub fn encounter(law: &DlvoPair, m: &PairMotion) -> Encounter {
         return Encounter::Resolved(b);
     }
     match zone_at(law, m, b.gap_m, edge) {
-        Some(z) if z.capture_probability <= MAX_CAPTURE_PROBABILITY => {
-            Encounter::Zone(b, EncounterZone { secondary: secondary_minimum(law, m, &b, edge), ..z })
-        }
+        Some(z) if z.capture_probability <= MAX_CAPTURE_PROBABILITY => Encounter::Zone(b, z),
         Some(z) => Encounter::Weak(b, z.capture_probability),
         None => Encounter::NoBarrier,
     }
@@ -448,26 +442,27 @@ pub fn judge(law: &DlvoPair, m: &PairMotion, model: bool) -> Encounter {
     if model { e } else { e.without_model() }
 }
 
-/// The secondary minimum of `law` for `m` beyond the barrier `b` and inside the edge gap `edge`
-/// (m), if one is at least [`SECONDARY_REPORT_KT`] deep: its depth, gap, the stability ratio of
-/// reaching it and the mean time a pair stays in it ([`SecondaryMinimum`]).
-pub fn secondary_minimum(law: &DlvoPair, m: &PairMotion, b: &Barrier, edge: f64) -> Option<SecondaryMinimum> {
+/// The secondary minimum that the zone of the judgement `e` (of `law` for `m`) holds and does not
+/// model: beyond its barrier, inside its edge and at least [`SECONDARY_REPORT_KT`] deep, with its
+/// depth, gap, the stability ratio of reaching it and the mean time a pair stays in it
+/// ([`SecondaryMinimum`]). `None` for any other judgement. For reports: computed once per species
+/// pair at the start, kept beside the judgement, not in the zone the step copies.
+pub fn unmodelled_secondary(law: &DlvoPair, m: &PairMotion, e: &Encounter) -> Option<SecondaryMinimum> {
+    let Encounter::Zone(b, zone) = e else { return None };
     let far = m.cutoff_gap.max(2.0 * b.gap_m);
     let bottom = profile_features(law, m.ri, m.rj, m.temperature, CONTACT_SEPARATION.min(m.capture_gap), far).secondary_minimum?;
-    if bottom.gap_m >= edge || -bottom.energy_kt < SECONDARY_REPORT_KT {
+    if bottom.gap_m >= zone.edge_gap_m || -bottom.energy_kt < SECONDARY_REPORT_KT {
         return None;
     }
     let sum = m.ri + m.rj;
-    let u = |h: f64| energy_kt(law, m, h);
+    // Fuchs' integral from the minimum out: the profile moved to start there, for radii summing
+    // to sum + h_s, and back to the contact's scale.
+    let moved = |x: f64| law.energy(bottom.gap_m + x, m.ri, m.rj);
     let stability_ratio = (!m.planar)
-        .then(|| {
-            let shift = bottom.energy_kt;
-            let mut f = |h: f64| (u(h) - shift).exp() / (sum + h).powi(2);
-            let points: Vec<f64> = (0..=40).map(|k| bottom.gap_m * (far / bottom.gap_m).powf(k as f64 / 40.0)).collect();
-            let inside = quadrature::integrate(&mut f, &points, 0.0, 1e-8, 20_000).ok()?.value * shift.exp();
-            Some(sum * (inside + 1.0 / (sum + far)))
-        })
-        .flatten();
+        .then(|| fuchs_stability_ratio(&moved, sum + bottom.gap_m, m.temperature, &[], 1e-8).ok())
+        .flatten()
+        .map(|w| w.w * sum / (sum + bottom.gap_m));
+    let u = |h: f64| energy_kt(law, m, h);
     let mean_stay_s = mean_first_passage(&u, sum, m.planar, m.diffusivity, (b.gap_m, bottom.gap_m, far));
     Some(SecondaryMinimum { depth_kt: -bottom.energy_kt, gap_m: bottom.gap_m, stability_ratio, mean_stay_s })
 }
@@ -602,7 +597,6 @@ pub fn zone_at(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> O
         ln_bound_weight: ln_z,
         release_probability: if release >= MIN_RELEASE_PROBABILITY { release } else { 0.0 },
         ln_resistance: ln_i,
-        secondary: None,
     })
 }
 
@@ -669,7 +663,7 @@ pub fn release_distance(radius: f64, sigma: f64, planar: bool, rng: &mut dyn ran
 /// The judgement in words, for the start of a run and `flocdem dlvo`: barrier height and width,
 /// the step's rms relative move, and what the step does with the barrier (`substeps`: those of
 /// its pairs on a barrier the explicit step crosses, [`super::substeps`]).
-pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<&FlankSubsteps>) -> String {
+pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<&FlankSubsteps>, secondary: Option<&SecondaryMinimum>) -> String {
     let step = format!("dt {:.3e} s moves a pair {:.3} nm rms", m.dt, 1e9 * m.rms_step());
     let w = w.map_or(String::new(), |w| format!(", W {w:.3e}"));
     let b = |b: &Barrier| format!("barrier {:.2} kT at {:.3} nm, {:.3} nm wide{w}", b.height_kt, 1e9 * b.gap_m, 1e9 * b.width_m);
@@ -703,7 +697,7 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<
             z.capture_probability,
             z.surface_rate_m_per_s,
             release_words(z, m.dt),
-            z.secondary.map_or(String::new(), |s| secondary_words(&s))
+            secondary.map_or(String::new(), secondary_words)
         ),
         Encounter::Well(x, z) => format!(
             "no barrier, a well {:.3} kT deep at {:.3} nm not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing and reflects it otherwise{}",
@@ -743,7 +737,7 @@ fn release_words(z: &EncounterZone, dt: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::theory::dlvo::{Attraction, fuchs_stability_ratio};
+    use crate::theory::dlvo::Attraction;
     use crate::theory::edl::DoubleLayer;
     use crate::theory::vdw::VanDerWaals;
 
@@ -778,14 +772,14 @@ mod tests {
             let u = |h: f64| l.energy(h, m.ri, m.rj) / (BOLTZMANN * T);
             let level = (b.height_kt - 4.0).max(0.5);
             assert!(s.window_gap > b.gap_m && (u(s.window_gap) - level).abs() < 1e-3, "{s:?}: U {} against {level}", u(s.window_gap));
-            assert!(describe(&e, &m, None, Some(&s)).contains(&format!("in {} substeps per step", s.count)));
+            assert!(describe(&e, &m, None, Some(&s), None).contains(&format!("in {} substeps per step", s.count)));
             assert_eq!(e.without_model(), e);
         }
         let long_step = motion(4.076e-4);
         let zone = encounter(&law(-0.006, 1e-5), &long_step);
         let Encounter::Zone(b, _) = zone else { panic!("{zone:?}") };
         assert_eq!(zone.without_model(), Encounter::Off(Some(b)));
-        assert!(describe(&zone.without_model(), &long_step, None, None).contains("encounter model is off"));
+        assert!(describe(&zone.without_model(), &long_step, None, None, None).contains("encounter model is off"));
     }
 
     #[test]
@@ -811,22 +805,23 @@ mod tests {
         let (l, m) = (law(-0.025, 0.1), motion(1.019e-4));
         let e = encounter(&l, &m);
         let Encounter::Zone(b, z) = e else { panic!("{e:?}") };
-        let s = z.secondary.expect("a deep secondary minimum inside the edge");
+        let s = unmodelled_secondary(&l, &m, &e).expect("a deep secondary minimum inside the edge");
         assert!(s.gap_m > b.gap_m && s.gap_m < z.edge_gap_m && s.depth_kt > 10.0, "{s:?}");
-        // W of reaching it, against the Fuchs quadrature of theory::dlvo on the profile moved
-        // to start at the minimum: W' = (sum + h_s) int_0^inf exp(U(h_s + x)) / (sum + h_s + x)^2.
         let sum = m.ri + m.rj;
-        let moved = |x: f64| l.energy(s.gap_m + x, m.ri, m.rj);
-        let w_moved = fuchs_stability_ratio(&moved, sum + s.gap_m, T, &[1e-9], 1e-10).unwrap().w;
-        let w_ref = w_moved * sum / (sum + s.gap_m);
+        let u = |h: f64| l.energy(h, m.ri, m.rj) / (BOLTZMANN * T);
+        let breaks = |a: f64, c: f64| -> Vec<f64> { (0..=60).map(|k| a * (c / a).powf(k as f64 / 60.0)).collect() };
+        // W of reaching it, against the integral in the gap by the adaptive quadrature (not
+        // theory::dlvo's Fuchs routine, in 2a/r, that the code calls):
+        // W_s = sum int_{h_s}^inf exp(U) / r^2 dh, the profile to 1 mm and nothing beyond.
+        let mut fuchs = |h: f64| (u(h) + s.depth_kt).exp() / (sum + h).powi(2);
+        let beyond = quadrature::integrate(&mut fuchs, &breaks(s.gap_m, 1e-3), 0.0, 1e-10, 50_000).unwrap().value;
+        let w_ref = sum * (beyond * (-s.depth_kt).exp() + 1.0 / (sum + 1e-3));
         let w = s.stability_ratio.unwrap();
         assert!((w / w_ref - 1.0).abs() < 1e-3, "W {w} against {w_ref}");
         assert!(w < 1.5, "reached nearly at the fast rate: {w}");
         // Its stay, against the deep-well form Z_s * int_{h_s}^{h_cut} exp(U) / (D 4 pi r^2) by
         // the adaptive quadrature (Z_s over the well from the barrier's top to the cutoff).
-        let u = |h: f64| l.energy(h, m.ri, m.rj) / (BOLTZMANN * T);
         let shell = |h: f64| 4.0 * PI * (sum + h).powi(2);
-        let breaks = |a: f64, c: f64| -> Vec<f64> { (0..=60).map(|k| a * (c / a).powf(k as f64 / 60.0)).collect() };
         let mut well = |h: f64| shell(h) * (-(u(h) + s.depth_kt)).exp();
         let z_s = quadrature::integrate(&mut well, &breaks(b.gap_m, m.cutoff_gap), 0.0, 1e-10, 50_000).unwrap().value;
         let mut out = |h: f64| (u(h) + s.depth_kt).exp() / (m.diffusivity * shell(h));
@@ -834,10 +829,12 @@ mod tests {
         let kramers = z_s * i_out;
         assert!((s.mean_stay_s / kramers - 1.0).abs() < 0.02, "stay {} s against {kramers} s", s.mean_stay_s);
         assert!(s.mean_stay_s > 3600.0, "{s:?}");
-        assert!(describe(&e, &m, None, None).contains("NOT MODELLED: a secondary minimum"));
+        assert!(describe(&e, &m, None, None, Some(&s)).contains("NOT MODELLED: a secondary minimum"));
         // 1 mM, -10 mV: the secondary minimum (under 1 kT at 48 nm) is not reported.
-        let Encounter::Zone(_, z) = encounter(&law(-0.010, 1e-3), &m) else { panic!() };
-        assert_eq!(z.secondary, None);
+        let shallow = law(-0.010, 1e-3);
+        let e = encounter(&shallow, &m);
+        assert!(matches!(e, Encounter::Zone(..)), "{e:?}");
+        assert_eq!(unmodelled_secondary(&shallow, &m, &e), None);
     }
 
     fn motion(dt: f64) -> PairMotion {

@@ -98,9 +98,10 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
         world.step()?;
     }
     let t = world.time();
-    let zone = world.encounter_judgements().first().and_then(|j| j.encounter.zone().copied());
+    let judged = world.encounter_judgements().first();
+    let zone = judged.and_then(|j| j.encounter.zone().copied().map(|z| (z, j.secondary)));
     let (cumulative, reference) = match zone {
-        Some(z) if z.secondary.is_none() => {
+        Some((z, None)) => {
             let kt = BOLTZMANN * temperature;
             let problem = EncounterProblem {
                 energy: &energy,
