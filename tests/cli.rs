@@ -414,7 +414,7 @@ fn a_run_on_a_wide_barrier_says_its_substeps_and_records_them() {
     assert!(window > pair["barrier_gap_m"].as_f64().unwrap() && window < 1e-6, "{pair}");
     assert!(summary["encounters"]["counts"]["substepped"].is_u64(), "{summary}");
     let header = std::fs::read_to_string(out.join("timeseries.csv")).unwrap().lines().next().unwrap().to_string();
-    assert!(header.ends_with(",substepped_pairs,substep_captures"), "{header}");
+    assert!(header.contains(",substepped_pairs,substep_captures,"), "{header}");
     let dlvo = flocdem().arg("dlvo").arg(&file).output().unwrap();
     assert!(String::from_utf8_lossy(&dlvo.stdout).contains(&format!("in {count} substeps per step")));
 }

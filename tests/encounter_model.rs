@@ -97,34 +97,47 @@ fn a_run_behind_a_barrier_says_so_at_start_and_in_summary_json_and_timeseries() 
 }
 
 #[test]
-fn a_run_whose_zone_holds_a_deep_secondary_minimum_says_it_is_not_modelled() {
+fn a_run_whose_zone_holds_a_deep_secondary_minimum_holds_pairs_there() {
     // 100 mM, -25 mV: an 18.7 kT secondary minimum at 3.6 nm beyond the 15 kT barrier, inside
-    // the zone's edge. 1 mM, -10 mV (0.9 kT at 48 nm) says nothing of it.
+    // the zone's edge, held as a state of its own: 200 cells at 2 % over 0.2 s pair there (about
+    // 40 entries expected from the radial problem), and the pairs held count as aggregates. 1 mM,
+    // -10 mV (0.9 kT at 48 nm) holds none.
     let dir = tempfile::tempdir().unwrap();
-    for (zeta, ionic, said) in [(-0.025, 0.1, true), (-0.010, 0.001, false)] {
+    for (zeta, ionic, held) in [(-0.025, 0.1, true), (-0.010, 0.001, false)] {
         let scene = dir.path().join("secondary.toml");
-        std::fs::write(&scene, scene_text(100, 0.005, zeta, ionic, 0.001, None, 5)).unwrap();
+        std::fs::write(&scene, scene_text(200, 0.02, zeta, ionic, 0.2, None, 5)).unwrap();
         let out = dir.path().join(format!("out{ionic}"));
         let run = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
-            .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--steps", "3"])
+            .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
             .output()
             .unwrap();
         assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
         let stderr = String::from_utf8_lossy(&run.stderr);
         let line = stderr.lines().find(|l| l.starts_with("encounters cells-cells: ")).expect("a start line on the barrier");
-        assert_eq!(line.contains("NOT MODELLED: a secondary minimum"), said, "{line}");
-        // The summary table at the end says it again.
+        assert_eq!(line.contains("is a state of its own"), held, "{line}");
+        assert!(!line.contains("NOT MODELLED"), "{line}");
         let stdout = String::from_utf8_lossy(&run.stdout);
-        let table = stdout.lines().find(|l| l.starts_with("NOT MODELLED "));
-        assert_eq!(table.is_some_and(|l| l.contains("cells-cells: secondary minimum")), said, "{stdout}");
+        let table = stdout.lines().find(|l| l.starts_with("secondary minimum "));
+        assert_eq!(table.is_some_and(|l| l.contains("cells-cells: 18.71 kT deep at 3.642 nm")), held, "{stdout}");
         let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-        let secondary = &summary["encounters"]["pairs"][0]["unmodelled_secondary_minimum"];
-        if said {
-            assert!(line.contains("18.71 kT deep at 3.642 nm"), "{line}");
+        let secondary = &summary["encounters"]["pairs"][0]["secondary_minimum"];
+        let counts = &summary["encounters"]["counts"];
+        let entered = counts["secondary_captures"].as_u64().unwrap();
+        let at_end = counts["secondary_held"].as_u64().unwrap();
+        if held {
             assert!((secondary["depth_kt"].as_f64().unwrap() - 18.71).abs() < 0.01, "{secondary}");
-            assert!(secondary["stability_ratio"].as_f64().unwrap() < 1.0 && secondary["mean_stay_s"].as_f64().unwrap() > 1e4, "{secondary}");
+            assert!(secondary["transfer_probability"].as_f64().unwrap() > 0.0, "{secondary}");
+            // Poisson about 40 entries: 15 is over 4 standard deviations below.
+            assert!(entered >= 15, "{counts}");
+            let left = counts["secondary_releases"].as_u64().unwrap() + counts["secondary_transfers"].as_u64().unwrap();
+            assert_eq!(at_end + left, entered, "{counts}");
+            // Each held pair joins two cells in one aggregate (a third may join a pair).
+            let aggregates = summary["final_metrics"]["n_aggregates"].as_u64().unwrap();
+            assert!(aggregates < 200 && aggregates as u64 + at_end >= 200, "{aggregates} aggregates, {at_end} pairs held");
         } else {
             assert!(secondary.is_null(), "{secondary}");
+            assert_eq!(entered, 0);
         }
+        assert!(summary["encounters"]["pairs"][0]["unmodelled_secondary_minimum"].is_null());
     }
 }

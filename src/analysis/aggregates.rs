@@ -132,6 +132,25 @@ pub fn component_labels(set: &ParticleSet, tolerance: f64) -> Result<Vec<usize>,
     Ok((0..set.len()).map(|i| lowest[sets.find(i)]).collect())
 }
 
+/// [`component_labels`] with the pairs `links` (particle indices) joined too: pairs held apart
+/// at a gap beyond the contact tolerance that belong to one aggregate (a run's pairs held in
+/// secondary minima). Labels as there, the lowest particle index of each component.
+pub fn linked_labels(set: &ParticleSet, tolerance: f64, links: &[(u32, u32)]) -> Result<Vec<usize>, Error> {
+    let mut sets = UnionFind::new(set.len());
+    for (i, label) in component_labels(set, tolerance)?.into_iter().enumerate() {
+        sets.union(i, label);
+    }
+    for &(i, j) in links {
+        sets.union(i as usize, j as usize);
+    }
+    let mut lowest = vec![usize::MAX; set.len()];
+    for i in 0..set.len() {
+        let root = sets.find(i);
+        lowest[root] = lowest[root].min(i);
+    }
+    Ok((0..set.len()).map(|i| lowest[sets.find(i)]).collect())
+}
+
 /// The aggregates of `set`, from its labels when it has them, else from contacts at
 /// `tolerance` (see [`find_contacts`]), unwrapped in periodic boxes. Ordered by label.
 pub fn find_aggregates(set: &ParticleSet, tolerance: f64) -> Result<Vec<Aggregate>, Error> {

@@ -83,7 +83,7 @@ use crate::theory::particle::ParticleProps;
 use crate::geom::{CellGrid, SimBox, UnionFind, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
-use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, SecondaryMinimum, capture_from_inside, judge, release_distance, unmodelled_secondary, zone_at};
+use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, SecondaryMinimum, capture_from_inside, fate_from_inside, judge, release_distance, unmodelled_secondary, zone_at};
 
 /// Most projected Gauss-Seidel sweeps over an island of bonds and guards per step (`sweep_islands`:
 /// constraints joined through shared particles). One sweep is exact for an isolated pair; a
@@ -220,11 +220,29 @@ pub struct EncounterCounts {
     /// Of those, steps that ended captured (a substep reached the bond gap).
     #[serde(default)]
     pub substep_captures: u64,
+    /// Pairs that entered a secondary minimum held as a state of its own (from outside its
+    /// zone's edge or found inside; `timestep::encounter`, "Secondary minima").
+    #[serde(default)]
+    pub secondary_captures: u64,
+    /// Sum of the probabilities drawn for those entries from outside the edge (approaches): their
+    /// expected number, the entry rate's measure.
+    #[serde(default)]
+    pub secondary_expected_captures: f64,
+    /// Pairs that left a secondary minimum through the zone's edge.
+    #[serde(default)]
+    pub secondary_releases: u64,
+    /// Pairs that crossed from a secondary minimum over the barrier into the primary minimum
+    /// (also counted in `captures`).
+    #[serde(default)]
+    pub secondary_transfers: u64,
+    /// Pairs held in secondary minima now (not a count since the previous row: the number at it).
+    #[serde(default)]
+    pub secondary_held: u64,
 }
 
 impl EncounterCounts {
     /// Names of [`Self::values`], for timeseries.csv: counts since the previous row.
-    pub const COLUMNS: [&'static str; 13] = [
+    pub const COLUMNS: [&'static str; 18] = [
         "unresolved_approaches",
         "encounter_captures",
         "encounter_escapes",
@@ -238,10 +256,15 @@ impl EncounterCounts {
         "encounter_inside_expected_captures",
         "substepped_pairs",
         "substep_captures",
+        "secondary_captures",
+        "secondary_expected_captures",
+        "secondary_releases",
+        "secondary_transfers",
+        "secondary_held_pairs",
     ];
 
     /// The counts as numbers, in [`Self::COLUMNS`] order.
-    pub fn values(&self) -> [f64; 13] {
+    pub fn values(&self) -> [f64; 18] {
         [
             self.approaches as f64,
             self.captures as f64,
@@ -256,6 +279,11 @@ impl EncounterCounts {
             self.inside_expected_captures,
             self.substepped as f64,
             self.substep_captures as f64,
+            self.secondary_captures as f64,
+            self.secondary_expected_captures,
+            self.secondary_releases as f64,
+            self.secondary_transfers as f64,
+            self.secondary_held as f64,
         ]
     }
 
@@ -276,11 +304,17 @@ impl EncounterCounts {
             self.inside_expected_captures.to_bits(),
             self.substepped,
             self.substep_captures,
+            self.secondary_captures,
+            self.secondary_expected_captures.to_bits(),
+            self.secondary_releases,
+            self.secondary_transfers,
+            self.secondary_held,
         ]
     }
 
     /// The counts of [`Self::to_words`]; words missing at the end (a checkpoint written before
-    /// the releases, the pairs found inside or the substeps were counted) are zero.
+    /// the releases, the pairs found inside, the substeps or the secondary minima were counted)
+    /// are zero.
     pub fn from_words(w: &[u64]) -> EncounterCounts {
         let at = |k: usize| w.get(k).copied().unwrap_or(0);
         EncounterCounts {
@@ -297,10 +331,15 @@ impl EncounterCounts {
             inside_expected_captures: f64::from_bits(at(10)),
             substepped: at(11),
             substep_captures: at(12),
+            secondary_captures: at(13),
+            secondary_expected_captures: f64::from_bits(at(14)),
+            secondary_releases: at(15),
+            secondary_transfers: at(16),
+            secondary_held: at(17),
         }
     }
 
-    /// What was counted since `earlier`.
+    /// What was counted since `earlier` (`secondary_held`: the number now).
     pub fn since(&self, earlier: &EncounterCounts) -> EncounterCounts {
         EncounterCounts {
             approaches: self.approaches - earlier.approaches,
@@ -316,6 +355,11 @@ impl EncounterCounts {
             inside_expected_captures: self.inside_expected_captures - earlier.inside_expected_captures,
             substepped: self.substepped - earlier.substepped,
             substep_captures: self.substep_captures - earlier.substep_captures,
+            secondary_captures: self.secondary_captures - earlier.secondary_captures,
+            secondary_expected_captures: self.secondary_expected_captures - earlier.secondary_expected_captures,
+            secondary_releases: self.secondary_releases - earlier.secondary_releases,
+            secondary_transfers: self.secondary_transfers - earlier.secondary_transfers,
+            secondary_held: self.secondary_held,
         }
     }
 }
@@ -403,6 +447,8 @@ pub struct SurfaceForces {
     /// index and the force on j (N) ([`flank_substeps`]).
     flank: Vec<(u32, Vec3)>,
     counts: EncounterCounts,
+    /// Pairs (smaller, larger index) held in a secondary minimum (`decide_held`).
+    held: rustc_hash::FxHashSet<(u32, u32)>,
     /// How the step treats each present species pair's barrier (at the species' largest radii).
     judgements: Vec<SpeciesJudgement>,
     /// Elastic-plastic rolling of the bonds, when the scene asks for it.
@@ -580,6 +626,7 @@ impl SurfaceForces {
             zone_watch: Vec::new(),
             flank: Vec::new(),
             counts: EncounterCounts::default(),
+            held: rustc_hash::FxHashSet::default(),
             judgements,
             rolling_bonds: None,
             walls: None,
@@ -595,6 +642,13 @@ impl SurfaceForces {
     /// The encounter model's counts so far, with the limiters'.
     pub fn encounter_counts(&self) -> EncounterCounts {
         self.counts
+    }
+
+    /// The pairs (i < j) held in secondary minima, in increasing order.
+    pub fn held_pairs(&self) -> Vec<(u32, u32)> {
+        let mut pairs: Vec<(u32, u32)> = self.held.iter().copied().collect();
+        pairs.sort_unstable();
+        pairs
     }
 
     /// Restores the counts of a checkpoint.
@@ -709,8 +763,9 @@ impl SurfaceForces {
 
     /// Drops the neighbour list: the next step builds it afresh. Called at every checkpoint by
     /// the run that writes it and by the run that resumes from it, so both build it from the same
-    /// positions at the same step: its order decides the order of the bond solve and of the
-    /// encounter model's draws.
+    /// positions at the same step. (Its order, which decides the order of the bond solve and of
+    /// the encounter model's draws, is that of the pairs' indices whenever it is built: a run
+    /// without the checkpoint takes the same steps too.)
     pub fn forget_neighbours(&mut self) {
         self.built_at.clear();
     }
@@ -857,7 +912,11 @@ impl SurfaceForces {
         // overlapping here, with the bonds, rather than by Rapier's contact solver afterwards:
         // Rapier knows no bonds, and its push-out would open them (a third particle pressing
         // on a bonded pair pulled bonds apart by nanometres per step).
-        let guard = self.solve_contact && (law.law.attraction.is_some() || self.owns_contacts) && h < law.bond_gap + noise;
+        // (Not a pair held in a secondary minimum: its hold keeps it nanometres apart.)
+        let guard = self.solve_contact
+            && (law.law.attraction.is_some() || self.owns_contacts)
+            && h < law.bond_gap + noise
+            && (self.held.is_empty() || !self.held.contains(&(i, j)));
         // Inside an encounter zone the profile is the encounter model's, not a force.
         if zone_edge.is_some_and(|edge| h < edge) {
             decision.action = PairAction::Force { guard, on_j: None, limited: Limited::No, substepped: false };
@@ -962,8 +1021,13 @@ impl SurfaceForces {
             let (pi, pj) = (&props[i], &props[j]);
             let law = laws[pair_index(pi.species as usize, pj.species as usize, n_species)].as_ref()?;
             let reach = pi.radius + pj.radius + law.cutoff_gap + skin;
-            (ctx.sim_box.minimum_image(&positions[i], &positions[j]).norm_squared() < reach * reach).then_some((i as u32, j as u32))
+            (ctx.sim_box.minimum_image(&positions[i], &positions[j]).norm_squared() < reach * reach).then_some((i.min(j) as u32, i.max(j) as u32))
         });
+        // In increasing (smaller, larger) index, whatever the cells at the build: the order of
+        // the pair loop, of the bond solve and of the encounter model's draws then does not depend
+        // on when the list was built, so a run resumed from a checkpoint (whose list is built
+        // afresh) takes the uninterrupted run's steps to the bit.
+        neighbours.par_sort_unstable();
         self.neighbour_bond_forces.clear();
         self.neighbour_bond_forces.extend(self.neighbours.iter().map(|p| last_forces.get(p).copied().unwrap_or(NO_BOND)));
         // A pair is listed once: the order by (smaller, larger) index is unique.
@@ -1164,6 +1228,14 @@ enum PairAction {
     Force { guard: bool, on_j: Option<Vec3>, limited: Limited, substepped: bool },
 }
 
+/// What [`SurfaceForces::decide_held`] did: per watched pair whether it was held (and so
+/// decided), and the pairs released and those that crossed into the primary minimum.
+struct HeldOutcome {
+    decided: Vec<bool>,
+    freed: Vec<(usize, usize)>,
+    transferred: Vec<(usize, usize)>,
+}
+
 /// The step's lists that [`SurfaceForces::apply_decisions`] fills in list order.
 struct AppliedLists {
     slot: Vec<u32>,
@@ -1202,6 +1274,9 @@ impl SurfaceForces {
     fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) {
         let released = self.release_bonds(rng);
         let watch = std::mem::take(&mut self.zone_watch);
+        // Pairs held in secondary minima first: each leaves, crosses into the primary minimum or
+        // stays held.
+        let held = self.decide_held(&watch, rng);
         // In reversible wells (bonds that hold at any load until released), particles already
         // joined by bonds (those held this step) are not captured by each other: the capture
         // would close a ring that their bonds, welded rigid, cannot bend to (a chain of five in a
@@ -1209,14 +1284,15 @@ impl SurfaceForces {
         // monomer limit"). Permanent bonds behind a barrier keep their ring closures: their
         // finite strength lets the solve yield. A particle whose bond is released this step is
         // not captured in the same step either: the release's distance and a capture's contact,
-        // with the welded bonds around them, asked for more than one solve could meet.
+        // with the welded bonds around them, asked for more than one solve could meet. The same
+        // holds for pairs held in secondary minima (held at any load until released).
         // Built at the first reversible-well pair of the step (barrier zones never need it),
         // with the captures decided before it.
         let mut linked: Option<(UnionFind, Vec<bool>)> = None;
-        let mut captured: Vec<(usize, usize)> = Vec::new();
-        for &(k, d, inside) in &watch {
-            if (self.slot[k as usize] as usize) < self.bonds.len() {
-                continue; // bonded this step: captured already
+        let mut captured: Vec<(usize, usize)> = held.transferred.clone();
+        for (w, &(k, d, inside)) in watch.iter().enumerate() {
+            if held.decided[w] || (self.slot[k as usize] as usize) < self.bonds.len() {
+                continue; // held in a secondary minimum, or bonded this step: decided already
             }
             let (i, j) = self.neighbours[k as usize];
             let (iu, ju) = (i as usize, j as usize);
@@ -1231,8 +1307,8 @@ impl SurfaceForces {
             // in the solve can drag a particle onto it. A bond forms inside the bond gap: only a
             // capture may make one.
             let beyond_barrier = contact + gaps.keep_clear;
-            let slot = (self.bonds.len() + self.guards.len()) as u32;
             let keep_clear = |shortest: f64, this: &mut Self| {
+                let slot = (this.bonds.len() + this.guards.len()) as u32;
                 let mut guard = Bond::new((i, j), (this.radii[iu], this.radii[ju]), d, 0.0, law.bond_gap, (shortest, f64::INFINITY));
                 guard.sticks = false; // no friction between surfaces apart
                 if this.slot[k as usize] == u32::MAX {
@@ -1244,7 +1320,7 @@ impl SurfaceForces {
             // treated as before: drawn at the crossing probability while its step ends inside, and
             // kept beyond its barrier, not pushed to the edge, which would fight the bonds.
             let joined = inside && {
-                let (sets, _) = linked.get_or_insert_with(|| self.bonded_sets(&released, &captured));
+                let (sets, _) = linked.get_or_insert_with(|| self.bonded_sets(&released, &held.freed, &captured));
                 sets.find(iu) == sets.find(ju)
             };
             let free_inside = inside && !joined;
@@ -1253,22 +1329,26 @@ impl SurfaceForces {
                 continue;
             }
             let Some(zone) = self.zone_of(&law, iu, ju) else { continue };
-            if zone.release_probability > 0.0 {
-                let (sets, busy) = linked.get_or_insert_with(|| self.bonded_sets(&released, &captured));
+            if zone.release_probability > 0.0 || zone.secondary.is_some() {
+                let (sets, busy) = linked.get_or_insert_with(|| self.bonded_sets(&released, &held.freed, &captured));
                 if busy[iu] || busy[ju] || sets.find(iu) == sets.find(ju) {
-                    keep_clear(contact + law.bond_gap * (1.0 + INSIDE_MARGIN), self);
+                    let shortest = if zone.secondary.is_some() { beyond_barrier } else { contact + law.bond_gap * (1.0 + INSIDE_MARGIN) };
+                    keep_clear(shortest, self);
                     continue;
                 }
             }
             // From outside, the crossing's probability; found inside and free (a random start, a
             // push by a third particle), the chance to be captured before leaving from where it
-            // is, decided once: if not captured it is put at the edge.
-            let p = if free_inside {
-                let start = d.norm() - contact;
-                let m = pair_motion(&law, (self.radii[iu], self.radii[ju]), (self.displacement_noise[iu], self.displacement_noise[ju]), self.encounter);
-                capture_from_inside(&law.law, &m, &zone, gaps.barrier, start).unwrap_or(zone.capture_probability)
-            } else {
-                zone.capture_probability
+            // is, decided once: if not captured it is put at the edge. With a secondary minimum
+            // held as a state, a crossing enters that minimum, and a pair found inside goes to
+            // either minimum by its splitting probabilities.
+            let motion_of = |this: &Self| pair_motion(&law, (this.radii[iu], this.radii[ju]), (this.displacement_noise[iu], this.displacement_noise[ju]), this.encounter);
+            let start = d.norm() - contact;
+            let (p, p_secondary) = match zone.secondary {
+                None if free_inside => (capture_from_inside(&law.law, &motion_of(self), &zone, gaps.barrier, start).unwrap_or(zone.capture_probability), 0.0),
+                None => (zone.capture_probability, 0.0),
+                Some(s) if free_inside => fate_from_inside(&law.law, &motion_of(self), &zone, gaps.barrier, start).map_or((0.0, s.capture_probability), |f| (f.primary, f.secondary)),
+                Some(s) => (0.0, s.capture_probability),
             };
             if inside {
                 self.counts.inside += 1;
@@ -1277,17 +1357,25 @@ impl SurfaceForces {
                 self.counts.approaches += 1;
                 self.counts.expected_captures += p;
             }
-            if rand::RngExt::random::<f64>(rng) < p {
+            if !inside {
+                self.counts.secondary_expected_captures += p_secondary;
+            }
+            let u = rand::RngExt::random::<f64>(rng);
+            if u < p {
                 self.counts.captures += 1;
                 self.counts.inside_captures += u64::from(inside);
                 match linked.as_mut() {
                     Some((sets, _)) => _ = sets.union(iu, ju),
                     None => captured.push((iu, ju)),
                 }
-                let mut capture = Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, f64::INFINITY, law.bond_gap, (contact, contact + 0.5 * law.bond_gap));
-                capture.sticks = false;
-                self.slot[k as usize] = slot;
-                self.guards.push(capture);
+                self.constrain(k, d, (contact, contact + 0.5 * law.bond_gap));
+            } else if let Some(s) = zone.secondary.filter(|_| u < p + p_secondary) {
+                self.counts.secondary_captures += 1;
+                if let Some((sets, _)) = linked.as_mut() {
+                    sets.union(iu, ju);
+                }
+                self.held.insert((i.min(j), i.max(j)));
+                self.constrain(k, d, (contact + s.hold_gaps_m.0, contact + s.hold_gaps_m.1));
             } else if free_inside {
                 keep_clear(contact + edge, self);
             } else if joined {
@@ -1298,12 +1386,77 @@ impl SurfaceForces {
                 keep_clear(2.0 * (contact + edge) - end, self);
             }
         }
+        self.counts.secondary_held = self.held.len() as u64;
         self.zone_watch = watch;
     }
 
-    /// The particles joined by this step's bonds (less the `released` ones) and by the
-    /// `captured` pairs, and those in a released bond (`decide_encounters`).
-    fn bonded_sets(&self, released: &[usize], captured: &[(usize, usize)]) -> (UnionFind, Vec<bool>) {
+    /// A constraint of listed pair `k` (start offset `d`) that sets its end distance within
+    /// `lengths` at any load and without friction: a capture, a pair held in a secondary minimum
+    /// or one released from it. It takes the pair's slot. Its solve's tolerance is a fraction of
+    /// the gap it sets (of the bond gap for a capture): a hold in a secondary minimum at 15 nm
+    /// need not be met to the 19 fm of a 0.19 nm bond gap.
+    fn constrain(&mut self, k: u32, d: Vec3, lengths: (f64, f64)) {
+        let (i, j) = self.neighbours[k as usize];
+        let (iu, ju) = (i as usize, j as usize);
+        let bond_gap = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)].map_or(CONTACT_SEPARATION, |l| l.bond_gap);
+        let scale = bond_gap.max(lengths.0 - self.radii[iu] - self.radii[ju]);
+        let mut c = Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, f64::INFINITY, scale, lengths);
+        c.sticks = false;
+        self.slot[k as usize] = (self.bonds.len() + self.guards.len()) as u32;
+        self.guards.push(c);
+    }
+
+    /// The pairs held in secondary minima, among the watched `watch`: each leaves through its
+    /// zone's edge with the release probability (put beyond it at a distance drawn by
+    /// [`release_distance`], as a reversible well's bond is), crosses the barrier into the
+    /// primary minimum with the transfer probability (landed at half its bond gap, as a capture
+    /// is), or stays held within the well's width (`timestep::encounter`, "Secondary minima"). A
+    /// held pair no longer watched (its zone gone, or pushed out by the solve) is no longer held.
+    fn decide_held(&mut self, watch: &[(u32, Vec3, bool)], rng: &mut dyn rand::Rng) -> HeldOutcome {
+        let mut out = HeldOutcome { decided: vec![false; watch.len()], freed: Vec::new(), transferred: Vec::new() };
+        if self.held.is_empty() {
+            return out;
+        }
+        let mut still = rustc_hash::FxHashSet::default();
+        for (w, &(k, d, _)) in watch.iter().enumerate() {
+            let (i, j) = self.neighbours[k as usize];
+            let key = (i.min(j), i.max(j));
+            if !self.held.contains(&key) {
+                continue;
+            }
+            let (iu, ju) = (i as usize, j as usize);
+            let Some(law) = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)] else {
+                continue;
+            };
+            let Some((zone, s)) = self.zone_of(&law, iu, ju).and_then(|z| z.secondary.map(|s| (z, s))) else { continue };
+            out.decided[w] = true;
+            let contact = self.radii[iu] + self.radii[ju];
+            let u = rand::RngExt::random::<f64>(rng);
+            let lengths = if u < s.release_probability {
+                self.counts.secondary_releases += 1;
+                out.freed.push((iu, ju));
+                let sigma = self.displacement_noise[iu].hypot(self.displacement_noise[ju]);
+                let length = release_distance(contact + zone.edge_gap_m, sigma, self.encounter.planar, rng);
+                (length, length)
+            } else if u < s.release_probability + s.transfer_probability {
+                self.counts.secondary_transfers += 1;
+                self.counts.captures += 1;
+                out.transferred.push((iu, ju));
+                (contact, contact + 0.5 * law.bond_gap)
+            } else {
+                still.insert(key);
+                (contact + s.hold_gaps_m.0, contact + s.hold_gaps_m.1)
+            };
+            self.constrain(k, d, lengths);
+        }
+        self.held = still;
+        out
+    }
+
+    /// The particles joined by this step's bonds (less the `released` ones), by the pairs held
+    /// in secondary minima and by the `captured` pairs, and those in a released bond or a pair
+    /// `freed` from a secondary minimum (`decide_encounters`).
+    fn bonded_sets(&self, released: &[usize], freed: &[(usize, usize)], captured: &[(usize, usize)]) -> (UnionFind, Vec<bool>) {
         let mut sets = UnionFind::new(self.radii.len());
         let mut busy = vec![false; self.radii.len()];
         for (b, bond) in self.bonds.iter().enumerate() {
@@ -1312,6 +1465,12 @@ impl SurfaceForces {
             } else {
                 sets.union(bond.i as usize, bond.j as usize);
             }
+        }
+        for &(i, j) in freed {
+            (busy[i], busy[j]) = (true, true);
+        }
+        for &(i, j) in &self.held {
+            sets.union(i as usize, j as usize);
         }
         for &(i, j) in captured {
             sets.union(i, j);
@@ -1449,21 +1608,29 @@ impl HasPairHistory for SurfaceForces {
             None => vec![f],
         };
         let mut records: Vec<(u32, u32, Vec<f64>)> = self.bond_forces_by_pair().into_iter().map(|((i, j), f)| (i, j, record(i, j, f))).collect();
+        // Pairs held in secondary minima, marked by their value (no bond force is negative).
+        records.extend(self.held.iter().map(|&(i, j)| (i, j, vec![HELD_RECORD; self.history_width()])));
         records.sort_by_key(|r| (r.0, r.1));
         PairHistory { name: self.history_name().to_string(), width: self.history_width(), records }
     }
 
     fn set_pair_history(&mut self, history: &PairHistory) {
-        self.restored_bond_forces = Some(history.records.iter().map(|(i, j, f)| ((*i, *j), f[0])).collect());
+        let (held, bonds): (Vec<_>, Vec<_>) = history.records.iter().partition(|(_, _, v)| v[0] == HELD_RECORD);
+        self.held = held.iter().map(|(i, j, _)| (*i.min(j), *i.max(j))).collect();
+        // Keyed as the list orders its pairs (a checkpoint written before it did may hold either).
+        self.restored_bond_forces = Some(bonds.iter().map(|(i, j, f)| ((*i.min(j), *i.max(j)), f[0])).collect());
         self.forget_neighbours();
         if let Some(r) = &mut self.rolling_bonds {
-            r.angles = history.records.iter().filter(|(_, _, v)| v.len() == 4).map(|(i, j, v)| ((*i, *j), Vec3::new(v[1], v[2], v[3]))).collect();
+            r.angles = bonds.iter().filter(|(_, _, v)| v.len() == 4).map(|(i, j, v)| ((*i, *j), Vec3::new(v[1], v[2], v[3]))).collect();
         }
     }
 }
 
 /// Name of the surface forces' [`PairHistory`].
 pub const BOND_HISTORY: &str = "surface_forces.bonds";
+
+/// The value of a [`PairHistory`] record of a pair held in a secondary minimum.
+const HELD_RECORD: f64 = -2.0;
 
 /// Projected Gauss-Seidel sweeps over one island's constraints (`members`: indices into the
 /// bonds, then the guards, then the wall guards), each correcting its normal force and, on a sticking bond with

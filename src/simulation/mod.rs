@@ -20,6 +20,7 @@
 //! Length: over 500 lines because the recorder (the streamed files and what a checkpoint keeps of
 //! them) still lives beside the loop; it is the next part to move into a file of its own.
 
+use crate::analysis::aggregates::linked_labels;
 use crate::analysis::population::{
     Labelled, ParticleSurfaces, Population, PopulationSettings, PopulationTotals, SectionSpec, analyse, label_particles,
 };
@@ -188,6 +189,10 @@ pub struct EncounterJudgement {
     /// (the start line says so, "NOT MODELLED"): depth (k_B T), gap (m), the stability ratio of
     /// reaching it (3D) and a pair's mean stay in it (s).
     pub unmodelled_secondary_minimum: Option<encounter::SecondaryMinimum>,
+    /// A secondary minimum inside the edge that the encounter model holds pairs in, as a state of
+    /// its own (`timestep::encounter`, "Secondary minima"): depth, gap, and its per-crossing
+    /// entry and per-step release and transfer probabilities.
+    pub secondary_minimum: Option<encounter::SecondaryZone>,
 }
 
 /// What the encounter model judged and counted (summary.json `encounters`).
@@ -228,6 +233,7 @@ pub fn encounter_judgements(scene: &ResolvedScene, world: &World) -> Vec<Encount
                 substeps_per_step: j.substeps.map(|s| s.count),
                 substep_window_gap_m: j.substeps.map(|s| s.window_gap),
                 unmodelled_secondary_minimum: j.secondary,
+                secondary_minimum: zone.and_then(|z| z.secondary),
             }
         })
         .collect()
@@ -322,6 +328,24 @@ impl RunSummary {
                     s.depth_kt,
                     1e9 * s.gap_m,
                     s.mean_stay_s
+                ),
+            ));
+        }
+        for pair in &self.encounters.pairs {
+            let Some(s) = &pair.secondary_minimum else { continue };
+            let c = &self.encounters.counts;
+            rows.push((
+                "secondary minimum",
+                format!(
+                    "{}-{}: {:.2} kT deep at {:.3} nm; {} pairs entered, {} left, {} crossed into the primary minimum, {} held at the end",
+                    pair.species_i,
+                    pair.species_j,
+                    s.depth_kt,
+                    1e9 * s.gap_m,
+                    c.secondary_captures,
+                    c.secondary_releases,
+                    c.secondary_transfers,
+                    c.secondary_held
                 ),
             ));
         }
@@ -550,7 +574,14 @@ impl Recorder {
 
     /// Records the world's state: a snapshot when `output`, an analysis when `analysis`.
     fn record(&mut self, world: &World, output: bool, analysis: bool) -> Result<()> {
-        let snapshot = world.snapshot();
+        let mut snapshot = world.snapshot();
+        // Pairs held in secondary minima are a few nanometres apart, beyond the contact
+        // tolerance: they belong to one aggregate all the same.
+        let held = world.held_pairs();
+        if !held.is_empty() && snapshot.particles.labels.is_none() {
+            let labels = linked_labels(&snapshot.particles, self.settings.contact_tolerance, &held)?;
+            snapshot.particles.labels = Some(labels.into_iter().map(|l| l as u64).collect());
+        }
         let set = &snapshot.particles;
         let labelled = label_particles(set, self.settings.contact_tolerance)?;
         let mut cells: Vec<Option<f64>> = timeseries_record(&snapshot, world).iter().map(|&v| Some(v)).collect();

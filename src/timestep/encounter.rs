@@ -60,6 +60,25 @@
 //! to the edge, p_off / dt = 4 pi D / (Z_b I_in). Below [`MIN_RELEASE_PROBABILITY`] a bond is
 //! permanent (a deep primary minimum).
 //!
+//! **Secondary minima.** Beyond a barrier the profile may fall again, to a secondary minimum of
+//! depth U_s at h_s inside the edge (at 100 mM, -25 mV and 0.5 um cells, 18.7 k_B T at 3.6 nm
+//! behind a 15 k_B T barrier). Pairs reach it about as fast as uncharged ones reach contact and stay
+//! there (hours at 100 mM): the steady primary rate k_fast / W holds only once it is filled, and a
+//! zone that captured at that rate and reflected every other pair would show such a suspension
+//! stable where its particles pair in secondary minima. So a zone whose primary bond is permanent
+//! and which holds a secondary minimum at least [`SECONDARY_REPORT_KT`] deep keeps it as a state of
+//! its own ([`SecondaryZone`]), a reversible well between the barrier's top h_b and the edge: a pair
+//! crossing the edge enters it with the probability of the Robin rate of the well's resistance
+//! integral_{h_s}^{h_o} exp(U)/r^2 dr (capped at 1, as for a barrier-free well), is held within
+//! the well's width at 1 k_B T about h_s (a constraint without friction: the surfaces are
+//! nanometres apart), leaves through the edge with
+//! p_off = P exp(-U_o) M / Z_s, Z_s = integral_{h_b}^{h_o} 4 pi r^2 exp(-U) dh, and crosses the
+//! barrier into the primary minimum at Kramers' rate from a filled well, 4 pi D / (Z_s I_p),
+//! I_p = integral_{h_a}^{h_s} exp(U)/r^2 dr (planar: 2 pi D, 2 pi r, 1/r). In steady state the
+//! primary flux is then 4 pi D / I_p per unit bulk density less the well's small share of the
+//! resistance, Fuchs' rate of the whole profile; from a random start the well fills first, as in the
+//! radial problem solved in time.
+//!
 //! **Found inside.** A pair found inside the edge without having crossed it (a random start, a
 //! push by a third particle) is decided once, captured with the splitting probability of its
 //! gap ([`capture_from_inside`]), else put at the edge.
@@ -181,6 +200,57 @@ pub struct EncounterZone {
     /// capture gap), the denominator of [`capture_from_inside`].
     #[serde(skip)]
     pub ln_resistance: f64,
+    /// The secondary minimum the model holds pairs in, when the zone has one (module doc,
+    /// "Secondary minima").
+    pub secondary: Option<SecondaryZone>,
+}
+
+/// A secondary minimum beyond the barrier and inside the zone's edge, held as a state of its own
+/// (module doc, "Secondary minima"): a pair crossing the edge enters it with
+/// `capture_probability`, and a pair in it leaves through the edge with `release_probability`
+/// per step or crosses the barrier into the primary minimum with `transfer_probability`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SecondaryZone {
+    /// Depth at its bottom (k_B T, positive).
+    pub depth_kt: f64,
+    /// Gap h_s of its bottom (m).
+    pub gap_m: f64,
+    /// The gaps (m) within which a pair in it is held: where the energy is within 1 k_B T of the
+    /// bottom (the well's thermal width), so that a held pair moves within the well rather than
+    /// being held at one length.
+    pub hold_gaps_m: (f64, f64),
+    /// Probability per crossing of the edge that a pair enters it.
+    pub capture_probability: f64,
+    /// ln of its Boltzmann weight Z_s from the barrier's top to the edge (ln m^3; planar ln m^2).
+    pub ln_weight: f64,
+    /// Probability per step that a pair in it leaves through the edge (detailed balance).
+    pub release_probability: f64,
+    /// Probability per step that a pair in it crosses the barrier into the primary minimum
+    /// (Kramers: dt 4 pi D / (Z_s I_p), I_p = integral_{h_a}^{h_s} exp(U)/r^2 dh; planar 2 pi D,
+    /// exp(U)/r).
+    pub transfer_probability: f64,
+    /// ln of I_p, the resistance from the capture gap to h_s.
+    #[serde(skip)]
+    pub ln_resistance_in: f64,
+    /// ln of the resistance from h_s to the edge.
+    #[serde(skip)]
+    pub ln_resistance_out: f64,
+}
+
+impl SecondaryZone {
+    /// Mean time (s) a pair stays in it, at step `dt`, before it leaves or crosses over.
+    pub fn mean_residence_s(&self, dt: f64) -> f64 {
+        dt / (self.release_probability + self.transfer_probability)
+    }
+}
+
+/// Where a free pair found inside a zone with a secondary minimum goes
+/// ([`fate_from_inside`]): the probabilities of the primary and of the secondary minimum
+/// (the rest is put at the edge).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InsideFate {
+    pub primary: f64,
+    pub secondary: f64,
 }
 
 /// A secondary minimum beyond the barrier and inside the zone's edge. The zone captures into the
@@ -449,6 +519,9 @@ pub fn judge(law: &DlvoPair, m: &PairMotion, model: bool) -> Encounter {
 /// pair at the start, kept beside the judgement, not in the zone the step copies.
 pub fn unmodelled_secondary(law: &DlvoPair, m: &PairMotion, e: &Encounter) -> Option<SecondaryMinimum> {
     let Encounter::Zone(b, zone) = e else { return None };
+    if zone.secondary.is_some() {
+        return None; // held as a state of its own
+    }
     let far = m.cutoff_gap.max(2.0 * b.gap_m);
     let bottom = profile_features(law, m.ri, m.rj, m.temperature, CONTACT_SEPARATION.min(m.capture_gap), far).secondary_minimum?;
     if bottom.gap_m >= zone.edge_gap_m || -bottom.energy_kt < SECONDARY_REPORT_KT {
@@ -527,13 +600,18 @@ fn well(law: &DlvoPair, m: &PairMotion) -> Option<Encounter> {
     (zone.release_probability > 0.0).then_some(Encounter::Well(Well { depth_kt: -bottom.energy_kt, gap_m: bottom.gap_m }, zone))
 }
 
-/// ln of the zone's Boltzmann weight Z_b from contact (gap 0) to `edge` (module doc).
-fn ln_bound_weight(law: &DlvoPair, m: &PairMotion, edge: f64) -> Result<f64, String> {
+/// ln of the Boltzmann weight integral_{from}^{edge} g exp(-U) dh, g = 4 pi r^2 (planar 2 pi r):
+/// the zone's Z_b from contact (`from` 0), a secondary minimum's Z_s from the barrier's top.
+fn ln_weight_between(law: &DlvoPair, m: &PairMotion, from: f64, edge: f64) -> Result<f64, String> {
     let sum = m.ri + m.rj;
-    let mut points = vec![0.0, CONTACT_SEPARATION.min(edge), m.capture_gap.min(edge)];
+    let mut points = vec![from, CONTACT_SEPARATION.min(edge), m.capture_gap.min(edge)];
     for k in 0..=40 {
         points.push(m.capture_gap.min(edge) * (edge / m.capture_gap.min(edge)).powf(k as f64 / 40.0));
+        if from > 0.0 {
+            points.push(from * (edge / from).powf(k as f64 / 40.0));
+        }
     }
+    points.retain(|&h| h >= from && h <= edge);
     points.sort_by(f64::total_cmp);
     points.dedup();
     let shift = points.iter().map(|&h| -energy_kt(law, m, h)).fold(f64::NEG_INFINITY, f64::max);
@@ -563,11 +641,44 @@ fn cutoff_truncation(law: &DlvoPair, m: &PairMotion, edge: f64) -> Result<(f64, 
 
 /// The zone of `law` for `m` with its edge at `edge` (m), the barrier top at `barrier_gap` (the
 /// capture gap for a barrier-free well): the edge energy, Robin rate, capture probability (at
-/// most 1), Boltzmann weight and release probability. `None` if a quadrature fails.
+/// most 1), Boltzmann weight and release probability, and the secondary minimum it holds pairs
+/// in ([`secondary_zone`]) when its primary bond is permanent. `None` if a quadrature fails.
 pub fn zone_at(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> Option<EncounterZone> {
     // An edge at the capture gap has no inside to resist: every crossing is captured.
     let ln_i = if edge > m.capture_gap { ln_resistance(law, m, barrier_gap, edge).ok()? } else { f64::NEG_INFINITY };
-    let ln_z = ln_bound_weight(law, m, edge).ok()?;
+    let ln_z = ln_weight_between(law, m, 0.0, edge).ok()?;
+    let rates = edge_rates(law, m, ln_i, ln_z, edge)?;
+    let mut zone = EncounterZone {
+        edge_gap_m: edge,
+        capture_gap_m: m.capture_gap,
+        edge_energy_kt: rates.edge_energy_kt,
+        surface_rate_m_per_s: rates.surface_rate,
+        capture_probability: rates.capture,
+        ln_bound_weight: ln_z,
+        release_probability: rates.release,
+        ln_resistance: ln_i,
+        secondary: None,
+    };
+    if barrier_gap > m.capture_gap && zone.release_probability == 0.0 {
+        zone.secondary = secondary_zone(law, m, barrier_gap, edge);
+    }
+    Some(zone)
+}
+
+/// What an edge at `edge` (m) with inside resistance `ln_i` (ln I_in) and Boltzmann weight
+/// `ln_z` (ln Z) does at the step (module doc).
+struct EdgeRates {
+    /// U(h_o) as the step applies it (k_B T).
+    edge_energy_kt: f64,
+    /// Robin rate per unit edge area (m/s).
+    surface_rate: f64,
+    /// Capture probability per crossing (at most 1).
+    capture: f64,
+    /// Release probability per step (0 below [`MIN_RELEASE_PROBABILITY`]).
+    release: f64,
+}
+
+fn edge_rates(law: &DlvoPair, m: &PairMotion, ln_i: f64, ln_z: f64, edge: f64) -> Option<EdgeRates> {
     let r_o = m.ri + m.rj + edge;
     // The outside as the step applies it: U - U(h_cut) within the cutoff gap (module doc).
     let (u_cut, delta) = cutoff_truncation(law, m, edge).ok()?;
@@ -588,16 +699,67 @@ pub fn zone_at(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> O
     // p_off = P exp(-U_o) M / Z_b, in logs (Z_b may pass f64's range).
     let ln_release = capture.ln() - u_o + leak(r_o, m.rms_step(), m.planar).ln() - ln_z;
     let release = ln_release.exp().min(1.0);
-    Some(EncounterZone {
-        edge_gap_m: edge,
-        capture_gap_m: m.capture_gap,
+    Some(EdgeRates {
         edge_energy_kt: u_o,
-        surface_rate_m_per_s: surface_rate,
-        capture_probability: capture,
-        ln_bound_weight: ln_z,
-        release_probability: if release >= MIN_RELEASE_PROBABILITY { release } else { 0.0 },
-        ln_resistance: ln_i,
+        surface_rate,
+        capture,
+        release: if release >= MIN_RELEASE_PROBABILITY { release } else { 0.0 },
     })
+}
+
+/// The secondary minimum of `law` for `m` between the barrier's top at `barrier_gap` and the
+/// zone's edge at `edge`, held as a state of its own (module doc, "Secondary minima"), if one at
+/// least [`SECONDARY_REPORT_KT`] deep lies there. `None` if a quadrature fails.
+pub fn secondary_zone(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> Option<SecondaryZone> {
+    let far = m.cutoff_gap.max(2.0 * barrier_gap);
+    let bottom = profile_features(law, m.ri, m.rj, m.temperature, CONTACT_SEPARATION.min(m.capture_gap), far).secondary_minimum?;
+    if bottom.gap_m <= barrier_gap || bottom.gap_m >= edge || -bottom.energy_kt < SECONDARY_REPORT_KT {
+        return None;
+    }
+    let h_s = bottom.gap_m;
+    let ln_in = ln_resistance_from(law, m, barrier_gap, m.capture_gap, h_s).ok()?;
+    let ln_out = ln_resistance_from(law, m, h_s, h_s, edge).ok()?;
+    let ln_z = ln_weight_between(law, m, barrier_gap, edge).ok()?;
+    let rates = edge_rates(law, m, ln_out, ln_z, edge)?;
+    // The well's thermal width, found by bisection on each side (`gap_at_level` keeps the gap
+    // on the side where the energy is at least the level: here the outside of the well).
+    let level = bottom.energy_kt + 1.0;
+    let inner = if energy_kt(law, m, barrier_gap) > level { gap_at_level(law, m, level, barrier_gap, h_s) } else { barrier_gap };
+    let outer = if energy_kt(law, m, edge) > level { gap_at_level(law, m, level, edge, h_s) } else { edge };
+    let flux = if m.planar { 2.0 * PI } else { 4.0 * PI } * m.diffusivity * m.dt;
+    let transfer = (flux.ln() - ln_z - ln_in).exp().min(1.0);
+    Some(SecondaryZone {
+        depth_kt: -bottom.energy_kt,
+        gap_m: h_s,
+        hold_gaps_m: (inner, outer),
+        capture_probability: rates.capture,
+        ln_weight: ln_z,
+        release_probability: rates.release,
+        transfer_probability: if transfer >= MIN_RELEASE_PROBABILITY { transfer } else { 0.0 },
+        ln_resistance_in: ln_in,
+        ln_resistance_out: ln_out,
+    })
+}
+
+/// Where a free pair found inside `zone` at gap `h` goes when the zone holds a secondary minimum
+/// (`None` without one: [`capture_from_inside`] decides): inside the minimum's bottom, into the
+/// primary minimum with the splitting probability integral_h^{h_s} exp(U)/r^2 dh / I_p, else into
+/// the secondary; beyond it, into the secondary with integral_h^{h_o} / integral_{h_s}^{h_o},
+/// else to the edge. `None` also if a quadrature fails.
+pub fn fate_from_inside(law: &DlvoPair, m: &PairMotion, zone: &EncounterZone, barrier_gap: f64, h: f64) -> Option<InsideFate> {
+    let s = zone.secondary?;
+    if h <= m.capture_gap {
+        return Some(InsideFate { primary: 1.0, secondary: 0.0 });
+    }
+    if h >= zone.edge_gap_m {
+        return Some(InsideFate { primary: 0.0, secondary: 0.0 });
+    }
+    if h < s.gap_m {
+        let primary = (ln_resistance_from(law, m, barrier_gap, h, s.gap_m).ok()? - s.ln_resistance_in).exp().clamp(0.0, 1.0);
+        return Some(InsideFate { primary, secondary: 1.0 - primary });
+    }
+    let secondary = (ln_resistance_from(law, m, h, h, zone.edge_gap_m).ok()? - s.ln_resistance_out).exp().clamp(0.0, 1.0);
+    Some(InsideFate { primary: 0.0, secondary })
 }
 
 /// The mean volume (m^3; planar m^2) that one step of rms `sigma` per axis carries out of a
@@ -690,6 +852,11 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<
             "{}: not resolved ({step}), but too weak for the encounter model (capture probability {p:.3} per crossing above {MAX_CAPTURE_PROBABILITY}): explicit step{sub}",
             b(x)
         ),
+        Encounter::Zone(x, z) if z.secondary.is_some() => format!(
+            "{}: not resolved ({step}){}",
+            b(x),
+            z.secondary.as_ref().map_or(String::new(), |s| held_words(s, z, m.dt))
+        ),
         Encounter::Zone(x, z) => format!(
             "{}: not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing (Robin rate {:.3e} m/s from the radial problem) and reflects it otherwise{}{}",
             b(x),
@@ -718,6 +885,23 @@ fn secondary_words(s: &SecondaryMinimum) -> String {
         s.depth_kt,
         1e9 * s.gap_m,
         s.mean_stay_s
+    )
+}
+
+/// What a zone does with the secondary minimum it holds pairs in, in words.
+fn held_words(s: &SecondaryZone, z: &EncounterZone, dt: f64) -> String {
+    format!(
+        "; a secondary minimum {:.2} kT deep at {:.3} nm lies inside the {:.3} nm edge and is a state of its own: the encounter model holds a pair reaching the edge there (between {:.3} and {:.3} nm, its width at 1 kT) with probability {:.3e} per crossing (reflects it otherwise), releases it with probability {:.3e} per step (detailed balance with Z_s {:.3e}) and passes it over the barrier into the primary minimum with probability {:.3e} per step (Kramers); mean stay {:.3e} s",
+        s.depth_kt,
+        1e9 * s.gap_m,
+        1e9 * z.edge_gap_m,
+        1e9 * s.hold_gaps_m.0,
+        1e9 * s.hold_gaps_m.1,
+        s.capture_probability,
+        s.release_probability,
+        s.ln_weight.exp(),
+        s.transfer_probability,
+        s.mean_residence_s(dt)
     )
 }
 
@@ -802,9 +986,13 @@ mod tests {
         // secondary minimum about 19 kT deep at 3.6 nm, inside the zone's ~107 nm edge. Pairs
         // reach it about as fast as uncharged ones reach contact, and a pair in it stays for
         // days; the model holds none there, and says so.
+        // (The zone holds it as a state of its own; the report is of a zone that would not.)
         let (l, m) = (law(-0.025, 0.1), motion(1.019e-4));
-        let e = encounter(&l, &m);
-        let Encounter::Zone(b, z) = e else { panic!("{e:?}") };
+        let mut e = encounter(&l, &m);
+        let Encounter::Zone(b, z) = &mut e else { panic!("{e:?}") };
+        assert!(unmodelled_secondary(&l, &m, &Encounter::Zone(*b, *z)).is_none(), "held, so not reported");
+        z.secondary = None;
+        let (b, z) = (*b, *z);
         let s = unmodelled_secondary(&l, &m, &e).expect("a deep secondary minimum inside the edge");
         assert!(s.gap_m > b.gap_m && s.gap_m < z.edge_gap_m && s.depth_kt > 10.0, "{s:?}");
         let sum = m.ri + m.rj;
@@ -835,6 +1023,62 @@ mod tests {
         let e = encounter(&shallow, &m);
         assert!(matches!(e, Encounter::Zone(..)), "{e:?}");
         assert_eq!(unmodelled_secondary(&shallow, &m, &e), None);
+    }
+
+    #[test]
+    fn a_held_secondary_minimum_passes_pairs_into_the_primary_at_the_steady_fuchs_rate() {
+        // 100 mM, -25 mV: the 18.7 kT secondary minimum at 3.6 nm is a state of its own. Filled
+        // (Z_s per unit bulk density), it feeds the primary minimum at Z_s p_t / dt, which must be
+        // the steady rate 4 pi D / I_p: against I_p by the adaptive quadrature here, and against
+        // k_fast / W of theory::dlvo's Fuchs quadrature of the whole profile (the well's own share
+        // of the resistance, from h_s out, is below 1e-3 of it).
+        let (l, m) = (law(-0.025, 0.1), motion(1.019e-4));
+        let e = encounter(&l, &m);
+        let Encounter::Zone(b, z) = e else { panic!("{e:?}") };
+        let s = z.secondary.expect("held as a state");
+        assert!(s.gap_m > b.gap_m && s.gap_m < z.edge_gap_m && (s.depth_kt - 18.7).abs() < 0.1, "{s:?}");
+        let (lo, hi) = s.hold_gaps_m;
+        assert!(b.gap_m < lo && lo < s.gap_m && s.gap_m < hi && hi < z.edge_gap_m, "{s:?}");
+        for h in [lo, hi] {
+            let above = l.energy(h, m.ri, m.rj) / (BOLTZMANN * T) + s.depth_kt;
+            assert!((above - 1.0).abs() < 1e-6, "1 kT above the bottom at {h}: {above}");
+        }
+        let sum = m.ri + m.rj;
+        let u = |h: f64| l.energy(h, m.ri, m.rj) / (BOLTZMANN * T);
+        let breaks = |a: f64, c: f64| -> Vec<f64> { (0..=60).map(|k| a * (c / a).powf(k as f64 / 60.0)).collect() };
+        let shift = b.height_kt;
+        let mut inner = |h: f64| (u(h) - shift).exp() / (sum + h).powi(2);
+        let mut points = breaks(m.capture_gap, s.gap_m);
+        points.push(b.gap_m);
+        points.sort_by(f64::total_cmp);
+        let i_p = quadrature::integrate(&mut inner, &points, 0.0, 1e-10, 50_000).unwrap().value * shift.exp();
+        let mut well = |h: f64| 4.0 * PI * (sum + h).powi(2) * (-(u(h) + s.depth_kt)).exp();
+        let z_s = quadrature::integrate(&mut well, &breaks(b.gap_m, z.edge_gap_m), 0.0, 1e-10, 50_000).unwrap().value * s.depth_kt.exp();
+        assert!((s.ln_weight.exp() / z_s - 1.0).abs() < 1e-4, "Z_s {} against {z_s}", s.ln_weight.exp());
+        let fed = z_s * s.transfer_probability / m.dt;
+        let steady = 4.0 * PI * m.diffusivity / i_p;
+        assert!((fed / steady - 1.0).abs() < 1e-4, "{fed} against {steady}");
+        let energy = |h: f64| l.energy(h, m.ri, m.rj);
+        let w = fuchs_stability_ratio(&energy, sum, T, &[b.gap_m], 1e-10).unwrap().w;
+        let k_fuchs = 4.0 * PI * m.diffusivity * sum / w;
+        assert!((fed / k_fuchs - 1.0).abs() < 2e-3, "{fed} against k_fast/W {k_fuchs}");
+        // Entry and release: a pair crossing the edge mostly enters (W about 0.9 to reach it),
+        // and leaves after hours, not within a run.
+        assert!(s.capture_probability > 0.1 && s.capture_probability <= 1.0, "{s:?}");
+        assert!(s.mean_residence_s(m.dt) > 3600.0, "{s:?}");
+        assert!(describe(&e, &m, None, None, None).contains("is a state of its own"));
+        // Found inside: at the bottom it is in the well; just inside the barrier's top it mostly
+        // falls into the primary minimum; at the edge it is outside.
+        let fate = |h: f64| fate_from_inside(&l, &m, &z, b.gap_m, h).unwrap();
+        assert_eq!(fate(s.gap_m), InsideFate { primary: 0.0, secondary: 1.0 });
+        let near_top = fate(0.5 * (m.capture_gap + b.gap_m));
+        assert!(near_top.primary > 0.5 && (near_top.primary + near_top.secondary - 1.0).abs() < 1e-12, "{near_top:?}");
+        assert_eq!(fate(z.edge_gap_m), InsideFate { primary: 0.0, secondary: 0.0 });
+        let mid = fate(0.5 * (s.gap_m + z.edge_gap_m));
+        assert!(mid.primary == 0.0 && mid.secondary > 0.0 && mid.secondary < 1.0, "{mid:?}");
+        // A shallow one (1 mM, -10 mV: under 1 kT at 48 nm) is not held.
+        let e = encounter(&law(-0.010, 1e-3), &m);
+        assert!(e.zone().is_some_and(|z| z.secondary.is_none()), "{e:?}");
     }
 
     fn motion(dt: f64) -> PairMotion {

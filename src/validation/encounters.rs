@@ -15,10 +15,12 @@
 //! +5.3 % over 4 s for W 8.2 at 0.1 mM, +1.6 % for W 11 at 1 mM, and -1.6 to -1.8 % for the
 //! 1 mM cases of W 1e3 and more, whose 0.9 kT secondary minimum at 48 nm fills from a uniform
 //! start (25 Dec 2026; until then the reference was k_fast / W x t). Where the zone holds a
-//! secondary minimum it does not model (`timestep::encounter::SecondaryMinimum`: 100 mM, -25
-//! mV, 18.7 kT at 3.6 nm) the radial problem's pairs gather there and hardly any reach the
-//! primary minimum in 4 s; such a case is compared with the steady rate the model is built to
-//! give, k_fast / W x t, and its reason says so. The statistical error of one 4 s run is about
+//! secondary minimum it does not model (`timestep::encounter::SecondaryMinimum`) the radial
+//! problem's pairs gather there and hardly any reach the primary minimum in 4 s; such a case is
+//! compared with the steady rate the model is built to give, k_fast / W x t, and its reason says
+//! so. Where the zone holds its secondary minimum as a state of its own (100 mM, -25 mV, 18.7 kT
+//! at 3.6 nm), the entries into it from outside the edge (`secondary_expected_captures`) are
+//! compared with K_s(t), the same radial problem absorbing at the minimum's bottom. The statistical error of one 4 s run is about
 //! 7 % (measured over six seeds, tests/encounter_model.rs); the error quoted per case is the
 //! standard error over its seeds.
 
@@ -74,6 +76,9 @@ pub enum Reference {
     Transient,
     /// k_fast / W x t: the zone holds a secondary minimum it does not model (module doc).
     Steady,
+    /// The time-dependent radial problem absorbing at the bottom of the secondary minimum the
+    /// zone holds as a state of its own, against the entries into it (module doc).
+    Secondary,
     /// k_fast / W x t, but the model decides nothing here (no zone: the step resolves the
     /// barrier), so the expected captures it counts are none.
     NoZone,
@@ -100,25 +105,30 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
     let t = world.time();
     let judged = world.encounter_judgements().first();
     let zone = judged.and_then(|j| j.encounter.zone().copied().map(|z| (z, j.secondary)));
+    let kt = BOLTZMANN * temperature;
+    let transient = |capture_gap: f64, edge: f64| {
+        let problem = EncounterProblem {
+            energy: &energy,
+            sum_radii: 2.0 * RADIUS,
+            diffusivity: 2.0 * kt / world.props()[0].gamma,
+            kt,
+            capture_gap,
+            start: EncounterStart::OutsideEdge(edge),
+        };
+        encounter_history(&problem, &[t]).map(|h| h.cumulative_m3[0]).map_err(|e| crate::error::Error::Runtime(format!("encounter rate: {e}")))
+    };
     let (cumulative, reference) = match zone {
-        Some((z, None)) => {
-            let kt = BOLTZMANN * temperature;
-            let problem = EncounterProblem {
-                energy: &energy,
-                sum_radii: 2.0 * RADIUS,
-                diffusivity: 2.0 * kt / world.props()[0].gamma,
-                kt,
-                capture_gap: law.bond_gap(),
-                start: EncounterStart::OutsideEdge(z.edge_gap_m),
-            };
-            let history = encounter_history(&problem, &[t]).map_err(|e| crate::error::Error::Runtime(format!("encounter rate: {e}")))?;
-            (history.cumulative_m3[0], Reference::Transient)
-        }
-        z => (8.0 * BOLTZMANN * temperature / (3.0 * viscosity) / w * t, if z.is_some() { Reference::Steady } else { Reference::NoZone }),
+        Some((z, None)) => match z.secondary {
+            Some(s) => (transient(s.gap_m, z.edge_gap_m)?, Reference::Secondary),
+            None => (transient(law.bond_gap(), z.edge_gap_m)?, Reference::Transient),
+        },
+        z => (8.0 * kt / (3.0 * viscosity) / w * t, if z.is_some() { Reference::Steady } else { Reference::NoZone }),
     };
     let volume = count as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / fraction;
     let expected = 0.5 * (count * (count - 1)) as f64 / volume * cumulative;
-    Ok((world.encounter_counts().expected_captures / expected, w, reference, world))
+    let counts = world.encounter_counts();
+    let measured = if reference == Reference::Secondary { counts.secondary_expected_captures } else { counts.expected_captures };
+    Ok((measured / expected, w, reference, world))
 }
 
 /// The encounter cases: name, zeta (V), ionic strength (mol/L), the step over the auto step,
@@ -132,13 +142,19 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
 /// docs/benchmarks.md, "The start's transient"). The 0.1 mM one (-6 mV, W 8.2, 16 nm wide: 1.16
 /// rms steps at the default step) gives 1.012 +- 0.023 over seeds 1-12 (1.066 +- 0.024 of k_fast
 /// / W x t: the transient was that excess).
-pub const CASES: [(&str, f64, f64, f64, f64); 6] = [
-    ("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.12),
-    ("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.12),
-    ("encounter_model_w7e2_100mM", -0.025, 0.1, 1.0, 0.12),
-    ("encounter_model_w1e1_1mM", -0.009, 0.001, 1.0, 0.12),
-    ("encounter_model_w3e3_10uM_wide_long_step", -0.006, 1e-5, 4.0, 0.12),
-    ("encounter_model_w8_100uM", -0.006, 1e-4, 1.0, 0.12),
+///
+/// Columns: name, zeta (V), ionic strength (mol/L), step over the auto step, tolerance, volume
+/// fraction, seeds in the full validation. The 100 mM case counts entries into its secondary
+/// minimum (W 0.91 to reach it: 341 pairs, a third of the cells, in 4 s at 0.5 %, where doublets'
+/// slower motion took the count to 0.77 of the two-body one, seeds 1-4), so it runs at 0.1 %,
+/// where about 80 pairs enter per run: 1.012 +- 0.030 over seeds 1-12 (25 Dec 2026).
+pub const CASES: [(&str, f64, f64, f64, f64, f64, u64); 6] = [
+    ("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.12, FRACTION, 6),
+    ("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.12, FRACTION, 6),
+    ("encounter_model_w7e2_100mM", -0.025, 0.1, 1.0, 0.12, 0.001, 12),
+    ("encounter_model_w1e1_1mM", -0.009, 0.001, 1.0, 0.12, FRACTION, 6),
+    ("encounter_model_w3e3_10uM_wide_long_step", -0.006, 1e-5, 4.0, 0.12, FRACTION, 6),
+    ("encounter_model_w8_100uM", -0.006, 1e-4, 1.0, 0.12, FRACTION, 6),
 ];
 
 /// A case over `seeds` (one 4 s run of 1000 cells each, the runs in parallel): its result and
@@ -150,20 +166,21 @@ pub fn case_over_seeds(
     dt_factor: f64,
     seeds: std::ops::RangeInclusive<u64>,
     claim: f64,
+    fraction: f64,
 ) -> Result<(CaseResult, Vec<f64>)> {
     use rayon::prelude::*;
     let dt = if dt_factor == 1.0 {
         None
     } else {
         let file = Path::new("validation.toml");
-        let auto = Scene::parse(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, None, 1), file)?.resolve(file)?;
+        let auto = Scene::parse(&scene_text(COUNT, fraction, zeta, ionic_strength, 4.0, None, 1), file)?.resolve(file)?;
         Some(auto.run.dt() * dt_factor)
     };
     let runs: Vec<(f64, f64, Reference)> = seeds
         .clone()
         .into_par_iter()
         .map(|seed| {
-            let (r, w, reference, _) = rate_ratio(&scene_text(COUNT, FRACTION, zeta, ionic_strength, 4.0, dt, seed), COUNT, FRACTION)?;
+            let (r, w, reference, _) = rate_ratio(&scene_text(COUNT, fraction, zeta, ionic_strength, 4.0, dt, seed), COUNT, fraction)?;
             Ok((r, w, reference))
         })
         .collect::<Result<_>>()?;
@@ -172,6 +189,7 @@ pub fn case_over_seeds(
     let reference = match runs.first().map(|r| r.2) {
         Some(Reference::Steady) => "k_fast/W x t, the steady rate (the zone holds a secondary minimum the model leaves out, which the radial problem's pairs would fill first: the start line's NOT MODELLED)",
         Some(Reference::NoZone) => "k_fast/W x t (no zone at this step: the model counts nothing)",
+        Some(Reference::Secondary) => "the two-body cumulative rate K_s(t) of the radial problem absorbing at the bottom of the secondary minimum the zone holds as a state, from the model's start (theory::encounter): entries into it, not primary captures",
         _ => "the two-body cumulative rate K(t) of the radial problem from the model's start (theory::encounter)",
     };
     let n = ratios.len();
@@ -182,10 +200,11 @@ pub fn case_over_seeds(
         measured: mean,
         tolerance: claim,
         reason: format!(
-            "expected captures / {reference}, W = {w:.4e} ({} mM, {:.1} mV{}), {n} run(s) of {COUNT} cells at 0.5 % for 4 s (seeds {}-{}): standard error {:.1} %{}",
+            "expected captures / {reference}, W = {w:.4e} ({} mM, {:.1} mV{}), {n} run(s) of {COUNT} cells at {} % for 4 s (seeds {}-{}): standard error {:.1} %{}",
             1e3 * ionic_strength,
             1e3 * zeta,
             if dt_factor == 1.0 { String::new() } else { format!(", {dt_factor} x the auto step") },
+            100.0 * fraction,
             seeds.start(),
             seeds.end(),
             100.0 * se,
@@ -198,28 +217,29 @@ pub fn case_over_seeds(
 /// The named encounter case over `seeds`, or `None` if no case has the name.
 pub fn named_case(name: &str, seeds: std::ops::RangeInclusive<u64>) -> Result<Option<(CaseResult, Vec<f64>)>> {
     match CASES.iter().find(|c| c.0 == name) {
-        Some(&(name, zeta, ionic, dt_factor, claim)) => Ok(Some(case_over_seeds(name, zeta, ionic, dt_factor, seeds, claim)?)),
+        Some(&(name, zeta, ionic, dt_factor, claim, fraction, _)) => Ok(Some(case_over_seeds(name, zeta, ionic, dt_factor, seeds, claim, fraction)?)),
         None => Ok(None),
     }
 }
 
 fn case(name: &str, seeds: u64, claim: f64) -> Result<CaseResult> {
-    let &(_, zeta, ionic, dt_factor, _) = CASES.iter().find(|c| c.0 == name).expect("a listed case");
-    Ok(case_over_seeds(name, zeta, ionic, dt_factor, 1..=seeds, claim)?.0)
+    let &(_, zeta, ionic, dt_factor, _, fraction, _) = CASES.iter().find(|c| c.0 == name).expect("a listed case");
+    Ok(case_over_seeds(name, zeta, ionic, dt_factor, 1..=seeds, claim, fraction)?.0)
 }
 
 /// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: six runs (standard error about
 /// 7 % / sqrt 6 = 2.9 %), tolerance 10 % (3.4 standard errors; a false alarm about 1 run in 1500).
-/// Full: also a W ~ 6e5 case at 1 mM, a W ~ 7e2 case at 100 mM (a barrier at 0.86 nm), a
-/// W ~ 11 case at 1 mM (7.8 kT) and a W ~ 8 case at 0.1 mM (6.2 kT, 16 nm wide), six runs each,
-/// tolerance 12 % (every case at the auto step: not the 10 uM one at four times it). Measured (25 Dec 2026, seeds
-/// 1-12, `flocdem validate --case NAME --seeds 1-12`; mean +- standard error) against the
-/// transient reference: W 1.41e3 1.022 +- 0.021, W 10.7 1.011 +- 0.021, W 6.06e5 1.020 +- 0.021;
-/// W 7.43e2 (100 mM, the steady reference) 1.010 +- 0.020, W 8.2 (0.1 mM) 1.012 +- 0.023. So
-/// 12 % is over 3.5 standard errors of six runs (about 3 %) for each.
+/// Full: also a W ~ 6e5 case at 1 mM, a W ~ 7e2 case at 100 mM (a barrier at 0.86 nm, and the
+/// entries into its secondary minimum measured), a W ~ 11 case at 1 mM (7.8 kT) and a W ~ 8 case
+/// at 0.1 mM (6.2 kT, 16 nm wide), six runs each (twelve for 100 mM), tolerance 12 % (every case
+/// at the auto step: not the 10 uM one at four times it). Measured (25 Dec 2026, seeds 1-12,
+/// `flocdem validate --case NAME --seeds 1-12`; mean +- standard error) against the transient
+/// reference: W 1.41e3 1.022 +- 0.021, W 10.7 1.011 +- 0.021, W 6.06e5 1.020 +- 0.021, W 8.2
+/// (0.1 mM) 1.012 +- 0.023; 100 mM's entries 1.012 +- 0.030. So 12 % is over 3.5 standard errors
+/// of six runs (about 3 %) for each, and of twelve at 100 mM (about 3 %).
 pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(vec![case("encounter_model_w1e3_1mM", 6, 0.10)?]);
     }
-    CASES.iter().filter(|c| c.3 == 1.0).map(|&(name, _, _, _, claim)| case(name, 6, claim)).collect()
+    CASES.iter().filter(|c| c.3 == 1.0).map(|&(name, _, _, _, claim, _, seeds)| case(name, seeds, claim)).collect()
 }

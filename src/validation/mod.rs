@@ -8,6 +8,7 @@ pub mod contact;
 pub mod diffusion;
 pub mod encounters;
 pub mod scenes;
+pub mod secondary;
 pub mod sedimentation;
 pub mod surface;
 pub mod wells;
@@ -59,6 +60,7 @@ pub fn run_all(quick: bool) -> Result<Vec<CaseResult>> {
     out.extend(coagulation::coagulation_rates(quick)?);
     out.extend(encounters::unresolved_barriers(quick)?);
     out.extend(wells::reversible_wells(quick)?);
+    out.extend(secondary::held_fractions(quick)?);
     Ok(out)
 }
 

@@ -168,6 +168,11 @@ impl World {
         self.surface.as_ref().map_or_else(EncounterCounts::default, |s| s.encounter_counts())
     }
 
+    /// The pairs (i < j) held in secondary minima by the encounter model (empty without).
+    pub fn held_pairs(&self) -> Vec<(u32, u32)> {
+        self.surface.as_ref().map_or_else(Vec::new, |s| s.held_pairs())
+    }
+
     /// The bond solve's counters ([`SurfaceForces::bond_solve_counts`]; zero without surface
     /// forces).
     pub fn bond_solve_counts(&self) -> BondSolveCounts {
