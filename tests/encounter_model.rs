@@ -117,8 +117,8 @@ fn a_run_whose_zone_holds_a_deep_secondary_minimum_holds_pairs_there() {
         assert_eq!(line.contains("is a state of its own"), held, "{line}");
         assert!(!line.contains("NOT MODELLED"), "{line}");
         let stdout = String::from_utf8_lossy(&run.stdout);
-        let table = stdout.lines().find(|l| l.starts_with("secondary minimum "));
-        assert_eq!(table.is_some_and(|l| l.contains("cells-cells: 18.71 kT deep at 3.642 nm")), held, "{stdout}");
+        let table = stdout.lines().find(|l| l.starts_with("secondary minima "));
+        assert_eq!(table.is_some_and(|l| l.contains("cells-cells 18.71 kT at 3.642 nm; ")), held, "{stdout}");
         let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         let secondary = &summary["encounters"]["pairs"][0]["secondary_minimum"];
         let counts = &summary["encounters"]["counts"];

@@ -331,17 +331,20 @@ impl RunSummary {
                 ),
             ));
         }
-        for pair in &self.encounters.pairs {
-            let Some(s) = &pair.secondary_minimum else { continue };
+        // The counts are the run's over every species pair that holds one.
+        let held: Vec<String> = self
+            .encounters
+            .pairs
+            .iter()
+            .filter_map(|p| p.secondary_minimum.map(|s| format!("{}-{} {:.2} kT at {:.3} nm", p.species_i, p.species_j, s.depth_kt, 1e9 * s.gap_m)))
+            .collect();
+        if !held.is_empty() {
             let c = &self.encounters.counts;
             rows.push((
-                "secondary minimum",
+                "secondary minima",
                 format!(
-                    "{}-{}: {:.2} kT deep at {:.3} nm; {} pairs entered, {} left, {} crossed into the primary minimum, {} held at the end",
-                    pair.species_i,
-                    pair.species_j,
-                    s.depth_kt,
-                    1e9 * s.gap_m,
+                    "{}; {} pairs entered, {} left, {} crossed into the primary minimum, {} held at the end",
+                    held.join(", "),
                     c.secondary_captures,
                     c.secondary_releases,
                     c.secondary_transfers,

@@ -147,7 +147,7 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
 /// fraction, seeds in the full validation. The 100 mM case counts entries into its secondary
 /// minimum (W 0.91 to reach it: 341 pairs, a third of the cells, in 4 s at 0.5 %, where doublets'
 /// slower motion took the count to 0.77 of the two-body one, seeds 1-4), so it runs at 0.1 %,
-/// where about 80 pairs enter per run: 1.012 +- 0.030 over seeds 1-12 (25 Dec 2026).
+/// where about 80 pairs enter per run: 0.987 +- 0.039 over seeds 1-12 (25 Dec 2026).
 pub const CASES: [(&str, f64, f64, f64, f64, f64, u64); 6] = [
     ("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.12, FRACTION, 6),
     ("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.12, FRACTION, 6),
@@ -235,8 +235,8 @@ fn case(name: &str, seeds: u64, claim: f64) -> Result<CaseResult> {
 /// at the auto step: not the 10 uM one at four times it). Measured (25 Dec 2026, seeds 1-12,
 /// `flocdem validate --case NAME --seeds 1-12`; mean +- standard error) against the transient
 /// reference: W 1.41e3 1.022 +- 0.021, W 10.7 1.011 +- 0.021, W 6.06e5 1.020 +- 0.021, W 8.2
-/// (0.1 mM) 1.012 +- 0.023; 100 mM's entries 1.012 +- 0.030. So 12 % is over 3.5 standard errors
-/// of six runs (about 3 %) for each, and of twelve at 100 mM (about 3 %).
+/// (0.1 mM) 1.012 +- 0.023; 100 mM's entries 0.987 +- 0.039. So 12 % is over 3.5 standard errors
+/// of six runs (about 3 %) for each, and 3.1 of twelve at 100 mM (3.9 %).
 pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(vec![case("encounter_model_w1e3_1mM", 6, 0.10)?]);
