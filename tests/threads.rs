@@ -193,3 +193,34 @@ output_interval = 3e-3
     assert!(substepped > 100.0, "{substepped} pair-steps substepped: the test would not see the substeps");
     common::assert_same_files(&one, &two, "in the substepped run between 1 and 2 threads");
 }
+
+/// 1200 cells at 10 % at 100 mM, -25 mV: pairs enter, are held in and leave the 18.7 kT
+/// secondary minimum at 3.6 nm (`timestep::encounter`, "Secondary minima"), decided in the order
+/// of the sorted neighbour list whatever the threads.
+#[test]
+fn pairs_held_in_secondary_minima_write_the_same_bytes_with_one_and_two_threads() {
+    let root = tempfile::tempdir().unwrap();
+    let text = common::scenes::cells("threads_secondary", 1200, 0.10, r#"boundary = "periodic""#)
+        + r#"
+[chemistry]
+ionic_strength_mol_per_l = 0.1
+[chemistry.species.cells]
+zeta = -0.025
+[interactions]
+[gravity]
+enabled = false
+[run]
+steps = 200
+seed = 5
+output_interval = 5e-3
+"#;
+    let scene = root.path().join("secondary.toml");
+    std::fs::write(&scene, text).unwrap();
+    let (one, two) = (root.path().join("secondary_1"), root.path().join("secondary_2"));
+    run(&scene, &one, 1);
+    run(&scene, &two, 2);
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(one.join("summary.json")).unwrap()).unwrap();
+    let held = summary["encounters"]["counts"]["secondary_held"].as_u64().unwrap();
+    assert!(held > 20, "{held} pairs held: the test would not see the holds");
+    common::assert_same_files(&one, &two, "in the run with secondary minima between 1 and 2 threads");
+}
