@@ -113,15 +113,17 @@ fn a_weak_well_holds_its_mass_action_pair_count_and_releases_as_often_as_it_capt
 /// A secondary minimum held as a state of its own (10 mM, -18 mV: 4.3 kT at 14.7 nm behind a
 /// 39 kT barrier) holds its Boltzmann share Z_s / (Z_s + Z_free), integrated by Simpson in
 /// `validation::secondary` from the law's energy, not by the model's quadrature: one pair of 0.5
-/// um cells in a 5.44 um box at dt 4.5e-3 s, four runs of 2e6 steps (the quick validation row).
-/// Tolerance 5 % (the issue's): a run of 4e6 steps scatters by 2.3 % (eight seeds), one of 2e6 by
-/// about 3.2 %, so the mean of four by 1.6 %, and 5 % is 3.1 standard errors.
+/// um cells in a 5.44 um box (and square, planar) at dt 4.5e-3 s, four runs of 2e6 steps each
+/// (the quick validation rows). Tolerance 5 % (the issue's): in 3D a run of 4e6 steps scatters by
+/// 2.3 % (eight seeds), one of 2e6 by about 3.2 %, so the mean of four by 1.6 %, and 5 % is 3.1
+/// standard errors; planar, four runs of 2e6 steps gave 1.3 % (3.8 standard errors).
 #[test]
-fn a_held_secondary_minimum_holds_its_boltzmann_share() {
+fn a_held_secondary_minimum_holds_its_boltzmann_share_in_3d_and_in_a_plane() {
     let rows = flocdem::validation::secondary::held_fractions(true).unwrap();
-    assert_eq!(rows.len(), 1);
-    let row = &rows[0];
-    eprintln!("{}: {:.4} ({})", row.case, row.measured, row.reason);
-    assert!(row.passed(), "{}: {:.4} ({})", row.case, row.measured, row.reason);
-    assert!(row.reason.contains(" 0 transfers"), "{}", row.reason);
+    assert_eq!(rows.len(), 2);
+    for row in &rows {
+        eprintln!("{}: {:.4} ({})", row.case, row.measured, row.reason);
+        assert!(row.passed(), "{}: {:.4} ({})", row.case, row.measured, row.reason);
+        assert!(row.reason.contains(" 0 transfers"), "{}", row.reason);
+    }
 }
