@@ -530,6 +530,34 @@ mod tests {
     }
 
     #[test]
+    fn a_restored_world_holding_pairs_in_secondary_minima_steps_as_the_original_left_alone() {
+        // 150 cells at 30 % in a plane, 10 mM, -15 mV: a 4.8 kT secondary minimum behind a 13 kT
+        // barrier, which the encounter model holds pairs in, drawing for each watched pair in the
+        // neighbour list's order. The original keeps the list it built steps ago; the restored
+        // world builds its own: both must be in the pairs' order (a list in the cells' order at
+        // its build made a resumed run differ, tests/resume.rs).
+        let text = "[[species]]\nname = \"cells\"\ncount = 150\nvolume_fraction = 0.3\nradius = 0.5e-6\ndensity = 1080.0\n[domain]\nplanar = true\n[chemistry]\nionic_strength_mol_per_l = 0.01\n[chemistry.species.cells]\nzeta = -0.015\n[interactions]\n[run]\nsteps = 2000\ndt = 2e-5\nseed = 3\n";
+        let scene = Scene::parse(text, Path::new("s.toml")).unwrap().resolve(Path::new("s.toml")).unwrap();
+        let mut original = World::new(&scene, Path::new("s.toml")).unwrap();
+        for _ in 0..1000 {
+            original.step().unwrap();
+        }
+        assert!(original.held_pairs().len() > 20, "too few held pairs to test: {}", original.held_pairs().len());
+        // Restored at twenty points: the lists differ in order only until the original's next
+        // build, a few steps, so one point alone may not see it.
+        for point in 0..20 {
+            let state = original.capture();
+            let mut restored = World::restore(&scene, &state, Path::new("s.toml")).unwrap();
+            for _ in 0..50 {
+                original.step().unwrap();
+                restored.step().unwrap();
+            }
+            assert_eq!(original.held_pairs(), restored.held_pairs(), "restored at point {point}");
+            assert!(original.capture() == restored.capture(), "restored at point {point}: other states");
+        }
+    }
+
+    #[test]
     fn a_rebuild_keeps_who_solves_the_contacts() {
         // Every pair attracts: the surface forces take all contacts, and in a periodic box the
         // particles have no Rapier collider, before and after a rebuild; with walls too (the
