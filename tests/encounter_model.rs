@@ -24,10 +24,26 @@
 use flocdem::engine::World;
 use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::validation::encounters::{rate_ratio, scene_text};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn resolved(text: &str) -> ResolvedScene {
     Scene::parse(text, Path::new("test.toml")).unwrap().resolve(Path::new("test.toml")).unwrap()
+}
+
+/// `flocdem run` of the scene `text`, written to `dir`/`name`.toml, into `dir`/`name`: the output
+/// folder, the run's stdout (its summary table) and its start line on the cells' barrier.
+fn run_scene(dir: &Path, name: &str, text: &str) -> (PathBuf, String, String) {
+    let scene = dir.join(format!("{name}.toml"));
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join(name);
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
+        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    let line = stderr.lines().find(|l| l.starts_with("encounters cells-cells: ")).expect("a start line on the barrier").to_string();
+    (out, String::from_utf8_lossy(&run.stdout).to_string(), line)
 }
 
 #[test]
@@ -70,16 +86,7 @@ fn a_scene_without_a_barrier_keeps_the_explicit_step_and_counts_no_approach() {
 #[test]
 fn a_run_behind_a_barrier_says_so_at_start_and_in_summary_json_and_timeseries() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("barrier.toml");
-    std::fs::write(&scene, scene_text(300, 0.005, -0.010, 0.001, 0.2, None, 5)).unwrap();
-    let out = dir.path().join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
-        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    let line = stderr.lines().find(|l| l.starts_with("encounters cells-cells: ")).expect("a start line on the barrier");
+    let (out, _, line) = run_scene(dir.path(), "barrier", &scene_text(300, 0.005, -0.010, 0.001, 0.2, None, 5));
     for needle in ["kT at", "nm wide", "W 1.4", "not resolved", "moves a pair", "edge with probability"] {
         assert!(line.contains(needle), "`{needle}` missing from: {line}");
     }
@@ -104,19 +111,9 @@ fn a_run_whose_zone_holds_a_deep_secondary_minimum_holds_pairs_there() {
     // -10 mV (0.9 kT at 48 nm) holds none.
     let dir = tempfile::tempdir().unwrap();
     for (zeta, ionic, held) in [(-0.025, 0.1, true), (-0.010, 0.001, false)] {
-        let scene = dir.path().join("secondary.toml");
-        std::fs::write(&scene, scene_text(200, 0.02, zeta, ionic, 0.2, None, 5)).unwrap();
-        let out = dir.path().join(format!("out{ionic}"));
-        let run = std::process::Command::new(env!("CARGO_BIN_EXE_flocdem"))
-            .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-        let stderr = String::from_utf8_lossy(&run.stderr);
-        let line = stderr.lines().find(|l| l.starts_with("encounters cells-cells: ")).expect("a start line on the barrier");
+        let (out, stdout, line) = run_scene(dir.path(), &format!("secondary{ionic}"), &scene_text(200, 0.02, zeta, ionic, 0.2, None, 5));
         assert_eq!(line.contains("is a state of its own"), held, "{line}");
         assert!(!line.contains("NOT MODELLED"), "{line}");
-        let stdout = String::from_utf8_lossy(&run.stdout);
         let table = stdout.lines().find(|l| l.starts_with("secondary minima "));
         assert_eq!(table.is_some_and(|l| l.contains("cells-cells 18.71 kT at 3.642 nm; ")), held, "{stdout}");
         let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

@@ -7,7 +7,7 @@
 
 mod common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn flocdem(threads: usize) -> Command {
@@ -99,6 +99,25 @@ enabled = true
 work_of_adhesion = 1e-3
 "#;
 
+/// Writes `text` to `root`/`name`.toml and runs it on one thread and on two: their output folders.
+fn run_on_one_and_two_threads(root: &Path, name: &str, text: &str) -> (PathBuf, PathBuf) {
+    let scene = root.join(format!("{name}.toml"));
+    std::fs::write(&scene, text).unwrap();
+    let (one, two) = (root.join(format!("{name}_1")), root.join(format!("{name}_2")));
+    run(&scene, &one, 1);
+    run(&scene, &two, 2);
+    (one, two)
+}
+
+/// 1200 charged cells at 10 % in a periodic box at `ionic_strength` (mol/L) and `zeta` (V),
+/// without gravity, for `steps` steps with outputs every `interval` (s).
+fn charged_cells(name: &str, ionic_strength: f64, zeta: f64, steps: u64, interval: f64) -> String {
+    common::scenes::cells(name, 1200, 0.10, r#"boundary = "periodic""#)
+        + &format!(
+            "[chemistry]\nionic_strength_mol_per_l = {ionic_strength:e}\n[chemistry.species.cells]\nzeta = {zeta}\n[interactions]\n[gravity]\nenabled = false\n[run]\nsteps = {steps}\nseed = 5\noutput_interval = {interval:e}\n"
+        )
+}
+
 /// Particles, aggregates and the largest aggregate's size at the end of the run in `dir`.
 fn aggregates_in(dir: &Path) -> (u64, u64, u64) {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
@@ -110,11 +129,7 @@ fn aggregates_in(dir: &Path) -> (u64, u64, u64) {
 fn runs_write_the_same_bytes_with_one_and_two_threads() {
     let root = tempfile::tempdir().unwrap();
     for (name, text) in [("3d", scene_3d()), ("planar", scene_planar()), ("walled_elastic", scene_walled_elastic())] {
-        let scene = root.path().join(format!("{name}.toml"));
-        std::fs::write(&scene, text).unwrap();
-        let (one, two) = (root.path().join(format!("{name}_1")), root.path().join(format!("{name}_2")));
-        run(&scene, &one, 1);
-        run(&scene, &two, 2);
+        let (one, two) = run_on_one_and_two_threads(root.path(), name, &text);
         let (n, aggregates, largest) = aggregates_in(&one);
         eprintln!("{name}: {n} particles -> {aggregates} aggregates, the largest {largest}");
         // Clusters of several particles, so that welding and the islands' sweeps have trees.
@@ -166,25 +181,7 @@ fn zero_threads_is_bad_input() {
 #[test]
 fn substepped_pairs_write_the_same_bytes_with_one_and_two_threads() {
     let root = tempfile::tempdir().unwrap();
-    let text = common::scenes::cells("threads_substeps", 1200, 0.10, r#"boundary = "periodic""#)
-        + r#"
-[chemistry]
-ionic_strength_mol_per_l = 1e-5
-[chemistry.species.cells]
-zeta = -0.006
-[interactions]
-[gravity]
-enabled = false
-[run]
-steps = 60
-seed = 5
-output_interval = 3e-3
-"#;
-    let scene = root.path().join("substeps.toml");
-    std::fs::write(&scene, text).unwrap();
-    let (one, two) = (root.path().join("substeps_1"), root.path().join("substeps_2"));
-    run(&scene, &one, 1);
-    run(&scene, &two, 2);
+    let (one, two) = run_on_one_and_two_threads(root.path(), "substeps", &charged_cells("threads_substeps", 1e-5, -0.006, 60, 3e-3));
     let timeseries = std::fs::read_to_string(one.join("timeseries.csv")).unwrap();
     let mut lines = timeseries.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -200,25 +197,7 @@ output_interval = 3e-3
 #[test]
 fn pairs_held_in_secondary_minima_write_the_same_bytes_with_one_and_two_threads() {
     let root = tempfile::tempdir().unwrap();
-    let text = common::scenes::cells("threads_secondary", 1200, 0.10, r#"boundary = "periodic""#)
-        + r#"
-[chemistry]
-ionic_strength_mol_per_l = 0.1
-[chemistry.species.cells]
-zeta = -0.025
-[interactions]
-[gravity]
-enabled = false
-[run]
-steps = 200
-seed = 5
-output_interval = 5e-3
-"#;
-    let scene = root.path().join("secondary.toml");
-    std::fs::write(&scene, text).unwrap();
-    let (one, two) = (root.path().join("secondary_1"), root.path().join("secondary_2"));
-    run(&scene, &one, 1);
-    run(&scene, &two, 2);
+    let (one, two) = run_on_one_and_two_threads(root.path(), "secondary", &charged_cells("threads_secondary", 0.1, -0.025, 200, 5e-3));
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(one.join("summary.json")).unwrap()).unwrap();
     let held = summary["encounters"]["counts"]["secondary_held"].as_u64().unwrap();
     assert!(held > 20, "{held} pairs held: the test would not see the holds");

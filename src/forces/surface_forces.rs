@@ -420,8 +420,6 @@ pub struct SurfaceForces {
     /// Each listed pair's bond force at the end of the last step (N, >= 0), or NO_BOND: whether
     /// a bond sticks, and its warm start. Carried through a list rebuild by pair.
     neighbour_bond_forces: Vec<f64>,
-    /// The listed pairs in increasing (smaller, larger) index: the order of [`Self::contacts`].
-    contact_order: Vec<u32>,
     /// Bond forces by pair from a checkpoint, taken by the next list rebuild.
     restored_bond_forces: Option<rustc_hash::FxHashMap<(u32, u32), f64>>,
     species: Vec<u32>,
@@ -618,7 +616,6 @@ impl SurfaceForces {
             watch: Vec::new(),
             neighbour_bond_forces: Vec::new(),
             restored_bond_forces: None,
-            contact_order: Vec::new(),
             rebuilds: 0,
             encounter: settings,
             zones: rustc_hash::FxHashMap::default(),
@@ -721,11 +718,10 @@ impl SurfaceForces {
     }
 
     /// Appends the listed pairs touching at `positions` (gap at most the pair's bond gap), in
-    /// increasing (i, j), each with the load its constraint carried in the last step (0 for a
-    /// pair without one).
+    /// increasing (i, j) (the list's order), each with the load its constraint carried in the
+    /// last step (0 for a pair without one).
     pub fn contacts(&self, positions: &[Vec3], sim_box: &SimBox, out: &mut Vec<Contact>) {
-        out.par_extend(self.contact_order.par_iter().with_min_len(PAIRS_PER_TASK).filter_map(|&k| {
-            let k = k as usize;
+        out.par_extend((0..self.neighbours.len()).into_par_iter().with_min_len(PAIRS_PER_TASK).filter_map(|k| {
             let (i, j) = self.neighbours[k];
             let (iu, ju) = (i as usize, j as usize);
             let gap = sim_box.minimum_image(&positions[iu], &positions[ju]).norm() - self.radii[iu] - self.radii[ju];
@@ -735,7 +731,7 @@ impl SurfaceForces {
                 return None;
             }
             let normal_force = self.constraint(k).map_or(0.0, Bond::load);
-            Some(Contact { i: i.min(j), j: i.max(j), gap, normal_force })
+            Some(Contact { i, j, gap, normal_force })
         }));
     }
 
@@ -1023,19 +1019,14 @@ impl SurfaceForces {
             let reach = pi.radius + pj.radius + law.cutoff_gap + skin;
             (ctx.sim_box.minimum_image(&positions[i], &positions[j]).norm_squared() < reach * reach).then_some((i.min(j) as u32, i.max(j) as u32))
         });
-        // In increasing (smaller, larger) index, whatever the cells at the build: the order of
-        // the pair loop, of the bond solve and of the encounter model's draws then does not depend
-        // on when the list was built, so a run resumed from a checkpoint (whose list is built
-        // afresh) takes the uninterrupted run's steps to the bit.
+        // Each pair once, in increasing (smaller, larger) index, whatever the cells at the build:
+        // that is the order of [`Self::contacts`], and the order of the pair loop, of the bond
+        // solve and of the encounter model's draws then does not depend on when the list was
+        // built, so a run resumed from a checkpoint (whose list is built afresh) takes the
+        // uninterrupted run's steps to the bit.
         neighbours.par_sort_unstable();
         self.neighbour_bond_forces.clear();
         self.neighbour_bond_forces.extend(self.neighbours.iter().map(|p| last_forces.get(p).copied().unwrap_or(NO_BOND)));
-        // A pair is listed once: the order by (smaller, larger) index is unique.
-        let key = |&(i, j): &(u32, u32)| (u64::from(i.min(j)) << 32) | u64::from(i.max(j));
-        self.contact_order.clear();
-        self.contact_order.extend(0..self.neighbours.len() as u32);
-        let neighbours = &self.neighbours;
-        self.contact_order.par_sort_unstable_by_key(|&k| key(&neighbours[k as usize]));
         self.built_at = positions.to_vec();
         self.rebuilds += 1;
     }
@@ -1398,7 +1389,7 @@ impl SurfaceForces {
     fn constrain(&mut self, k: u32, d: Vec3, lengths: (f64, f64)) {
         let (i, j) = self.neighbours[k as usize];
         let (iu, ju) = (i as usize, j as usize);
-        let bond_gap = self.laws[pair_index(self.species[iu] as usize, self.species[ju] as usize, self.n_species)].map_or(CONTACT_SEPARATION, |l| l.bond_gap);
+        let bond_gap = self.law(self.species[iu], self.species[ju]).map_or(CONTACT_SEPARATION, |l| l.bond_gap);
         let scale = bond_gap.max(lengths.0 - self.radii[iu] - self.radii[ju]);
         let mut c = Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, f64::INFINITY, scale, lengths);
         c.sticks = false;

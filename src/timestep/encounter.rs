@@ -94,7 +94,7 @@
 use std::f64::consts::PI;
 
 use crate::constants::BOLTZMANN;
-use crate::theory::dlvo::{DlvoPair, fuchs_stability_ratio, profile_features};
+use crate::theory::dlvo::{DlvoPair, Extremum, fuchs_stability_ratio, profile_features};
 use crate::theory::pair::PairLaw;
 use crate::theory::quadrature;
 use crate::theory::vdw::CONTACT_SEPARATION;
@@ -522,11 +522,7 @@ pub fn unmodelled_secondary(law: &DlvoPair, m: &PairMotion, e: &Encounter) -> Op
     if zone.secondary.is_some() {
         return None; // held as a state of its own
     }
-    let far = m.cutoff_gap.max(2.0 * b.gap_m);
-    let bottom = profile_features(law, m.ri, m.rj, m.temperature, CONTACT_SEPARATION.min(m.capture_gap), far).secondary_minimum?;
-    if bottom.gap_m >= zone.edge_gap_m || -bottom.energy_kt < SECONDARY_REPORT_KT {
-        return None;
-    }
+    let bottom = secondary_bottom(law, m, b.gap_m, zone.edge_gap_m)?;
     let sum = m.ri + m.rj;
     // Fuchs' integral from the minimum out: the profile moved to start there, for radii summing
     // to sum + h_s, and back to the contact's scale.
@@ -536,6 +532,7 @@ pub fn unmodelled_secondary(law: &DlvoPair, m: &PairMotion, e: &Encounter) -> Op
         .flatten()
         .map(|w| w.w * sum / (sum + bottom.gap_m));
     let u = |h: f64| energy_kt(law, m, h);
+    let far = m.cutoff_gap.max(2.0 * b.gap_m);
     let mean_stay_s = mean_first_passage(&u, sum, m.planar, m.diffusivity, (b.gap_m, bottom.gap_m, far));
     Some(SecondaryMinimum { depth_kt: -bottom.energy_kt, gap_m: bottom.gap_m, stability_ratio, mean_stay_s })
 }
@@ -707,15 +704,20 @@ fn edge_rates(law: &DlvoPair, m: &PairMotion, ln_i: f64, ln_z: f64, edge: f64) -
     })
 }
 
+/// The bottom of the secondary minimum of `law` for `m` beyond the barrier's top at
+/// `barrier_gap` and inside the edge at `edge` (m), if it is at least [`SECONDARY_REPORT_KT`]
+/// deep: the one a zone holds ([`secondary_zone`]) or reports ([`unmodelled_secondary`]).
+fn secondary_bottom(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> Option<Extremum> {
+    let far = m.cutoff_gap.max(2.0 * barrier_gap);
+    let bottom = profile_features(law, m.ri, m.rj, m.temperature, CONTACT_SEPARATION.min(m.capture_gap), far).secondary_minimum?;
+    (bottom.gap_m > barrier_gap && bottom.gap_m < edge && -bottom.energy_kt >= SECONDARY_REPORT_KT).then_some(bottom)
+}
+
 /// The secondary minimum of `law` for `m` between the barrier's top at `barrier_gap` and the
 /// zone's edge at `edge`, held as a state of its own (module doc, "Secondary minima"), if one at
 /// least [`SECONDARY_REPORT_KT`] deep lies there. `None` if a quadrature fails.
 pub fn secondary_zone(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> Option<SecondaryZone> {
-    let far = m.cutoff_gap.max(2.0 * barrier_gap);
-    let bottom = profile_features(law, m.ri, m.rj, m.temperature, CONTACT_SEPARATION.min(m.capture_gap), far).secondary_minimum?;
-    if bottom.gap_m <= barrier_gap || bottom.gap_m >= edge || -bottom.energy_kt < SECONDARY_REPORT_KT {
-        return None;
-    }
+    let bottom = secondary_bottom(law, m, barrier_gap, edge)?;
     let h_s = bottom.gap_m;
     let ln_in = ln_resistance_from(law, m, barrier_gap, m.capture_gap, h_s).ok()?;
     let ln_out = ln_resistance_from(law, m, h_s, h_s, edge).ok()?;
