@@ -145,7 +145,7 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
 ///
 /// Columns: name, zeta (V), ionic strength (mol/L), step over the auto step, tolerance, volume
 /// fraction, seeds in the full validation. The 100 mM case counts entries into its secondary
-/// minimum (W 0.91 to reach it: 341 pairs, a third of the cells, in 4 s at 0.5 %, where doublets'
+/// minimum (W 0.91 to reach it: 300-340 pairs, about a third of the cells, in 4 s at 0.5 %, where doublets'
 /// slower motion took the count to 0.77 of the two-body one, seeds 1-4), so it runs at 0.1 %,
 /// where about 80 pairs enter per run: 0.987 +- 0.039 over seeds 1-12 (25 Dec 2026).
 pub const CASES: [(&str, f64, f64, f64, f64, f64, u64); 6] = [
