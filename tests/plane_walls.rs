@@ -1,6 +1,7 @@
 //! Plane walls as constraints of the bond solve (walled scenes whose particle contacts the bond
-//! solve takes): the sedimentation equilibrium above a floor against the barometric law, and a
-//! settling, aggregating suspension that never crosses a wall nor overlaps at one.
+//! solve takes): the sedimentation equilibrium above a floor against the barometric law (and
+//! above a vessel's floor, Rapier's container that the bond solve also keeps), and a settling,
+//! aggregating suspension that never crosses a wall nor overlaps at one.
 
 mod common;
 
@@ -9,11 +10,13 @@ use flocdem::engine::World;
 use flocdem::engine::contacts::ContactSolver;
 use std::path::Path;
 
-/// Heavy spheres (0.5 um, 4000 kg/m^3) between walls 2.5 um apart, 400 in an 85 um square,
-/// repelling each other (-50 mV at 1 mM: a barrier of hundreds of kT), so they sediment as
-/// independent Brownian particles; van der Waals is on, so the bond solve takes every contact
-/// and the walls.
-fn sediment() -> World {
+/// Heavy spheres (0.5 um, 4000 kg/m^3) between a floor and a lid 2.5 um apart, 400 in an 85 um
+/// square (`boundary` "walls") or a vessel of the same area ("cylinder"), repelling each other
+/// (-50 mV at 1 mM: a barrier of hundreds of kT), so they sediment as independent Brownian
+/// particles; van der Waals is on, so the bond solve takes every contact, and the walls of the
+/// box (a vessel stays Rapier's, its surface also kept by the bond solve).
+fn sediment(boundary: &str) -> World {
+    let size = if boundary == "walls" { "[8.5e-5, 8.5e-5, 2.5e-6]" } else { "[9.59e-5, 9.59e-5, 2.5e-6]" };
     let resolved = scene(&format!(
         r#"
         [[species]]
@@ -21,8 +24,8 @@ fn sediment() -> World {
         radius = 0.5e-6
         density = 4000.0
         [domain]
-        boundary = "walls"
-        size = [8.5e-5, 8.5e-5, 2.5e-6]
+        boundary = "{boundary}"
+        size = {size}
         [chemistry]
         ionic_strength_mol_per_l = 1e-3
         [chemistry.species.species0]
@@ -35,7 +38,8 @@ fn sediment() -> World {
         "#
     ));
     let world = World::new(&resolved, Path::new("sediment.toml")).unwrap();
-    assert_eq!(world.contact_routing().walls(), Some(ContactSolver::BondSolve));
+    let walls = if boundary == "walls" { ContactSolver::BondSolve } else { ContactSolver::Rapier };
+    assert_eq!(world.contact_routing().walls(), Some(walls));
     world
 }
 
@@ -46,7 +50,13 @@ fn barometric_mean(l: f64, big_l: f64) -> f64 {
 
 #[test]
 fn sedimentation_equilibrium_above_a_wall_follows_the_barometric_law() {
-    let mut world = sediment();
+    for boundary in ["walls", "cylinder"] {
+        barometric(boundary);
+    }
+}
+
+fn barometric(boundary: &str) {
+    let mut world = sediment(boundary);
     let r = 0.5e-6;
     let props = world.props()[0];
     let kt = flocdem::constants::BOLTZMANN * world.scene().fluid.temperature;
@@ -78,9 +88,10 @@ fn sedimentation_equilibrium_above_a_wall_follows_the_barometric_law() {
     // errors. At 4x the step the eight seeds' mean was -2.4 % +- 1.1 %: a bias of the push to
     // contact on a step of 20 nm rms against l = 0.2 um, not tested here.
     let relative = (mean - expected) / expected;
-    assert!(relative.abs() < 0.05, "mean height {mean:e} m against the barometric {expected:e} m (l = {l:e} m): {relative:+.3}");
-    assert!(lowest >= -1e-12, "a particle ended inside the floor by {:e} m", -lowest);
-    assert!(highest <= big_l + 1e-12, "a particle ended inside the lid by {:e} m", highest - big_l);
+    eprintln!("{boundary}: mean height {mean:e} m against the barometric {expected:e} m: {relative:+.4}");
+    assert!(relative.abs() < 0.05, "{boundary}: mean height {mean:e} m against the barometric {expected:e} m (l = {l:e} m): {relative:+.3}");
+    assert!(lowest >= -1e-12, "{boundary}: a particle ended inside the floor by {:e} m", -lowest);
+    assert!(highest <= big_l + 1e-12, "{boundary}: a particle ended inside the lid by {:e} m", highest - big_l);
 }
 
 #[test]

@@ -35,17 +35,23 @@ fn particles_settling_in_a_cylindrical_vessel_stay_inside_it() {
         }
     }
     // Settling at 2.4 um/s for 0.6 s: the mean height falls by up to 1.5 um (less for those
-    // stopped by the floor), and the lowest particles of the aggregates rest on the floor (12
-    // at seed 5).
-    let on_floor = world.positions().iter().filter(|p| p.z < r + 5e-9).count();
+    // stopped by the floor), and the lowest particles of the aggregates rest on the floor.
+    // Resting on the floor: within one rms Brownian step of it (Stokes-Einstein), the height a
+    // particle held at contact regains in a step.
+    let fluid = &resolved.fluid;
+    let diffusivity = 1.380649e-23 * fluid.temperature / (6.0 * std::f64::consts::PI * fluid.viscosity * r);
+    let rms_step = (2.0 * diffusivity * world.dt()).sqrt();
+    let on_floor = world.positions().iter().filter(|p| p.z < r + rms_step).count();
     let fall = start_z - mean_height(&world);
     assert!(on_floor > 5 && fall > 0.7e-6, "{on_floor} particles on the floor, mean height down by {fall:e} m: the scene did not settle");
     // The side is a polygon of 128 staves tangent to the cylinder: between staves a particle
-    // can sit R (1/cos(pi/128) - 1) = 1.8 nm beyond the circle; Rapier's soft contact leaves
-    // a penetration below its allowed linear error (1e-3 of the mean radius, 0.5 nm).
+    // can sit R (1/cos(pi/128) - 1) = 1.8 nm beyond the circle. Rapier's soft contact alone left
+    // a penetration below its allowed linear error (1e-3 of the mean radius, 0.5 nm); the bond
+    // solve now keeps particles off the staves, floor and lid first (1.7 pm into the floor at
+    // most: an island whose sweeps stop unconverged). Bounded at 10 pm.
     let joints = vessel.radius * (1.0 / (std::f64::consts::PI / 128.0).cos() - 1.0);
-    assert!(beyond_side < joints + 1e-9, "a particle went {beyond_side:e} m beyond the vessel's side");
-    assert!(beyond_ends < 1e-9, "a particle went {beyond_ends:e} m into the floor or the lid");
+    assert!(beyond_side < joints + 1e-11, "a particle went {beyond_side:e} m beyond the vessel's side");
+    assert!(beyond_ends < 1e-11, "a particle went {beyond_ends:e} m into the floor or the lid");
 }
 
 #[test]
@@ -194,11 +200,12 @@ fn particles_settling_in_a_mesh_tank_stay_inside_it_and_gather_on_its_hopper() {
     let (fall, near) = (start_z - mean_height(&world), near_hopper(&world));
     assert!(fall > 1.0e-6, "mean height down by {fall:e} m: the scene did not settle");
     assert!(near >= 6 && near >= 3 * near_at_start, "{near_at_start} -> {near} spheres near the hopper: they did not gather on it");
-    // Rapier's soft contact against a triangle lets a sphere in by up to about 2 nm for a step
-    // after a Brownian kick toward it (seed 3: 18 steps over 1 nm, the most 2.1 nm, on the floor,
-    // side and hopper alike; the cylinder's cuboid floor, under 1 nm): bounded at 3 nm, 0.6 % of
-    // the radius and a fifth of the rms step, far from a sphere leaving the tank.
-    assert!(beyond < 3e-9, "a sphere went {beyond:e} m beyond the tank's faces");
+    // Rapier's soft contact against a triangle alone let a sphere in by up to 2.1 nm for a step
+    // after a Brownian kick toward it (seed 3, on the floor, side and hopper alike). The bond
+    // solve now keeps spheres off the triangles before Rapier's contact (forces::container_walls):
+    // 0.08 nm at most, from the faces' single-precision corners and the sweeps' tolerance.
+    // Bounded at 0.3 nm, a tenth of the bound Rapier's contact alone needed.
+    assert!(beyond < 3e-10, "a sphere went {beyond:e} m beyond the tank's faces");
 }
 
 #[test]
@@ -263,4 +270,60 @@ fn the_shipped_settling_tank_scene_runs() {
     assert_eq!(triangles.len(), 576);
     let enclosed = enclosed_volume(&points, &triangles);
     assert!((enclosed - tank::volume()).abs() < 1e-6 * tank::volume(), "container.vtp encloses {enclosed:e} m^3");
+}
+
+#[test]
+fn pairs_held_in_secondary_minima_stay_apart_while_clay_settles_through_them() {
+    // Cells at 10 mM and -18 mV hold each other in a 4.3 kT secondary minimum at 14.7 nm (held
+    // within 11-23 nm, behind a 39 kT barrier at 1.8 nm); clay at +20 mV attracts them and
+    // settles through at 4 um/s, pressing cells onto the vessel's floor. A held pair must end
+    // every step apart, and no constraint may be left violated. Rapier's push-out of a particle
+    // off the vessel, solved after the bond solve, once moved it into its held partner: 26
+    // times in these 3000 steps pairs ended within 5 nm, overlapping by up to 5.4 nm. The bond
+    // solve now keeps particles off the vessel itself (forces::container_walls).
+    let resolved = scene(
+        r#"
+name = "held_in_a_vessel"
+[[species]]
+name = "cells"
+radius = 0.5e-6
+density = 1050
+count = 60
+[[species]]
+name = "clay"
+radius = 1e-6
+density = 2650
+count = 6
+[domain]
+boundary = "cylinder"
+size = [8e-6, 8e-6, 8e-6]
+[run]
+steps = 3000
+seed = 1
+[chemistry]
+ionic_strength_mol_per_l = 0.01
+[chemistry.species.cells]
+zeta = -0.018
+[chemistry.species.clay]
+zeta = 0.020
+[interactions]
+"#,
+    );
+    let mut world = World::new(&resolved, Path::new("held.toml")).unwrap();
+    let (mut most_held, mut closest, mut touching) = (0, f64::INFINITY, 0);
+    for _ in 0..3000 {
+        world.step().unwrap();
+        let held = world.held_pairs();
+        most_held = most_held.max(held.len());
+        for (i, j) in held {
+            let gap = (world.positions()[j as usize] - world.positions()[i as usize]).norm() - 1e-6;
+            closest = closest.min(gap);
+            touching += usize::from(gap < 5e-9);
+        }
+    }
+    let counts = world.bond_solve_counts();
+    eprintln!("held at most {most_held} pairs, the closest {closest:e} m apart; {counts:?}");
+    assert!(most_held >= 5, "{most_held} pairs held at most: the test would not see a hold");
+    assert_eq!(touching, 0, "held pairs ended a step within 5 nm {touching} times, the closest {closest:e} m apart");
+    assert_eq!(counts.projections_left_violated, 0, "{counts:?}");
 }

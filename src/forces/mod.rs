@@ -8,6 +8,7 @@
 //! other model), and rolling resistance acts implicitly on the step's rotations ([`rolling`]).
 
 mod bond_solve;
+mod container_walls;
 mod disjoint;
 mod branch_mobility;
 mod gravity;

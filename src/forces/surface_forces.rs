@@ -71,6 +71,7 @@ use crate::threads::{join_if, par_filter_map_into};
 use super::bond_solve::{Bond, StepMotion, WeldScratch, hold_tangential, weld_sticking_clusters};
 use super::disjoint::Disjoint;
 use super::sweep_islands::SweepIslands;
+use super::container_walls::ContainerWalls;
 use super::plane_walls::{PlaneWalls, WALL_GAP, WallGuard};
 use super::normal_projection::{Constraints, PROJECTION_TOLERANCE, ProjectionScratch, project_normals};
 use super::elastic_rolling::{ElasticRolling, RollingBonds};
@@ -453,6 +454,8 @@ pub struct SurfaceForces {
     rolling_bonds: Option<RollingBonds>,
     /// Plane walls solved here ([`Self::set_walls`]), and this step's wall guards.
     walls: Option<PlaneWalls>,
+    /// A closed container's surface (Rapier's colliders), also kept by the bond solve.
+    container: Option<ContainerWalls>,
     wall_guards: Vec<WallGuard>,
 }
 
@@ -627,6 +630,7 @@ impl SurfaceForces {
             judgements,
             rolling_bonds: None,
             walls: None,
+            container: None,
             wall_guards: Vec::new(),
         })
     }
@@ -705,6 +709,15 @@ impl SurfaceForces {
     /// for an engine that takes every particle contact, so that Rapier has nothing to solve.
     pub fn set_walls(&mut self, walls: PlaneWalls) {
         self.walls = Some(walls);
+    }
+
+    /// Keeps particles off a closed container's surface (`container_walls`) in the bond solve,
+    /// beside Rapier's contacts with it: `vertices` (m) and `triangles` as the domain gives them.
+    /// A particle's reach is the most the drift check lets its step move it, as for plane walls.
+    pub fn set_container(&mut self, vertices: &[[f64; 3]], triangles: &[[u32; 3]]) {
+        let largest = self.radii.iter().copied().fold(0.0, f64::max);
+        let noise = self.displacement_noise.iter().copied().fold(0.0, f64::max);
+        self.container = Some(ContainerWalls::new(vertices, triangles, largest, WATCH_DRIFT_FRACTION * largest + 8.0 * noise));
     }
 
     /// Whether the walls' contacts are solved here.
@@ -878,7 +891,11 @@ impl SurfaceForces {
         let normal = d / s;
         let mut f = law_force;
         let contact = ri + rj;
-        if h < law.bond_gap && f < 0.0 {
+        // A pair held in a secondary minimum gets neither a bond nor a guard here: its hold keeps
+        // it nanometres apart, and pushes it back there if something else (Rapier's container
+        // contacts) pushed it into its partner.
+        let held = !self.held.is_empty() && self.held.contains(&(i, j));
+        if h < law.bond_gap && f < 0.0 && !held {
             // The bond keeps its pair from overlapping and lets it open by at most half its
             // gap: the adhesion closes a gap of h_c in ~1e-8 s, far below a step, and an
             // opening a capped solve leaves is taken back over the next steps, not added up.
@@ -908,11 +925,7 @@ impl SurfaceForces {
         // overlapping here, with the bonds, rather than by Rapier's contact solver afterwards:
         // Rapier knows no bonds, and its push-out would open them (a third particle pressing
         // on a bonded pair pulled bonds apart by nanometres per step).
-        // (Not a pair held in a secondary minimum: its hold keeps it nanometres apart.)
-        let guard = self.solve_contact
-            && (law.law.attraction.is_some() || self.owns_contacts)
-            && h < law.bond_gap + noise
-            && (self.held.is_empty() || !self.held.contains(&(i, j)));
+        let guard = self.solve_contact && (law.law.attraction.is_some() || self.owns_contacts) && h < law.bond_gap + noise && !held;
         // Inside an encounter zone the profile is the encounter model's, not a force.
         if zone_edge.is_some_and(|edge| h < edge) {
             decision.action = PairAction::Force { guard, on_j: None, limited: Limited::No, substepped: false };
@@ -1299,12 +1312,14 @@ impl SurfaceForces {
             // capture may make one.
             let beyond_barrier = contact + gaps.keep_clear;
             let keep_clear = |shortest: f64, this: &mut Self| {
-                let slot = (this.bonds.len() + this.guards.len()) as u32;
+                if let Some(guard) = this.guard_of(k) {
+                    guard.min_length = guard.min_length.max(shortest);
+                    guard.sticks = false;
+                    return;
+                }
                 let mut guard = Bond::new((i, j), (this.radii[iu], this.radii[ju]), d, 0.0, law.bond_gap, (shortest, f64::INFINITY));
                 guard.sticks = false; // no friction between surfaces apart
-                if this.slot[k as usize] == u32::MAX {
-                    this.slot[k as usize] = slot;
-                }
+                this.slot[k as usize] = (this.bonds.len() + this.guards.len()) as u32;
                 this.guards.push(guard);
             };
             // Found inside while joined through bonds (two members of one aggregate), a pair is
@@ -1383,9 +1398,9 @@ impl SurfaceForces {
 
     /// A constraint of listed pair `k` (start offset `d`) that sets its end distance within
     /// `lengths` at any load and without friction: a capture, a pair held in a secondary minimum
-    /// or one released from it. It takes the pair's slot. Its solve's tolerance is a fraction of
-    /// the gap it sets (of the bond gap for a capture): a hold in a secondary minimum at 15 nm
-    /// need not be met to the 19 fm of a 0.19 nm bond gap.
+    /// or one released from it. It takes the pair's slot, replacing its guard if it has one. Its
+    /// solve's tolerance is a fraction of the gap it sets (of the bond gap for a capture): a hold
+    /// in a secondary minimum at 15 nm need not be met to the 19 fm of a 0.19 nm bond gap.
     fn constrain(&mut self, k: u32, d: Vec3, lengths: (f64, f64)) {
         let (i, j) = self.neighbours[k as usize];
         let (iu, ju) = (i as usize, j as usize);
@@ -1393,8 +1408,23 @@ impl SurfaceForces {
         let scale = bond_gap.max(lengths.0 - self.radii[iu] - self.radii[ju]);
         let mut c = Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, f64::INFINITY, scale, lengths);
         c.sticks = false;
-        self.slot[k as usize] = (self.bonds.len() + self.guards.len()) as u32;
-        self.guards.push(c);
+        match self.guard_of(k) {
+            Some(guard) => *guard = c,
+            None => {
+                self.slot[k as usize] = (self.bonds.len() + self.guards.len()) as u32;
+                self.guards.push(c);
+            }
+        }
+    }
+
+    /// The non-penetration guard that listed pair `k` already has this step (from the pair loop,
+    /// or as a watched pair the free step would overlap), if any. A constraint the encounter
+    /// model sets on that pair replaces it or narrows it: the projection solves one row per pair
+    /// (`normal_projection`), so a second constraint on the pair would go unmet. The encounter
+    /// model's ranges all lie within the guard's (contact and beyond).
+    fn guard_of(&mut self, k: u32) -> Option<&mut Bond> {
+        let g = (self.slot[k as usize] as usize).checked_sub(self.bonds.len())?;
+        self.guards.get_mut(g)
     }
 
     /// The pairs held in secondary minima, among the watched `watch`: each leaves through its
@@ -1514,10 +1544,14 @@ impl ForceModel for SurfaceForces {
         self.bonds.clear();
         self.guards.clear();
         self.wall_guards.clear();
+        // Every wall a particle's step may reach: the most the drift check lets it move.
+        let (radii, noise) = (&self.radii, &self.displacement_noise);
+        let reach = |k: usize| WATCH_DRIFT_FRACTION * radii[k] + 8.0 * noise[k];
         if let Some(walls) = &self.walls {
-            // Every wall a particle's step may reach: the most the drift check lets it move.
-            let (radii, noise) = (&self.radii, &self.displacement_noise);
-            walls.guards(ctx.positions, radii, |k| WATCH_DRIFT_FRACTION * radii[k] + 8.0 * noise[k], &mut self.wall_guards);
+            walls.guards(ctx.positions, radii, reach, &mut self.wall_guards);
+        }
+        if let Some(container) = &self.container {
+            container.guards(ctx.positions, radii, reach, &mut self.wall_guards);
         }
         self.watch.clear();
         self.zone_watch.clear();

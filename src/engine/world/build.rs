@@ -107,6 +107,13 @@ impl World {
                     && let Some(walls) = PlaneWalls::of_box(&sim_box, planar) {
                     surface.set_walls(walls);
                 }
+                // A container stays Rapier's, and the bond solve keeps its pairs off it too:
+                // Rapier's push-out alone moved particles into their bonded or held partners.
+                if routing.walls() == Some(ContactSolver::Rapier)
+                    && routing.all_pairs(ContactSolver::BondSolve)
+                    && let Some((vertices, triangles)) = scene.domain.container_surface() {
+                    surface.set_container(&vertices, &triangles);
+                }
             }
         }
         // Without Rapier's particle pairs and without walls a particle needs no collider (Rapier

@@ -1,0 +1,239 @@
+//! A closed container's surface (a cylindrical vessel's staves, floor and lid; a container mesh)
+//! as one-body constraints of the bond solve ([`super::SurfaceForces::hold_bonds`]), for
+//! scenes whose particle pairs the bond solve takes and whose container is Rapier's.
+//!
+//! Rapier solves the particle-container contacts after the bond solve, and knows no bonds: its
+//! push-out of a particle that the free step carried into the container moved that particle
+//! into its bonded neighbours, or into a partner held nanometres away in a secondary minimum
+//! (in data/scenes/settling_tank.toml, held pairs ended steps overlapping by up to 8 nm). Here
+//! each triangle of the container's surface that a particle's step may reach gives a wall guard
+//! ([`WallGuard`], as a box's plane walls do): the plane through the triangle's point closest to
+//! the centre, normal to the line from it to the centre. For a point of the triangle's face
+//! that is the face's plane; at an edge or a corner it is a plane that separates the triangle
+//! from the centre, so a centre kept on its side by the radius is kept off the triangle. The
+//! plane is fixed over the step: a particle's step (tens of nm) against curvatures of tens of
+//! um leaves a Rapier correction of second order, which Rapier still makes. Rapier keeps the
+//! container for everything else (its contact, its friction as a fallback, restitution).
+
+use super::plane_walls::WallGuard;
+use crate::geom::Vec3;
+use rapier3d_f64::parry::query::PointQuery;
+use rapier3d_f64::parry::shape::Triangle;
+use rayon::prelude::*;
+
+/// Two planes of one particle closer in direction than this (1 - cos) are one: a face split
+/// into triangles (a vessel's floor fan) gives the same plane from each triangle near a
+/// shared edge.
+const SAME_PLANE: f64 = 1e-9;
+
+/// Particles per parallel task of [`ContainerWalls::guards`].
+const PARTICLES_PER_TASK: usize = 256;
+
+/// Cells of the grid along its longest edge, at most.
+const MAX_CELLS_PER_AXIS: usize = 64;
+
+/// The container's triangles and a grid over its bounding box, each cell listing the triangles
+/// that a particle centred in it may reach.
+#[derive(Debug, Clone)]
+pub struct ContainerWalls {
+    triangles: Vec<Triangle>,
+    /// Each triangle's plane, unit normal and offset: its distance bounds the triangle's below.
+    planes: Vec<(Vec3, f64)>,
+    lo: Vec3,
+    cell: f64,
+    dims: [usize; 3],
+    /// Cell c's triangles are `listed[starts[c]..starts[c + 1]]`.
+    starts: Vec<u32>,
+    listed: Vec<u32>,
+}
+
+impl ContainerWalls {
+    /// The surface given as `vertices` (m) and `triangles` (indices), for particles of radius
+    /// at most `largest_radius` whose step moves them by at most `largest_reach` (m).
+    pub fn new(vertices: &[[f64; 3]], triangles: &[[u32; 3]], largest_radius: f64, largest_reach: f64) -> ContainerWalls {
+        let corner = |k: u32| {
+            let v = vertices[k as usize];
+            rapier3d_f64::parry::math::Vector::new(v[0], v[1], v[2])
+        };
+        let triangles: Vec<Triangle> = triangles.iter().map(|t| Triangle::new(corner(t[0]), corner(t[1]), corner(t[2]))).collect();
+        let margin = largest_radius + largest_reach;
+        let (mut lo, mut hi) = (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY));
+        for v in vertices {
+            let v = Vec3::from(*v);
+            lo = lo.inf(&v);
+            hi = hi.sup(&v);
+        }
+        let longest = (hi - lo).max();
+        let cell = (longest / MAX_CELLS_PER_AXIS as f64).max(margin).max(f64::MIN_POSITIVE);
+        let dims = [0, 1, 2].map(|a| (((hi[a] - lo[a]) / cell).floor() as usize + 1).min(MAX_CELLS_PER_AXIS + 1));
+        // Each triangle goes into every cell within the margin of it: among the cells its box,
+        // widened by the margin, overlaps, those whose centre is within the margin and half the
+        // cell's diagonal of it (a floor's fan of long thin triangles has boxes over the whole
+        // floor).
+        let mut per_cell: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
+        let grid = GridIndex { lo, cell, dims };
+        let near = margin + 0.5 * 3f64.sqrt() * cell;
+        for (t, tri) in triangles.iter().enumerate() {
+            let points = [tri.a, tri.b, tri.c].map(|p| Vec3::new(p.x, p.y, p.z));
+            let (a, b) = points.iter().fold((Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)), |(a, b), p| (a.inf(p), b.sup(p)));
+            let (from, to) = (grid.cell_of(&(a - Vec3::repeat(margin))), grid.cell_of(&(b + Vec3::repeat(margin))));
+            for x in from[0]..=to[0] {
+                for y in from[1]..=to[1] {
+                    for z in from[2]..=to[2] {
+                        let centre = lo + Vec3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * cell;
+                        if distance(tri, &centre) <= near {
+                            per_cell[grid.index([x, y, z])].push(t as u32);
+                        }
+                    }
+                }
+            }
+        }
+        let mut starts = Vec::with_capacity(per_cell.len() + 1);
+        let mut listed = Vec::new();
+        starts.push(0);
+        for c in per_cell {
+            listed.extend(c);
+            starts.push(listed.len() as u32);
+        }
+        let planes = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = [t.a, t.b, t.c].map(|p| Vec3::new(p.x, p.y, p.z));
+                let n = (b - a).cross(&(c - a)).normalize();
+                (n, n.dot(&a))
+            })
+            .collect();
+        ContainerWalls { triangles, planes, lo, cell, dims, starts, listed }
+    }
+
+    /// Appends a guard for each particle and each triangle that the particle may reach by the
+    /// end of the step: its start gap below `reach(k)` (m). One guard per plane of a particle;
+    /// in particle order, whatever the threads.
+    pub(super) fn guards(&self, positions: &[Vec3], radii: &[f64], reach: impl Fn(usize) -> f64 + Sync, out: &mut Vec<WallGuard>) {
+        let found: Vec<Vec<WallGuard>> = positions
+            .par_chunks(PARTICLES_PER_TASK)
+            .enumerate()
+            .map(|(chunk, xs)| {
+                let mut v = Vec::new();
+                for (o, x) in xs.iter().enumerate() {
+                    let k = chunk * PARTICLES_PER_TASK + o;
+                    self.guards_of(k, x, radii[k], reach(k), &mut v);
+                }
+                v
+            })
+            .collect();
+        out.extend(found.into_iter().flatten());
+    }
+
+    /// The guards of particle `k` at `x`, radius `r`, whose step reaches `far` (m).
+    fn guards_of(&self, k: usize, x: &Vec3, r: f64, far: f64, out: &mut Vec<WallGuard>) {
+        let grid = GridIndex { lo: self.lo, cell: self.cell, dims: self.dims };
+        let c = grid.index(grid.cell_of(x));
+        let first = out.len();
+        for &t in &self.listed[self.starts[c] as usize..self.starts[c + 1] as usize] {
+            let (n, offset) = self.planes[t as usize];
+            if (n.dot(x) - offset).abs() - r >= far {
+                continue; // beyond reach of the triangle's plane, so of the triangle
+            }
+            let away = x - closest_point(&self.triangles[t as usize], x);
+            let start = away.norm();
+            if start == 0.0 || start - r >= far {
+                continue;
+            }
+            let normal = away / start;
+            match out[first..].iter_mut().find(|w| 1.0 - w.normal.dot(&normal) < SAME_PLANE) {
+                Some(same) => same.start = same.start.min(start),
+                None => out.push(WallGuard { i: k as u32, radius: r, normal, start, push: 0.0, friction: Vec3::zeros() }),
+            }
+        }
+    }
+}
+
+/// The point of `triangle` closest to `x`.
+fn closest_point(triangle: &Triangle, x: &Vec3) -> Vec3 {
+    let p = triangle.project_local_point(rapier3d_f64::parry::math::Vector::new(x.x, x.y, x.z), false).point;
+    Vec3::new(p.x, p.y, p.z)
+}
+
+fn distance(triangle: &Triangle, x: &Vec3) -> f64 {
+    (x - closest_point(triangle, x)).norm()
+}
+
+/// Cell arithmetic of the grid (clamped to it: a centre outside the container's box uses the
+/// nearest cell, whose lists cover the margin).
+struct GridIndex {
+    lo: Vec3,
+    cell: f64,
+    dims: [usize; 3],
+}
+
+impl GridIndex {
+    fn cell_of(&self, x: &Vec3) -> [usize; 3] {
+        [0, 1, 2].map(|a| (((x[a] - self.lo[a]) / self.cell).floor().max(0.0) as usize).min(self.dims[a] - 1))
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A closed box [0, 1e-5]^3 as twelve outward-wound triangles.
+    fn cube() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let l = 1e-5;
+        let vertices = (0..8).map(|k| [l * (k & 1) as f64, l * ((k >> 1) & 1) as f64, l * ((k >> 2) & 1) as f64]).collect();
+        let triangles = vec![
+            [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], // z = 0, z = l
+            [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], // y = 0, y = l
+            [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5], // x = 0, x = l
+        ];
+        (vertices, triangles)
+    }
+
+    #[test]
+    fn a_particle_near_a_face_gets_its_plane_and_one_in_a_corner_gets_three() {
+        let (vertices, triangles) = cube();
+        let (r, reach) = (1e-6, 5e-8);
+        let walls = ContainerWalls::new(&vertices, &triangles, r, reach);
+        let positions = [
+            Vec3::new(5e-6, 5e-6, r + 2e-8),       // over the floor, near the diagonal its two triangles share
+            Vec3::new(r + 1e-8, r + 1e-8, r + 1e-8), // in a corner
+            Vec3::new(5e-6, 5e-6, 5e-6),           // in the middle: no wall within reach
+            Vec3::new(5e-6, 5e-6, r + 6e-8),       // over the floor, beyond reach
+        ];
+        let mut out = Vec::new();
+        walls.guards(&positions, &[r; 4], |_| reach, &mut out);
+        let of = |i: u32| out.iter().filter(|w| w.i == i).collect::<Vec<_>>();
+        let floor = of(0);
+        assert_eq!(floor.len(), 1, "one plane from the floor's two triangles: {out:?}");
+        assert!((floor[0].normal - Vec3::z()).norm() < 1e-12 && (floor[0].start - (r + 2e-8)).abs() < 1e-18);
+        let corner = of(1);
+        assert_eq!(corner.len(), 3, "{corner:?}");
+        for axis in [Vec3::x(), Vec3::y(), Vec3::z()] {
+            assert!(corner.iter().any(|w| (w.normal - axis).norm() < 1e-12 && (w.start - (r + 1e-8)).abs() < 1e-18));
+        }
+        assert!(of(2).is_empty() && of(3).is_empty());
+    }
+
+    #[test]
+    fn near_an_edge_the_plane_separates_the_triangle_from_the_centre() {
+        // One triangle in z = 0 with an edge along x = 0; a centre beyond that edge (x < 0) and
+        // above it: the closest point is on the edge, and the plane through it normal to the line
+        // to the centre leaves every corner of the triangle on the far side.
+        let vertices = vec![[0.0, 0.0, 0.0], [0.0, 1e-5, 0.0], [1e-5, 0.0, 0.0]];
+        let walls = ContainerWalls::new(&vertices, &[[0, 1, 2]], 1e-6, 1e-7);
+        let x = Vec3::new(-3e-7, 5e-6, 9.5e-7);
+        let mut out = Vec::new();
+        walls.guards(&[x], &[1e-6], |_| 1e-7, &mut out);
+        assert_eq!(out.len(), 1);
+        let w = out[0];
+        assert!((w.start - (0.3e-6f64.hypot(0.95e-6))).abs() < 1e-15, "{w:?}");
+        for v in &vertices {
+            let v = Vec3::from(*v);
+            assert!(w.normal.dot(&(x - v)) >= w.start - 1e-15, "corner {v:?} on the particle's side");
+        }
+    }
+}
