@@ -60,6 +60,7 @@ pub fn run_all(quick: bool) -> Result<Vec<CaseResult>> {
     out.extend(coagulation::coagulation_rates(quick)?);
     out.extend(encounters::unresolved_barriers(quick)?);
     out.extend(wells::reversible_wells(quick)?);
+    out.extend(wells::crowded_well(quick)?);
     out.extend(secondary::held_fractions(quick)?);
     Ok(out)
 }

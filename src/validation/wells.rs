@@ -27,7 +27,7 @@ use crate::scene::Scene;
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// JKR cutoff gap of the well (m).
+/// JKR cutoff gap of the pair cases' well (m).
 const WELL_GAP: f64 = 4e-9;
 /// Steps between samples of the pair count.
 pub const SAMPLE_EVERY: u64 = 5;
@@ -36,10 +36,12 @@ pub const OUTER_GAP: f64 = 60e-9;
 const TEMPERATURE: f64 = 298.15;
 
 /// One case: `count` spheres of radius `radius` (m) at volume fraction `fraction`, a well of
-/// `depth_kt`, step `dt` (s), `steps` steps, seed `seed`.
+/// `depth_kt` and width `gap` (m; the JKR zone's cutoff gap), step `dt` (s), `steps` steps,
+/// seed `seed`.
 #[derive(Debug, Clone, Copy)]
 pub struct WellCase {
     pub depth_kt: f64,
+    pub gap: f64,
     pub radius: f64,
     pub count: usize,
     pub fraction: f64,
@@ -52,11 +54,11 @@ impl WellCase {
     /// The work of adhesion (J/m^2) that makes the well `depth_kt` deep.
     pub fn work_of_adhesion(&self) -> f64 {
         let reduced = 0.5 * self.radius;
-        self.depth_kt * BOLTZMANN * TEMPERATURE / (1.5 * PI * reduced * WELL_GAP)
+        self.depth_kt * BOLTZMANN * TEMPERATURE / (1.5 * PI * reduced * self.gap)
     }
 
     pub fn scene_text(&self) -> String {
-        let WellCase { radius, count, fraction, dt, steps, seed, .. } = *self;
+        let WellCase { radius, count, fraction, dt, steps, seed, gap, .. } = *self;
         let w = self.work_of_adhesion();
         format!(
             r#"
@@ -77,7 +79,7 @@ enabled = false
 enabled = false
 [interactions.jkr]
 zone = "fixed"
-cutoff_gap = {WELL_GAP:e}
+cutoff_gap = {gap:e}
 work_of_adhesion = {w:e}
 [domain]
 boundary = "periodic"
@@ -94,14 +96,14 @@ seed = {seed}
     /// The well's energy (k_B T) at gap `h`, written here: linear from -U at contact to 0 at
     /// h_c, zero beyond.
     fn energy_kt(&self, h: f64) -> f64 {
-        if h < WELL_GAP { -self.depth_kt * (1.0 - h / WELL_GAP) } else { 0.0 }
+        if h < self.gap { -self.depth_kt * (1.0 - h / self.gap) } else { 0.0 }
     }
 
     /// Z(h) = integral_0^h 4 pi r^2 exp(-U) dh (m^3), composite Simpson on each side of h_c.
     pub fn bound_weight(&self, h: f64) -> f64 {
         let contact = 2.0 * self.radius;
         let f = |g: f64| 4.0 * PI * (contact + g).powi(2) * (-self.energy_kt(g)).exp();
-        if h <= WELL_GAP { simpson(&f, 0.0, h, 2000) } else { simpson(&f, 0.0, WELL_GAP, 2000) + simpson(&f, WELL_GAP, h, 2000) }
+        if h <= self.gap { simpson(&f, 0.0, h, 2000) } else { simpson(&f, 0.0, self.gap, 2000) + simpson(&f, self.gap, h, 2000) }
     }
 
     /// Expected number of pairs within gap `h` for the box volume `volume` (m^3).
@@ -194,7 +196,7 @@ pub const DEFAULT_DT: f64 = 2e-5;
 pub fn pair_case(depth_kt: f64, dt: f64, steps_at_default: u64, seed: u64) -> WellCase {
     let fraction = if dt > 2.0 * DEFAULT_DT { 0.0045 } else { 0.015 };
     let steps = (steps_at_default as f64 * DEFAULT_DT / dt.min(DEFAULT_DT)).round() as u64;
-    WellCase { depth_kt, radius: 0.1e-6, count: 2, fraction, dt, steps, seed }
+    WellCase { depth_kt, gap: WELL_GAP, radius: 0.1e-6, count: 2, fraction, dt, steps, seed }
 }
 
 fn well_case(depth_kt: f64, dt: f64, seeds: u64, steps_at_default: u64, tolerance: f64) -> Result<CaseResult> {
@@ -239,4 +241,89 @@ pub fn reversible_wells(quick: bool) -> Result<Vec<CaseResult>> {
         }
     }
     Ok(out)
+}
+
+/// Many particles far from the monomer limit (issue 14 item 2): 400 spheres of 0.1 um at 3 %
+/// in a well 3 kT deep and 20 nm wide (about 0.5 partners per particle), at about the default
+/// step (8e-7 s; the engine's own default for this scene is 8.15e-7 s), `duration` (s) of
+/// simulated time, seed `seed`.
+pub fn crowded_case(duration: f64, seed: u64) -> WellCase {
+    let dt = 8e-7;
+    WellCase { depth_kt: 3.0, gap: 20e-9, radius: 0.1e-6, count: 400, fraction: 0.03, dt, steps: (duration / dt).round() as u64, seed }
+}
+
+/// The monomer fraction of [`crowded_case`] in equilibrium, from the Metropolis Monte Carlo of
+/// tools/well_cluster_mc.c (C, written apart from the engine: hard spheres and the same linear
+/// well, single-particle moves): `well_cluster_mc 400 1e-7 0.03 2e-8 3 20000 SEED` gives 0.62004
+/// (seed 1) and 0.6269 (seed 2), so 0.6235 +- 0.0035. Ideal mass action of monomers and dimers
+/// alone would give 0.737: clusters of three and more matter here.
+pub const CROWDED_MONOMER_FRACTION: (f64, f64) = (0.6235, 0.0035);
+
+/// The fraction of particles (equal radii `radius`) with no other within gap `gap` at `world`'s
+/// positions.
+pub fn monomer_fraction(world: &World, radius: f64, gap: f64) -> f64 {
+    let positions: &[Vec3] = world.positions();
+    let reach = 2.0 * radius + gap;
+    let grid = CellGrid::new(positions, reach, Some(world.sim_box()));
+    let mut partnered = vec![false; positions.len()];
+    grid.for_each_pair(positions, reach, |i, j, d| {
+        if d.norm() - 2.0 * radius < gap {
+            (partnered[i], partnered[j]) = (true, true);
+        }
+    });
+    partnered.iter().filter(|&&p| !p).count() as f64 / positions.len() as f64
+}
+
+/// Runs [`crowded_case`] for `duration` (s) and samples its monomer fraction every `every` (s)
+/// after the first `settle` (s); returns the samples, and the error that stopped the run
+/// early, if one did (the samples then end there).
+pub fn crowded_monomer_fractions(duration: f64, settle: f64, every: f64, seed: u64) -> Result<(Vec<f64>, Option<Error>)> {
+    let case = crowded_case(duration, seed);
+    let file = Path::new("validation.toml");
+    let scene = Scene::parse(&case.scene_text(), file)?.resolve(file)?;
+    let mut world = World::new(&scene, file)?;
+    let (settle, every) = ((settle / case.dt).round() as u64, ((every / case.dt).round() as u64).max(1));
+    let mut samples = Vec::new();
+    for step in 1..=case.steps {
+        if let Err(e) = world.step() {
+            return Ok((samples, Some(e)));
+        }
+        if step > settle && (step - settle) % every == 0 {
+            samples.push(monomer_fraction(&world, case.radius, case.gap));
+        }
+    }
+    Ok((samples, None))
+}
+
+/// [`crowded_case`]'s monomer fraction against [`CROWDED_MONOMER_FRACTION`]: two runs of 0.3 s
+/// (the well's pairs turn over in 8e-5 s; the fraction settles within 0.02 s, which is left
+/// out), sampled every 0.01 s, tolerance 10 % (the issue's). The spread of the samples' means
+/// over blocks is about 1.5 % of the fraction per run (0.6474 +- 0.0095 in a run at the
+/// engine's own step, 25 Dec 2026); the two runs gave 0.6554 and 0.6472 (+4.4 %). About 50 s a
+/// run on one core. A run the engine stops fails the case: its tolerance is then 0 and its
+/// reason says why (at the engine's own step, 8.15e-7 s, seed 2 blows up at 0.17 s: open,
+/// docs/benchmarks.md).
+pub fn crowded_well(quick: bool) -> Result<Vec<CaseResult>> {
+    if quick {
+        return Ok(Vec::new());
+    }
+    let (mut means, mut stopped) = (Vec::new(), Vec::new());
+    for seed in 1..=2 {
+        let (samples, error) = crowded_monomer_fractions(0.3, 0.02, 0.01, seed)?;
+        if let Some(e) = error {
+            stopped.push(format!("seed {seed} stopped after {} samples: {e}", samples.len()));
+        }
+        if !samples.is_empty() {
+            means.push(samples.iter().sum::<f64>() / samples.len() as f64);
+        }
+    }
+    let (mean, se) = if means.is_empty() { (0.0, 0.0) } else { mean_and_error(&means) };
+    let (reference, reference_se) = CROWDED_MONOMER_FRACTION;
+    let measured = format!("run means {}", means.iter().map(|m| format!("{m:.4}")).collect::<Vec<_>>().join(", "));
+    let (tolerance, reason) = if stopped.is_empty() {
+        (0.10, format!("monomer fraction of 400 spheres of 0.1 um at 3 % in a 3 kT, 20 nm well, two runs of 0.3 s ({measured}; standard error {se:.4}) against Metropolis Monte Carlo (tools/well_cluster_mc.c, standard error {reference_se}); tolerance the issue's"))
+    } else {
+        (0.0, format!("FAILED, a run stopped ({}); {measured}", stopped.join("; ")))
+    };
+    Ok(vec![CaseResult { case: "crowded_well_3kT_3pct".to_string(), reference, measured: mean, tolerance, reason }])
 }
