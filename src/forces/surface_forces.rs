@@ -163,8 +163,9 @@ pub struct ZoneGaps {
     /// only bonded pairs: a pair left inside unbonded would leave again unreflected, and
     /// detailed balance would fail; keeping such pairs beyond the bond gap only lowered the
     /// weak-well scene's pair count of `tests/reversible_wells.rs` to 0.91 of mass action,
-    /// 17 Dec 2026). In dense clusters these guards and the captures can ask more than the bond
-    /// solve meets (400 spheres at 3 % in a 3 kT well 20 nm wide stop with a blow-up: open).
+    /// 17 Dec 2026). In dense clusters these guards, the captures and the releases can ask more
+    /// than the bond solve meets (400 spheres at 3 % in a 3 kT well 20 nm wide: one of four
+    /// runs blew up, docs/benchmarks.md, "Many particles far from the monomer limit").
     pub keep_clear: f64,
 }
 
@@ -1258,6 +1259,12 @@ enum Limited {
     Repulsion,
 }
 
+/// The end distances a capture into the primary minimum lands a pair of contact distance
+/// `contact` in (m): from contact to half the `law`'s bond gap beyond, where its bond forms.
+fn capture_landing(contact: f64, law: &SpeciesPairLaw) -> (f64, f64) {
+    (contact, contact + 0.5 * law.bond_gap)
+}
+
 /// The JKR work of adhesion of bond `b` under its pair's `law` (J/m^2), if the law is adhesive.
 fn work_of_adhesion(law: &SpeciesPairLaw, b: &Bond) -> Option<f64> {
     match law.law.attraction {
@@ -1374,7 +1381,7 @@ impl SurfaceForces {
                     Some((sets, _)) => _ = sets.union(iu, ju),
                     None => captured.push((iu, ju)),
                 }
-                self.constrain(k, d, (contact, contact + 0.5 * law.bond_gap));
+                self.constrain(k, d, capture_landing(contact, &law));
             } else if let Some(s) = zone.secondary.filter(|_| u < p + p_secondary) {
                 self.counts.secondary_captures += 1;
                 if let Some((sets, _)) = linked.as_mut() {
@@ -1463,7 +1470,7 @@ impl SurfaceForces {
                 self.counts.secondary_transfers += 1;
                 self.counts.captures += 1;
                 out.transferred.push((iu, ju));
-                (contact, contact + 0.5 * law.bond_gap)
+                capture_landing(contact, &law)
             } else {
                 still.insert(key);
                 (contact + s.hold_gaps_m.0, contact + s.hold_gaps_m.1)
