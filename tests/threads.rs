@@ -83,6 +83,42 @@ output_interval = 0.025
 "#
 }
 
+/// 600 cells and 40 clay particles settling in a cylindrical vessel (Rapier's container, whose
+/// triangles the bond solve also keeps particles off, in parallel over particles), cells
+/// repelling each other behind a barrier and holding pairs in their secondary minimum, clay
+/// collecting them (10 mM; -18 and +20 mV).
+fn scene_vessel() -> String {
+    r#"
+name = "threads_vessel"
+[[species]]
+name = "cells"
+radius = 0.5e-6
+density = 1050
+count = 600
+[[species]]
+name = "clay"
+radius = 1e-6
+density = 2650
+count = 40
+[domain]
+boundary = "cylinder"
+size = [1.4e-5, 1.4e-5, 1.4e-5]
+[chemistry]
+ionic_strength_mol_per_l = 0.01
+[chemistry.species.cells]
+zeta = -0.018
+[chemistry.species.clay]
+zeta = 0.020
+[interactions]
+[run]
+dt = 1e-4
+duration = 0.06
+seed = 6
+output_interval = 0.03
+"#
+    .to_string()
+}
+
 /// Every pair of the cells attracts (0.1 M, -5 mV: no barrier), with JKR bonds.
 const ADHESIVE: &str = r#"
 [chemistry]
@@ -128,12 +164,12 @@ fn aggregates_in(dir: &Path) -> (u64, u64, u64) {
 #[test]
 fn runs_write_the_same_bytes_with_one_and_two_threads() {
     let root = tempfile::tempdir().unwrap();
-    for (name, text) in [("3d", scene_3d()), ("planar", scene_planar()), ("walled_elastic", scene_walled_elastic())] {
+    for (name, text) in [("3d", scene_3d()), ("planar", scene_planar()), ("walled_elastic", scene_walled_elastic()), ("vessel", scene_vessel())] {
         let (one, two) = run_on_one_and_two_threads(root.path(), name, &text);
         let (n, aggregates, largest) = aggregates_in(&one);
         eprintln!("{name}: {n} particles -> {aggregates} aggregates, the largest {largest}");
         // Clusters of several particles, so that welding and the islands' sweeps have trees.
-        let least = if name == "planar" { 2 } else { 5 };
+        let least = if name == "planar" || name == "vessel" { 2 } else { 5 };
         assert!(aggregates < n && largest >= least, "{name}: {n} particles, {aggregates} aggregates, the largest {largest}: the test would not see the bond solve");
         common::assert_same_files(&one, &two, &format!("in the {name} run between 1 and 2 threads"));
     }
