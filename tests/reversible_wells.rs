@@ -129,22 +129,22 @@ fn a_held_secondary_minimum_holds_its_boltzmann_share_in_3d_and_in_a_plane() {
 }
 
 /// Many particles far from the monomer limit: 400 spheres of 0.1 um at 3 % in a 3 kT well 20 nm
-/// wide (about 0.5 partners per particle). On 17 Dec 2026 the bond solve blew up here (step
-/// 80-110 of seed 1); it now runs (not bisected; the normal projection of 22 Dec lets go of
-/// rows it cannot meet), though at the engine's own step (8.15e-7 s) seed 2 still blows up at
-/// 0.17 s: open (docs/benchmarks.md). The
-/// monomer fraction must reach the Metropolis Monte Carlo's 0.6235 +- 0.0035
-/// (`validation::wells::CROWDED_MONOMER_FRACTION`, tools/well_cluster_mc.c) within the issue's
-/// 10 %. One run of 0.2 s (0.02 s left out to settle, samples every 0.004 s): its mean scatters
-/// by about 2 % of the fraction (blocks of a 0.3 s run, 25 Dec 2026), so 10 % is five such
-/// errors.
+/// wide (about 0.5 partners per particle), at the engine's own step. On 17 Dec 2026 the bond
+/// solve blew up here at step 80-110 of seed 1. Seed 2 blew up at step 206 771 (0.17 s) until
+/// a release the solve met only by moving a particle too far was put off a step; the run must
+/// now pass that step, having put one off, and the monomer fraction must reach the Metropolis
+/// Monte Carlo's 0.6235 +- 0.0035 (`validation::wells::CROWDED_MONOMER_FRACTION`,
+/// tools/well_cluster_mc.c) within the 10 %. One run of 0.18 s (0.02 s left out to
+/// settle, samples every 0.004 s): its mean scatters by about 2 % of the fraction (blocks of a
+/// 0.3 s run, 25 Dec 2026), so 10 % is five such errors.
 #[test]
-fn a_crowded_weak_well_reaches_the_monte_carlo_monomer_fraction() {
-    use flocdem::validation::wells::{CROWDED_MONOMER_FRACTION, crowded_monomer_fractions};
-    let (samples, stopped) = crowded_monomer_fractions(0.2, 0.02, 0.004, 1).unwrap();
+fn a_crowded_weak_well_reaches_the_monte_carlo_monomer_fraction_and_puts_off_a_release_it_cannot_meet() {
+    use flocdem::validation::wells::{CROWDED_MONOMER_FRACTION, CrowdedRun, crowded_monomer_fractions};
+    let CrowdedRun { samples, stopped, counts } = crowded_monomer_fractions(0.0, 0.18, 0.02, 0.004, 2).unwrap();
     assert!(stopped.is_none(), "the run stopped after {} samples: {stopped:?}", samples.len());
+    assert!(counts.releases_put_off >= 1, "no release put off: the test would not see the case ({counts:?})");
     let mean = samples.iter().sum::<f64>() / samples.len() as f64;
     let (reference, _) = CROWDED_MONOMER_FRACTION;
-    eprintln!("monomer fraction {mean:.4} over {} samples against {reference} ({:+.4})", samples.len(), mean / reference - 1.0);
+    eprintln!("monomer fraction {mean:.4} over {} samples against {reference} ({:+.4}); {counts:?}", samples.len(), mean / reference - 1.0);
     assert!((mean / reference - 1.0).abs() < 0.10, "monomer fraction {mean:.4} against {reference}");
 }

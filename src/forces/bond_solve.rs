@@ -170,6 +170,26 @@ impl<'a> StepMotion<'a> {
         }
     }
 
+    /// The four arrays as they are now, for [`StepMotion::restore`].
+    pub(super) fn saved(&self) -> [Vec<Vec3>; 4] {
+        // SAFETY: as in `handed`.
+        let copy = |d: &Disjoint<'a, Vec3>| (0..self.len()).map(|k| unsafe { *d.get(k) }).collect();
+        [copy(&self.handed), copy(&self.end_velocity), copy(&self.rotations), copy(&self.end_angular_velocity)]
+    }
+
+    /// Sets the four arrays back to `saved` ([`StepMotion::saved`] of this motion).
+    pub(super) fn restore(&mut self, saved: &[Vec<Vec3>; 4]) {
+        for k in 0..self.len() {
+            // SAFETY: as in `set_rigid`.
+            unsafe {
+                *self.handed.get(k) = saved[0][k];
+                *self.end_velocity.get(k) = saved[1][k];
+                *self.rotations.get(k) = saved[2][k];
+                *self.end_angular_velocity.get(k) = saved[3][k];
+            }
+        }
+    }
+
     /// Particle `k`'s displacement over the step divided by dt, m/s.
     pub fn handed(&self, k: usize) -> Vec3 {
         // SAFETY: copies share no particle (`part`), so nothing else reaches k now.

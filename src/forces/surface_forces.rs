@@ -164,8 +164,8 @@ pub struct ZoneGaps {
     /// detailed balance would fail; keeping such pairs beyond the bond gap only lowered the
     /// weak-well scene's pair count of `tests/reversible_wells.rs` to 0.91 of mass action,
     /// 17 Dec 2026). In dense clusters these guards, the captures and the releases can ask more
-    /// than the bond solve meets (400 spheres at 3 % in a 3 kT well 20 nm wide: one of four
-    /// runs blew up, docs/benchmarks.md, "Many particles far from the monomer limit").
+    /// than the bond solve meets sanely (400 spheres at 3 % in a 3 kT well 20 nm wide: a release
+    /// between rigid dimers, put off a step since: [`SurfaceForces::hold_bonds`]).
     pub keep_clear: f64,
 }
 
@@ -381,6 +381,10 @@ pub struct BondSolveCounts {
     /// Projections that still left a bond open or a contact overlapping beyond their tolerance
     /// (the non-penetration sweeps then push pairs apart; the bond closes over the next steps).
     pub projections_left_violated: u64,
+    /// Releases of reversible wells' bonds put off to a later step: the solve met them only by
+    /// moving a particle farther than the drift check allows, and was solved again without them.
+    #[serde(default)]
+    pub releases_put_off: u64,
 }
 
 /// The surface-force pair engine (see the module doc).
@@ -1094,7 +1098,46 @@ impl SurfaceForces {
             self.slot[k as usize] = (self.bonds.len() + self.guards.len()) as u32;
             self.guards.push(Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, 0.0, bond_gap, (contact, f64::INFINITY)));
         }
-        self.decide_encounters(motion, dt, rng);
+        let releases = self.decide_encounters(motion, dt, rng);
+        // A solve that meets a release by moving a particle farther than the drift check allows
+        // (a bond released between rigid, welded clusters: the sweeps converged to a 0.26 um
+        // move in the crowded weak well, 25 Dec 2026) is solved again from its start with those
+        // releases put off to a later step. Not with elastic-plastic rolling, whose state the
+        // solve moves on.
+        let retry = (!releases.is_empty() && self.rolling_bonds.is_none())
+            .then(|| (motion.saved(), self.bonds.clone(), self.guards.clone(), self.wall_guards.clone(), self.solve_counts));
+        self.solve(steps, rotation_steps, dt, loads, motion, rng);
+        if let Some((start, bonds, guards, wall_guards, counts)) = retry
+            && self.moves_too_far(motion, dt) {
+            motion.restore(&start);
+            (self.bonds, self.guards, self.wall_guards, self.solve_counts) = (bonds, guards, wall_guards, counts);
+            for r in &releases {
+                let bond = &mut self.bonds[r.bond];
+                ((bond.min_length, bond.max_length), bond.sticks) = (r.lengths, r.sticks);
+            }
+            self.counts.releases -= releases.len() as u64;
+            self.solve_counts.releases_put_off += releases.len() as u64;
+            self.solve(steps, rotation_steps, dt, loads, motion, rng);
+        }
+    }
+
+    /// Whether the step's motion carries a particle farther than the drift check lets it
+    /// (`World::check_drift`: half its radius beyond 8 rms thermal steps).
+    fn moves_too_far(&self, motion: &StepMotion, dt: f64) -> bool {
+        (0..self.radii.len()).any(|i| motion.handed(i).norm() * dt > WATCH_DRIFT_FRACTION * self.radii[i] + 8.0 * self.displacement_noise[i])
+    }
+
+    /// The step's constraints solved: sticking clusters welded, each island swept, the islands
+    /// left unconverged projected, and the bond forces kept for the next step's warm start.
+    fn solve(
+        &mut self,
+        steps: &[LangevinStep],
+        rotation_steps: &[LangevinStep],
+        dt: f64,
+        loads: (&[Vec3], &[Vec3]),
+        motion: &mut StepMotion,
+        rng: &mut dyn rand::Rng,
+    ) {
         let (mu, mu_r) = if self.solve_contact { (self.friction, self.rolling) } else { (0.0, 0.0) };
         let mut rolling_bonds = if self.solve_contact { self.rolling_bonds.take() } else { None };
         if let Some(r) = &mut rolling_bonds {
@@ -1233,6 +1276,13 @@ enum PairAction {
     Force { guard: bool, on_j: Option<Vec3>, limited: Limited, substepped: bool },
 }
 
+/// A bond [`SurfaceForces::release_bonds`] released this step, and what it was before.
+struct Released {
+    bond: usize,
+    lengths: (f64, f64),
+    sticks: bool,
+}
+
 /// What [`SurfaceForces::decide_held`] did: per watched pair whether it was held (and so
 /// decided), and the pairs released and those that crossed into the primary minimum.
 struct HeldOutcome {
@@ -1282,8 +1332,9 @@ impl SurfaceForces {
     /// is captured with the splitting probability of its gap, else put at the edge; one joined
     /// through bonds (two members of one aggregate) is drawn at the crossing probability and kept
     /// beyond its barrier's top, not pushed out, which would fight the bonds that hold it.
-    fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) {
-        let released = self.release_bonds(rng);
+    fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) -> Vec<Released> {
+        let releases = self.release_bonds(rng);
+        let released: Vec<usize> = releases.iter().map(|r| r.bond).collect();
         let watch = std::mem::take(&mut self.zone_watch);
         // Pairs held in secondary minima first: each leaves, crosses into the primary minimum or
         // stays held.
@@ -1401,6 +1452,7 @@ impl SurfaceForces {
         }
         self.counts.secondary_held = self.held.len() as u64;
         self.zone_watch = watch;
+        releases
     }
 
     /// A constraint of listed pair `k` (start offset `d`) that sets its end distance within
@@ -1509,9 +1561,9 @@ impl SurfaceForces {
     /// Releases bonds of reversible wells (zones whose release probability is above 0; their
     /// bonds hold at any load meanwhile): each leaves with its zone's probability this step, its
     /// constraint then setting the end distance beyond the edge at a distance drawn by
-    /// [`crate::timestep::encounter::release_distance`] (module doc there). Returns the indices
-    /// of the bonds released.
-    fn release_bonds(&mut self, rng: &mut dyn rand::Rng) -> Vec<usize> {
+    /// [`crate::timestep::encounter::release_distance`] (module doc there). Returns the bonds
+    /// released, with what they were.
+    fn release_bonds(&mut self, rng: &mut dyn rand::Rng) -> Vec<Released> {
         let mut released = Vec::new();
         for b in 0..self.bonds.len() {
             let (i, j) = (self.bonds[b].i as usize, self.bonds[b].j as usize);
@@ -1532,8 +1584,8 @@ impl SurfaceForces {
             let edge = self.radii[i] + self.radii[j] + zone.edge_gap_m;
             let length = release_distance(edge, sigma, self.encounter.planar, rng);
             let bond = &mut self.bonds[b];
+            released.push(Released { bond: b, lengths: (bond.min_length, bond.max_length), sticks: bond.sticks });
             (bond.min_length, bond.max_length, bond.sticks) = (length, length, false);
-            released.push(b);
         }
         released
     }

@@ -367,14 +367,18 @@ impl RunSummary {
                 rows.push(("closed pores", format!("{p} ({f:.3} of the primary surface)")));
             }
         }
-        if let Some(b) = self.bond_solve.as_ref().filter(|b| b.counts.steps_unconverged > 0) {
-            rows.push((
-                "bond solve",
-                format!(
-                    "sweeps unconverged on {} of {} steps, normals projected; {} left a bond or contact violated",
-                    b.counts.steps_unconverged, b.steps, b.counts.projections_left_violated
-                ),
-            ));
+        if let Some(b) = self.bond_solve.as_ref().filter(|b| b.counts.steps_unconverged > 0 || b.counts.releases_put_off > 0) {
+            let mut line = format!(
+                "sweeps unconverged on {} of {} steps, normals projected; {} left a bond or contact violated",
+                b.counts.steps_unconverged, b.steps, b.counts.projections_left_violated
+            );
+            if b.counts.releases_put_off > 0 {
+                line += &format!(
+                    "; {} releases from reversible wells put off a step (the solve met them only by moving a particle farther than a step may)",
+                    b.counts.releases_put_off
+                );
+            }
+            rows.push(("bond solve", line));
         }
         rows.push(("fit", self.fit.clone()));
         if let Some(trend) = &self.trend {

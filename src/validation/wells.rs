@@ -36,8 +36,8 @@ pub const OUTER_GAP: f64 = 60e-9;
 const TEMPERATURE: f64 = 298.15;
 
 /// One case: `count` spheres of radius `radius` (m) at volume fraction `fraction`, a well of
-/// `depth_kt` and width `gap` (m; the JKR zone's cutoff gap), step `dt` (s), `steps` steps,
-/// seed `seed`.
+/// `depth_kt` and width `gap` (m; the JKR zone's cutoff gap), step `dt` (s; 0 for the engine's
+/// own, `dt = "auto"`), `steps` steps, seed `seed`.
 #[derive(Debug, Clone, Copy)]
 pub struct WellCase {
     pub depth_kt: f64,
@@ -60,6 +60,7 @@ impl WellCase {
     pub fn scene_text(&self) -> String {
         let WellCase { radius, count, fraction, dt, steps, seed, gap, .. } = *self;
         let w = self.work_of_adhesion();
+        let dt = if dt > 0.0 { format!("{dt:e}") } else { "\"auto\"".to_string() };
         format!(
             r#"
 name = "wells"
@@ -86,7 +87,7 @@ boundary = "periodic"
 [gravity]
 enabled = false
 [run]
-dt = {dt:e}
+dt = {dt}
 steps = {steps}
 seed = {seed}
 "#
@@ -244,12 +245,10 @@ pub fn reversible_wells(quick: bool) -> Result<Vec<CaseResult>> {
 }
 
 /// Many particles far from the monomer limit (issue 14 item 2): 400 spheres of 0.1 um at 3 %
-/// in a well 3 kT deep and 20 nm wide (about 0.5 partners per particle), at about the default
-/// step (8e-7 s; the engine's own default for this scene is 8.15e-7 s), `duration` (s) of
-/// simulated time, seed `seed`.
-pub fn crowded_case(duration: f64, seed: u64) -> WellCase {
-    let dt = 8e-7;
-    WellCase { depth_kt: 3.0, gap: 20e-9, radius: 0.1e-6, count: 400, fraction: 0.03, dt, steps: (duration / dt).round() as u64, seed }
+/// in a well 3 kT deep and 20 nm wide (about 0.5 partners per particle), at step `dt` (s; 0
+/// for the engine's own, 8.15e-7 s), seed `seed`. (Its steps are counted by the caller.)
+pub fn crowded_case(dt: f64, seed: u64) -> WellCase {
+    WellCase { depth_kt: 3.0, gap: 20e-9, radius: 0.1e-6, count: 400, fraction: 0.03, dt, steps: 1, seed }
 }
 
 /// The monomer fraction of [`crowded_case`] in equilibrium, from the Metropolis Monte Carlo of
@@ -274,43 +273,54 @@ pub fn monomer_fraction(world: &World, radius: f64, gap: f64) -> f64 {
     partnered.iter().filter(|&&p| !p).count() as f64 / positions.len() as f64
 }
 
-/// Runs [`crowded_case`] for `duration` (s) and samples its monomer fraction every `every` (s)
-/// after the first `settle` (s); returns the samples, and the error that stopped the run
-/// early, if one did (the samples then end there).
-pub fn crowded_monomer_fractions(duration: f64, settle: f64, every: f64, seed: u64) -> Result<(Vec<f64>, Option<Error>)> {
-    let case = crowded_case(duration, seed);
+/// Runs [`crowded_case`] at `dt` (s; 0 for the engine's own) for `duration` (s) and samples
+/// its monomer fraction every `every` (s) after the first `settle` (s); returns the samples,
+/// the error that stopped the run early if one did (the samples then end there), and the bond
+/// solve's counts.
+pub fn crowded_monomer_fractions(dt: f64, duration: f64, settle: f64, every: f64, seed: u64) -> Result<CrowdedRun> {
+    let case = crowded_case(dt, seed);
     let file = Path::new("validation.toml");
     let scene = Scene::parse(&case.scene_text(), file)?.resolve(file)?;
     let mut world = World::new(&scene, file)?;
-    let (settle, every) = ((settle / case.dt).round() as u64, ((every / case.dt).round() as u64).max(1));
+    let dt = world.dt();
+    let steps = (duration / dt).round() as u64;
+    let (settle, every) = ((settle / dt).round() as u64, ((every / dt).round() as u64).max(1));
     let mut samples = Vec::new();
-    for step in 1..=case.steps {
+    for step in 1..=steps {
         if let Err(e) = world.step() {
-            return Ok((samples, Some(e)));
+            return Ok(CrowdedRun { samples, stopped: Some(e), counts: world.bond_solve_counts() });
         }
         if step > settle && (step - settle) % every == 0 {
             samples.push(monomer_fraction(&world, case.radius, case.gap));
         }
     }
-    Ok((samples, None))
+    Ok(CrowdedRun { samples, stopped: None, counts: world.bond_solve_counts() })
+}
+
+/// What [`crowded_monomer_fractions`] measured.
+#[derive(Debug)]
+pub struct CrowdedRun {
+    pub samples: Vec<f64>,
+    pub stopped: Option<Error>,
+    pub counts: crate::forces::surface_forces::BondSolveCounts,
 }
 
 /// [`crowded_case`]'s monomer fraction against [`CROWDED_MONOMER_FRACTION`]: two runs of 0.3 s
 /// (the well's pairs turn over in 8e-5 s; the fraction settles within 0.02 s, which is left
 /// out), sampled every 0.01 s, tolerance 10 % (the issue's). The spread of the samples' means
 /// over blocks is about 1.5 % of the fraction per run (0.6474 +- 0.0095 in a run at the
-/// engine's own step, 25 Dec 2026); the two runs gave 0.6554 and 0.6472 (+4.4 %). About 50 s a
-/// run on one core. A run the engine stops fails the case: its tolerance is then 0 and its
-/// reason says why (at the engine's own step, 8.15e-7 s, seed 2 blows up at 0.17 s: open,
-/// docs/benchmarks.md).
+/// engine's own step, 25 Dec 2026); the two runs, at 8e-7 s, gave 0.6554 and 0.6472 (+4.4 %).
+/// About 50 s a run on one core. A run the engine stops fails the case: its tolerance is then 0
+/// and its reason says why.
 pub fn crowded_well(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(Vec::new());
     }
     let (mut means, mut stopped) = (Vec::new(), Vec::new());
     for seed in 1..=2 {
-        let (samples, error) = crowded_monomer_fractions(0.3, 0.02, 0.01, seed)?;
-        if let Some(e) = error {
+        let run = crowded_monomer_fractions(8e-7, 0.3, 0.02, 0.01, seed)?;
+        let samples = run.samples;
+        if let Some(e) = run.stopped {
             stopped.push(format!("seed {seed} stopped after {} samples: {e}", samples.len()));
         }
         if !samples.is_empty() {
