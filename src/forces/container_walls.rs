@@ -10,7 +10,9 @@
 //! ([`WallGuard`], as a box's plane walls do): the plane through the triangle's point closest to
 //! the centre, normal to the line from it to the centre. For a point of the triangle's face
 //! that is the face's plane; at an edge or a corner it is a plane that separates the triangle
-//! from the centre, so a centre kept on its side by the radius is kept off the triangle. The
+//! from the centre, so a centre kept on its side by the radius is kept off the triangle. A
+//! face's plane keeps the sphere off every triangle coplanar with it (a vessel's floor is a fan
+//! of 128), so those are not queried again. The
 //! plane is fixed over the step: a particle's step (tens of nm) against curvatures of tens of
 //! um leaves a Rapier correction of second order, which Rapier still makes. Rapier keeps the
 //! container for everything else (its contact, its friction as a fallback, restitution).
@@ -39,6 +41,10 @@ pub struct ContainerWalls {
     triangles: Vec<Triangle>,
     /// Each triangle's plane, unit normal and offset: its distance bounds the triangle's below.
     planes: Vec<(Vec3, f64)>,
+    /// Each triangle's corners, and its coplanar group: triangles in one plane (a vessel's floor
+    /// fan) share a group, whose plane keeps a sphere off all of them.
+    corners: Vec<[Vec3; 3]>,
+    group: Vec<u32>,
     lo: Vec3,
     cell: f64,
     dims: [usize; 3],
@@ -95,15 +101,25 @@ impl ContainerWalls {
             listed.extend(c);
             starts.push(listed.len() as u32);
         }
-        let planes = triangles
+        let corners: Vec<[Vec3; 3]> = triangles.iter().map(|t| [t.a, t.b, t.c].map(|p| Vec3::new(p.x, p.y, p.z))).collect();
+        let planes: Vec<(Vec3, f64)> = corners
             .iter()
-            .map(|t| {
-                let [a, b, c] = [t.a, t.b, t.c].map(|p| Vec3::new(p.x, p.y, p.z));
+            .map(|[a, b, c]| {
                 let n = (b - a).cross(&(c - a)).normalize();
-                (n, n.dot(&a))
+                (n, n.dot(a))
             })
             .collect();
-        ContainerWalls { triangles, planes, lo, cell, dims, starts, listed }
+        // Coplanar: the same normal, and offsets within a millionth of the container's size.
+        let mut group = Vec::with_capacity(planes.len());
+        let mut groups: Vec<(Vec3, f64)> = Vec::new();
+        for &(n, offset) in &planes {
+            let same = groups.iter().position(|&(m, o)| 1.0 - n.dot(&m) < SAME_PLANE && (offset - o).abs() < 1e-6 * longest);
+            group.push(same.unwrap_or_else(|| {
+                groups.push((n, offset));
+                groups.len() - 1
+            }) as u32);
+        }
+        ContainerWalls { triangles, planes, corners, group, lo, cell, dims, starts, listed }
     }
 
     /// Appends a guard for each particle and each triangle that the particle may reach by the
@@ -130,23 +146,55 @@ impl ContainerWalls {
         let grid = GridIndex { lo: self.lo, cell: self.cell, dims: self.dims };
         let c = grid.index(grid.cell_of(x));
         let first = out.len();
-        for &t in &self.listed[self.starts[c] as usize..self.starts[c + 1] as usize] {
+        let listed = &self.listed[self.starts[c] as usize..self.starts[c + 1] as usize];
+        // First the planes over whose triangles the centre lies: each keeps the sphere off its
+        // whole coplanar group, whose other triangles then need no query.
+        let mut covered = [u32::MAX; 8];
+        let mut n_covered = 0;
+        for &t in listed {
             let (n, offset) = self.planes[t as usize];
-            if (n.dot(x) - offset).abs() - r >= far {
-                continue; // beyond reach of the triangle's plane, so of the triangle
+            let d = n.dot(x) - offset;
+            let g = self.group[t as usize];
+            if d.abs() - r >= far || d == 0.0 || covered[..n_covered].contains(&g) || !over(&self.corners[t as usize], &n, x) {
+                continue;
+            }
+            if n_covered < covered.len() {
+                covered[n_covered] = g;
+                n_covered += 1;
+            }
+            push_merged(out, first, WallGuard { i: k as u32, radius: r, normal: n * d.signum(), start: d.abs(), push: 0.0, friction: Vec3::zeros() });
+        }
+        for &t in listed {
+            let (n, offset) = self.planes[t as usize];
+            if (n.dot(x) - offset).abs() - r >= far || covered[..n_covered].contains(&self.group[t as usize]) {
+                continue; // beyond reach of the triangle's plane, so of the triangle; or kept off
             }
             let away = x - closest_point(&self.triangles[t as usize], x);
             let start = away.norm();
             if start == 0.0 || start - r >= far {
                 continue;
             }
-            let normal = away / start;
-            match out[first..].iter_mut().find(|w| 1.0 - w.normal.dot(&normal) < SAME_PLANE) {
-                Some(same) => same.start = same.start.min(start),
-                None => out.push(WallGuard { i: k as u32, radius: r, normal, start, push: 0.0, friction: Vec3::zeros() }),
-            }
+            push_merged(out, first, WallGuard { i: k as u32, radius: r, normal: away / start, start, push: 0.0, friction: Vec3::zeros() });
         }
     }
+}
+
+/// Appends `guard` to `out`, or merges it into one of `out[first..]` (the same particle's) with
+/// the same plane direction, keeping the nearer plane.
+fn push_merged(out: &mut Vec<WallGuard>, first: usize, guard: WallGuard) {
+    match out[first..].iter_mut().find(|w| 1.0 - w.normal.dot(&guard.normal) < SAME_PLANE) {
+        Some(same) => same.start = same.start.min(guard.start),
+        None => out.push(guard),
+    }
+}
+
+/// Whether `x` projects along the unit normal `n` into the triangle of `corners` (its edges
+/// included).
+fn over(corners: &[Vec3; 3], n: &Vec3, x: &Vec3) -> bool {
+    (0..3).all(|e| {
+        let (a, b) = (corners[e], corners[(e + 1) % 3]);
+        (b - a).cross(&(x - a)).dot(n) >= 0.0
+    })
 }
 
 /// The point of `triangle` closest to `x`.
@@ -216,6 +264,27 @@ mod tests {
             assert!(corner.iter().any(|w| (w.normal - axis).norm() < 1e-12 && (w.start - (r + 1e-8)).abs() < 1e-18));
         }
         assert!(of(2).is_empty() && of(3).is_empty());
+    }
+
+    #[test]
+    fn a_fan_of_coplanar_triangles_gives_one_plane_over_its_centre() {
+        // A floor of 16 triangles round one centre corner (as a vessel's floor is): a sphere just
+        // above the centre is within reach of all of them, and gets the floor's plane alone.
+        let m = 16;
+        let mut vertices = vec![[0.0, 0.0, 0.0]];
+        for k in 0..m {
+            let angle = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
+            vertices.push([1e-5 * angle.cos(), 1e-5 * angle.sin(), 0.0]);
+        }
+        let triangles: Vec<[u32; 3]> = (0..m as u32).map(|k| [0, 1 + k, 1 + (k + 1) % m as u32]).collect();
+        let (r, reach) = (1e-6, 5e-8);
+        let walls = ContainerWalls::new(&vertices, &triangles, r, reach);
+        for x in [Vec3::new(1e-9, 2e-9, r + 1e-8), Vec3::new(0.0, 0.0, r + 1e-8), Vec3::new(3e-6, 1e-6, r + 1e-8)] {
+            let mut out = Vec::new();
+            walls.guards(&[x], &[r], |_| reach, &mut out);
+            assert_eq!(out.len(), 1, "at {x:?}: {out:?}");
+            assert!((out[0].normal - Vec3::z()).norm() < 1e-12 && (out[0].start - x.z).abs() < 1e-18, "{out:?}");
+        }
     }
 
     #[test]
