@@ -85,6 +85,7 @@ use crate::geom::{CellGrid, SimBox, UnionFind, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
 use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, SecondaryMinimum, capture_from_inside, fate_from_inside, judge, release_distance, unmodelled_secondary, zone_at};
+use crate::timestep::max_step_displacement;
 
 /// Most projected Gauss-Seidel sweeps over an island of bonds and guards per step (`sweep_islands`:
 /// constraints joined through shared particles). One sweep is exact for an isolated pair; a
@@ -722,7 +723,7 @@ impl SurfaceForces {
     pub fn set_container(&mut self, vertices: &[[f64; 3]], triangles: &[[u32; 3]]) {
         let largest = self.radii.iter().copied().fold(0.0, f64::max);
         let noise = self.displacement_noise.iter().copied().fold(0.0, f64::max);
-        self.container = Some(ContainerWalls::new(vertices, triangles, largest, WATCH_DRIFT_FRACTION * largest + 8.0 * noise));
+        self.container = Some(ContainerWalls::new(vertices, triangles, largest, max_step_displacement(largest, noise)));
     }
 
     /// Whether the walls' contacts are solved here.
@@ -1122,9 +1123,9 @@ impl SurfaceForces {
     }
 
     /// Whether the step's motion carries a particle farther than the drift check lets it
-    /// (`World::check_drift`: half its radius beyond 8 rms thermal steps).
+    /// ([`max_step_displacement`]).
     fn moves_too_far(&self, motion: &StepMotion, dt: f64) -> bool {
-        (0..self.radii.len()).any(|i| motion.handed(i).norm() * dt > WATCH_DRIFT_FRACTION * self.radii[i] + 8.0 * self.displacement_noise[i])
+        (0..self.radii.len()).any(|i| motion.handed(i).norm() * dt > max_step_displacement(self.radii[i], self.displacement_noise[i]))
     }
 
     /// The step's constraints solved: sticking clusters welded, each island swept, the islands
@@ -1605,7 +1606,7 @@ impl ForceModel for SurfaceForces {
         self.wall_guards.clear();
         // Every wall a particle's step may reach: the most the drift check lets it move.
         let (radii, noise) = (&self.radii, &self.displacement_noise);
-        let reach = |k: usize| WATCH_DRIFT_FRACTION * radii[k] + 8.0 * noise[k];
+        let reach = |k: usize| max_step_displacement(radii[k], noise[k]);
         if let Some(walls) = &self.walls {
             walls.guards(ctx.positions, radii, reach, &mut self.wall_guards);
         }

@@ -40,6 +40,13 @@ pub const MAX_RMS_STEP_FRACTION: f64 = 0.2;
 /// particle's radius: beyond it the step does not resolve them and contacts can be passed through.
 pub const MAX_DRIFT_FRACTION: f64 = 0.5;
 
+/// The most a step may move a particle of `radius` whose thermal step is `noise` rms along an
+/// axis (m): [`MAX_DRIFT_FRACTION`] of its radius beyond 8 rms thermal steps. Beyond it the
+/// world stops the run (`World::check_drift`); walls and watched pairs are looked for within it.
+pub fn max_step_displacement(radius: f64, noise: f64) -> f64 {
+    MAX_DRIFT_FRACTION * radius + 8.0 * noise
+}
+
 /// The rms displacement of the most mobile particle in one step, m.
 /// `brownian`: whether Brownian forces act, at `temperature` (K).
 pub fn rms_step(props: &[ParticleProps], dt: f64, brownian: bool, temperature: f64) -> f64 {

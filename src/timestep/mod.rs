@@ -20,8 +20,8 @@ pub mod interaction;
 pub mod substeps;
 
 pub use brownian::{
-    MAX_DRIFT_FRACTION, MAX_RMS_STEP_FRACTION, MAX_RMS_STEP_PER_GAP, brownian_dt, check_step_size, mean_gap_in_radii,
-    rms_step,
+    MAX_DRIFT_FRACTION, MAX_RMS_STEP_FRACTION, MAX_RMS_STEP_PER_GAP, brownian_dt, check_step_size, max_step_displacement,
+    mean_gap_in_radii, rms_step,
 };
 pub use choice::{TimeStepChoice, auto_choice};
 pub use contact::{AUTO_DT_FRACTION, MAX_DT_FRACTION, check_contact_step, shortest_contact_time, step_refusal};

@@ -91,7 +91,7 @@ impl World {
         let (handed, radii, steps, dt) = (&self.handed_linvel, &self.radii, &self.translation_steps, self.dt);
         let too_far = |i: usize| {
             let moved = handed[i].norm() * dt;
-            let allowed = MAX_DRIFT_FRACTION * radii[i] + 8.0 * steps[i].displacement_noise();
+            let allowed = timestep::max_step_displacement(radii[i], steps[i].displacement_noise());
             moved > allowed || !moved.is_finite()
         };
         // The first such particle, as a serial scan would find it.
