@@ -88,35 +88,8 @@ output_interval = 0.025
 /// repelling each other behind a barrier and holding pairs in their secondary minimum, clay
 /// collecting them (10 mM; -18 and +20 mV).
 fn scene_vessel() -> String {
-    r#"
-name = "threads_vessel"
-[[species]]
-name = "cells"
-radius = 0.5e-6
-density = 1050
-count = 600
-[[species]]
-name = "clay"
-radius = 1e-6
-density = 2650
-count = 40
-[domain]
-boundary = "cylinder"
-size = [1.4e-5, 1.4e-5, 1.4e-5]
-[chemistry]
-ionic_strength_mol_per_l = 0.01
-[chemistry.species.cells]
-zeta = -0.018
-[chemistry.species.clay]
-zeta = 0.020
-[interactions]
-[run]
-dt = 1e-4
-duration = 0.06
-seed = 6
-output_interval = 0.03
-"#
-    .to_string()
+    common::scenes::cells_and_clay_in_a_vessel("threads_vessel", 600, 40, 1.4e-5)
+        + "[run]\ndt = 1e-4\nduration = 0.06\nseed = 6\noutput_interval = 0.03\n"
 }
 
 /// Every pair of the cells attracts (0.1 M, -5 mV: no barrier), with JKR bonds.

@@ -281,34 +281,7 @@ fn pairs_held_in_secondary_minima_stay_apart_while_clay_settles_through_them() {
     // off the vessel, solved after the bond solve, once moved it into its held partner: 26
     // times in these 3000 steps pairs ended within 5 nm, overlapping by up to 5.4 nm. The bond
     // solve now keeps particles off the vessel itself (forces::container_walls).
-    let resolved = scene(
-        r#"
-name = "held_in_a_vessel"
-[[species]]
-name = "cells"
-radius = 0.5e-6
-density = 1050
-count = 60
-[[species]]
-name = "clay"
-radius = 1e-6
-density = 2650
-count = 6
-[domain]
-boundary = "cylinder"
-size = [8e-6, 8e-6, 8e-6]
-[run]
-steps = 3000
-seed = 1
-[chemistry]
-ionic_strength_mol_per_l = 0.01
-[chemistry.species.cells]
-zeta = -0.018
-[chemistry.species.clay]
-zeta = 0.020
-[interactions]
-"#,
-    );
+    let resolved = scene(&(common::scenes::cells_and_clay_in_a_vessel("held_in_a_vessel", 60, 6, 8e-6) + "[run]\nsteps = 3000\nseed = 1\n"));
     let mut world = World::new(&resolved, Path::new("held.toml")).unwrap();
     let (mut most_held, mut closest, mut touching) = (0, f64::INFINITY, 0);
     for _ in 0..3000 {

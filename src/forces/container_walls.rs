@@ -231,14 +231,7 @@ mod tests {
 
     /// A closed box [0, 1e-5]^3 as twelve outward-wound triangles.
     fn cube() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-        let l = 1e-5;
-        let vertices = (0..8).map(|k| [l * (k & 1) as f64, l * ((k >> 1) & 1) as f64, l * ((k >> 2) & 1) as f64]).collect();
-        let triangles = vec![
-            [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], // z = 0, z = l
-            [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], // y = 0, y = l
-            [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5], // x = 0, x = l
-        ];
-        (vertices, triangles)
+        crate::scene::test_cube(1e-5)
     }
 
     #[test]

@@ -209,11 +209,11 @@ fn signed_volume(vertices: &[[f64; 3]], t: &[u32; 3]) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// A cube of edge `l` from the origin, wound outward, as 12 triangles.
-    fn cube(l: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    pub(crate) fn cube(l: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         let vertices = (0..8).map(|k| [(k & 1) as f64 * l, ((k >> 1) & 1) as f64 * l, ((k >> 2) & 1) as f64 * l]).collect();
         let triangles = vec![
             [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], // z = 0, z = l

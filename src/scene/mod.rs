@@ -12,6 +12,9 @@ pub mod analysis;
 pub mod chemistry;
 pub mod contact;
 mod container_mesh;
+/// A cube mesh for tests elsewhere in the crate (`container_mesh`'s tests).
+#[cfg(test)]
+pub(crate) use container_mesh::tests::cube as test_cube;
 mod domain;
 mod fluid;
 pub mod interactions;

@@ -50,3 +50,36 @@ seed = {seed}
 "#
     )
 }
+
+/// `cells` cells (0.5 um, 1050 kg/m^3, -18 mV) and `clay` clay particles (1 um, 2650 kg/m^3,
+/// +20 mV) in a cylindrical vessel `edge` (m) across and tall, at 10 mM with the default
+/// interactions: the cells repel each other behind a barrier and pair in their secondary
+/// minimum, the clay collects them (tests/vessel.rs, tests/threads.rs). The caller appends
+/// `[run]`.
+pub fn cells_and_clay_in_a_vessel(name: &str, cells: usize, clay: usize, edge: f64) -> String {
+    format!(
+        r#"
+name = "{name}"
+[[species]]
+name = "cells"
+radius = 0.5e-6
+density = 1050
+count = {cells}
+[[species]]
+name = "clay"
+radius = 1e-6
+density = 2650
+count = {clay}
+[domain]
+boundary = "cylinder"
+size = [{edge:e}, {edge:e}, {edge:e}]
+[chemistry]
+ionic_strength_mol_per_l = 0.01
+[chemistry.species.cells]
+zeta = -0.018
+[chemistry.species.clay]
+zeta = 0.020
+[interactions]
+"#
+    )
+}
