@@ -1,6 +1,6 @@
 //! Plane walls as constraints of the bond solve (walled scenes whose particle contacts the bond
 //! solve takes): the sedimentation equilibrium above a floor against the barometric law (and
-//! above a vessel's floor, Rapier's container that the bond solve also keeps), and a settling,
+//! above a vessel's floor, its triangles constraints of the same solve), and a settling,
 //! aggregating suspension that never crosses a wall nor overlaps at one.
 
 mod common;
@@ -13,8 +13,8 @@ use std::path::Path;
 /// Heavy spheres (0.5 um, 4000 kg/m^3) between a floor and a lid 2.5 um apart, 400 in an 85 um
 /// square (`boundary` "walls") or a vessel of the same area ("cylinder"), repelling each other
 /// (-50 mV at 1 mM: a barrier of hundreds of kT), so they sediment as independent Brownian
-/// particles; van der Waals is on, so the bond solve takes every contact, and the walls of the
-/// box (a vessel stays Rapier's, its surface also kept by the bond solve).
+/// particles; van der Waals is on, so the bond solve takes every contact, and the walls (the
+/// box's planes, or the vessel's triangles).
 fn sediment(boundary: &str) -> World {
     let size = if boundary == "walls" { "[8.5e-5, 8.5e-5, 2.5e-6]" } else { "[9.59e-5, 9.59e-5, 2.5e-6]" };
     let resolved = scene(&format!(
@@ -38,8 +38,7 @@ fn sediment(boundary: &str) -> World {
         "#
     ));
     let world = World::new(&resolved, Path::new("sediment.toml")).unwrap();
-    let walls = if boundary == "walls" { ContactSolver::BondSolve } else { ContactSolver::Rapier };
-    assert_eq!(world.contact_routing().walls(), Some(walls));
+    assert_eq!(world.contact_routing().walls(), Some(ContactSolver::BondSolve));
     world
 }
 

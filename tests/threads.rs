@@ -83,8 +83,8 @@ output_interval = 0.025
 "#
 }
 
-/// 600 cells and 40 clay particles settling in a cylindrical vessel (Rapier's container, whose
-/// triangles the bond solve also keeps particles off, in parallel over particles), cells
+/// 600 cells and 40 clay particles settling in a cylindrical vessel (its triangles constraints of
+/// the bond solve, found in parallel over particles), cells
 /// repelling each other behind a barrier and holding pairs in their secondary minimum, clay
 /// collecting them (10 mM; -18 and +20 mV).
 fn scene_vessel() -> String {

@@ -1,4 +1,5 @@
-//! A closed cylindrical vessel (`boundary = "cylinder"`, Rapier's colliders): placement inside
+//! A closed cylindrical vessel (`boundary = "cylinder"`, its triangles constraints of the bond
+//! solve) and a container mesh: placement inside
 //! it, its volume in the fractions, and particles kept inside while they settle and aggregate.
 
 mod common;
@@ -10,7 +11,7 @@ use std::path::Path;
 
 #[test]
 fn particles_settling_in_a_cylindrical_vessel_stay_inside_it() {
-    // Heavy adhesive spheres (every pair attracts: the bond solve takes the pairs, Rapier the
+    // Heavy adhesive spheres (every pair attracts: the bond solve takes the pairs and the
     // vessel) in a vessel 12 um across and 6 um tall.
     let resolved = scene(&common::scenes::settling_adhesive(150, "cylinder", "[1.2e-5, 1.2e-5, 6e-6]", 5));
     let (r, vessel) = (0.5e-6f64, resolved.domain.vessel().unwrap());
@@ -20,7 +21,7 @@ fn particles_settling_in_a_cylindrical_vessel_stay_inside_it() {
     let resolved_fraction = resolved.species[0].volume_fraction.unwrap();
     assert!((resolved_fraction - fraction).abs() < 1e-12 * fraction, "{resolved_fraction} against {fraction}");
     let mut world = World::new(&resolved, Path::new("vessel.toml")).unwrap();
-    assert_eq!(world.contact_routing().walls(), Some(ContactSolver::Rapier));
+    assert_eq!(world.contact_routing().walls(), Some(ContactSolver::BondSolve));
     assert!(world.contact_routing().all_pairs(ContactSolver::BondSolve));
     let radial = |p: &flocdem::geom::Vec3| ((p.x - vessel.centre[0]).powi(2) + (p.y - vessel.centre[1]).powi(2)).sqrt();
     assert!(world.positions().iter().all(|p| vessel.holds(p, r) && p.z >= r && p.z <= 6e-6 - r), "placed outside the vessel");
@@ -47,9 +48,11 @@ fn particles_settling_in_a_cylindrical_vessel_stay_inside_it() {
     // The side is a polygon of 128 staves tangent to the cylinder: between staves a particle
     // can sit R (1/cos(pi/128) - 1) = 1.8 nm beyond the circle. Rapier's soft contact alone left
     // a penetration below its allowed linear error (1e-3 of the mean radius, 0.5 nm); the bond
-    // solve now keeps particles off the staves, floor and lid first (1.7 pm into the floor at
-    // most: an island whose sweeps stop unconverged). Bounded at 10 pm.
+    // solve keeps particles off the staves, floor and lid (1.7 pm into the floor at most with
+    // Rapier's contact after it, an island whose sweeps stop unconverged; 1e-22 m without it,
+    // and 1.66 nm beyond the circle). Bounded at 10 pm.
     let joints = vessel.radius * (1.0 / (std::f64::consts::PI / 128.0).cos() - 1.0);
+    eprintln!("beyond the side's circle {beyond_side:e} m (joints {joints:e} m), into the floor or lid {beyond_ends:e} m");
     assert!(beyond_side < joints + 1e-11, "a particle went {beyond_side:e} m beyond the vessel's side");
     assert!(beyond_ends < 1e-11, "a particle went {beyond_ends:e} m into the floor or the lid");
 }
@@ -164,7 +167,7 @@ fn tank_scene(text: &str) -> flocdem::scene::ResolvedScene {
 
 #[test]
 fn particles_settling_in_a_mesh_tank_stay_inside_it_and_gather_on_its_hopper() {
-    // Heavy adhesive spheres (the bond solve takes the pairs, Rapier the tank's triangles).
+    // Heavy adhesive spheres (the bond solve takes the pairs and the tank's triangles).
     let resolved = tank_scene(&common::scenes::settling_adhesive_in(
         150,
         "boundary = \"mesh\"\nmesh = \"meshes/settling_tank.stl\"\nmesh_unit_m = 1e-6",
@@ -179,7 +182,7 @@ fn particles_settling_in_a_mesh_tank_stay_inside_it_and_gather_on_its_hopper() {
     let resolved_fraction = resolved.species[0].volume_fraction.unwrap();
     assert!((resolved_fraction - fraction).abs() < 1e-6 * fraction, "{resolved_fraction} against {fraction}");
     let mut world = World::new(&resolved, Path::new("tank.toml")).unwrap();
-    assert_eq!(world.contact_routing().walls(), Some(ContactSolver::Rapier));
+    assert_eq!(world.contact_routing().walls(), Some(ContactSolver::BondSolve));
     assert!(world.contact_routing().all_pairs(ContactSolver::BondSolve));
     let placed = world.positions().iter().map(|p| tank::beyond(p, r)).fold(f64::NEG_INFINITY, f64::max);
     assert!(placed <= 1e-12, "placed {placed:e} m beyond the tank's faces");
@@ -202,10 +205,11 @@ fn particles_settling_in_a_mesh_tank_stay_inside_it_and_gather_on_its_hopper() {
     assert!(near >= 6 && near >= 3 * near_at_start, "{near_at_start} -> {near} spheres near the hopper: they did not gather on it");
     // Rapier's soft contact against a triangle alone let a sphere in by up to 2.1 nm for a step
     // after a Brownian kick toward it (seed 3, on the floor, side and hopper alike). The bond
-    // solve now keeps spheres off the triangles before Rapier's contact (forces::container_walls):
-    // 0.08 nm at most, from the faces' single-precision corners and the sweeps' tolerance.
-    // Bounded at 0.3 nm, a tenth of the bound Rapier's contact alone needed.
-    assert!(beyond < 3e-10, "a sphere went {beyond:e} m beyond the tank's faces");
+    // solve now keeps spheres off the triangles (forces::container_walls): 0.08 nm at most with
+    // Rapier's contact after it, 0.4 pm without it (the faces' corners are single precision,
+    // 1e-7 of 20 um). Bounded at 10 pm.
+    eprintln!("beyond the tank's faces by {beyond:e} m at most");
+    assert!(beyond < 1e-11, "a sphere went {beyond:e} m beyond the tank's faces");
 }
 
 #[test]
@@ -280,7 +284,8 @@ fn pairs_held_in_secondary_minima_stay_apart_while_clay_settles_through_them() {
     // every step apart, and no constraint may be left violated. Rapier's push-out of a particle
     // off the vessel, solved after the bond solve, once moved it into its held partner: 26
     // times in these 3000 steps pairs ended within 5 nm, overlapping by up to 5.4 nm. The bond
-    // solve now keeps particles off the vessel itself (forces::container_walls).
+    // solve now keeps particles off the vessel itself (forces::container_walls), and Rapier has
+    // no vessel.
     let resolved = scene(&(common::scenes::cells_and_clay_in_a_vessel("held_in_a_vessel", 60, 6, 8e-6) + "[run]\nsteps = 3000\nseed = 1\n"));
     let mut world = World::new(&resolved, Path::new("held.toml")).unwrap();
     let (mut most_held, mut closest, mut touching) = (0, f64::INFINITY, 0);

@@ -10,10 +10,13 @@
 //!   friction, rolling and twisting resistance;
 //! - else Rapier's constraint takes every pair.
 //!
-//! Walls (the box faces of a walled scene) are the bond solve's when it takes every particle
-//! pair, as constraints of the same solve ([`crate::forces::plane_walls`]): particles then need
-//! no Rapier collider at all. Otherwise they are Rapier's, and so are the walls of a vessel
-//! (a cylinder or a triangle mesh), whatever solves the particle pairs. Today the rule gives one solver to
+//! Walls are the bond solve's when it takes every particle pair, as constraints of the same
+//! solve: the box faces of a walled scene as planes ([`crate::forces::plane_walls`]), a vessel's
+//! surface (a cylinder's staves, floor and lid, or a container mesh, the triangles Rapier would
+//! be given) as the plane through each reachable triangle's closest point
+//! ([`crate::forces::container_walls`]). Particles then need no Rapier collider at all, and
+//! Rapier is not stepped. Otherwise (a restitution above 0, Rapier's or the spring-dashpot's
+//! pairs) the walls are Rapier's colliders. Today the rule gives one solver to
 //! every pair of a scene; the routing is per species pair so that a scene can mix them once the
 //! step can (a pair's solver then follows its species, with no other change to the callers).
 
@@ -25,7 +28,7 @@ pub enum Walls {
     None,
     /// The box faces (`boundary = "walls"`): planes the bond solve can take.
     Planes,
-    /// A vessel of another shape (`boundary = "cylinder"` or `"mesh"`): Rapier's colliders.
+    /// A vessel of another shape (`boundary = "cylinder"` or `"mesh"`): a triangle surface.
     Vessel,
 }
 
@@ -75,7 +78,7 @@ impl ContactRouting {
         let n_pairs = n_species * (n_species + 1) / 2;
         let walls = match walls {
             Walls::None => None,
-            Walls::Planes if solver == ContactSolver::BondSolve => Some(ContactSolver::BondSolve),
+            Walls::Planes | Walls::Vessel if solver == ContactSolver::BondSolve => Some(ContactSolver::BondSolve),
             Walls::Planes | Walls::Vessel => Some(ContactSolver::Rapier),
         };
         ContactRouting { n_species, pairs: vec![solver; n_pairs], walls }
@@ -140,8 +143,10 @@ mod tests {
         assert!(rapier.rapier_pairs() && rapier.colliders());
         assert_eq!(rapier.walls(), Some(ContactSolver::Rapier), "Rapier's pairs keep Rapier's walls");
         let vessel = ContactRouting::decide(1, false, true, Walls::Vessel);
-        assert_eq!(vessel.walls(), Some(ContactSolver::Rapier), "a vessel is Rapier's");
-        assert!(vessel.all_pairs(ContactSolver::BondSolve) && vessel.colliders());
+        assert_eq!(vessel.walls(), Some(ContactSolver::BondSolve), "a vessel in the bond solve");
+        assert!(vessel.all_pairs(ContactSolver::BondSolve) && !vessel.colliders());
+        let bouncing_vessel = ContactRouting::decide(1, false, false, Walls::Vessel);
+        assert_eq!(bouncing_vessel.walls(), Some(ContactSolver::Rapier), "Rapier's pairs keep Rapier's vessel");
         let names = vec!["cells".to_string(), "clay".to_string()];
         assert_eq!(
             walled_bonds.describe(&names),

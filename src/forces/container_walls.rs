@@ -1,21 +1,25 @@
 //! A closed container's surface (a cylindrical vessel's staves, floor and lid; a container mesh)
 //! as one-body constraints of the bond solve ([`super::SurfaceForces::hold_bonds`]), for
-//! scenes whose particle pairs the bond solve takes and whose container is Rapier's.
+//! scenes whose particle pairs and walls the bond solve takes ([`crate::engine::contacts`]).
 //!
-//! Rapier solves the particle-container contacts after the bond solve, and knows no bonds: its
-//! push-out of a particle that the free step carried into the container moved that particle
-//! into its bonded neighbours, or into a partner held nanometres away in a secondary minimum
-//! (in data/scenes/settling_tank.toml, held pairs ended steps overlapping by up to 8 nm). Here
-//! each triangle of the container's surface that a particle's step may reach gives a wall guard
-//! ([`WallGuard`], as a box's plane walls do): the plane through the triangle's point closest to
-//! the centre, normal to the line from it to the centre. For a point of the triangle's face
-//! that is the face's plane; at an edge or a corner it is a plane that separates the triangle
-//! from the centre, so a centre kept on its side by the radius is kept off the triangle. A
-//! face's plane keeps the sphere off every triangle coplanar with it (a vessel's floor is a fan
-//! of 128), so those are not queried again. The
-//! plane is fixed over the step: a particle's step (tens of nm) against curvatures of tens of
-//! um leaves a Rapier correction of second order, which Rapier still makes. Rapier keeps the
-//! container for everything else (its contact, its friction as a fallback, restitution).
+//! Each triangle of the container's surface that a particle's step may reach gives a wall guard
+//! ([`WallGuard`], as a box's plane walls do, with their Coulomb friction): the plane through the
+//! triangle's point closest to the centre, normal to the line from it to the centre. For a point
+//! of the triangle's face that is the face's plane; at an edge or a corner it is a plane that
+//! separates the triangle from the centre, so a centre kept on its side by the radius is kept off
+//! the triangle. At an edge that bulges toward the particle (a baffle's rim) a guard errs only by
+//! holding a sphere that slides past it up to s^2 / (2 r) too far out for a step s: 0.1 nm for a
+//! 10 nm step of a 0.5 um sphere, and none inside a convex vessel. A face's plane keeps the sphere off
+//! every triangle coplanar with it (a vessel's floor is a fan of 128), so those are not queried
+//! again.
+//!
+//! These guards replaced Rapier's contacts with the container, which were solved after the bond
+//! solve and knew no bonds: their push-out of a particle that the free step carried into the
+//! container moved it into its bonded neighbours, or into a partner held nanometres away in a
+//! secondary minimum (in data/scenes/settling_tank.toml, held pairs ended steps overlapping by up
+//! to 8 nm). With the guards first and Rapier after them, Rapier found nothing left to correct
+//! and cost 1.3 us per particle-step in the 1e4-particle vessel of `cargo bench --bench
+//! solver_scenes`, 5 times the rest of the step. A restitution above 0 keeps the container Rapier's.
 
 use super::plane_walls::WallGuard;
 use crate::geom::Vec3;

@@ -717,8 +717,8 @@ impl SurfaceForces {
         self.walls = Some(walls);
     }
 
-    /// Keeps particles off a closed container's surface (`container_walls`) in the bond solve,
-    /// beside Rapier's contacts with it: `vertices` (m) and `triangles` as the domain gives them.
+    /// Solves the particle-wall contacts of a closed container's surface with the bonds
+    /// (`container_walls`): `vertices` (m) and `triangles` as the domain gives them.
     /// A particle's reach is the most the drift check lets its step move it, as for plane walls.
     pub fn set_container(&mut self, vertices: &[[f64; 3]], triangles: &[[u32; 3]]) {
         let largest = self.radii.iter().copied().fold(0.0, f64::max);
@@ -728,7 +728,7 @@ impl SurfaceForces {
 
     /// Whether the walls' contacts are solved here.
     pub fn owns_walls(&self) -> bool {
-        self.walls.is_some()
+        self.walls.is_some() || self.container.is_some()
     }
 
     /// Whether this engine takes every particle contact.

@@ -103,16 +103,14 @@ impl World {
                 if routing.all_pairs(ContactSolver::BondSolve) {
                     surface.take_all_contacts();
                 }
-                if routing.walls() == Some(ContactSolver::BondSolve)
-                    && let Some(walls) = PlaneWalls::of_box(&sim_box, planar) {
-                    surface.set_walls(walls);
-                }
-                // A container stays Rapier's, and the bond solve keeps its pairs off it too:
-                // Rapier's push-out alone moved particles into their bonded or held partners.
-                if routing.walls() == Some(ContactSolver::Rapier)
-                    && routing.all_pairs(ContactSolver::BondSolve)
-                    && let Some((vertices, triangles)) = scene.domain.container_surface() {
-                    surface.set_container(&vertices, &triangles);
+                // The walls in the same solve: a container's triangles (a cylinder's staves,
+                // floor and lid, or a mesh), else the box's planes.
+                if routing.walls() == Some(ContactSolver::BondSolve) {
+                    if let Some((vertices, triangles)) = scene.domain.container_surface() {
+                        surface.set_container(&vertices, &triangles);
+                    } else if let Some(walls) = PlaneWalls::of_box(&sim_box, planar) {
+                        surface.set_walls(walls);
+                    }
                 }
             }
         }
