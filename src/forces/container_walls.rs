@@ -45,16 +45,33 @@ pub struct ContainerWalls {
     triangles: Vec<Triangle>,
     /// Each triangle's plane, unit normal and offset: its distance bounds the triangle's below.
     planes: Vec<(Vec3, f64)>,
-    /// Each triangle's corners, and its coplanar group: triangles in one plane (a vessel's floor
-    /// fan) share a group, whose plane keeps a sphere off all of them.
+    /// Each triangle's corners.
     corners: Vec<[Vec3; 3]>,
-    group: Vec<u32>,
+    /// Triangles in one plane (a vessel's floor fan) make a group, whose plane keeps a sphere
+    /// off all of them. Each group's plane (its first triangle's) and the most any of its triangles' planes is
+    /// off it inside the container's box (m): 0 for a flat fan, picometres for a mesh's
+    /// single-precision corners.
+    group_planes: Vec<(Vec3, f64, f64)>,
     lo: Vec3,
     cell: f64,
     dims: [usize; 3],
-    /// Cell c's triangles are `listed[starts[c]..starts[c + 1]]`.
+    /// Cell c's runs are `runs[starts[c]..starts[c + 1]]`: each a coplanar group's triangles
+    /// listed in the cell, `listed[run.first..run.end]`.
     starts: Vec<u32>,
+    runs: Vec<Run>,
     listed: Vec<u32>,
+    /// Bit c set when cell c lists a triangle: most particles are far from the surface, and
+    /// this bitset stays in cache where the cells' starts (4 bytes a cell, a megabyte at 65^3
+    /// cells) do not.
+    listing: Vec<u64>,
+}
+
+/// One coplanar group's triangles in a grid cell.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    group: u32,
+    first: u32,
+    end: u32,
 }
 
 impl ContainerWalls {
@@ -98,13 +115,6 @@ impl ContainerWalls {
                 }
             }
         }
-        let mut starts = Vec::with_capacity(per_cell.len() + 1);
-        let mut listed = Vec::new();
-        starts.push(0);
-        for c in per_cell {
-            listed.extend(c);
-            starts.push(listed.len() as u32);
-        }
         let corners: Vec<[Vec3; 3]> = triangles.iter().map(|t| [t.a, t.b, t.c].map(|p| Vec3::new(p.x, p.y, p.z))).collect();
         let planes: Vec<(Vec3, f64)> = corners
             .iter()
@@ -115,15 +125,48 @@ impl ContainerWalls {
             .collect();
         // Coplanar: the same normal, and offsets within a millionth of the container's size.
         let mut group = Vec::with_capacity(planes.len());
-        let mut groups: Vec<(Vec3, f64)> = Vec::new();
+        let mut group_planes: Vec<(Vec3, f64, f64)> = Vec::new();
         for &(n, offset) in &planes {
-            let same = groups.iter().position(|&(m, o)| 1.0 - n.dot(&m) < SAME_PLANE && (offset - o).abs() < 1e-6 * longest);
+            let same = group_planes.iter().position(|&(m, o, _)| 1.0 - n.dot(&m) < SAME_PLANE && (offset - o).abs() < 1e-6 * longest);
             group.push(same.unwrap_or_else(|| {
-                groups.push((n, offset));
-                groups.len() - 1
+                group_planes.push((n, offset, 0.0));
+                group_planes.len() - 1
             }) as u32);
         }
-        ContainerWalls { triangles, planes, corners, group, lo, cell, dims, starts, listed }
+        // A triangle's signed distance differs from its group plane's by at most
+        // |offset - o| + |n - m| |x| (|x| bounded over the box, margin included).
+        let farthest = (0..8)
+            .map(|k| Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][k >> 2]).norm() + margin)
+            .fold(0.0, f64::max);
+        for (t, &(n, offset)) in planes.iter().enumerate() {
+            let (m, o, off) = &mut group_planes[group[t] as usize];
+            *off = off.max((offset - *o).abs() + (n - *m).norm() * farthest);
+        }
+        // Each cell's triangles in runs of one group, in the order of their first triangle.
+        let mut starts = Vec::with_capacity(per_cell.len() + 1);
+        let (mut runs, mut listed) = (Vec::new(), Vec::new());
+        starts.push(0);
+        for c in per_cell {
+            let mut order: Vec<u32> = Vec::new();
+            for &t in &c {
+                if !order.contains(&group[t as usize]) {
+                    order.push(group[t as usize]);
+                }
+            }
+            for g in order {
+                let first = listed.len() as u32;
+                listed.extend(c.iter().copied().filter(|&t| group[t as usize] == g));
+                runs.push(Run { group: g, first, end: listed.len() as u32 });
+            }
+            starts.push(runs.len() as u32);
+        }
+        let mut listing = vec![0u64; starts.len().div_ceil(64)];
+        for c in 0..starts.len() - 1 {
+            if starts[c + 1] > starts[c] {
+                listing[c / 64] |= 1 << (c % 64);
+            }
+        }
+        ContainerWalls { triangles, planes, corners, group_planes, lo, cell, dims, starts, runs, listed, listing }
     }
 
     /// Appends a guard for each particle and each triangle that the particle may reach by the
@@ -149,36 +192,50 @@ impl ContainerWalls {
     fn guards_of(&self, k: usize, x: &Vec3, r: f64, far: f64, out: &mut Vec<WallGuard>) {
         let grid = GridIndex { lo: self.lo, cell: self.cell, dims: self.dims };
         let c = grid.index(grid.cell_of(x));
+        if self.listing[c / 64] & (1 << (c % 64)) == 0 {
+            return;
+        }
         let first = out.len();
-        let listed = &self.listed[self.starts[c] as usize..self.starts[c + 1] as usize];
+        let runs = &self.runs[self.starts[c] as usize..self.starts[c + 1] as usize];
+        // A group whose plane is beyond reach has every triangle beyond reach (a triangle's
+        // distance bounds its plane's, which is within `off` of the group's).
+        let reachable = |run: &Run| {
+            let (n, offset, off) = self.group_planes[run.group as usize];
+            (n.dot(x) - offset).abs() - off - r < far
+        };
+        let triangles = |run: &Run| &self.listed[run.first as usize..run.end as usize];
         // First the planes over whose triangles the centre lies: each keeps the sphere off its
         // whole coplanar group, whose other triangles then need no query.
         let mut covered = [u32::MAX; 8];
         let mut n_covered = 0;
-        for &t in listed {
-            let (n, offset) = self.planes[t as usize];
-            let d = n.dot(x) - offset;
-            let g = self.group[t as usize];
-            if d.abs() - r >= far || d == 0.0 || covered[..n_covered].contains(&g) || !over(&self.corners[t as usize], &n, x) {
-                continue;
+        for run in runs.iter().filter(|run| reachable(run)) {
+            for &t in triangles(run) {
+                let (n, offset) = self.planes[t as usize];
+                let d = n.dot(x) - offset;
+                if d.abs() - r >= far || d == 0.0 || !over(&self.corners[t as usize], &n, x) {
+                    continue;
+                }
+                if n_covered < covered.len() {
+                    covered[n_covered] = run.group;
+                    n_covered += 1;
+                }
+                push_merged(out, first, WallGuard { i: k as u32, radius: r, normal: n * d.signum(), start: d.abs(), push: 0.0, friction: Vec3::zeros() });
+                break;
             }
-            if n_covered < covered.len() {
-                covered[n_covered] = g;
-                n_covered += 1;
-            }
-            push_merged(out, first, WallGuard { i: k as u32, radius: r, normal: n * d.signum(), start: d.abs(), push: 0.0, friction: Vec3::zeros() });
         }
-        for &t in listed {
-            let (n, offset) = self.planes[t as usize];
-            if (n.dot(x) - offset).abs() - r >= far || covered[..n_covered].contains(&self.group[t as usize]) {
-                continue; // beyond reach of the triangle's plane, so of the triangle; or kept off
+        for run in runs.iter().filter(|run| !covered[..n_covered].contains(&run.group) && reachable(run)) {
+            for &t in triangles(run) {
+                let (n, offset) = self.planes[t as usize];
+                if (n.dot(x) - offset).abs() - r >= far {
+                    continue; // beyond reach of the triangle's plane, so of the triangle
+                }
+                let away = x - closest_point(&self.triangles[t as usize], x);
+                let start = away.norm();
+                if start == 0.0 || start - r >= far {
+                    continue;
+                }
+                push_merged(out, first, WallGuard { i: k as u32, radius: r, normal: away / start, start, push: 0.0, friction: Vec3::zeros() });
             }
-            let away = x - closest_point(&self.triangles[t as usize], x);
-            let start = away.norm();
-            if start == 0.0 || start - r >= far {
-                continue;
-            }
-            push_merged(out, first, WallGuard { i: k as u32, radius: r, normal: away / start, start, push: 0.0, friction: Vec3::zeros() });
         }
     }
 }
@@ -221,7 +278,9 @@ struct GridIndex {
 
 impl GridIndex {
     fn cell_of(&self, x: &Vec3) -> [usize; 3] {
-        [0, 1, 2].map(|a| (((x[a] - self.lo[a]) / self.cell).floor().max(0.0) as usize).min(self.dims[a] - 1))
+        // `as` truncates, which is the floor at or above 0 (and maps below 0 and NaN to 0):
+        // `f64::floor` is a libm call on the baseline x86-64 target, most of a lookup's time.
+        [0, 1, 2].map(|a| (((x[a] - self.lo[a]) / self.cell).max(0.0) as usize).min(self.dims[a] - 1))
     }
 
     fn index(&self, c: [usize; 3]) -> usize {
@@ -301,5 +360,25 @@ mod tests {
             let v = Vec3::from(*v);
             assert!(w.normal.dot(&(x - v)) >= w.start - 1e-15, "corner {v:?} on the particle's side");
         }
+    }
+
+    #[test]
+    fn a_group_within_tolerance_of_one_plane_is_not_skipped_by_that_plane() {
+        // A square floor of two triangles, one corner raised by 0.2 nm: the two planes are one
+        // group (1 - cos 4e-10, offsets 0), whose plane is the flat triangle's. A sphere over the
+        // raised triangle with its gap to the flat plane just beyond reach is within reach of the
+        // raised one: the group's plane must not rule it out (its tilt bound `off`).
+        let (l, lift) = (1e-5, 2e-10);
+        let vertices = vec![[0.0, 0.0, 0.0], [l, 0.0, 0.0], [l, l, 0.0], [0.0, l, lift]];
+        let walls = ContainerWalls::new(&vertices, &[[0, 1, 2], [0, 2, 3]], 1e-6, 5e-8);
+        let (r, reach) = (1e-6, 5e-8);
+        let raised = 0.7 * lift; // the raised plane's height at (0.1 l, 0.8 l)
+        let x = Vec3::new(0.1 * l, 0.8 * l, r + reach + 0.5 * raised);
+        let mut out = Vec::new();
+        walls.guards(&[x], &[r], |_| reach, &mut out);
+        assert_eq!(out.len(), 1, "{out:?}");
+        let n = Vec3::new(lift / l, -lift / l, 1.0).normalize();
+        assert!((out[0].normal - n).norm() < 1e-12, "{out:?}");
+        assert!((out[0].start - n.dot(&x)).abs() < 1e-18 && out[0].start - r < reach, "{out:?}");
     }
 }
