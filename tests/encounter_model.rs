@@ -138,3 +138,53 @@ fn a_run_whose_zone_holds_a_deep_secondary_minimum_holds_pairs_there() {
         assert!(summary["encounters"]["pairs"][0]["unmodelled_secondary_minimum"].is_null());
     }
 }
+
+#[test]
+fn a_bond_in_a_shallow_primary_minimum_is_released_into_the_secondary_one() {
+    // Cells of A = 1e-21 J at 0.3 M, -16.5 mV (the scene's law: a metastable primary minimum 46 kT
+    // at contact under a 50 kT barrier at 0.25 nm, a 2.5 kT secondary minimum at 3.0 nm): the
+    // zone holds the secondary minimum, and a bond leaves the primary one into it (2.6e-2 per
+    // step), not to the zone's edge, which is where the bonds of such zones went until 25 Dec 2026
+    // ("NOT MODELLED" then). Two cells placed 0.1 nm apart, one pair in a periodic box.
+    let text = scene_text(2, 0.0065, -0.0165, 0.3, 0.05, Some(1e-4), 3)
+        .replace("[interactions]\n", "[interactions]\n[interactions.vdw]\nhamaker_constant = 1e-21\n");
+    let scene = resolved(&text);
+    let at = flocdem::geom::Vec3::repeat(2.7e-6);
+    let init = flocdem::engine::InitialParticles {
+        species: vec![0, 0],
+        radii: vec![0.5e-6; 2],
+        positions: vec![at, at + flocdem::geom::Vec3::new(1e-6 + 0.1e-9, 0.0, 0.0)],
+        velocities: Vec::new(),
+    };
+    let mut world = World::with_particles(&scene, init, Path::new("test.toml")).unwrap();
+    let zone = *world.encounter_judgements()[0].encounter.zone().expect("a zone");
+    let s = zone.secondary.expect("the zone holds its secondary minimum");
+    assert!(zone.release_probability > 1e-3 && zone.release_probability < 0.1, "{zone:?}");
+    let gap = |w: &World| (w.positions()[1] - w.positions()[0]).norm() - 1e-6;
+    let (mut bonded_steps, mut releases) = (0, 0);
+    let mut was_bonded = false;
+    for _ in 0..500 {
+        world.step().unwrap();
+        let bonded = !world.contacts().is_empty();
+        let held = world.held_pairs() == vec![(0, 1)];
+        if was_bonded && !bonded {
+            releases += 1;
+            // Released from the primary minimum: held in the secondary one, within its width.
+            assert!(held, "released at gap {:e} m, not held: {:?}", gap(&world), world.encounter_counts());
+            let (lo, hi) = s.hold_gaps_m;
+            assert!(gap(&world) >= lo * (1.0 - 1e-6) && gap(&world) <= hi * (1.0 + 1e-6), "held at {:e} m, outside [{lo:e}, {hi:e}]", gap(&world));
+        }
+        bonded_steps += usize::from(bonded);
+        was_bonded = bonded;
+    }
+    // The pair starts bonded (placed inside the bond gap, or captured from inside) and leaves at
+    // 2.6e-2 per bonded step: no release in 500 steps would be e^-13; and it passes back over the
+    // barrier into the primary minimum at under 1e-15 per step, so it leaves once.
+    assert!(bonded_steps > 0, "never bonded");
+    assert_eq!(releases, 1, "{:?}", world.encounter_counts());
+    let counts = world.encounter_counts();
+    assert_eq!(counts.releases, 1);
+    // Every entry into the secondary minimum is still there, or left it.
+    assert_eq!(counts.secondary_captures, counts.secondary_held + counts.secondary_releases + counts.secondary_transfers, "{counts:?}");
+    assert!(counts.secondary_captures >= 1, "{counts:?}");
+}

@@ -201,7 +201,8 @@ pub struct EncounterCounts {
     pub capture_limited: u64,
     /// Pair-steps in which a repulsion was reduced to one Debye length of drift.
     pub repulsion_limited: u64,
-    /// Bonded pairs of reversible wells released by the encounter model.
+    /// Bonded pairs of reversible wells released by the encounter model (where the zone holds a
+    /// secondary minimum, into that minimum: also counted in `secondary_captures`).
     pub releases: u64,
     /// Sum of the release probabilities drawn: the expected number of releases.
     pub expected_releases: f64,
@@ -224,7 +225,8 @@ pub struct EncounterCounts {
     #[serde(default)]
     pub substep_captures: u64,
     /// Pairs that entered a secondary minimum held as a state of its own (from outside its
-    /// zone's edge or found inside; `timestep::encounter`, "Secondary minima").
+    /// zone's edge, found inside, or released into it from the primary minimum;
+    /// `timestep::encounter`, "Secondary minima").
     #[serde(default)]
     pub secondary_captures: u64,
     /// Sum of the probabilities drawn for those entries from outside the edge (approaches): their
@@ -1115,6 +1117,10 @@ impl SurfaceForces {
             for r in &releases {
                 let bond = &mut self.bonds[r.bond];
                 ((bond.min_length, bond.max_length), bond.sticks) = (r.lengths, r.sticks);
+                if let Some(pair) = r.held {
+                    self.held.remove(&pair);
+                    self.counts.secondary_captures -= 1;
+                }
             }
             self.counts.releases -= releases.len() as u64;
             self.solve_counts.releases_put_off += releases.len() as u64;
@@ -1277,11 +1283,13 @@ enum PairAction {
     Force { guard: bool, on_j: Option<Vec3>, limited: Limited, substepped: bool },
 }
 
-/// A bond [`SurfaceForces::release_bonds`] released this step, and what it was before.
+/// A bond [`SurfaceForces::release_bonds`] released this step, and what it was before; `held`
+/// when it was released into its zone's secondary minimum (the pair, smaller index first).
 struct Released {
     bond: usize,
     lengths: (f64, f64),
     sticks: bool,
+    held: Option<(u32, u32)>,
 }
 
 /// What [`SurfaceForces::decide_held`] did: per watched pair whether it was held (and so
@@ -1451,6 +1459,8 @@ impl SurfaceForces {
                 keep_clear(2.0 * (contact + edge) - end, self);
             }
         }
+        // Released into their secondary minima: held from the next step (decided there).
+        self.held.extend(releases.iter().filter_map(|r| r.held));
         self.counts.secondary_held = self.held.len() as u64;
         self.zone_watch = watch;
         releases
@@ -1562,8 +1572,10 @@ impl SurfaceForces {
     /// Releases bonds of reversible wells (zones whose release probability is above 0; their
     /// bonds hold at any load meanwhile): each leaves with its zone's probability this step, its
     /// constraint then setting the end distance beyond the edge at a distance drawn by
-    /// [`crate::timestep::encounter::release_distance`] (module doc there). Returns the bonds
-    /// released, with what they were.
+    /// [`crate::timestep::encounter::release_distance`] (module doc there), or, in a zone with a
+    /// secondary minimum, within that minimum's width, where the pair is then held
+    /// (`decide_encounters` adds it to the held pairs). Returns the bonds released, with what
+    /// they were.
     fn release_bonds(&mut self, rng: &mut dyn rand::Rng) -> Vec<Released> {
         let mut released = Vec::new();
         for b in 0..self.bonds.len() {
@@ -1581,12 +1593,21 @@ impl SurfaceForces {
                 continue;
             }
             self.counts.releases += 1;
-            let sigma = self.displacement_noise[i].hypot(self.displacement_noise[j]);
-            let edge = self.radii[i] + self.radii[j] + zone.edge_gap_m;
-            let length = release_distance(edge, sigma, self.encounter.planar, rng);
+            let contact = self.radii[i] + self.radii[j];
+            let (lengths, held) = match zone.secondary {
+                Some(s) => {
+                    self.counts.secondary_captures += 1;
+                    ((contact + s.hold_gaps_m.0, contact + s.hold_gaps_m.1), Some((i.min(j) as u32, i.max(j) as u32)))
+                }
+                None => {
+                    let sigma = self.displacement_noise[i].hypot(self.displacement_noise[j]);
+                    let length = release_distance(contact + zone.edge_gap_m, sigma, self.encounter.planar, rng);
+                    ((length, length), None)
+                }
+            };
             let bond = &mut self.bonds[b];
-            released.push(Released { bond: b, lengths: (bond.min_length, bond.max_length), sticks: bond.sticks });
-            (bond.min_length, bond.max_length, bond.sticks) = (length, length, false);
+            released.push(Released { bond: b, lengths: (bond.min_length, bond.max_length), sticks: bond.sticks, held });
+            (bond.min_length, bond.max_length, bond.sticks) = (lengths.0, lengths.1, false);
         }
         released
     }

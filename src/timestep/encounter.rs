@@ -65,8 +65,8 @@
 //! behind a 15 k_B T barrier). Pairs reach it about as fast as uncharged ones reach contact and stay
 //! there (hours at 100 mM): the steady primary rate k_fast / W holds only once it is filled, and a
 //! zone that captured at that rate and reflected every other pair would show such a suspension
-//! stable where its particles pair in secondary minima. So a zone whose primary bond is permanent
-//! and which holds a secondary minimum at least [`SECONDARY_REPORT_KT`] deep keeps it as a state of
+//! stable where its particles pair in secondary minima. So a zone which holds a secondary minimum
+//! at least [`SECONDARY_REPORT_KT`] deep keeps it as a state of
 //! its own ([`SecondaryZone`]), a reversible well between the barrier's top h_b and the edge: a pair
 //! crossing the edge enters it with the probability of the Robin rate of the well's resistance
 //! integral_{h_s}^{h_o} exp(U)/r^2 dr (capped at 1, as for a barrier-free well), is held within
@@ -77,7 +77,14 @@
 //! I_p = integral_{h_a}^{h_s} exp(U)/r^2 dr (planar: 2 pi D, 2 pi r, 1/r). In steady state the
 //! primary flux is then 4 pi D / I_p per unit bulk density less the well's small share of the
 //! resistance, Fuchs' rate of the whole profile; from a random start the well fills first, as in the
-//! radial problem solved in time.
+//! radial problem solved in time. A primary minimum shallow enough to leave (near the critical
+//! coagulation concentration, and at high salt with the Hamaker constants of cells, 1e-21 J) is
+//! left back over the barrier into the secondary one, at Kramers' rate from the filled primary
+//! well, 4 pi D / (Z_p I_p), Z_p = integral_{0}^{h_b} 4 pi r^2 exp(-U) dh: the two passages are in
+//! detailed balance, Z_p k_release = Z_s k_transfer, and a pair leaves the zone only from the
+//! secondary minimum, through the edge. (Before, such a zone released its bonds to the edge and
+//! left the secondary minimum out, reporting it: 0.3 M, -12 mV, 0.5 um cells at 1e-21 J have a
+//! 3.0 kT one at 2.4 nm behind an 11.8 kT barrier.)
 //!
 //! **Found inside.** A pair found inside the edge without having crossed it (a random start, a
 //! push by a third particle) is decided once, captured with the splitting probability of its
@@ -192,9 +199,11 @@ pub struct EncounterZone {
     pub surface_rate_m_per_s: f64,
     /// Capture probability per crossing at the step.
     pub capture_probability: f64,
-    /// ln of the zone's Boltzmann weight Z_b (ln m^3; planar ln m^2).
+    /// ln of the zone's Boltzmann weight Z_b (ln m^3; planar ln m^2); with a secondary minimum,
+    /// of the primary minimum's alone, Z_p, up to the barrier's top.
     pub ln_bound_weight: f64,
-    /// Probability per step that a bonded pair leaves the zone (0: permanent).
+    /// Probability per step that a bonded pair leaves the zone (0: permanent); with a secondary
+    /// minimum, that it crosses the barrier into that minimum (module doc, "Secondary minima").
     pub release_probability: f64,
     /// ln of the resistance integral I_in from h_a to h_o (module doc; -inf for an edge at the
     /// capture gap), the denominator of [`capture_from_inside`].
@@ -656,10 +665,26 @@ pub fn zone_at(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f64) -> O
         ln_resistance: ln_i,
         secondary: None,
     };
-    if barrier_gap > m.capture_gap && zone.release_probability == 0.0 {
+    if barrier_gap > m.capture_gap {
         zone.secondary = secondary_zone(law, m, barrier_gap, edge);
     }
+    // With a secondary minimum, a pair leaving the primary one crosses the barrier into it
+    // (module doc, "Secondary minima"): at Kramers' rate from the filled primary well,
+    // dt 4 pi D / (Z_p I_p), Z_p its weight up to the barrier's top, so that
+    // Z_p p_release = Z_s p_transfer (detailed balance between the two minima).
+    if let Some(s) = zone.secondary {
+        let ln_z_p = ln_weight_between(law, m, 0.0, barrier_gap).ok()?;
+        let release = (passage_flux(m).ln() - ln_z_p - s.ln_resistance_in).exp().min(1.0);
+        zone.ln_bound_weight = ln_z_p;
+        zone.release_probability = if release >= MIN_RELEASE_PROBABILITY { release } else { 0.0 };
+    }
     Some(zone)
+}
+
+/// dt 4 pi D (planar dt 2 pi D), the flux factor of the passages over a barrier between two
+/// filled wells (m^3 per m, planar m^2).
+fn passage_flux(m: &PairMotion) -> f64 {
+    (if m.planar { 2.0 * PI } else { 4.0 * PI }) * m.diffusivity * m.dt
 }
 
 /// What an edge at `edge` (m) with inside resistance `ln_i` (ln I_in) and Boltzmann weight
@@ -728,8 +753,7 @@ pub fn secondary_zone(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f6
     let level = bottom.energy_kt + 1.0;
     let inner = if energy_kt(law, m, barrier_gap) > level { gap_at_level(law, m, level, barrier_gap, h_s) } else { barrier_gap };
     let outer = if energy_kt(law, m, edge) > level { gap_at_level(law, m, level, edge, h_s) } else { edge };
-    let flux = if m.planar { 2.0 * PI } else { 4.0 * PI } * m.diffusivity * m.dt;
-    let transfer = (flux.ln() - ln_z - ln_in).exp().min(1.0);
+    let transfer = (passage_flux(m).ln() - ln_z - ln_in).exp().min(1.0);
     Some(SecondaryZone {
         depth_kt: -bottom.energy_kt,
         gap_m: h_s,
@@ -855,9 +879,10 @@ pub fn describe(e: &Encounter, m: &PairMotion, w: Option<f64>, substeps: Option<
             b(x)
         ),
         Encounter::Zone(x, z) if z.secondary.is_some() => format!(
-            "{}: not resolved ({step}){}",
+            "{}: not resolved ({step}){}{}",
             b(x),
-            z.secondary.as_ref().map_or(String::new(), |s| held_words(s, z, m.dt))
+            z.secondary.as_ref().map_or(String::new(), |s| held_words(s, z, m.dt)),
+            release_words(z, m.dt)
         ),
         Encounter::Zone(x, z) => format!(
             "{}: not resolved ({step}); the encounter model captures a pair reaching the {:.3} nm edge with probability {:.3e} per crossing (Robin rate {:.3e} m/s from the radial problem) and reflects it otherwise{}{}",
@@ -911,6 +936,14 @@ fn held_words(s: &SecondaryZone, z: &EncounterZone, dt: f64) -> String {
 fn release_words(z: &EncounterZone, dt: f64) -> String {
     if z.release_probability == 0.0 {
         return String::new();
+    }
+    if z.secondary.is_some() {
+        return format!(
+            "; a pair in the primary minimum crosses the barrier back into the secondary one with probability {:.3e} per step (Kramers, in detailed balance with the passage into it: Z_p {:.3e}; mean stay {:.3e} s)",
+            z.release_probability,
+            z.ln_bound_weight.exp(),
+            z.mean_residence_s(dt)
+        );
     }
     format!(
         "; a bonded pair leaves with probability {:.3e} per step (detailed balance with Z_b {:.3e}; mean stay {:.3e} s)",
@@ -1261,5 +1294,79 @@ mod tests {
         use crate::theory::jkr::{AdhesiveVdw, WorkOfAdhesion};
         let adhesive = AdhesiveVdw::continuous(VanDerWaals::new(1e-20), WorkOfAdhesion::HamakerSurfaceEnergy, 0.5e-6, 0.5e-6);
         DlvoPair { attraction: Some(Attraction::Adhesive(adhesive)), ..law(zeta, ionic_strength) }
+    }
+
+    /// Cells (A = 1e-21 J) at 0.3 M: a primary minimum behind a barrier at a few tenths of a nm
+    /// and a 2.5-3 kT secondary minimum at 2.4-3 nm.
+    fn cells_law(zeta: f64) -> DlvoPair {
+        DlvoPair { attraction: Some(Attraction::Vdw(VanDerWaals::new(1e-21))), ..law(zeta, 0.3) }
+    }
+
+    /// Simpson's rule on `n` log-spaced pieces of [a, b] (a > 0), 200 intervals each: written
+    /// here for the references, apart from the module's adaptive quadrature.
+    fn simpson_log(f: &dyn Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+        (0..n)
+            .map(|k| {
+                let (x0, x1) = (a * (b / a).powf(k as f64 / n as f64), a * (b / a).powf((k + 1) as f64 / n as f64));
+                let m = 200;
+                let h = (x1 - x0) / m as f64;
+                let inner: f64 = (1..m).map(|i| f(x0 + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+                (f(x0) + f(x1) + inner) * h / 3.0
+            })
+            .sum()
+    }
+
+    #[test]
+    fn a_shallow_primary_minimum_is_left_into_its_secondary_one_in_detailed_balance_at_kramers_rate() {
+        // 0.3 M, -19 mV: the primary minimum is metastable, 65 kT at contact (the law's constant
+        // force below the contact separation) under an 80 kT barrier at 0.21 nm; the secondary
+        // minimum is 2.4 kT deep at 3.3 nm. The zone holds the secondary minimum, and a bonded
+        // pair leaves the primary one into it: Z_p p_release = dt 4 pi D / I_p (Z and I by
+        // Simpson here; Z_s p_transfer too where that is above 1e-15), and p_release / dt within
+        // 5 % of the inverse mean first passage from contact to the secondary minimum's bottom,
+        // reflected at contact (`mean_first_passage`, tested against its closed form): Kramers'
+        // rate over a barrier 15.5 kT above the well, whose error is of order kT / 15.5 kT
+        // (measured 1.4 %; 0.01-0.1 % at -16 to -18 mV, with barriers of 21-45 kT above it).
+        let (l, m) = (cells_law(-0.019), motion(1e-4));
+        let e = encounter(&l, &m);
+        let Encounter::Zone(b, z) = e else { panic!("{e:?}") };
+        let s = z.secondary.expect("the secondary minimum held");
+        assert!(z.release_probability > 0.0, "{z:?}");
+        assert!(unmodelled_secondary(&l, &m, &e).is_none());
+        let text = describe(&e, &m, None, None, None);
+        assert!(text.contains("crosses the barrier back into the secondary one") && !text.contains("NOT MODELLED"), "{text}");
+        let sum = m.ri + m.rj;
+        let u = |h: f64| energy_kt(&l, &m, h);
+        let shell = |h: f64| 4.0 * PI * (sum + h).powi(2);
+        let z_p = simpson_log(&|h| shell(h) * (-u(h)).exp(), 1e-15, b.gap_m, 48);
+        let z_s = simpson_log(&|h| shell(h) * (-u(h)).exp(), b.gap_m, z.edge_gap_m, 64);
+        let i_p = simpson_log(&|h| u(h).exp() / (sum + h).powi(2), m.capture_gap, s.gap_m, 64);
+        assert!((z.ln_bound_weight - z_p.ln()).abs() < 1e-3, "Z_p {} against {z_p}", z.ln_bound_weight.exp());
+        assert!((s.ln_weight - z_s.ln()).abs() < 1e-3, "Z_s {} against {z_s}", s.ln_weight.exp());
+        let flux = 4.0 * PI * m.diffusivity * m.dt / i_p;
+        assert!((z.release_probability * z_p / flux - 1.0).abs() < 2e-3, "{} against {flux}", z.release_probability * z_p);
+        // (The passage into the primary minimum is the same flux over Z_s: below 1e-15 per step
+        // it counts as none, as here.)
+        assert!(s.transfer_probability == 0.0 || (s.transfer_probability * z_s / flux - 1.0).abs() < 2e-3, "{} against {flux}", s.transfer_probability * z_s);
+        let tau = mean_first_passage(&u, sum, false, m.diffusivity, (1e-15, 1e-15, s.gap_m));
+        let kramers = z.release_probability / m.dt;
+        assert!((kramers * tau - 1.0).abs() < 0.05, "Kramers {kramers:e} /s against 1 / MFPT {:e} /s", 1.0 / tau);
+    }
+
+    #[test]
+    fn a_secondary_minimum_beside_a_bond_once_released_to_the_edge_is_held() {
+        // 0.3 M, -12 mV: a 3.0 kT secondary minimum at 2.4 nm behind a 12 kT barrier. The zone's
+        // primary bond is reversible (under 1e-15 per step it counts as permanent): until 25 Dec
+        // 2026 such a zone released its bonds to the edge and left the secondary minimum out
+        // ("NOT MODELLED"); now it holds it, whatever the primary does.
+        for zeta in [-0.012, -0.013] {
+            let (l, m) = (cells_law(zeta), motion(4.5e-3));
+            let e = encounter(&l, &m);
+            let Encounter::Zone(_, z) = e else { panic!("{e:?}") };
+            let s = z.secondary.expect("held");
+            assert!(s.depth_kt > 2.5 && s.depth_kt < 3.5, "{s:?}");
+            assert!(!describe(&e, &m, None, None, None).contains("NOT MODELLED"));
+            assert!(unmodelled_secondary(&l, &m, &e).is_none());
+        }
     }
 }
