@@ -312,8 +312,13 @@ impl RunSummary {
             ("force models", self.force_models.join(", ")),
         ];
         if let Some(c) = &self.coagulation {
-            rows.push(("Fuchs W", format!("{:.4e}", c.stability_ratio)));
-            let basis = if self.planar { "3D formula at n = n_A/2a: a rough guide in 2D" } else { "3D, n0 = N/V" };
+            if c.pairs.is_empty() {
+                rows.push(("Fuchs W", format!("{:.4e}", c.stability_ratio)));
+            } else {
+                let each: Vec<String> = c.pairs.iter().map(|p| format!("{}-{} {:.4e}", p.species_i, p.species_j, p.stability_ratio)).collect();
+                rows.push(("Fuchs W", format!("{:.4e} for the mixture's initial mean kernel ({})", c.stability_ratio, each.join(", "))));
+            }
+            let basis = if self.planar { "3D formula at n = n_A/2a: a rough guide in 2D" } else if c.pairs.is_empty() { "3D, n0 = N/V" } else { "3D, n0 = N/V, the mixture's initial mean kernel" };
             rows.push(("Smoluchowski tau", format!("{:.4e} s ({basis})", c.coagulation_time_s)));
         }
         for pair in &self.encounters.pairs {

@@ -16,11 +16,16 @@ use crate::files::write_atomically;
 use crate::plots::render::PlotFiles;
 use crate::plots::run_figures::{self, CountCurve};
 use crate::scene::ResolvedScene;
+use crate::scene::interactions::pair_index;
 use crate::geom::Dim;
 
-/// Fuchs W of the first species with itself and the Smoluchowski time it gives.
+/// Fuchs W and the Smoluchowski time they give: for one species, its W with itself; for a
+/// mixture, the effective W of the initial mean kernel over every species pair.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CoagulationReference {
+    /// One species: its W. A mixture: k_fast / K_mean, K_mean = sum_ij x_i x_j k_ij the initial
+    /// mean kernel (x_i the number fractions, k_ij = k_fast (a_i + a_j)^2 / (4 a_i a_j) / W_ij the
+    /// Brownian kernel of unequal spheres over the pair's W, nominal radii).
     pub stability_ratio: f64,
     pub ln_stability_ratio: f64,
     /// Fast kernel 8 k_B T / (3 mu), m^3/s.
@@ -31,51 +36,87 @@ pub struct CoagulationReference {
     pub coagulation_time_s: f64,
     /// How n0 was taken, and whether the curve is a prediction or a guide.
     pub basis: String,
+    /// A mixture's W per species pair (empty for one species).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub pairs: Vec<PairStability>,
+}
+
+/// One species pair's Fuchs W (nominal radii), in a mixture's [`CoagulationReference`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PairStability {
+    pub species_i: String,
+    pub species_j: String,
+    pub stability_ratio: f64,
 }
 
 /// Fuchs W and tau of a resolved scene; `None` without `[interactions]` (particles then never
-/// stick, so no coagulation law applies) or when the pair law cannot be resolved.
+/// stick, so no coagulation law applies) or when a pair law cannot be resolved. A mixture's tau is
+/// that of its initial mean kernel ([`CoagulationReference::stability_ratio`]): the initial rate
+/// of a constant-kernel law, a guide once aggregates of different make-up form (cells repelling
+/// cells and collected by clay: the count falls fast while clay is free, slowly after).
 pub fn coagulation_reference(scene: &ResolvedScene) -> Option<CoagulationReference> {
     scene.interactions.as_ref()?;
     let (chemistry, interactions) = scene.surface_interactions().ok()?;
     let interactions = interactions?;
     let species = scene.species_radii();
-    let s = species.first()?;
-    let context = PairContext {
-        species_i: s.name.clone(),
-        species_j: s.name.clone(),
-        zeta_i_v: chemistry.zeta_v[&s.name],
-        zeta_j_v: chemistry.zeta_v[&s.name],
-        debye_length_m: chemistry.debye_length_m,
+    let counts: Vec<f64> = scene.species.iter().map(|s| s.count.unwrap_or(0) as f64).collect();
+    let n: f64 = counts.iter().sum();
+    let pair_w = |a: usize, b: usize| -> Option<(f64, f64)> {
+        let (si, sj) = (&species[a], &species[b]);
+        let context = PairContext {
+            species_i: si.name.clone(),
+            species_j: sj.name.clone(),
+            zeta_i_v: chemistry.zeta_v[&si.name],
+            zeta_j_v: chemistry.zeta_v[&sj.name],
+            debye_length_m: chemistry.debye_length_m,
+        };
+        let law = &interactions.pairs[pair_index(a, b, species.len())].law;
+        let report = dlvo_report(law, si.radius_m, sj.radius_m, chemistry.temperature_k, interactions.force_tolerance_n, context).ok()?;
+        Some((report.stability_ratio.w, report.stability_ratio.ln_w))
     };
-    let report = dlvo_report(
-        &interactions.pairs[0].law,
-        s.radius_m,
-        s.radius_m,
-        chemistry.temperature_k,
-        interactions.force_tolerance_n,
-        context,
-    )
-    .ok()?;
-    let w = report.stability_ratio.w;
     let kernel = fast_coagulation_kernel(scene.fluid.temperature, scene.fluid.viscosity);
-    let n: u64 = scene.species.iter().filter_map(|s| s.count).sum();
+    let (w, ln_w, pairs) = if species.len() == 1 {
+        let (w, ln_w) = pair_w(0, 0)?;
+        (w, ln_w, Vec::new())
+    } else {
+        let mut mean = 0.0;
+        let mut pairs = Vec::new();
+        for a in 0..species.len() {
+            for b in a..species.len() {
+                let (w_ab, _) = pair_w(a, b)?;
+                let (ra, rb) = (species[a].radius_m, species[b].radius_m);
+                let k_ab = kernel * (ra + rb).powi(2) / (4.0 * ra * rb) / w_ab;
+                // Ordered pairs: a != b counts twice.
+                let weight = if a == b { 1.0 } else { 2.0 } * counts[a] * counts[b] / (n * n);
+                mean += weight * k_ab;
+                pairs.push(PairStability { species_i: species[a].name.clone(), species_j: species[b].name.clone(), stability_ratio: w_ab });
+            }
+        }
+        (kernel / mean, (kernel / mean).ln(), pairs)
+    };
+    let s = species.first()?;
     let measure = scene.domain.measure();
     let (density, basis) = if scene.is_planar() {
         (
-            n as f64 / measure / (2.0 * s.radius_m),
+            n / measure / (2.0 * s.radius_m),
             "planar: the 3D formula at n0 = n_A/(2a) (area density over a slab one diameter thick), a rough guide: the 2D kernel is not constant".to_string(),
         )
+    } else if pairs.is_empty() {
+        (n / measure, "3D: n0 = N/V, equal spheres, Brownian (perikinetic) coagulation".to_string())
     } else {
-        (n as f64 / measure, "3D: n0 = N/V, equal spheres, Brownian (perikinetic) coagulation".to_string())
+        (
+            n / measure,
+            "3D: n0 = N/V, a mixture: the initial mean Brownian kernel over its species pairs (nominal radii, each pair's W), a constant-kernel guide".to_string(),
+        )
     };
     Some(CoagulationReference {
         stability_ratio: w,
-        ln_stability_ratio: report.stability_ratio.ln_w,
+        ln_stability_ratio: ln_w,
         fast_kernel_m3_per_s: kernel,
         number_density_per_m3: density,
         coagulation_time_s: coagulation_time(kernel, w, density),
         basis,
+        pairs,
     })
 }
 
@@ -218,8 +259,10 @@ pub fn finish(
         if let Some(c) = coagulation {
             let label = if dim == Dim::Two {
                 format!("3D Smoluchowski/Fuchs at n = n_A/2a (rough guide), W = {:.3}, tau = {:.3} s", c.stability_ratio, c.coagulation_time_s)
-            } else {
+            } else if c.pairs.is_empty() {
                 format!("Smoluchowski/Fuchs N0/(1+t/tau), W = {:.3}, tau = {:.3} s", c.stability_ratio, c.coagulation_time_s)
+            } else {
+                format!("Smoluchowski N0/(1+t/tau), the mixture's initial mean kernel (W {:.3}), tau = {:.3} s", c.stability_ratio, c.coagulation_time_s)
             };
             curves.push(CountCurve { label, count: constant_kernel_count(n0, c.coagulation_time_s, &grid), t_s: grid.clone() });
         }
@@ -303,6 +346,39 @@ pub fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mixtures_reference_is_its_initial_mean_kernel_over_the_species_pairs() {
+        // 300 cells (0.5 um, -18 mV) and 100 clay particles (1 um, +20 mV) at 10 mM: cells repel
+        // cells and clay clay (W ~1e13 and more), cells and clay attract. The initial rate is
+        // -dN/dt = (1/2) sum_ij k_ij n_i n_j, k_ij = (2 k_B T / 3 mu) (a_i + a_j)^2 / (a_i a_j) / W_ij,
+        // written out here by ordered pairs; tau = 2 / (K_mean n0) with K_mean its mean kernel.
+        let text = "[[species]]\nname = \"cells\"\ncount = 300\nradius = 0.5e-6\ndensity = 1050.0\n\
+                    [[species]]\nname = \"clay\"\ncount = 100\nradius = 1e-6\ndensity = 2650.0\n\
+                    [domain]\nboundary = \"periodic\"\nsize = [4e-5, 4e-5, 4e-5]\n\
+                    [chemistry]\nionic_strength_mol_per_l = 0.01\n[chemistry.species.cells]\nzeta = -0.018\n[chemistry.species.clay]\nzeta = 0.020\n\
+                    [interactions]\n[run]\nduration = 1.0\nseed = 1\n";
+        let file = Path::new("mixture.toml");
+        let scene = crate::scene::Scene::parse(text, file).unwrap().resolve(file).unwrap();
+        let c = coagulation_reference(&scene).expect("a reference");
+        assert_eq!(c.pairs.len(), 3);
+        let w = |a: &str, b: &str| c.pairs.iter().find(|p| p.species_i == a && p.species_j == b).unwrap().stability_ratio;
+        assert!(w("cells", "cells") > 1e10 && w("clay", "clay") > 1e10 && w("cells", "clay") < 2.0, "{:?}", c.pairs);
+        let (t, mu) = (scene.fluid.temperature, scene.fluid.viscosity);
+        let k = |ra: f64, rb: f64, w: f64| 2.0 * crate::constants::BOLTZMANN * t / (3.0 * mu) * (ra + rb).powi(2) / (ra * rb) / w;
+        let (n_cells, n_clay, volume) = (300.0, 100.0, 6.4e-14);
+        let rate = 0.5
+            * (k(0.5e-6, 0.5e-6, w("cells", "cells")) * n_cells * n_cells
+                + 2.0 * k(0.5e-6, 1e-6, w("cells", "clay")) * n_cells * n_clay
+                + k(1e-6, 1e-6, w("clay", "clay")) * n_clay * n_clay)
+            / (volume * volume);
+        let n0 = 400.0 / volume;
+        // N0 / (1 + t / tau) falls at N0 / tau at t = 0, per unit volume n0 / tau.
+        let tau = n0 / rate;
+        assert!((c.coagulation_time_s / tau - 1.0).abs() < 1e-12, "{} against {tau}", c.coagulation_time_s);
+        assert!((c.number_density_per_m3 / n0 - 1.0).abs() < 1e-12);
+        assert!(c.basis.contains("mixture"), "{}", c.basis);
+    }
 
     /// A run folder whose aggregates.csv holds `rows` (t_s, label, n_particles, C, D_f, external, primary).
     fn run_folder(rows: &[&str]) -> tempfile::TempDir {
