@@ -106,7 +106,7 @@ pub fn coagulation_reference(scene: &ResolvedScene) -> Option<CoagulationReferen
     } else {
         (
             n / measure,
-            "3D: n0 = N/V, a mixture: the initial mean Brownian kernel over its species pairs (nominal radii, each pair's W), a constant-kernel guide".to_string(),
+            "3D: n0 = N/V, a mixture: the initial mean Brownian kernel over its species pairs (nominal radii, each pair's W into the primary minimum), a constant-kernel guide without differential sedimentation or pairs held in secondary minima".to_string(),
         )
     };
     Some(CoagulationReference {
@@ -262,7 +262,7 @@ pub fn finish(
             } else if c.pairs.is_empty() {
                 format!("Smoluchowski/Fuchs N0/(1+t/tau), W = {:.3}, tau = {:.3} s", c.stability_ratio, c.coagulation_time_s)
             } else {
-                format!("Smoluchowski N0/(1+t/tau), the mixture's initial mean kernel (W {:.3}), tau = {:.3} s", c.stability_ratio, c.coagulation_time_s)
+                format!("Brownian Smoluchowski N0/(1+t/tau), the mixture's initial mean kernel (W {:.3}), tau = {:.3} s", c.stability_ratio, c.coagulation_time_s)
             };
             curves.push(CountCurve { label, count: constant_kernel_count(n0, c.coagulation_time_s, &grid), t_s: grid.clone() });
         }
