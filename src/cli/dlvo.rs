@@ -5,7 +5,7 @@
 //! layer, no JKR), and optionally the profile as `gap_m,force_N,energy_kT`.
 
 use crate::error::{Error, Result};
-use crate::theory::dlvo::{DlvoReport, PairContext, dlvo_report, write_profile_csv};
+use crate::theory::dlvo::{DlvoReport, dlvo_report, write_profile_csv};
 use crate::scene::Scene;
 use crate::timestep::interaction::{DEFAULT_COMMITTED_CAPTURE, DEFAULT_STEP_FRACTION};
 use crate::scene::interactions::{InteractionsSection, interaction_time_step, pair_index, surface_forces_description};
@@ -104,13 +104,7 @@ pub fn run(args: &DlvoArgs) -> Result<DlvoOutcome> {
     };
     let pair = &interactions.pairs[pair_index(i, j, species.len())];
     let (si, sj) = (&species[i], &species[j]);
-    let context = PairContext {
-        species_i: si.name.clone(),
-        species_j: sj.name.clone(),
-        zeta_i_v: chemistry.zeta_v[&si.name],
-        zeta_j_v: chemistry.zeta_v[&sj.name],
-        debye_length_m: chemistry.debye_length_m,
-    };
+    let context = chemistry.pair_context(&si.name, &sj.name);
     let report = dlvo_report(
         &pair.law,
         si.radius_m,

@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{KeyError, check_range};
 use crate::theory::chemistry::{ZetaTable, debye_length};
+use crate::theory::dlvo::PairContext;
 use crate::constants::WATER_RELATIVE_PERMITTIVITY;
 
 /// Smallest ionic strength a scene may give, mol/L: that of pure water.
@@ -95,6 +96,20 @@ pub struct ResolvedChemistry {
     pub zeta_v: BTreeMap<String, f64>,
     /// Where each zeta came from: "given" or "table <source> at pH <pH>".
     pub zeta_source: BTreeMap<String, String>,
+}
+
+impl ResolvedChemistry {
+    /// What a pair report of species `i` and `j` says of their chemistry: names, zetas, Debye
+    /// length (both names must be this chemistry's species).
+    pub fn pair_context(&self, i: &str, j: &str) -> PairContext {
+        PairContext {
+            species_i: i.to_string(),
+            species_j: j.to_string(),
+            zeta_i_v: self.zeta_v[i],
+            zeta_j_v: self.zeta_v[j],
+            debye_length_m: self.debye_length_m,
+        }
+    }
 }
 
 impl ChemistrySection {

@@ -11,7 +11,7 @@ use crate::plots::shaded_view::{ShadedAggregate, draw_shaded};
 use crate::simulation::fit::{FitArgs, FitInput, FitRowReader, fit_input_report, plot_against_structure, plot_fit_vs_data, structure_plots};
 use crate::simulation::trend::{AggregatesTable, RowCounts, RunTrend, TrendColumns, TrendRow, TrendRowReader, TrendRows};
 use crate::error::Result;
-use crate::theory::dlvo::{PairContext, dlvo_report};
+use crate::theory::dlvo::dlvo_report;
 use crate::files::write_atomically;
 use crate::plots::render::PlotFiles;
 use crate::plots::run_figures::{self, CountCurve};
@@ -63,13 +63,7 @@ pub fn coagulation_reference(scene: &ResolvedScene) -> Option<CoagulationReferen
     let n: f64 = counts.iter().sum();
     let pair_w = |a: usize, b: usize| -> Option<(f64, f64)> {
         let (si, sj) = (&species[a], &species[b]);
-        let context = PairContext {
-            species_i: si.name.clone(),
-            species_j: sj.name.clone(),
-            zeta_i_v: chemistry.zeta_v[&si.name],
-            zeta_j_v: chemistry.zeta_v[&sj.name],
-            debye_length_m: chemistry.debye_length_m,
-        };
+        let context = chemistry.pair_context(&si.name, &sj.name);
         let law = &interactions.pairs[pair_index(a, b, species.len())].law;
         let report = dlvo_report(law, si.radius_m, sj.radius_m, chemistry.temperature_k, interactions.force_tolerance_n, context).ok()?;
         Some((report.stability_ratio.w, report.stability_ratio.ln_w))
