@@ -462,7 +462,7 @@ pub struct SurfaceForces {
     rolling_bonds: Option<RollingBonds>,
     /// Plane walls solved here ([`Self::set_walls`]), and this step's wall guards.
     walls: Option<PlaneWalls>,
-    /// A closed container's surface (Rapier's colliders), also kept by the bond solve.
+    /// A closed container's surface solved here ([`Self::set_container`]).
     container: Option<ContainerWalls>,
     wall_guards: Vec<WallGuard>,
 }
@@ -900,8 +900,8 @@ impl SurfaceForces {
         let mut f = law_force;
         let contact = ri + rj;
         // A pair held in a secondary minimum gets neither a bond nor a guard here: its hold keeps
-        // it nanometres apart, and pushes it back there if something else (Rapier's container
-        // contacts) pushed it into its partner.
+        // it nanometres apart, and pushes it back there if something else (a capture's landing,
+        // a third particle, Rapier's contacts with a bouncing vessel) pushed it into its partner.
         let held = !self.held.is_empty() && self.held.contains(&(i, j));
         if h < law.bond_gap && f < 0.0 && !held {
             // The bond keeps its pair from overlapping and lets it open by at most half its

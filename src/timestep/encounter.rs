@@ -806,11 +806,6 @@ pub fn leak(radius: f64, sigma: f64, planar: bool) -> f64 {
             libm::erfc(x / 2f64.sqrt()) + (2.0 / PI).sqrt() * x * (-0.5 * x * x).exp()
         }
     };
-    let simpson = |f: &dyn Fn(f64) -> f64, a: f64, b: f64, n: usize| {
-        let dx = (b - a) / n as f64;
-        let inner: f64 = (1..n).map(|k| f(a + k as f64 * dx) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
-        (f(a) + f(b) + inner) * dx / 3.0
-    };
     let escape = |rho: f64| {
         // Mean of S(t) over step directions: planar uniform in theta, 3D uniform in cos theta.
         let along = |theta: f64| {
@@ -822,6 +817,13 @@ pub fn leak(radius: f64, sigma: f64, planar: bool) -> f64 {
     };
     let shell = |rho: f64| if planar { 2.0 * PI * rho } else { 4.0 * PI * rho * rho } * escape(rho);
     simpson(&shell, (radius - 10.0 * sigma).max(0.0), radius, 400)
+}
+
+/// Simpson's rule of `f` over [a, b] with `n` (even) intervals.
+fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    let dx = (b - a) / n as f64;
+    let inner: f64 = (1..n).map(|k| f(a + k as f64 * dx) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
+    (f(a) + f(b) + inner) * dx / 3.0
 }
 
 /// The centre distance (m) at which a released pair is put, for a zone edge at centre distance
@@ -1302,16 +1304,13 @@ mod tests {
         DlvoPair { attraction: Some(Attraction::Vdw(VanDerWaals::new(1e-21))), ..law(zeta, 0.3) }
     }
 
-    /// Simpson's rule on `n` log-spaced pieces of [a, b] (a > 0), 200 intervals each: written
-    /// here for the references, apart from the module's adaptive quadrature.
+    /// Simpson's rule on `n` log-spaced pieces of [a, b] (a > 0), 200 intervals each: for the
+    /// references, apart from the adaptive quadrature the zone's weights and resistances use.
     fn simpson_log(f: &dyn Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
         (0..n)
             .map(|k| {
                 let (x0, x1) = (a * (b / a).powf(k as f64 / n as f64), a * (b / a).powf((k + 1) as f64 / n as f64));
-                let m = 200;
-                let h = (x1 - x0) / m as f64;
-                let inner: f64 = (1..m).map(|i| f(x0 + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
-                (f(x0) + f(x1) + inner) * h / 3.0
+                simpson(f, x0, x1, 200)
             })
             .sum()
     }

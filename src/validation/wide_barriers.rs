@@ -25,6 +25,7 @@
 //! and at `h_A`, where e^{U} is 4 kT below its value at lambda_0, that shifts P by under 1e-3.
 
 use super::CaseResult;
+use super::wells::simpson;
 use crate::constants::BOLTZMANN;
 use crate::engine::{InitialParticles, World};
 use crate::error::{Error, Result};
@@ -71,13 +72,6 @@ fn scene_text(pairs: usize, zeta: f64, ionic_strength: f64, dt: Option<f64>, see
     )
 }
 
-/// Simpson's rule of `f` over [a, b] with `n` (even) intervals.
-fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
-    let h = (b - a) / n as f64;
-    let inner: f64 = (1..n).map(|k| f(a + k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
-    (f(a) + f(b) + inner) * h / 3.0
-}
-
 /// The radial problem's probability that a pair at gap `start` reaches `inner` before `outer`
 /// (absorbing both), with the profile `u` (kT) and the sum of radii `sum_radii`:
 /// int_start^outer e^u / r^2 / int_inner^outer e^u / r^2, the denominator split at `top` (the
@@ -85,7 +79,7 @@ fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
 fn splitting(u: &dyn Fn(f64) -> f64, sum_radii: f64, start: f64, inner: f64, top: f64, outer: f64) -> f64 {
     let integrand = |h: f64| u(h).exp() / (sum_radii + h).powi(2);
     let n = 20_000;
-    let from = |a: f64| if a < top { simpson(integrand, a, top, n) + simpson(integrand, top, outer, n) } else { simpson(integrand, a, outer, n) };
+    let from = |a: f64| if a < top { simpson(&integrand, a, top, n) + simpson(&integrand, top, outer, n) } else { simpson(&integrand, a, outer, n) };
     from(start) / from(inner)
 }
 
