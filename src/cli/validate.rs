@@ -76,7 +76,7 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
                 return Ok(());
             }
             let Some((result, ratios)) = encounters::named_case(name, seeds.clone())? else {
-                let names: Vec<&str> = encounters::CASES.iter().map(|c| c.0).chain(wide_barriers::CASES.iter().map(|c| c.0)).collect();
+                let names: Vec<&str> = encounters::CASES.iter().map(|c| c.name).chain(wide_barriers::CASES.iter().map(|c| c.0)).collect();
                 return Err(Error::Input(format!("--case {name}: no such case, allowed: {}", names.join(", "))));
             };
             let listed: Vec<String> = seeds.zip(&ratios).map(|(seed, r)| format!("{seed}: {r:.4}")).collect();

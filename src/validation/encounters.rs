@@ -5,9 +5,10 @@
 //!
 //! Measured: the expected captures (the sum of the capture probabilities drawn), whose
 //! expectation is that of the captures and whose noise is far lower when captures are rare; in a
-//! dilute suspension (0.5 %: the reflected shells' crowding adds about 2 %, estimated in
-//! docs/benchmarks.md, "The start's transient in the reference") of N = 1000 cells over
-//! a time t they should be (1/2) N (N - 1) / V x K(t). K is the two-body cumulative rate of the
+//! dilute suspension of N = 1000 cells over a time t they should be (1/2) N (N - 1) / V x K(t) x
+//! g, g the suspension's pair density at contact over the dilute limit ([`contact_value`]: 1.0126
+//! at 0.5 %, which a two-body K leaves out; until 25 Dec 2026 it was left out, and the rows' 24-seed
+//! means were 1.015-1.027). K is the two-body cumulative rate of the
 //! pair's time-dependent radial problem (`theory::encounter`, written apart from the model) from
 //! the start the model counts: random placement, the pairs placed inside the zone's edge decided
 //! once by their splitting probability (counted apart, `inside_expected_captures`) and the rest
@@ -20,9 +21,9 @@
 //! compared with the steady rate the model is built to give, k_fast / W x t, and its reason says
 //! so. Where the zone holds its secondary minimum as a state of its own (100 mM, -25 mV, 18.7 kT
 //! at 3.6 nm), the entries into it from outside the edge (`secondary_expected_captures`) are
-//! compared with K_s(t), the same radial problem absorbing at the minimum's bottom. The statistical error of one 4 s run is about
-//! 7 % (measured over six seeds, tests/encounter_model.rs); the error quoted per case is the
-//! standard error over its seeds.
+//! compared with K_s(t), the same radial problem absorbing at the minimum's bottom. The statistical
+//! error of one 4 s run at 0.5 % is about 7 % (1.2-1.4 % over 32 seeds); the error quoted per case is
+//! the standard error over its seeds.
 
 use super::{CaseResult, mean_and_error};
 use crate::constants::BOLTZMANN;
@@ -125,10 +126,23 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
         z => (8.0 * kt / (3.0 * viscosity) / w * t, if z.is_some() { Reference::Steady } else { Reference::NoZone }),
     };
     let volume = count as f64 * 4.0 / 3.0 * PI * RADIUS.powi(3) / fraction;
-    let expected = 0.5 * (count * (count - 1)) as f64 / volume * cumulative;
+    let expected = 0.5 * (count * (count - 1)) as f64 / volume * cumulative * contact_value(fraction);
     let counts = world.encounter_counts();
     let measured = if reference == Reference::Secondary { counts.secondary_expected_captures } else { counts.expected_captures };
     Ok((measured / expected, w, reference, world))
+}
+
+/// The pair density at contact in a suspension of hard spheres at volume fraction `fraction`,
+/// over its dilute limit: the Carnahan-Starling contact value (1 - phi/2) / (1 - phi)^3
+/// (Carnahan and Starling, J. Chem. Phys. 51, 635, 1969), whose series 1 + 5/2 phi + 4.5 phi^2
+/// + ... carries the exact first-order term (a third sphere's excluded volume overlapping both
+/// of a pair's at contact) and is within 0.1 % of the exact second-order 4.5904 phi^2 below 10 %.
+/// A capture rate limited by a barrier a few nanometres from contact scales with it: the
+/// suspension's own cells (at 0.5 %: 1.0126) raise the rate of a real suspension over the
+/// two-body problem's, which the reference includes. (The double layer's few nanometres of
+/// repulsion widen the excluded spheres by under 2 % of a diameter: under 0.1 % on the value.)
+pub fn contact_value(fraction: f64) -> f64 {
+    (1.0 - 0.5 * fraction) / (1.0 - fraction).powi(3)
 }
 
 /// The encounter cases: name, zeta (V), ionic strength (mol/L), the step over the auto step,
@@ -143,44 +157,77 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
 /// rms steps at the default step) gives 1.012 +- 0.023 over seeds 1-12 (1.066 +- 0.024 of k_fast
 /// / W x t: the transient was that excess).
 ///
-/// Columns: name, zeta (V), ionic strength (mol/L), step over the auto step, tolerance, volume
-/// fraction, seeds in the full validation. The 100 mM case counts entries into its secondary
-/// minimum (W 0.91 to reach it: 300-340 pairs, about a third of the cells, in 4 s at 0.5 %, where doublets'
-/// slower motion took the count to 0.77 of the two-body one, seeds 1-4), so it runs at 0.1 %,
-/// where about 80 pairs enter per run: 0.987 +- 0.039 over seeds 1-12 (25 Dec 2026).
-pub const CASES: [(&str, f64, f64, f64, f64, f64, u64); 6] = [
-    ("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.12, FRACTION, 6),
-    ("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.12, FRACTION, 6),
-    ("encounter_model_w7e2_100mM", -0.025, 0.1, 1.0, 0.12, 0.001, 12),
-    ("encounter_model_w1e1_1mM", -0.009, 0.001, 1.0, 0.12, FRACTION, 6),
-    ("encounter_model_w3e3_10uM_wide_long_step", -0.006, 1e-5, 4.0, 0.12, FRACTION, 6),
-    ("encounter_model_w8_100uM", -0.006, 1e-4, 1.0, 0.12, FRACTION, 6),
+/// The 100 mM, -25 mV case (A = 1e-20 J) counts entries into its 18.7 kT secondary minimum (W
+/// 0.91 to reach it: about diffusion-limited to the 107 nm edge). Pairs formed within a run
+/// take part more slowly as doublets, and with them the count falls below the two-body one as
+/// the pairs form: to 0.77 in 4 s at 0.5 % (a third of the cells paired, seeds 1-4), to 0.917 +-
+/// 0.015 in 4 s at 0.1 % (seeds 1-80). So it runs 1 s at 0.2 % (about 25 entries a run; 2.5 %
+/// of the cells paired by the end), 160 runs: 0.941 +- 0.013 (25 Dec 2026). The 6 % deficit is 4.5
+/// standard errors and is not all the doublets' (the same design at 1 mM, -8 mV, W 1.1 with
+/// the model's edge near diffusion-limited too, gives 0.989 +- 0.020 over 80 runs): it is open
+/// (docs/benchmarks.md, "Slow coagulation at 5 %"), and the row's tolerance is 10 %. The other
+/// 100 mM case (A = 1e-21 J, the cells' Hamaker constant, -10.5 mV: a 14.7 kT barrier at 0.54
+/// nm, 0.3 nm wide, W 633, a 1.6 kT secondary minimum that is not held) measures primary
+/// captures: 1.003 +- 0.013 over seeds 1-32.
+pub const CASES: [EncounterCase; 7] = [
+    EncounterCase::new("encounter_model_w1e3_1mM", -0.010, 0.001, 1.0, 0.05, FRACTION, 32),
+    EncounterCase::new("encounter_model_w1e5_1mM", -0.011, 0.001, 1.0, 0.05, FRACTION, 32),
+    EncounterCase { duration: 1.0, ..EncounterCase::new("encounter_model_w7e2_100mM", -0.025, 0.1, 1.0, 0.10, 0.002, 160) },
+    EncounterCase::new("encounter_model_w1e1_1mM", -0.009, 0.001, 1.0, 0.05, FRACTION, 32),
+    EncounterCase::new("encounter_model_w3e3_10uM_wide_long_step", -0.006, 1e-5, 4.0, 0.12, FRACTION, 6),
+    EncounterCase::new("encounter_model_w8_100uM", -0.006, 1e-4, 1.0, 0.05, FRACTION, 32),
+    EncounterCase { hamaker: Some(1e-21), ..EncounterCase::new("encounter_model_w6e2_100mM_cells", -0.0105, 0.1, 1.0, 0.05, FRACTION, 32) },
 ];
 
-/// A case over `seeds` (one 4 s run of 1000 cells each, the runs in parallel): its result and
-/// each seed's ratio, in seed order.
-pub fn case_over_seeds(
-    name: &str,
-    zeta: f64,
-    ionic_strength: f64,
-    dt_factor: f64,
-    seeds: std::ops::RangeInclusive<u64>,
-    claim: f64,
-    fraction: f64,
-) -> Result<(CaseResult, Vec<f64>)> {
+/// One encounter case: its name, zeta (V), ionic strength (mol/L), step over the auto step, the
+/// full validation's tolerance, volume fraction and seeds, and the Hamaker constant (J) if not
+/// the default 1e-20.
+#[derive(Debug, Clone, Copy)]
+pub struct EncounterCase {
+    pub name: &'static str,
+    pub zeta: f64,
+    pub ionic_strength: f64,
+    pub dt_factor: f64,
+    pub tolerance: f64,
+    pub fraction: f64,
+    pub seeds: u64,
+    pub hamaker: Option<f64>,
+    /// Each run's length (s).
+    pub duration: f64,
+}
+
+impl EncounterCase {
+    const fn new(name: &'static str, zeta: f64, ionic_strength: f64, dt_factor: f64, tolerance: f64, fraction: f64, seeds: u64) -> Self {
+        EncounterCase { name, zeta, ionic_strength, dt_factor, tolerance, fraction, seeds, hamaker: None, duration: 4.0 }
+    }
+
+    /// Its scene for `duration` s at `dt` (s; the auto step if `None`), seed `seed`.
+    pub fn scene_text(&self, duration: f64, dt: Option<f64>, seed: u64) -> String {
+        let text = scene_text(COUNT, self.fraction, self.zeta, self.ionic_strength, duration, dt, seed);
+        match self.hamaker {
+            Some(a) => text.replace("[interactions]\n", &format!("[interactions]\n[interactions.vdw]\nhamaker_constant = {a:e}\n")),
+            None => text,
+        }
+    }
+}
+
+/// A case over `seeds` (one run of 1000 cells each, the runs in parallel), with tolerance
+/// `claim`: its result and each seed's ratio, in seed order.
+pub fn case_over_seeds(c: &EncounterCase, seeds: std::ops::RangeInclusive<u64>, claim: f64) -> Result<(CaseResult, Vec<f64>)> {
     use rayon::prelude::*;
+    let (name, zeta, ionic_strength, dt_factor, fraction) = (c.name, c.zeta, c.ionic_strength, c.dt_factor, c.fraction);
     let dt = if dt_factor == 1.0 {
         None
     } else {
         let file = Path::new("validation.toml");
-        let auto = Scene::parse(&scene_text(COUNT, fraction, zeta, ionic_strength, 4.0, None, 1), file)?.resolve(file)?;
+        let auto = Scene::parse(&c.scene_text(4.0, None, 1), file)?.resolve(file)?;
         Some(auto.run.dt() * dt_factor)
     };
     let runs: Vec<(f64, f64, Reference)> = seeds
         .clone()
         .into_par_iter()
         .map(|seed| {
-            let (r, w, reference, _) = rate_ratio(&scene_text(COUNT, fraction, zeta, ionic_strength, 4.0, dt, seed), COUNT, fraction)?;
+            let (r, w, reference, _) = rate_ratio(&c.scene_text(c.duration, dt, seed), COUNT, fraction)?;
             Ok((r, w, reference))
         })
         .collect::<Result<_>>()?;
@@ -200,11 +247,14 @@ pub fn case_over_seeds(
         measured: mean,
         tolerance: claim,
         reason: format!(
-            "expected captures / {reference}, W = {w:.4e} ({} mM, {:.1} mV{}), {n} run(s) of {COUNT} cells at {} % for 4 s (seeds {}-{}): standard error {:.1} %{}",
+            "expected captures / ({reference} x the Carnahan-Starling contact value {:.4} of the cells' fraction), W = {w:.4e} ({} mM, {:.1} mV{}{}), {n} run(s) of {COUNT} cells at {} % for {} s (seeds {}-{}): standard error {:.1} %{}",
+            contact_value(fraction),
             1e3 * ionic_strength,
             1e3 * zeta,
+            c.hamaker.map_or(String::new(), |a| format!(", A = {a:e} J")),
             if dt_factor == 1.0 { String::new() } else { format!(", {dt_factor} x the auto step") },
             100.0 * fraction,
+            c.duration,
             seeds.start(),
             seeds.end(),
             100.0 * se,
@@ -214,32 +264,54 @@ pub fn case_over_seeds(
     Ok((result, ratios))
 }
 
-/// The named encounter case over `seeds`, or `None` if no case has the name.
+/// The named encounter case over `seeds` at its full validation's tolerance, or `None` if no
+/// case has the name.
 pub fn named_case(name: &str, seeds: std::ops::RangeInclusive<u64>) -> Result<Option<(CaseResult, Vec<f64>)>> {
-    match CASES.iter().find(|c| c.0 == name) {
-        Some(&(name, zeta, ionic, dt_factor, claim, fraction, _)) => Ok(Some(case_over_seeds(name, zeta, ionic, dt_factor, seeds, claim, fraction)?)),
+    match CASES.iter().find(|c| c.name == name) {
+        Some(c) => Ok(Some(case_over_seeds(c, seeds, c.tolerance)?)),
         None => Ok(None),
     }
 }
 
 fn case(name: &str, seeds: u64, claim: f64) -> Result<CaseResult> {
-    let &(_, zeta, ionic, dt_factor, _, fraction, _) = CASES.iter().find(|c| c.0 == name).expect("a listed case");
-    Ok(case_over_seeds(name, zeta, ionic, dt_factor, 1..=seeds, claim, fraction)?.0)
+    let c = CASES.iter().find(|c| c.name == name).expect("a listed case");
+    Ok(case_over_seeds(c, 1..=seeds, claim)?.0)
 }
 
 /// The W ~ 1e3 case at 1 mM (a 13 kT barrier 3.4 nm wide), quick: six runs (standard error about
 /// 7 % / sqrt 6 = 2.9 %), tolerance 10 % (3.4 standard errors; a false alarm about 1 run in 1500).
-/// Full: also a W ~ 6e5 case at 1 mM, a W ~ 7e2 case at 100 mM (a barrier at 0.86 nm, and the
-/// entries into its secondary minimum measured), a W ~ 11 case at 1 mM (7.8 kT) and a W ~ 8 case
-/// at 0.1 mM (6.2 kT, 16 nm wide), six runs each (twelve for 100 mM), tolerance 12 % (every case
-/// at the auto step: not the 10 uM one at four times it). Measured (25 Dec 2026, seeds 1-12,
-/// `flocdem validate --case NAME --seeds 1-12`; mean +- standard error) against the transient
-/// reference: W 1.41e3 1.022 +- 0.021, W 10.7 1.011 +- 0.021, W 6.06e5 1.020 +- 0.021, W 8.2
-/// (0.1 mM) 1.012 +- 0.023; 100 mM's entries 0.987 +- 0.039. So 12 % is over 3.5 standard errors
-/// of six runs (about 3 %) for each, and 3.1 of twelve at 100 mM (3.9 %).
+/// Full: also a W ~ 6e5 case at 1 mM, a W ~ 11 case at 1 mM (7.8 kT), a W ~ 8 case at 0.1 mM
+/// (6.2 kT, 16 nm wide) and a W ~ 6e2 case at 100 mM (0.3 nm wide), 32 runs each (standard error
+/// 1.2-1.4 %), tolerance 5 % (the issue's); and the entries into the 100 mM secondary minimum
+/// (160 runs of 1 s, tolerance 10 %: [`CASES`]). Every case at the auto step: not the 10 uM one at
+/// four times it. Measured (25 Dec 2026, `flocdem validate --case NAME --seeds 1-32`; mean +-
+/// standard error): W 1.41e3 1.015 +- 0.013, W 6.06e5 1.013 +- 0.013, W 10.7 1.004 +- 0.012, W
+/// 8.2 (0.1 mM) 1.007 +- 0.014, W 633 (100 mM) 1.003 +- 0.013. The largest, 1.5 %, leaves 3.5 %
+/// to the tolerance, 2.7 standard errors: each row fails about once in 300 runs of the full
+/// validation.
 pub fn unresolved_barriers(quick: bool) -> Result<Vec<CaseResult>> {
     if quick {
         return Ok(vec![case("encounter_model_w1e3_1mM", 6, 0.10)?]);
     }
-    CASES.iter().filter(|c| c.3 == 1.0).map(|&(name, _, _, _, claim, _, seeds)| case(name, seeds, claim)).collect()
+    CASES.iter().filter(|c| c.dt_factor == 1.0).map(|c| case(c.name, c.seeds, c.tolerance)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_contact_value_follows_the_hard_sphere_virial_series_in_dilute_suspensions() {
+        // The exact virial coefficients of hard spheres (B2-B5 in powers of the volume
+        // fraction: Z = 1 + 4 phi + 10 phi^2 + 18.365 phi^3 + 28.224 phi^4) give the contact
+        // value through Z = 1 + 4 phi g(sigma): 1 + 2.5 phi + 4.591 phi^2 + 7.056 phi^3. The
+        // closed form's series has 4.5 and 7: they differ by 0.09 phi^2 and less (the sixth
+        // coefficient's term is below 1e-6 at 5 %).
+        for phi in [0.001_f64, 0.005, 0.01, 0.02, 0.05] {
+            let virial = (10.0 * phi + 18.365 * phi * phi + 28.224 * phi.powi(3)) / 4.0 + 1.0;
+            let g = contact_value(phi);
+            assert!((g - virial).abs() < 0.1 * phi * phi, "phi {phi}: {g} against {virial}");
+        }
+        assert!((contact_value(0.005) - 1.0126).abs() < 1e-4);
+    }
 }
