@@ -188,3 +188,71 @@ fn a_bond_in_a_shallow_primary_minimum_is_released_into_the_secondary_one() {
     assert_eq!(counts.secondary_captures, counts.secondary_held + counts.secondary_releases + counts.secondary_transfers, "{counts:?}");
     assert!(counts.secondary_captures >= 1, "{counts:?}");
 }
+
+/// A steady force `0` (N) pulling particles 0 and 1 apart along their line of centres.
+struct PullApart(f64);
+
+impl flocdem::forces::ForceModel for PullApart {
+    fn name(&self) -> &'static str {
+        "test_pull_apart"
+    }
+
+    fn accumulate(&mut self, ctx: &flocdem::forces::ForceContext, forces: &mut [flocdem::geom::Vec3], _: &mut [flocdem::geom::Vec3]) {
+        let n = (ctx.positions[1] - ctx.positions[0]).normalize();
+        forces[0] -= n * self.0;
+        forces[1] += n * self.0;
+    }
+}
+
+#[test]
+fn a_pair_held_in_a_secondary_minimum_is_released_sooner_under_a_load_and_pulled_off_beyond_its_steepest_attraction() {
+    // 100 mM, -25 mV: the 18.7 kT secondary minimum at 3.6 nm, which at rest holds a pair for
+    // hours (2e-8 a step: a release within 3000 steps one run in 20 000). Two cells placed at
+    // its bottom, pulled apart by a steady load F (the test's force model, on both cells). The
+    // release probability is raised by the tilted well's passage time (`LoadedRelease`, tested
+    // against its own quadrature in the encounter module): at 0.1 of the well's steepest
+    // attraction (9 pN) the pair stays held through the 3000 steps; at 0.3 it is released
+    // through the edge within them (after 3 steps, seed 3; 0.5 and 0.7 took 2 and 1); at 1.2 the
+    // tilted well has no minimum left and the pair is pulled off at the first decision.
+    let text = scene_text(2, 0.0065, -0.025, 0.1, 0.3, Some(1e-4), 3);
+    let scene = resolved(&text);
+    let at = flocdem::geom::Vec3::repeat(2.7e-6);
+    let place = |gap: f64| flocdem::engine::InitialParticles {
+        species: vec![0, 0],
+        radii: vec![0.5e-6; 2],
+        positions: vec![at, at + flocdem::geom::Vec3::new(1e-6 + gap, 0.0, 0.0)],
+        velocities: Vec::new(),
+    };
+    let probe = World::with_particles(&scene, place(10e-9), Path::new("test.toml")).unwrap();
+    let zone = *probe.encounter_judgements()[0].encounter.zone().expect("a zone");
+    let s = zone.secondary.expect("the zone holds its secondary minimum");
+    assert!(s.release_probability < 3e-8, "{s:?}");
+    assert!(s.pull_off_n > 5e-12 && s.pull_off_n < 2e-11, "{s:?}");
+    let gap = |w: &World| (w.positions()[1] - w.positions()[0]).norm() - 1e-6;
+    // (load / pull-off, held through the 3000 steps, pulled off)
+    for (fraction, stays, pulled_off) in [(0.0, true, false), (0.1, true, false), (0.3, false, false), (1.2, false, true)] {
+        let mut world = World::with_particles(&scene, place(s.gap_m * 1.01), Path::new("test.toml")).unwrap();
+        world.add_model(Box::new(PullApart(fraction * s.pull_off_n)));
+        world.step().unwrap();
+        assert_eq!(world.held_pairs(), vec![(0, 1)], "placed at the bottom: held ({:?})", world.encounter_counts());
+        let left = (1..3000).find(|_| {
+            world.step().unwrap();
+            world.held_pairs().is_empty()
+        });
+        let counts = world.encounter_counts();
+        assert_eq!(counts.secondary_captures, counts.secondary_held + counts.secondary_releases + counts.secondary_transfers, "{counts:?}");
+        if stays {
+            assert_eq!(left, None, "load {fraction}: {counts:?}");
+            continue;
+        }
+        let step = left.unwrap_or_else(|| panic!("load {fraction} x the pull-off: still held after 3000 steps ({counts:?})"));
+        assert_eq!(counts.secondary_releases, 1, "{counts:?}");
+        assert_eq!(counts.secondary_pull_offs, u64::from(pulled_off), "load {fraction}: {counts:?}");
+        if pulled_off {
+            assert_eq!(step, 1, "pulled off at the first decision");
+        }
+        // Released through the edge: beyond it at once.
+        assert!(gap(&world) > zone.edge_gap_m, "load {fraction}: left after {step} steps at gap {:e} m", gap(&world));
+        eprintln!("load {fraction}: left after {step} steps");
+    }
+}

@@ -84,7 +84,7 @@ use crate::theory::particle::ParticleProps;
 use crate::geom::{CellGrid, SimBox, UnionFind, Vec3};
 use crate::scene::interactions::{ResolvedInteractions, pair_index};
 use crate::snapshot::Contact;
-use crate::timestep::encounter::{Encounter, EncounterZone, PairMotion, SecondaryMinimum, capture_from_inside, fate_from_inside, judge, release_distance, unmodelled_secondary, zone_at};
+use crate::timestep::encounter::{Encounter, EncounterZone, LoadedRelease, PairMotion, SecondaryZone, SecondaryMinimum, capture_from_inside, fate_from_inside, judge, release_distance, unmodelled_secondary, zone_at};
 use crate::timestep::max_step_displacement;
 
 /// Most projected Gauss-Seidel sweeps over an island of bonds and guards per step (`sweep_islands`:
@@ -243,11 +243,15 @@ pub struct EncounterCounts {
     /// Pairs held in secondary minima now (not a count since the previous row: the number at it).
     #[serde(default)]
     pub secondary_held: u64,
+    /// Of the pairs that left a secondary minimum, those pulled off by a mean load above the
+    /// well's steepest attraction (also counted in `secondary_releases`).
+    #[serde(default)]
+    pub secondary_pull_offs: u64,
 }
 
 impl EncounterCounts {
     /// Names of [`Self::values`], for timeseries.csv: counts since the previous row.
-    pub const COLUMNS: [&'static str; 18] = [
+    pub const COLUMNS: [&'static str; 19] = [
         "unresolved_approaches",
         "encounter_captures",
         "encounter_escapes",
@@ -266,10 +270,11 @@ impl EncounterCounts {
         "secondary_releases",
         "secondary_transfers",
         "secondary_held_pairs",
+        "secondary_pull_offs",
     ];
 
     /// The counts as numbers, in [`Self::COLUMNS`] order.
-    pub fn values(&self) -> [f64; 18] {
+    pub fn values(&self) -> [f64; 19] {
         [
             self.approaches as f64,
             self.captures as f64,
@@ -289,6 +294,7 @@ impl EncounterCounts {
             self.secondary_releases as f64,
             self.secondary_transfers as f64,
             self.secondary_held as f64,
+            self.secondary_pull_offs as f64,
         ]
     }
 
@@ -314,6 +320,7 @@ impl EncounterCounts {
             self.secondary_releases,
             self.secondary_transfers,
             self.secondary_held,
+            self.secondary_pull_offs,
         ]
     }
 
@@ -341,6 +348,7 @@ impl EncounterCounts {
             secondary_releases: at(15),
             secondary_transfers: at(16),
             secondary_held: at(17),
+            secondary_pull_offs: at(18),
         }
     }
 
@@ -365,6 +373,7 @@ impl EncounterCounts {
             secondary_releases: self.secondary_releases - earlier.secondary_releases,
             secondary_transfers: self.secondary_transfers - earlier.secondary_transfers,
             secondary_held: self.secondary_held,
+            secondary_pull_offs: self.secondary_pull_offs - earlier.secondary_pull_offs,
         }
     }
 }
@@ -456,6 +465,9 @@ pub struct SurfaceForces {
     counts: EncounterCounts,
     /// Pairs (smaller, larger index) held in a secondary minimum (`decide_held`).
     held: rustc_hash::FxHashSet<(u32, u32)>,
+    /// How a load speeds the release from each zone's secondary minimum, per pair of radii in bins
+    /// of 2 % ([`LOADED_RELEASE_BIN`]), computed at the first loaded hold in the bin.
+    loaded_releases: rustc_hash::FxHashMap<(i64, i64), LoadedRelease>,
     /// How the step treats each present species pair's barrier (at the species' largest radii).
     judgements: Vec<SpeciesJudgement>,
     /// Elastic-plastic rolling of the bonds, when the scene asks for it.
@@ -635,6 +647,7 @@ impl SurfaceForces {
             flank: Vec::new(),
             counts: EncounterCounts::default(),
             held: rustc_hash::FxHashSet::default(),
+            loaded_releases: rustc_hash::FxHashMap::default(),
             judgements,
             rolling_bonds: None,
             walls: None,
@@ -1101,7 +1114,7 @@ impl SurfaceForces {
             self.slot[k as usize] = (self.bonds.len() + self.guards.len()) as u32;
             self.guards.push(Bond::new((i, j), (self.radii[iu], self.radii[ju]), d, 0.0, bond_gap, (contact, f64::INFINITY)));
         }
-        let releases = self.decide_encounters(motion, dt, rng);
+        let releases = self.decide_encounters(motion, dt, (loads.0, steps), rng);
         // A solve that meets a release by moving a particle farther than the drift check allows
         // (a bond released between rigid, welded clusters: the sweeps converged to a 0.26 um
         // move in the crowded weak well, 25 Dec 2026) is solved again from its start with those
@@ -1341,13 +1354,13 @@ impl SurfaceForces {
     /// is captured with the splitting probability of its gap, else put at the edge; one joined
     /// through bonds (two members of one aggregate) is drawn at the crossing probability and kept
     /// beyond its barrier's top, not pushed out, which would fight the bonds that hold it.
-    fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, rng: &mut dyn rand::Rng) -> Vec<Released> {
+    fn decide_encounters(&mut self, motion: &StepMotion, dt: f64, (forces, steps): (&[Vec3], &[LangevinStep]), rng: &mut dyn rand::Rng) -> Vec<Released> {
         let releases = self.release_bonds(rng);
         let released: Vec<usize> = releases.iter().map(|r| r.bond).collect();
         let watch = std::mem::take(&mut self.zone_watch);
         // Pairs held in secondary minima first: each leaves, crosses into the primary minimum or
         // stays held.
-        let held = self.decide_held(&watch, rng);
+        let held = self.decide_held(&watch, forces, steps, rng);
         // In reversible wells (bonds that hold at any load until released), particles already
         // joined by bonds (those held this step) are not captured by each other: the capture
         // would close a ring that their bonds, welded rigid, cannot bend to (a chain of five in a
@@ -1502,8 +1515,14 @@ impl SurfaceForces {
     /// [`release_distance`], as a reversible well's bond is), crosses the barrier into the
     /// primary minimum with the transfer probability (landed at half its bond gap, as a capture
     /// is), or stays held within the well's width (`timestep::encounter`, "Secondary minima"). A
-    /// held pair no longer watched (its zone gone, or pushed out by the solve) is no longer held.
-    fn decide_held(&mut self, watch: &[(u32, Vec3, bool)], rng: &mut dyn rand::Rng) -> HeldOutcome {
+    /// steady load pulling the pair apart (`forces`: the force models' forces on the particles,
+    /// without the Brownian part; `steps` their Langevin steps) speeds the release by the tilted
+    /// well's passage time ([`LoadedRelease`]), and beyond the well's steepest attraction pulls
+    /// it off: it leaves through the edge as a released pair does. The load is what the two
+    /// particles' own forces do to their separation: a pull carried to them through the bonds of
+    /// the aggregates they are in is not counted. A held pair no longer watched (its zone gone,
+    /// or pushed out by the solve) is no longer held.
+    fn decide_held(&mut self, watch: &[(u32, Vec3, bool)], forces: &[Vec3], steps: &[LangevinStep], rng: &mut dyn rand::Rng) -> HeldOutcome {
         let mut out = HeldOutcome { decided: vec![false; watch.len()], freed: Vec::new(), transferred: Vec::new() };
         if self.held.is_empty() {
             return out;
@@ -1523,13 +1542,31 @@ impl SurfaceForces {
             out.decided[w] = true;
             let contact = self.radii[iu] + self.radii[ju];
             let u = rand::RngExt::random::<f64>(rng);
-            let lengths = if u < s.release_probability {
+            let sigma = self.displacement_noise[iu].hypot(self.displacement_noise[ju]);
+            // The force that holds the pair's separation against the two particles' deterministic
+            // drifts along their line of centres: the load pulling them apart (N).
+            let n = d.normalize();
+            let (mi, mj) = (steps[iu].displacement_per_force(), steps[ju].displacement_per_force());
+            let load = (mj * forces[ju].dot(&n) - mi * forces[iu].dot(&n)) / (mi + mj);
+            // A pulling load speeds the release (`LoadedRelease`); beyond the pull-off it is sure.
+            // One too small to change the rate by 1 % (the tilt's work across the well's outer
+            // flank under 0.01 kT) is left out, and its table not computed.
+            let kt = crate::constants::BOLTZMANN * self.encounter.temperature;
+            let (release, pulled_off) = if load * (zone.edge_gap_m - s.gap_m) > 0.01 * kt {
+                match self.loaded_release(&law, iu, ju, &zone, &s).ln_speedup(load) {
+                    Some(x) => ((s.ln_release_probability + x).exp().min(1.0), false),
+                    None => (1.0, true),
+                }
+            } else {
+                (s.release_probability, false)
+            };
+            let lengths = if pulled_off || u < release {
                 self.counts.secondary_releases += 1;
+                self.counts.secondary_pull_offs += u64::from(pulled_off);
                 out.freed.push((iu, ju));
-                let sigma = self.displacement_noise[iu].hypot(self.displacement_noise[ju]);
                 let length = release_distance(contact + zone.edge_gap_m, sigma, self.encounter.planar, rng);
                 (length, length)
-            } else if u < s.release_probability + s.transfer_probability {
+            } else if u < release + s.transfer_probability {
                 self.counts.secondary_transfers += 1;
                 self.counts.captures += 1;
                 out.transferred.push((iu, ju));
@@ -1542,6 +1579,20 @@ impl SurfaceForces {
         }
         self.held = still;
         out
+    }
+
+    /// How a load speeds the release of pair (`i`, `j`) from the secondary minimum `s` of its
+    /// `zone` under `law`, from the cache (the first pair of its bin of radii) or computed into it.
+    fn loaded_release(&mut self, law: &SpeciesPairLaw, i: usize, j: usize, zone: &EncounterZone, s: &SecondaryZone) -> LoadedRelease {
+        let (ri, rj) = (self.radii[i].min(self.radii[j]), self.radii[i].max(self.radii[j]));
+        let noise = (self.displacement_noise[i], self.displacement_noise[j]);
+        let settings = self.encounter;
+        let bin = |r: f64| (r.ln() / LOADED_RELEASE_BIN).round() as i64;
+        *self.loaded_releases.entry((bin(ri), bin(rj))).or_insert_with(|| {
+            let m = pair_motion(law, (ri, rj), noise, settings);
+            let barrier = law.zone.map_or(law.bond_gap, |g| g.barrier);
+            LoadedRelease::new(&law.law, &m, barrier, s, zone.edge_gap_m)
+        })
     }
 
     /// The particles joined by this step's bonds (less the `released` ones), by the pairs held
@@ -1731,6 +1782,12 @@ impl HasPairHistory for SurfaceForces {
         }
     }
 }
+
+/// Width in ln r of the bins of radii that share a [`LoadedRelease`] table: a polydisperse
+/// scene has a pair of radii of its own for nearly every held pair (the cylindrical vessel's
+/// lognormal cells: one table per entry took its run from 45 to 69 s), and the speed-up varies
+/// with the radii about as the well's depth does, so 2 % in radius changes its ln by about 2 %.
+const LOADED_RELEASE_BIN: f64 = 0.02;
 
 /// Name of the surface forces' [`PairHistory`].
 pub const BOND_HISTORY: &str = "surface_forces.bonds";

@@ -348,10 +348,11 @@ impl RunSummary {
             rows.push((
                 "secondary minima",
                 format!(
-                    "{}; {} pairs entered, {} left, {} crossed into the primary minimum, {} held at the end",
+                    "{}; {} pairs entered, {} left ({} pulled off by their load), {} crossed into the primary minimum, {} held at the end",
                     held.join(", "),
                     c.secondary_captures,
                     c.secondary_releases,
+                    c.secondary_pull_offs,
                     c.secondary_transfers,
                     c.secondary_held
                 ),

@@ -43,7 +43,10 @@
 //! probability P per crossing therefore gives kappa_s = P sqrt(D/(pi dt)) to first order
 //! (Erban and Chapman's P = kappa_s sqrt(pi dt / D)). The next order, measured with a 1D walk
 //! (`tools/robin_calibration.py`: kappa_s sqrt(dt/D) = (P/sqrt(pi)) (1 + c P), c = 0.8 from
-//! P = 0.01 to 0.3), is kept: P solves c P^2 + P = sqrt(pi) kappa_s sqrt(dt/D). Above
+//! P = 0.01 to 0.3), is kept: P solves c P^2 + P = sqrt(pi) kappa_s sqrt(dt/D). (A steady-state
+//! remeasure, `tools/robin_steady.py`, gives c = 0.56-0.68 for P = 0.03-0.38 on one seed: the
+//! Robin rate would then be 1-3 % low at P = 0.1-0.3; docs/benchmarks.md, "Slow coagulation at
+//! 5 %". Not yet changed.) Above
 //! [`MAX_CAPTURE_PROBABILITY`] the zone is barely a barrier and the explicit step is used.
 //!
 //! **Release (reversible wells).** A captured pair is bonded; it leaves the zone with a
@@ -234,10 +237,18 @@ pub struct SecondaryZone {
     pub ln_weight: f64,
     /// Probability per step that a pair in it leaves through the edge (detailed balance).
     pub release_probability: f64,
+    /// Its ln, not cut off at [`MIN_RELEASE_PROBABILITY`]: a load's speed-up
+    /// ([`LoadedRelease`]) multiplies this.
+    #[serde(skip)]
+    pub ln_release_probability: f64,
     /// Probability per step that a pair in it crosses the barrier into the primary minimum
     /// (Kramers: dt 4 pi D / (Z_s I_p), I_p = integral_{h_a}^{h_s} exp(U)/r^2 dh; planar 2 pi D,
     /// exp(U)/r).
     pub transfer_probability: f64,
+    /// The largest attraction on the well's outer flank, between h_s and the edge (N): a pair
+    /// whose mean load pulls it apart harder than this is pulled off, as the well's tilted
+    /// profile then has no minimum left ([`outer_flank_pull_off`]).
+    pub pull_off_n: f64,
     /// ln of I_p, the resistance from the capture gap to h_s.
     #[serde(skip)]
     pub ln_resistance_in: f64,
@@ -551,32 +562,99 @@ pub fn unmodelled_secondary(law: &DlvoPair, m: &PairMotion, e: &Encounter) -> Op
 /// `exit`, reflected at `reflect` (gaps in m, reflect <= start < exit),
 ///     tau = integral_{start}^{exit} exp(U(h)) / (D g(h)) integral_{reflect}^{h} g exp(-U) dh' dh,
 /// g = 4 pi r^2 (planar 2 pi r). Trapezoids on 4000 log-spaced gaps (a few parts in 1e5 on a
-/// smooth profile), energies shifted by their least value so that no exponential overflows for
-/// wells up to about 700 k_B T.
+/// smooth profile), the inner integral carried scaled by exp(U) so that no exponential
+/// overflows while neighbouring gaps differ by less than about 700 k_B T.
 pub fn mean_first_passage(u: &dyn Fn(f64) -> f64, sum: f64, planar: bool, d: f64, (reflect, start, exit): (f64, f64, f64)) -> f64 {
-    const N: usize = 4000;
-    let g = |h: f64| if planar { 2.0 * PI * (sum + h) } else { 4.0 * PI * (sum + h).powi(2) };
-    let gaps: Vec<f64> = (0..=N).map(|k| reflect * (exit / reflect).powf(k as f64 / N as f64)).collect();
+    let gaps = passage_gaps(reflect, exit, 4000);
     let energies: Vec<f64> = gaps.iter().map(|&h| u(h)).collect();
-    let least = energies.iter().copied().fold(f64::INFINITY, f64::min);
-    // inner(h) = integral_{reflect}^{h} g exp(-(U - least)), then the outer sum from `start`.
-    let mut inner = 0.0;
+    first_passage_on(&gaps, &energies, sum, planar, d, start)
+}
+
+/// `n` + 1 log-spaced gaps from `reflect` to `exit` (m), for [`first_passage_on`].
+fn passage_gaps(reflect: f64, exit: f64, n: usize) -> Vec<f64> {
+    (0..=n).map(|k| reflect * (exit / reflect).powf(k as f64 / n as f64)).collect()
+}
+
+/// [`mean_first_passage`] on the `energies` (k_B T) at `gaps` (m, increasing from the
+/// reflecting gap to the exit), from gap `start`.
+fn first_passage_on(gaps: &[f64], energies: &[f64], sum: f64, planar: bool, d: f64, start: f64) -> f64 {
+    let g = |h: f64| if planar { 2.0 * PI * (sum + h) } else { 4.0 * PI * (sum + h).powi(2) };
+    // scaled(h) = exp(U(h)) integral_{reflect}^{h} g exp(-U) (trapezoids), carried from gap to gap
+    // as exp(U_new - U_old) (scaled + g_old dh / 2) + g_new dh / 2: no exponential of the
+    // profile's whole range, which a load's tilt can take past f64's (900 k_B T over a 100 nm
+    // flank). Then the outer integral of scaled / (D g) from `start`.
+    let mut scaled = 0.0;
     let mut tau = 0.0;
-    let mut previous: Option<(f64, f64, f64)> = None; // (gap, inner weight, outer integrand)
-    for (&h, &e) in gaps.iter().zip(&energies) {
-        let weight = g(h) * (least - e).exp();
-        if let Some((h0, w0, _)) = previous {
-            inner += 0.5 * (weight + w0) * (h - h0);
+    let mut previous: Option<(f64, f64, f64)> = None; // (gap, energy, outer integrand)
+    for (&h, &e) in gaps.iter().zip(energies) {
+        if let Some((h0, e0, _)) = previous {
+            scaled = (e - e0).exp() * (scaled + 0.5 * g(h0) * (h - h0)) + 0.5 * g(h) * (h - h0);
         }
-        let outer = (e - least).exp() / (d * g(h)) * inner;
+        let outer = scaled / (d * g(h));
         if let Some((h0, _, o0)) = previous
             && h0 >= start
         {
             tau += 0.5 * (outer + o0) * (h - h0);
         }
-        previous = Some((h, weight, outer));
+        previous = Some((h, e, outer));
     }
     tau
+}
+
+/// Loads at which [`LoadedRelease`] tabulates its speed-up: k / (LOAD_POINTS - 1) of the
+/// pull-off, k = 0 .. LOAD_POINTS - 1.
+pub const LOAD_POINTS: usize = 17;
+
+/// How a steady load F (N) pulling a held pair apart speeds its release from a secondary
+/// minimum: the factor T(0) / T(F), T(F) the mean first passage from the well's bottom h_s out to
+/// the zone's edge in the tilted profile U(h) - F (h - h_s), reflected at the barrier's top
+/// ([`mean_first_passage`]). At and beyond the pull-off F_max (the largest attraction on the
+/// outer flank, [`outer_flank_pull_off`]) the tilted profile keeps no minimum: the pair is pulled
+/// off. The zone's release rate at zero load comes from detailed balance (module doc); under a
+/// load it is multiplied by this factor, which carries the tilt's whole effect on the passage
+/// time (the well's shape included, not a Bell-Evans exponential) but leaves the entries into the
+/// well at their zero-load rate and a compressive load's push towards the barrier unmodelled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadedRelease {
+    /// F_max (N).
+    pub pull_off_n: f64,
+    /// ln T(0) - ln T(F) at the tabulated loads.
+    ln_speedup: [f64; LOAD_POINTS],
+}
+
+impl LoadedRelease {
+    /// The table for the secondary minimum `s` of `law` for `m`, behind the barrier's top at
+    /// `barrier_gap`, inside the edge at `edge` (m).
+    pub fn new(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, s: &SecondaryZone, edge: f64) -> LoadedRelease {
+        let kt = BOLTZMANN * m.temperature;
+        // 1000 gaps: the ratios agree with 4000 to 1e-4 (and with the unit test's own quadrature
+        // to 1e-3); computed once per pair of radii with a held, loaded pair.
+        let gaps = passage_gaps(barrier_gap, edge, 1000);
+        let energies: Vec<f64> = gaps.iter().map(|&h| energy_kt(law, m, h)).collect();
+        let passage = |load: f64| {
+            let tilted: Vec<f64> = gaps.iter().zip(&energies).map(|(&h, &e)| e - load * (h - s.gap_m) / kt).collect();
+            first_passage_on(&gaps, &tilted, m.ri + m.rj, m.planar, m.diffusivity, s.gap_m).ln()
+        };
+        let at_rest = passage(0.0);
+        let mut ln_speedup = [0.0; LOAD_POINTS];
+        for (k, x) in ln_speedup.iter_mut().enumerate().skip(1) {
+            *x = (at_rest - passage(s.pull_off_n * k as f64 / (LOAD_POINTS - 1) as f64)).max(0.0);
+        }
+        LoadedRelease { pull_off_n: s.pull_off_n, ln_speedup }
+    }
+
+    /// ln of the factor by which a mean load `load` (N; > 0 pulling apart) multiplies the release
+    /// rate: linear in the load between the tabulated ones, 0 for none or a compressive one;
+    /// `None` at or beyond the pull-off.
+    pub fn ln_speedup(&self, load: f64) -> Option<f64> {
+        if load >= self.pull_off_n {
+            return None;
+        }
+        let x = (load.max(0.0) / self.pull_off_n) * (LOAD_POINTS - 1) as f64;
+        let k = (x as usize).min(LOAD_POINTS - 2);
+        let f = x - k as f64;
+        Some(self.ln_speedup[k] + f * (self.ln_speedup[k + 1] - self.ln_speedup[k]))
+    }
 }
 
 /// The reversible well of a barrier-free `law` for `m`, if its release probability is at least
@@ -698,6 +776,8 @@ struct EdgeRates {
     capture: f64,
     /// Release probability per step (0 below [`MIN_RELEASE_PROBABILITY`]).
     release: f64,
+    /// Its ln, not cut off.
+    ln_release: f64,
 }
 
 fn edge_rates(law: &DlvoPair, m: &PairMotion, ln_i: f64, ln_z: f64, edge: f64) -> Option<EdgeRates> {
@@ -726,6 +806,7 @@ fn edge_rates(law: &DlvoPair, m: &PairMotion, ln_i: f64, ln_z: f64, edge: f64) -
         surface_rate,
         capture,
         release: if release >= MIN_RELEASE_PROBABILITY { release } else { 0.0 },
+        ln_release,
     })
 }
 
@@ -761,10 +842,33 @@ pub fn secondary_zone(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, edge: f6
         capture_probability: rates.capture,
         ln_weight: ln_z,
         release_probability: rates.release,
+        ln_release_probability: rates.ln_release,
         transfer_probability: if transfer >= MIN_RELEASE_PROBABILITY { transfer } else { 0.0 },
+        pull_off_n: outer_flank_pull_off(law, m, h_s, edge),
         ln_resistance_in: ln_in,
         ln_resistance_out: ln_out,
     })
+}
+
+/// The largest attraction (N, >= 0) of `law` for `m` on the outer flank of a well whose bottom
+/// is at `bottom`, up to `edge` (m): max over h in [bottom, edge] of dU/dh. Under a steady load
+/// F pulling the pair apart the well becomes U(h) - F h, which keeps a minimum only while F is
+/// below this. Sampled at 256 gaps evenly in ln h, then refined by golden-section search on the
+/// bracket of the largest sample (dU/dh has one maximum on a DLVO flank: the attraction's
+/// inflection).
+pub fn outer_flank_pull_off(law: &DlvoPair, m: &PairMotion, bottom: f64, edge: f64) -> f64 {
+    let pull = |h: f64| -law.force(h, m.ri, m.rj);
+    const SAMPLES: usize = 256;
+    let ratio = (edge / bottom).ln() / (SAMPLES - 1) as f64;
+    let gap = |k: usize| if k + 1 == SAMPLES { edge } else { bottom * (ratio * k as f64).exp() };
+    let best = (0..SAMPLES).max_by(|&a, &b| pull(gap(a)).total_cmp(&pull(gap(b)))).unwrap_or(0);
+    let (mut lo, mut hi) = (gap(best.saturating_sub(1)), gap((best + 1).min(SAMPLES - 1)));
+    let golden = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..60 {
+        let (a, b) = (hi - golden * (hi - lo), lo + golden * (hi - lo));
+        if pull(a) > pull(b) { hi = b } else { lo = a }
+    }
+    pull(0.5 * (lo + hi)).max(pull(gap(best))).max(0.0)
 }
 
 /// Where a free pair found inside `zone` at gap `h` goes when the zone holds a secondary minimum
@@ -920,7 +1024,7 @@ fn secondary_words(s: &SecondaryMinimum) -> String {
 /// What a zone does with the secondary minimum it holds pairs in, in words.
 fn held_words(s: &SecondaryZone, z: &EncounterZone, dt: f64) -> String {
     format!(
-        "; a secondary minimum {:.2} kT deep at {:.3} nm lies inside the {:.3} nm edge and is a state of its own: the encounter model holds a pair reaching the edge there (between {:.3} and {:.3} nm, its width at 1 kT) with probability {:.3e} per crossing (reflects it otherwise), releases it with probability {:.3e} per step (detailed balance with Z_s {:.3e}) and passes it over the barrier into the primary minimum with probability {:.3e} per step (Kramers); mean stay {:.3e} s",
+        "; a secondary minimum {:.2} kT deep at {:.3} nm lies inside the {:.3} nm edge and is a state of its own: the encounter model holds a pair reaching the edge there (between {:.3} and {:.3} nm, its width at 1 kT) with probability {:.3e} per crossing (reflects it otherwise), releases it with probability {:.3e} per step (detailed balance with Z_s {:.3e}) and passes it over the barrier into the primary minimum with probability {:.3e} per step (Kramers); mean stay {:.3e} s; a pair whose mean load pulls it apart by more than the well's {:.3e} N (its steepest attraction) is pulled off",
         s.depth_kt,
         1e9 * s.gap_m,
         1e9 * z.edge_gap_m,
@@ -930,7 +1034,8 @@ fn held_words(s: &SecondaryZone, z: &EncounterZone, dt: f64) -> String {
         s.release_probability,
         s.ln_weight.exp(),
         s.transfer_probability,
-        s.mean_residence_s(dt)
+        s.mean_residence_s(dt),
+        s.pull_off_n
     )
 }
 
@@ -1313,6 +1418,73 @@ mod tests {
                 simpson(f, x0, x1, 200)
             })
             .sum()
+    }
+
+    #[test]
+    fn a_load_speeds_the_release_from_a_secondary_minimum_as_its_tilted_first_passage_and_pulls_it_off_at_the_steepest_attraction() {
+        // 10 mM, -18 mV (the tank's cells, A = 1e-20 J): a 4.2 kT secondary minimum at 14.4 nm
+        // held as a state, its edge at 106 nm. References written here: the pull-off from central differences of
+        // the energy (not the law's force) on 20 000 gaps of the flank; the passage times from a
+        // nested trapezoid on 20 000 evenly spaced gaps, its inner integral carried as a log-sum
+        // (the code: 4000 log-spaced gaps, carried scaled). Agreement within 1e-3 of the pull-off
+        // (the grid's spacing at the attraction's maximum) and 1e-3 in ln T (the two grids agree
+        // to 1e-5 at loads of 1/8 to 15/16 of the pull-off, 0.67 pN; 25 Dec 2026).
+        let (l, m) = (law(-0.018, 0.0103), motion(1e-4));
+        let Encounter::Zone(b, z) = encounter(&l, &m) else { panic!("{:?}", encounter(&l, &m)) };
+        let s = z.secondary.expect("the secondary minimum held");
+        let kt = BOLTZMANN * T;
+        let (lo, hi) = (s.gap_m, z.edge_gap_m);
+        let n = 20_000;
+        let at = |k: usize| lo + (hi - lo) * k as f64 / n as f64;
+        let dh = 1e-12;
+        let steepest = (0..=n).map(|k| (l.energy(at(k) + dh, m.ri, m.rj) - l.energy(at(k) - dh, m.ri, m.rj)) / (2.0 * dh)).fold(0.0, f64::max);
+        assert!((s.pull_off_n / steepest - 1.0).abs() < 1e-3, "{} against {steepest}", s.pull_off_n);
+        assert!(s.pull_off_n > 1e-13 && s.pull_off_n < 1e-11, "{}", s.pull_off_n);
+        let table = LoadedRelease::new(&l, &m, b.gap_m, &s, z.edge_gap_m);
+        let passage = |load: f64| {
+            let (a, n) = (b.gap_m, 20_000);
+            let gap = |k: usize| a + (hi - a) * k as f64 / n as f64;
+            let w = |h: f64| energy_kt(&l, &m, h) - load * (h - s.gap_m) / kt;
+            let shell = |h: f64| 4.0 * PI * (m.ri + m.rj + h).powi(2);
+            let (mut ln_inner, mut tau) = (f64::NEG_INFINITY, 0.0);
+            let mut last: Option<(f64, f64, f64)> = None; // gap, ln of the inner integrand, outer integrand
+            for k in 0..=n {
+                let h = gap(k);
+                let ln_weight = shell(h).ln() - w(h);
+                if let Some((h0, l0, _)) = last {
+                    let piece = 0.5 * (h - h0);
+                    let (p, q) = (l0 + piece.ln(), ln_weight + piece.ln());
+                    for term in [p, q] {
+                        let big = ln_inner.max(term);
+                        ln_inner = big + ((ln_inner - big).exp() + (term - big).exp()).ln();
+                    }
+                }
+                let outer = (w(h) + ln_inner).exp() / (m.diffusivity * shell(h));
+                if let Some((h0, _, o0)) = last
+                    && h0 >= s.gap_m
+                {
+                    tau += 0.5 * (outer + o0) * (h - h0);
+                }
+                last = Some((h, ln_weight, outer));
+            }
+            tau.ln()
+        };
+        let at_rest = passage(0.0);
+        assert_eq!(table.ln_speedup(0.0), Some(0.0));
+        assert_eq!(table.ln_speedup(-1e-12), Some(0.0), "a compressive load keeps the rate at rest");
+        let mut last = 0.0;
+        for k in [2, 4, 8, 12, 15] {
+            let load = s.pull_off_n * k as f64 / (LOAD_POINTS - 1) as f64;
+            let x = table.ln_speedup(load).unwrap();
+            let reference = at_rest - passage(load);
+            assert!((x - reference).abs() < 1e-3, "load {load:e} N: ln speed-up {x} against {reference}");
+            assert!(x > last, "the speed-up grows with the load");
+            last = x;
+        }
+        // Half the pull-off already takes the release over several kT of the well's depth.
+        assert!(table.ln_speedup(0.5 * s.pull_off_n).unwrap() > 1.0);
+        assert_eq!(table.ln_speedup(s.pull_off_n), None);
+        assert_eq!(table.ln_speedup(2.0 * s.pull_off_n), None);
     }
 
     #[test]
