@@ -581,8 +581,9 @@ fn first_passage_on(gaps: &[f64], energies: &[f64], sum: f64, planar: bool, d: f
     let g = |h: f64| if planar { 2.0 * PI * (sum + h) } else { 4.0 * PI * (sum + h).powi(2) };
     // scaled(h) = exp(U(h)) integral_{reflect}^{h} g exp(-U) (trapezoids), carried from gap to gap
     // as exp(U_new - U_old) (scaled + g_old dh / 2) + g_new dh / 2: no exponential of the
-    // profile's whole range, which a load's tilt can take past f64's (900 k_B T over a 100 nm
-    // flank). Then the outer integral of scaled / (D g) from `start`.
+    // profile's whole range, which a load's tilt widens (by 220 k_B T at 9 pN over a 100 nm
+    // flank; past f64's 709 for a deeper well under a longer one). Then the outer integral of
+    // scaled / (D g) from `start`.
     let mut scaled = 0.0;
     let mut tau = 0.0;
     let mut previous: Option<(f64, f64, f64)> = None; // (gap, energy, outer integrand)
