@@ -24,6 +24,7 @@
 use flocdem::engine::World;
 use flocdem::scene::{ResolvedScene, Scene};
 use flocdem::validation::encounters::{rate_ratio, scene_text};
+use flocdem::validation::surface::CentralLoad;
 use std::path::{Path, PathBuf};
 
 fn resolved(text: &str) -> ResolvedScene {
@@ -189,26 +190,11 @@ fn a_bond_in_a_shallow_primary_minimum_is_released_into_the_secondary_one() {
     assert!(counts.secondary_captures >= 1, "{counts:?}");
 }
 
-/// A steady force `0` (N) pulling particles 0 and 1 apart along their line of centres.
-struct PullApart(f64);
-
-impl flocdem::forces::ForceModel for PullApart {
-    fn name(&self) -> &'static str {
-        "test_pull_apart"
-    }
-
-    fn accumulate(&mut self, ctx: &flocdem::forces::ForceContext, forces: &mut [flocdem::geom::Vec3], _: &mut [flocdem::geom::Vec3]) {
-        let n = (ctx.positions[1] - ctx.positions[0]).normalize();
-        forces[0] -= n * self.0;
-        forces[1] += n * self.0;
-    }
-}
-
 #[test]
 fn a_pair_held_in_a_secondary_minimum_is_released_sooner_under_a_load_and_pulled_off_beyond_its_steepest_attraction() {
     // 100 mM, -25 mV: the 18.7 kT secondary minimum at 3.6 nm, which at rest holds a pair for
     // hours (2e-8 a step: a release within 3000 steps one run in 20 000). Two cells placed at
-    // its bottom, pulled apart by a steady load F (the test's force model, on both cells). The
+    // its bottom, pulled apart by a steady load F (`validation::surface::CentralLoad`, on both cells). The
     // release probability is raised by the tilted well's passage time (`LoadedRelease`, tested
     // against its own quadrature in the encounter module): at 0.1 of the well's steepest
     // attraction (9 pN) the pair stays held through the 3000 steps; at 0.3 it is released
@@ -232,7 +218,7 @@ fn a_pair_held_in_a_secondary_minimum_is_released_sooner_under_a_load_and_pulled
     // (load / pull-off, held through the 3000 steps, pulled off)
     for (fraction, stays, pulled_off) in [(0.0, true, false), (0.1, true, false), (0.3, false, false), (1.2, false, true)] {
         let mut world = World::with_particles(&scene, place(s.gap_m * 1.01), Path::new("test.toml")).unwrap();
-        world.add_model(Box::new(PullApart(fraction * s.pull_off_n)));
+        world.add_model(Box::new(CentralLoad(fraction * s.pull_off_n)));
         world.step().unwrap();
         assert_eq!(world.held_pairs(), vec![(0, 1)], "placed at the bottom: held ({:?})", world.encounter_counts());
         let left = (1..3000).find(|_| {

@@ -243,7 +243,7 @@ pub struct EncounterCounts {
     /// Pairs held in secondary minima now (not a count since the previous row: the number at it).
     #[serde(default)]
     pub secondary_held: u64,
-    /// Of the pairs that left a secondary minimum, those pulled off by a mean load above the
+    /// Of the pairs that left a secondary minimum, those pulled off by a steady load above the
     /// well's steepest attraction (also counted in `secondary_releases`).
     #[serde(default)]
     pub secondary_pull_offs: u64,
@@ -1542,7 +1542,6 @@ impl SurfaceForces {
             out.decided[w] = true;
             let contact = self.radii[iu] + self.radii[ju];
             let u = rand::RngExt::random::<f64>(rng);
-            let sigma = self.displacement_noise[iu].hypot(self.displacement_noise[ju]);
             // The force that holds the pair's separation against the two particles' deterministic
             // drifts along their line of centres: the load pulling them apart (N).
             let n = d.normalize();
@@ -1564,6 +1563,7 @@ impl SurfaceForces {
                 self.counts.secondary_releases += 1;
                 self.counts.secondary_pull_offs += u64::from(pulled_off);
                 out.freed.push((iu, ju));
+                let sigma = self.displacement_noise[iu].hypot(self.displacement_noise[ju]);
                 let length = release_distance(contact + zone.edge_gap_m, sigma, self.encounter.planar, rng);
                 (length, length)
             } else if u < release + s.transfer_probability {
@@ -1785,8 +1785,9 @@ impl HasPairHistory for SurfaceForces {
 
 /// Width in ln r of the bins of radii that share a [`LoadedRelease`] table: a polydisperse
 /// scene has a pair of radii of its own for nearly every held pair (the cylindrical vessel's
-/// lognormal cells: one table per entry took its run from 45 to 69 s), and the speed-up varies
-/// with the radii about as the well's depth does, so 2 % in radius changes its ln by about 2 %.
+/// lognormal cells: about 35 000 entries in a run), and each table is 17 passage quadratures,
+/// so tables per pair of radii would grow with the run. The speed-up varies with the radii about
+/// as the well's depth does, so 2 % in radius changes its ln by about 2 %.
 const LOADED_RELEASE_BIN: f64 = 0.02;
 
 /// Name of the surface forces' [`PairHistory`].

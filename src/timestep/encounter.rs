@@ -246,7 +246,7 @@ pub struct SecondaryZone {
     /// exp(U)/r).
     pub transfer_probability: f64,
     /// The largest attraction on the well's outer flank, between h_s and the edge (N): a pair
-    /// whose mean load pulls it apart harder than this is pulled off, as the well's tilted
+    /// whose steady load pulls it apart harder than this is pulled off, as the well's tilted
     /// profile then has no minimum left ([`outer_flank_pull_off`]).
     pub pull_off_n: f64,
     /// ln of I_p, the resistance from the capture gap to h_s.
@@ -628,8 +628,8 @@ impl LoadedRelease {
     /// `barrier_gap`, inside the edge at `edge` (m).
     pub fn new(law: &DlvoPair, m: &PairMotion, barrier_gap: f64, s: &SecondaryZone, edge: f64) -> LoadedRelease {
         let kt = BOLTZMANN * m.temperature;
-        // 1000 gaps: the ratios agree with 4000 to 1e-4 (and with the unit test's own quadrature
-        // to 1e-3); computed once per pair of radii with a held, loaded pair.
+        // 1000 gaps: the ln ratios are within 3e-5 of the unit test's own 20 000-gap quadrature
+        // (4000 gaps: 8e-6), at a quarter of the cost; computed once per bin of radii.
         let gaps = passage_gaps(barrier_gap, edge, 1000);
         let energies: Vec<f64> = gaps.iter().map(|&h| energy_kt(law, m, h)).collect();
         let passage = |load: f64| {
@@ -644,7 +644,7 @@ impl LoadedRelease {
         LoadedRelease { pull_off_n: s.pull_off_n, ln_speedup }
     }
 
-    /// ln of the factor by which a mean load `load` (N; > 0 pulling apart) multiplies the release
+    /// ln of the factor by which a steady load `load` (N; > 0 pulling apart) multiplies the release
     /// rate: linear in the load between the tabulated ones, 0 for none or a compressive one;
     /// `None` at or beyond the pull-off.
     pub fn ln_speedup(&self, load: f64) -> Option<f64> {
@@ -1025,7 +1025,7 @@ fn secondary_words(s: &SecondaryMinimum) -> String {
 /// What a zone does with the secondary minimum it holds pairs in, in words.
 fn held_words(s: &SecondaryZone, z: &EncounterZone, dt: f64) -> String {
     format!(
-        "; a secondary minimum {:.2} kT deep at {:.3} nm lies inside the {:.3} nm edge and is a state of its own: the encounter model holds a pair reaching the edge there (between {:.3} and {:.3} nm, its width at 1 kT) with probability {:.3e} per crossing (reflects it otherwise), releases it with probability {:.3e} per step (detailed balance with Z_s {:.3e}) and passes it over the barrier into the primary minimum with probability {:.3e} per step (Kramers); mean stay {:.3e} s; a pair whose mean load pulls it apart by more than the well's {:.3e} N (its steepest attraction) is pulled off",
+        "; a secondary minimum {:.2} kT deep at {:.3} nm lies inside the {:.3} nm edge and is a state of its own: the encounter model holds a pair reaching the edge there (between {:.3} and {:.3} nm, its width at 1 kT) with probability {:.3e} per crossing (reflects it otherwise), releases it with probability {:.3e} per step (detailed balance with Z_s {:.3e}) and passes it over the barrier into the primary minimum with probability {:.3e} per step (Kramers); mean stay {:.3e} s; a pair whose steady load pulls it apart by more than the well's {:.3e} N (its steepest attraction) is pulled off",
         s.depth_kt,
         1e9 * s.gap_m,
         1e9 * z.edge_gap_m,
@@ -1427,9 +1427,9 @@ mod tests {
         // held as a state, its edge at 106 nm. References written here: the pull-off from central differences of
         // the energy (not the law's force) on 20 000 gaps of the flank; the passage times from a
         // nested trapezoid on 20 000 evenly spaced gaps, its inner integral carried as a log-sum
-        // (the code: 4000 log-spaced gaps, carried scaled). Agreement within 1e-3 of the pull-off
+        // (the code: 1000 log-spaced gaps, carried scaled). Agreement within 1e-3 of the pull-off
         // (the grid's spacing at the attraction's maximum) and 1e-3 in ln T (the two grids agree
-        // to 1e-5 at loads of 1/8 to 15/16 of the pull-off, 0.67 pN; 25 Dec 2026).
+        // to 3e-5 at loads of 1/8 to 15/16 of the pull-off, 0.67 pN; 25 Dec 2026).
         let (l, m) = (law(-0.018, 0.0103), motion(1e-4));
         let Encounter::Zone(b, z) = encounter(&l, &m) else { panic!("{:?}", encounter(&l, &m)) };
         let s = z.secondary.expect("the secondary minimum held");

@@ -134,8 +134,8 @@ pub fn rate_ratio(text: &str, count: usize, fraction: f64) -> Result<(f64, f64, 
 
 /// The pair density at contact in a suspension of hard spheres at volume fraction `fraction`,
 /// over its dilute limit: the Carnahan-Starling contact value (1 - phi/2) / (1 - phi)^3
-/// (Carnahan and Starling, J. Chem. Phys. 51, 635, 1969), whose series 1 + 5/2 phi + 4.5 phi^2
-/// + ... carries the exact first-order term (a third sphere's excluded volume overlapping both
+/// (Carnahan and Starling, J. Chem. Phys. 51, 635, 1969), whose series, 1 + 5/2 phi + 4.5 phi^2
+/// and so on, carries the exact first-order term (a third sphere's excluded volume overlapping both
 /// of a pair's at contact) and is within 0.1 % of the exact second-order 4.5904 phi^2 below 10 %.
 /// A capture rate limited by a barrier a few nanometres from contact scales with it: the
 /// suspension's own cells (at 0.5 %: 1.0126) raise the rate of a real suspension over the

@@ -158,7 +158,7 @@ pub fn vdw_approach_against_step(factors: &[f64]) -> Result<Vec<ApproachPoint>> 
 }
 
 /// A separating load on particles 0 and 1 along their line of centres (N, > 0 pulls apart).
-struct CentralLoad(f64);
+pub struct CentralLoad(pub f64);
 
 impl ForceModel for CentralLoad {
     fn name(&self) -> &'static str {
